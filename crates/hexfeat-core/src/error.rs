@@ -1,0 +1,138 @@
+//! The error type of the core: every way bad input or a bad model is reported.
+//!
+//! Each variant names the argument that was wrong so that the Python layer can
+//! raise an exception whose message a user can act on.
+
+use thiserror::Error;
+
+/// Result alias used throughout the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Everything that can go wrong in hexfeat-core.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// An input array holds NaN or an infinity.
+    #[error("{arg}: non-finite value {value} at index {index}")]
+    NonFinite {
+        arg: String,
+        index: usize,
+        value: f64,
+    },
+    /// An array has the wrong shape.
+    #[error("{arg}: expected {expected}, got {got}")]
+    Shape {
+        arg: String,
+        expected: String,
+        got: String,
+    },
+    /// Timestamps are not strictly increasing.
+    #[error("{arg}: timestamps must be strictly increasing, but {arg}[{index}] = {next} follows {prev}{column}")]
+    NotIncreasing {
+        arg: String,
+        index: usize,
+        prev: f64,
+        next: f64,
+        column: String,
+    },
+    /// Fewer samples than the operation needs.
+    #[error("{arg}: at least {needed} samples are needed, got {got}")]
+    TooFewSamples {
+        arg: String,
+        needed: usize,
+        got: usize,
+    },
+    /// A configuration value is out of range.
+    #[error("{field}: {reason} (got {value})")]
+    Config {
+        field: String,
+        value: String,
+        reason: String,
+    },
+    /// A query or grid point lies outside the time span of a signal.
+    #[error("{arg}: {what} {value} lies outside the data span [{lo}, {hi}]{column}")]
+    OutOfSpan {
+        arg: String,
+        what: String,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        column: String,
+    },
+    /// A recording is shorter than one window.
+    #[error("{arg}: the recording spans {span} s, shorter than one window of {window} s")]
+    NoWindow { arg: String, span: f64, window: f64 },
+    /// No minimum of the reference servo's goal in a window.
+    #[error("{arg}: no gait cycle: the reference servo's goal has no local minimum in the window{at}")]
+    NoGaitCycle { arg: String, at: String },
+    /// A phase bin received no sample.
+    #[error("{arg}: phase bin {bin} of {n_bins} received no sample{at}")]
+    EmptyPhaseBin {
+        arg: String,
+        bin: usize,
+        n_bins: usize,
+        at: String,
+    },
+    /// A model does not fit its input or is internally inconsistent.
+    #[error("{arg}: {reason}")]
+    Model { arg: String, reason: String },
+    /// A model file cannot be read: wrong format or version, truncated, or edited.
+    #[error("model file {path}: {reason}")]
+    ModelFormat { path: String, reason: String },
+    /// An I/O error while reading or writing a file.
+    #[error("{path}: {reason}")]
+    Io { path: String, reason: String },
+}
+
+impl Error {
+    pub(crate) fn shape(arg: &str, expected: impl Into<String>, got: impl Into<String>) -> Self {
+        Error::Shape {
+            arg: arg.to_owned(),
+            expected: expected.into(),
+            got: got.into(),
+        }
+    }
+
+    pub(crate) fn config(field: &str, value: impl ToString, reason: impl Into<String>) -> Self {
+        Error::Config {
+            field: field.to_owned(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+
+    pub(crate) fn model(arg: &str, reason: impl Into<String>) -> Self {
+        Error::Model {
+            arg: arg.to_owned(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Attach the window start to errors raised inside one window.
+    pub(crate) fn in_window(self, t_start: f64) -> Self {
+        let at = format!(" starting at t = {t_start} s");
+        match self {
+            Error::NoGaitCycle { arg, .. } => Error::NoGaitCycle { arg, at },
+            Error::EmptyPhaseBin {
+                arg, bin, n_bins, ..
+            } => Error::EmptyPhaseBin {
+                arg,
+                bin,
+                n_bins,
+                at,
+            },
+            other => other,
+        }
+    }
+}
+
+/// Check that every value of `values` is finite.
+pub fn check_finite(arg: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(Error::NonFinite {
+            arg: arg.to_owned(),
+            index,
+            value: values[index],
+        }),
+    }
+}

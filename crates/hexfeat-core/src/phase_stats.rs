@@ -1,0 +1,53 @@
+//! Phase-domain statistics of the servo error: min, max, mean, median, std per bin.
+
+/// Number of statistics per phase bin.
+pub const N_PHASE_STATS: usize = 5;
+
+/// Names of the per-bin statistics in layout order.
+pub const PHASE_STAT_NAMES: [&str; N_PHASE_STATS] = ["min", "max", "mean", "median", "std"];
+
+/// Min, max, mean, median and sample standard deviation (`n - 1`; 0 for one value).
+///
+/// `values` is reordered (sorted) in place; it must not be empty.
+pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
+    let n = values.len();
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let std = if n > 1 {
+        let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+        (ss / (n - 1) as f64).sqrt()
+    } else {
+        0.0
+    };
+    values.sort_unstable_by(f64::total_cmp);
+    let median = if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) / 2.0
+    };
+    out[0] = values[0];
+    out[1] = values[n - 1];
+    out[2] = mean;
+    out[3] = median;
+    out[4] = std;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hand_derived() {
+        let mut v = [4.0, 1.0, 3.0, 2.0];
+        let mut out = [0.0; 5];
+        bin_statistics(&mut v, &mut out);
+        // mean 2.5, deviations 1.5, 1.5, .5, .5 -> ss = 5, var = 5/3
+        assert_eq!(&out[..4], &[1.0, 4.0, 2.5, 2.5]);
+        assert!((out[4] - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        let mut one = [7.0];
+        bin_statistics(&mut one, &mut out);
+        assert_eq!(out, [7.0, 7.0, 7.0, 7.0, 0.0]);
+        let mut odd = [5.0, -1.0, 2.0];
+        bin_statistics(&mut odd, &mut out);
+        assert_eq!(out[3], 2.0);
+    }
+}

@@ -1,0 +1,380 @@
+//! Linear one-vs-one SVM prediction as LIBSVM / scikit-learn's `SVC(kernel="linear")`.
+//!
+//! Pairs `(i, j)`, `i < j`, in lexicographic order; pair `p` decides
+//! `d_p = w_p . z + b_p` on the z-scored features `z = (x - mean) / scale`. With more
+//! than two classes `d_p > 0` votes for `i`, otherwise for `j`, and the most votes win
+//! (ties to the lowest index). With two classes `d > 0` means class 1, as scikit-learn
+//! reports after flipping LIBSVM's sign.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_finite, Error, Result};
+
+/// Rows per block of batch prediction: large enough for the matrix kernel, small
+/// enough that a block of z-scores stays in cache.
+const BLOCK_ROWS: usize = 128;
+
+/// A class label as scikit-learn holds it: an integer or a string.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Label {
+    Int(i64),
+    Str(String),
+}
+
+impl std::fmt::Display for Label {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Label::Int(v) => write!(f, "{v}"),
+            Label::Str(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+/// Per-feature z-scoring, `z = (x - mean) / scale` (`StandardScaler`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scaler {
+    pub mean: Vec<f64>,
+    pub scale: Vec<f64>,
+}
+
+/// A fitted linear one-vs-one SVM, ready to predict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearOvoSvm {
+    classes: Vec<Label>,
+    n_features: usize,
+    pairs: Vec<(usize, usize)>,
+    coef: Vec<f64>,
+    intercept: Vec<f64>,
+    scaler: Option<Scaler>,
+}
+
+/// The pairs `(i, j)`, `i < j`, of `n` classes in lexicographic order.
+pub fn ovo_pairs(n: usize) -> Vec<(usize, usize)> {
+    (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).collect()
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // Eight independent partial sums let the compiler use SIMD lanes.
+    let mut acc = [0.0f64; 8];
+    let (ca, ra) = a.split_at(a.len() - a.len() % 8);
+    let (cb, rb) = b.split_at(ca.len());
+    for (x, y) in ca.chunks_exact(8).zip(cb.chunks_exact(8)) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+impl LinearOvoSvm {
+    /// A validated model.
+    ///
+    /// `coef` is row-major `(n_pairs, n_features)` with `n_pairs = C(C-1)/2` for `C >= 3`
+    /// classes and 1 for two; `intercept` has `n_pairs` values; the optional scaler has
+    /// `n_features` means and positive scales. `classes` must be sorted and distinct
+    /// (as `classes_` is).
+    pub fn new(
+        classes: Vec<Label>,
+        n_features: usize,
+        coef: Vec<f64>,
+        intercept: Vec<f64>,
+        scaler: Option<Scaler>,
+    ) -> Result<Self> {
+        let c = classes.len();
+        if c < 2 {
+            return Err(Error::model("classes", format!("at least two classes are needed, got {c}")));
+        }
+        if classes.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(Error::model("classes", "classes must be sorted and distinct, as classes_ is"));
+        }
+        if n_features == 0 {
+            return Err(Error::model("coef", "a model needs at least one feature"));
+        }
+        let pairs = ovo_pairs(c);
+        let n_pairs = pairs.len();
+        if coef.len() != n_pairs * n_features {
+            return Err(Error::model(
+                "coef",
+                format!(
+                    "expected {n_pairs} x {n_features} weights for {c} classes, got {} values",
+                    coef.len()
+                ),
+            ));
+        }
+        if intercept.len() != n_pairs {
+            return Err(Error::model(
+                "intercept",
+                format!("expected {n_pairs} values for {c} classes, got {}", intercept.len()),
+            ));
+        }
+        check_finite("coef", &coef)?;
+        check_finite("intercept", &intercept)?;
+        if let Some(s) = &scaler {
+            if s.mean.len() != n_features || s.scale.len() != n_features {
+                return Err(Error::model(
+                    "scaler",
+                    format!(
+                        "expected {n_features} means and scales, got {} and {}",
+                        s.mean.len(),
+                        s.scale.len()
+                    ),
+                ));
+            }
+            check_finite("scaler.mean", &s.mean)?;
+            check_finite("scaler.scale", &s.scale)?;
+            if let Some(i) = s.scale.iter().position(|&v| v <= 0.0) {
+                return Err(Error::model(
+                    "scaler.scale",
+                    format!("scales must be positive, got {} at feature {i}", s.scale[i]),
+                ));
+            }
+        }
+        Ok(LinearOvoSvm {
+            classes,
+            n_features,
+            pairs,
+            coef,
+            intercept,
+            scaler,
+        })
+    }
+
+    pub fn classes(&self) -> &[Label] {
+        &self.classes
+    }
+
+    pub fn n_features(&self) -> usize {
+        self.n_features
+    }
+
+    pub fn n_pairs(&self) -> usize {
+        self.intercept.len()
+    }
+
+    /// The class pairs of the decision columns (for two classes: `[(0, 1)]`).
+    pub fn pairs(&self) -> &[(usize, usize)] {
+        &self.pairs
+    }
+
+    /// Row-major `(n_pairs, n_features)` weights.
+    pub fn coef(&self) -> &[f64] {
+        &self.coef
+    }
+
+    pub fn intercept(&self) -> &[f64] {
+        &self.intercept
+    }
+
+    pub fn scaler(&self) -> Option<&Scaler> {
+        self.scaler.as_ref()
+    }
+
+    fn check_rows(&self, x: &[f64]) -> Result<usize> {
+        if x.len() % self.n_features != 0 {
+            return Err(Error::model(
+                "X",
+                format!(
+                    "the model expects {} features per row; {} values do not make whole rows",
+                    self.n_features,
+                    x.len()
+                ),
+            ));
+        }
+        check_finite("X", x)?;
+        Ok(x.len() / self.n_features)
+    }
+
+    fn standardize(&self, x: &[f64], z: &mut [f64]) {
+        match &self.scaler {
+            Some(s) => {
+                for (zi, (xi, (m, sc))) in z
+                    .iter_mut()
+                    .zip(x.iter().zip(s.mean.iter().zip(&s.scale)))
+                {
+                    *zi = (xi - m) / sc;
+                }
+            }
+            None => z.copy_from_slice(x),
+        }
+    }
+
+    /// Decisions of one feature vector into `out` (`n_pairs` values); `z` is scratch
+    /// of `n_features` values.
+    fn decide_one(&self, x: &[f64], z: &mut [f64], out: &mut [f64]) {
+        self.standardize(x, z);
+        for ((o, w), b) in out
+            .iter_mut()
+            .zip(self.coef.chunks_exact(self.n_features))
+            .zip(&self.intercept)
+        {
+            *o = dot(w, z) + b;
+        }
+    }
+
+    /// Decisions of a block of rows via one matrix product `Z W^T`.
+    fn decide_block(&self, x: &[f64], z: &mut Vec<f64>, out: &mut [f64]) {
+        let f = self.n_features;
+        let rows = x.len() / f;
+        let zs: &[f64] = if self.scaler.is_some() {
+            z.resize(x.len(), 0.0);
+            for (zr, xr) in z.chunks_exact_mut(f).zip(x.chunks_exact(f)) {
+                self.standardize(xr, zr);
+            }
+            z
+        } else {
+            x
+        };
+        let p = self.n_pairs();
+        let lhs = MatRef::from_row_major_slice(zs, rows, f);
+        let rhs = MatRef::from_row_major_slice(&self.coef, p, f).transpose();
+        let dst = MatMut::from_row_major_slice_mut(out, rows, p);
+        matmul(dst, Accum::Replace, lhs, rhs, 1.0, Par::Seq);
+        for row in out.chunks_exact_mut(p) {
+            for (o, b) in row.iter_mut().zip(&self.intercept) {
+                *o += b;
+            }
+        }
+    }
+
+    /// Decision values, row-major `(n_rows, n_pairs)`, of row-major features `x`.
+    pub fn decision_function(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let rows = self.check_rows(x)?;
+        let p = self.n_pairs();
+        let f = self.n_features;
+        let mut out = vec![0.0; rows * p];
+        if rows == 1 {
+            let mut z = vec![0.0; f];
+            self.decide_one(x, &mut z, &mut out);
+            return Ok(out);
+        }
+        out.par_chunks_mut(BLOCK_ROWS * p)
+            .zip(x.par_chunks(BLOCK_ROWS * f))
+            .for_each_init(Vec::new, |z, (o, xb)| self.decide_block(xb, z, o));
+        Ok(out)
+    }
+
+    /// The class index chosen by one row of decisions.
+    pub fn vote(&self, decisions: &[f64]) -> usize {
+        if self.classes.len() == 2 {
+            return usize::from(decisions[0] > 0.0);
+        }
+        let mut votes = vec![0u32; self.classes.len()];
+        for (&(i, j), &d) in self.pairs.iter().zip(decisions) {
+            votes[if d > 0.0 { i } else { j }] += 1;
+        }
+        // max_by_key keeps the last maximum; scan so that ties go to the lowest index.
+        let mut best = 0;
+        for (k, &v) in votes.iter().enumerate() {
+            if v > votes[best] {
+                best = k;
+            }
+        }
+        best
+    }
+
+    /// Predicted class indices (into [`LinearOvoSvm::classes`]) of row-major `x`.
+    pub fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+        let d = self.decision_function(x)?;
+        Ok(d.chunks_exact(self.n_pairs()).map(|row| self.vote(row)).collect())
+    }
+
+    /// Predicted labels of row-major `x`.
+    pub fn predict(&self, x: &[f64]) -> Result<Vec<Label>> {
+        Ok(self
+            .predict_indices(x)?
+            .into_iter()
+            .map(|i| self.classes[i].clone())
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(names: &[&str]) -> Vec<Label> {
+        names.iter().map(|s| Label::Str((*s).into())).collect()
+    }
+
+    #[test]
+    fn pairs_are_lexicographic() {
+        assert_eq!(ovo_pairs(4), vec![(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]);
+        assert_eq!(ovo_pairs(2), vec![(0, 1)]);
+    }
+
+    #[test]
+    fn votes_by_hand() {
+        // three classes, one feature: d01 = x, d02 = x - 1, d12 = -x
+        let m = LinearOvoSvm::new(labels(&["a", "b", "c"]), 1, vec![1.0, 1.0, -1.0], vec![0.0, -1.0, 0.0], None)
+            .unwrap();
+        // x = 2: a beats b, a beats c, c beats b -> a
+        assert_eq!(m.predict(&[2.0]).unwrap(), labels(&["a"]));
+        // x = 0.5: a>b (0.5), c>a (-0.5), c>b (-0.5 -> vote j=c) -> c
+        assert_eq!(m.predict(&[0.5]).unwrap(), labels(&["c"]));
+        // x = -1: b>a, c>a, b>c (1 > 0 votes b) -> b
+        assert_eq!(m.predict(&[-1.0]).unwrap(), labels(&["b"]));
+    }
+
+    #[test]
+    fn ties_go_to_the_lowest_index() {
+        // d01 > 0 (a), d02 < 0 (c), d12 > 0 (b): one vote each -> a
+        let m = LinearOvoSvm::new(labels(&["a", "b", "c"]), 1, vec![0.0; 3], vec![1.0, -1.0, 1.0], None).unwrap();
+        assert_eq!(m.predict_indices(&[0.0]).unwrap(), vec![0]);
+    }
+
+    #[test]
+    fn two_classes_positive_means_class_one() {
+        let m = LinearOvoSvm::new(vec![Label::Int(3), Label::Int(7)], 2, vec![1.0, -1.0], vec![0.5], None).unwrap();
+        assert_eq!(m.predict(&[1.0, 0.0, 0.0, 1.0]).unwrap(), vec![Label::Int(7), Label::Int(3)]);
+    }
+
+    #[test]
+    fn batch_equals_single_and_scaler_applies() {
+        let f = 13;
+        let classes = labels(&["a", "b", "c", "d"]);
+        let coef: Vec<f64> = (0..6 * f).map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0).collect();
+        let intercept = vec![0.1, -0.2, 0.3, -0.4, 0.5, -0.6];
+        let scaler = Scaler {
+            mean: (0..f).map(|i| i as f64).collect(),
+            scale: (0..f).map(|i| 1.0 + i as f64).collect(),
+        };
+        let m = LinearOvoSvm::new(classes, f, coef.clone(), intercept.clone(), Some(scaler.clone())).unwrap();
+        let x: Vec<f64> = (0..300 * f).map(|i| ((i * 7919 % 1000) as f64) / 50.0).collect();
+        let batch = m.decision_function(&x).unwrap();
+        for (r, row) in x.chunks_exact(f).enumerate() {
+            let one = m.decision_function(row).unwrap();
+            for p in 0..6 {
+                let z: Vec<f64> = (0..f).map(|i| (row[i] - scaler.mean[i]) / scaler.scale[i]).collect();
+                let naive: f64 = (0..f).map(|i| coef[p * f + i] * z[i]).sum::<f64>() + intercept[p];
+                assert!((one[p] - naive).abs() <= 1e-12 * (1.0 + naive.abs()));
+                assert!((batch[r * 6 + p] - naive).abs() <= 1e-12 * (1.0 + naive.abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_inconsistent_models_and_input() {
+        assert!(LinearOvoSvm::new(labels(&["a"]), 1, vec![], vec![], None).is_err());
+        assert!(LinearOvoSvm::new(labels(&["b", "a"]), 1, vec![1.0], vec![0.0], None).is_err());
+        assert!(LinearOvoSvm::new(labels(&["a", "b", "c"]), 2, vec![1.0; 4], vec![0.0; 3], None).is_err());
+        let bad_scale = Scaler {
+            mean: vec![0.0],
+            scale: vec![0.0],
+        };
+        assert!(LinearOvoSvm::new(labels(&["a", "b"]), 1, vec![1.0], vec![0.0], Some(bad_scale)).is_err());
+        let m = LinearOvoSvm::new(labels(&["a", "b"]), 2, vec![1.0, 1.0], vec![0.0], None).unwrap();
+        let e = m.predict(&[1.0, 2.0, 3.0]).unwrap_err();
+        assert!(e.to_string().contains("2 features"), "{e}");
+        assert!(m.predict(&[1.0, f64::NAN]).is_err());
+    }
+}

@@ -1,0 +1,289 @@
+//! The 660-feature window: grid, interpolation, error, phase bins, statistics, spectrum.
+
+use crate::config::FeatureConfig;
+use crate::error::{Error, Result};
+use crate::layout::Layout;
+use crate::pchip::{eval_sorted_into, knot_range, slopes_into};
+use crate::phase::{gait_phase_into, phase_bin, PhaseScratch};
+use crate::phase_stats::{bin_statistics, N_PHASE_STATS};
+use crate::servo_log::ServoLog;
+use crate::spectrum::{Spectrum, SpectrumScratch, N_SHAPE_STATS};
+
+/// Most windows one call may produce; beyond it the hop is surely a mistake.
+pub const MAX_WINDOWS: usize = 50_000_000;
+
+/// Computes feature vectors for one configuration; plan once, use for every window.
+///
+/// Cheap to share between threads (`Sync`); each thread brings its own
+/// [`WindowScratch`].
+#[derive(Debug, Clone)]
+pub struct WindowExtractor {
+    config: FeatureConfig,
+    layout: Layout,
+    spectrum: Spectrum,
+    n_grid: usize,
+}
+
+/// Reusable buffers of one thread; any scratch fits any extractor (it grows as needed).
+#[derive(Debug, Default, Clone)]
+pub struct WindowScratch {
+    grid: Vec<f64>,
+    slopes: Vec<f64>,
+    goal: Vec<f64>,
+    error: Vec<f64>,
+    gait_goal: Vec<f64>,
+    phase: Vec<f64>,
+    phase_scratch: PhaseScratch,
+    order: Vec<usize>,
+    bin_start: Vec<usize>,
+    values: Vec<f64>,
+    spectrum: SpectrumScratch,
+}
+
+impl WindowScratch {
+    /// The gait phase (degrees, NaN where unused) of the last window computed.
+    pub fn phase(&self) -> &[f64] {
+        &self.phase
+    }
+
+    /// The servo error `e[k, s]` of the last window, column `s` at `[s*N..(s+1)*N]`.
+    pub fn error(&self) -> &[f64] {
+        &self.error
+    }
+}
+
+/// Grid points `t_start + k / fs`, `k = 0..n`.
+pub fn window_grid(t_start: f64, fs: f64, n: usize, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend((0..n).map(|k| t_start + k as f64 / fs));
+}
+
+/// Start times `t_first + m * hop` of all windows with `t_m + W <= t_last`.
+pub fn window_starts(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Result<Vec<f64>> {
+    if !(hop.is_finite() && hop > 0.0) {
+        return Err(Error::config("hop", hop, "must be a positive finite duration in seconds"));
+    }
+    let fits = |m: usize| t_first + m as f64 * hop + window_s <= t_last;
+    if !fits(0) {
+        return Err(Error::NoWindow {
+            arg: "t".into(),
+            span: t_last - t_first,
+            window: window_s,
+        });
+    }
+    // Estimate the count, then settle it on the exact condition.
+    let estimate = ((t_last - window_s - t_first) / hop).floor();
+    if estimate >= MAX_WINDOWS as f64 {
+        return Err(Error::config(
+            "hop",
+            hop,
+            format!("gives more than {MAX_WINDOWS} windows over {} s", t_last - t_first),
+        ));
+    }
+    let mut count = estimate as usize + 1;
+    while count > 1 && !fits(count - 1) {
+        count -= 1;
+    }
+    while fits(count) {
+        count += 1;
+    }
+    Ok((0..count).map(|m| t_first + m as f64 * hop).collect())
+}
+
+impl WindowExtractor {
+    /// Validate `config` and plan the spectrum.
+    pub fn new(config: FeatureConfig) -> Result<Self> {
+        config.validate()?;
+        let n_grid = config.n_grid();
+        let spectrum = Spectrum::new(n_grid, config.n_freq_bins, config.fs)?;
+        Ok(WindowExtractor {
+            layout: Layout::new(&config),
+            config,
+            spectrum,
+            n_grid,
+        })
+    }
+
+    pub fn config(&self) -> &FeatureConfig {
+        &self.config
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// Features per window.
+    pub fn n_features(&self) -> usize {
+        self.layout.len
+    }
+
+    fn check_log(&self, log: &ServoLog) -> Result<()> {
+        if log.n_servos() != self.config.n_servos {
+            return Err(Error::config(
+                "n_servos",
+                self.config.n_servos,
+                format!(
+                    "goal and actual have {} servo columns, but the config expects n_servos = {}",
+                    log.n_servos(),
+                    self.config.n_servos
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Interpolate every servo on the grid of the window at `t_start`; fills
+    /// `scratch.error` and `scratch.gait_goal`.
+    fn interpolate(&self, log: &ServoLog, t_start: f64, scratch: &mut WindowScratch) -> Result<()> {
+        let n = self.n_grid;
+        window_grid(t_start, self.config.fs, n, &mut scratch.grid);
+        let (g0, g1) = (scratch.grid[0], scratch.grid[n - 1]);
+        scratch.error.resize(n * log.n_servos(), 0.0);
+        scratch.goal.resize(n, 0.0);
+        for s in 0..log.n_servos() {
+            let t = log.times(s);
+            let (lo, hi) = (t[0], t[t.len() - 1]);
+            if !(g0 >= lo && g1 <= hi) {
+                let (what, value) = if g0 < lo {
+                    ("first grid point", g0)
+                } else {
+                    ("last grid point", g1)
+                };
+                return Err(Error::OutOfSpan {
+                    arg: "t_start".into(),
+                    what: format!("window at t_start = {t_start}: {what}"),
+                    value,
+                    lo,
+                    hi,
+                    column: format!(" of servo {s}'s timestamps"),
+                });
+            }
+            let (k0, k1) = knot_range(t, g0, g1);
+            slopes_into(t, log.goal(s), k0, k1, &mut scratch.slopes);
+            eval_sorted_into(t, log.goal(s), &scratch.slopes, k0, &scratch.grid, &mut scratch.goal);
+            let e = &mut scratch.error[s * n..(s + 1) * n];
+            slopes_into(t, log.actual(s), k0, k1, &mut scratch.slopes);
+            eval_sorted_into(t, log.actual(s), &scratch.slopes, k0, &scratch.grid, e);
+            for (ek, gk) in e.iter_mut().zip(&scratch.goal) {
+                *ek -= gk;
+            }
+            if s == self.config.phase_servo {
+                scratch.gait_goal.clear();
+                scratch.gait_goal.extend_from_slice(&scratch.goal);
+            }
+        }
+        Ok(())
+    }
+
+    /// Phase of every grid sample, then the samples grouped by bin in `order`.
+    fn bin_samples(&self, scratch: &mut WindowScratch) -> Result<()> {
+        let n = self.n_grid;
+        let n_bins = self.config.n_phase_bins;
+        scratch.phase.resize(n, 0.0);
+        gait_phase_into(
+            &scratch.gait_goal,
+            self.config.min_spacing(),
+            self.config.period_samples(),
+            &mut scratch.phase_scratch,
+            &mut scratch.phase,
+        )?;
+        // Counting sort of the sample indices by bin, time order kept inside a bin.
+        scratch.bin_start.clear();
+        scratch.bin_start.resize(n_bins + 1, 0);
+        for &phi in &scratch.phase {
+            if let Some(b) = phase_bin(phi, n_bins) {
+                scratch.bin_start[b + 1] += 1;
+            }
+        }
+        if let Some(b) = (0..n_bins).find(|&b| scratch.bin_start[b + 1] == 0) {
+            return Err(Error::EmptyPhaseBin {
+                arg: "goal".into(),
+                bin: b,
+                n_bins,
+                at: String::new(),
+            });
+        }
+        for b in 0..n_bins {
+            scratch.bin_start[b + 1] += scratch.bin_start[b];
+        }
+        let used = scratch.bin_start[n_bins];
+        scratch.order.resize(used, 0);
+        let mut next = scratch.bin_start.clone();
+        for (k, &phi) in scratch.phase.iter().enumerate() {
+            if let Some(b) = phase_bin(phi, n_bins) {
+                scratch.order[next[b]] = k;
+                next[b] += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The feature vector of the window starting at `t_start`, written to `out`.
+    pub fn window_into(
+        &self,
+        log: &ServoLog,
+        t_start: f64,
+        scratch: &mut WindowScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
+        crate::error::check_finite("t_start", &[t_start])?;
+        if out.len() != self.layout.len {
+            return Err(Error::shape(
+                "out",
+                format!("{} features", self.layout.len),
+                format!("{}", out.len()),
+            ));
+        }
+        self.check_log(log)?;
+        self.interpolate(log, t_start, scratch)?;
+        self.bin_samples(scratch).map_err(|e| e.in_window(t_start))?;
+        let n = self.n_grid;
+        let layout = &self.layout;
+        let n_bins = self.config.n_phase_bins;
+        for s in 0..log.n_servos() {
+            let e = &scratch.error[s * n..(s + 1) * n];
+            for b in 0..n_bins {
+                let idx = &scratch.order[scratch.bin_start[b]..scratch.bin_start[b + 1]];
+                scratch.values.clear();
+                scratch.values.extend(idx.iter().map(|&k| e[k]));
+                let at = layout.phase(s, b, 0);
+                bin_statistics(&mut scratch.values, &mut out[at..at + N_PHASE_STATS]);
+            }
+            let (a0, sh0) = (layout.amp(s, 0), layout.shape(s, 0));
+            let (head, tail) = out.split_at_mut(sh0);
+            let energy = self.spectrum.features_into(
+                e,
+                &mut scratch.spectrum,
+                &mut head[a0..a0 + self.config.n_freq_bins],
+                &mut tail[..N_SHAPE_STATS],
+            )?;
+            out[layout.energy(s)] = energy;
+        }
+        Ok(())
+    }
+
+    /// The feature vector of the window starting at `t_start`.
+    pub fn window(&self, log: &ServoLog, t_start: f64) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.layout.len];
+        self.window_into(log, t_start, &mut WindowScratch::default(), &mut out)?;
+        Ok(out)
+    }
+
+    /// The servo error on the window grid (column-major, `N` per servo) and its phase.
+    pub fn window_error_and_phase(&self, log: &ServoLog, t_start: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+        crate::error::check_finite("t_start", &[t_start])?;
+        self.check_log(log)?;
+        let mut scratch = WindowScratch::default();
+        self.interpolate(log, t_start, &mut scratch)?;
+        scratch.phase.resize(self.n_grid, 0.0);
+        gait_phase_into(
+            &scratch.gait_goal,
+            self.config.min_spacing(),
+            self.config.period_samples(),
+            &mut scratch.phase_scratch,
+            &mut scratch.phase,
+        )
+        .map_err(|e| e.in_window(t_start))?;
+        Ok((scratch.error, scratch.phase))
+    }
+}

@@ -1,0 +1,68 @@
+//! Error mapping: core errors become the Python exceptions of `hexfeat.errors`.
+//!
+//! The hierarchy is defined in Python (`python/hexfeat/errors.py`) because its classes
+//! inherit from both `HexfeatError` and `ValueError`; the bindings import it.
+
+use hexfeat_core::Error as CoreError;
+use pyo3::prelude::*;
+
+pyo3::import_exception!(hexfeat.errors, NonFiniteError);
+pyo3::import_exception!(hexfeat.errors, ShapeError);
+pyo3::import_exception!(hexfeat.errors, TimestampError);
+pyo3::import_exception!(hexfeat.errors, ConfigError);
+pyo3::import_exception!(hexfeat.errors, WindowError);
+pyo3::import_exception!(hexfeat.errors, GaitPhaseError);
+pyo3::import_exception!(hexfeat.errors, EmptyPhaseBinError);
+pyo3::import_exception!(hexfeat.errors, ModelError);
+pyo3::import_exception!(hexfeat.errors, ModelFormatError);
+
+/// An error on its way to Python: from the core, or already a Python exception.
+pub enum BindError {
+    Core(CoreError),
+    Py(PyErr),
+}
+
+/// The result type of every binding.
+pub type BindResult<T> = Result<T, BindError>;
+
+impl From<CoreError> for BindError {
+    fn from(e: CoreError) -> Self {
+        BindError::Core(e)
+    }
+}
+
+impl From<PyErr> for BindError {
+    fn from(e: PyErr) -> Self {
+        BindError::Py(e)
+    }
+}
+
+impl From<BindError> for PyErr {
+    fn from(e: BindError) -> PyErr {
+        match e {
+            BindError::Py(err) => err,
+            BindError::Core(err) => {
+                let msg = err.to_string();
+                match err {
+                    CoreError::NonFinite { .. } => NonFiniteError::new_err(msg),
+                    CoreError::Shape { .. } => ShapeError::new_err(msg),
+                    CoreError::NotIncreasing { .. } | CoreError::TooFewSamples { .. } => {
+                        TimestampError::new_err(msg)
+                    }
+                    CoreError::Config { .. } => ConfigError::new_err(msg),
+                    CoreError::OutOfSpan { .. } | CoreError::NoWindow { .. } => WindowError::new_err(msg),
+                    CoreError::NoGaitCycle { .. } => GaitPhaseError::new_err(msg),
+                    CoreError::EmptyPhaseBin { .. } => EmptyPhaseBinError::new_err(msg),
+                    CoreError::Model { .. } => ModelError::new_err(msg),
+                    CoreError::ModelFormat { .. } => ModelFormatError::new_err(msg),
+                    CoreError::Io { .. } => pyo3::exceptions::PyOSError::new_err(msg),
+                }
+            }
+        }
+    }
+}
+
+/// A shape error for an argument, raised from the bindings themselves.
+pub fn shape_error(arg: &str, what: impl std::fmt::Display) -> BindError {
+    BindError::Py(ShapeError::new_err(format!("{arg}: {what}")))
+}

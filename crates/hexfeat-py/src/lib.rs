@@ -1,0 +1,28 @@
+//! `hexfeat._native`: the thin PyO3 layer over `hexfeat-core`.
+//!
+//! Wrappers take NumPy views, hand slices to the core, map core errors onto the
+//! Python exceptions of `hexfeat.errors`, and release the GIL for heavy work.
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod errors;
+mod features;
+mod svm;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+mod _native {
+    #[pymodule_export]
+    use super::features::{
+        gait_phase_py, pchip_py, recording_features_py, window_error_py, window_features_py, PyFeatureConfig,
+    };
+    #[pymodule_export]
+    use super::svm::PyOvoSvm;
+
+    use pyo3::prelude::*;
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", env!("CARGO_PKG_VERSION"))
+    }
+}

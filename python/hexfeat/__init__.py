@@ -1,0 +1,61 @@
+"""hexfeat: terrain classification from the sensors inside a legged robot's servos.
+
+The servo-error window features of Best et al. 2013 (660 per window with the
+defaults), computed in Rust, and a linear one-vs-one SVM trained with scikit-learn and
+run in Rust::
+
+    import hexfeat
+    X, starts = hexfeat.recording_features(t, goal, actual)
+    model = hexfeat.TerrainClassifier().fit(X, y).export("terrain.json")
+    model.predict(X)
+"""
+
+from hexfeat._native import __version__
+from hexfeat.errors import (
+    ConfigError,
+    EmptyPhaseBinError,
+    GaitPhaseError,
+    HexfeatError,
+    InputError,
+    ModelError,
+    ModelFormatError,
+    NonFiniteError,
+    ShapeError,
+    TimestampError,
+    WindowError,
+)
+from hexfeat.estimators import TerrainClassifier, train, windows_dataset
+from hexfeat.features import (
+    FeatureConfig,
+    gait_phase,
+    pchip,
+    recording_features,
+    window_error,
+    window_features,
+)
+from hexfeat.svm import LinearOvoSvm
+
+__all__ = [
+    "ConfigError",
+    "EmptyPhaseBinError",
+    "FeatureConfig",
+    "GaitPhaseError",
+    "HexfeatError",
+    "InputError",
+    "LinearOvoSvm",
+    "ModelError",
+    "ModelFormatError",
+    "NonFiniteError",
+    "ShapeError",
+    "TerrainClassifier",
+    "TimestampError",
+    "WindowError",
+    "__version__",
+    "gait_phase",
+    "pchip",
+    "recording_features",
+    "train",
+    "window_error",
+    "window_features",
+    "windows_dataset",
+]

@@ -1,0 +1,67 @@
+"""The exception hierarchy of hexfeat.
+
+Every error hexfeat raises on purpose is a :class:`HexfeatError`. Errors caused by
+bad input are also :class:`ValueError`, so ``except ValueError`` keeps working for
+callers that do not know hexfeat. The Rust core maps each of its error variants onto
+one of these classes; messages name the argument and the value that was wrong.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "HexfeatError",
+    "InputError",
+    "NonFiniteError",
+    "ShapeError",
+    "TimestampError",
+    "ConfigError",
+    "WindowError",
+    "GaitPhaseError",
+    "EmptyPhaseBinError",
+    "ModelError",
+    "ModelFormatError",
+]
+
+
+class HexfeatError(Exception):
+    """Base class of every error raised by hexfeat."""
+
+
+class InputError(HexfeatError, ValueError):
+    """An argument is not acceptable input (base of all bad-input errors)."""
+
+
+class NonFiniteError(InputError):
+    """An array holds NaN or infinity."""
+
+
+class ShapeError(InputError):
+    """An array has the wrong number of dimensions, the wrong length or a bad dtype."""
+
+
+class TimestampError(InputError):
+    """Timestamps are not strictly increasing, or there are fewer than two samples."""
+
+
+class ConfigError(InputError):
+    """A :class:`~hexfeat.FeatureConfig` value is out of range (incl. too few frequency bins)."""
+
+
+class WindowError(InputError):
+    """A window's grid is not covered by the data, or a recording holds no window."""
+
+
+class GaitPhaseError(InputError):
+    """No gait cycle (no minimum of the reference servo's goal) in a window."""
+
+
+class EmptyPhaseBinError(GaitPhaseError):
+    """A phase bin received no sample in a window."""
+
+
+class ModelError(HexfeatError, ValueError):
+    """A model does not fit its input (feature count, feature layout, labels)."""
+
+
+class ModelFormatError(ModelError):
+    """A model file is unreadable: wrong format or version, truncated, or edited."""

@@ -1,0 +1,192 @@
+"""From labelled recordings to an exported model, the scikit-learn way.
+
+Two pieces:
+
+* :func:`windows_dataset` turns recordings into a window-level dataset ``(X, y, groups)``:
+  one row per window, the recording's label on each of its rows, and a group (the
+  location) for grouped cross-validation;
+* :class:`TerrainClassifier` is a scikit-learn classifier on those rows
+  (``StandardScaler`` + ``SVC(kernel="linear")``, as the paper), usable in ``Pipeline``,
+  ``cross_val_score`` and ``GridSearchCV``; after ``fit`` it predicts with the Rust
+  :class:`~hexfeat.LinearOvoSvm` it exports.
+
+:func:`train` does both and returns the exported model::
+
+    model = hexfeat.train(recordings, labels)
+    model.save("terrain.json")
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from hexfeat._progress import progress
+from hexfeat.errors import InputError, ModelError
+from hexfeat.features import FeatureConfig, recording_features
+from hexfeat.svm import LinearOvoSvm
+
+__all__ = ["TerrainClassifier", "train", "windows_dataset"]
+
+
+def _parts(rec: Any, i: int) -> tuple[Any, Any, Any]:
+    if isinstance(rec, tuple) and len(rec) == 3:
+        return rec
+    if all(hasattr(rec, a) for a in ("t", "goal", "actual")):
+        return rec.t, rec.goal, rec.actual
+    raise InputError(
+        f"recordings[{i}]: expected a (t, goal, actual) tuple or an object with "
+        f".t, .goal and .actual, got {type(rec).__name__}"
+    )
+
+
+def windows_dataset(
+    recordings: Iterable[Any],
+    labels: Sequence[Any] | None = None,
+    groups: Sequence[Any] | None = None,
+    config: FeatureConfig | None = None,
+    hop: float | None = None,
+    *,
+    on_phase_error: str = "raise",
+    show_progress: bool | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[Any], npt.NDArray[Any]]:
+    """Window features of many recordings: ``(X, y, groups)``, one row per window.
+
+    ``recordings`` holds ``(t, goal, actual)`` tuples or objects with ``.t``, ``.goal``,
+    ``.actual`` (and optionally ``.terrain`` and ``.location``, used when ``labels`` or
+    ``groups`` are not given). ``groups`` defaults to the location, else the recording's
+    index. A progress bar is drawn on a terminal.
+    """
+    recs = list(recordings)
+    if labels is not None and len(labels) != len(recs):
+        raise InputError(f"labels: {len(labels)} labels for {len(recs)} recordings")
+    if groups is not None and len(groups) != len(recs):
+        raise InputError(f"groups: {len(groups)} groups for {len(recs)} recordings")
+    cfg = config if config is not None else FeatureConfig()
+    xs: list[npt.NDArray[np.float64]] = []
+    ys: list[Any] = []
+    gs: list[Any] = []
+    for i, rec in enumerate(progress(recs, desc="features", enabled=show_progress)):
+        t, goal, actual = _parts(rec, i)
+        if labels is not None:
+            label = labels[i]
+        elif hasattr(rec, "terrain"):
+            label = rec.terrain
+        else:
+            raise InputError(f"labels: not given, and recordings[{i}] has no .terrain")
+        group = groups[i] if groups is not None else getattr(rec, "location", i)
+        X, _ = recording_features(t, goal, actual, cfg, hop, on_phase_error=on_phase_error)
+        xs.append(X)
+        ys.extend([label] * len(X))
+        gs.extend([group] * len(X))
+    if not xs:
+        raise InputError("recordings: no recording given")
+    return np.concatenate(xs, axis=0), np.asarray(ys), np.asarray(gs)
+
+
+class TerrainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """Z-scored features and a linear one-vs-one SVM, as Best et al. 2013.
+
+    Parameters
+    ----------
+    C : float
+        SVM regularisation (``SVC(C=...)``).
+    config : FeatureConfig or None
+        The feature config of the rows; ``None`` means ``FeatureConfig()``. ``fit``
+        checks that ``X`` has ``config.n_features`` columns.
+    scale : bool
+        Z-score the features (``StandardScaler``) before the SVM.
+    class_weight : dict, "balanced" or None
+        Passed to ``SVC``.
+    """
+
+    def __init__(
+        self,
+        C: float = 1.0,
+        config: FeatureConfig | None = None,
+        scale: bool = True,
+        class_weight: Any = None,
+    ) -> None:
+        self.C = C
+        self.config = config
+        self.scale = scale
+        self.class_weight = class_weight
+
+    def _cfg(self) -> FeatureConfig:
+        return self.config if self.config is not None else FeatureConfig()
+
+    def fit(self, X: Any, y: Any) -> TerrainClassifier:
+        """Fit scaler and SVM on window rows ``X`` ``(n, n_features)`` with labels ``y``."""
+        cfg = self._cfg()
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != cfg.n_features:
+            raise ModelError(
+                f"X: expected shape (n_windows, {cfg.n_features}) for {cfg!r}, got {X.shape}"
+            )
+        y = np.asarray(y)
+        if len(np.unique(y)) < 2:
+            raise InputError("y: at least two classes are needed to fit a classifier")
+        self.scaler_ = StandardScaler().fit(X) if self.scale else None
+        Z = self.scaler_.transform(X) if self.scaler_ is not None else X
+        self.svc_ = SVC(kernel="linear", C=self.C, class_weight=self.class_weight)
+        self.svc_.fit(Z, y)
+        self.model_ = LinearOvoSvm.from_sklearn(self.svc_, self.scaler_, cfg)
+        self.classes_ = self.svc_.classes_
+        self.n_features_in_ = cfg.n_features
+        return self
+
+    def _model(self) -> LinearOvoSvm:
+        model = getattr(self, "model_", None)
+        if model is None:
+            from sklearn.exceptions import NotFittedError
+
+            raise NotFittedError("TerrainClassifier is not fitted yet; call fit(X, y) first")
+        return model
+
+    def predict(self, X: Any) -> npt.NDArray[Any]:
+        """Predicted labels, computed by the exported Rust predictor."""
+        return self._model().predict(X)
+
+    def decision_function(self, X: Any) -> npt.NDArray[np.float64]:
+        """One-vs-one decision values ``(n, n_pairs)``."""
+        return self._model().decision_function(X)
+
+    def export(self, path: str | os.PathLike[str] | None = None) -> LinearOvoSvm:
+        """The fitted model as a :class:`LinearOvoSvm`; saved to ``path`` if given."""
+        model = self._model()
+        if path is not None:
+            model.save(path)
+        return model
+
+
+def train(
+    recordings: Iterable[Any],
+    labels: Sequence[Any] | None = None,
+    config: FeatureConfig | None = None,
+    *,
+    C: float = 1.0,
+    hop: float | None = None,
+    path: str | os.PathLike[str] | None = None,
+    on_phase_error: str = "raise",
+    show_progress: bool | None = None,
+) -> LinearOvoSvm:
+    """Features of all windows, a fitted :class:`TerrainClassifier`, the exported model.
+
+    Saves the model to ``path`` when given.
+    """
+    X, y, _ = windows_dataset(
+        recordings,
+        labels,
+        config=config,
+        hop=hop,
+        on_phase_error=on_phase_error,
+        show_progress=show_progress,
+    )
+    return TerrainClassifier(C=C, config=config).fit(X, y).export(path)

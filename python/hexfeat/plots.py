@@ -1,0 +1,240 @@
+"""Figures like the paper's: goal vs actual (Fig. 3), error against gait phase (Fig. 4),
+the course timeline (Fig. 6), and confusion matrices. All use matplotlib's Agg backend
+and write PNG files; each function returns the path it wrote.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+from scipy.interpolate import PchipInterpolator  # noqa: E402
+
+from hexfeat.recording import Recording  # noqa: E402
+
+if TYPE_CHECKING:
+    from hexfeat.evaluate import ConfusionTable
+
+__all__ = [
+    "TERRAIN_COLORS",
+    "gait_phase_deg",
+    "plot_goal_actual",
+    "plot_gait_phase",
+    "plot_timeline",
+    "plot_confusion",
+]
+
+TERRAIN_COLORS: dict[str, str] = {
+    "concrete": "#7f7f7f",
+    "grass": "#2ca02c",
+    "mulch": "#8c564b",
+    "rocks": "#1f77b4",
+    "free": "#d62728",
+    "rocks+mulch": "#9467bd",
+}
+
+
+def _color(label: str, i: int = 0) -> str:
+    return TERRAIN_COLORS.get(label, f"C{i % 10}")
+
+
+def _servo_times(rec: Recording, s: int) -> npt.NDArray[np.float64]:
+    return rec.t if rec.t.ndim == 1 else rec.t[:, s]
+
+
+def gait_phase_deg(
+    goal_ref: npt.NDArray[np.float64], fs: float = 100.0, period_s: float = 0.9
+) -> npt.NDArray[np.float64]:
+    """Gait phase (degrees, NaN outside [0, 360)) of a uniformly sampled reference goal.
+
+    Follows the feature spec (§1 "Gait phase"): minima of the goal (plateaus give their
+    middle sample), kept lowest first at least half a period apart, phase linear
+    between consecutive minima and extrapolated with the median cycle at the ends.
+    """
+    g = np.asarray(goal_ref, dtype=np.float64)
+    n = g.size
+    cands: list[int] = []
+    a = 1
+    while a < n - 1:
+        b = a
+        while b + 1 < n - 1 and g[b + 1] == g[a]:
+            b += 1
+        if g[a - 1] > g[a] and g[b + 1] > g[b]:
+            cands.append((a + b) // 2)
+        a = b + 1
+    spacing = max(1, int(round(0.5 * period_s * fs)))
+    kept: list[int] = []
+    for c in sorted(cands, key=lambda i: (g[i], i)):
+        if all(abs(c - k) >= spacing for k in kept):
+            kept.append(c)
+    kept.sort()
+    phi = np.full(n, np.nan)
+    if not kept:
+        return phi
+    k = np.arange(n, dtype=np.float64)
+    cycle = float(np.median(np.diff(kept))) if len(kept) > 1 else period_s * fs
+    for m0, m1 in zip(kept[:-1], kept[1:], strict=True):
+        phi[m0:m1] = 360.0 * (k[m0:m1] - m0) / (m1 - m0)
+    phi[: kept[0]] = 360.0 * (k[: kept[0]] - (kept[0] - cycle)) / cycle
+    phi[kept[-1] :] = 360.0 * (k[kept[-1] :] - kept[-1]) / cycle
+    phi[(phi < 0) | (phi >= 360.0)] = np.nan
+    return phi
+
+
+def plot_goal_actual(
+    rec: Recording, path: str | Path, seconds: float = 3.0, start_s: float | None = None
+) -> Path:
+    """Fig. 3-like: goal and actual position of each recorded servo over ``seconds``."""
+    names = rec.servos
+    t0 = float(_servo_times(rec, 0)[0]) if start_s is None else start_s
+    cols = 2 if rec.n_servos > 1 else 1
+    rows = (rec.n_servos + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(10, 2.2 * rows), sharex=True, squeeze=False)
+    for s in range(rec.n_servos):
+        ax = axes[s % rows][s // rows]
+        t = _servo_times(rec, s)
+        sel = (t >= t0) & (t <= t0 + seconds)
+        ax.step(t[sel] - t0, rec.goal[sel, s], where="post", color="k", lw=1.2, label="goal")
+        ax.plot(t[sel] - t0, rec.actual[sel, s], "o-", color="C3", ms=2.5, lw=0.9, label="actual")
+        ax.set_title(names[s], fontsize=9)
+        ax.set_ylabel("position (ticks)", fontsize=8)
+        ax.tick_params(labelsize=8)
+    for c in range(cols):
+        axes[rows - 1][c].set_xlabel("time (s)", fontsize=8)
+    axes[0][0].legend(fontsize=8, loc="best")
+    fig.suptitle(f"Goal and actual servo positions, {rec.terrain} ({rec.location})", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_gait_phase(
+    recordings: Sequence[Recording],
+    path: str | Path,
+    servo: int = 1,
+    seconds: float = 20.0,
+    n_phase_bins: int = 16,
+    phase_servo: int = 0,
+    fs: float = 100.0,
+    period_s: float = 0.9,
+) -> Path:
+    """Fig. 4-like: servo error against gait phase, one panel per recording (terrain),
+    with the ``n_phase_bins`` bin edges drawn."""
+    n = len(recordings)
+    fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 3.4), sharey=True, squeeze=False)
+    for i, rec in enumerate(recordings):
+        ax = axes[0][i]
+        tr = _servo_times(rec, phase_servo)
+        ts = _servo_times(rec, servo)
+        lo = max(float(tr[0]), float(ts[0]))
+        hi = min(float(tr[-1]), float(ts[-1]), lo + seconds)
+        grid = lo + np.arange(int((hi - lo) * fs)) / fs
+        g_ref = PchipInterpolator(tr, rec.goal[:, phase_servo])(grid)
+        err = PchipInterpolator(ts, rec.actual[:, servo])(grid) - PchipInterpolator(ts, rec.goal[:, servo])(grid)
+        phi = gait_phase_deg(g_ref, fs, period_s)
+        ok = np.isfinite(phi)
+        ax.plot(phi[ok], err[ok], ".", ms=1.5, color=_color(rec.terrain, i), alpha=0.6)
+        for e in np.linspace(0.0, 360.0, n_phase_bins + 1):
+            ax.axvline(e, color="0.6", lw=0.6, ls="--")
+        ax.set_xlim(0, 360)
+        ax.set_xticks(np.arange(0, 361, 90))
+        ax.set_title(f"{rec.terrain} ({rec.location})", fontsize=9)
+        ax.set_xlabel("gait phase (degrees)", fontsize=8)
+        ax.tick_params(labelsize=8)
+    axes[0][0].set_ylabel(f"error {recordings[0].servos[servo]} (ticks)", fontsize=8)
+    fig.suptitle(f"Servo error against gait phase, {n_phase_bins} phase bins", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_timeline(
+    window_time_s: npt.ArrayLike,
+    predicted: Sequence[str],
+    patches: Sequence[dict[str, Any]],
+    path: str | Path,
+    classes: Sequence[str] | None = None,
+) -> Path:
+    """Fig. 6-like: predicted class of each window (at its centre time) along the course,
+    above the true patches (``t_start_s``/``t_end_s``/``terrain`` dicts)."""
+    tw = np.asarray(window_time_s, dtype=np.float64)
+    pred = [str(p) for p in predicted]
+    names = list(classes) if classes is not None else sorted(set(pred) | {str(p["terrain"]) for p in patches})
+    level = {c: i for i, c in enumerate(names)}
+    fig, (ax, axt) = plt.subplots(
+        2, 1, figsize=(10, 3.8), sharex=True, gridspec_kw={"height_ratios": [3, 1]}
+    )
+    for c in names:
+        sel = np.array([p == c for p in pred], dtype=bool)
+        if sel.any():
+            ax.scatter(tw[sel], [level[c]] * int(sel.sum()), color=_color(c, level[c]), s=18, label=c)
+    ax.set_yticks(range(len(names)))
+    ax.set_yticklabels(names, fontsize=8)
+    ax.set_ylabel("predicted", fontsize=8)
+    ax.set_ylim(-0.6, len(names) - 0.4)
+    for p in patches:
+        if p.get("t_start_s") is None:
+            continue
+        t0, t1 = float(p["t_start_s"]), float(p["t_end_s"])
+        terr = str(p["terrain"])
+        axt.axvspan(t0, t1, color=_color(terr, level.get(terr, 0)), alpha=0.85)
+        axt.text((t0 + t1) / 2, 0.5, terr, ha="center", va="center", fontsize=8, color="w")
+        for a in (ax, axt):
+            a.axvline(t0, color="k", lw=0.5, ls=":")
+    axt.set_yticks([])
+    axt.set_ylabel("actual", fontsize=8)
+    axt.set_xlabel("time along the course (s)", fontsize=8)
+    handles = [Patch(color=_color(c, level[c]), label=c) for c in names]
+    ax.legend(handles=handles, fontsize=7, loc="upper left", ncol=len(names))
+    fig.suptitle("Terrain predicted along the course against the true patches", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_confusion(table: ConfusionTable, path: str | Path) -> Path:
+    """A confusion matrix as the paper lays it out: columns actual, rows predicted,
+    precision in the right margin and recall in the bottom one."""
+    names = table.classes
+    n = len(names)
+    m = table.matrix.astype(np.float64)
+    col = m.sum(axis=0, keepdims=True)
+    share = np.divide(m, col, out=np.zeros_like(m), where=col > 0)
+    fig, ax = plt.subplots(figsize=(1.3 * n + 2.6, 1.0 * n + 2.0))
+    ax.imshow(share, cmap="Blues", vmin=0.0, vmax=1.0)
+    for i in range(n):
+        for j in range(n):
+            ax.text(j, i, str(int(m[i, j])), ha="center", va="center", fontsize=9,
+                    color="w" if share[i, j] > 0.6 else "k")
+        ax.text(n - 0.2, i, f"{100 * table.precision[i]:.1f} %", ha="left", va="center", fontsize=9)
+    for j in range(n):
+        ax.text(j, n - 0.3, f"{100 * table.recall[j]:.1f} %", ha="center", va="top", fontsize=9)
+    ax.text(n - 0.2, n - 0.3, f"acc.\n{100 * table.accuracy:.1f} %", ha="left", va="top", fontsize=9)
+    ax.set_xticks(range(n))
+    ax.set_xticklabels(names, fontsize=9, rotation=20)
+    ax.set_yticks(range(n))
+    ax.set_yticklabels(names, fontsize=9)
+    ax.set_xlabel("actual (bottom margin: recall)", fontsize=9)
+    ax.set_ylabel("predicted (right margin: precision)", fontsize=9)
+    ax.xaxis.set_label_position("top")
+    ax.xaxis.tick_top()
+    ax.set_xlim(-0.5, n + 0.9)
+    ax.set_ylim(n + 0.5, -0.5)
+    for s in ("right", "bottom"):
+        ax.spines[s].set_visible(False)
+    ax.set_title(table.title, fontsize=9, pad=28)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
