@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import re
 
-import hexfeat
 import numpy as np
 from reference import ref_n_grid
 from scipy.interpolate import PchipInterpolator
+
+import hexfeat
 
 DEFAULTS = dict(
     n_servos=6,

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import math
 
-import hexfeat
 import numpy as np
 import pytest
 from helpers import names_arg
 from reference import make_servo_log
+
+import hexfeat
 
 ALL_ERRORS = [
     "InputError",

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import hexfeat
 import numpy as np
 import pytest
 from helpers import make_cfg, names_arg
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import ref_gait_phase, ref_minima, ref_phase_bins
+
+import hexfeat
 
 
 def check(g, **cfg_kw):

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import hexfeat
 import numpy as np
 import pytest
 from helpers import names_arg
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import ref_pchip
+
+import hexfeat
 
 
 def check(x, y, xq):
@@ -192,6 +193,9 @@ def pchip_data(draw):
     return x, y, xq
 
 
+# SciPy's weighted harmonic mean overflows to inf (slope 0) for subnormal secants;
+# hexfeat only has to agree within the absolute tolerance there
+@pytest.mark.filterwarnings("ignore:overflow encountered in divide:RuntimeWarning")
 @given(pchip_data())
 def test_hypothesis_vs_scipy(data):
     check(*data)

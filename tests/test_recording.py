@@ -23,7 +23,9 @@ from hexfeat.recording import (
 SERVOS = ["FL_coxa", "FL_femur", "FL_tibia", "FR_coxa", "FR_femur", "FR_tibia"]
 
 
-def _recording(n: int = 50, per_servo_t: bool = True, seed: int = 0, location: str = "grass-01") -> Recording:
+def _recording(
+    n: int = 50, per_servo_t: bool = True, seed: int = 0, location: str = "grass-01"
+) -> Recording:
     rng = np.random.default_rng(seed)
     base = np.arange(n) * 0.05 + rng.uniform(-0.002, 0.002, n)
     t = base[:, None] + np.arange(6) * 0.0007 if per_servo_t else base
@@ -112,7 +114,9 @@ def test_truncated_row(tmp_path: Path) -> None:
     lines = _good_text(tmp_path)
     lines[-1] = ",".join(lines[-1].split(",")[:7])
     p = _write_bad(tmp_path, "\n".join(lines))
-    with pytest.raises(RowError, match=rf"bad\.csv:{len(lines)}: row truncated: 7 values, expected 18"):
+    with pytest.raises(
+        RowError, match=rf"bad\.csv:{len(lines)}: row truncated: 7 values, expected 18"
+    ):
         read_recording(p)
 
 
@@ -146,6 +150,10 @@ def test_errors_are_input_errors(tmp_path: Path) -> None:
 
 def test_recording_shape_checks() -> None:
     with pytest.raises(InputError):
-        Recording(t=np.zeros(3), goal=np.zeros((4, 6)), actual=np.zeros((4, 6)), terrain="x", location="y")
+        Recording(
+            t=np.zeros(3), goal=np.zeros((4, 6)), actual=np.zeros((4, 6)), terrain="x", location="y"
+        )
     with pytest.raises(InputError):
-        Recording(t=np.zeros(4), goal=np.zeros((4, 6)), actual=np.zeros((4, 5)), terrain="x", location="y")
+        Recording(
+            t=np.zeros(4), goal=np.zeros((4, 6)), actual=np.zeros((4, 5)), terrain="x", location="y"
+        )

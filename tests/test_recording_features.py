@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import hexfeat
 import numpy as np
 import pytest
 from helpers import assert_features_close, make_cfg
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import make_servo_log, ref_recording_features, ref_window_starts
+
+import hexfeat
 
 
 def scale_of(goal, actual):

@@ -10,20 +10,20 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from scipy.interpolate import PchipInterpolator  # noqa: E402
+from scipy.interpolate import PchipInterpolator
 
-from hexfeat.plots import gait_phase_deg  # noqa: E402
-from hexfeat.recording import Recording  # noqa: E402
-from hexfeat.sim import (  # noqa: E402
+from hexfeat.plots import gait_phase_deg
+from hexfeat.recording import Recording
+from hexfeat.sim import (
     FRONT_SERVOS,
     LocationParams,
     SimConfig,
     Simulation,
     draw_location,
+    servo,
     simulate_course,
     simulate_location,
 )
-from hexfeat.sim import servo  # noqa: E402
 
 SECONDS = 6.0
 
@@ -119,20 +119,29 @@ def test_terrain_parameters_reach_the_model() -> None:
     sim_r = Simulation([r], [2.0], free=False, config=cfg)
     elev = float(sim_r.model.hfield_size[0][2])
     data = np.asarray(sim_r.model.hfield_data) * elev
-    np.testing.assert_allclose(data.reshape(sim_r.patches[0].heights_m.shape), sim_r.patches[0].heights_m, atol=1e-6)
+    np.testing.assert_allclose(
+        data.reshape(sim_r.patches[0].heights_m.shape), sim_r.patches[0].heights_m, atol=1e-6
+    )
     assert np.ptp(data) > 0.02
 
 
-def test_soft_ground_changes_servo_error(concrete_rec: Recording) -> None:
+def test_soft_ground_changes_servo_error() -> None:
+    """Compliant ground shifts the coxa servos' mean error (the stance feet sink and
+    push sideways differently); two runs at one concrete site agree far better."""
     soft = LocationParams(
-        "grass", "soft-test", seed=3, friction=0.9, solref=(0.08, 0.4), solimp=(0.3, 0.95, 0.03)
+        "grass", "soft-test", seed=3, friction=0.9, solref=(0.05, 0.4), solimp=(0.5, 0.95, 0.015)
     )
-    soft_rec = simulate_location(soft, SECONDS, seed=11)
-    same = simulate_location(draw_location("concrete", 0, seed=5), SECONDS, seed=21)
-    femur = 1
-    base = _phase_profile(concrete_rec, femur)
-    within = np.abs(_phase_profile(same, femur) - base).mean()
-    between = np.abs(_phase_profile(soft_rec, femur) - base).mean()
+    concrete = draw_location("concrete", 0, seed=5)
+    base = simulate_location(concrete, 12.0, seed=11)
+    same = simulate_location(concrete, 12.0, seed=21)
+    soft_rec = simulate_location(soft, 12.0, seed=11)
+    coxas = [0, 3]
+
+    def mean_err(r: Recording) -> npt.NDArray[np.float64]:
+        return np.asarray((r.actual - r.goal)[:, coxas].mean(axis=0), dtype=np.float64)
+
+    within = float(np.abs(mean_err(same) - mean_err(base)).sum())
+    between = float(np.abs(mean_err(soft_rec) - mean_err(base)).sum())
     assert between > 3 * within + 0.5, (between, within)
 
 

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-import hexfeat
 import numpy as np
 import pytest
+from helpers import DEFAULTS as DEFAULTS_KW
 from helpers import assert_features_close, grid_error_scale, make_cfg
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import make_servo_log, ref_feature_names, ref_n_grid, ref_window_features
+
+import hexfeat
 
 
 def compare(t, goal, actual, t_start, **cfg_kw):
@@ -216,6 +218,33 @@ def test_single_frequency_bin_sigma_zero_rule():
     amp0 = got[480:486]
     energy = got[-6:]
     np.testing.assert_allclose(energy, amp0**2, rtol=1e-12)
+
+
+def test_single_sample_bins_std_zero():
+    # one-cycle windows (N = 90, a single minimum, T = P*fs = 90) with 90 bins of 4 degrees:
+    # every bin holds exactly one sample -> min = max = mean = median and std = 0 exactly
+    t, goal, actual = make_servo_log(6.0, seed=20)
+    done = 0
+    for ts in np.arange(0.05, 2.0, 0.17):
+        kw = dict(cycles_per_window=1, n_phase_bins=90, n_freq_bins=10)
+        try:
+            ref_window_features(t, goal, actual, ts, **{**DEFAULTS_KW, **kw})
+        except ValueError:
+            continue  # the window's only minimum is at an edge: no gait cycle
+        got, _ = compare(t, goal, actual, ts, **kw)
+        phase = got[: 5 * 90 * 6].reshape(6, 90, 5)
+        assert np.all(phase[:, :, 4] == 0.0)
+        assert np.all(phase[:, :, 0] == phase[:, :, 1])
+        done += 1
+    assert done >= 5
+
+
+def test_scalar_t_start_types():
+    t, goal, actual = make_servo_log(6.0, seed=21)
+    cfg = hexfeat.FeatureConfig()
+    ref = hexfeat.window_features(t, goal, actual, 1.0, config=cfg)
+    for ts in (1, np.float64(1.0), np.float32(1.0), np.int64(1)):
+        np.testing.assert_array_equal(hexfeat.window_features(t, goal, actual, ts, config=cfg), ref)
 
 
 def test_max_frequency_bins_includes_nyquist():

@@ -13,7 +13,9 @@ F64 = np.dtype(np.float64)
 _NUMERIC_KINDS = frozenset("iuf")
 
 
-def as_f64(arg: str, value: Any, ndim: tuple[int, ...] | int | None = None) -> npt.NDArray[np.float64]:
+def as_f64(
+    arg: str, value: Any, ndim: tuple[int, ...] | int | None = None
+) -> npt.NDArray[np.float64]:
     """Return ``value`` as a C-contiguous float64 array, validated.
 
     Integer and float32 input is converted; the caller's array is never modified

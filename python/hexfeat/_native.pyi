@@ -7,19 +7,30 @@ import numpy.typing as npt
 
 __version__: str
 
+__all__ = [
+    "FeatureConfig",
+    "OvoSvm",
+    "__version__",
+    "gait_phase",
+    "pchip",
+    "recording_features",
+    "window_error",
+    "window_features",
+]
+
 _F64 = npt.NDArray[np.float64]
 
 @final
 class FeatureConfig:
     def __new__(
         cls,
-        n_servos: int = 6,
-        fs: float = 100.0,
-        gait_period: float = 0.9,
-        cycles_per_window: int = 3,
-        n_phase_bins: int = 16,
-        n_freq_bins: int = 25,
-        phase_servo: int = 0,
+        n_servos: int | None = None,
+        fs: float | None = None,
+        gait_period: float | None = None,
+        cycles_per_window: int | None = None,
+        n_phase_bins: int | None = None,
+        n_freq_bins: int | None = None,
+        phase_servo: int | None = None,
     ) -> FeatureConfig: ...
     @property
     def n_servos(self) -> int: ...
@@ -46,7 +57,7 @@ class FeatureConfig:
     def feature_names(self) -> list[str]: ...
     def to_dict(self) -> dict[str, Any]: ...
     def __reduce__(self) -> tuple[Any, ...]: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class OvoSvm:

@@ -9,17 +9,17 @@ one of these classes; messages name the argument and the value that was wrong.
 from __future__ import annotations
 
 __all__ = [
+    "ConfigError",
+    "EmptyPhaseBinError",
+    "GaitPhaseError",
     "HexfeatError",
     "InputError",
+    "ModelError",
+    "ModelFormatError",
     "NonFiniteError",
     "ShapeError",
     "TimestampError",
-    "ConfigError",
     "WindowError",
-    "GaitPhaseError",
-    "EmptyPhaseBinError",
-    "ModelError",
-    "ModelFormatError",
 ]
 
 

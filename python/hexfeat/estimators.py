@@ -143,7 +143,7 @@ class TerrainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
         return self
 
     def _model(self) -> LinearOvoSvm:
-        model = getattr(self, "model_", None)
+        model: LinearOvoSvm | None = getattr(self, "model_", None)
         if model is None:
             from sklearn.exceptions import NotFittedError
 

@@ -39,13 +39,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CLASS_ORDER",
-    "WindowSet",
     "ConfusionTable",
-    "extract_windows",
-    "merge_labels",
+    "WindowSet",
     "confusion_table",
     "cross_validate",
     "evaluate_dataset",
+    "extract_windows",
+    "merge_labels",
 ]
 
 #: Display order of the paper's classes; other labels follow alphabetically.
@@ -158,13 +158,13 @@ class ConfusionTable:
     def precision(self) -> npt.NDArray[np.float64]:
         rows = self.matrix.sum(axis=1)
         diag = np.diag(self.matrix).astype(np.float64)
-        return np.divide(diag, rows, out=np.zeros_like(diag), where=rows > 0)
+        return np.asarray(np.divide(diag, rows, out=np.zeros_like(diag), where=rows > 0))
 
     @property
     def recall(self) -> npt.NDArray[np.float64]:
         cols = self.matrix.sum(axis=0)
         diag = np.diag(self.matrix).astype(np.float64)
-        return np.divide(diag, cols, out=np.zeros_like(diag), where=cols > 0)
+        return np.asarray(np.divide(diag, cols, out=np.zeros_like(diag), where=cols > 0))
 
     @property
     def accuracy(self) -> float:
@@ -202,7 +202,9 @@ class ConfusionTable:
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> ConfusionTable:
         """Inverse of :meth:`to_json`."""
-        return cls(list(d["classes"]), np.array(d["matrix"], dtype=np.int64), str(d.get("title", "")))
+        return cls(
+            list(d["classes"]), np.array(d["matrix"], dtype=np.int64), str(d.get("title", ""))
+        )
 
 
 def confusion_table(
@@ -215,7 +217,9 @@ def confusion_table(
     yt = np.asarray(y_true).astype(str)
     yp = np.asarray(y_pred).astype(str)
     if yt.shape != yp.shape or yt.ndim != 1:
-        raise InputError(f"y_true and y_pred must be 1-D of one length, got {yt.shape} and {yp.shape}")
+        raise InputError(
+            f"y_true and y_pred must be 1-D of one length, got {yt.shape} and {yp.shape}"
+        )
     names = list(classes) if classes is not None else class_order(np.concatenate([yt, yp]))
     pos = {c: i for i, c in enumerate(names)}
     unknown = sorted(set(yt.tolist() + yp.tolist()) - set(names))
@@ -257,7 +261,9 @@ def cross_validate(
     if scheme == "kfold":
         counts = np.unique(y, return_counts=True)[1]
         if counts.min() < k:
-            raise InputError(f"stratified {k}-fold needs at least {k} windows per class, have {counts.min()}")
+            raise InputError(
+                f"stratified {k}-fold needs at least {k} windows per class, have {counts.min()}"
+            )
         cv: Any = StratifiedKFold(n_splits=k, shuffle=True, random_state=seed)
         pred = cross_val_predict(est, windows.X, y, cv=cv)
         title = f"stratified {k}-fold cross-validation"
@@ -300,14 +306,18 @@ def evaluate_dataset(
     tables: dict[str, ConfusionTable] = {}
     for scheme in ("kfold", "lolo"):
         _log(f"hexfeat: {scheme} cross-validation on {len(ws)} windows ...")
-        _, table = cross_validate(ws, scheme, merges=merges, k=k, seed=seed, C=C, estimator=estimator)
+        _, table = cross_validate(
+            ws, scheme, merges=merges, k=k, seed=seed, C=C, estimator=estimator
+        )
         tables[scheme] = table
     if out_dir is not None:
         save_tables(tables, out_dir, suffix="_merged" if merges else "")
     return tables
 
 
-def save_tables(tables: dict[str, ConfusionTable], out_dir: str | Path, suffix: str = "") -> list[Path]:
+def save_tables(
+    tables: dict[str, ConfusionTable], out_dir: str | Path, suffix: str = ""
+) -> list[Path]:
     """Write each table as ``confusion_<name><suffix>.json`` and ``.png`` in ``out_dir``."""
     from hexfeat.plots import plot_confusion
 

@@ -41,6 +41,8 @@ def _config(config: Any) -> FeatureConfig:
 
 
 def _float(arg: str, value: Any) -> float:
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise ShapeError(f"{arg}: expected a number, got {value!r}")
     try:
         return float(value)
     except (TypeError, ValueError):

@@ -6,19 +6,20 @@ and write PNG files; each function returns the path it wrote.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import pairwise
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import numpy.typing as npt  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-from scipy.interpolate import PchipInterpolator  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import numpy.typing as npt
+from matplotlib.patches import Patch
+from scipy.interpolate import PchipInterpolator
 
-from hexfeat.recording import Recording  # noqa: E402
+from hexfeat.recording import Recording
 
 if TYPE_CHECKING:
     from hexfeat.evaluate import ConfusionTable
@@ -26,10 +27,10 @@ if TYPE_CHECKING:
 __all__ = [
     "TERRAIN_COLORS",
     "gait_phase_deg",
-    "plot_goal_actual",
-    "plot_gait_phase",
-    "plot_timeline",
     "plot_confusion",
+    "plot_gait_phase",
+    "plot_goal_actual",
+    "plot_timeline",
 ]
 
 TERRAIN_COLORS: dict[str, str] = {
@@ -70,7 +71,7 @@ def gait_phase_deg(
         if g[a - 1] > g[a] and g[b + 1] > g[b]:
             cands.append((a + b) // 2)
         a = b + 1
-    spacing = max(1, int(round(0.5 * period_s * fs)))
+    spacing = max(1, round(0.5 * period_s * fs))
     kept: list[int] = []
     for c in sorted(cands, key=lambda i: (g[i], i)):
         if all(abs(c - k) >= spacing for k in kept):
@@ -81,7 +82,7 @@ def gait_phase_deg(
         return phi
     k = np.arange(n, dtype=np.float64)
     cycle = float(np.median(np.diff(kept))) if len(kept) > 1 else period_s * fs
-    for m0, m1 in zip(kept[:-1], kept[1:], strict=True):
+    for m0, m1 in pairwise(kept):
         phi[m0:m1] = 360.0 * (k[m0:m1] - m0) / (m1 - m0)
     phi[: kept[0]] = 360.0 * (k[: kept[0]] - (kept[0] - cycle)) / cycle
     phi[kept[-1] :] = 360.0 * (k[kept[-1] :] - kept[-1]) / cycle
@@ -137,7 +138,9 @@ def plot_gait_phase(
         hi = min(float(tr[-1]), float(ts[-1]), lo + seconds)
         grid = lo + np.arange(int((hi - lo) * fs)) / fs
         g_ref = PchipInterpolator(tr, rec.goal[:, phase_servo])(grid)
-        err = PchipInterpolator(ts, rec.actual[:, servo])(grid) - PchipInterpolator(ts, rec.goal[:, servo])(grid)
+        err = PchipInterpolator(ts, rec.actual[:, servo])(grid) - PchipInterpolator(
+            ts, rec.goal[:, servo]
+        )(grid)
         phi = gait_phase_deg(g_ref, fs, period_s)
         ok = np.isfinite(phi)
         ax.plot(phi[ok], err[ok], ".", ms=1.5, color=_color(rec.terrain, i), alpha=0.6)
@@ -165,7 +168,11 @@ def plot_timeline(
     above the true patches (``t_start_s``/``t_end_s``/``terrain`` dicts)."""
     tw = np.asarray(window_time_s, dtype=np.float64)
     pred = [str(p) for p in predicted]
-    names = list(classes) if classes is not None else sorted(set(pred) | {str(p["terrain"]) for p in patches})
+    names = (
+        list(classes)
+        if classes is not None
+        else sorted(set(pred) | {str(p["terrain"]) for p in patches})
+    )
     level = {c: i for i, c in enumerate(names)}
     fig, (ax, axt) = plt.subplots(
         2, 1, figsize=(10, 3.8), sharex=True, gridspec_kw={"height_ratios": [3, 1]}
@@ -173,7 +180,9 @@ def plot_timeline(
     for c in names:
         sel = np.array([p == c for p in pred], dtype=bool)
         if sel.any():
-            ax.scatter(tw[sel], [level[c]] * int(sel.sum()), color=_color(c, level[c]), s=18, label=c)
+            ax.scatter(
+                tw[sel], [level[c]] * int(sel.sum()), color=_color(c, level[c]), s=18, label=c
+            )
     ax.set_yticks(range(len(names)))
     ax.set_yticklabels(names, fontsize=8)
     ax.set_ylabel("predicted", fontsize=8)
@@ -209,12 +218,21 @@ def plot_confusion(table: ConfusionTable, path: str | Path) -> Path:
     ax.imshow(share, cmap="Blues", vmin=0.0, vmax=1.0)
     for i in range(n):
         for j in range(n):
-            ax.text(j, i, str(int(m[i, j])), ha="center", va="center", fontsize=9,
-                    color="w" if share[i, j] > 0.6 else "k")
+            ax.text(
+                j,
+                i,
+                str(int(m[i, j])),
+                ha="center",
+                va="center",
+                fontsize=9,
+                color="w" if share[i, j] > 0.6 else "k",
+            )
         ax.text(n - 0.2, i, f"{100 * table.precision[i]:.1f} %", ha="left", va="center", fontsize=9)
     for j in range(n):
         ax.text(j, n - 0.3, f"{100 * table.recall[j]:.1f} %", ha="center", va="top", fontsize=9)
-    ax.text(n - 0.2, n - 0.3, f"acc.\n{100 * table.accuracy:.1f} %", ha="left", va="top", fontsize=9)
+    ax.text(
+        n - 0.2, n - 0.3, f"acc.\n{100 * table.accuracy:.1f} %", ha="left", va="top", fontsize=9
+    )
     ax.set_xticks(range(n))
     ax.set_xticklabels(names, fontsize=9, rotation=20)
     ax.set_yticks(range(n))

@@ -55,16 +55,16 @@ from hexfeat.errors import InputError, ShapeError
 
 __all__ = [
     "FORMAT_VERSION",
+    "ColumnError",
+    "DatasetError",
+    "MetadataError",
     "Recording",
     "RecordingFormatError",
-    "MetadataError",
-    "ColumnError",
     "RowError",
-    "DatasetError",
-    "write_recording",
+    "read_dataset",
     "read_recording",
     "write_dataset",
-    "read_dataset",
+    "write_recording",
 ]
 
 FORMAT_VERSION = 1
@@ -183,11 +183,11 @@ def write_recording(recording: Recording, path: str | Path) -> Path:
     lines.append(",".join(cols))
     for i in range(r.n_samples):
         row: list[str] = [] if per_servo_t else [_fmt_time(float(r.t[i]))]
-        for s in range(r.n_servos):
+        for si in range(r.n_servos):
             if per_servo_t:
-                row.append(_fmt_time(float(r.t[i, s])))
-            row.append(_fmt_pos(float(r.goal[i, s])))
-            row.append(_fmt_pos(float(r.actual[i, s])))
+                row.append(_fmt_time(float(r.t[i, si])))
+            row.append(_fmt_pos(float(r.goal[i, si])))
+            row.append(_fmt_pos(float(r.actual[i, si])))
         lines.append(",".join(row))
     p.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return p
@@ -201,29 +201,39 @@ def _parse_meta(path: Path, lines: list[str]) -> tuple[dict[str, Any], int]:
         if body:
             key, sep, value = body.partition(":")
             if not sep:
-                raise MetadataError(f"{path}:{i + 1}: metadata line must be '# key: value', got {lines[i]!r}")
+                raise MetadataError(
+                    f"{path}:{i + 1}: metadata line must be '# key: value', got {lines[i]!r}"
+                )
             try:
                 meta[key.strip()] = json.loads(value)
             except json.JSONDecodeError as exc:
                 raise MetadataError(
-                    f"{path}:{i + 1}: metadata value of {key.strip()!r} is not valid JSON: {value.strip()!r} ({exc.msg})"
+                    f"{path}:{i + 1}: metadata value of {key.strip()!r} is not valid JSON: "
+                    f"{value.strip()!r} ({exc.msg})"
                 ) from None
         i += 1
     if _FORMAT_KEY not in meta:
-        raise MetadataError(f"{path}: not a hexfeat recording: no '# {_FORMAT_KEY}: 1' metadata line")
+        raise MetadataError(
+            f"{path}: not a hexfeat recording: no '# {_FORMAT_KEY}: 1' metadata line"
+        )
     if meta[_FORMAT_KEY] != FORMAT_VERSION:
         raise MetadataError(
-            f"{path}: unsupported {_FORMAT_KEY} version {meta[_FORMAT_KEY]!r} (this reader knows {FORMAT_VERSION})"
+            f"{path}: unsupported {_FORMAT_KEY} version {meta[_FORMAT_KEY]!r} "
+            f"(this reader knows {FORMAT_VERSION})"
         )
     missing = [k for k in _REQUIRED if k not in meta]
     if missing:
         raise MetadataError(f"{path}: missing metadata {', '.join(repr(k) for k in missing)}")
     for k in ("terrain", "location", "robot"):
         if not isinstance(meta[k], str) or not meta[k]:
-            raise MetadataError(f"{path}: metadata {k!r} must be a non-empty string, got {meta[k]!r}")
+            raise MetadataError(
+                f"{path}: metadata {k!r} must be a non-empty string, got {meta[k]!r}"
+            )
     servos = meta["servos"]
     if not isinstance(servos, list) or not servos or not all(isinstance(s, str) for s in servos):
-        raise MetadataError(f"{path}: metadata 'servos' must be a non-empty list of names, got {servos!r}")
+        raise MetadataError(
+            f"{path}: metadata 'servos' must be a non-empty list of names, got {servos!r}"
+        )
     if not isinstance(meta["units"], dict):
         raise MetadataError(f"{path}: metadata 'units' must be an object, got {meta['units']!r}")
     return meta, i
@@ -279,7 +289,9 @@ def read_recording(path: str | Path) -> Recording:
             try:
                 v = float(c)
             except ValueError:
-                raise RowError(f"{p}:{j + 1}: column {name!r}: not a number: {c.strip()!r}") from None
+                raise RowError(
+                    f"{p}:{j + 1}: column {name!r}: not a number: {c.strip()!r}"
+                ) from None
             if not math.isfinite(v):
                 raise RowError(f"{p}:{j + 1}: column {name!r}: not a finite number: {c.strip()!r}")
             row.append(v)

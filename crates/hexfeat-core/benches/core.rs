@@ -1,1 +1,98 @@
-fn main() {}
+//! Criterion benchmarks of the core: one window, a 10-minute recording, SVM prediction.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use hexfeat_core::{
+    FeatureConfig, Label, LinearOvoSvm, PhaseErrors, Scaler, ServoLog, WindowExtractor,
+    WindowScratch,
+};
+
+/// Servo-like signals: a 0.9 s tripod-gait trajectory per servo sampled at ~20 Hz with
+/// bus jitter, the actual position lagging the goal with a load-dependent error,
+/// both quantized to AX-12 ticks.
+fn servo_log(seconds: f64) -> ServoLog {
+    let n = (seconds * 20.0) as usize;
+    let s = 6;
+    let mut t = Vec::with_capacity(n);
+    let mut goal = Vec::with_capacity(n * s);
+    let mut actual = Vec::with_capacity(n * s);
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let w = 2.0 * std::f64::consts::PI / 0.9;
+    for i in 0..n {
+        let ti = i as f64 * 0.05 + 0.01 * rand();
+        t.push(ti);
+        for j in 0..s {
+            let ph = j as f64 * 0.7;
+            let g = 512.0 + 100.0 * (w * ti + ph).sin() + 20.0 * (2.0 * w * ti + ph).sin();
+            let a = 512.0
+                + 95.0 * (w * (ti - 0.03) + ph).sin()
+                + 18.0 * (2.0 * w * (ti - 0.03) + ph).sin()
+                + 4.0 * rand();
+            goal.push(g.round());
+            actual.push(a.round());
+        }
+    }
+    ServoLog::from_row_major(&t, &[n], &goal, &[n, s], &actual, &[n, s]).expect("valid log")
+}
+
+fn model(n_classes: usize, f: usize) -> LinearOvoSvm {
+    let p = n_classes * (n_classes - 1) / 2;
+    let coef: Vec<f64> = (0..p * f)
+        .map(|i| ((i * 7919 % 1000) as f64 - 500.0) / 1e4)
+        .collect();
+    let scaler = Scaler {
+        mean: vec![1.0; f],
+        scale: vec![2.0; f],
+    };
+    let classes = (0..n_classes as i64).map(Label::Int).collect();
+    LinearOvoSvm::new(classes, f, coef, vec![0.1; p], Some(scaler)).expect("valid model")
+}
+
+fn benches(c: &mut Criterion) {
+    let ex = WindowExtractor::new(FeatureConfig::default()).expect("config");
+    let log = servo_log(600.0);
+    let mut scratch = WindowScratch::default();
+    let mut out = vec![0.0; ex.n_features()];
+    c.bench_function("window_into (660 features)", |b| {
+        b.iter(|| {
+            ex.window_into(&log, black_box(100.0), &mut scratch, &mut out)
+                .expect("window")
+        })
+    });
+    let mut g = c.benchmark_group("recording");
+    let n_windows = ex.starts(&log, 0.9).expect("starts").len();
+    g.throughput(Throughput::Elements(n_windows as u64));
+    g.sample_size(20);
+    g.bench_function("10 min, hop 0.9 s", |b| {
+        b.iter(|| {
+            ex.recording(&log, 0.9, PhaseErrors::Raise)
+                .expect("recording")
+        })
+    });
+    g.finish();
+    let m = model(5, 660);
+    let x1: Vec<f64> = (0..660).map(|i| i as f64 / 100.0).collect();
+    c.bench_function("svm predict 1 x 660 (5 classes)", |b| {
+        b.iter(|| m.predict_indices(black_box(&x1)).expect("predict"))
+    });
+    let xb: Vec<f64> = (0..10_000 * 660)
+        .map(|i| (i % 977) as f64 / 100.0)
+        .collect();
+    let mut g = c.benchmark_group("svm batch");
+    g.throughput(Throughput::Elements(10_000));
+    g.sample_size(20);
+    g.bench_function("predict 10000 x 660 (5 classes)", |b| {
+        b.iter(|| m.predict_indices(black_box(&xb)).expect("predict"))
+    });
+    g.finish();
+}
+
+criterion_group!(core, benches);
+criterion_main!(core);

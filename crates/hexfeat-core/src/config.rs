@@ -71,10 +71,18 @@ impl FeatureConfig {
     /// Check every field; [`FeatureConfig::new`] and model loading call this.
     pub fn validate(&self) -> Result<()> {
         if self.n_servos == 0 {
-            return Err(Error::config("n_servos", self.n_servos, "must be at least 1"));
+            return Err(Error::config(
+                "n_servos",
+                self.n_servos,
+                "must be at least 1",
+            ));
         }
         if !(self.fs.is_finite() && self.fs > 0.0) {
-            return Err(Error::config("fs", self.fs, "must be a positive finite rate in Hz"));
+            return Err(Error::config(
+                "fs",
+                self.fs,
+                "must be a positive finite rate in Hz",
+            ));
         }
         if !(self.gait_period.is_finite() && self.gait_period > 0.0) {
             return Err(Error::config(
@@ -91,10 +99,18 @@ impl FeatureConfig {
             ));
         }
         if self.n_phase_bins == 0 {
-            return Err(Error::config("n_phase_bins", self.n_phase_bins, "must be at least 1"));
+            return Err(Error::config(
+                "n_phase_bins",
+                self.n_phase_bins,
+                "must be at least 1",
+            ));
         }
         if self.n_freq_bins == 0 {
-            return Err(Error::config("n_freq_bins", self.n_freq_bins, "must be at least 1"));
+            return Err(Error::config(
+                "n_freq_bins",
+                self.n_freq_bins,
+                "must be at least 1",
+            ));
         }
         if self.phase_servo >= self.n_servos {
             return Err(Error::config(
@@ -186,11 +202,26 @@ mod tests {
         let cases = [
             (FeatureConfig::new(0, 100.0, 0.9, 3, 16, 25, 0), "n_servos"),
             (FeatureConfig::new(6, f64::NAN, 0.9, 3, 16, 25, 0), "fs"),
-            (FeatureConfig::new(6, 100.0, -1.0, 3, 16, 25, 0), "gait_period"),
-            (FeatureConfig::new(6, 100.0, 0.9, 0, 16, 25, 0), "cycles_per_window"),
-            (FeatureConfig::new(6, 100.0, 0.9, 3, 0, 25, 0), "n_phase_bins"),
-            (FeatureConfig::new(6, 100.0, 0.9, 3, 16, 0, 0), "n_freq_bins"),
-            (FeatureConfig::new(6, 100.0, 0.9, 3, 16, 25, 6), "phase_servo"),
+            (
+                FeatureConfig::new(6, 100.0, -1.0, 3, 16, 25, 0),
+                "gait_period",
+            ),
+            (
+                FeatureConfig::new(6, 100.0, 0.9, 0, 16, 25, 0),
+                "cycles_per_window",
+            ),
+            (
+                FeatureConfig::new(6, 100.0, 0.9, 3, 0, 25, 0),
+                "n_phase_bins",
+            ),
+            (
+                FeatureConfig::new(6, 100.0, 0.9, 3, 16, 0, 0),
+                "n_freq_bins",
+            ),
+            (
+                FeatureConfig::new(6, 100.0, 0.9, 3, 16, 25, 6),
+                "phase_servo",
+            ),
             (FeatureConfig::new(6, 0.5, 0.9, 3, 16, 1, 0), "fs"),
         ];
         for (result, field) in cases {

@@ -62,7 +62,9 @@ pub enum Error {
     #[error("{arg}: the recording spans {span} s, shorter than one window of {window} s")]
     NoWindow { arg: String, span: f64, window: f64 },
     /// No minimum of the reference servo's goal in a window.
-    #[error("{arg}: no gait cycle: the reference servo's goal has no local minimum in the window{at}")]
+    #[error(
+        "{arg}: no gait cycle: the reference servo's goal has no local minimum in the window{at}"
+    )]
     NoGaitCycle { arg: String, at: String },
     /// A phase bin received no sample.
     #[error("{arg}: phase bin {bin} of {n_bins} received no sample{at}")]

@@ -143,7 +143,12 @@ impl ModelFile {
             feature_names: self.feature_names.clone(),
             scaler: self.svm.scaler().cloned(),
             pairs: self.svm.pairs().iter().map(|&(i, j)| [i, j]).collect(),
-            coef: self.svm.coef().chunks_exact(f).map(<[f64]>::to_vec).collect(),
+            coef: self
+                .svm
+                .coef()
+                .chunks_exact(f)
+                .map(<[f64]>::to_vec)
+                .collect(),
             intercept: self.svm.intercept().to_vec(),
             metadata: self.metadata.clone(),
         }
@@ -191,7 +196,8 @@ impl ModelFile {
             }
             None => return Err(bad("no integer \"version\" field".into())),
         }
-        let doc: Document = serde_json::from_value(value).map_err(|e| bad(format!("malformed: {e}")))?;
+        let doc: Document =
+            serde_json::from_value(value).map_err(|e| bad(format!("malformed: {e}")))?;
         let expected = checksum(&doc.model)?;
         if doc.checksum != expected {
             return Err(bad(format!(
@@ -202,13 +208,17 @@ impl ModelFile {
         let m = doc.model;
         let f = m.feature_names.len();
         if m.coef.iter().any(|row| row.len() != f) {
-            return Err(bad(format!("every coef row must have {f} weights, one per feature name")));
+            return Err(bad(format!(
+                "every coef row must have {f} weights, one per feature name"
+            )));
         }
         let pairs: Vec<(usize, usize)> = m.pairs.iter().map(|p| (p[0], p[1])).collect();
         let svm = LinearOvoSvm::new(m.classes, f, m.coef.concat(), m.intercept, m.scaler)
             .map_err(|e| bad(e.to_string()))?;
         if pairs != svm.pairs() {
-            return Err(bad("pairs are not the lexicographic one-vs-one pairs of the classes".into()));
+            return Err(bad(
+                "pairs are not the lexicographic one-vs-one pairs of the classes".into(),
+            ));
         }
         ModelFile::new(svm, m.config, m.feature_names, m.metadata).map_err(|e| bad(e.to_string()))
     }
@@ -238,7 +248,11 @@ mod tests {
 
     fn small() -> ModelFile {
         let svm = LinearOvoSvm::new(
-            vec![Label::Str("a".into()), Label::Str("b".into()), Label::Str("c".into())],
+            vec![
+                Label::Str("a".into()),
+                Label::Str("b".into()),
+                Label::Str("c".into()),
+            ],
             2,
             vec![0.1, 1.0 / 3.0, -2.5e-300, 7.0, 1e300, -0.0],
             vec![0.5, -1.25, std::f64::consts::PI],
@@ -249,6 +263,23 @@ mod tests {
         )
         .unwrap();
         ModelFile::new(svm, None, vec!["x0".into(), "x1".into()], BTreeMap::new()).unwrap()
+    }
+
+    #[test]
+    fn many_awkward_floats_round_trip() {
+        let f = 500;
+        let coef: Vec<f64> = (0..f as u64)
+            .map(|i| {
+                f64::from_bits(0x3FF0_0000_0000_0000 ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 12)
+                    - 1.3
+            })
+            .collect();
+        let svm = LinearOvoSvm::new(vec![Label::Int(0), Label::Int(1)], f, coef, vec![0.1], None)
+            .unwrap();
+        let names = (0..f).map(|i| format!("x{i}")).collect();
+        let m = ModelFile::new(svm, None, names, BTreeMap::new()).unwrap();
+        let back = ModelFile::from_json(&m.to_json().unwrap(), "mem").unwrap();
+        assert_eq!(back, m);
     }
 
     #[test]
@@ -278,8 +309,17 @@ mod tests {
     fn config_and_names_must_agree() {
         let c = FeatureConfig::default();
         let names = Layout::new(&c).names();
-        let svm = LinearOvoSvm::new(vec![Label::Int(0), Label::Int(1)], 660, vec![0.0; 660], vec![0.0], None).unwrap();
-        assert!(ModelFile::new(svm.clone(), Some(c.clone()), names.clone(), BTreeMap::new()).is_ok());
+        let svm = LinearOvoSvm::new(
+            vec![Label::Int(0), Label::Int(1)],
+            660,
+            vec![0.0; 660],
+            vec![0.0],
+            None,
+        )
+        .unwrap();
+        assert!(
+            ModelFile::new(svm.clone(), Some(c.clone()), names.clone(), BTreeMap::new()).is_ok()
+        );
         let mut swapped = names;
         swapped.swap(0, 1);
         assert!(ModelFile::new(svm, Some(c), swapped, BTreeMap::new()).is_err());

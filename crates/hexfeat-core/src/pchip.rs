@@ -39,22 +39,6 @@ fn secant(x: &[f64], y: &[f64], k: usize) -> f64 {
     (y[k + 1] - y[k]) / (x[k + 1] - x[k])
 }
 
-/// Slope at interior knot `k` (weighted harmonic mean, zero at a change of sign).
-#[inline]
-fn interior_slope(x: &[f64], y: &[f64], k: usize) -> f64 {
-    let h0 = x[k] - x[k - 1];
-    let h1 = x[k + 1] - x[k];
-    let m0 = (y[k] - y[k - 1]) / h0;
-    let m1 = (y[k + 1] - y[k]) / h1;
-    if sign(m1) != sign(m0) || m1 == 0.0 || m0 == 0.0 {
-        return 0.0;
-    }
-    let w1 = 2.0 * h1 + h0;
-    let w2 = h1 + 2.0 * h0;
-    let whmean = (w1 / m0 + w2 / m1) / (w1 + w2);
-    1.0 / whmean
-}
-
 /// Slopes of the interpolant of `(x, y)` at knots `lo..=hi`, written to `out`.
 ///
 /// `x` must be strictly increasing with `x.len() == y.len() >= 2` (not checked here;
@@ -68,38 +52,90 @@ pub fn slopes_into(x: &[f64], y: &[f64], lo: usize, hi: usize, out: &mut Vec<f64
         out.extend((lo..=hi).map(|_| m));
         return;
     }
-    out.extend((lo..=hi).map(|k| {
+    // Each interval's width and secant is computed once and shared by its two knots.
+    let mut prev: Option<(f64, f64)> = None;
+    for k in lo..=hi {
         if k == 0 {
-            let h0 = x[1] - x[0];
-            let h1 = x[2] - x[1];
-            end_slope(h0, h1, secant(x, y, 0), secant(x, y, 1))
-        } else if k == n - 1 {
-            let h0 = x[n - 1] - x[n - 2];
-            let h1 = x[n - 2] - x[n - 3];
-            end_slope(h0, h1, secant(x, y, n - 2), secant(x, y, n - 3))
-        } else {
-            interior_slope(x, y, k)
+            out.push(end_slope(
+                x[1] - x[0],
+                x[2] - x[1],
+                secant(x, y, 0),
+                secant(x, y, 1),
+            ));
+            continue;
         }
-    }));
+        if k == n - 1 {
+            let (h0, h1) = (x[n - 1] - x[n - 2], x[n - 2] - x[n - 3]);
+            out.push(end_slope(h0, h1, secant(x, y, n - 2), secant(x, y, n - 3)));
+            continue;
+        }
+        let (h0, m0) = prev.unwrap_or_else(|| {
+            let h = x[k] - x[k - 1];
+            (h, (y[k] - y[k - 1]) / h)
+        });
+        let h1 = x[k + 1] - x[k];
+        let m1 = (y[k + 1] - y[k]) / h1;
+        out.push(harmonic_slope(h0, h1, m0, m1));
+        prev = Some((h1, m1));
+    }
 }
 
-/// Value of the Hermite cubic of interval `i` at `xq` (SciPy `CubicHermiteSpline` + `PPoly`).
+/// Slope at an interior knot from its two intervals (weighted harmonic mean of the
+/// secants, zero at a change of sign or a flat side).
+#[inline]
+fn harmonic_slope(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
+    if sign(m1) != sign(m0) || m1 == 0.0 || m0 == 0.0 {
+        return 0.0;
+    }
+    let w1 = 2.0 * h1 + h0;
+    let w2 = h1 + 2.0 * h0;
+    let whmean = (w1 / m0 + w2 / m1) / (w1 + w2);
+    1.0 / whmean
+}
+
+/// The cubic of one interval in SciPy's `PPoly` form around its left knot.
+#[derive(Clone, Copy)]
+struct Cubic {
+    x0: f64,
+    c0: f64,
+    c1: f64,
+    c2: f64,
+    c3: f64,
+}
+
+impl Cubic {
+    /// Coefficients of interval `i` from its end slopes (SciPy `CubicHermiteSpline`).
+    #[inline]
+    fn new(x: &[f64], y: &[f64], d0: f64, d1: f64, i: usize) -> Self {
+        let dx = x[i + 1] - x[i];
+        let slope = (y[i + 1] - y[i]) / dx;
+        let t = (d0 + d1 - 2.0 * slope) / dx;
+        Cubic {
+            x0: x[i],
+            c0: t / dx,
+            c1: (slope - d0) / dx - t,
+            c2: d0,
+            c3: y[i],
+        }
+    }
+
+    /// `PPoly` sums `c3 + c2 s + c1 s^2 + c0 s^3` with the powers built up in turn.
+    #[inline]
+    fn eval(&self, xq: f64) -> f64 {
+        let s = xq - self.x0;
+        let mut z = s;
+        let mut res = self.c3 + self.c2 * z;
+        z *= s;
+        res += self.c1 * z;
+        z *= s;
+        res += self.c0 * z;
+        res
+    }
+}
+
 #[inline]
 fn eval_interval(x: &[f64], y: &[f64], d0: f64, d1: f64, i: usize, xq: f64) -> f64 {
-    let dx = x[i + 1] - x[i];
-    let slope = (y[i + 1] - y[i]) / dx;
-    let t = (d0 + d1 - 2.0 * slope) / dx;
-    let c0 = t / dx;
-    let c1 = (slope - d0) / dx - t;
-    let s = xq - x[i];
-    // PPoly sums c[3] + c[2] s + c[1] s^2 + c[0] s^3 with the powers built up in turn.
-    let mut z = s;
-    let mut res = y[i] + d0 * z;
-    z *= s;
-    res += c1 * z;
-    z *= s;
-    res += c0 * z;
-    res
+    Cubic::new(x, y, d0, d1, i).eval(xq)
 }
 
 /// Index `i` of the interval `[x[i], x[i+1])` holding `xq` (the last one holds `x[n-1]`).
@@ -122,13 +158,16 @@ pub fn knot_range(x: &[f64], a: f64, b: f64) -> (usize, usize) {
 /// Every `xq` must lie in `[x[lo], x[hi]]` where `hi = lo + d.len() - 1`.
 pub fn eval_sorted_into(x: &[f64], y: &[f64], d: &[f64], lo: usize, xq: &[f64], out: &mut [f64]) {
     let last = lo + d.len() - 2; // last interval with both slopes known
-    let n_int = x.len() - 1;
     let mut i = lo;
+    let mut cubic = Cubic::new(x, y, d[0], d[1], lo);
     for (o, &q) in out.iter_mut().zip(xq) {
-        while i < last && i + 1 < n_int && x[i + 1] <= q {
-            i += 1;
+        if i < last && x[i + 1] <= q {
+            while i < last && x[i + 1] <= q {
+                i += 1;
+            }
+            cubic = Cubic::new(x, y, d[i - lo], d[i + 1 - lo], i);
         }
-        *o = eval_interval(x, y, d[i - lo], d[i + 1 - lo], i, q);
+        *o = cubic.eval(q);
     }
 }
 
@@ -232,12 +271,15 @@ mod tests {
         let xq: Vec<f64> = (0..=40).map(|k| k as f64 * 0.1).collect();
         let v = pchip(&x, &y, &xq).unwrap();
         // between the 2 -> 0 knots the interpolant does not undershoot 0
-        assert!(v.iter().all(|&q| q >= -1e-15 && q <= 2.0 + 1e-15));
+        assert!(v.iter().all(|q| (-1e-15..=2.0 + 1e-15).contains(q)));
     }
 
     #[test]
     fn rejects_bad_input() {
-        assert!(matches!(pchip(&[0.0], &[0.0], &[0.0]), Err(Error::TooFewSamples { .. })));
+        assert!(matches!(
+            pchip(&[0.0], &[0.0], &[0.0]),
+            Err(Error::TooFewSamples { .. })
+        ));
         assert!(matches!(
             pchip(&[0.0, 0.0], &[0.0, 1.0], &[0.0]),
             Err(Error::NotIncreasing { .. })
@@ -254,7 +296,9 @@ mod tests {
 
     #[test]
     fn window_slopes_equal_whole_slopes() {
-        let x: Vec<f64> = (0..50).map(|k| k as f64 * 0.05 + (k % 3) as f64 * 0.01).collect();
+        let x: Vec<f64> = (0..50)
+            .map(|k| k as f64 * 0.05 + (k % 3) as f64 * 0.01)
+            .collect();
         let y: Vec<f64> = x.iter().map(|v| (v * 7.0).sin() * 100.0).collect();
         let mut all = Vec::new();
         slopes_into(&x, &y, 0, 49, &mut all);

@@ -26,7 +26,12 @@ pub fn candidate_minima(g: &[f64], out: &mut Vec<usize>) {
 
 /// Keep candidates from the lowest `g` up (ties: earlier first) that are at least
 /// `min_spacing` samples from every kept one; returns the kept indices in time order.
-pub fn spaced_minima(g: &[f64], candidates: &mut [usize], min_spacing: usize, kept: &mut Vec<usize>) {
+pub fn spaced_minima(
+    g: &[f64],
+    candidates: &mut [usize],
+    min_spacing: usize,
+    kept: &mut Vec<usize>,
+) {
     candidates.sort_unstable_by(|&i, &j| g[i].total_cmp(&g[j]).then(i.cmp(&j)));
     kept.clear();
     for &c in candidates.iter() {
@@ -90,7 +95,13 @@ pub fn gait_phase_into(
     } else {
         median_gap(minima, &mut scratch.gaps)
     };
-    let keep = |phi: f64| if (0.0..360.0).contains(&phi) { phi } else { f64::NAN };
+    let keep = |phi: f64| {
+        if (0.0..360.0).contains(&phi) {
+            phi
+        } else {
+            f64::NAN
+        }
+    };
     for (k, p) in phase.iter_mut().enumerate().take(first) {
         *p = keep(360.0 * (k as f64 - (first as f64 - period)) / period);
     }
@@ -153,7 +164,9 @@ mod tests {
         // minima at 2 and 6 (gap 4): T = 4.
         let g = [3.0, 2.0, 0.0, 1.0, 2.0, 1.0, 0.0, 1.0, 2.0, 3.0];
         let phi = phase_of(&g, 2, 9.0).unwrap();
-        let expected = [180.0, 270.0, 0.0, 90.0, 180.0, 270.0, 0.0, 90.0, 180.0, 270.0];
+        let expected = [
+            180.0, 270.0, 0.0, 90.0, 180.0, 270.0, 0.0, 90.0, 180.0, 270.0,
+        ];
         assert_eq!(phi, expected);
         // a single minimum uses P * fs = 4 as well; beyond 360 is NaN
         let g = [3.0, 2.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
@@ -165,8 +178,14 @@ mod tests {
     #[test]
     fn no_minimum_is_an_error() {
         let g = [1.0, 2.0, 3.0, 4.0];
-        assert!(matches!(phase_of(&g, 2, 4.0), Err(Error::NoGaitCycle { .. })));
-        assert!(matches!(phase_of(&[1.0; 5], 2, 4.0), Err(Error::NoGaitCycle { .. })));
+        assert!(matches!(
+            phase_of(&g, 2, 4.0),
+            Err(Error::NoGaitCycle { .. })
+        ));
+        assert!(matches!(
+            phase_of(&[1.0; 5], 2, 4.0),
+            Err(Error::NoGaitCycle { .. })
+        ));
     }
 
     #[test]

@@ -6,19 +6,42 @@ pub const N_PHASE_STATS: usize = 5;
 /// Names of the per-bin statistics in layout order.
 pub const PHASE_STAT_NAMES: [&str; N_PHASE_STATS] = ["min", "max", "mean", "median", "std"];
 
+/// Sort a short slice of finite values (insertion sort: bins hold ~20 samples).
+#[inline]
+fn sort_small(values: &mut [f64]) {
+    for i in 1..values.len() {
+        let v = values[i];
+        let mut j = i;
+        while j > 0 && values[j - 1] > v {
+            values[j] = values[j - 1];
+            j -= 1;
+        }
+        values[j] = v;
+    }
+}
+
 /// Min, max, mean, median and sample standard deviation (`n - 1`; 0 for one value).
 ///
-/// `values` is reordered (sorted) in place; it must not be empty.
+/// `values` must be finite and not empty; it is reordered (sorted) in place.
 pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
     let n = values.len();
-    let mean = values.iter().sum::<f64>() / n as f64;
+    let mut sum = 0.0;
+    for &v in values.iter() {
+        sum += v;
+    }
+    let mean = sum / n as f64;
     let std = if n > 1 {
-        let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+        let mut ss = 0.0;
+        for &v in values.iter() {
+            let d = v - mean;
+            ss += d * d;
+        }
         (ss / (n - 1) as f64).sqrt()
     } else {
         0.0
     };
-    values.sort_unstable_by(f64::total_cmp);
+    // Sorted, the extremes are the ends: no separate min/max pass.
+    sort_small(values);
     let median = if n % 2 == 1 {
         values[n / 2]
     } else {

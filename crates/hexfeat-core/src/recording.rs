@@ -36,7 +36,12 @@ impl WindowExtractor {
     }
 
     /// Every window of `log`, `hop` seconds apart, in parallel over rayon's pool.
-    pub fn recording(&self, log: &ServoLog, hop: f64, phase_errors: PhaseErrors) -> Result<RecordingFeatures> {
+    pub fn recording(
+        &self,
+        log: &ServoLog,
+        hop: f64,
+        phase_errors: PhaseErrors,
+    ) -> Result<RecordingFeatures> {
         let starts = self.starts(log, hop)?;
         let f = self.n_features();
         let mut features = vec![0.0; starts.len() * f];
@@ -51,7 +56,9 @@ impl WindowExtractor {
         for r in results {
             match r {
                 Ok(()) => keep.push(true),
-                Err(e) if phase_errors == PhaseErrors::Skip && is_phase_error(&e) => keep.push(false),
+                Err(e) if phase_errors == PhaseErrors::Skip && is_phase_error(&e) => {
+                    keep.push(false)
+                }
                 Err(e) => return Err(e),
             }
         }

@@ -22,7 +22,11 @@ fn shape_str(shape: &[usize]) -> String {
         [n] => format!("({n},)"),
         _ => format!(
             "({})",
-            shape.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", ")
+            shape
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
@@ -63,7 +67,11 @@ impl ServoLog {
             }
         };
         if s == 0 {
-            return Err(Error::shape("goal", "at least one servo column", "shape (n, 0)"));
+            return Err(Error::shape(
+                "goal",
+                "at least one servo column",
+                "shape (n, 0)",
+            ));
         }
         if actual_shape != goal_shape {
             return Err(Error::shape(
@@ -78,7 +86,10 @@ impl ServoLog {
             other => {
                 return Err(Error::shape(
                     "t",
-                    format!("shape ({n},) or ({n}, {s}) to match goal {}", shape_str(goal_shape)),
+                    format!(
+                        "shape ({n},) or ({n}, {s}) to match goal {}",
+                        shape_str(goal_shape)
+                    ),
                     format!("shape {}", shape_str(other)),
                 ))
             }
@@ -90,10 +101,18 @@ impl ServoLog {
                 got: n,
             });
         }
-        let sizes = [(t, "t", t_shape), (goal, "goal", goal_shape), (actual, "actual", actual_shape)];
+        let sizes = [
+            (t, "t", t_shape),
+            (goal, "goal", goal_shape),
+            (actual, "actual", actual_shape),
+        ];
         for (data, arg, shape) in sizes {
             if data.len() != shape.iter().product::<usize>() {
-                return Err(Error::shape(arg, format!("{} values", shape.iter().product::<usize>()), format!("{}", data.len())));
+                return Err(Error::shape(
+                    arg,
+                    format!("{} values", shape.iter().product::<usize>()),
+                    format!("{}", data.len()),
+                ));
             }
         }
         check_finite("goal", goal)?;
@@ -184,12 +203,14 @@ mod tests {
         let g = [1.0, 2.0, 3.0, 4.0];
         let e = ServoLog::from_row_major(&[0.0, 1.0], &[2], &g, &[2, 2], &g, &[2, 1]).unwrap_err();
         assert!(e.to_string().starts_with("actual"), "{e}");
-        let e = ServoLog::from_row_major(&[0.0, 1.0, 2.0], &[3], &g, &[2, 2], &g, &[2, 2]).unwrap_err();
+        let e =
+            ServoLog::from_row_major(&[0.0, 1.0, 2.0], &[3], &g, &[2, 2], &g, &[2, 2]).unwrap_err();
         assert!(e.to_string().starts_with("t:"), "{e}");
         let e = ServoLog::from_row_major(&[1.0, 1.0], &[2], &g, &[2, 2], &g, &[2, 2]).unwrap_err();
         assert!(matches!(e, Error::NotIncreasing { .. }));
         let bad = [1.0, f64::INFINITY, 3.0, 4.0];
-        let e = ServoLog::from_row_major(&[0.0, 1.0], &[2], &g, &[2, 2], &bad, &[2, 2]).unwrap_err();
+        let e =
+            ServoLog::from_row_major(&[0.0, 1.0], &[2], &g, &[2, 2], &bad, &[2, 2]).unwrap_err();
         assert!(matches!(e, Error::NonFinite { index: 1, .. }));
     }
 }

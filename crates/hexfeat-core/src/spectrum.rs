@@ -93,7 +93,10 @@ impl Spectrum {
             return Err(Error::config(
                 "n_freq_bins",
                 k,
-                format!("too few frequency bins: N = {n} samples give only N//2+1 = {}", n / 2 + 1),
+                format!(
+                    "too few frequency bins: N = {n} samples give only N//2+1 = {}",
+                    n / 2 + 1
+                ),
             ));
         }
         let window = hamming(n);
@@ -140,7 +143,13 @@ impl Spectrum {
         }
         self.fft
             .process_with_scratch(&mut scratch.input, &mut scratch.output, &mut scratch.fft)
-            .map_err(|err| Error::shape("e", format!("{} samples", self.window.len()), err.to_string()))?;
+            .map_err(|err| {
+                Error::shape(
+                    "e",
+                    format!("{} samples", self.window.len()),
+                    err.to_string(),
+                )
+            })?;
         let mut energy = 0.0;
         for (k, (a, x)) in amp.iter_mut().zip(&scratch.output).enumerate() {
             let c = if k == 0 { 1.0 } else { 2.0 };
@@ -179,7 +188,8 @@ mod tests {
         let mut amp = vec![0.0; 20];
         let mut shape = [0.0; 4];
         let mut scratch = s.scratch();
-        s.features_into(&e, &mut scratch, &mut amp, &mut shape).unwrap();
+        s.features_into(&e, &mut scratch, &mut amp, &mut shape)
+            .unwrap();
         let argmax = (1..20).max_by(|&a, &b| amp[a].total_cmp(&amp[b])).unwrap();
         assert_eq!(argmax, 5);
         assert!((amp[5] - 3.0).abs() < 0.05, "{}", amp[5]);

@@ -55,7 +55,9 @@ pub struct LinearOvoSvm {
 
 /// The pairs `(i, j)`, `i < j`, of `n` classes in lexicographic order.
 pub fn ovo_pairs(n: usize) -> Vec<(usize, usize)> {
-    (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).collect()
+    (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .collect()
 }
 
 #[inline]
@@ -92,10 +94,16 @@ impl LinearOvoSvm {
     ) -> Result<Self> {
         let c = classes.len();
         if c < 2 {
-            return Err(Error::model("classes", format!("at least two classes are needed, got {c}")));
+            return Err(Error::model(
+                "classes",
+                format!("at least two classes are needed, got {c}"),
+            ));
         }
         if classes.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(Error::model("classes", "classes must be sorted and distinct, as classes_ is"));
+            return Err(Error::model(
+                "classes",
+                "classes must be sorted and distinct, as classes_ is",
+            ));
         }
         if n_features == 0 {
             return Err(Error::model("coef", "a model needs at least one feature"));
@@ -114,7 +122,10 @@ impl LinearOvoSvm {
         if intercept.len() != n_pairs {
             return Err(Error::model(
                 "intercept",
-                format!("expected {n_pairs} values for {c} classes, got {}", intercept.len()),
+                format!(
+                    "expected {n_pairs} values for {c} classes, got {}",
+                    intercept.len()
+                ),
             ));
         }
         check_finite("coef", &coef)?;
@@ -180,7 +191,7 @@ impl LinearOvoSvm {
     }
 
     fn check_rows(&self, x: &[f64]) -> Result<usize> {
-        if x.len() % self.n_features != 0 {
+        if !x.len().is_multiple_of(self.n_features) {
             return Err(Error::model(
                 "X",
                 format!(
@@ -197,9 +208,8 @@ impl LinearOvoSvm {
     fn standardize(&self, x: &[f64], z: &mut [f64]) {
         match &self.scaler {
             Some(s) => {
-                for (zi, (xi, (m, sc))) in z
-                    .iter_mut()
-                    .zip(x.iter().zip(s.mean.iter().zip(&s.scale)))
+                for (zi, (xi, (m, sc))) in
+                    z.iter_mut().zip(x.iter().zip(s.mean.iter().zip(&s.scale)))
                 {
                     *zi = (xi - m) / sc;
                 }
@@ -285,7 +295,9 @@ impl LinearOvoSvm {
     /// Predicted class indices (into [`LinearOvoSvm::classes`]) of row-major `x`.
     pub fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
         let d = self.decision_function(x)?;
-        Ok(d.chunks_exact(self.n_pairs()).map(|row| self.vote(row)).collect())
+        Ok(d.chunks_exact(self.n_pairs())
+            .map(|row| self.vote(row))
+            .collect())
     }
 
     /// Predicted labels of row-major `x`.
@@ -308,15 +320,24 @@ mod tests {
 
     #[test]
     fn pairs_are_lexicographic() {
-        assert_eq!(ovo_pairs(4), vec![(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]);
+        assert_eq!(
+            ovo_pairs(4),
+            vec![(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+        );
         assert_eq!(ovo_pairs(2), vec![(0, 1)]);
     }
 
     #[test]
     fn votes_by_hand() {
         // three classes, one feature: d01 = x, d02 = x - 1, d12 = -x
-        let m = LinearOvoSvm::new(labels(&["a", "b", "c"]), 1, vec![1.0, 1.0, -1.0], vec![0.0, -1.0, 0.0], None)
-            .unwrap();
+        let m = LinearOvoSvm::new(
+            labels(&["a", "b", "c"]),
+            1,
+            vec![1.0, 1.0, -1.0],
+            vec![0.0, -1.0, 0.0],
+            None,
+        )
+        .unwrap();
         // x = 2: a beats b, a beats c, c beats b -> a
         assert_eq!(m.predict(&[2.0]).unwrap(), labels(&["a"]));
         // x = 0.5: a>b (0.5), c>a (-0.5), c>b (-0.5 -> vote j=c) -> c
@@ -328,33 +349,63 @@ mod tests {
     #[test]
     fn ties_go_to_the_lowest_index() {
         // d01 > 0 (a), d02 < 0 (c), d12 > 0 (b): one vote each -> a
-        let m = LinearOvoSvm::new(labels(&["a", "b", "c"]), 1, vec![0.0; 3], vec![1.0, -1.0, 1.0], None).unwrap();
+        let m = LinearOvoSvm::new(
+            labels(&["a", "b", "c"]),
+            1,
+            vec![0.0; 3],
+            vec![1.0, -1.0, 1.0],
+            None,
+        )
+        .unwrap();
         assert_eq!(m.predict_indices(&[0.0]).unwrap(), vec![0]);
     }
 
     #[test]
     fn two_classes_positive_means_class_one() {
-        let m = LinearOvoSvm::new(vec![Label::Int(3), Label::Int(7)], 2, vec![1.0, -1.0], vec![0.5], None).unwrap();
-        assert_eq!(m.predict(&[1.0, 0.0, 0.0, 1.0]).unwrap(), vec![Label::Int(7), Label::Int(3)]);
+        let m = LinearOvoSvm::new(
+            vec![Label::Int(3), Label::Int(7)],
+            2,
+            vec![1.0, -1.0],
+            vec![0.5],
+            None,
+        )
+        .unwrap();
+        assert_eq!(
+            m.predict(&[1.0, 0.0, 0.0, 1.0]).unwrap(),
+            vec![Label::Int(7), Label::Int(3)]
+        );
     }
 
     #[test]
     fn batch_equals_single_and_scaler_applies() {
         let f = 13;
         let classes = labels(&["a", "b", "c", "d"]);
-        let coef: Vec<f64> = (0..6 * f).map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0).collect();
+        let coef: Vec<f64> = (0..6 * f)
+            .map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0)
+            .collect();
         let intercept = vec![0.1, -0.2, 0.3, -0.4, 0.5, -0.6];
         let scaler = Scaler {
             mean: (0..f).map(|i| i as f64).collect(),
             scale: (0..f).map(|i| 1.0 + i as f64).collect(),
         };
-        let m = LinearOvoSvm::new(classes, f, coef.clone(), intercept.clone(), Some(scaler.clone())).unwrap();
-        let x: Vec<f64> = (0..300 * f).map(|i| ((i * 7919 % 1000) as f64) / 50.0).collect();
+        let m = LinearOvoSvm::new(
+            classes,
+            f,
+            coef.clone(),
+            intercept.clone(),
+            Some(scaler.clone()),
+        )
+        .unwrap();
+        let x: Vec<f64> = (0..300 * f)
+            .map(|i| ((i * 7919 % 1000) as f64) / 50.0)
+            .collect();
         let batch = m.decision_function(&x).unwrap();
         for (r, row) in x.chunks_exact(f).enumerate() {
             let one = m.decision_function(row).unwrap();
             for p in 0..6 {
-                let z: Vec<f64> = (0..f).map(|i| (row[i] - scaler.mean[i]) / scaler.scale[i]).collect();
+                let z: Vec<f64> = (0..f)
+                    .map(|i| (row[i] - scaler.mean[i]) / scaler.scale[i])
+                    .collect();
                 let naive: f64 = (0..f).map(|i| coef[p * f + i] * z[i]).sum::<f64>() + intercept[p];
                 assert!((one[p] - naive).abs() <= 1e-12 * (1.0 + naive.abs()));
                 assert!((batch[r * 6 + p] - naive).abs() <= 1e-12 * (1.0 + naive.abs()));
@@ -366,12 +417,26 @@ mod tests {
     fn rejects_inconsistent_models_and_input() {
         assert!(LinearOvoSvm::new(labels(&["a"]), 1, vec![], vec![], None).is_err());
         assert!(LinearOvoSvm::new(labels(&["b", "a"]), 1, vec![1.0], vec![0.0], None).is_err());
-        assert!(LinearOvoSvm::new(labels(&["a", "b", "c"]), 2, vec![1.0; 4], vec![0.0; 3], None).is_err());
+        assert!(LinearOvoSvm::new(
+            labels(&["a", "b", "c"]),
+            2,
+            vec![1.0; 4],
+            vec![0.0; 3],
+            None
+        )
+        .is_err());
         let bad_scale = Scaler {
             mean: vec![0.0],
             scale: vec![0.0],
         };
-        assert!(LinearOvoSvm::new(labels(&["a", "b"]), 1, vec![1.0], vec![0.0], Some(bad_scale)).is_err());
+        assert!(LinearOvoSvm::new(
+            labels(&["a", "b"]),
+            1,
+            vec![1.0],
+            vec![0.0],
+            Some(bad_scale)
+        )
+        .is_err());
         let m = LinearOvoSvm::new(labels(&["a", "b"]), 2, vec![1.0, 1.0], vec![0.0], None).unwrap();
         let e = m.predict(&[1.0, 2.0, 3.0]).unwrap_err();
         assert!(e.to_string().contains("2 features"), "{e}");

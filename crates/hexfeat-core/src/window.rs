@@ -34,8 +34,10 @@ pub struct WindowScratch {
     gait_goal: Vec<f64>,
     phase: Vec<f64>,
     phase_scratch: PhaseScratch,
+    bins: Vec<Option<usize>>,
     order: Vec<usize>,
     bin_start: Vec<usize>,
+    next: Vec<usize>,
     values: Vec<f64>,
     spectrum: SpectrumScratch,
 }
@@ -61,7 +63,11 @@ pub fn window_grid(t_start: f64, fs: f64, n: usize, out: &mut Vec<f64>) {
 /// Start times `t_first + m * hop` of all windows with `t_m + W <= t_last`.
 pub fn window_starts(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Result<Vec<f64>> {
     if !(hop.is_finite() && hop > 0.0) {
-        return Err(Error::config("hop", hop, "must be a positive finite duration in seconds"));
+        return Err(Error::config(
+            "hop",
+            hop,
+            "must be a positive finite duration in seconds",
+        ));
     }
     let fits = |m: usize| t_first + m as f64 * hop + window_s <= t_last;
     if !fits(0) {
@@ -77,7 +83,10 @@ pub fn window_starts(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Resu
         return Err(Error::config(
             "hop",
             hop,
-            format!("gives more than {MAX_WINDOWS} windows over {} s", t_last - t_first),
+            format!(
+                "gives more than {MAX_WINDOWS} windows over {} s",
+                t_last - t_first
+            ),
         ));
     }
     let mut count = estimate as usize + 1;
@@ -160,7 +169,14 @@ impl WindowExtractor {
             }
             let (k0, k1) = knot_range(t, g0, g1);
             slopes_into(t, log.goal(s), k0, k1, &mut scratch.slopes);
-            eval_sorted_into(t, log.goal(s), &scratch.slopes, k0, &scratch.grid, &mut scratch.goal);
+            eval_sorted_into(
+                t,
+                log.goal(s),
+                &scratch.slopes,
+                k0,
+                &scratch.grid,
+                &mut scratch.goal,
+            );
             let e = &mut scratch.error[s * n..(s + 1) * n];
             slopes_into(t, log.actual(s), k0, k1, &mut scratch.slopes);
             eval_sorted_into(t, log.actual(s), &scratch.slopes, k0, &scratch.grid, e);
@@ -190,10 +206,12 @@ impl WindowExtractor {
         // Counting sort of the sample indices by bin, time order kept inside a bin.
         scratch.bin_start.clear();
         scratch.bin_start.resize(n_bins + 1, 0);
-        for &phi in &scratch.phase {
-            if let Some(b) = phase_bin(phi, n_bins) {
-                scratch.bin_start[b + 1] += 1;
-            }
+        scratch.bins.clear();
+        scratch
+            .bins
+            .extend(scratch.phase.iter().map(|&phi| phase_bin(phi, n_bins)));
+        for b in scratch.bins.iter().flatten() {
+            scratch.bin_start[b + 1] += 1;
         }
         if let Some(b) = (0..n_bins).find(|&b| scratch.bin_start[b + 1] == 0) {
             return Err(Error::EmptyPhaseBin {
@@ -208,11 +226,12 @@ impl WindowExtractor {
         }
         let used = scratch.bin_start[n_bins];
         scratch.order.resize(used, 0);
-        let mut next = scratch.bin_start.clone();
-        for (k, &phi) in scratch.phase.iter().enumerate() {
-            if let Some(b) = phase_bin(phi, n_bins) {
-                scratch.order[next[b]] = k;
-                next[b] += 1;
+        scratch.next.clear();
+        scratch.next.extend_from_slice(&scratch.bin_start);
+        for (k, bin) in scratch.bins.iter().enumerate() {
+            if let Some(b) = *bin {
+                scratch.order[scratch.next[b]] = k;
+                scratch.next[b] += 1;
             }
         }
         Ok(())
@@ -236,7 +255,8 @@ impl WindowExtractor {
         }
         self.check_log(log)?;
         self.interpolate(log, t_start, scratch)?;
-        self.bin_samples(scratch).map_err(|e| e.in_window(t_start))?;
+        self.bin_samples(scratch)
+            .map_err(|e| e.in_window(t_start))?;
         let n = self.n_grid;
         let layout = &self.layout;
         let n_bins = self.config.n_phase_bins;
@@ -270,7 +290,11 @@ impl WindowExtractor {
     }
 
     /// The servo error on the window grid (column-major, `N` per servo) and its phase.
-    pub fn window_error_and_phase(&self, log: &ServoLog, t_start: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+    pub fn window_error_and_phase(
+        &self,
+        log: &ServoLog,
+        t_start: f64,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
         crate::error::check_finite("t_start", &[t_start])?;
         self.check_log(log)?;
         let mut scratch = WindowScratch::default();

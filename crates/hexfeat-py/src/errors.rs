@@ -50,7 +50,9 @@ impl From<BindError> for PyErr {
                         TimestampError::new_err(msg)
                     }
                     CoreError::Config { .. } => ConfigError::new_err(msg),
-                    CoreError::OutOfSpan { .. } | CoreError::NoWindow { .. } => WindowError::new_err(msg),
+                    CoreError::OutOfSpan { .. } | CoreError::NoWindow { .. } => {
+                        WindowError::new_err(msg)
+                    }
                     CoreError::NoGaitCycle { .. } => GaitPhaseError::new_err(msg),
                     CoreError::EmptyPhaseBin { .. } => EmptyPhaseBinError::new_err(msg),
                     CoreError::Model { .. } => ModelError::new_err(msg),

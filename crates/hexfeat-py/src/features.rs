@@ -6,11 +6,17 @@ use std::sync::Arc;
 use hexfeat_core::phase::{gait_phase_into, PhaseScratch};
 use hexfeat_core::{FeatureConfig, PhaseErrors, ServoLog, WindowExtractor, WindowScratch};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::errors::{shape_error, BindError, BindResult};
+
+/// A 2-D and a 1-D float64 array returned together.
+type MatrixAndVector<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// Work above this many windows is done with the GIL released.
 const DETACH_WINDOWS: usize = 4;
@@ -27,14 +33,35 @@ impl PartialEq for PyFeatureConfig {
     }
 }
 
-fn count(field: &str, v: i64) -> BindResult<usize> {
-    usize::try_from(v).map_err(|_| {
-        BindError::Core(hexfeat_core::Error::Config {
-            field: field.into(),
-            value: v.to_string(),
-            reason: "must not be negative".into(),
-        })
+fn config_error(field: &str, value: &Bound<'_, PyAny>, reason: &str) -> BindError {
+    BindError::Core(hexfeat_core::Error::Config {
+        field: field.into(),
+        value: value
+            .repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "?".into()),
+        reason: reason.into(),
     })
+}
+
+/// A non-negative integer argument (bools and floats are refused).
+fn count(field: &str, v: &Bound<'_, PyAny>) -> BindResult<usize> {
+    if v.is_instance_of::<pyo3::types::PyBool>() || v.is_instance_of::<pyo3::types::PyFloat>() {
+        return Err(config_error(field, v, "must be an integer"));
+    }
+    let i: i64 = v
+        .extract()
+        .map_err(|_| config_error(field, v, "must be an integer"))?;
+    usize::try_from(i).map_err(|_| config_error(field, v, "must not be negative"))
+}
+
+/// A real-number argument (bools and strings are refused).
+fn real(field: &str, v: &Bound<'_, PyAny>) -> BindResult<f64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() || v.is_instance_of::<pyo3::types::PyString>() {
+        return Err(config_error(field, v, "must be a number"));
+    }
+    v.extract()
+        .map_err(|_| config_error(field, v, "must be a number"))
 }
 
 impl PyFeatureConfig {
@@ -52,24 +79,33 @@ impl PyFeatureConfig {
 #[pymethods]
 impl PyFeatureConfig {
     #[new]
-    #[pyo3(signature = (n_servos=6, fs=100.0, gait_period=0.9, cycles_per_window=3, n_phase_bins=16, n_freq_bins=25, phase_servo=0))]
+    #[pyo3(signature = (n_servos=None, fs=None, gait_period=None, cycles_per_window=None, n_phase_bins=None, n_freq_bins=None, phase_servo=None))]
     fn new(
-        n_servos: i64,
-        fs: f64,
-        gait_period: f64,
-        cycles_per_window: i64,
-        n_phase_bins: i64,
-        n_freq_bins: i64,
-        phase_servo: i64,
+        n_servos: Option<&Bound<'_, PyAny>>,
+        fs: Option<&Bound<'_, PyAny>>,
+        gait_period: Option<&Bound<'_, PyAny>>,
+        cycles_per_window: Option<&Bound<'_, PyAny>>,
+        n_phase_bins: Option<&Bound<'_, PyAny>>,
+        n_freq_bins: Option<&Bound<'_, PyAny>>,
+        phase_servo: Option<&Bound<'_, PyAny>>,
     ) -> BindResult<Self> {
+        let d = FeatureConfig::default();
+        let int = |field: &str, v: Option<&Bound<'_, PyAny>>, default: usize| match v {
+            Some(v) => count(field, v),
+            None => Ok(default),
+        };
+        let float = |field: &str, v: Option<&Bound<'_, PyAny>>, default: f64| match v {
+            Some(v) => real(field, v),
+            None => Ok(default),
+        };
         let config = FeatureConfig::new(
-            count("n_servos", n_servos)?,
-            fs,
-            gait_period,
-            count("cycles_per_window", cycles_per_window)?,
-            count("n_phase_bins", n_phase_bins)?,
-            count("n_freq_bins", n_freq_bins)?,
-            count("phase_servo", phase_servo)?,
+            int("n_servos", n_servos, d.n_servos)?,
+            float("fs", fs, d.fs)?,
+            float("gait_period", gait_period, d.gait_period)?,
+            int("cycles_per_window", cycles_per_window, d.cycles_per_window)?,
+            int("n_phase_bins", n_phase_bins, d.n_phase_bins)?,
+            int("n_freq_bins", n_freq_bins, d.n_freq_bins)?,
+            int("phase_servo", phase_servo, d.phase_servo)?,
         )?;
         Self::from_config(config)
     }
@@ -167,7 +203,8 @@ impl PyFeatureConfig {
 }
 
 fn slice<'a>(arg: &str, a: &'a PyReadonlyArrayDyn<'_, f64>) -> BindResult<&'a [f64]> {
-    a.as_slice().map_err(|_| shape_error(arg, "must be a C-contiguous array"))
+    a.as_slice()
+        .map_err(|_| shape_error(arg, "must be a C-contiguous array"))
 }
 
 fn servo_log(
@@ -193,9 +230,15 @@ pub fn pchip_py<'py>(
     y: PyReadonlyArray1<'py, f64>,
     xq: PyReadonlyArray1<'py, f64>,
 ) -> BindResult<Bound<'py, PyArray1<f64>>> {
-    let x = x.as_slice().map_err(|_| shape_error("x", "must be C-contiguous"))?;
-    let y = y.as_slice().map_err(|_| shape_error("y", "must be C-contiguous"))?;
-    let xq = xq.as_slice().map_err(|_| shape_error("xq", "must be C-contiguous"))?;
+    let x = x
+        .as_slice()
+        .map_err(|_| shape_error("x", "must be C-contiguous"))?;
+    let y = y
+        .as_slice()
+        .map_err(|_| shape_error("y", "must be C-contiguous"))?;
+    let xq = xq
+        .as_slice()
+        .map_err(|_| shape_error("xq", "must be C-contiguous"))?;
     Ok(hexfeat_core::pchip::pchip(x, y, xq)?.into_pyarray(py))
 }
 
@@ -206,11 +249,19 @@ pub fn gait_phase_py<'py>(
     g: PyReadonlyArray1<'py, f64>,
     config: &PyFeatureConfig,
 ) -> BindResult<Bound<'py, PyArray1<f64>>> {
-    let g = g.as_slice().map_err(|_| shape_error("g", "must be C-contiguous"))?;
+    let g = g
+        .as_slice()
+        .map_err(|_| shape_error("g", "must be C-contiguous"))?;
     hexfeat_core::error::check_finite("g", g)?;
     let c = config.config();
     let mut phase = vec![0.0; g.len()];
-    gait_phase_into(g, c.min_spacing(), c.period_samples(), &mut PhaseScratch::default(), &mut phase)?;
+    gait_phase_into(
+        g,
+        c.min_spacing(),
+        c.period_samples(),
+        &mut PhaseScratch::default(),
+        &mut phase,
+    )?;
     Ok(phase.into_pyarray(py))
 }
 
@@ -246,7 +297,7 @@ pub fn recording_features_py<'py>(
     config: &PyFeatureConfig,
     hop: f64,
     skip_phase_errors: bool,
-) -> BindResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> BindResult<MatrixAndVector<'py>> {
     let log = servo_log(&t, &goal, &actual)?;
     let ex = Arc::clone(&config.extractor);
     let mode = if skip_phase_errors {
@@ -275,7 +326,7 @@ pub fn window_error_py<'py>(
     actual: PyReadonlyArrayDyn<'py, f64>,
     t_start: f64,
     config: &PyFeatureConfig,
-) -> BindResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> BindResult<MatrixAndVector<'py>> {
     let log = servo_log(&t, &goal, &actual)?;
     let (error, phase) = config.extractor.window_error_and_phase(&log, t_start)?;
     let n = phase.len();
@@ -287,5 +338,6 @@ pub fn window_error_py<'py>(
 
 /// Readonly 2-D view helper for the SVM bindings.
 pub fn slice2<'a>(arg: &str, a: &'a PyReadonlyArray2<'_, f64>) -> BindResult<&'a [f64]> {
-    a.as_slice().map_err(|_| shape_error(arg, "must be a C-contiguous array"))
+    a.as_slice()
+        .map_err(|_| shape_error(arg, "must be a C-contiguous array"))
 }

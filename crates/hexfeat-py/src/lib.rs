@@ -14,7 +14,8 @@ use pyo3::prelude::*;
 mod _native {
     #[pymodule_export]
     use super::features::{
-        gait_phase_py, pchip_py, recording_features_py, window_error_py, window_features_py, PyFeatureConfig,
+        gait_phase_py, pchip_py, recording_features_py, window_error_py, window_features_py,
+        PyFeatureConfig,
     };
     #[pymodule_export]
     use super::svm::PyOvoSvm;

@@ -4,7 +4,9 @@ use std::collections::BTreeMap;
 
 use hexfeat_core::{FeatureConfig, Label, LinearOvoSvm, ModelFile, Scaler};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::errors::{shape_error, BindResult};
@@ -56,14 +58,28 @@ impl PyOvoSvm {
         let classes = labels_from_py(classes)?;
         let n_features = coef.shape()[1];
         let coef = slice2("coef", &coef)?.to_vec();
-        let intercept = intercept.as_slice().map_err(|_| shape_error("intercept", "must be C-contiguous"))?.to_vec();
+        let intercept = intercept
+            .as_slice()
+            .map_err(|_| shape_error("intercept", "must be C-contiguous"))?
+            .to_vec();
         let scaler = match (scaler_mean, scaler_scale) {
             (Some(m), Some(s)) => Some(Scaler {
-                mean: m.as_slice().map_err(|_| shape_error("scaler_mean", "must be C-contiguous"))?.to_vec(),
-                scale: s.as_slice().map_err(|_| shape_error("scaler_scale", "must be C-contiguous"))?.to_vec(),
+                mean: m
+                    .as_slice()
+                    .map_err(|_| shape_error("scaler_mean", "must be C-contiguous"))?
+                    .to_vec(),
+                scale: s
+                    .as_slice()
+                    .map_err(|_| shape_error("scaler_scale", "must be C-contiguous"))?
+                    .to_vec(),
             }),
             (None, None) => None,
-            _ => return Err(shape_error("scaler_mean", "scaler_mean and scaler_scale come together")),
+            _ => {
+                return Err(shape_error(
+                    "scaler_mean",
+                    "scaler_mean and scaler_scale come together",
+                ))
+            }
         };
         let svm = LinearOvoSvm::new(classes, n_features, coef, intercept, scaler)?;
         let config: Option<FeatureConfig> = config.map(|c| c.config().clone());
@@ -120,12 +136,18 @@ impl PyOvoSvm {
 
     #[getter]
     fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.model.svm.scaler().map(|s| s.mean.clone().into_pyarray(py))
+        self.model
+            .svm
+            .scaler()
+            .map(|s| s.mean.clone().into_pyarray(py))
     }
 
     #[getter]
     fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.model.svm.scaler().map(|s| s.scale.clone().into_pyarray(py))
+        self.model
+            .svm
+            .scaler()
+            .map(|s| s.scale.clone().into_pyarray(py))
     }
 
     #[getter]
@@ -147,7 +169,11 @@ impl PyOvoSvm {
     }
 
     /// Decision values `(n, n_pairs)` of `X` (2-D float64, C-contiguous).
-    fn decision_function<'py>(&self, py: Python<'py>, x: PyReadonlyArray2<'py, f64>) -> BindResult<Bound<'py, PyArray2<f64>>> {
+    fn decision_function<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
         self.check_width(&x)?;
         let rows = x.shape()[0];
         let xs = slice2("X", &x)?;
@@ -157,12 +183,17 @@ impl PyOvoSvm {
         } else {
             svm.decision_function(xs)
         }?;
-        let a = Array2::from_shape_vec((rows, svm.n_pairs()), d).map_err(|e| shape_error("X", e))?;
+        let a =
+            Array2::from_shape_vec((rows, svm.n_pairs()), d).map_err(|e| shape_error("X", e))?;
         Ok(a.into_pyarray(py))
     }
 
     /// Predicted class indices (into `classes`) of `X`.
-    fn predict_indices<'py>(&self, py: Python<'py>, x: PyReadonlyArray2<'py, f64>) -> BindResult<Bound<'py, PyArray1<usize>>> {
+    fn predict_indices<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
         self.check_width(&x)?;
         let rows = x.shape()[0];
         let xs = slice2("X", &x)?;

@@ -14,8 +14,20 @@ families (:mod:`hexfeat.sim.terrain`), and records the six front-leg servos at a
 from __future__ import annotations
 
 from hexfeat.sim.robot import FRONT_SERVOS, JOINTS
-from hexfeat.sim.simulate import ROBOT_NAME, SimConfig, Simulation, simulate_course, simulate_location
-from hexfeat.sim.terrain import TERRAINS, WALKING_TERRAINS, LocationParams, draw_location, heightfield
+from hexfeat.sim.simulate import (
+    ROBOT_NAME,
+    SimConfig,
+    Simulation,
+    simulate_course,
+    simulate_location,
+)
+from hexfeat.sim.terrain import (
+    TERRAINS,
+    WALKING_TERRAINS,
+    LocationParams,
+    draw_location,
+    heightfield,
+)
 
 __all__ = [
     "FRONT_SERVOS",

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat.sim.robot import COXA_M, FEMUR_M, LEGS, TIBIA_M, FOOT_RADIUS_M
+from hexfeat.sim.robot import COXA_M, FEMUR_M, FOOT_RADIUS_M, LEGS, TIBIA_M
 
 __all__ = ["TripodGait", "leg_ik"]
 

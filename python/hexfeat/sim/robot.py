@@ -33,11 +33,11 @@ from hexfeat.sim import servo
 __all__ = [
     "COXA_M",
     "FEMUR_M",
-    "TIBIA_M",
     "FOOT_RADIUS_M",
-    "LEGS",
-    "JOINTS",
     "FRONT_SERVOS",
+    "JOINTS",
+    "LEGS",
+    "TIBIA_M",
     "Leg",
     "PatchGeometry",
     "build_mjcf",
@@ -91,9 +91,7 @@ FRONT_SERVOS: tuple[str, ...] = JOINTS[:6]
 
 def servo_direction() -> npt.NDArray[np.float64]:
     """Tick direction per actuated joint (+1 left side, -1 right side: mirrored mounts)."""
-    return np.array(
-        [float(leg.side) for leg in LEGS for _ in range(3)], dtype=np.float64
-    )
+    return np.array([float(leg.side) for leg in LEGS for _ in range(3)], dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -177,7 +175,8 @@ def build_mjcf(
     legs = "".join(_leg_xml(leg) for leg in LEGS)
     actuators = "\n    ".join(
         f'<position name="{j}" joint="{j}" kp="{servo.KP_NM_PER_RAD:.6g}" '
-        f'kv="{servo.KV_NMS_PER_RAD:.6g}" forcerange="{_f(-servo.STALL_TORQUE_NM, servo.STALL_TORQUE_NM)}" '
+        f'kv="{servo.KV_NMS_PER_RAD:.6g}" '
+        f'forcerange="{_f(-servo.STALL_TORQUE_NM, servo.STALL_TORQUE_NM)}" '
         f'forcelimited="true" ctrlrange="-2.6 2.6" ctrllimited="true"/>'
         for j in JOINTS
     )
@@ -188,8 +187,10 @@ def build_mjcf(
   <default>
     <joint armature="{servo.ARMATURE_KGM2}" frictionloss="{servo.FRICTIONLOSS_NM}" damping="0.01"/>
     <default class="visual"><geom contype="0" conaffinity="0" rgba="0.2 0.2 0.2 1"/></default>
-    <default class="collide"><geom contype="1" conaffinity="0" condim="3" friction="0.1 0.005 0.0001" rgba="0.8 0.3 0.1 1"/></default>
-    <default class="terrain"><geom contype="0" conaffinity="1" condim="3" priority="1" rgba="0.5 0.45 0.35 1"/></default>
+    <default class="collide"><geom contype="1" conaffinity="0" condim="3"
+      friction="0.1 0.005 0.0001" rgba="0.8 0.3 0.1 1"/></default>
+    <default class="terrain"><geom contype="0" conaffinity="1" condim="3" priority="1"
+      rgba="0.5 0.45 0.35 1"/></default>
   </default>
   <asset>{"".join(assets)}</asset>
   <worldbody>
@@ -197,7 +198,8 @@ def build_mjcf(
     {"".join(terrain)}
     <body name="body" pos="{_f(0, 0, body_z)}">
       {root_joint}
-      <geom name="body" class="collide" type="box" size="{_f(bx / 2, by / 2, bz / 2)}" pos="0 0 0.01" mass="{BODY_MASS_KG}"/>
+      <geom name="body" class="collide" type="box" size="{_f(bx / 2, by / 2, bz / 2)}"
+            pos="0 0 0.01" mass="{BODY_MASS_KG}"/>
       {legs}
     </body>
   </worldbody>

@@ -29,18 +29,18 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "STALL_TORQUE_NM",
-    "NO_LOAD_SPEED_RAD_S",
-    "TICKS_FULL_SCALE",
-    "RANGE_RAD",
-    "TICKS_PER_RAD",
+    "ARMATURE_KGM2",
     "CENTER_TICK",
     "COMPLIANCE_SLOPE_TICKS",
+    "FRICTIONLOSS_NM",
     "KP_NM_PER_RAD",
     "KV_NMS_PER_RAD",
-    "ARMATURE_KGM2",
-    "FRICTIONLOSS_NM",
+    "NO_LOAD_SPEED_RAD_S",
     "POT_NOISE_TICKS",
+    "RANGE_RAD",
+    "STALL_TORQUE_NM",
+    "TICKS_FULL_SCALE",
+    "TICKS_PER_RAD",
     "angle_to_ticks",
     "ticks_to_angle",
 ]
@@ -71,12 +71,10 @@ def angle_to_ticks(
     ``direction`` is +1 or -1 per servo (mirrored mounting on the right side).
     """
     raw = CENTER_TICK + np.asarray(direction) * np.asarray(angle_rad) * TICKS_PER_RAD
-    return np.clip(np.rint(raw), 0, TICKS_FULL_SCALE).astype(np.int64)
+    return np.asarray(np.clip(np.rint(raw), 0, TICKS_FULL_SCALE), dtype=np.int64)
 
 
-def ticks_to_angle(
-    ticks: npt.ArrayLike, direction: npt.ArrayLike = 1.0
-) -> npt.NDArray[np.float64]:
+def ticks_to_angle(ticks: npt.ArrayLike, direction: npt.ArrayLike = 1.0) -> npt.NDArray[np.float64]:
     """AX-12 ticks to joint angle(s) in radians (inverse of :func:`angle_to_ticks`)."""
     t = np.asarray(ticks, dtype=np.float64)
     return np.asarray((t - CENTER_TICK) / TICKS_PER_RAD * np.asarray(direction), dtype=np.float64)

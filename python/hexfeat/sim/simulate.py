@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-import mujoco  # type: ignore[import-untyped]
+import mujoco
 import numpy as np
 import numpy.typing as npt
 
@@ -34,7 +34,7 @@ from hexfeat.sim.robot import (
 )
 from hexfeat.sim.terrain import LocationParams, heightfield
 
-__all__ = ["SimConfig", "Simulation", "simulate_location", "simulate_course", "ROBOT_NAME"]
+__all__ = ["ROBOT_NAME", "SimConfig", "Simulation", "simulate_course", "simulate_location"]
 
 ROBOT_NAME = "phantomx-ax-mk2-sim"
 _FRONT_FEET_AHEAD_M = 0.21
@@ -114,7 +114,10 @@ class Simulation:
             self.model.hfield_data[adr : adr + n] = (p.heights_m / elev).ravel()
         self.data = mujoco.MjData(self.model)
         self._qadr = np.array(
-            [self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS]
+            [
+                self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                for j in JOINTS
+            ]
         )
         self._front = np.arange(len(FRONT_SERVOS))
         self._dir = servo_direction()
@@ -145,7 +148,12 @@ class Simulation:
         seconds: float,
         seed: int,
         progress: Callable[[float], None] | None = None,
-    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    ) -> tuple[
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+    ]:
         """Walk for ``seconds`` of recording after the warm-up.
 
         Returns ``t`` (n, 6) read times in seconds from the start of the recording,
@@ -159,11 +167,15 @@ class Simulation:
         period = self.gait.period_s
         stand_s = 0.5
         rec0 = cfg.warmup_s + float(rng.uniform(0.0, period))
-        n = int(math.floor(seconds * cfg.sample_rate_hz))
+        n = math.floor(seconds * cfg.sample_rate_hz)
         s_count = len(FRONT_SERVOS)
         # Read times: poll time with jitter, servos one after another, occasional retries.
-        poll = rec0 + np.arange(n) / cfg.sample_rate_hz + np.clip(
-            rng.normal(0.0, cfg.jitter_std_s, n), -3 * cfg.jitter_std_s, 3 * cfg.jitter_std_s
+        poll = (
+            rec0
+            + np.arange(n) / cfg.sample_rate_hz
+            + np.clip(
+                rng.normal(0.0, cfg.jitter_std_s, n), -3 * cfg.jitter_std_s, 3 * cfg.jitter_std_s
+            )
         )
         gaps = np.full((n, s_count), cfg.read_gap_s)
         gaps[:, 0] = 0.0
@@ -177,11 +189,11 @@ class Simulation:
         actual_out = np.empty((n, s_count))
         body_x = np.empty(n)
         frame_dt = 1.0 / cfg.frame_rate_hz
-        frame_steps = max(1, int(round(frame_dt / dt)))
+        frame_steps = max(1, round(frame_dt / dt))
         read_steps = np.ceil(read_t / dt - 1e-9).astype(np.int64)
         order = np.argsort(read_steps, axis=None, kind="stable")
         flat_steps = read_steps.ravel()[order]
-        total_steps = int(math.ceil(end_s / dt))
+        total_steps = math.ceil(end_s / dt)
         step = 0
         ri = 0
         next_frame = 0
@@ -240,9 +252,7 @@ def simulate_location(
     cfg = config or SimConfig()
     gait = TripodGait()
     free = params.terrain == "free"
-    sim = Simulation(
-        [params], [_walk_length(seconds, cfg, gait)], free=free, config=cfg, gait=gait
-    )
+    sim = Simulation([params], [_walk_length(seconds, cfg, gait)], free=free, config=cfg, gait=gait)
     t, goal, actual, body_x = sim.run(seconds, seed, progress)
     meta: dict[str, Any] = {
         "robot": ROBOT_NAME,
@@ -253,7 +263,9 @@ def simulate_location(
         "sim_config": cfg.to_meta(),
         "distance_m": float(body_x[-1] - body_x[0]) if body_x.size and not free else 0.0,
     }
-    return Recording(t=t, goal=goal, actual=actual, terrain=params.terrain, location=params.location, meta=meta)
+    return Recording(
+        t=t, goal=goal, actual=actual, terrain=params.terrain, location=params.location, meta=meta
+    )
 
 
 def simulate_course(

@@ -99,7 +99,7 @@ def draw_location(terrain: str, index: int, seed: int) -> LocationParams:
             name,
             geo_seed,
             friction=float(rng.uniform(0.8, 1.2)),
-            solref=(_logu(rng, 0.03, 0.06), float(rng.uniform(0.3, 0.6))),
+            solref=(_logu(rng, 0.025, 0.045), float(rng.uniform(0.3, 0.6))),
             solimp=(float(rng.uniform(0.5, 0.7)), 0.95, float(rng.uniform(0.01, 0.02))),
             unevenness_m=float(rng.uniform(0.003, 0.008)),
             unevenness_scale_m=float(rng.uniform(0.1, 0.3)),
@@ -157,8 +157,8 @@ def heightfield(
     summed, then shifted so the lowest point is 0.
     """
     rng = np.random.default_rng(params.seed if seed is None else seed)
-    ncol = max(2, int(round(length_m / spacing_m)) + 1)
-    nrow = max(2, int(round(width_m / spacing_m)) + 1)
+    ncol = max(2, round(length_m / spacing_m) + 1)
+    nrow = max(2, round(width_m / spacing_m) + 1)
     x = np.linspace(0.0, length_m, ncol)
     h = np.zeros((nrow, ncol), dtype=np.float64)
     h += math.tan(math.radians(params.slope_deg)) * x[None, :]

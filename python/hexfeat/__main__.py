@@ -1,0 +1,5 @@
+import sys
+
+from hexfeat.cli import main
+
+sys.exit(main())
