@@ -1,10 +1,16 @@
 //! Monotone piecewise cubic Hermite interpolation (Fritsch–Carlson, MATLAB `pchip`).
 //!
 //! The arithmetic follows `scipy.interpolate.PchipInterpolator` operation by operation
-//! (slopes, the three-point end rule, the cubic coefficients and the power-sum
-//! evaluation of `PPoly`), so results agree with SciPy to the last bits, not only to a
-//! tolerance. Slopes depend only on a knot's two neighbours, so the slopes of a
-//! window's knots can be computed on their own and equal those of the whole recording.
+//! (secants, slopes by the weighted harmonic mean, the three-point end rule, the cubic
+//! coefficients of `CubicHermiteSpline` and the power-sum evaluation of `PPoly`), so
+//! results agree with SciPy to the last bits, not only to a tolerance: the gait-phase
+//! rules compare interpolated values for equality, so that matters.
+//!
+//! A knot's slope depends only on its two neighbours, so the interpolant of a window
+//! can be built from the knots around it and equals that of the whole recording.
+//! Work is split so that it vectorizes and is shared: [`Hermite`] holds the cubics of a
+//! range of intervals (built once per signal, or once per recording), [`Located`] maps
+//! grid points to intervals (once per timestamp column, shared by every signal on it).
 
 use crate::error::{check_finite, Error, Result};
 
@@ -33,142 +39,183 @@ fn end_slope(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
     }
 }
 
-/// Secant slope of interval `k`.
-#[inline]
-fn secant(x: &[f64], y: &[f64], k: usize) -> f64 {
-    (y[k + 1] - y[k]) / (x[k + 1] - x[k])
-}
-
-/// Slopes of the interpolant of `(x, y)` at knots `lo..=hi`, written to `out`.
+/// Cubic Hermite pieces of intervals `lo..lo + len` of one signal.
 ///
-/// `x` must be strictly increasing with `x.len() == y.len() >= 2` (not checked here;
-/// [`pchip`] and the window extractor validate first). The slopes are those of the
-/// interpolant through *all* points of `x`, whatever sub-range is asked for.
-pub fn slopes_into(x: &[f64], y: &[f64], lo: usize, hi: usize, out: &mut Vec<f64>) {
-    out.clear();
-    let n = x.len();
-    if n == 2 {
-        let m = secant(x, y, 0);
-        out.extend((lo..=hi).map(|_| m));
-        return;
-    }
-    // Each interval's width and secant is computed once and shared by its two knots.
-    let mut prev: Option<(f64, f64)> = None;
-    for k in lo..=hi {
-        if k == 0 {
-            out.push(end_slope(
-                x[1] - x[0],
-                x[2] - x[1],
-                secant(x, y, 0),
-                secant(x, y, 1),
-            ));
-            continue;
+/// Interval `i` evaluates `y[i] + d[i] s + c1[i] s^2 + c0[i] s^3` at `s = xq - x[i]`.
+#[derive(Debug, Default, Clone)]
+pub struct Hermite {
+    /// First interval held.
+    lo: usize,
+    /// Secants `m[j] = (y[j+1] - y[j]) / h[j]` for intervals `lo - 1 ..= lo + len`
+    /// (clamped to the data); `m_off` is the interval of `m[0]`.
+    m: Vec<f64>,
+    h: Vec<f64>,
+    m_off: usize,
+    /// Slopes of knots `lo ..= lo + len`.
+    d: Vec<f64>,
+    c0: Vec<f64>,
+    c1: Vec<f64>,
+}
+
+impl Hermite {
+    /// Build the pieces of intervals `lo..hi` (`hi` exclusive, `lo < hi <= n - 1`) of
+    /// the interpolant through all of `(x, y)`.
+    ///
+    /// `x` must be strictly increasing with `x.len() == y.len() >= 2` (validated by the
+    /// callers).
+    pub fn build(&mut self, x: &[f64], y: &[f64], lo: usize, hi: usize) {
+        let n = x.len();
+        self.lo = lo;
+        // Secants of the intervals touching knots lo..=hi: lo-1 ..= hi (within 0..n-1).
+        let a = lo.saturating_sub(1);
+        let b = hi.min(n - 2);
+        self.m_off = a;
+        self.h.clear();
+        self.h.extend(x[a..=b + 1].windows(2).map(|w| w[1] - w[0]));
+        self.m.clear();
+        self.m.extend(
+            y[a..=b + 1]
+                .windows(2)
+                .zip(&self.h)
+                .map(|(w, h)| (w[1] - w[0]) / h),
+        );
+        // Slopes of knots lo..=hi.
+        self.d.clear();
+        if n == 2 {
+            self.d.extend([self.m[0], self.m[0]]);
+        } else {
+            let first_interior = lo.max(1);
+            let last_interior = hi.min(n - 2);
+            if lo == 0 {
+                self.d.push(end_slope(
+                    x[1] - x[0],
+                    x[2] - x[1],
+                    (y[1] - y[0]) / (x[1] - x[0]),
+                    (y[2] - y[1]) / (x[2] - x[1]),
+                ));
+            }
+            if first_interior <= last_interior {
+                // knot k uses intervals k-1 and k: secant indices k-1-a and k-a.
+                let j0 = first_interior - 1 - a;
+                let j1 = last_interior - a;
+                let (h, m) = (&self.h[j0..=j1], &self.m[j0..=j1]);
+                self.d.extend(h.windows(2).zip(m.windows(2)).map(|(h, m)| {
+                    let (h0, h1, m0, m1) = (h[0], h[1], m[0], m[1]);
+                    let w1 = 2.0 * h1 + h0;
+                    let w2 = h1 + 2.0 * h0;
+                    let whmean = (w1 / m0 + w2 / m1) / (w1 + w2);
+                    let same_sign = (m0 > 0.0 && m1 > 0.0) || (m0 < 0.0 && m1 < 0.0);
+                    if same_sign {
+                        1.0 / whmean
+                    } else {
+                        0.0
+                    }
+                }));
+            }
+            if hi == n - 1 {
+                let h0 = x[n - 1] - x[n - 2];
+                let h1 = x[n - 2] - x[n - 3];
+                let m0 = (y[n - 1] - y[n - 2]) / h0;
+                let m1 = (y[n - 2] - y[n - 3]) / h1;
+                self.d.push(end_slope(h0, h1, m0, m1));
+            }
         }
-        if k == n - 1 {
-            let (h0, h1) = (x[n - 1] - x[n - 2], x[n - 2] - x[n - 3]);
-            out.push(end_slope(h0, h1, secant(x, y, n - 2), secant(x, y, n - 3)));
-            continue;
-        }
-        let (h0, m0) = prev.unwrap_or_else(|| {
-            let h = x[k] - x[k - 1];
-            (h, (y[k] - y[k - 1]) / h)
-        });
-        let h1 = x[k + 1] - x[k];
-        let m1 = (y[k + 1] - y[k]) / h1;
-        out.push(harmonic_slope(h0, h1, m0, m1));
-        prev = Some((h1, m1));
-    }
-}
-
-/// Slope at an interior knot from its two intervals (weighted harmonic mean of the
-/// secants, zero at a change of sign or a flat side).
-#[inline]
-fn harmonic_slope(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
-    if sign(m1) != sign(m0) || m1 == 0.0 || m0 == 0.0 {
-        return 0.0;
-    }
-    let w1 = 2.0 * h1 + h0;
-    let w2 = h1 + 2.0 * h0;
-    let whmean = (w1 / m0 + w2 / m1) / (w1 + w2);
-    1.0 / whmean
-}
-
-/// The cubic of one interval in SciPy's `PPoly` form around its left knot.
-#[derive(Clone, Copy)]
-struct Cubic {
-    x0: f64,
-    c0: f64,
-    c1: f64,
-    c2: f64,
-    c3: f64,
-}
-
-impl Cubic {
-    /// Coefficients of interval `i` from its end slopes (SciPy `CubicHermiteSpline`).
-    #[inline]
-    fn new(x: &[f64], y: &[f64], d0: f64, d1: f64, i: usize) -> Self {
-        let dx = x[i + 1] - x[i];
-        let slope = (y[i + 1] - y[i]) / dx;
-        let t = (d0 + d1 - 2.0 * slope) / dx;
-        Cubic {
-            x0: x[i],
-            c0: t / dx,
-            c1: (slope - d0) / dx - t,
-            c2: d0,
-            c3: y[i],
+        // Cubic coefficients of intervals lo..hi (SciPy `CubicHermiteSpline`).
+        let j = lo - a;
+        let len = hi - lo;
+        let (h, m) = (&self.h[j..j + len], &self.m[j..j + len]);
+        let (d0, d1) = (&self.d[..len], &self.d[1..=len]);
+        self.c0.clear();
+        self.c1.clear();
+        for k in 0..len {
+            let t = (d0[k] + d1[k] - 2.0 * m[k]) / h[k];
+            self.c0.push(t / h[k]);
+            self.c1.push((m[k] - d0[k]) / h[k] - t);
         }
     }
 
-    /// `PPoly` sums `c3 + c2 s + c1 s^2 + c0 s^3` with the powers built up in turn.
-    #[inline]
-    fn eval(&self, xq: f64) -> f64 {
-        let s = xq - self.x0;
-        let mut z = s;
-        let mut res = self.c3 + self.c2 * z;
-        z *= s;
-        res += self.c1 * z;
-        z *= s;
-        res += self.c0 * z;
-        res
+    /// Slopes of knots `lo ..= hi` of the last [`Hermite::build`].
+    pub fn slopes(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Evaluate at located points: `out[k]` is the interpolant at the `k`-th point.
+    pub fn eval_into(&self, y: &[f64], at: &Located, out: &mut [f64]) {
+        for ((o, &i), &s) in out.iter_mut().zip(&at.interval).zip(&at.offset) {
+            let i = i as usize;
+            let k = i - self.lo;
+            let mut z = s;
+            let mut res = y[i] + self.d[k] * z;
+            z *= s;
+            res += self.c1[k] * z;
+            z *= s;
+            res += self.c0[k] * z;
+            *o = res;
+        }
     }
 }
 
-#[inline]
-fn eval_interval(x: &[f64], y: &[f64], d0: f64, d1: f64, i: usize, xq: f64) -> f64 {
-    Cubic::new(x, y, d0, d1, i).eval(xq)
+/// Sorted query points mapped to their intervals: `x[i] <= xq < x[i+1]` (the last
+/// interval also holds `x[n-1]`), with the offset `xq - x[i]`.
+#[derive(Debug, Default, Clone)]
+pub struct Located {
+    interval: Vec<u32>,
+    offset: Vec<f64>,
+    /// Intervals spanned: `lo..hi`.
+    pub lo: usize,
+    pub hi: usize,
+}
+
+impl Located {
+    /// Locate sorted `xq`, all inside `[x[0], x[n-1]]`, in strictly increasing `x`.
+    pub fn locate_sorted(&mut self, x: &[f64], xq: &[f64]) {
+        self.interval.clear();
+        self.offset.clear();
+        let (Some(&first), Some(&last)) = (xq.first(), xq.last()) else {
+            self.lo = 0;
+            self.hi = 0;
+            return;
+        };
+        let lo = interval_of(x, first);
+        let last_interval = interval_of(x, last);
+        let mut i = lo;
+        for &q in xq {
+            while i < last_interval && x[i + 1] <= q {
+                i += 1;
+            }
+            self.interval.push(i as u32);
+            self.offset.push(q - x[i]);
+        }
+        self.lo = lo;
+        self.hi = last_interval + 1;
+    }
 }
 
 /// Index `i` of the interval `[x[i], x[i+1])` holding `xq` (the last one holds `x[n-1]`).
 #[inline]
 fn interval_of(x: &[f64], xq: f64) -> usize {
     let n = x.len();
-    let above = x[1..n - 1].partition_point(|&v| v <= xq);
-    above.min(n - 2)
+    x[1..n - 1].partition_point(|&v| v <= xq).min(n - 2)
 }
 
-/// Knot range `lo..=hi` whose intervals cover `[a, b]` (`x[0] <= a <= b <= x[n-1]`).
-pub fn knot_range(x: &[f64], a: f64, b: f64) -> (usize, usize) {
-    let lo = interval_of(x, a);
-    let hi = interval_of(x, b) + 1;
-    (lo, hi)
-}
-
-/// Evaluate at sorted `xq` using slopes `d` of knots `lo..` (from [`slopes_into`]).
-///
-/// Every `xq` must lie in `[x[lo], x[hi]]` where `hi = lo + d.len() - 1`.
-pub fn eval_sorted_into(x: &[f64], y: &[f64], d: &[f64], lo: usize, xq: &[f64], out: &mut [f64]) {
-    let last = lo + d.len() - 2; // last interval with both slopes known
-    let mut i = lo;
-    let mut cubic = Cubic::new(x, y, d[0], d[1], lo);
-    for (o, &q) in out.iter_mut().zip(xq) {
-        if i < last && x[i + 1] <= q {
-            while i < last && x[i + 1] <= q {
-                i += 1;
-            }
-            cubic = Cubic::new(x, y, d[i - lo], d[i + 1 - lo], i);
+/// Slopes of the interpolant of `(x, y)` at knots `lo..=hi` (`x` strictly increasing,
+/// `len >= 2`), the slopes of the interpolant through *all* points.
+pub fn slopes_into(x: &[f64], y: &[f64], lo: usize, hi: usize, out: &mut Vec<f64>) {
+    let mut h = Hermite::default();
+    // Build intervals covering the knots; a single knot at the end needs the interval
+    // before it.
+    let (a, b) = if hi == lo {
+        if lo + 1 < x.len() {
+            (lo, lo + 1)
+        } else {
+            (lo - 1, lo)
         }
-        *o = cubic.eval(q);
-    }
+    } else {
+        (lo, hi)
+    };
+    h.build(x, y, a, b);
+    out.clear();
+    out.extend_from_slice(&h.slopes()[lo - a..=hi - a]);
 }
 
 /// Check that `x` is strictly increasing and finite.
@@ -219,15 +266,24 @@ pub fn pchip(x: &[f64], y: &[f64], xq: &[f64]) -> Result<Vec<f64>> {
             column: String::new(),
         });
     }
-    let mut d = Vec::with_capacity(3);
-    Ok(xq
-        .iter()
-        .map(|&q| {
-            let i = interval_of(x, q);
-            slopes_into(x, y, i, i + 1, &mut d);
-            eval_interval(x, y, d[0], d[1], i, q)
-        })
-        .collect())
+    if xq.is_empty() {
+        return Ok(Vec::new());
+    }
+    // Evaluate in sorted order, write back in the caller's order.
+    let mut order: Vec<usize> = (0..xq.len()).collect();
+    order.sort_unstable_by(|&a, &b| xq[a].total_cmp(&xq[b]));
+    let sorted: Vec<f64> = order.iter().map(|&k| xq[k]).collect();
+    let mut at = Located::default();
+    at.locate_sorted(x, &sorted);
+    let mut h = Hermite::default();
+    h.build(x, y, at.lo, at.hi);
+    let mut vals = vec![0.0; xq.len()];
+    h.eval_into(y, &at, &mut vals);
+    let mut out = vec![0.0; xq.len()];
+    for (&k, v) in order.iter().zip(vals) {
+        out[k] = v;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -25,17 +25,9 @@ fn sort_small(values: &mut [f64]) {
 /// `values` must be finite and not empty; it is reordered (sorted) in place.
 pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
     let n = values.len();
-    let mut sum = 0.0;
-    for &v in values.iter() {
-        sum += v;
-    }
-    let mean = sum / n as f64;
+    let mean = sum(values.iter().copied()) / n as f64;
     let std = if n > 1 {
-        let mut ss = 0.0;
-        for &v in values.iter() {
-            let d = v - mean;
-            ss += d * d;
-        }
+        let ss = sum(values.iter().map(|&v| (v - mean) * (v - mean)));
         (ss / (n - 1) as f64).sqrt()
     } else {
         0.0
@@ -52,6 +44,17 @@ pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
     out[2] = mean;
     out[3] = median;
     out[4] = std;
+}
+
+/// Sum with four interleaved partial sums (as NumPy's pairwise sum does with eight):
+/// no long dependency chain, and no less accurate than a left-to-right sum.
+#[inline]
+fn sum(values: impl Iterator<Item = f64>) -> f64 {
+    let mut acc = [0.0f64; 4];
+    for (k, v) in values.enumerate() {
+        acc[k & 3] += v;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 #[cfg(test)]

@@ -43,13 +43,15 @@ impl WindowExtractor {
         phase_errors: PhaseErrors,
     ) -> Result<RecordingFeatures> {
         let starts = self.starts(log, hop)?;
+        self.check_log(log)?;
+        let prepared = self.prepare(log);
         let f = self.n_features();
         let mut features = vec![0.0; starts.len() * f];
         let results: Vec<Result<()>> = features
             .par_chunks_mut(f)
             .zip(starts.par_iter())
             .map_init(WindowScratch::default, |scratch, (row, &t0)| {
-                self.window_into(log, t0, scratch, row)
+                self.window_with(log, t0, scratch, row, Some(&prepared))
             })
             .collect();
         let mut keep = Vec::with_capacity(starts.len());

@@ -3,7 +3,7 @@
 use crate::config::FeatureConfig;
 use crate::error::{Error, Result};
 use crate::layout::Layout;
-use crate::pchip::{eval_sorted_into, knot_range, slopes_into};
+use crate::pchip::{Hermite, Located};
 use crate::phase::{gait_phase_into, phase_bin, PhaseScratch};
 use crate::phase_stats::{bin_statistics, N_PHASE_STATS};
 use crate::servo_log::ServoLog;
@@ -28,7 +28,8 @@ pub struct WindowExtractor {
 #[derive(Debug, Default, Clone)]
 pub struct WindowScratch {
     grid: Vec<f64>,
-    slopes: Vec<f64>,
+    located: Located,
+    hermite: Hermite,
     goal: Vec<f64>,
     error: Vec<f64>,
     gait_goal: Vec<f64>,
@@ -126,7 +127,7 @@ impl WindowExtractor {
         self.layout.len
     }
 
-    fn check_log(&self, log: &ServoLog) -> Result<()> {
+    pub(crate) fn check_log(&self, log: &ServoLog) -> Result<()> {
         if log.n_servos() != self.config.n_servos {
             return Err(Error::config(
                 "n_servos",
@@ -142,8 +143,16 @@ impl WindowExtractor {
     }
 
     /// Interpolate every servo on the grid of the window at `t_start`; fills
-    /// `scratch.error` and `scratch.gait_goal`.
-    fn interpolate(&self, log: &ServoLog, t_start: f64, scratch: &mut WindowScratch) -> Result<()> {
+    /// `scratch.error` and `scratch.gait_goal`. With `prepared` (the goal and actual
+    /// pieces of every servo over the whole recording, `2 s` and `2 s + 1`) nothing is
+    /// rebuilt per window.
+    fn interpolate(
+        &self,
+        log: &ServoLog,
+        t_start: f64,
+        scratch: &mut WindowScratch,
+        prepared: Option<&[Hermite]>,
+    ) -> Result<()> {
         let n = self.n_grid;
         window_grid(t_start, self.config.fs, n, &mut scratch.grid);
         let (g0, g1) = (scratch.grid[0], scratch.grid[n - 1]);
@@ -167,19 +176,26 @@ impl WindowExtractor {
                     column: format!(" of servo {s}'s timestamps"),
                 });
             }
-            let (k0, k1) = knot_range(t, g0, g1);
-            slopes_into(t, log.goal(s), k0, k1, &mut scratch.slopes);
-            eval_sorted_into(
-                t,
-                log.goal(s),
-                &scratch.slopes,
-                k0,
-                &scratch.grid,
-                &mut scratch.goal,
-            );
+            // Shared timestamps: locate the grid once for all servos.
+            if s == 0 || log.per_servo_times() {
+                scratch.located.locate_sorted(t, &scratch.grid);
+            }
+            let at = &scratch.located;
             let e = &mut scratch.error[s * n..(s + 1) * n];
-            slopes_into(t, log.actual(s), k0, k1, &mut scratch.slopes);
-            eval_sorted_into(t, log.actual(s), &scratch.slopes, k0, &scratch.grid, e);
+            match prepared {
+                Some(pieces) => {
+                    pieces[2 * s].eval_into(log.goal(s), at, &mut scratch.goal);
+                    pieces[2 * s + 1].eval_into(log.actual(s), at, e);
+                }
+                None => {
+                    scratch.hermite.build(t, log.goal(s), at.lo, at.hi);
+                    scratch
+                        .hermite
+                        .eval_into(log.goal(s), at, &mut scratch.goal);
+                    scratch.hermite.build(t, log.actual(s), at.lo, at.hi);
+                    scratch.hermite.eval_into(log.actual(s), at, e);
+                }
+            }
             for (ek, gk) in e.iter_mut().zip(&scratch.goal) {
                 *ek -= gk;
             }
@@ -189,6 +205,27 @@ impl WindowExtractor {
             }
         }
         Ok(())
+    }
+
+    /// Goal and actual pieces of every servo over the whole recording (for
+    /// [`WindowExtractor::recording`]: built once, shared by all windows).
+    pub(crate) fn prepare(&self, log: &ServoLog) -> Vec<Hermite> {
+        use rayon::prelude::*;
+        (0..2 * log.n_servos())
+            .into_par_iter()
+            .map(|k| {
+                let s = k / 2;
+                let t = log.times(s);
+                let y = if k % 2 == 0 {
+                    log.goal(s)
+                } else {
+                    log.actual(s)
+                };
+                let mut h = Hermite::default();
+                h.build(t, y, 0, t.len() - 1);
+                h
+            })
+            .collect()
     }
 
     /// Phase of every grid sample, then the samples grouped by bin in `order`.
@@ -245,6 +282,18 @@ impl WindowExtractor {
         scratch: &mut WindowScratch,
         out: &mut [f64],
     ) -> Result<()> {
+        self.window_with(log, t_start, scratch, out, None)
+    }
+
+    /// [`WindowExtractor::window_into`] with optionally prepared pieces.
+    pub(crate) fn window_with(
+        &self,
+        log: &ServoLog,
+        t_start: f64,
+        scratch: &mut WindowScratch,
+        out: &mut [f64],
+        prepared: Option<&[Hermite]>,
+    ) -> Result<()> {
         crate::error::check_finite("t_start", &[t_start])?;
         if out.len() != self.layout.len {
             return Err(Error::shape(
@@ -254,7 +303,7 @@ impl WindowExtractor {
             ));
         }
         self.check_log(log)?;
-        self.interpolate(log, t_start, scratch)?;
+        self.interpolate(log, t_start, scratch, prepared)?;
         self.bin_samples(scratch)
             .map_err(|e| e.in_window(t_start))?;
         let n = self.n_grid;
@@ -298,7 +347,7 @@ impl WindowExtractor {
         crate::error::check_finite("t_start", &[t_start])?;
         self.check_log(log)?;
         let mut scratch = WindowScratch::default();
-        self.interpolate(log, t_start, &mut scratch)?;
+        self.interpolate(log, t_start, &mut scratch, None)?;
         scratch.phase.resize(self.n_grid, 0.0);
         gait_phase_into(
             &scratch.gait_goal,
