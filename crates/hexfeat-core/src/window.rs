@@ -228,18 +228,22 @@ impl WindowExtractor {
             .collect()
     }
 
-    /// Phase of every grid sample, then the samples grouped by bin in `order`.
-    fn bin_samples(&self, scratch: &mut WindowScratch) -> Result<()> {
-        let n = self.n_grid;
-        let n_bins = self.config.n_phase_bins;
-        scratch.phase.resize(n, 0.0);
+    /// Gait phase of every grid sample from the reference servo's goal.
+    fn phase(&self, scratch: &mut WindowScratch) -> Result<()> {
+        scratch.phase.resize(self.n_grid, 0.0);
         gait_phase_into(
             &scratch.gait_goal,
             self.config.min_spacing(),
             self.config.period_samples(),
             &mut scratch.phase_scratch,
             &mut scratch.phase,
-        )?;
+        )
+    }
+
+    /// Phase of every grid sample, then the samples grouped by bin in `order`.
+    fn bin_samples(&self, scratch: &mut WindowScratch) -> Result<()> {
+        let n_bins = self.config.n_phase_bins;
+        self.phase(scratch)?;
         // Counting sort of the sample indices by bin, time order kept inside a bin.
         scratch.bin_start.clear();
         scratch.bin_start.resize(n_bins + 1, 0);
@@ -348,15 +352,7 @@ impl WindowExtractor {
         self.check_log(log)?;
         let mut scratch = WindowScratch::default();
         self.interpolate(log, t_start, &mut scratch, None)?;
-        scratch.phase.resize(self.n_grid, 0.0);
-        gait_phase_into(
-            &scratch.gait_goal,
-            self.config.min_spacing(),
-            self.config.period_samples(),
-            &mut scratch.phase_scratch,
-            &mut scratch.phase,
-        )
-        .map_err(|e| e.in_window(t_start))?;
+        self.phase(&mut scratch).map_err(|e| e.in_window(t_start))?;
         Ok((scratch.error, scratch.phase))
     }
 }
