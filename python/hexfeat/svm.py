@@ -192,7 +192,11 @@ class LinearOvoSvm:
 
     def predict(self, X: Any) -> npt.NDArray[Any]:
         """Predicted labels of ``X`` (``(n, n_features)``; a 1-D ``X`` is one row)."""
-        return self._classes.take(self._native.predict_indices(self._rows(X)))
+        x = as_f64("X", X, (1, 2))
+        if x.ndim == 1:  # the robot's case: one window, one label, no batch overhead
+            i = self._native.predict_index(x)
+            return self._classes[i : i + 1]
+        return self._classes.take(self._native.predict_indices(x))
 
     def check_config(self, config: FeatureConfig) -> None:
         """Raise :class:`ModelError` unless ``config`` is the config the model was trained on."""

@@ -206,6 +206,24 @@ impl PyOvoSvm {
         Ok(idx.into_pyarray(py))
     }
 
+    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
+    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
+        let xs = x
+            .as_slice()
+            .map_err(|_| shape_error("X", "must be C-contiguous"))?;
+        let want = self.model.svm.n_features();
+        if xs.len() != want {
+            return Err(crate::errors::BindError::Core(hexfeat_core::Error::Model {
+                arg: "X".into(),
+                reason: format!(
+                    "the model expects {want} features per row, got {}",
+                    xs.len()
+                ),
+            }));
+        }
+        Ok(self.model.svm.predict_indices(xs)?[0])
+    }
+
     /// The model file's text.
     fn to_json(&self) -> BindResult<String> {
         Ok(self.model.to_json()?)
