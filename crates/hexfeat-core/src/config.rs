@@ -4,6 +4,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+/// Largest servo or bin count: far beyond any robot, it keeps sizes from overflowing.
+const MAX_COUNT: usize = 100_000;
+
 /// Largest grid a window may have; far beyond any gait, it keeps allocation bounded.
 const MAX_GRID: usize = 10_000_000;
 
@@ -70,11 +73,11 @@ impl FeatureConfig {
 
     /// Check every field; [`FeatureConfig::new`] and model loading call this.
     pub fn validate(&self) -> Result<()> {
-        if self.n_servos == 0 {
+        if self.n_servos == 0 || self.n_servos > MAX_COUNT {
             return Err(Error::config(
                 "n_servos",
                 self.n_servos,
-                "must be at least 1",
+                format!("must be between 1 and {MAX_COUNT}"),
             ));
         }
         if !(self.fs.is_finite() && self.fs > 0.0) {
@@ -98,11 +101,11 @@ impl FeatureConfig {
                 "must be at least 1",
             ));
         }
-        if self.n_phase_bins == 0 {
+        if self.n_phase_bins == 0 || self.n_phase_bins > MAX_COUNT {
             return Err(Error::config(
                 "n_phase_bins",
                 self.n_phase_bins,
-                "must be at least 1",
+                format!("must be between 1 and {MAX_COUNT}"),
             ));
         }
         if self.n_freq_bins == 0 {

@@ -113,9 +113,8 @@ impl LinearOvoSvm {
         if n_features == 0 {
             return Err(Error::model("coef", "a model needs at least one feature"));
         }
-        let pairs = ovo_pairs(c);
-        let n_pairs = pairs.len();
-        if coef.len() != n_pairs * n_features {
+        let n_pairs = if c == 2 { 1 } else { c * (c - 1) / 2 };
+        if Some(coef.len()) != n_pairs.checked_mul(n_features) {
             return Err(Error::model(
                 "coef",
                 format!(
@@ -135,6 +134,7 @@ impl LinearOvoSvm {
         }
         check_finite("coef", &coef)?;
         check_finite("intercept", &intercept)?;
+        let pairs = ovo_pairs(c);
         if let Some(s) = &scaler {
             if s.mean.len() != n_features || s.scale.len() != n_features {
                 return Err(Error::model(
