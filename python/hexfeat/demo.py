@@ -32,12 +32,13 @@ __all__ = [
     "simulate_main",
 ]
 
-DEMO_VERSION = "demo-v2"
-DEMO_LOCATIONS = 4
-DEMO_RUNS = 3
-DEMO_SECONDS = 50.0
+DEMO_VERSION = "demo-v3"
+DEMO_LOCATIONS = 5
+DEMO_RUNS = 4
+DEMO_SECONDS = 60.0
 DEMO_SEED = 2013
 DEMO_COURSE = ("grass", "rocks", "mulch", "concrete")
+DEMO_PATCH_M = 4.0
 
 
 class Progress:
@@ -72,12 +73,29 @@ def cache_dir() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "hexfeat"
 
 
+#: A walking run whose body covered less than this share of the gait's 25 cm/s has
+#: stalled (an open-loop gait can dig in or hang up); it is run again with a new seed.
+MIN_SPEED_SHARE = 0.5
+MAX_REDRAWS = 3
+
+
 def _simulate_task(task: tuple[str, int, int, int, float]) -> Recording:
     from hexfeat.sim import draw_location, simulate_location
+    from hexfeat.sim.gait import TripodGait
 
     terrain, index, run, seed, seconds = task
     loc = draw_location(terrain, index, seed)
-    return simulate_location(loc, seconds, seed=seed * 1000 + index * 10 + run)
+    base = seed * 1000 + index * 10 + run
+    rec = simulate_location(loc, seconds, seed=base)
+    if terrain == "free":
+        return rec
+    for attempt in range(1, MAX_REDRAWS + 1):
+        speed = float(rec.meta["distance_m"]) / max(rec.duration_s, 1e-9)
+        if speed >= MIN_SPEED_SHARE * TripodGait().speed_m_s:
+            break
+        rec = simulate_location(loc, seconds, seed=base + 100_000 * attempt)
+        rec.meta["redraws"] = attempt
+    return rec
 
 
 def simulate_dataset(
@@ -201,7 +219,9 @@ def demo_main(args: argparse.Namespace) -> int:
     # The course: unseen locations of each walking class, one after another.
     course_locs = [draw_location(t, 90 + i, DEMO_SEED) for i, t in enumerate(DEMO_COURSE)]
     bar = Progress("walking the course " + " -> ".join(DEMO_COURSE), 1.0)
-    course = simulate_course(course_locs, patch_length_m=4.0, seed=DEMO_SEED, progress=bar.update)
+    course = simulate_course(
+        course_locs, patch_length_m=DEMO_PATCH_M, seed=DEMO_SEED, progress=bar.update
+    )
     write_recording(course, out / "course.csv")
     clf = hexfeat.TerrainClassifier(config=hexfeat.FeatureConfig(), C=1.0)
     clf.fit(ws.X, ws.y)
@@ -224,7 +244,12 @@ def demo_main(args: argparse.Namespace) -> int:
 
     figs = [
         plots.plot_timeline(
-            centre, pred, patches, out / "fig6_course_timeline.png", classes=class_order(list(ws.y))
+            centre,
+            pred,
+            patches,
+            out / "fig6_course_timeline.png",
+            classes=class_order(list(ws.y)),
+            note=f"unseen locations; {hits} of {len(pred)} windows agree",
         ),
         plots.plot_gait_phase(
             [next(r for r in recs if r.terrain == t) for t in ("concrete", "grass", "rocks")],

@@ -103,16 +103,25 @@ def plot_goal_actual(
         ax = axes[s % rows][s // rows]
         t = _servo_times(rec, s)
         sel = (t >= t0) & (t <= t0 + seconds)
-        ax.step(t[sel] - t0, rec.goal[sel, s], where="post", color="k", lw=1.2, label="goal")
+        # Both registers are read at the same 20 Hz sample times: draw them alike, as
+        # samples joined by lines (a step plot would make the goal look delayed).
+        ax.plot(
+            t[sel] - t0, rec.goal[sel, s], "s-", color="k", ms=2.0, lw=1.0, label="goal position"
+        )
         ax.plot(t[sel] - t0, rec.actual[sel, s], "o-", color="C3", ms=2.5, lw=0.9, label="actual")
         ax.set_title(names[s], fontsize=9)
-        ax.set_ylabel("position (ticks)", fontsize=8)
+        ax.set_ylabel("position (AX-12 ticks)", fontsize=8)
         ax.tick_params(labelsize=8)
+        ax.grid(alpha=0.3)
     for c in range(cols):
         axes[rows - 1][c].set_xlabel("time (s)", fontsize=8)
-    axes[0][0].legend(fontsize=8, loc="best")
-    fig.suptitle(f"Goal and actual servo positions, {rec.terrain} ({rec.location})", fontsize=10)
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="upper right", ncol=2)
+    fig.suptitle(
+        f"Goal and actual servo positions read at 20 Hz, {rec.terrain} ({rec.location})",
+        fontsize=10,
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     return _save(fig, path)
 
 
@@ -143,16 +152,35 @@ def plot_gait_phase(
         )(grid)
         phi = gait_phase_deg(g_ref, fs, period_s)
         ok = np.isfinite(phi)
-        ax.plot(phi[ok], err[ok], ".", ms=1.5, color=_color(rec.terrain, i), alpha=0.6)
-        for e in np.linspace(0.0, 360.0, n_phase_bins + 1):
+        ax.plot(
+            phi[ok],
+            err[ok],
+            ".",
+            ms=1.5,
+            color=_color(rec.terrain, i),
+            alpha=0.5,
+            label=f"{rec.terrain}, {hi - lo:.0f} s",
+        )
+        edges = np.linspace(0.0, 360.0, n_phase_bins + 1)
+        for e in edges:
             ax.axvline(e, color="0.6", lw=0.6, ls="--")
+        b = np.minimum((phi[ok] * n_phase_bins / 360.0).astype(int), n_phase_bins - 1)
+        means = np.array(
+            [err[ok][b == k].mean() if np.any(b == k) else np.nan for k in range(n_phase_bins)]
+        )
+        ax.stairs(means, edges, baseline=None, color="k", lw=1.3, label="bin mean")
         ax.set_xlim(0, 360)
         ax.set_xticks(np.arange(0, 361, 90))
         ax.set_title(f"{rec.terrain} ({rec.location})", fontsize=9)
         ax.set_xlabel("gait phase (degrees)", fontsize=8)
         ax.tick_params(labelsize=8)
-    axes[0][0].set_ylabel(f"error {recordings[0].servos[servo]} (ticks)", fontsize=8)
-    fig.suptitle(f"Servo error against gait phase, {n_phase_bins} phase bins", fontsize=10)
+        ax.legend(fontsize=7, loc="lower left", markerscale=5)
+    axes[0][0].set_ylabel(f"error actual − goal, {recordings[0].servos[servo]} (ticks)", fontsize=8)
+    fig.suptitle(
+        f"Servo error against gait phase (phase from {recordings[0].servos[phase_servo]}'s "
+        f"goal), {n_phase_bins} phase bins (dashed edges)",
+        fontsize=10,
+    )
     fig.tight_layout()
     return _save(fig, path)
 
@@ -163,9 +191,11 @@ def plot_timeline(
     patches: Sequence[dict[str, Any]],
     path: str | Path,
     classes: Sequence[str] | None = None,
+    note: str = "",
 ) -> Path:
     """Fig. 6-like: predicted class of each window (at its centre time) along the course,
-    above the true patches (``t_start_s``/``t_end_s``/``terrain`` dicts)."""
+    above the true patches (``t_start_s``/``t_end_s``/``terrain`` dicts); ``note`` is
+    added to the title."""
     tw = np.asarray(window_time_s, dtype=np.float64)
     pred = [str(p) for p in predicted]
     names = (
@@ -175,7 +205,7 @@ def plot_timeline(
     )
     level = {c: i for i, c in enumerate(names)}
     fig, (ax, axt) = plt.subplots(
-        2, 1, figsize=(10, 3.8), sharex=True, gridspec_kw={"height_ratios": [3, 1]}
+        2, 1, figsize=(10, 4.2), sharex=True, gridspec_kw={"height_ratios": [3, 1]}
     )
     for c in names:
         sel = np.array([p == c for p in pred], dtype=bool)
@@ -200,8 +230,15 @@ def plot_timeline(
     axt.set_ylabel("actual", fontsize=8)
     axt.set_xlabel("time along the course (s)", fontsize=8)
     handles = [Patch(color=_color(c, level[c]), label=c) for c in names]
-    ax.legend(handles=handles, fontsize=7, loc="upper left", ncol=len(names))
-    fig.suptitle("Terrain predicted along the course against the true patches", fontsize=10)
+    ax.legend(
+        handles=handles, fontsize=7, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=len(names)
+    )
+    ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(
+        "Terrain predicted along the course (one dot per 2.7 s window, at its centre) "
+        "against the patch under the front feet" + (f"\n{note}" if note else ""),
+        fontsize=10,
+    )
     fig.tight_layout()
     return _save(fig, path)
 
@@ -231,8 +268,10 @@ def plot_confusion(table: ConfusionTable, path: str | Path) -> Path:
     for j in range(n):
         ax.text(j, n - 0.3, f"{100 * table.recall[j]:.1f} %", ha="center", va="top", fontsize=9)
     ax.text(
-        n - 0.2, n - 0.3, f"acc.\n{100 * table.accuracy:.1f} %", ha="left", va="top", fontsize=9
+        n - 0.2, n - 0.3, f"accuracy\n{100 * table.accuracy:.1f} %", ha="left", va="top", fontsize=9
     )
+    ax.text(n - 0.2, -0.55, "precision", ha="left", va="bottom", fontsize=9, style="italic")
+    ax.text(-0.55, n - 0.3, "recall", ha="right", va="top", fontsize=9, style="italic")
     ax.set_xticks(range(n))
     ax.set_xticklabels(names, fontsize=9, rotation=20)
     ax.set_yticks(range(n))
@@ -242,9 +281,11 @@ def plot_confusion(table: ConfusionTable, path: str | Path) -> Path:
     ax.xaxis.set_label_position("top")
     ax.xaxis.tick_top()
     ax.set_xlim(-0.5, n + 0.9)
-    ax.set_ylim(n + 0.5, -0.5)
-    for s in ("right", "bottom"):
-        ax.spines[s].set_visible(False)
+    ax.set_ylim(n + 0.3, -0.5)
+    for side in ("left", "top", "right", "bottom"):
+        ax.spines[side].set_visible(False)
+    ax.tick_params(length=0)
+    ax.set_facecolor("none")
     ax.set_title(table.title, fontsize=9, pad=28)
     fig.tight_layout()
     return _save(fig, path)

@@ -10,8 +10,11 @@ unevenness, stones, chips or tufts.
 
 Soft ground is modelled as compliant contact (a large ``solref`` time constant lets
 the foot sink and the load build up slowly) plus low bumps that the soft contact
-flattens; mulch is soft *and* uneven with coarse chips; rocks are hard with stones of
-varied size; grass is soft with small tufts; concrete is hard, flat and grippy.
+flattens. The classes differ where real ones do: concrete is hard, flat and grippy;
+grass is soft, springy (under-damped) and grippy with small tufts; mulch is the
+softest and dead (critically damped), slippery, and uniformly uneven, a carpet of many
+small chips (finer or coarser by site); rocks are hard everywhere, a gritty bed with
+larger, sparser stones of a size that varies by site (fine gravel to cobbles).
 Families overlap at their edges on purpose (coarse mulch against fine gravel), which is
 what makes leave-one-location-out harder than k-fold.
 """
@@ -99,7 +102,7 @@ def draw_location(terrain: str, index: int, seed: int) -> LocationParams:
             name,
             geo_seed,
             friction=float(rng.uniform(0.8, 1.2)),
-            solref=(_logu(rng, 0.025, 0.045), float(rng.uniform(0.3, 0.6))),
+            solref=(_logu(rng, 0.025, 0.045), float(rng.uniform(0.25, 0.5))),
             solimp=(float(rng.uniform(0.5, 0.7)), 0.95, float(rng.uniform(0.01, 0.02))),
             unevenness_m=float(rng.uniform(0.003, 0.008)),
             unevenness_scale_m=float(rng.uniform(0.1, 0.3)),
@@ -109,36 +112,41 @@ def draw_location(terrain: str, index: int, seed: int) -> LocationParams:
             slope_deg=float(rng.uniform(-1.5, 1.5)),
         )
     if terrain == "mulch":
-        # Soft, dead (critically damped: chips absorb the impact), slippery, uneven, with
-        # coarse chips; its coarse end overlaps fine gravel.
+        # Wood chips: a soft, dead layer (critically damped: the chips absorb the impact
+        # and the foot sinks in), slippery, and uniformly uneven: a carpet of many small
+        # chips on a lumpy bed, so that every footfall meets much the same ground. Sites
+        # differ in coarseness: fine chips near the grass end, coarse bark nuggets on a
+        # lumpier bed towards fine gravel.
+        coarse = float(rng.uniform(0.0, 1.0))
         return LocationParams(
             terrain,
             name,
             geo_seed,
-            friction=float(rng.uniform(0.5, 0.75)),
-            solref=(_logu(rng, 0.02, 0.035), float(rng.uniform(0.9, 1.1))),
-            solimp=(float(rng.uniform(0.5, 0.7)), 0.95, float(rng.uniform(0.01, 0.02))),
-            unevenness_m=float(rng.uniform(0.008, 0.018)),
-            unevenness_scale_m=float(rng.uniform(0.05, 0.12)),
-            bump_density_m2=float(rng.uniform(40.0, 120.0)),
-            bump_radius_m=(0.02, 0.045),
-            bump_height_m=(0.008, float(rng.uniform(0.015, 0.03))),
+            friction=float(rng.uniform(0.45, 0.7)),
+            solref=(_logu(rng, 0.025, 0.045), float(rng.uniform(0.95, 1.2))),
+            solimp=(float(rng.uniform(0.4, 0.6)), 0.95, float(rng.uniform(0.015, 0.03))),
+            unevenness_m=0.002 + 0.006 * coarse,
+            unevenness_scale_m=float(rng.uniform(0.02, 0.05)),
+            bump_density_m2=1000.0 - 500.0 * coarse,
+            bump_radius_m=(0.012, 0.016 + 0.014 * coarse),
+            bump_height_m=(0.003, 0.006 + 0.01 * coarse),
             slope_deg=float(rng.uniform(-1.5, 1.5)),
         )
-    # rocks: hard stones of varied size on a hard, slightly soft-ish bed (gravel on soil).
-    r_hi = float(rng.uniform(0.04, 0.08))
+    # rocks: hard stones, larger and sparser than chips (stone size varies by site, from
+    # fine gravel to cobbles), on a hard, gritty bed that the foot meets between them.
+    r_hi = float(rng.uniform(0.05, 0.1))
     return LocationParams(
         terrain,
         name,
         geo_seed,
         friction=float(rng.uniform(0.5, 0.85)),
-        solref=(float(rng.uniform(0.004, 0.012)), float(rng.uniform(0.8, 1.2))),
-        solimp=(0.9, 0.99, float(rng.uniform(0.001, 0.003))),
-        unevenness_m=float(rng.uniform(0.002, 0.006)),
-        unevenness_scale_m=0.08,
-        bump_density_m2=float(rng.uniform(40.0, 100.0)),
-        bump_radius_m=(0.025, r_hi),
-        bump_height_m=(0.015, 0.75 * r_hi),
+        solref=(_logu(rng, 0.004, 0.008), float(rng.uniform(0.8, 1.1))),
+        solimp=(0.9, 0.99, float(rng.uniform(0.001, 0.002))),
+        unevenness_m=float(rng.uniform(0.003, 0.005)),
+        unevenness_scale_m=0.03,
+        bump_density_m2=float(rng.uniform(30.0, 55.0)),
+        bump_radius_m=(0.04, r_hi),
+        bump_height_m=(0.015, 0.55 * r_hi),
         slope_deg=float(rng.uniform(-1.0, 1.0)),
     )
 

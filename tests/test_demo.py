@@ -1,0 +1,105 @@
+"""The ``hexfeat simulate`` / ``evaluate`` / ``demo`` commands on tiny settings."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from sklearn.metrics import confusion_matrix
+
+import hexfeat
+from hexfeat import cli, demo
+from hexfeat.evaluate import cross_validate, extract_windows
+from hexfeat.recording import read_dataset
+
+if not hasattr(hexfeat, "TerrainClassifier"):
+    pytest.skip("hexfeat native module not built", allow_module_level=True)
+
+TERRAINS = ["concrete", "grass", "mulch", "rocks", "free"]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "ds"
+    status = cli.main(
+        ["simulate", "--locations", "2", "--seconds", "10", "--out", str(out), "--seed", "3"]
+    )
+    assert status == 0
+    return out
+
+
+def test_simulate_writes_a_dataset(dataset: Path) -> None:
+    files = sorted(p.relative_to(dataset).as_posix() for p in dataset.rglob("*.csv"))
+    assert files == [f"{t}/{t}-{i:02d}.csv" for t in sorted(TERRAINS) for i in range(2)]
+    index = json.loads((dataset / "index.json").read_text(encoding="utf-8"))
+    assert index  # the index lists the recordings
+    recs = read_dataset(dataset)
+    assert sorted({r.terrain for r in recs}) == sorted(TERRAINS)
+    for r in recs:
+        assert r.duration_s == pytest.approx(10.0, abs=0.2)
+        assert r.meta["robot"] == "phantomx-ax-mk2-sim"
+        if r.terrain != "free":  # the stall check: every walking run covered ground
+            speed = r.meta["distance_m"] / r.duration_s
+            assert speed >= demo.MIN_SPEED_SHARE * 0.25
+
+
+def test_evaluate_json_matches_sklearn(dataset: Path, tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    status = cli.main(["evaluate", str(dataset), "--out", str(out), "--folds", "3"])
+    assert status == 0
+    for scheme in ("kfold", "lolo"):
+        assert (out / f"confusion_{scheme}.png").stat().st_size > 1000
+        table = json.loads((out / f"confusion_{scheme}.json").read_text(encoding="utf-8"))
+        assert table["layout"] == "matrix[predicted][actual]"
+        assert table["classes"] == TERRAINS  # the paper's order
+        # The same predictions again, counted by scikit-learn (rows actual there).
+        ws = extract_windows(read_dataset(dataset))
+        pred, _ = cross_validate(ws, scheme, k=3)
+        ref = confusion_matrix(ws.y, pred, labels=table["classes"]).T
+        np.testing.assert_array_equal(np.array(table["matrix"]), ref)
+        assert int(np.sum(ref)) == len(ws)
+        assert table["accuracy"] == pytest.approx(float(np.mean(pred == ws.y)))
+
+    merged = tmp_path / "merged"
+    status = cli.main(
+        ["evaluate", str(dataset), "--out", str(merged), "--folds", "3", "--merge", "rocks+mulch"]
+    )
+    assert status == 0
+    table = json.loads((merged / "confusion_lolo_merged.json").read_text(encoding="utf-8"))
+    assert table["classes"] == ["concrete", "grass", "rocks+mulch", "free"]
+
+
+def test_demo_tiny(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(demo, "DEMO_LOCATIONS", 2)
+    monkeypatch.setattr(demo, "DEMO_RUNS", 1)
+    monkeypatch.setattr(demo, "DEMO_SECONDS", 14.0)
+    monkeypatch.setattr(demo, "DEMO_PATCH_M", 1.2)
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    assert cli.main(["demo", "--cache", str(cache), "--out", str(out)]) == 0
+    text = capsys.readouterr()
+    assert "stratified 10-fold" in text.out and "leave-one-location-out" in text.out
+    assert "demo finished" in text.out
+    for name in (
+        "fig3_goal_actual.png",
+        "fig4_gait_phase.png",
+        "fig6_course_timeline.png",
+        "confusion_kfold.png",
+        "confusion_lolo.png",
+        "confusion_kfold_merged.png",
+        "confusion_lolo_merged.png",
+    ):
+        assert (out / name).stat().st_size > 1000, name
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert set(summary) >= {"kfold", "lolo", "kfold_merged", "lolo_merged", "course"}
+    course = summary["course"]
+    assert len(course["predicted"]) == len(course["actual"]) > 0
+    # A second run uses the cached dataset.
+    assert cli.main(["demo", "--cache", str(cache), "--out", str(out)]) == 0
+    assert "using the cached demo dataset" in capsys.readouterr().err
