@@ -17,6 +17,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -48,6 +49,44 @@ def wait_for_load(max_load: float, timeout_s: float) -> None:
     while os.getloadavg()[0] > max_load and time.monotonic() < deadline:
         print(f"load average {os.getloadavg()[0]:.2f} > {max_load}: waiting ...", file=sys.stderr)
         time.sleep(15)
+
+
+class CpuMeter:
+    """How busy the machine was during the run apart from the benchmarks themselves:
+    CPU time of all processes (from /proc/stat) minus that of our pytest child."""
+
+    def __init__(self) -> None:
+        self.start = self._snapshot()
+
+    @staticmethod
+    def _snapshot() -> tuple[float, float, float, float] | None:
+        try:
+            fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+        except OSError:
+            return None
+        ticks = [int(x) for x in fields]
+        hz = os.sysconf("SC_CLK_TCK")
+        # user nice system idle iowait irq softirq steal (guest is counted in user)
+        busy = (ticks[0] + ticks[1] + ticks[2] + ticks[5] + ticks[6]) / hz
+        steal = ticks[7] / hz if len(ticks) > 7 else 0.0
+        own = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return time.monotonic(), busy, steal, own.ru_utime + own.ru_stime
+
+    def summary(self) -> str:
+        end = self._snapshot()
+        if self.start is None or end is None:
+            return "unknown"
+        wall = end[0] - self.start[0]
+        cores = os.cpu_count() or 1
+        busy = end[1] - self.start[1]
+        steal = end[2] - self.start[2]
+        own = end[3] - self.start[3]
+        other = max(0.0, busy - own)
+        return (
+            f"the benchmarks used {own / wall:.2f} cores on average over {wall:.0f} s, "
+            f"other processes {other / wall:.2f} cores, hypervisor steal "
+            f"{steal / (wall * cores):.1%}"
+        )
 
 
 # --- formatting ---------------------------------------------------------------------------
@@ -144,7 +183,7 @@ def version(dist: str) -> str:
         return "not installed"
 
 
-def machine(load: tuple[tuple[float, ...], tuple[float, ...]] | None) -> str:
+def machine(load: tuple[tuple[float, ...], tuple[float, ...], str] | None) -> str:
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:
@@ -158,8 +197,11 @@ def machine(load: tuple[tuple[float, ...], tuple[float, ...]] | None) -> str:
     if load is None:
         load_line = "- load average: not recorded (formatted from an earlier JSON)"
     else:
-        before, after = ("/".join(f"{x:.2f}" for x in la) for la in load)
-        load_line = f"- load average (1/5/15 min) before the run {before}, after {after}"
+        before, after = ("/".join(f"{x:.2f}" for x in la) for la in load[:2])
+        load_line = (
+            f"- load average (1/5/15 min) before the run {before}, after {after}; "
+            f"during the run {load[2]}"
+        )
     return "\n".join(
         [
             f"- machine: {platform.platform()}, CPU {cpu_model()}, "
@@ -194,10 +236,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.wait_load is not None:
             wait_for_load(args.wait_load, 600.0)
         load_before = os.getloadavg()
+        meter = CpuMeter()
         with tempfile.TemporaryDirectory() as tmp:
             path = args.json if args.json is not None else Path(tmp) / "bench.json"
             rc = run_suite(path.resolve(), args.pytest_args)
-            load = (load_before, os.getloadavg())
+            load = (load_before, os.getloadavg(), meter.summary())
             if rc != 0:
                 print(f"benchmark run failed (pytest exit code {rc})", file=sys.stderr)
                 return rc
