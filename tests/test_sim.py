@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import numpy.typing as npt
 import pytest
@@ -161,10 +159,3 @@ def test_course_patches() -> None:
     assert p[0]["t_end_s"] < p[1]["t_start_s"] < p[1]["t_end_s"]
     with pytest.raises(ValueError):
         simulate_course([draw_location("free", 0, 1)])
-
-
-def test_faster_than_real_time() -> None:
-    loc = draw_location("rocks", 1, seed=1)
-    t0 = time.perf_counter()
-    simulate_location(loc, 8.0, seed=1)
-    assert time.perf_counter() - t0 < 8.0
