@@ -33,9 +33,11 @@ from hexfeat.features import (
     window_error,
     window_features,
 )
+from hexfeat.leveling import BodyLevel, level_body
 from hexfeat.svm import LinearOvoSvm
 
 __all__ = [
+    "BodyLevel",
     "ConfigError",
     "EmptyPhaseBinError",
     "FeatureConfig",
@@ -52,6 +54,7 @@ __all__ = [
     "WindowError",
     "__version__",
     "gait_phase",
+    "level_body",
     "pchip",
     "recording_features",
     "train",

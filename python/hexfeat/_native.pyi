@@ -12,6 +12,7 @@ __all__ = [
     "OvoSvm",
     "__version__",
     "gait_phase",
+    "level_body",
     "pchip",
     "recording_features",
     "window_error",
@@ -117,3 +118,4 @@ def recording_features(
 def window_error(
     t: _F64, goal: _F64, actual: _F64, t_start: float, config: FeatureConfig
 ) -> tuple[_F64, _F64]: ...
+def level_body(feet: _F64, height_m: float) -> tuple[_F64, _F64, _F64, _F64]: ...

@@ -18,6 +18,7 @@
 pub mod config;
 pub mod error;
 pub mod layout;
+pub mod leveling;
 pub mod model_file;
 pub mod pchip;
 pub mod phase;
@@ -31,6 +32,7 @@ pub mod window;
 pub use config::FeatureConfig;
 pub use error::{Error, Result};
 pub use layout::Layout;
+pub use leveling::{level_body, BodyLevel};
 pub use model_file::ModelFile;
 pub use recording::{PhaseErrors, RecordingFeatures};
 pub use servo_log::ServoLog;

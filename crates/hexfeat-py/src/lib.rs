@@ -6,6 +6,7 @@
 
 mod errors;
 mod features;
+mod leveling;
 mod svm;
 
 use pyo3::prelude::*;
@@ -17,6 +18,8 @@ mod _native {
         gait_phase_py, pchip_py, recording_features_py, window_error_py, window_features_py,
         PyFeatureConfig,
     };
+    #[pymodule_export]
+    use super::leveling::level_body_py;
     #[pymodule_export]
     use super::svm::PyOvoSvm;
 

@@ -1,0 +1,50 @@
+//! Binding of body leveling (spec §4).
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+use crate::errors::{shape_error, BindResult};
+
+/// Rotation, translation, plane and leveled feet returned together.
+type Leveled<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+/// `(rotation (3, 3), translation (3,), leveled feet (n, 3), plane (a, b, c))`.
+#[pyfunction(name = "level_body")]
+pub fn level_body_py<'py>(
+    py: Python<'py>,
+    feet: PyReadonlyArray2<'py, f64>,
+    height_m: f64,
+) -> BindResult<Leveled<'py>> {
+    if feet.shape()[1] != 3 {
+        return Err(shape_error(
+            "feet",
+            format!(
+                "expected shape (n, 3) of x, y, z, got (n, {})",
+                feet.shape()[1]
+            ),
+        ));
+    }
+    let flat = feet
+        .as_slice()
+        .map_err(|_| shape_error("feet", "must be C-contiguous"))?;
+    let rows: Vec<[f64; 3]> = flat.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect();
+    let r = hexfeat_core::level_body(&rows, height_m)?;
+    let rot = Array2::from_shape_fn((3, 3), |(i, j)| r.rotation[(i, j)]);
+    let out = Array2::from_shape_fn((rows.len(), 3), |(i, j)| r.feet[i][j]);
+    Ok((
+        rot.into_pyarray(py),
+        r.translation
+            .iter()
+            .copied()
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+        out.into_pyarray(py),
+        r.plane.to_vec().into_pyarray(py),
+    ))
+}

@@ -1,0 +1,47 @@
+"""Body leveling from the feet (Mrva 2015; spec §4).
+
+A blind hexapod levels its body by fitting a least-squares plane through its feet and
+rotating and shifting the body frame so that the plane becomes horizontal, ``height_m``
+below the body.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from hexfeat import _native
+from hexfeat._arrays import as_f64
+from hexfeat.errors import ShapeError
+
+__all__ = ["BodyLevel", "level_body"]
+
+Array = npt.NDArray[np.float64]
+
+
+class BodyLevel(NamedTuple):
+    """The result of :func:`level_body` (body frame: x forward, y left, z up; metres)."""
+
+    rotation: Array
+    """``R`` (3, 3): columns are the unit plane axes; orthonormal, det +1."""
+    translation: Array
+    """``t`` (3,)."""
+    feet: Array
+    """Leveled feet ``R^T p_i - t`` (n, 3): mean x and y are 0, feet on the plane at -h."""
+    plane: Array
+    """``(a, b, c)`` of the least-squares plane ``z = a x + b y + c``."""
+
+
+def level_body(feet: Any, height_m: float = 0.1) -> BodyLevel:
+    """Level the body over ``feet`` (``(n, 3)`` foot positions, ``n >= 3``, xy not collinear).
+
+    Raises :class:`~hexfeat.ShapeError` for fewer than three, collinear or malformed
+    feet and :class:`~hexfeat.NonFiniteError` for NaN/inf.
+    """
+    p = as_f64("feet", feet, 2)
+    if isinstance(height_m, (bool, np.bool_, str, bytes)):
+        raise ShapeError(f"height_m: expected a number, got {height_m!r}")
+    rot, t, leveled, plane = _native.level_body(p, float(height_m))
+    return BodyLevel(rot, t, leveled, plane)
