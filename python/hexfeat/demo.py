@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from hexfeat._progress import Progress
 from hexfeat.recording import Recording, dataset_files, read_dataset, write_dataset, write_recording
 
 __all__ = [
@@ -39,29 +40,6 @@ DEMO_SECONDS = 60.0
 DEMO_SEED = 2013
 DEMO_COURSE = ("grass", "rocks", "mulch", "concrete")
 DEMO_PATCH_M = 4.0
-
-
-class Progress:
-    """A one-line progress bar on stderr: ``label [#####.....]  45 %  12 s``."""
-
-    def __init__(self, label: str, total: float, width: int = 30) -> None:
-        self.label, self.total, self.width = label, max(float(total), 1e-9), width
-        self.t0 = time.perf_counter()
-        self._last = -1.0
-        self.tty = sys.stderr.isatty()
-
-    def update(self, done: float) -> None:
-        frac = min(1.0, max(0.0, done / self.total))
-        if not self.tty and frac < 1.0 and frac - self._last < 0.1:
-            return
-        if self.tty and frac < 1.0 and frac - self._last < 0.005:
-            return
-        self._last = frac
-        n = round(frac * self.width)
-        bar = "#" * n + "." * (self.width - n)
-        msg = f"{self.label} [{bar}] {100 * frac:3.0f} %  {time.perf_counter() - self.t0:5.1f} s"
-        end = "\r" if self.tty and frac < 1.0 else "\n"
-        print(msg, end=end, file=sys.stderr, flush=True)
 
 
 def cache_dir() -> Path:
