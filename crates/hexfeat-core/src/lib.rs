@@ -9,10 +9,35 @@
 //! named for it. Errors are values of [`Error`]; no data path panics.
 //!
 //! ```
-//! use hexfeat_core::{FeatureConfig, ServoLog, WindowExtractor};
-//! let cfg = FeatureConfig::default();
-//! let ex = WindowExtractor::new(cfg).unwrap();
-//! assert_eq!(ex.n_features(), 660);
+//! use hexfeat_core::{FeatureConfig, Label, LinearOvoSvm, ModelFile, ServoLog, WindowExtractor};
+//!
+//! // 20 s of six servos at 20 Hz: timestamps (n,), goal and actual (n, 6), row-major.
+//! let n = 400;
+//! let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.05).collect();
+//! let goal: Vec<f64> = t
+//!     .iter()
+//!     .flat_map(|&ti| (0..6).map(move |s| 512.0 + 100.0 * (7.0 * ti + s as f64).cos()))
+//!     .collect();
+//! let actual: Vec<f64> = goal.iter().map(|g| g + 3.0).collect();
+//! let log = ServoLog::from_row_major(&t, &[n], &goal, &[n, 6], &actual, &[n, 6])?;
+//!
+//! let extractor = WindowExtractor::new(FeatureConfig::default())?;
+//! let x = extractor.window(&log, 1.0)?; // one window: 660 features
+//! assert_eq!(x.len(), 660);
+//!
+//! // A model as `LinearOvoSvm.save` writes it; here a trivial one built in place.
+//! let svm = LinearOvoSvm::new(
+//!     vec![Label::Str("grass".into()), Label::Str("rocks".into())],
+//!     660,
+//!     vec![0.0; 660],
+//!     vec![1.0],
+//!     None,
+//! )?;
+//! let names = extractor.layout().names();
+//! let file = ModelFile::new(svm, Some(FeatureConfig::default()), names, Default::default())?;
+//! let model = ModelFile::from_json(&file.to_json()?, "terrain.json")?; // or ModelFile::load(path)
+//! assert_eq!(model.svm.predict(&x)?, vec![Label::Str("rocks".into())]);
+//! # Ok::<(), hexfeat_core::Error>(())
 //! ```
 
 pub mod config;
