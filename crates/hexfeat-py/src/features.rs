@@ -18,9 +18,6 @@ use crate::errors::{shape_error, BindError, BindResult};
 /// A 2-D and a 1-D float64 array returned together.
 type MatrixAndVector<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
-/// Work above this many windows is done with the GIL released.
-const DETACH_WINDOWS: usize = 4;
-
 /// The feature configuration of spec §1, with its planned extractor.
 #[pyclass(frozen, eq, name = "FeatureConfig", module = "hexfeat")]
 pub struct PyFeatureConfig {
@@ -305,12 +302,8 @@ pub fn recording_features_py<'py>(
     } else {
         PhaseErrors::Raise
     };
-    let n_windows = ex.starts(&log, hop).map(|s| s.len()).unwrap_or(0);
-    let result = if n_windows > DETACH_WINDOWS {
-        py.detach(|| ex.recording(&log, hop, mode))
-    } else {
-        ex.recording(&log, hop, mode)
-    }?;
+    // Always without the GIL: releasing it costs far less than one window.
+    let result = py.detach(|| ex.recording(&log, hop, mode))?;
     let rows = result.starts.len();
     let x = Array2::from_shape_vec((rows, result.n_features), result.features)
         .map_err(|e| shape_error("X", e))?;

@@ -174,7 +174,7 @@ impl PyOvoSvm {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
-        self.check_width(&x)?;
+        self.check_width(x.shape()[1])?;
         let rows = x.shape()[0];
         let xs = slice2("X", &x)?;
         let svm = &self.model.svm;
@@ -194,7 +194,7 @@ impl PyOvoSvm {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        self.check_width(&x)?;
+        self.check_width(x.shape()[1])?;
         let rows = x.shape()[0];
         let xs = slice2("X", &x)?;
         let svm = &self.model.svm;
@@ -211,16 +211,7 @@ impl PyOvoSvm {
         let xs = x
             .as_slice()
             .map_err(|_| shape_error("X", "must be C-contiguous"))?;
-        let want = self.model.svm.n_features();
-        if xs.len() != want {
-            return Err(crate::errors::BindError::Core(hexfeat_core::Error::Model {
-                arg: "X".into(),
-                reason: format!(
-                    "the model expects {want} features per row, got {}",
-                    xs.len()
-                ),
-            }));
-        }
+        self.check_width(xs.len())?;
         Ok(self.model.svm.predict_indices(xs)?[0])
     }
 
@@ -240,8 +231,8 @@ impl PyOvoSvm {
 }
 
 impl PyOvoSvm {
-    fn check_width(&self, x: &PyReadonlyArray2<'_, f64>) -> BindResult<()> {
-        let got = x.shape()[1];
+    /// `got` features per row must be the model's feature count.
+    fn check_width(&self, got: usize) -> BindResult<()> {
         let want = self.model.svm.n_features();
         if got != want {
             return Err(crate::errors::BindError::Core(hexfeat_core::Error::Model {
