@@ -1,6 +1,6 @@
 """NumPy baseline of spec §2: linear one-vs-one SVM prediction (LIBSVM / ``SVC(kernel="linear")``).
 
-Written from ``/work/shared/spec/features.md`` §2, as the speed baseline for
+Written from ``docs/math.md`` §2, as the speed baseline for
 ``hexfeat.LinearOvoSvm.predict``; vectorized over rows, no Python loop over samples:
 
 * z-score with the scaler's mean and scale (``StandardScaler``);
