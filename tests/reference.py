@@ -1,7 +1,7 @@
 """Independent NumPy/SciPy reference for hexfeat spec section 1.
 
-Written from ``docs/math.md`` (the project's copy of the feature spec) alone (not from the Rust code), so
-that the tests comparing hexfeat against it are a genuine independent check.
+Written from ``docs/math.md`` (the project's copy of the feature spec) alone, not
+from the Rust code, so that the tests comparing hexfeat against it are a genuine independent check.
 
 It also serves as the speed-benchmark baseline: a vectorized NumPy/SciPy
 implementation of the same spec, with no Python loop over samples (loops over
