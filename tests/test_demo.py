@@ -13,9 +13,12 @@ pytest.importorskip("mujoco")
 from sklearn.metrics import confusion_matrix
 
 import hexfeat
-from hexfeat import cli, demo
-from hexfeat.evaluate import cross_validate, extract_windows
+from hexfeat import cli
+from hexfeat.commands import demo
+from hexfeat.evaluate import cross_validate
 from hexfeat.recording import read_dataset
+from hexfeat.sim.dataset import MIN_SPEED_SHARE
+from hexfeat.windows import extract_windows
 
 if not hasattr(hexfeat, "TerrainClassifier"):
     pytest.skip("hexfeat native module not built", allow_module_level=True)
@@ -45,7 +48,7 @@ def test_simulate_writes_a_dataset(dataset: Path) -> None:
         assert r.meta["robot"] == "phantomx-ax-mk2-sim"
         if r.terrain != "free":  # the stall check: every walking run covered ground
             speed = r.meta["distance_m"] / r.duration_s
-            assert speed >= demo.MIN_SPEED_SHARE * 0.25
+            assert speed >= MIN_SPEED_SHARE * 0.25
 
 
 def test_evaluate_json_matches_sklearn(dataset: Path, tmp_path: Path) -> None:

@@ -13,16 +13,16 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from hexfeat.errors import InputError
-from hexfeat.evaluate import (
+from hexfeat.confusion import (
     ConfusionTable,
-    WindowSet,
     class_order,
     confusion_table,
-    cross_validate,
     merge_labels,
     save_tables,
 )
+from hexfeat.errors import InputError
+from hexfeat.evaluate import check_labels, cross_validate
+from hexfeat.windows import WindowSet
 
 CLASSES = ["concrete", "grass", "mulch", "rocks", "free"]
 
@@ -77,9 +77,21 @@ def test_text_and_json_layout(tmp_path: Path) -> None:
     back = ConfusionTable.from_json(d)
     np.testing.assert_array_equal(back.matrix, table.matrix)
     assert d["layout"] == "matrix[predicted][actual]"
-    written = save_tables({"kfold": table}, tmp_path)
-    assert (tmp_path / "confusion_kfold.png").stat().st_size > 1000
-    assert len(written) == 2
+    written = save_tables({"kfold": table}, tmp_path, suffix="_merged")
+    assert written == [tmp_path / "confusion_kfold_merged.json"]
+    saved = ConfusionTable.from_json(json.loads(written[0].read_text(encoding="utf-8")))
+    assert saved.classes == table.classes and saved.title == table.title
+    np.testing.assert_array_equal(saved.matrix, confusion_matrix(y, pred, labels=CLASSES).T)
+
+
+def test_confusion_png(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from hexfeat.plots import plot_confusions
+
+    y, pred = _labels(4)
+    written = plot_confusions({"lolo": confusion_table(y, pred)}, tmp_path)
+    assert written == [tmp_path / "confusion_lolo.png"]
+    assert written[0].stat().st_size > 1000
 
 
 def test_merge_labels() -> None:
@@ -92,6 +104,8 @@ def test_merge_labels() -> None:
         merge_labels(y, ["rocks"])
     with pytest.raises(InputError):
         merge_labels(y, ["rocks+mulch", "mulch+grass"])
+    with pytest.raises(InputError, match=r"unknown class 'nothing' \(known: grass, mulch, rocks\)"):
+        merge_labels(y, ["rocks+nothing"])
     assert class_order(["rocks+mulch", "free", "grass", "concrete"]) == [
         "concrete",
         "grass",
@@ -142,6 +156,25 @@ def test_cross_validate_matches_sklearn() -> None:
         cross_validate(ws, "bogus", estimator=est)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "arg"),
+    [({"k": 0}, "k"), ({"k": 1}, "k"), ({"k": 2.5}, "k"), ({"C": 0.0}, "C"), ({"C": np.nan}, "C")],
+)
+def test_cross_validate_rejects_bad_arguments(kwargs: dict[str, float], arg: str) -> None:
+    with pytest.raises(InputError, match=rf"^{arg}: "):
+        cross_validate(_windows(), "kfold", **kwargs)  # type: ignore[arg-type]
+
+
+def test_single_class_is_an_error() -> None:
+    ws = _windows()
+    one = WindowSet(ws.X, np.full(len(ws), "grass"), ws.groups, ws.recording, ws.start_s)
+    with pytest.raises(InputError, match="one class only"):
+        cross_validate(one, "lolo")
+    with pytest.raises(InputError, match="one class only"):
+        check_labels(["rocks", "mulch"], ["rocks+mulch"])
+    np.testing.assert_array_equal(check_labels(["rocks", "grass"]), ["rocks", "grass"])
+
+
 def test_with_terrain_classifier() -> None:
     hexfeat = pytest.importorskip("hexfeat")
     if not hasattr(hexfeat, "TerrainClassifier"):
@@ -155,3 +188,43 @@ def test_with_terrain_classifier() -> None:
         cv=StratifiedKFold(5, shuffle=True, random_state=0),
     )
     np.testing.assert_array_equal(pred, ref)
+
+
+def test_windows_dataset_stacks_recording_features() -> None:
+    from hexfeat.features import recording_features
+    from hexfeat.synthetic import terrain_like_logs
+    from hexfeat.windows import extract_windows, windows_dataset
+
+    logs, labels = terrain_like_logs(n_per_class=1, seconds=12.0, seed=2)
+    X, y, g = windows_dataset(logs, labels, show_progress=False)
+    parts = [recording_features(*log) for log in logs]
+    np.testing.assert_array_equal(X, np.vstack([p[0] for p in parts]))
+    counts = [len(p[1]) for p in parts]
+    np.testing.assert_array_equal(y, np.repeat(labels, counts))
+    np.testing.assert_array_equal(g, np.repeat(np.arange(len(logs)), counts))  # default groups
+    ws = extract_windows(logs, labels, groups=[f"site{i}" for i in range(len(logs))])
+    np.testing.assert_array_equal(ws.X, X)
+    np.testing.assert_array_equal(ws.recording, np.repeat(np.arange(len(logs)), counts))
+    np.testing.assert_array_equal(ws.start_s, np.concatenate([p[1] for p in parts]))
+    assert ws.groups[0] == "site0"
+
+
+def test_windows_errors_name_the_recording() -> None:
+    from hexfeat.errors import TimestampError, WindowError
+    from hexfeat.synthetic import servo_log
+    from hexfeat.windows import windows_dataset
+
+    t, goal, actual = servo_log(10.0, seed=1)
+    with pytest.raises(InputError, match="no recording"):
+        windows_dataset([], [])
+    with pytest.raises(InputError, match="labels: 1 labels for 2 recordings"):
+        windows_dataset([(t, goal, actual)] * 2, ["grass"])
+    with pytest.raises(InputError, match=r"recordings\[0\].*no \.terrain"):
+        windows_dataset([(t, goal, actual)])
+    bad_t = t.copy()
+    bad_t[5] = bad_t[4]
+    with pytest.raises(TimestampError, match=r"^recordings\[1\]: "):
+        windows_dataset([(t, goal, actual), (bad_t, goal, actual)], ["a", "b"])
+    short = (t[:30], goal[:30], actual[:30])  # 1.5 s: shorter than one window
+    with pytest.raises(WindowError, match="recordings"):
+        windows_dataset([short], ["a"])

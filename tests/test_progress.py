@@ -1,23 +1,35 @@
-"""The stderr progress bar: yields everything, draws only when asked."""
+"""Progress bars (tqdm on stderr): yield everything, draw only when asked or on a terminal."""
 
 from __future__ import annotations
+
+import pytest
 
 from hexfeat._progress import Progress, progress
 
 
-def test_progress_yields_all_items_and_draws(capsys):
+def test_progress_yields_all_items_and_draws(capsys: pytest.CaptureFixture[str]) -> None:
     assert list(progress(range(5), desc="work", enabled=True)) == [0, 1, 2, 3, 4]
     err = capsys.readouterr().err
-    assert "work [" in err and "100 %" in err
+    assert "work" in err and "100%" in err and "5/5" in err
 
 
-def test_progress_silent_when_disabled(capsys):
+def test_progress_silent_when_disabled(capsys: pytest.CaptureFixture[str]) -> None:
     assert list(progress(iter("abc"), enabled=False)) == ["a", "b", "c"]
     assert capsys.readouterr().err == ""
 
 
-def test_progress_bar_clips_and_finishes(capsys):
-    bar = Progress("x", 2)
-    bar.update(5)  # beyond the total: clipped to 100 %
+def test_progress_silent_by_default_off_a_terminal(capsys: pytest.CaptureFixture[str]) -> None:
+    # Under capsys stderr is not a terminal: no bar unless asked.
+    assert list(progress(range(3), desc="quiet")) == [0, 1, 2]
+    bar = Progress("quiet too", 2.0)
+    bar.update(2.0)
+    assert capsys.readouterr().err == ""
+
+
+def test_progress_bar_clips_and_finishes(capsys: pytest.CaptureFixture[str]) -> None:
+    bar = Progress("x", 2, enabled=True)
+    bar.update(0.5)
+    bar.update(5)  # beyond the total: clipped to 100 %, and the bar is closed
+    bar.update(1)  # going back is ignored
     err = capsys.readouterr().err
-    assert "[" + "#" * 30 + "]" in err and err.endswith("\n")
+    assert "x" in err and "100%" in err and err.endswith("\n")

@@ -24,7 +24,7 @@ from hexfeat.errors import (
     TimestampError,
     WindowError,
 )
-from hexfeat.estimators import TerrainClassifier, train, windows_dataset
+from hexfeat.estimators import TerrainClassifier, train
 from hexfeat.features import (
     FeatureConfig,
     gait_phase,
@@ -35,6 +35,7 @@ from hexfeat.features import (
 )
 from hexfeat.leveling import BodyLevel, level_body
 from hexfeat.svm import LinearOvoSvm
+from hexfeat.windows import windows_dataset
 
 __all__ = [
     "BodyLevel",

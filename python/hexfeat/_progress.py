@@ -1,55 +1,58 @@
-"""Progress bars on stderr for long work, with no dependency."""
+"""Progress bars on stderr for long work, drawn by tqdm.
+
+One policy for the whole package: a bar is drawn when asked (``enabled=True``) or, by
+default, only when stderr is a terminal, so library calls keep logs and CI output clean.
+"""
 
 from __future__ import annotations
 
 import sys
-import time
 from collections.abc import Iterable, Iterator
-from typing import TypeVar
+from typing import TypeVar, cast
+
+from tqdm.auto import tqdm  # type: ignore[import-untyped]
 
 T = TypeVar("T")
 
+__all__ = ["Progress", "progress"]
 
-class Progress:
-    """A one-line progress bar on stderr: ``label [#####.....]  45 %  12 s``."""
 
-    def __init__(self, label: str, total: float, width: int = 30) -> None:
-        self.label, self.total, self.width = label, max(float(total), 1e-9), width
-        self.t0 = time.perf_counter()
-        self._last = -1.0
-        self.tty = sys.stderr.isatty()
-
-    def update(self, done: float) -> None:
-        frac = min(1.0, max(0.0, done / self.total))
-        if not self.tty and frac < 1.0 and frac - self._last < 0.1:
-            return
-        if self.tty and frac < 1.0 and frac - self._last < 0.005:
-            return
-        self._last = frac
-        n = round(frac * self.width)
-        bar = "#" * n + "." * (self.width - n)
-        msg = f"{self.label} [{bar}] {100 * frac:3.0f} %  {time.perf_counter() - self.t0:5.1f} s"
-        end = "\r" if self.tty and frac < 1.0 else "\n"
-        print(msg, end=end, file=sys.stderr, flush=True)
+def _enabled(enabled: bool | None) -> bool:
+    return sys.stderr.isatty() if enabled is None else bool(enabled)
 
 
 def progress(
     items: Iterable[T], total: int | None = None, desc: str = "", enabled: bool | None = None
 ) -> Iterator[T]:
-    """Yield ``items`` while drawing a :class:`Progress` bar of ``desc`` on stderr.
+    """``items`` wrapped in a tqdm bar of ``desc`` on stderr (see the module docstring)."""
+    bar = tqdm(items, total=total, desc=desc, disable=not _enabled(enabled), file=sys.stderr)
+    return cast(Iterator[T], iter(bar))
 
-    ``enabled=None`` draws only when stderr is a terminal, so library calls keep logs
-    and CI output clean.
-    """
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if total is None and hasattr(items, "__len__"):
-        total = len(items)  # type: ignore[arg-type]
-    if not enabled:
-        yield from items
-        return
-    bar = Progress(desc, total or 1)
-    bar.update(0)
-    for done, item in enumerate(items, start=1):
-        yield item
-        bar.update(done)
+
+class Progress:
+    """A bar for work measured by a number rather than items: ``update(done)`` sets how
+    much of ``total`` is done (a float is fine, e.g. a fraction of 1.0)."""
+
+    def __init__(self, label: str, total: float, enabled: bool | None = None) -> None:
+        self._bar = tqdm(
+            total=float(total),
+            desc=label,
+            disable=not _enabled(enabled),
+            file=sys.stderr,
+            bar_format="{l_bar}{bar}| {elapsed}<{remaining}",
+        )
+        self._done = 0.0
+
+    def update(self, done: float) -> None:
+        """Move the bar to ``done`` (clipped to ``[0, total]``); closes it when full."""
+        total = float(self._bar.total or 0.0)
+        done = min(max(float(done), 0.0), total)
+        if done > self._done:
+            self._bar.update(done - self._done)
+            self._done = done
+        if done >= total:
+            self._bar.close()
+
+    def close(self) -> None:
+        """Close the bar (also when the work stopped early)."""
+        self._bar.close()

@@ -1,101 +1,81 @@
-"""The ``hexfeat`` command: ``bench``, and ``simulate`` / ``evaluate`` / ``demo``."""
+"""The ``hexfeat`` command line: the argument parser and the one error handler.
+
+Each command lives in its own module under :mod:`hexfeat.commands` (``bench``,
+``simulate``, ``evaluate``, ``demo``) as ``run(args) -> exit status``. Errors end in one
+line ``hexfeat <command>: <problem>`` on stderr: status 2 for a usage error (caught by
+the parser, before any work), 1 for a failure during the run (a
+:class:`~hexfeat.HexfeatError`, an ``OSError``, a missing optional extra), 130 when
+interrupted. Anything else is a bug and keeps its traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
+import math
 import sys
-import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
-import numpy as np
+from hexfeat.commands import bench, demo, evaluate, simulate
+from hexfeat.commands._common import extra_hint
+from hexfeat.errors import HexfeatError
 
-BUDGET_MS = 10.0  # the per-window budget of Best et al. 2013
+__all__ = ["build_parser", "main"]
 
-
-def _stats_us(samples_ns: list[int]) -> dict[str, float]:
-    a = np.asarray(samples_ns, dtype=np.float64) / 1e3
-    return {
-        "median_us": float(np.median(a)),
-        "p99_us": float(np.percentile(a, 99)),
-        "max_us": float(a.max()),
-        "n": int(a.size),
-    }
+#: Longest recording ``bench`` and ``simulate`` accept, seconds (an hour of walking).
+MAX_SECONDS = 3600.0
 
 
-def _time_calls(fn: Callable[[int], Any], n: int) -> list[int]:
-    out = []
-    clock = time.perf_counter_ns
-    for i in range(n):
-        t0 = clock()
-        fn(i)
-        out.append(clock() - t0)
-    return out
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line: ``hexfeat <command>: ...``."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: {message} (see '{self.prog} --help')\n")
 
 
-def bench_main(args: argparse.Namespace) -> int:
-    """Per-window latency of feature extraction and prediction on generated signals."""
-    import hexfeat
-    from hexfeat.synthetic import servo_log, terrain_like_logs
+def _int_at_least(lo: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < lo:
+            raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {value}")
+        return value
 
-    cfg = hexfeat.FeatureConfig()
-    print(f"hexfeat {hexfeat.__version__} bench: {cfg!r}", file=sys.stderr)
-    print("training a model on generated servo signals ...", file=sys.stderr)
-    logs, labels = terrain_like_logs(n_per_class=2, seconds=60.0, seed=args.seed)
-    model = hexfeat.train(logs, labels, cfg)
+    parse.__name__ = f"integer >= {lo}"
+    return parse
 
-    t, goal, actual = servo_log(args.seconds, seed=args.seed + 100)
-    starts = np.arange(t[0], t[-1] - cfg.window_s - 0.1, cfg.gait_period)
-    # As a robot would: the raw 20 Hz samples around each window, sliced once.
-    margin = 0.2
-    lo = np.searchsorted(t, starts - margin)
-    hi = np.searchsorted(t, starts + cfg.window_s + margin)
-    slices = [(t[a:b], goal[a:b], actual[a:b], s) for a, b, s in zip(lo, hi, starts, strict=True)]
-    n = args.windows
-    feats = [hexfeat.window_features(*slices[i % len(slices)], cfg) for i in range(len(slices))]
 
-    def extract(i: int) -> None:
-        tt, gg, aa, s = slices[i % len(slices)]
-        hexfeat.window_features(tt, gg, aa, s, cfg)
+def _float_in(lo: float, hi: float, lo_open: bool = False) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        below = value <= lo if lo_open else value < lo
+        if not math.isfinite(value) or below or value > hi:
+            left = "(" if lo_open else "["
+            hi_s = "inf)" if math.isinf(hi) else f"{hi:g}]"
+            raise argparse.ArgumentTypeError(
+                f"must be a finite number in {left}{lo:g}, {hi_s}, got {text}"
+            )
+        return value
 
-    def predict(i: int) -> None:
-        model.predict(feats[i % len(feats)])
+    parse.__name__ = "number"
+    return parse
 
-    def both(i: int) -> None:
-        tt, gg, aa, s = slices[i % len(slices)]
-        model.predict(hexfeat.window_features(tt, gg, aa, s, cfg))
 
-    for fn in (extract, predict, both):  # warm up
-        _time_calls(fn, 200)
-    results = {
-        "features": _stats_us(_time_calls(extract, n)),
-        "predict": _stats_us(_time_calls(predict, n)),
-        "features+predict": _stats_us(_time_calls(both, n)),
-    }
-    t0 = time.perf_counter()
-    _, st = hexfeat.recording_features(t, goal, actual, cfg)
-    dt = time.perf_counter() - t0
-    rec = {"windows": len(st), "seconds": dt, "windows_per_s": len(st) / dt}
-
-    if args.json:
-        print(json.dumps({"per_window": results, "recording": rec, "budget_ms": BUDGET_MS}))
-        return 0
-    print(f"\nper-window latency over {n} windows (one core, Python API), budget {BUDGET_MS} ms:")
-    print(f"  {'stage':<18}{'median':>12}{'p99':>12}{'max':>12}{'p99 / budget':>15}")
-    for name, r in results.items():
-        frac = r["p99_us"] / (BUDGET_MS * 1e3)
-        print(
-            f"  {name:<18}{r['median_us']:>10.1f}us{r['p99_us']:>10.1f}us"
-            f"{r['max_us']:>10.1f}us{frac:>14.2%}"
+def _merge(text: str) -> str:
+    parts = [p.strip() for p in text.split("+")]
+    if len(parts) < 2 or not all(parts):
+        raise argparse.ArgumentTypeError(
+            f"expected two or more classes joined by '+' (e.g. rocks+mulch), got {text!r}"
         )
-    print(
-        f"\nrecording_features: {rec['windows']} windows of a {args.seconds:.0f} s recording "
-        f"in {rec['seconds'] * 1e3:.1f} ms = {rec['windows_per_s']:,.0f} windows/s "
-        f"on {os.cpu_count()} cores"
-    )
-    return 0
+    return "+".join(parts)
+
+
+_SEED = _int_at_least(0)
 
 
 def _add_bench(sub: Any) -> None:
@@ -105,48 +85,128 @@ def _add_bench(sub: Any) -> None:
         description="Per-window latency (median, p99) of feature extraction and SVM "
         "prediction on generated servo signals, against the paper's 10 ms budget.",
     )
-    p.add_argument("--windows", type=int, default=5000, help="timed calls per stage")
-    p.add_argument("--seconds", type=float, default=600.0, help="length of the test recording")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--windows", type=_int_at_least(1), default=5000, help="timed calls per stage")
+    p.add_argument(
+        "--seconds",
+        type=_float_in(10.0, MAX_SECONDS),
+        default=600.0,
+        help=f"length of the test recording (10 to {MAX_SECONDS:g} s, default 600)",
+    )
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of the signals (>= 0)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
-    p.set_defaults(func=bench_main)
+    p.set_defaults(func=bench.run)
+
+
+def _add_simulate(sub: Any) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a dataset of servo recordings (needs hexfeat[sim])",
+        description="Simulate every terrain class at N locations and write the recordings "
+        'as a dataset folder. Needs the simulator extra: pip install "hexfeat[sim]".',
+    )
+    p.add_argument(
+        "--locations", type=_int_at_least(1), required=True, help="locations per terrain class"
+    )
+    p.add_argument(
+        "--seconds",
+        type=_float_in(0.0, MAX_SECONDS, lo_open=True),
+        required=True,
+        help=f"recorded seconds per run (at most {MAX_SECONDS:g})",
+    )
+    p.add_argument("--out", required=True, help="dataset folder to write")
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of the location draws and runs")
+    p.add_argument("--runs", type=_int_at_least(1), default=1, help="runs per location (default 1)")
+    p.add_argument(
+        "--workers", type=_int_at_least(1), default=None, help="parallel processes (default: CPUs)"
+    )
+    p.set_defaults(func=simulate.run)
+
+
+def _add_evaluate(sub: Any) -> None:
+    e = sub.add_parser(
+        "evaluate",
+        help="10-fold and leave-one-location-out validation",
+        description="Stratified k-fold and leave-one-location-out validation of a dataset "
+        "folder; confusion tables as text, JSON and (with hexfeat[plots]) PNG.",
+    )
+    e.add_argument("dataset", help="dataset folder")
+    e.add_argument(
+        "--merge",
+        action="append",
+        type=_merge,
+        metavar="A+B",
+        help="merge classes, e.g. rocks+mulch",
+    )
+    e.add_argument(
+        "--out", default=None, help="folder for JSON and PNG (default DATASET/evaluation)"
+    )
+    e.add_argument(
+        "--folds", type=_int_at_least(2), default=10, help="k of the stratified k-fold (default 10)"
+    )
+    e.add_argument(
+        "-C",
+        type=_float_in(0.0, math.inf, lo_open=True),
+        default=1.0,
+        help="SVM regularisation, > 0 (default 1)",
+    )
+    e.set_defaults(func=evaluate.run)
+
+
+def _add_demo(sub: Any) -> None:
+    d = sub.add_parser(
+        "demo",
+        help="simulate, train, evaluate and walk a course (needs hexfeat[sim])",
+        description="Simulate a small dataset (cached), train, evaluate both ways, walk a "
+        "course of unseen terrain and print the tables and where the plots are.",
+    )
+    d.add_argument("--cache", default=None, help=argparse.SUPPRESS)
+    d.add_argument("--out", default=None, help=argparse.SUPPRESS)
+    d.set_defaults(func=demo.run)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    """The parser of ``hexfeat``: each subcommand sets ``func`` to its ``run(args)``."""
+    parser = _Parser(
         prog="hexfeat",
         description="Terrain classification from a legged robot's servo feedback.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    _add_bench(sub)
-    try:
-        from hexfeat.demo import add_subcommands
-    except ImportError as exc:  # the simulator extra is not installed
-        missing = str(exc)
-
-        def unavailable(args: argparse.Namespace) -> int:
-            print(
-                f"hexfeat {args.command}: needs the simulator extra "
-                f'(pip install "hexfeat[sim]"): {missing}',
-                file=sys.stderr,
-            )
-            return 2
-
-        for name in ("simulate", "evaluate", "demo"):
-            sub.add_parser(name, help="(needs hexfeat[sim])").set_defaults(func=unavailable)
-    else:
-        add_subcommands(sub)
+    for add in (_add_bench, _add_simulate, _add_evaluate, _add_demo):
+        add(sub)
     return parser
 
 
+def _fail(command: str, problem: str) -> None:
+    line = "; ".join(s.strip() for s in problem.splitlines() if s.strip())
+    print(f"hexfeat {command}: {line}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hexfeat`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, already reported)
+        return exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    result: int = args.func(args)
-    return result
+    command = str(args.command)
+    try:
+        status: int = args.func(args)
+    except KeyboardInterrupt:
+        _fail(command, "interrupted")
+        return 130
+    except ImportError as exc:
+        hint = extra_hint(exc)
+        if hint is None:
+            raise
+        _fail(command, hint)
+        return 1
+    except (HexfeatError, OSError) as exc:
+        _fail(command, str(exc) or type(exc).__name__)
+        return 1
+    return status
 
 
 if __name__ == "__main__":

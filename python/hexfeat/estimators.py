@@ -2,9 +2,9 @@
 
 Two pieces:
 
-* :func:`windows_dataset` turns recordings into a window-level dataset ``(X, y, groups)``:
-  one row per window, the recording's label on each of its rows, and a group (the
-  location) for grouped cross-validation;
+* :func:`~hexfeat.windows.windows_dataset` turns recordings into a window-level dataset
+  ``(X, y, groups)``: one row per window, the recording's label on each of its rows, and
+  a group (the location) for grouped cross-validation;
 * :class:`TerrainClassifier` is a scikit-learn classifier on those rows
   (``StandardScaler`` + ``SVC(kernel="linear")``, as the paper), usable in ``Pipeline``,
   ``cross_val_score`` and ``GridSearchCV``; after ``fit`` it predicts with the Rust
@@ -28,67 +28,12 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from hexfeat._progress import progress
 from hexfeat.errors import InputError, ModelError
-from hexfeat.features import FeatureConfig, recording_features
+from hexfeat.features import FeatureConfig
 from hexfeat.svm import LinearOvoSvm
+from hexfeat.windows import windows_dataset
 
 __all__ = ["TerrainClassifier", "train", "windows_dataset"]
-
-
-def _parts(rec: Any, i: int) -> tuple[Any, Any, Any]:
-    if isinstance(rec, tuple) and len(rec) == 3:
-        return rec
-    if all(hasattr(rec, a) for a in ("t", "goal", "actual")):
-        return rec.t, rec.goal, rec.actual
-    raise InputError(
-        f"recordings[{i}]: expected a (t, goal, actual) tuple or an object with "
-        f".t, .goal and .actual, got {type(rec).__name__}"
-    )
-
-
-def windows_dataset(
-    recordings: Iterable[Any],
-    labels: Sequence[Any] | None = None,
-    groups: Sequence[Any] | None = None,
-    config: FeatureConfig | None = None,
-    hop: float | None = None,
-    *,
-    on_phase_error: str = "raise",
-    show_progress: bool | None = None,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[Any], npt.NDArray[Any]]:
-    """Window features of many recordings: ``(X, y, groups)``, one row per window.
-
-    ``recordings`` holds ``(t, goal, actual)`` tuples or objects with ``.t``, ``.goal``,
-    ``.actual`` (and optionally ``.terrain`` and ``.location``, used when ``labels`` or
-    ``groups`` are not given). ``groups`` defaults to the location, else the recording's
-    index. A progress bar is drawn on a terminal.
-    """
-    recs = list(recordings)
-    if labels is not None and len(labels) != len(recs):
-        raise InputError(f"labels: {len(labels)} labels for {len(recs)} recordings")
-    if groups is not None and len(groups) != len(recs):
-        raise InputError(f"groups: {len(groups)} groups for {len(recs)} recordings")
-    cfg = config if config is not None else FeatureConfig()
-    xs: list[npt.NDArray[np.float64]] = []
-    ys: list[Any] = []
-    gs: list[Any] = []
-    for i, rec in enumerate(progress(recs, desc="features", enabled=show_progress)):
-        t, goal, actual = _parts(rec, i)
-        if labels is not None:
-            label = labels[i]
-        elif hasattr(rec, "terrain"):
-            label = rec.terrain
-        else:
-            raise InputError(f"labels: not given, and recordings[{i}] has no .terrain")
-        group = groups[i] if groups is not None else getattr(rec, "location", i)
-        X, _ = recording_features(t, goal, actual, cfg, hop, on_phase_error=on_phase_error)
-        xs.append(X)
-        ys.extend([label] * len(X))
-        gs.extend([group] * len(X))
-    if not xs:
-        raise InputError("recordings: no recording given")
-    return np.concatenate(xs, axis=0), np.asarray(ys), np.asarray(gs)
 
 
 class TerrainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]

@@ -1,12 +1,13 @@
 """Figures like the paper's: goal vs actual (Fig. 3), error against gait phase (Fig. 4),
 the course timeline (Fig. 6), and confusion matrices. All use matplotlib's Agg backend
-and write PNG files; each function returns the path it wrote.
+and write PNG files; each function returns the path it wrote. Needs only matplotlib
+(``pip install "hexfeat[plots]"``): the gait phase and the servo error on the window
+grid come from the core (:func:`hexfeat.window_error`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import pairwise
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -17,17 +18,20 @@ import matplotlib.pyplot as plt
 import numpy as np
 import numpy.typing as npt
 from matplotlib.patches import Patch
-from scipy.interpolate import PchipInterpolator
 
-from hexfeat.recording import Recording
+from hexfeat.confusion import table_path
+from hexfeat.errors import GaitPhaseError
+from hexfeat.features import FeatureConfig, gait_phase, window_error
 
 if TYPE_CHECKING:
-    from hexfeat.evaluate import ConfusionTable
+    from hexfeat.confusion import ConfusionTable
+    from hexfeat.recording import Recording
 
 __all__ = [
     "TERRAIN_COLORS",
     "gait_phase_deg",
     "plot_confusion",
+    "plot_confusions",
     "plot_gait_phase",
     "plot_goal_actual",
     "plot_timeline",
@@ -52,42 +56,40 @@ def _servo_times(rec: Recording, s: int) -> npt.NDArray[np.float64]:
 
 
 def gait_phase_deg(
-    goal_ref: npt.NDArray[np.float64], fs: float = 100.0, period_s: float = 0.9
+    goal_ref: npt.ArrayLike, fs: float = 100.0, period_s: float = 0.9
 ) -> npt.NDArray[np.float64]:
-    """Gait phase (degrees, NaN outside [0, 360)) of a uniformly sampled reference goal.
+    """Gait phase (degrees, NaN where unused) of a reference goal sampled at ``fs``.
 
-    Follows the feature spec (§1 "Gait phase"): minima of the goal (plateaus give their
-    middle sample), kept lowest first at least half a period apart, phase linear
-    between consecutive minima and extrapolated with the median cycle at the ends.
+    :func:`hexfeat.gait_phase` with ``FeatureConfig(fs=fs, gait_period=period_s)``, kept
+    for existing callers; all NaN when ``goal_ref`` has no minimum.
     """
     g = np.asarray(goal_ref, dtype=np.float64)
-    n = g.size
-    cands: list[int] = []
-    a = 1
-    while a < n - 1:
-        b = a
-        while b + 1 < n - 1 and g[b + 1] == g[a]:
-            b += 1
-        if g[a - 1] > g[a] and g[b + 1] > g[b]:
-            cands.append((a + b) // 2)
-        a = b + 1
-    spacing = max(1, round(0.5 * period_s * fs))
-    kept: list[int] = []
-    for c in sorted(cands, key=lambda i: (g[i], i)):
-        if all(abs(c - k) >= spacing for k in kept):
-            kept.append(c)
-    kept.sort()
-    phi = np.full(n, np.nan)
-    if not kept:
-        return phi
-    k = np.arange(n, dtype=np.float64)
-    cycle = float(np.median(np.diff(kept))) if len(kept) > 1 else period_s * fs
-    for m0, m1 in pairwise(kept):
-        phi[m0:m1] = 360.0 * (k[m0:m1] - m0) / (m1 - m0)
-    phi[: kept[0]] = 360.0 * (k[: kept[0]] - (kept[0] - cycle)) / cycle
-    phi[kept[-1] :] = 360.0 * (k[kept[-1] :] - kept[-1]) / cycle
-    phi[(phi < 0) | (phi >= 360.0)] = np.nan
-    return phi
+    try:
+        return gait_phase(g, FeatureConfig(fs=fs, gait_period=period_s))
+    except GaitPhaseError:
+        return np.full(g.shape, np.nan)
+
+
+def _phase_and_error(
+    rec: Recording, servo: int, seconds: float, cfg: FeatureConfig
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], float]:
+    """Gait phase and error of ``servo`` over back-to-back windows of the first
+    ``seconds`` (as the features see them), and the seconds covered."""
+    t = rec.t if rec.t.ndim == 2 else rec.t[:, None]
+    lo, hi = float(t[0].max()), float(t[-1].min())
+    phases, errors = [], []
+    for start in np.arange(lo, min(hi, lo + seconds) - cfg.window_s, cfg.window_s):
+        try:
+            _, e, phi = window_error(rec.t, rec.goal, rec.actual, float(start), cfg)
+        except GaitPhaseError:  # the robot stood still in this window
+            continue
+        phases.append(phi)
+        errors.append(e[:, servo])
+    if not phases:
+        return np.empty(0), np.empty(0), 0.0
+    phi_all, err_all = np.concatenate(phases), np.concatenate(errors)
+    ok = np.isfinite(phi_all)
+    return phi_all[ok], err_all[ok], len(phases) * cfg.window_s
 
 
 def plot_goal_actual(
@@ -130,44 +132,32 @@ def plot_gait_phase(
     path: str | Path,
     servo: int = 1,
     seconds: float = 20.0,
-    n_phase_bins: int = 16,
-    phase_servo: int = 0,
-    fs: float = 100.0,
-    period_s: float = 0.9,
+    config: FeatureConfig | None = None,
 ) -> Path:
     """Fig. 4-like: servo error against gait phase, one panel per recording (terrain),
-    with the ``n_phase_bins`` bin edges drawn."""
+    with the ``config.n_phase_bins`` bin edges drawn. Phase and error are those of the
+    feature windows (:func:`hexfeat.window_error`) over the first ``seconds``."""
+    cfg = config if config is not None else FeatureConfig()
+    n_bins = cfg.n_phase_bins
+    edges = np.linspace(0.0, 360.0, n_bins + 1)
     n = len(recordings)
     fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 3.4), sharey=True, squeeze=False)
     for i, rec in enumerate(recordings):
         ax = axes[0][i]
-        tr = _servo_times(rec, phase_servo)
-        ts = _servo_times(rec, servo)
-        lo = max(float(tr[0]), float(ts[0]))
-        hi = min(float(tr[-1]), float(ts[-1]), lo + seconds)
-        grid = lo + np.arange(int((hi - lo) * fs)) / fs
-        g_ref = PchipInterpolator(tr, rec.goal[:, phase_servo])(grid)
-        err = PchipInterpolator(ts, rec.actual[:, servo])(grid) - PchipInterpolator(
-            ts, rec.goal[:, servo]
-        )(grid)
-        phi = gait_phase_deg(g_ref, fs, period_s)
-        ok = np.isfinite(phi)
+        phi, err, covered = _phase_and_error(rec, servo, seconds, cfg)
         ax.plot(
-            phi[ok],
-            err[ok],
+            phi,
+            err,
             ".",
             ms=1.5,
             color=_color(rec.terrain, i),
             alpha=0.5,
-            label=f"{rec.terrain}, {hi - lo:.0f} s",
+            label=f"{rec.terrain}, {covered:.0f} s",
         )
-        edges = np.linspace(0.0, 360.0, n_phase_bins + 1)
         for e in edges:
             ax.axvline(e, color="0.6", lw=0.6, ls="--")
-        b = np.minimum((phi[ok] * n_phase_bins / 360.0).astype(int), n_phase_bins - 1)
-        means = np.array(
-            [err[ok][b == k].mean() if np.any(b == k) else np.nan for k in range(n_phase_bins)]
-        )
+        b = np.minimum((phi * n_bins / 360.0).astype(int), n_bins - 1)
+        means = np.array([err[b == k].mean() if np.any(b == k) else np.nan for k in range(n_bins)])
         ax.stairs(means, edges, baseline=None, color="k", lw=1.3, label="bin mean")
         ax.set_xlim(0, 360)
         ax.set_xticks(np.arange(0, 361, 90))
@@ -177,8 +167,8 @@ def plot_gait_phase(
         ax.legend(fontsize=7, loc="lower left", markerscale=5)
     axes[0][0].set_ylabel(f"error actual − goal, {recordings[0].servos[servo]} (ticks)", fontsize=8)
     fig.suptitle(
-        f"Servo error against gait phase (phase from {recordings[0].servos[phase_servo]}'s "
-        f"goal), {n_phase_bins} phase bins (dashed edges)",
+        f"Servo error against gait phase (phase from "
+        f"{recordings[0].servos[cfg.phase_servo]}'s goal), {n_bins} phase bins (dashed edges)",
         fontsize=10,
     )
     fig.tight_layout()
@@ -192,10 +182,13 @@ def plot_timeline(
     path: str | Path,
     classes: Sequence[str] | None = None,
     note: str = "",
+    window_s: float | None = None,
 ) -> Path:
     """Fig. 6-like: predicted class of each window (at its centre time) along the course,
     above the true patches (``t_start_s``/``t_end_s``/``terrain`` dicts); ``note`` is
-    added to the title."""
+    added to the title, ``window_s`` (default ``FeatureConfig().window_s``) to the
+    caption."""
+    win_s = window_s if window_s is not None else FeatureConfig().window_s
     tw = np.asarray(window_time_s, dtype=np.float64)
     pred = [str(p) for p in predicted]
     names = (
@@ -235,7 +228,7 @@ def plot_timeline(
     )
     ax.grid(axis="y", alpha=0.3)
     fig.suptitle(
-        "Terrain predicted along the course (one dot per 2.7 s window, at its centre) "
+        f"Terrain predicted along the course (one dot per {win_s:g} s window, at its centre) "
         "against the patch under the front feet" + (f"\n{note}" if note else ""),
         fontsize=10,
     )
@@ -289,6 +282,16 @@ def plot_confusion(table: ConfusionTable, path: str | Path) -> Path:
     ax.set_title(table.title, fontsize=9, pad=28)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_confusions(
+    tables: dict[str, ConfusionTable], out_dir: str | Path, suffix: str = ""
+) -> list[Path]:
+    """Each table as ``confusion_<name><suffix>.png`` in ``out_dir`` (beside the JSON of
+    :func:`hexfeat.confusion.save_tables`); returns the paths."""
+    return [
+        plot_confusion(t, table_path(out_dir, name, suffix, "png")) for name, t in tables.items()
+    ]
 
 
 def _save(fig: Any, path: str | Path) -> Path:
