@@ -211,6 +211,7 @@ def test_windows_dataset_stacks_recording_features() -> None:
 
 def test_windows_errors_name_the_recording() -> None:
     from hexfeat.errors import TimestampError, WindowError
+    from hexfeat.features import FeatureConfig
     from hexfeat.synthetic import servo_log
     from hexfeat.windows import windows_dataset
 
@@ -219,6 +220,10 @@ def test_windows_errors_name_the_recording() -> None:
         windows_dataset([], [])
     with pytest.raises(InputError, match="labels: 1 labels for 2 recordings"):
         windows_dataset([(t, goal, actual)] * 2, ["grass"])
+    with pytest.raises(InputError, match="labels: expected a sequence"):
+        windows_dataset([(t, goal, actual)], FeatureConfig())  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="groups: 2 groups for 1 recordings"):
+        windows_dataset([(t, goal, actual)], ["a"], ["x", "y"])
     with pytest.raises(InputError, match=r"recordings\[0\].*no \.terrain"):
         windows_dataset([(t, goal, actual)])
     bad_t = t.copy()

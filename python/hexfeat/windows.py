@@ -61,6 +61,15 @@ def _label(rec: Any, i: int, labels: Sequence[Any] | None) -> Any:
     raise InputError(f"labels: not given, and recordings[{i}] has no .terrain")
 
 
+def _check_per_recording(arg: str, values: Sequence[Any] | None, n: int) -> None:
+    if values is None:
+        return
+    if isinstance(values, (str, bytes, FeatureConfig)) or not hasattr(values, "__len__"):
+        raise InputError(f"{arg}: expected a sequence with one value per recording, got {values!r}")
+    if len(values) != n:
+        raise InputError(f"{arg}: {len(values)} {arg} for {n} recordings")
+
+
 def _where(rec: Any, i: int) -> str:
     names = [str(getattr(rec, a)) for a in ("terrain", "location") if hasattr(rec, a)]
     return f"recordings[{i}]" + (f" ({'/'.join(names)})" if names else "")
@@ -87,10 +96,8 @@ def extract_windows(
     terminal.
     """
     recs = list(recordings)
-    if labels is not None and len(labels) != len(recs):
-        raise InputError(f"labels: {len(labels)} labels for {len(recs)} recordings")
-    if groups is not None and len(groups) != len(recs):
-        raise InputError(f"groups: {len(groups)} groups for {len(recs)} recordings")
+    _check_per_recording("labels", labels, len(recs))
+    _check_per_recording("groups", groups, len(recs))
     if not recs:
         raise InputError("recordings: no recording given")
     cfg = config if config is not None else FeatureConfig()
