@@ -7,15 +7,28 @@ families (:mod:`hexfeat.sim.terrain`), and records the six front-leg servos at a
 20 Hz with serial-bus timing (:mod:`hexfeat.sim.simulate`) as
 :class:`hexfeat.recording.Recording` objects::
 
-    from hexfeat.sim import draw_location, simulate_location
-    rec = simulate_location(draw_location("grass", 0, seed=1), seconds=30.0, seed=1)
+    from hexfeat.sim import draw_location, draw_run_pose, simulate_location
+    site = draw_location("grass", 0, seed=1)
+    rec = simulate_location(site, seconds=30.0, seed=1, pose=draw_run_pose(site, 0, seed=1))
+
+:func:`simulate_dataset` (:mod:`hexfeat.sim.dataset`) simulates a whole dataset, every
+run at a location from its own start pose on the site.
 """
 
 from __future__ import annotations
 
+from hexfeat.sim.dataset import (
+    MAX_REDRAWS,
+    MIN_SPEED_SHARE,
+    SITE_RADIUS_M,
+    draw_run_pose,
+    simulate_dataset,
+    simulate_run,
+)
 from hexfeat.sim.robot import FRONT_SERVOS, JOINTS
 from hexfeat.sim.simulate import (
     ROBOT_NAME,
+    RunPose,
     SimConfig,
     Simulation,
     simulate_course,
@@ -32,14 +45,21 @@ from hexfeat.sim.terrain import (
 __all__ = [
     "FRONT_SERVOS",
     "JOINTS",
+    "MAX_REDRAWS",
+    "MIN_SPEED_SHARE",
     "ROBOT_NAME",
+    "SITE_RADIUS_M",
     "TERRAINS",
     "WALKING_TERRAINS",
     "LocationParams",
+    "RunPose",
     "SimConfig",
     "Simulation",
     "draw_location",
+    "draw_run_pose",
     "heightfield",
     "simulate_course",
+    "simulate_dataset",
     "simulate_location",
+    "simulate_run",
 ]

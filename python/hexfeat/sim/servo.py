@@ -42,6 +42,7 @@ __all__ = [
     "TICKS_FULL_SCALE",
     "TICKS_PER_RAD",
     "angle_to_ticks",
+    "read_ticks",
     "ticks_to_angle",
 ]
 
@@ -78,3 +79,16 @@ def ticks_to_angle(ticks: npt.ArrayLike, direction: npt.ArrayLike = 1.0) -> npt.
     """AX-12 ticks to joint angle(s) in radians (inverse of :func:`angle_to_ticks`)."""
     t = np.asarray(ticks, dtype=np.float64)
     return np.asarray((t - CENTER_TICK) / TICKS_PER_RAD * np.asarray(direction), dtype=np.float64)
+
+
+def read_ticks(angle_rad: float, direction: float, noise_ticks: float) -> float:
+    """The present-position register read back from a joint at ``angle_rad``: ticks
+    with the potentiometer's read noise ``noise_ticks`` added before rounding, clipped
+    to 0..1023.
+
+    This is the whole path from the simulated joint to a recorded ``actual`` value; it
+    has no terrain argument, so the ground can change a reading only by moving the
+    joint.
+    """
+    raw = CENTER_TICK + direction * angle_rad * TICKS_PER_RAD + noise_ticks
+    return float(min(max(round(raw), 0), TICKS_FULL_SCALE))

@@ -8,6 +8,11 @@ read takes about 0.7 ms (instruction and status packets at 1 Mbps plus the 0.5 m
 return delay), the host's poll time jitters by a couple of milliseconds, and now and
 then a status packet is lost and re-requested, delaying that read and the ones after
 it. Every servo therefore has its own timestamps, strictly increasing.
+
+A run at a location starts from its own :class:`RunPose`: where on the site it starts,
+which way it walks and at which gait phase, so that two runs at one location are two
+different walks over the same ground (the physics is deterministic: without the pose
+two runs would differ only in read timing and potentiometer noise).
 """
 
 from __future__ import annotations
@@ -28,13 +33,21 @@ from hexfeat.sim.robot import (
     FOOT_RADIUS_M,
     FRONT_SERVOS,
     JOINTS,
+    LEGS,
     PatchGeometry,
     build_mjcf,
     servo_direction,
 )
 from hexfeat.sim.terrain import LocationParams, heightfield
 
-__all__ = ["ROBOT_NAME", "SimConfig", "Simulation", "simulate_course", "simulate_location"]
+__all__ = [
+    "ROBOT_NAME",
+    "RunPose",
+    "SimConfig",
+    "Simulation",
+    "simulate_course",
+    "simulate_location",
+]
 
 ROBOT_NAME = "phantomx-ax-mk2-sim"
 _FRONT_FEET_AHEAD_M = 0.21
@@ -61,12 +74,56 @@ class SimConfig:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
 
 
+@dataclass(frozen=True)
+class RunPose:
+    """Where and how a run starts on its location's site.
+
+    ``origin_m`` is the start of the run's walking line in site coordinates (m),
+    ``heading_rad`` the line's direction from the site's x axis, ``gait_phase`` the
+    phase (0..1 of a cycle) at which the gait engine starts. The default is the
+    site's origin, walking along x, from phase 0.
+    """
+
+    origin_m: tuple[float, float] = (0.0, 0.0)
+    heading_rad: float = 0.0
+    gait_phase: float = 0.0
+
+    def to_meta(self) -> dict[str, Any]:
+        """The pose as a JSON-ready dict."""
+        return {
+            "origin_m": [float(self.origin_m[0]), float(self.origin_m[1])],
+            "heading_rad": float(self.heading_rad),
+            "gait_phase": float(self.gait_phase),
+        }
+
+    def to_site(self, xy: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Model-frame positions (k, 2) to site coordinates (k, 2), metres.
+
+        The model's x axis is the run's walking line; its origin (the start of the
+        terrain patch) is ``origin_m`` on the site.
+        """
+        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        q = np.asarray(xy, dtype=np.float64)
+        out = np.empty_like(q)
+        out[:, 0] = self.origin_m[0] + c * q[:, 0] - s * q[:, 1]
+        out[:, 1] = self.origin_m[1] + s * q[:, 0] + c * q[:, 1]
+        return out
+
+
 class Simulation:
     """A compiled model with its terrain, ready to run.
 
     ``locations`` is the list of consecutive patches along x (one for a location run,
     several for a course) with their lengths ``lengths_m``; ``free=True`` holds the
-    robot in the air with no terrain.
+    robot in the air with no terrain. ``pose`` places the walk on the sites: the
+    patches are the sites' ground along the line that starts at ``pose.origin_m`` in
+    the direction ``pose.heading_rad`` (the model's x axis), and the gait starts at
+    ``pose.gait_phase``.
+
+    After :meth:`run` with ``trace=True``, :attr:`trace` holds, at every gait-engine
+    frame (50 Hz, physics time from the start), ``t_s`` (k,), ``body_xy_m`` (k, 2) the
+    body's position in the model frame and ``foot_force_n`` (k, 6) each foot's normal
+    contact force with the ground (N, legs in :data:`~hexfeat.sim.robot.LEGS` order).
     """
 
     def __init__(
@@ -77,15 +134,27 @@ class Simulation:
         free: bool,
         config: SimConfig,
         gait: TripodGait | None = None,
+        pose: RunPose | None = None,
     ) -> None:
         self.config = config
         self.gait = gait or TripodGait()
         self.free = free
+        self.pose = pose or RunPose()
+        self.trace: dict[str, npt.NDArray[np.float64]] = {}
+        c, s = math.cos(self.pose.heading_rad), math.sin(self.pose.heading_rad)
         self.patches: list[PatchGeometry] = []
         x0 = 0.0
         if not free:
             for i, (loc, length) in enumerate(zip(locations, lengths_m, strict=True)):
-                h = heightfield(loc, length, config.width_m, config.spacing_m)
+                origin = (self.pose.origin_m[0] + c * x0, self.pose.origin_m[1] + s * x0)
+                h = heightfield(
+                    loc,
+                    length,
+                    config.width_m,
+                    config.spacing_m,
+                    origin_m=origin,
+                    heading_rad=self.pose.heading_rad,
+                )
                 self.patches.append(
                     PatchGeometry(
                         name=f"patch{i}",
@@ -121,6 +190,12 @@ class Simulation:
         )
         self._front = np.arange(len(FRONT_SERVOS))
         self._dir = servo_direction()
+        self._feet = np.array(
+            [
+                mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg.name}_foot")
+                for leg in LEGS
+            ]
+        )
 
     def _ground_height(self, x: float) -> float:
         for p in self.patches:
@@ -148,6 +223,8 @@ class Simulation:
         seconds: float,
         seed: int,
         progress: Callable[[float], None] | None = None,
+        *,
+        trace: bool = False,
     ) -> tuple[
         npt.NDArray[np.float64],
         npt.NDArray[np.float64],
@@ -158,13 +235,17 @@ class Simulation:
 
         Returns ``t`` (n, 6) read times in seconds from the start of the recording,
         ``goal`` and ``actual`` (n, 6) in ticks, and ``body_x`` (n,) the body's x position
-        (m) at each sample. ``progress`` is called with the fraction done.
+        (m) at each sample. ``progress`` is called with the fraction done; ``trace``
+        fills :attr:`trace`. The read model (:func:`hexfeat.sim.servo.read_ticks`) is
+        the same on every terrain: the ground reaches ``actual`` only through the
+        joint angles MuJoCo computes.
         """
         cfg = self.config
         rng = np.random.default_rng(seed)
         self.reset()
         dt = cfg.timestep_s
         period = self.gait.period_s
+        gait_t0 = (self.pose.gait_phase % 1.0) * period
         stand_s = 0.5
         rec0 = cfg.warmup_s + float(rng.uniform(0.0, period))
         n = math.floor(seconds * cfg.sample_rate_hz)
@@ -197,21 +278,24 @@ class Simulation:
         step = 0
         ri = 0
         next_frame = 0
+        frames: list[tuple[float, float, float, npt.NDArray[np.float64]]] = []
         while step < total_steps:
             if step >= next_frame:
                 t = step * dt
                 g = max(0.0, t - stand_s)
                 amp = min(1.0, g / period)
                 turn = 0.0 if self.free else self._steer()
-                goals = self.gait.joint_goals(g, turn_rad_s=turn, amplitude=amp)
+                goals = self.gait.joint_goals(gait_t0 + g, turn_rad_s=turn, amplitude=amp)
+                if trace:
+                    xy = self.data.qpos[0:2] if not self.free else np.zeros(2)
+                    frames.append((t, float(xy[0]), float(xy[1]), self._foot_forces()))
                 goal_ticks = servo.angle_to_ticks(goals, self._dir)
                 self.data.ctrl[:] = servo.ticks_to_angle(goal_ticks, self._dir)
                 next_frame += frame_steps
             while ri < flat_steps.size and flat_steps[ri] <= step:
                 k, s = divmod(int(order[ri]), s_count)
                 q = float(self.data.qpos[self._qadr[s]])
-                raw = servo.CENTER_TICK + self._dir[s] * q * servo.TICKS_PER_RAD + pot_noise[k, s]
-                actual_out[k, s] = float(np.clip(np.rint(raw), 0, servo.TICKS_FULL_SCALE))
+                actual_out[k, s] = servo.read_ticks(q, float(self._dir[s]), float(pot_noise[k, s]))
                 goal_out[k, s] = float(goal_ticks[s])
                 if s == 0:
                     body_x[k] = float(self.data.qpos[0]) if not self.free else 0.0
@@ -226,7 +310,26 @@ class Simulation:
                 progress(min(1.0, step / total_steps))
         if progress is not None:
             progress(1.0)
+        if trace:
+            self.trace = {
+                "t_s": np.array([f[0] for f in frames]),
+                "body_xy_m": np.array([(f[1], f[2]) for f in frames]).reshape(-1, 2),
+                "foot_force_n": np.array([f[3] for f in frames]).reshape(-1, len(LEGS)),
+            }
         return read_t - rec0, goal_out, actual_out, body_x
+
+    def _foot_forces(self) -> npt.NDArray[np.float64]:
+        """Normal contact force (N) on each foot now, legs in ``LEGS`` order."""
+        out = np.zeros(len(LEGS))
+        wrench = np.zeros(6)
+        for i in range(int(self.data.ncon)):
+            con = self.data.contact[i]
+            for g in (int(con.geom1), int(con.geom2)):
+                hit = np.nonzero(self._feet == g)[0]
+                if hit.size:
+                    mujoco.mj_contactForce(self.model, self.data, i, wrench)
+                    out[int(hit[0])] += abs(float(wrench[0]))
+        return out
 
     def _steer(self) -> float:
         """Operator's heading correction (rad/s): back to yaw 0 and the centre line."""
@@ -247,12 +350,26 @@ def simulate_location(
     seed: int = 0,
     config: SimConfig | None = None,
     progress: Callable[[float], None] | None = None,
+    pose: RunPose | None = None,
 ) -> Recording:
-    """Record ``seconds`` of walking (or, for ``free``, swinging in the air) at one location."""
+    """Record ``seconds`` of walking (or, for ``free``, swinging in the air) at one location.
+
+    ``pose`` is where on the site the run starts, its heading and its starting gait
+    phase (default :class:`RunPose`); ``seed`` draws the read timing and noise.
+    ``meta["run_pose"]`` records the pose.
+    """
     cfg = config or SimConfig()
     gait = TripodGait()
     free = params.terrain == "free"
-    sim = Simulation([params], [_walk_length(seconds, cfg, gait)], free=free, config=cfg, gait=gait)
+    run_pose = pose or RunPose()
+    sim = Simulation(
+        [params],
+        [_walk_length(seconds, cfg, gait)],
+        free=free,
+        config=cfg,
+        gait=gait,
+        pose=run_pose,
+    )
     t, goal, actual, body_x = sim.run(seconds, seed, progress)
     meta: dict[str, Any] = {
         "robot": ROBOT_NAME,
@@ -260,6 +377,7 @@ def simulate_location(
         "servos": list(FRONT_SERVOS),
         "units": {"t": "s", "goal": "ax12_tick", "actual": "ax12_tick"},
         "location_params": params.to_meta(),
+        "run_pose": run_pose.to_meta(),
         "sim_config": cfg.to_meta(),
         "distance_m": float(body_x[-1] - body_x[0]) if body_x.size and not free else 0.0,
     }

@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.ndimage import gaussian_filter
+
+from hexfeat.errors import InputError
 
 __all__ = [
     "TERRAINS",
@@ -76,7 +77,7 @@ def _logu(rng: np.random.Generator, lo: float, hi: float) -> float:
 def draw_location(terrain: str, index: int, seed: int) -> LocationParams:
     """Draw location number ``index`` of family ``terrain`` (deterministic per seed)."""
     if terrain not in TERRAINS:
-        raise ValueError(f"terrain must be one of {TERRAINS}, got {terrain!r}")
+        raise InputError(f"terrain must be one of {TERRAINS}, got {terrain!r}")
     rng = np.random.default_rng([seed, TERRAINS.index(terrain), index])
     name = f"{terrain}-{index:02d}"
     geo_seed = int(rng.integers(0, 2**31 - 1))
@@ -151,48 +152,125 @@ def draw_location(terrain: str, index: int, seed: int) -> LocationParams:
     )
 
 
+#: Number of random-phase plane waves of a site's smooth unevenness.
+_MODES = 256
+#: Side of the square tiles in which a site's bumps are drawn, metres.
+_TILE_M = 1.0
+
+
+def _site_rng(site_seed: int, *key: int) -> np.random.Generator:
+    # SeedSequence entropy must be non-negative: shift tile indices into range.
+    return np.random.default_rng([site_seed, *(k + 2**31 for k in key)])
+
+
 def heightfield(
     params: LocationParams,
     length_m: float,
     width_m: float,
     spacing_m: float = 0.01,
     seed: int | None = None,
+    *,
+    origin_m: tuple[float, float] = (0.0, 0.0),
+    heading_rad: float = 0.0,
 ) -> npt.NDArray[np.float64]:
     """Ground heights (nrow, ncol) in metres for a patch of ``params``'s location.
 
-    Row = y across the patch, column = x along it, ``spacing_m`` apart; the slope,
-    the smooth unevenness and the bumps (stones, chips, tufts: spherical caps) are
-    summed, then shifted so the lowest point is 0.
+    A location is one unbounded site: its ground is a fixed function of the position
+    on the site, set by ``params.seed`` (or ``seed``). The patch is the rectangle of
+    that site that starts at ``origin_m`` (site coordinates, m) and runs ``length_m``
+    along the direction ``heading_rad`` (from the site's x axis), ``width_m`` across
+    it, centred on that line. Row = y across the patch from -width/2 to +width/2,
+    column = x along it, ``spacing_m`` apart. Two patches that overlap on the site
+    have the same ground where they overlap (up to the constant shift below).
+
+    The ground is the sum of the slope (``slope_deg`` along the site's x axis), the
+    smooth unevenness (a Gaussian random field of standard deviation
+    ``unevenness_m`` and correlation length ``unevenness_scale_m``, as a sum of
+    random-phase plane waves) and the bumps (stones, chips, tufts: spherical caps,
+    a Poisson process of ``bump_density_m2`` drawn per 1 m tile of the site), then
+    shifted so the lowest point of the patch is 0.
     """
-    rng = np.random.default_rng(params.seed if seed is None else seed)
+    site_seed = params.seed if seed is None else seed
     ncol = max(2, round(length_m / spacing_m) + 1)
     nrow = max(2, round(width_m / spacing_m) + 1)
     x = np.linspace(0.0, length_m, ncol)
-    h = np.zeros((nrow, ncol), dtype=np.float64)
-    h += math.tan(math.radians(params.slope_deg)) * x[None, :]
+    y = np.linspace(-width_m / 2.0, width_m / 2.0, nrow)
+    ox, oy = float(origin_m[0]), float(origin_m[1])
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    # Site coordinates of the grid: p = origin + R(heading) q, q = (x, y) on the patch.
+    site_x = ox + c * x[None, :] - s * y[:, None]
+    h = math.tan(math.radians(params.slope_deg)) * site_x
     if params.unevenness_m > 0.0:
-        noise = rng.standard_normal((nrow, ncol))
-        sigma = max(params.unevenness_scale_m / spacing_m, 0.5)
-        smooth = gaussian_filter(noise, sigma=sigma, mode="wrap")
-        std = float(smooth.std())
-        if std > 0.0:
-            h += smooth * (params.unevenness_m / std)
+        # Smoothing white noise with a Gaussian of width sigma gives the covariance
+        # exp(-r^2 / (4 sigma^2)), whose spectrum is a Gaussian of per-axis standard
+        # deviation 1 / (sigma sqrt 2): draw the waves' wave vectors from it.
+        sigma = max(params.unevenness_scale_m, 0.5 * spacing_m)
+        rng = _site_rng(site_seed, 1)
+        k = rng.normal(0.0, 1.0 / (sigma * math.sqrt(2.0)), (_MODES, 2))
+        phase = rng.uniform(0.0, 2.0 * math.pi, _MODES)
+        # k . p = k . origin + (R^T k) . q: separable in the patch's x and y.
+        kx = c * k[:, 0] + s * k[:, 1]
+        ky = -s * k[:, 0] + c * k[:, 1]
+        lead = np.exp(1j * (k[:, 0] * ox + k[:, 1] * oy + phase))
+        across = np.exp(1j * np.outer(y, ky)) * lead
+        along = np.exp(1j * np.outer(x, kx))
+        waves = (across @ along.T).real * math.sqrt(2.0 / _MODES)
+        h += params.unevenness_m * waves
     if params.bump_density_m2 > 0.0 and params.bump_height_m[1] > 0.0:
-        count = int(rng.poisson(params.bump_density_m2 * length_m * width_m))
-        bumps = np.zeros_like(h)
-        r_lo, r_hi = params.bump_radius_m
-        z_lo, z_hi = params.bump_height_m
-        for _ in range(count):
-            cx = rng.uniform(0, ncol - 1)
-            cy = rng.uniform(0, nrow - 1)
-            r = rng.uniform(r_lo, r_hi) / spacing_m
-            top = rng.uniform(z_lo, z_hi)
-            x0, x1 = int(max(0, cx - r)), int(min(ncol, cx + r + 2))
-            y0, y1 = int(max(0, cy - r)), int(min(nrow, cy + r + 2))
-            yy, xx = np.mgrid[y0:y1, x0:x1]
-            q = 1.0 - ((xx - cx) ** 2 + (yy - cy) ** 2) / (r * r)
-            cap = top * np.sqrt(np.clip(q, 0.0, None))
-            np.maximum(bumps[y0:y1, x0:x1], cap, out=bumps[y0:y1, x0:x1])
-        h += bumps
+        h += _bumps(params, site_seed, x, y, (ox, oy), (c, s), spacing_m)
     h -= h.min()
-    return h
+    return np.asarray(h, dtype=np.float64)
+
+
+def _bumps(
+    params: LocationParams,
+    site_seed: int,
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+    origin: tuple[float, float],
+    rot: tuple[float, float],
+    spacing_m: float,
+) -> npt.NDArray[np.float64]:
+    """The bumps of the site that reach the patch, as heights on the patch grid."""
+    r_lo, r_hi = params.bump_radius_m
+    z_lo, z_hi = params.bump_height_m
+    ox, oy = origin
+    c, s = rot
+    length_m, half_w = float(x[-1]), float(y[-1])
+    corners = [
+        (qx, qy) for qx in (-r_hi, length_m + r_hi) for qy in (-half_w - r_hi, half_w + r_hi)
+    ]
+    px = [ox + c * qx - s * qy for qx, qy in corners]
+    py = [oy + s * qx + c * qy for qx, qy in corners]
+    centres: list[npt.NDArray[np.float64]] = []
+    for i in range(math.floor(min(px) / _TILE_M), math.floor(max(px) / _TILE_M) + 1):
+        for j in range(math.floor(min(py) / _TILE_M), math.floor(max(py) / _TILE_M) + 1):
+            rng = _site_rng(site_seed, 2, i, j)
+            count = int(rng.poisson(params.bump_density_m2 * _TILE_M * _TILE_M))
+            tile = np.empty((count, 4))
+            tile[:, 0] = (i + rng.random(count)) * _TILE_M
+            tile[:, 1] = (j + rng.random(count)) * _TILE_M
+            tile[:, 2] = rng.uniform(r_lo, r_hi, count)
+            tile[:, 3] = rng.uniform(z_lo, z_hi, count)
+            centres.append(tile)
+    b = np.concatenate(centres) if centres else np.empty((0, 4))
+    # Into patch coordinates, q = R^T (p - origin); keep the bumps that reach the patch.
+    dx, dy = b[:, 0] - ox, b[:, 1] - oy
+    qx = c * dx + s * dy
+    qy = -s * dx + c * dy
+    keep = (qx > -b[:, 2]) & (qx < length_m + b[:, 2]) & (np.abs(qy) < half_w + b[:, 2])
+    nrow, ncol = y.size, x.size
+    bumps = np.zeros((nrow, ncol), dtype=np.float64)
+    for cx_m, cy_m, r_m, top in zip(
+        qx[keep], qy[keep] + half_w, b[keep, 2], b[keep, 3], strict=True
+    ):
+        cx, cy, r = cx_m / spacing_m, cy_m / spacing_m, r_m / spacing_m
+        x0, x1 = int(max(0, cx - r)), int(min(ncol, max(0.0, cx + r + 2)))
+        y0, y1 = int(max(0, cy - r)), int(min(nrow, max(0.0, cy + r + 2)))
+        if x1 <= x0 or y1 <= y0:
+            continue
+        yy, xx = np.mgrid[y0:y1, x0:x1]
+        q = 1.0 - ((xx - cx) ** 2 + (yy - cy) ** 2) / (r * r)
+        cap = top * np.sqrt(np.clip(q, 0.0, None))
+        np.maximum(bumps[y0:y1, x0:x1], cap, out=bumps[y0:y1, x0:x1])
+    return bumps
