@@ -9,14 +9,19 @@ one of these classes; messages name the argument and the value that was wrong.
 from __future__ import annotations
 
 __all__ = [
+    "ColumnError",
     "ConfigError",
+    "DatasetError",
     "EmptyPhaseBinError",
     "GaitPhaseError",
     "HexfeatError",
     "InputError",
+    "MetadataError",
     "ModelError",
     "ModelFormatError",
     "NonFiniteError",
+    "RecordingFormatError",
+    "RowError",
     "ShapeError",
     "TimestampError",
     "WindowError",
@@ -65,3 +70,26 @@ class ModelError(HexfeatError, ValueError):
 
 class ModelFormatError(ModelError):
     """A model file is unreadable: wrong format or version, truncated, or edited."""
+
+
+class RecordingFormatError(InputError):
+    """A recording file is not in the hexfeat recording format (the message names the
+    file and line), or a recording holds something the format cannot represent."""
+
+
+class MetadataError(RecordingFormatError):
+    """A metadata line is missing, repeated or malformed, or a metadata value is not
+    the JSON the format allows (nesting depth, integer size, finite numbers)."""
+
+
+class ColumnError(RecordingFormatError):
+    """The column header does not match the servos named in the metadata, or a servo
+    name cannot be written as a column name."""
+
+
+class RowError(RecordingFormatError):
+    """A data row is truncated, too long, or holds a non-numeric or non-finite value."""
+
+
+class DatasetError(InputError):
+    """A dataset folder does not exist or holds no recording."""
