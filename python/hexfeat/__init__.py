@@ -34,9 +34,16 @@ from hexfeat.features import (
     window_features,
 )
 from hexfeat.leveling import BodyLevel, level_body
+from hexfeat.period import (
+    PERIOD_FEATURES,
+    period_feature_names,
+    period_features,
+    period_features_batch,
+)
 from hexfeat.svm import LinearOvoSvm
 
 __all__ = [
+    "PERIOD_FEATURES",
     "BodyLevel",
     "ConfigError",
     "EmptyPhaseBinError",
@@ -56,6 +63,9 @@ __all__ = [
     "gait_phase",
     "level_body",
     "pchip",
+    "period_feature_names",
+    "period_features",
+    "period_features_batch",
     "recording_features",
     "train",
     "window_error",

@@ -46,6 +46,7 @@ pub mod layout;
 pub mod leveling;
 pub mod model_file;
 pub mod pchip;
+pub mod period;
 pub mod phase;
 pub mod phase_stats;
 pub mod recording;
@@ -59,6 +60,10 @@ pub use error::{Error, Result};
 pub use layout::Layout;
 pub use leveling::{level_body, BodyLevel};
 pub use model_file::ModelFile;
+pub use period::{
+    channel_period_features, period_feature_names, period_features, period_features_batch,
+    PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
+};
 pub use recording::{PhaseErrors, RecordingFeatures};
 pub use servo_log::ServoLog;
 pub use svm::{Label, LinearOvoSvm, Scaler};

@@ -7,6 +7,7 @@
 mod errors;
 mod features;
 mod leveling;
+mod period;
 mod svm;
 
 use pyo3::prelude::*;
@@ -20,6 +21,8 @@ mod _native {
     };
     #[pymodule_export]
     use super::leveling::level_body_py;
+    #[pymodule_export]
+    use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
     #[pymodule_export]
     use super::svm::PyOvoSvm;
 

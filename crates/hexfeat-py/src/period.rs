@@ -1,0 +1,94 @@
+//! Bindings of the period features of Hoffmann et al. 2014 (docs/math.md §3):
+//! `period_features`, `period_features_batch`, `period_feature_names`.
+
+use hexfeat_core::period::{Segment, N_PERIOD_FEATURES};
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+
+use crate::errors::{shape_error, BindResult};
+
+/// Above this many samples (rows × channels) one period is computed without the GIL.
+const DETACH_MIN_VALUES: usize = 1 << 14;
+
+fn rows<'a>(arg: &str, a: &'a PyReadonlyArray2<'_, f64>) -> BindResult<&'a [f64]> {
+    a.as_slice()
+        .map_err(|_| shape_error(arg, "must be a C-contiguous array"))
+}
+
+fn indices(arg: &str, a: &PyReadonlyArray1<'_, i64>) -> BindResult<Vec<usize>> {
+    let a = a
+        .as_slice()
+        .map_err(|_| shape_error(arg, "must be a C-contiguous array"))?;
+    a.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            usize::try_from(v).map_err(|_| {
+                shape_error(
+                    &format!("{arg}[{i}]"),
+                    format!("must not be negative, got {v}"),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The `n_channels * 19` features of one period `x` (`(n, n_channels)`, float64, C order).
+#[pyfunction(name = "period_features")]
+pub fn period_features_py<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'py, f64>,
+    fs: f64,
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
+    let n_channels = x.shape()[1];
+    let flat = rows("x", &x)?;
+    let out = if flat.len() >= DETACH_MIN_VALUES {
+        py.detach(|| hexfeat_core::period_features(flat, n_channels, fs))?
+    } else {
+        hexfeat_core::period_features(flat, n_channels, fs)?
+    };
+    Ok(out.into_pyarray(py))
+}
+
+/// Features of the periods `x[starts[i] : starts[i] + lengths[i]]`, `(n_periods, C * 19)`.
+#[pyfunction(name = "period_features_batch")]
+pub fn period_features_batch_py<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'py, f64>,
+    fs: f64,
+    starts: PyReadonlyArray1<'py, i64>,
+    lengths: PyReadonlyArray1<'py, i64>,
+) -> BindResult<Bound<'py, PyArray2<f64>>> {
+    let n_channels = x.shape()[1];
+    let flat = rows("x", &x)?;
+    let s = indices("starts", &starts)?;
+    let l = indices("length", &lengths)?;
+    if s.len() != l.len() {
+        return Err(shape_error(
+            "length",
+            format!(
+                "expected one length per start ({}), got {}",
+                s.len(),
+                l.len()
+            ),
+        ));
+    }
+    let segments: Vec<Segment> = s
+        .into_iter()
+        .zip(l)
+        .map(|(start, length)| Segment { start, length })
+        .collect();
+    let n_periods = segments.len();
+    let out = py.detach(|| hexfeat_core::period_features_batch(flat, n_channels, fs, &segments))?;
+    let x = Array2::from_shape_vec((n_periods, n_channels * N_PERIOD_FEATURES), out)
+        .map_err(|e| shape_error("x", e))?;
+    Ok(x.into_pyarray(py))
+}
+
+/// Feature names `CHANNEL.FEATURE`, 19 per channel, channel after channel.
+#[pyfunction(name = "period_feature_names")]
+pub fn period_feature_names_py(channel_names: Vec<String>) -> Vec<String> {
+    hexfeat_core::period_feature_names(&channel_names)
+}
