@@ -277,7 +277,8 @@ impl PeriodScratch {
         let mut amp_max = 0.0f64;
         for (k, a) in (1..=half).zip(self.amp.iter_mut()) {
             let c = if 2 * k == n { 1.0 } else { 2.0 };
-            *a = c * self.spectrum[k].norm() / nf;
+            // |X| without hypot: the scaled signal cannot overflow the squares
+            *a = c * self.spectrum[k].norm_sqr().sqrt() / nf;
             amp_max = amp_max.max(*a);
         }
 
@@ -297,7 +298,10 @@ impl PeriodScratch {
         let envelope: f64 = u
             .iter()
             .zip(&self.hilbert)
-            .map(|(&re, &im)| re.hypot(im / nf))
+            .map(|(&re, &im)| {
+                let im = im / nf;
+                (re * re + im * im).sqrt()
+            })
             .sum::<f64>()
             / nf;
 
