@@ -62,7 +62,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat import _native
-from hexfeat._arrays import as_f64
+from hexfeat._arrays import F64, as_f64
 from hexfeat.errors import ConfigError, InputError, ShapeError, TimestampError
 
 __all__ = [
@@ -101,6 +101,8 @@ MIN_PERIOD_SAMPLES = 6
 
 
 def _fs(fs: Any) -> float:
+    if type(fs) is float:  # the common case, without the slower ABC check
+        return fs
     if isinstance(fs, (bool, np.bool_)) or not isinstance(fs, numbers.Real):
         raise ConfigError(f"fs: expected a sampling rate in Hz (a real number), got {fs!r}")
     return float(fs)
@@ -108,7 +110,10 @@ def _fs(fs: Any) -> float:
 
 def _signal(x: Any) -> Array:
     """``x`` as a C-contiguous float64 ``(n, C)`` array (a 1-D ``x`` is one channel)."""
-    arr = as_f64("x", x, (1, 2))
+    if type(x) is np.ndarray and x.ndim == 2 and x.dtype is F64 and x.flags.c_contiguous:
+        arr = x
+    else:
+        arr = as_f64("x", x, (1, 2))
     if arr.ndim == 1:
         arr = arr.reshape(-1, 1)
     if arr.shape[1] == 0:
