@@ -13,7 +13,7 @@ pytest.importorskip("mujoco")
 
 from bench_meta import tag
 
-from hexfeat.sim import draw_location, simulate_location
+from hexfeat.sim import draw_location, draw_run_pose, simulate_location
 
 SIM_SECONDS = 8.0
 
@@ -32,7 +32,10 @@ def test_simulate_location(benchmark, terrain):
         target_min_rate=1.0,
         label="hexfeat.sim.simulate_location",
     )
+    # A dataset run: its own line over the site (the heightfield patch is cut from the
+    # site's ground along it), as hexfeat.sim.simulate_dataset runs it.
+    pose = draw_run_pose(loc, 1, seed=1)
     rec = benchmark.pedantic(
-        simulate_location, args=(loc, SIM_SECONDS), kwargs={"seed": 1}, rounds=3
+        simulate_location, args=(loc, SIM_SECONDS), kwargs={"seed": 1, "pose": pose}, rounds=3
     )
     assert rec.t.shape[0] > 100

@@ -357,3 +357,28 @@ def test_simulate_dataset_bad_input(tmp_path: Path, kwargs: dict[str, object], m
     with pytest.raises(InputError, match=match):
         simulate_dataset(**args)  # type: ignore[arg-type]
     assert not (tmp_path / "x").exists()
+
+
+def test_course_has_no_step_between_patches() -> None:
+    """Two downhill patches (-1.5 deg over 3 m): centring each on its own median would
+    leave an 8 cm wall at the seam, where the gait jams (the body stays at x = 2.8 m);
+    the second patch starts where the first ends, and the robot walks on across it."""
+    locs = [
+        LocationParams(
+            "concrete",
+            f"down-{i}",
+            seed=i,
+            friction=0.9,
+            solref=(0.005, 1.0),
+            solimp=(0.95, 0.99, 0.001),
+            slope_deg=-1.5,
+        )
+        for i in range(2)
+    ]
+    sim = Simulation(locs, [3.0, 3.0], free=False, config=SimConfig())
+    a, b = sim.patches
+    seam_a = float(a.heights_m[:, -1].mean()) + a.z_offset_m
+    seam_b = float(b.heights_m[:, 0].mean()) + b.z_offset_m
+    assert abs(seam_a - seam_b) < 0.005
+    _, _, _, body_x = sim.run(16.0, seed=1)
+    assert body_x[-1] > 4.0, "walked a metre past the seam at 3 m"

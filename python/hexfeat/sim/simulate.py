@@ -162,7 +162,7 @@ class Simulation:
                         length_m=length,
                         width_m=config.width_m,
                         heights_m=h,
-                        z_offset_m=-float(np.median(h)),
+                        z_offset_m=self._z_offset(h),
                         friction=loc.friction,
                         solref=loc.solref,
                         solimp=loc.solimp,
@@ -196,6 +196,17 @@ class Simulation:
                 for leg in LEGS
             ]
         )
+
+    def _z_offset(self, heights_m: npt.NDArray[np.float64]) -> float:
+        """Height of a new patch's zero level: the first patch is centred on z = 0; a
+        later one starts at the level where the previous one ends (mean over the 5 cm
+        next to the seam), so that a course has no step between patches (a sloped patch
+        rises by up to 10 cm over 4 m, a wall the open-loop gait cannot climb)."""
+        if not self.patches:
+            return -float(np.median(heights_m))
+        prev = self.patches[-1]
+        edge = float(prev.heights_m[:, -5:].mean()) + prev.z_offset_m
+        return edge - float(heights_m[:, :5].mean())
 
     def _ground_height(self, x: float) -> float:
         for p in self.patches:

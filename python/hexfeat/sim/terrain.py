@@ -17,6 +17,10 @@ small chips (finer or coarser by site); rocks are hard everywhere, a gritty bed 
 larger, sparser stones of a size that varies by site (fine gravel to cobbles).
 Families overlap at their edges on purpose (coarse mulch against fine gravel), which is
 what makes leave-one-location-out harder than k-fold.
+
+A location's ground is a fixed function of the position on its site (see
+:func:`heightfield`), so that the runs at one location can walk different lines over the
+same ground.
 """
 
 from __future__ import annotations
