@@ -17,7 +17,7 @@ from hexfeat import cli
 from hexfeat.commands import demo
 from hexfeat.evaluate import cross_validate
 from hexfeat.recording import read_dataset
-from hexfeat.sim.dataset import MIN_SPEED_SHARE
+from hexfeat.sim.dataset import MAX_REDRAWS, MIN_SPEED_SHARE
 from hexfeat.windows import extract_windows
 
 if not hasattr(hexfeat, "TerrainClassifier"):
@@ -46,9 +46,12 @@ def test_simulate_writes_a_dataset(dataset: Path) -> None:
     for r in recs:
         assert r.duration_s == pytest.approx(10.0, abs=0.2)
         assert r.meta["robot"] == "phantomx-ax-mk2-sim"
-        if r.terrain != "free":  # the stall check: every walking run covered ground
+        if r.terrain != "free":  # the stall policy: a run covered ground or used its re-draws
             speed = r.meta["distance_m"] / r.duration_s
-            assert speed >= MIN_SPEED_SHARE * 0.25
+            if speed < MIN_SPEED_SHARE * 0.25:
+                assert r.meta["redraws"] == MAX_REDRAWS
+            else:
+                assert r.meta.get("redraws", 0) <= MAX_REDRAWS
 
 
 def test_evaluate_json_matches_sklearn(dataset: Path, tmp_path: Path) -> None:

@@ -74,7 +74,7 @@ import json
 import math
 import re
 import unicodedata
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -93,6 +93,7 @@ from hexfeat.errors import (
 )
 
 __all__ = [
+    "DEFAULT_UNITS",
     "FORMAT_VERSION",
     "MAX_META_DEPTH",
     "ColumnError",
@@ -112,7 +113,8 @@ FORMAT_VERSION = 1
 MAX_META_DEPTH = 32
 _FORMAT_KEY = "hexfeat-recording"
 _REQUIRED = ("terrain", "location", "robot", "servos", "units")
-_DEFAULT_UNITS = {"t": "s", "goal": "ax12_tick", "actual": "ax12_tick"}
+#: Units of a recording from AX-12 servos (the simulator's, and the writer's default).
+DEFAULT_UNITS: dict[str, str] = {"t": "s", "goal": "ax12_tick", "actual": "ax12_tick"}
 _INT_LIMIT = 2**63
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
 _JSON_INT = re.compile(r"-?[0-9]{1,19}", re.ASCII)
@@ -283,7 +285,7 @@ def _writable_meta(r: Recording) -> dict[str, Any]:
         "location": r.location,
         "robot": r.meta.get("robot", "unknown"),
         "servos": list(servos),
-        "units": r.meta.get("units", dict(_DEFAULT_UNITS)),
+        "units": r.meta.get("units", dict(DEFAULT_UNITS)),
     }
     if not isinstance(meta["robot"], str) or not meta["robot"]:
         raise MetadataError(
@@ -613,8 +615,3 @@ def dataset_files(directory: str | Path) -> list[Path]:
 def read_dataset(directory: str | Path) -> list[Recording]:
     """Read every recording below ``directory`` (see the module docstring)."""
     return [read_recording(p) for p in dataset_files(directory)]
-
-
-def labels_and_groups(recordings: Sequence[Recording]) -> tuple[list[str], list[str]]:
-    """Terrain labels and location groups of ``recordings``, in order."""
-    return [r.terrain for r in recordings], [r.location for r in recordings]

@@ -32,7 +32,7 @@ from hexfeat.windows import WindowSet, extract_windows
 
 __all__ = ["cache_dir", "run"]
 
-DEMO_VERSION = "demo-v3"
+DEMO_VERSION = "demo-v4"
 DEMO_LOCATIONS = 5
 DEMO_RUNS = 4
 DEMO_SECONDS = 60.0

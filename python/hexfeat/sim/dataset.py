@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -114,6 +115,12 @@ def simulate_run(
         attempt += 1
 
 
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group: the parent stops the pool and reports it
+    # in one line; the workers should not each print a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _simulate_task(task: tuple[str, int, int, int, float]) -> Recording:
     terrain, index, run, seed, seconds = task
     return simulate_run(draw_location(terrain, index, seed), seconds, run=run, seed=seed)
@@ -162,7 +169,7 @@ def simulate_dataset(
                 recs.append(_simulate_task(task))
                 bar.update(1)
         else:
-            with ProcessPoolExecutor(max_workers=n_workers) as pool:
+            with ProcessPoolExecutor(max_workers=n_workers, initializer=_ignore_sigint) as pool:
                 for rec in pool.map(_simulate_task, tasks):
                     recs.append(rec)
                     bar.update(1)

@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat.recording import Recording
+from hexfeat.recording import DEFAULT_UNITS, Recording
 from hexfeat.sim import servo
 from hexfeat.sim.gait import TripodGait
 from hexfeat.sim.robot import (
@@ -386,7 +386,7 @@ def simulate_location(
         "robot": ROBOT_NAME,
         "seed": seed,
         "servos": list(FRONT_SERVOS),
-        "units": {"t": "s", "goal": "ax12_tick", "actual": "ax12_tick"},
+        "units": dict(DEFAULT_UNITS),
         "location_params": params.to_meta(),
         "run_pose": run_pose.to_meta(),
         "sim_config": cfg.to_meta(),
@@ -443,7 +443,7 @@ def simulate_course(
         "robot": ROBOT_NAME,
         "seed": seed,
         "servos": list(FRONT_SERVOS),
-        "units": {"t": "s", "goal": "ax12_tick", "actual": "ax12_tick"},
+        "units": dict(DEFAULT_UNITS),
         "patches": patches,
         "sim_config": cfg.to_meta(),
     }
