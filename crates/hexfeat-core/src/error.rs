@@ -83,6 +83,24 @@ pub enum Error {
     /// An I/O error while reading or writing a file.
     #[error("{path}: {reason}")]
     Io { path: String, reason: String },
+    /// Finite input gave a non-finite result (an overflow in double precision).
+    #[error("{arg}: {what} is not finite ({value}); {cause}")]
+    NonFiniteOutput {
+        arg: String,
+        what: String,
+        value: f64,
+        cause: String,
+    },
+    /// The feet's xy positions lie on a line (relative to their spread): no plane.
+    #[error("{arg}: the xy positions of the feet are collinear{detail}; the plane through them is not determined")]
+    CollinearFeet { arg: String, detail: String },
+    /// An output of legitimate size could not be allocated on this machine.
+    #[error("{arg}: cannot allocate {what} ({bytes} bytes): out of memory")]
+    OutOfMemory {
+        arg: String,
+        what: String,
+        bytes: u128,
+    },
 }
 
 impl Error {
@@ -136,5 +154,32 @@ pub fn check_finite(arg: &str, values: &[f64]) -> Result<()> {
             index,
             value: values[index],
         }),
+    }
+}
+
+/// A zeroed vector of `len` values, or [`Error::OutOfMemory`] instead of an abort
+/// when the allocator refuses (or `len` values do not fit in the address space).
+pub fn try_zeroed(arg: &str, what: &str, len: usize) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| Error::OutOfMemory {
+        arg: arg.to_owned(),
+        what: format!("{what} of {len} values"),
+        bytes: len as u128 * std::mem::size_of::<f64>() as u128,
+    })?;
+    v.resize(len, 0.0);
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn impossible_allocations_are_errors_not_aborts() {
+        // More bytes than the address space holds: refused deterministically.
+        let err = try_zeroed("X", "the feature matrix", usize::MAX / 2).unwrap_err();
+        assert!(matches!(err, Error::OutOfMemory { .. }), "{err}");
+        assert!(err.to_string().starts_with("X: cannot allocate"), "{err}");
+        assert_eq!(try_zeroed("X", "m", 3).unwrap(), vec![0.0; 3]);
     }
 }

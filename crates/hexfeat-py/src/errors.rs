@@ -58,6 +58,10 @@ impl From<BindError> for PyErr {
                     CoreError::Model { .. } => ModelError::new_err(msg),
                     CoreError::ModelFormat { .. } => ModelFormatError::new_err(msg),
                     CoreError::Io { .. } => pyo3::exceptions::PyOSError::new_err(msg),
+                    CoreError::NonFiniteOutput { .. } => NonFiniteError::new_err(msg),
+                    // Collinear feet keep today's ShapeError until issue 6 decides.
+                    CoreError::CollinearFeet { .. } => ShapeError::new_err(msg),
+                    CoreError::OutOfMemory { .. } => pyo3::exceptions::PyMemoryError::new_err(msg),
                 }
             }
         }
