@@ -24,6 +24,9 @@ pub fn candidate_minima(g: &[f64], out: &mut Vec<usize>) {
     }
 }
 
+/// Up to this many candidates (a window holds a handful) the kept list is scanned.
+const FEW_CANDIDATES: usize = 32;
+
 /// Keep candidates from the lowest `g` up (ties: earlier first) that are at least
 /// `min_spacing` samples from every kept one; returns the kept indices in time order.
 pub fn spaced_minima(
@@ -34,12 +37,32 @@ pub fn spaced_minima(
 ) {
     candidates.sort_unstable_by(|&i, &j| g[i].total_cmp(&g[j]).then(i.cmp(&j)));
     kept.clear();
+    if candidates.len() <= FEW_CANDIDATES {
+        for &c in candidates.iter() {
+            if kept.iter().all(|&k| k.abs_diff(c) >= min_spacing) {
+                kept.push(c);
+            }
+        }
+        kept.sort_unstable();
+        return;
+    }
+    // Every kept index is at least D away exactly when the nearest kept index on
+    // each side is: an ordered set answers that in O(log n) per candidate.
+    let mut taken = std::collections::BTreeSet::new();
     for &c in candidates.iter() {
-        if kept.iter().all(|&k| k.abs_diff(c) >= min_spacing) {
-            kept.push(c);
+        let after_ok = taken
+            .range(c..)
+            .next()
+            .is_none_or(|&k: &usize| k - c >= min_spacing);
+        let before_ok = taken
+            .range(..c)
+            .next_back()
+            .is_none_or(|&k: &usize| c - k >= min_spacing);
+        if after_ok && before_ok {
+            taken.insert(c);
         }
     }
-    kept.sort_unstable();
+    kept.extend(taken);
 }
 
 /// Median of the gaps between consecutive minima (mean of the middle two when even).
@@ -157,6 +180,38 @@ mod tests {
         let mut kept = Vec::new();
         spaced_minima(&g, &mut c, 3, &mut kept);
         assert_eq!(kept, vec![3, 8]);
+    }
+
+    #[test]
+    fn spacing_equals_the_all_pairs_rule() {
+        // A zigzag with minima at every other sample and pseudo-random depths: the
+        // nearest-neighbour check keeps what checking every kept index keeps.
+        let n = 2_000;
+        let g: Vec<f64> = (0..n)
+            .map(|k| {
+                if k % 2 == 1 {
+                    -(((k * 7919) % 97) as f64)
+                } else {
+                    100.0
+                }
+            })
+            .collect();
+        for d in [1, 2, 3, 7, 40] {
+            let mut c = Vec::new();
+            candidate_minima(&g, &mut c);
+            let mut brute = Vec::new();
+            let mut order = c.clone();
+            order.sort_unstable_by(|&i, &j| g[i].total_cmp(&g[j]).then(i.cmp(&j)));
+            for &i in &order {
+                if brute.iter().all(|&k: &usize| k.abs_diff(i) >= d) {
+                    brute.push(i);
+                }
+            }
+            brute.sort_unstable();
+            let mut kept = Vec::new();
+            spaced_minima(&g, &mut c, d, &mut kept);
+            assert_eq!(kept, brute, "D = {d}");
+        }
     }
 
     #[test]

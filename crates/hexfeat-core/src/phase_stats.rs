@@ -6,9 +6,18 @@ pub const N_PHASE_STATS: usize = 5;
 /// Names of the per-bin statistics in layout order.
 pub const PHASE_STAT_NAMES: [&str; N_PHASE_STATS] = ["min", "max", "mean", "median", "std"];
 
-/// Sort a short slice of finite values (insertion sort: bins hold ~20 samples).
+/// Above this many values a bin is sorted with the standard O(n log n) sort.
+const INSERTION_SORT_MAX: usize = 32;
+
+/// Sort a slice of finite values: insertion sort for the ~17 values of a default
+/// bin (fastest there), the standard sort for large bins (insertion sort is
+/// quadratic). Both give the same ascending order of the values.
 #[inline]
 fn sort_small(values: &mut [f64]) {
+    if values.len() > INSERTION_SORT_MAX {
+        values.sort_unstable_by(f64::total_cmp);
+        return;
+    }
     for i in 1..values.len() {
         let v = values[i];
         let mut j = i;
@@ -75,5 +84,25 @@ mod tests {
         let mut odd = [5.0, -1.0, 2.0];
         bin_statistics(&mut odd, &mut out);
         assert_eq!(out[3], 2.0);
+    }
+
+    #[test]
+    fn large_bins_match_a_hand_derived_permutation() {
+        // 0..1001 shuffled by a fixed stride: min 0, max 1000, mean = median = 500,
+        // sample variance of 0..=1000 = 1001 * 1002 / 12 = 83 583.5.
+        let n = 1001;
+        let mut v: Vec<f64> = (0..n).map(|k| ((k * 389) % n) as f64).collect();
+        let mut out = [0.0; 5];
+        bin_statistics(&mut v, &mut out);
+        assert_eq!(&out[..4], &[0.0, 1000.0, 500.0, 500.0]);
+        assert!((out[4] - 83_583.5f64.sqrt()).abs() < 1e-9);
+        // the insertion path and the sort path order alike
+        let mut a: Vec<f64> = (0..INSERTION_SORT_MAX)
+            .map(|k| ((k * 7) % 11) as f64 - 5.0)
+            .collect();
+        let mut b = a.clone();
+        sort_small(&mut a);
+        b.sort_unstable_by(f64::total_cmp);
+        assert_eq!(a, b);
     }
 }
