@@ -8,7 +8,14 @@ use crate::error::{Error, Result};
 const MAX_COUNT: usize = 100_000;
 
 /// Largest grid a window may have; far beyond any gait, it keeps allocation bounded.
-const MAX_GRID: usize = 10_000_000;
+pub const MAX_GRID: usize = 10_000_000;
+
+/// Most features one window may have (`S (5B + K + 5)`): 80 MB per feature vector.
+pub const MAX_FEATURES: usize = 10_000_000;
+
+/// Most grid values of one window over all servos (`N S`): the per-thread buffers of
+/// the error signal stay below 0.8 GB.
+pub const MAX_GRID_VALUES: usize = 100_000_000;
 
 /// Parameters of the servo-error window features (spec §1, "Defaults").
 ///
@@ -134,6 +141,29 @@ impl FeatureConfig {
                 ),
             ));
         }
+        let n_features =
+            self.n_servos as u128 * (5 * self.n_phase_bins as u128 + self.n_freq_bins as u128 + 5);
+        if n_features > MAX_FEATURES as u128 {
+            return Err(Error::config(
+                "n_servos",
+                self.n_servos,
+                format!(
+                    "n_servos * (5 * n_phase_bins + n_freq_bins + 5) = {n_features} features; at most {MAX_FEATURES} are supported"
+                ),
+            ));
+        }
+        let grid_values = self.n_servos as u128 * self.n_grid() as u128;
+        if grid_values > MAX_GRID_VALUES as u128 {
+            return Err(Error::config(
+                "n_servos",
+                self.n_servos,
+                format!(
+                    "{} servos on a grid of N = {} points are {grid_values} values per window; at most {MAX_GRID_VALUES} are supported",
+                    self.n_servos,
+                    self.n_grid()
+                ),
+            ));
+        }
         let available = self.n_grid() / 2 + 1;
         if self.n_freq_bins > available {
             return Err(Error::config(
@@ -193,6 +223,16 @@ mod tests {
     }
 
     #[test]
+    fn sizes_at_the_limits_are_accepted() {
+        // 100 000 servos, one bin: 1.1e6 features, 2.7e7 grid values
+        assert!(FeatureConfig::new(100_000, 100.0, 0.9, 3, 1, 1, 0).is_ok());
+        // exactly MAX_FEATURES: S = 50, 5B + K + 5 = 5 * 39 998 + 5 + 5 = 200 000
+        let c = FeatureConfig::new(50, 100.0, 0.9, 3, 39_998, 5, 0).unwrap();
+        assert_eq!(c.n_features(), MAX_FEATURES);
+        assert!(FeatureConfig::new(50, 100.0, 0.9, 3, 39_998, 6, 0).is_err());
+    }
+
+    #[test]
     fn too_many_frequency_bins_is_an_error() {
         // N = 270 gives 136 bins.
         assert!(FeatureConfig::new(6, 100.0, 0.9, 3, 16, 136, 0).is_ok());
@@ -226,6 +266,15 @@ mod tests {
                 "phase_servo",
             ),
             (FeatureConfig::new(6, 0.5, 0.9, 3, 16, 1, 0), "fs"),
+            // 5e10 features, and 2.7e10 grid values
+            (
+                FeatureConfig::new(100_000, 100.0, 0.9, 3, 100_000, 25, 0),
+                "n_servos",
+            ),
+            (
+                FeatureConfig::new(100_000, 1e5, 0.9, 3, 1, 1, 0),
+                "n_servos",
+            ),
         ];
         for (result, field) in cases {
             let err = result.expect_err(field);

@@ -64,6 +64,42 @@ impl Layout {
         self.energy_offset + s
     }
 
+    /// The servo feature `j` belongs to (`j < len`).
+    pub fn servo_of(&self, j: usize) -> usize {
+        let s = if j < self.amp_offset {
+            j / (N_PHASE_STATS * self.n_phase_bins)
+        } else if j < self.shape_offset {
+            (j - self.amp_offset) / self.n_freq_bins
+        } else if j < self.energy_offset {
+            (j - self.shape_offset) / N_SHAPE_STATS
+        } else {
+            j - self.energy_offset
+        };
+        s.min(self.n_servos - 1)
+    }
+
+    /// The name of feature `j` (as [`Layout::names`] gives it), without building them all.
+    pub fn name(&self, j: usize) -> String {
+        let wb = digits(self.n_phase_bins.saturating_sub(1)).max(2);
+        let wk = digits(self.n_freq_bins.saturating_sub(1)).max(2);
+        let s = self.servo_of(j);
+        if j < self.amp_offset {
+            let r = j - s * N_PHASE_STATS * self.n_phase_bins;
+            let (b, stat) = (r / N_PHASE_STATS, PHASE_STAT_NAMES[r % N_PHASE_STATS]);
+            format!("s{s}.phase{b:0wb$}.{stat}")
+        } else if j < self.shape_offset {
+            let k = j - self.amp(s, 0);
+            format!("s{s}.amp{k:0wk$}")
+        } else if j < self.energy_offset {
+            format!(
+                "s{s}.{}",
+                SHAPE_STAT_NAMES[(j - self.shape(s, 0)) % N_SHAPE_STATS]
+            )
+        } else {
+            format!("s{s}.energy")
+        }
+    }
+
     /// Feature names in layout order, e.g. `s0.phase03.median`, `s2.amp07`.
     pub fn names(&self) -> Vec<String> {
         let wb = digits(self.n_phase_bins.saturating_sub(1)).max(2);
@@ -119,6 +155,10 @@ mod tests {
         assert_eq!(names[479], "s5.phase15.std");
         let unique: std::collections::HashSet<_> = names.iter().collect();
         assert_eq!(unique.len(), 660);
+        for (j, name) in names.iter().enumerate() {
+            assert_eq!(&layout.name(j), name);
+            assert_eq!(layout.servo_of(j), name[1..2].parse::<usize>().unwrap());
+        }
     }
 
     #[test]

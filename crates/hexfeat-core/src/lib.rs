@@ -5,8 +5,29 @@
 //! `phase`, `phase_stats`, `spectrum`, `layout`), and the linear one-vs-one SVM
 //! predictor (`svm`) with its versioned model file (`model_file`).
 //!
-//! The numbers are defined by the project's feature spec; every stage lives in a file
-//! named for it. Errors are values of [`Error`]; no data path panics.
+//! The numbers are defined by the project's feature spec (`docs/math.md`); every stage
+//! lives in a file named for it. Errors are values of [`Error`]; no data path panics.
+//!
+//! ## Limits
+//!
+//! Every allocation derived from a user's number is bounded before it is made, so bad
+//! sizes are errors, never an abort of the process:
+//!
+//! | bound | value | error |
+//! |---|---|---|
+//! | servos, phase bins ([`config`]) | 1 ..= 100 000 each | `Config` |
+//! | grid points per window `N` | 3 ..= 10^7 ([`config::MAX_GRID`]) | `Config` |
+//! | features per window `S (5B + K + 5)` | <= 10^7 ([`config::MAX_FEATURES`]) | `Config` |
+//! | grid values per window `N S` | <= 10^8 ([`config::MAX_GRID_VALUES`]) | `Config` |
+//! | windows per call | <= 5 * 10^7 ([`window::MAX_WINDOWS`]) | `Config` on `hop` |
+//! | output values per call (windows x features) | <= 2 * 10^9, 16 GB ([`recording::MAX_OUTPUT_VALUES`]) | `Config` on `hop` |
+//!
+//! Within the bounds, an output the machine cannot hold is [`Error::OutOfMemory`]. Each
+//! stage runs in O(n log n) of its input (large phase bins are sorted, the spacing rule
+//! of the gait minima queries an ordered set). Window grids are built relative to the
+//! window start, so timestamps near the Unix epoch give the same features as timestamps
+//! from zero. Finite input whose result overflows double precision (errors near 1e155
+//! square to infinity) is [`Error::NonFiniteOutput`], naming the output.
 //!
 //! ```
 //! use hexfeat_core::{FeatureConfig, Label, LinearOvoSvm, ModelFile, ServoLog, WindowExtractor};

@@ -169,6 +169,17 @@ pub struct Located {
 impl Located {
     /// Locate sorted `xq`, all inside `[x[0], x[n-1]]`, in strictly increasing `x`.
     pub fn locate_sorted(&mut self, x: &[f64], xq: &[f64]) {
+        self.locate_sorted_from(x, 0.0, xq);
+    }
+
+    /// [`Located::locate_sorted`] with `xq` given relative to `origin`: `xq[k]` stands
+    /// for `origin + xq[k]`, and the offsets are `xq[k] - (x[i] - origin)`.
+    ///
+    /// Timestamps near the Unix epoch (~1.7e9 s) carry only ~2e-7 s of resolution; a
+    /// grid built relative to the window start keeps full precision, and
+    /// `x[i] - origin` is exact for `x[i]` within a factor two of `origin`. With
+    /// `origin = 0` this is exactly `locate_sorted`.
+    pub fn locate_sorted_from(&mut self, x: &[f64], origin: f64, xq: &[f64]) {
         self.interval.clear();
         self.offset.clear();
         let (Some(&first), Some(&last)) = (xq.first(), xq.last()) else {
@@ -176,26 +187,29 @@ impl Located {
             self.hi = 0;
             return;
         };
-        let lo = interval_of(x, first);
-        let last_interval = interval_of(x, last);
+        let lo = interval_of(x, origin, first);
+        let last_interval = interval_of(x, origin, last);
         let mut i = lo;
         for &q in xq {
-            while i < last_interval && x[i + 1] <= q {
+            while i < last_interval && x[i + 1] - origin <= q {
                 i += 1;
             }
             self.interval.push(i as u32);
-            self.offset.push(q - x[i]);
+            self.offset.push(q - (x[i] - origin));
         }
         self.lo = lo;
         self.hi = last_interval + 1;
     }
 }
 
-/// Index `i` of the interval `[x[i], x[i+1])` holding `xq` (the last one holds `x[n-1]`).
+/// Index `i` of the interval `[x[i], x[i+1])` holding `origin + xq` (the last one
+/// holds `x[n-1]`).
 #[inline]
-fn interval_of(x: &[f64], xq: f64) -> usize {
+fn interval_of(x: &[f64], origin: f64, xq: f64) -> usize {
     let n = x.len();
-    x[1..n - 1].partition_point(|&v| v <= xq).min(n - 2)
+    x[1..n - 1]
+        .partition_point(|&v| v - origin <= xq)
+        .min(n - 2)
 }
 
 /// Slopes of the interpolant of `(x, y)` at knots `lo..=hi` (`x` strictly increasing,
@@ -282,6 +296,15 @@ pub fn pchip(x: &[f64], y: &[f64], xq: &[f64]) -> Result<Vec<f64>> {
     let mut out = vec![0.0; xq.len()];
     for (&k, v) in order.iter().zip(vals) {
         out[k] = v;
+    }
+    // Finite data can still overflow: a secant (y[i+1] - y[i]) / h beyond 1.8e308.
+    if let Some(k) = out.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFiniteOutput {
+            arg: "y".into(),
+            what: format!("the interpolant at xq[{k}] = {}", xq[k]),
+            value: out[k],
+            cause: "the slopes of y over x overflow double precision".into(),
+        });
     }
     Ok(out)
 }

@@ -2,9 +2,12 @@
 
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{try_zeroed, Error, Result};
 use crate::servo_log::ServoLog;
-use crate::window::{window_starts, WindowExtractor, WindowScratch};
+use crate::window::{window_count, window_starts, WindowExtractor, WindowScratch};
+
+/// Most values (windows x features) one call returns: 2e9 doubles, 16 GB.
+pub const MAX_OUTPUT_VALUES: usize = 2_000_000_000;
 
 /// What to do with a window whose gait phase cannot be determined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -36,33 +39,78 @@ impl WindowExtractor {
     }
 
     /// Every window of `log`, `hop` seconds apart, in parallel over rayon's pool.
+    ///
+    /// The feature matrix is bounded before anything is allocated: more than
+    /// [`MAX_OUTPUT_VALUES`] values (windows x features) is a `Config` error on `hop`;
+    /// a matrix within the bound that the machine cannot hold is `OutOfMemory`.
     pub fn recording(
         &self,
         log: &ServoLog,
         hop: f64,
         phase_errors: PhaseErrors,
     ) -> Result<RecordingFeatures> {
-        let starts = self.starts(log, hop)?;
+        let (first, last) = log.common_span();
+        let window_s = self.config().window_s();
+        let count = window_count(first, last, window_s, hop)?;
         self.check_log(log)?;
-        let prepared = self.prepare(log);
         let f = self.n_features();
-        let mut features = vec![0.0; starts.len() * f];
-        let results: Vec<Result<()>> = features
+        let values = count as u128 * f as u128;
+        if values > MAX_OUTPUT_VALUES as u128 {
+            return Err(Error::config(
+                "hop",
+                hop,
+                format!(
+                    "{count} windows of {f} features are {values} values ({} GB); at most {MAX_OUTPUT_VALUES} values are produced per call: use a longer hop or split the recording",
+                    values * 8 / 1_000_000_000
+                ),
+            ));
+        }
+        let mut starts = Vec::new();
+        starts
+            .try_reserve_exact(count)
+            .map_err(|_| Error::OutOfMemory {
+                arg: "hop".into(),
+                what: format!("the start times of {count} windows"),
+                bytes: count as u128 * 8,
+            })?;
+        starts.extend((0..count).map(|m| first + m as f64 * hop));
+        let mut features = try_zeroed("hop", "the feature matrix", count * f)?;
+        let mut keep = Vec::new();
+        keep.try_reserve_exact(count)
+            .map_err(|_| Error::OutOfMemory {
+                arg: "hop".into(),
+                what: format!("the flags of {count} windows"),
+                bytes: count as u128,
+            })?;
+        keep.resize(count, true);
+        let prepared = self.prepare(log);
+        let skip = phase_errors == PhaseErrors::Skip;
+        // Only the earliest failing window's error is kept: no per-window result list.
+        let first_error = features
             .par_chunks_mut(f)
-            .zip(starts.par_iter())
-            .map_init(WindowScratch::default, |scratch, (row, &t0)| {
-                self.window_with(log, t0, scratch, row, Some(&prepared))
-            })
-            .collect();
-        let mut keep = Vec::with_capacity(starts.len());
-        for r in results {
-            match r {
-                Ok(()) => keep.push(true),
-                Err(e) if phase_errors == PhaseErrors::Skip && is_phase_error(&e) => {
-                    keep.push(false)
-                }
-                Err(e) => return Err(e),
-            }
+            .zip(keep.par_iter_mut())
+            .enumerate()
+            .map_init(
+                WindowScratch::default,
+                |scratch, (m, (row, kept))| match self.window_with(
+                    log,
+                    starts[m],
+                    scratch,
+                    row,
+                    Some(&prepared),
+                ) {
+                    Ok(()) => None,
+                    Err(e) if skip && is_phase_error(&e) => {
+                        *kept = false;
+                        None
+                    }
+                    Err(e) => Some((m, e)),
+                },
+            )
+            .filter_map(|failed| failed)
+            .min_by_key(|(m, _)| *m);
+        if let Some((_, e)) = first_error {
+            return Err(e);
         }
         if keep.iter().all(|&k| k) {
             return Ok(RecordingFeatures {
@@ -71,17 +119,22 @@ impl WindowExtractor {
                 n_features: f,
             });
         }
-        let mut kept_rows = Vec::with_capacity(features.len());
-        let mut kept_starts = Vec::new();
-        for ((row, &t0), &k) in features.chunks_exact(f).zip(&starts).zip(&keep) {
+        // Compact the kept rows in place.
+        let mut n_kept = 0;
+        for (m, &k) in keep.iter().enumerate() {
             if k {
-                kept_rows.extend_from_slice(row);
-                kept_starts.push(t0);
+                if n_kept != m {
+                    features.copy_within(m * f..(m + 1) * f, n_kept * f);
+                    starts[n_kept] = starts[m];
+                }
+                n_kept += 1;
             }
         }
+        features.truncate(n_kept * f);
+        starts.truncate(n_kept);
         Ok(RecordingFeatures {
-            features: kept_rows,
-            starts: kept_starts,
+            features,
+            starts,
             n_features: f,
         })
     }

@@ -55,14 +55,16 @@ impl WindowScratch {
     }
 }
 
-/// Grid points `t_start + k / fs`, `k = 0..n`.
+/// Grid points `t_start + k / fs`, `k = 0..n` (the core builds them with `t_start = 0`,
+/// relative to the window start).
 pub fn window_grid(t_start: f64, fs: f64, n: usize, out: &mut Vec<f64>) {
     out.clear();
     out.extend((0..n).map(|k| t_start + k as f64 / fs));
 }
 
-/// Start times `t_first + m * hop` of all windows with `t_m + W <= t_last`.
-pub fn window_starts(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Result<Vec<f64>> {
+/// Number of windows `t_first + m * hop` with `t_m + W <= t_last` (at least one, at
+/// most [`MAX_WINDOWS`]), computed without allocating.
+pub fn window_count(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Result<usize> {
     if !(hop.is_finite() && hop > 0.0) {
         return Err(Error::config(
             "hop",
@@ -97,6 +99,12 @@ pub fn window_starts(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Resu
     while fits(count) {
         count += 1;
     }
+    Ok(count)
+}
+
+/// Start times `t_first + m * hop` of all windows with `t_m + W <= t_last`.
+pub fn window_starts(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Result<Vec<f64>> {
+    let count = window_count(t_first, t_last, window_s, hop)?;
     Ok((0..count).map(|m| t_first + m as f64 * hop).collect())
 }
 
@@ -154,18 +162,23 @@ impl WindowExtractor {
         prepared: Option<&[Hermite]>,
     ) -> Result<()> {
         let n = self.n_grid;
-        window_grid(t_start, self.config.fs, n, &mut scratch.grid);
+        // The grid `k / fs` relative to the window start, the timestamps shifted by it:
+        // features do not depend on the epoch of the timestamps (Unix time carries only
+        // ~2e-7 s of resolution near 1.7e9 s; see `Located::locate_sorted_from`), and a
+        // window is computed alike whichever slice of the recording holds it.
+        let origin = t_start;
+        window_grid(0.0, self.config.fs, n, &mut scratch.grid);
         let (g0, g1) = (scratch.grid[0], scratch.grid[n - 1]);
         scratch.error.resize(n * log.n_servos(), 0.0);
         scratch.goal.resize(n, 0.0);
         for s in 0..log.n_servos() {
             let t = log.times(s);
             let (lo, hi) = (t[0], t[t.len() - 1]);
-            if !(g0 >= lo && g1 <= hi) {
-                let (what, value) = if g0 < lo {
-                    ("first grid point", g0)
+            if !(g0 >= lo - origin && g1 <= hi - origin) {
+                let (what, value) = if g0 < lo - origin {
+                    ("first grid point", g0 + origin)
                 } else {
-                    ("last grid point", g1)
+                    ("last grid point", g1 + origin)
                 };
                 return Err(Error::OutOfSpan {
                     arg: "t_start".into(),
@@ -178,7 +191,7 @@ impl WindowExtractor {
             }
             // Shared timestamps: locate the grid once for all servos.
             if s == 0 || log.per_servo_times() {
-                scratch.located.locate_sorted(t, &scratch.grid);
+                scratch.located.locate_sorted_from(t, origin, &scratch.grid);
             }
             let at = &scratch.located;
             let e = &mut scratch.error[s * n..(s + 1) * n];
@@ -332,7 +345,28 @@ impl WindowExtractor {
             )?;
             out[layout.energy(s)] = energy;
         }
-        Ok(())
+        self.check_features(out, &scratch.error)
+    }
+
+    /// Finite input must give finite features: an overflow (errors near 1e155 square
+    /// to infinity in the energy, sums of values near 1e308 overflow) is an error that
+    /// names the feature and the size of the error signal.
+    fn check_features(&self, out: &[f64], error: &[f64]) -> Result<()> {
+        let Some(j) = out.iter().position(|v| !v.is_finite()) else {
+            return Ok(());
+        };
+        let n = self.n_grid;
+        let s = self.layout.servo_of(j);
+        let e = &error[s * n..(s + 1) * n];
+        let peak = e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        Err(Error::NonFiniteOutput {
+            arg: "goal/actual".into(),
+            what: format!("feature {}", self.layout.name(j)),
+            value: out[j],
+            cause: format!(
+                "the servo error of servo {s} is too large for double precision (|e| up to {peak:e})"
+            ),
+        })
     }
 
     /// The feature vector of the window starting at `t_start`.
@@ -352,6 +386,15 @@ impl WindowExtractor {
         self.check_log(log)?;
         let mut scratch = WindowScratch::default();
         self.interpolate(log, t_start, &mut scratch, None)?;
+        if let Some(k) = scratch.error.iter().position(|v| !v.is_finite()) {
+            let n = self.n_grid;
+            return Err(Error::NonFiniteOutput {
+                arg: "goal/actual".into(),
+                what: format!("the error of servo {} at grid point {}", k / n, k % n),
+                value: scratch.error[k],
+                cause: "actual - goal overflows double precision".into(),
+            });
+        }
         self.phase(&mut scratch).map_err(|e| e.in_window(t_start))?;
         Ok((scratch.error, scratch.phase))
     }
