@@ -222,3 +222,19 @@ def test_leveling_overflow_is_an_error():
     feet = np.array([[1.7e308, 0.0, 0.0], [1.7e308, 1.7e308, 0.0], [1e308, 1.7e308, 0.0]])
     with pytest.raises(hexfeat.NonFiniteError, match="feet"):
         hexfeat.level_body(feet)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1e-2, 0.2])
+@pytest.mark.parametrize("seed", range(5))
+def test_three_close_feet_against_centred_lstsq(scale, seed):
+    # Three feet a thousandth of their distance from the body apart (the case the old
+    # [x y 1] solve lost digits on): the reference solves the centred 3 x 2 system.
+    rng = np.random.default_rng(seed)
+    centred = rng.uniform(-1e-3, 1e-3, (3, 2)) * scale
+    centred -= centred.mean(axis=0)
+    a, b = rng.uniform(-0.5, 0.5, 2)
+    z = a * centred[:, 0] + b * centred[:, 1] - 0.5 * scale
+    ref = np.linalg.lstsq(centred, z - z.mean(), rcond=None)[0]
+    feet = np.column_stack([centred + np.array([1.0, -0.7]) * scale, z])
+    r = hexfeat.level_body(feet, height_m=0.1)
+    np.testing.assert_allclose(r.plane[:2], ref, rtol=1e-9, atol=1e-9)
