@@ -11,6 +11,15 @@ run in Rust::
 """
 
 from hexfeat._native import __version__
+from hexfeat.channels import (
+    MultiChannelRecording,
+    Segments,
+    Sensor,
+    cut_gait_cycles,
+    cut_periods,
+    cut_windows,
+    read_sensor_csv,
+)
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
@@ -33,6 +42,7 @@ from hexfeat.features import (
     window_error,
     window_features,
 )
+from hexfeat.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
 from hexfeat.leveling import BodyLevel, level_body
 from hexfeat.period import (
     PERIOD_FEATURES,
@@ -49,24 +59,35 @@ __all__ = [
     "ConfigError",
     "EmptyPhaseBinError",
     "FeatureConfig",
+    "FeatureSet",
     "GaitPhaseError",
     "HexfeatError",
     "InputError",
     "LinearOvoSvm",
     "ModelError",
     "ModelFormatError",
+    "MultiChannelRecording",
     "NonFiniteError",
+    "PeriodStats",
+    "PhaseBins",
+    "Segments",
+    "Sensor",
     "ShapeError",
+    "Spectrum",
     "TerrainClassifier",
     "TimestampError",
     "WindowError",
     "__version__",
+    "cut_gait_cycles",
+    "cut_periods",
+    "cut_windows",
     "gait_phase",
     "level_body",
     "pchip",
     "period_feature_names",
     "period_features",
     "period_features_batch",
+    "read_sensor_csv",
     "recording_features",
     "train",
     "window_error",

@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from hexfeat.commands import bench, demo, evaluate, simulate
+from hexfeat.commands import bench, demo, evaluate, evaluate_borealtc, simulate
 from hexfeat.commands._common import extra_hint
 from hexfeat.errors import HexfeatError
 
@@ -152,6 +152,19 @@ def _add_evaluate(sub: Any) -> None:
     e.set_defaults(func=evaluate.run)
 
 
+def _add_evaluate_borealtc(sub: Any) -> None:
+    b = sub.add_parser(
+        "evaluate-borealtc",
+        help="5-fold and leave-one-run-out accuracy on a BorealTC folder",
+        description="Read a folder in the BorealTC layout (TERRAIN/imu_XX.csv, "
+        "TERRAIN/pro_XX.csv), cut 1.7-s windows, compute the period features and print "
+        "the 5-fold and by-run accuracies, the confusion tables and the feature time.",
+    )
+    b.add_argument("dataset", help="folder in the BorealTC layout")
+    b.add_argument("--json", action="store_true", help="print the figures as JSON")
+    b.set_defaults(func=evaluate_borealtc.run)
+
+
 def _add_demo(sub: Any) -> None:
     d = sub.add_parser(
         "demo",
@@ -171,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Terrain classification from a legged robot's servo feedback.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for add in (_add_bench, _add_simulate, _add_evaluate, _add_demo):
+    for add in (_add_bench, _add_simulate, _add_evaluate, _add_evaluate_borealtc, _add_demo):
         add(sub)
     return parser
 

@@ -1,0 +1,70 @@
+"""``hexfeat evaluate-borealtc``: 5-fold and leave-one-run-out accuracy on a BorealTC folder."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from hexfeat.borealtc import (
+    HOP_S,
+    PUBLISHED,
+    RATE_HZ,
+    SHIPPED_MODEL,
+    WINDOW_S,
+    borealtc_windows,
+    evaluate_borealtc,
+    read_borealtc,
+)
+from hexfeat.commands._common import print_table
+
+__all__ = ["run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    """``hexfeat evaluate-borealtc DIR [--json]``: reads every run, cuts 1.7-s windows,
+    computes the features, prints each model's accuracies, the shipped model's confusion
+    tables and the feature time per window (or all of it as one JSON object)."""
+    runs = read_borealtc(args.dataset)
+    ws = borealtc_windows(runs)
+    results = evaluate_borealtc(ws)
+    summary: dict[str, Any] = {
+        "runs": len(runs),
+        "windows": len(ws.y),
+        "windows_dropped": ws.n_dropped,
+        "window_s": WINDOW_S,
+        "hop_s": HOP_S,
+        "rate_hz": RATE_HZ,
+        "n_features": len(ws.names),
+        "feature_us_per_window": ws.feature_us_per_window,
+        "cut_us_per_window": 1e6 * ws.cut_s / max(1, len(ws.y)),
+        "shipped_model": SHIPPED_MODEL,
+        "published_5fold_full_dataset": PUBLISHED,
+        "models": {
+            m: {
+                "kfold_accuracy": t["kfold"].accuracy,
+                "by_run_accuracy": t["by_run"].accuracy,
+                "kfold": t["kfold"].to_json(),
+                "by_run": t["by_run"].to_json(),
+            }
+            for m, t in results.items()
+        },
+    }
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    print(
+        f"{len(runs)} runs, {len(ws.y)} windows of {WINDOW_S} s (hop {HOP_S} s, "
+        f"{ws.n_dropped} dropped), {len(ws.names)} features at {RATE_HZ:g} Hz"
+    )
+    print(f"{'model':<12}{'5-fold':>9}{'by run':>9}")
+    for m, t in results.items():
+        mark = "  (shipped)" if m == SHIPPED_MODEL else ""
+        print(f"{m:<12}{100 * t['kfold'].accuracy:8.1f}%{100 * t['by_run'].accuracy:8.1f}%{mark}")
+    pub = ", ".join(f"{k} {100 * v:.1f} %" for k, v in PUBLISHED.items())
+    print(f"published, full dataset (68 runs), 5-fold: {pub}")
+    print()
+    for table in results[SHIPPED_MODEL].values():
+        print_table(table)
+    print(f"feature time {ws.feature_us_per_window:.0f} µs per window")
+    return 0
