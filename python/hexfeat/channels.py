@@ -59,6 +59,7 @@ __all__ = [
     "cut_gait_cycles",
     "cut_periods",
     "cut_windows",
+    "cycle_starts",
     "read_sensor_csv",
 ]
 

@@ -1,11 +1,11 @@
 """The ``hexfeat`` command line: the argument parser and the one error handler.
 
 Each command lives in its own module under :mod:`hexfeat.commands` (``bench``,
-``simulate``, ``evaluate``, ``demo``) as ``run(args) -> exit status``. Errors end in one
-line ``hexfeat <command>: <problem>`` on stderr: status 2 for a usage error (caught by
-the parser, before any work), 1 for a failure during the run (a
-:class:`~hexfeat.HexfeatError`, an ``OSError``, a missing optional extra), 130 when
-interrupted. Anything else is a bug and keeps its traceback.
+``simulate``, ``evaluate``, ``evaluate_borealtc``, ``demo``) as
+``run(args) -> exit status``. Errors end in one line ``hexfeat <command>: <problem>``
+on stderr: status 2 for a usage error (caught by the parser, before any work), 1 for
+a failure during the run (a :class:`~hexfeat.HexfeatError`, an ``OSError``, a missing
+optional extra), 130 when interrupted. Anything else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
