@@ -20,10 +20,20 @@
 //! Numbers are written with the shortest representation that reads back to the same
 //! `f64`, so a saved model predicts bit for bit as the one in memory. The checksum is
 //! computed over the model re-serialized compactly, so re-indenting the file is fine
-//! but changing a number, a name or a label is detected. It guards against accidents,
-//! not against someone who recomputes it.
+//! but changing a number, a name or a label is detected. It is an integrity check
+//! against accidents (truncation, a stray edit), not a signature: a file edited with a
+//! recomputed checksum is accepted, by design.
+//!
+//! Reading is bounded: a file larger than a cap ([`DEFAULT_MAX_BYTES`] unless raised
+//! with [`ModelFile::load_limited`]) is refused from its size before it is read, a file
+//! whose first byte is not `{` is refused from its first bytes, and the document is
+//! parsed straight into typed values (a few times less memory than the text, not the
+//! ~20 times of a generic JSON tree). A UTF-8 byte-order mark is skipped.
 
 use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{Read, Write};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +46,13 @@ use crate::svm::{Label, LinearOvoSvm, Scaler};
 pub const FORMAT: &str = "hexfeat-linear-ovo-svm";
 /// The file version this build writes and reads.
 pub const VERSION: u64 = 1;
+/// The largest file [`ModelFile::load`] reads: 256 MiB, hundreds of times a realistic
+/// model (660 features and 45 class pairs make about 0.6 MB).
+pub const DEFAULT_MAX_BYTES: u64 = 256 * 1024 * 1024;
+/// The UTF-8 byte-order mark some editors put first; it is skipped.
+const BOM: &[u8] = b"\xEF\xBB\xBF";
+/// Bytes read before the rest, so that a file that is not JSON is refused early.
+const HEAD_BYTES: u64 = 4096;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -48,6 +65,14 @@ struct Payload {
     coef: Vec<Vec<f64>>,
     intercept: Vec<f64>,
     metadata: BTreeMap<String, String>,
+}
+
+/// The two fields read first, to name a wrong format or version before the rest is
+/// parsed (the other fields are skipped without being stored).
+#[derive(Deserialize)]
+struct Header {
+    format: Option<serde_json::Value>,
+    version: Option<serde_json::Value>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -69,21 +94,54 @@ pub struct ModelFile {
     pub metadata: BTreeMap<String, String>,
 }
 
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
+/// The 64-bit FNV-1a hash, fed as a writer so the payload is hashed as it is
+/// serialized, with no copy of the text.
+struct Fnv1a64(u64);
+
+impl Write for Fnv1a64 {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        for &b in buf {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+        Ok(buf.len())
     }
-    h
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 fn checksum(payload: &Payload) -> Result<String> {
-    let compact = serde_json::to_string(payload).map_err(|e| Error::ModelFormat {
+    let mut h = Fnv1a64(0xcbf2_9ce4_8422_2325);
+    serde_json::to_writer(&mut h, payload).map_err(|e| Error::ModelFormat {
         path: String::new(),
         reason: e.to_string(),
     })?;
-    Ok(format!("fnv1a64:{:016x}", fnv1a64(compact.as_bytes())))
+    Ok(format!("fnv1a64:{:016x}", h.0))
+}
+
+/// `n` bytes, with MiB for a reader.
+fn size(n: u64) -> String {
+    format!("{n} bytes ({:.1} MiB)", n as f64 / (1024.0 * 1024.0))
+}
+
+/// Why `bytes` (BOM removed) cannot be a model file from its first non-blank byte;
+/// `None` when it starts as a JSON object or is blank so far.
+fn first_byte_problem(bytes: &[u8]) -> Option<String> {
+    match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(b'{') | None => None,
+        Some(b) => Some(format!(
+            "starts with byte 0x{b:02x}, not '{{': not a JSON model file"
+        )),
+    }
+}
+
+fn io_error(path: &str, e: &std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    }
 }
 
 impl ModelFile {
@@ -94,6 +152,19 @@ impl ModelFile {
         feature_names: Vec<String>,
         metadata: BTreeMap<String, String>,
     ) -> Result<Self> {
+        if let Some(c) = &config {
+            c.validate()?;
+            if c.n_features() != svm.n_features() {
+                return Err(Error::model(
+                    "config",
+                    format!(
+                        "the config gives {} features but the model has {}; pass the FeatureConfig the features were made with",
+                        c.n_features(),
+                        svm.n_features()
+                    ),
+                ));
+            }
+        }
         if feature_names.len() != svm.n_features() {
             return Err(Error::model(
                 "feature_names",
@@ -105,17 +176,6 @@ impl ModelFile {
             ));
         }
         if let Some(c) = &config {
-            c.validate()?;
-            if c.n_features() != svm.n_features() {
-                return Err(Error::model(
-                    "config",
-                    format!(
-                        "the config gives {} features but the model has {}",
-                        c.n_features(),
-                        svm.n_features()
-                    ),
-                ));
-            }
             let expected = Layout::new(c).names();
             if let Some(i) = (0..expected.len()).find(|&i| expected[i] != feature_names[i]) {
                 return Err(Error::model(
@@ -171,23 +231,37 @@ impl ModelFile {
 
     /// Parse a file's text; `path` only labels error messages.
     pub fn from_json(text: &str, path: &str) -> Result<Self> {
+        Self::from_slice(text.as_bytes(), path)
+    }
+
+    /// Parse a file's bytes (UTF-8 JSON, an initial byte-order mark skipped); `path`
+    /// only labels error messages.
+    pub fn from_slice(bytes: &[u8], path: &str) -> Result<Self> {
         let bad = |reason: String| Error::ModelFormat {
             path: path.to_owned(),
             reason,
         };
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
+        if let Some(reason) = first_byte_problem(bytes) {
+            return Err(bad(reason));
+        }
+        let header: Header = serde_json::from_slice(bytes).map_err(|e| {
             if e.is_eof() {
                 bad(format!("the file ends early (truncated?): {e}"))
             } else {
                 bad(format!("not valid JSON: {e}"))
             }
         })?;
-        match value.get("format").and_then(|v| v.as_str()) {
-            Some(FORMAT) => {}
-            Some(other) => return Err(bad(format!("format is {other:?}, expected {FORMAT:?}"))),
-            None => return Err(bad(format!("no \"format\" field: not a {FORMAT} file"))),
+        match header.format.as_ref().map(|v| v.as_str()) {
+            Some(Some(FORMAT)) => {}
+            Some(Some(other)) => {
+                return Err(bad(format!("format is {other:?}, expected {FORMAT:?}")))
+            }
+            Some(None) | None => {
+                return Err(bad(format!("no \"format\" field: not a {FORMAT} file")))
+            }
         }
-        match value.get("version").and_then(|v| v.as_u64()) {
+        match header.version.as_ref().and_then(|v| v.as_u64()) {
             Some(VERSION) => {}
             Some(other) => {
                 return Err(bad(format!(
@@ -197,7 +271,7 @@ impl ModelFile {
             None => return Err(bad("no integer \"version\" field".into())),
         }
         let doc: Document =
-            serde_json::from_value(value).map_err(|e| bad(format!("malformed: {e}")))?;
+            serde_json::from_slice(bytes).map_err(|e| bad(format!("malformed: {e}")))?;
         let expected = checksum(&doc.model)?;
         if doc.checksum != expected {
             return Err(bad(format!(
@@ -224,21 +298,65 @@ impl ModelFile {
     }
 
     /// Write the file.
-    pub fn save(&self, path: &std::path::Path) -> Result<()> {
+    pub fn save(&self, path: &Path) -> Result<()> {
         let text = self.to_json()?;
-        std::fs::write(path, text).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })
+        std::fs::write(path, text).map_err(|e| io_error(&path.display().to_string(), &e))
     }
 
-    /// Read a file.
-    pub fn load(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        Self::from_json(&text, &path.display().to_string())
+    /// Read a file of at most [`DEFAULT_MAX_BYTES`].
+    pub fn load(path: &Path) -> Result<Self> {
+        Self::load_limited(path, DEFAULT_MAX_BYTES)
+    }
+
+    /// Read a file of at most `max_bytes` bytes (a larger one is refused unread).
+    pub fn load_limited(path: &Path, max_bytes: u64) -> Result<Self> {
+        let label = path.display().to_string();
+        let file = File::open(path).map_err(|e| io_error(&label, &e))?;
+        Self::read(file, &label, max_bytes)
+    }
+
+    /// Read an open file of at most `max_bytes` bytes; `path` labels error messages.
+    ///
+    /// The size is checked before reading, and the first bytes before the rest.
+    pub fn read(mut file: File, path: &str, max_bytes: u64) -> Result<Self> {
+        let bad = |reason: String| Error::ModelFormat {
+            path: path.to_owned(),
+            reason,
+        };
+        let too_big = |n: u64| {
+            bad(format!(
+                "{} is over the limit of {}; raise max_bytes to read a larger model",
+                size(n),
+                size(max_bytes)
+            ))
+        };
+        let len = file.metadata().map_err(|e| io_error(path, &e))?.len();
+        if len > max_bytes {
+            return Err(too_big(len));
+        }
+        let mut bytes = Vec::new();
+        let capacity = usize::try_from(len.saturating_add(1)).unwrap_or(usize::MAX);
+        bytes
+            .try_reserve_exact(capacity)
+            .map_err(|_| bad(format!("cannot allocate {} to read it", size(len))))?;
+        (&mut file)
+            .take(HEAD_BYTES.min(max_bytes))
+            .read_to_end(&mut bytes)
+            .map_err(|e| io_error(path, &e))?;
+        if let Some(reason) = first_byte_problem(bytes.strip_prefix(BOM).unwrap_or(&bytes)) {
+            return Err(bad(reason));
+        }
+        // One byte more than allowed tells a file that grew since its size was read.
+        let rest = max_bytes
+            .saturating_add(1)
+            .saturating_sub(bytes.len() as u64);
+        file.take(rest)
+            .read_to_end(&mut bytes)
+            .map_err(|e| io_error(path, &e))?;
+        if bytes.len() as u64 > max_bytes {
+            return Err(too_big(bytes.len() as u64));
+        }
+        Self::from_slice(&bytes, path)
     }
 }
 
@@ -323,5 +441,36 @@ mod tests {
         let mut swapped = names;
         swapped.swap(0, 1);
         assert!(ModelFile::new(svm, Some(c), swapped, BTreeMap::new()).is_err());
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped_and_non_json_refused_at_its_first_byte() {
+        let m = small();
+        let text = format!("\u{feff}{}", m.to_json().unwrap());
+        assert_eq!(ModelFile::from_json(&text, "bom").unwrap(), m);
+        let e = ModelFile::from_slice(b"  \x00\x00", "f").unwrap_err();
+        assert!(e.to_string().contains("byte 0x00"), "{e}");
+        let e = ModelFile::from_slice(b"[1, 2]", "f").unwrap_err();
+        assert!(e.to_string().contains("not a JSON model file"), "{e}");
+        assert!(ModelFile::from_slice(b"  ", "f").is_err());
+    }
+
+    #[test]
+    fn files_over_the_cap_are_refused_by_size() {
+        let dir = std::env::temp_dir().join(format!("hexfeat-model-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.json");
+        let text = small().to_json().unwrap();
+        std::fs::write(&path, &text).unwrap();
+        assert_eq!(ModelFile::load(&path).unwrap(), small());
+        let cap = text.len() as u64 - 1;
+        let e = ModelFile::load_limited(&path, cap).unwrap_err();
+        let want = format!("{} bytes (", text.len());
+        assert!(e.to_string().contains(&want), "{e}");
+        assert!(
+            e.to_string().contains(&format!("limit of {cap} bytes")),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -3,8 +3,8 @@
 //! Pairs `(i, j)`, `i < j`, in lexicographic order; pair `p` decides
 //! `d_p = w_p . z + b_p` on the z-scored features `z = (x - mean) / scale`. With more
 //! than two classes `d_p > 0` votes for `i`, otherwise for `j`, and the most votes win
-//! (ties to the lowest index). With two classes `d > 0` means class 1, as scikit-learn
-//! reports after flipping LIBSVM's sign.
+//! (ties to the lowest index). With two classes `d >= 0` means class 1 (`d = 0` too),
+//! as scikit-learn predicts after flipping LIBSVM's sign.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -58,6 +58,18 @@ pub struct LinearOvoSvm {
     folded_intercept: Vec<f64>,
 }
 
+/// Check that every value of model field `field` is finite: a model error, as the
+/// model (not the caller's data) is what is wrong.
+fn finite_field(field: &str, values: &[f64]) -> Result<()> {
+    check_finite(field, values).map_err(|e| match e {
+        Error::NonFinite { index, value, .. } => Error::model(
+            field,
+            format!("non-finite value {value} at index {index}: a model must be finite"),
+        ),
+        other => other,
+    })
+}
+
 /// The pairs `(i, j)`, `i < j`, of `n` classes in lexicographic order.
 pub fn ovo_pairs(n: usize) -> Vec<(usize, usize)> {
     (0..n)
@@ -104,6 +116,19 @@ impl LinearOvoSvm {
                 format!("at least two classes are needed, got {c}"),
             ));
         }
+        let ints = classes
+            .iter()
+            .filter(|l| matches!(l, Label::Int(_)))
+            .count();
+        if ints != 0 && ints != c {
+            return Err(Error::model(
+                "classes",
+                format!(
+                    "labels must be all integers or all strings, got {ints} integers and {} strings",
+                    c - ints
+                ),
+            ));
+        }
         if classes.windows(2).any(|w| w[0] >= w[1]) {
             return Err(Error::model(
                 "classes",
@@ -132,8 +157,8 @@ impl LinearOvoSvm {
                 ),
             ));
         }
-        check_finite("coef", &coef)?;
-        check_finite("intercept", &intercept)?;
+        finite_field("coef", &coef)?;
+        finite_field("intercept", &intercept)?;
         let pairs = ovo_pairs(c);
         if let Some(s) = &scaler {
             if s.mean.len() != n_features || s.scale.len() != n_features {
@@ -146,12 +171,17 @@ impl LinearOvoSvm {
                     ),
                 ));
             }
-            check_finite("scaler.mean", &s.mean)?;
-            check_finite("scaler.scale", &s.scale)?;
-            if let Some(i) = s.scale.iter().position(|&v| v <= 0.0) {
+            finite_field("scaler.mean", &s.mean)?;
+            finite_field("scaler.scale", &s.scale)?;
+            // A subnormal scale folds into weights of ~1e308 and more: refused, as
+            // StandardScaler never makes one (it replaces near-zero scales by 1).
+            if let Some(i) = s.scale.iter().position(|&v| !(v > 0.0 && v.is_normal())) {
                 return Err(Error::model(
                     "scaler.scale",
-                    format!("scales must be positive, got {} at feature {i}", s.scale[i]),
+                    format!(
+                        "scales must be positive normal numbers, got {:e} at feature {i}",
+                        s.scale[i]
+                    ),
                 ));
             }
         }
@@ -165,6 +195,18 @@ impl LinearOvoSvm {
                     fc.extend(w.iter().zip(&s.scale).map(|(wi, sc)| wi / sc));
                     fi.push(b - dot(&fc[start..], &s.mean));
                 }
+                finite_field("scaler.scale", &fc).map_err(|_| {
+                    Error::model(
+                        "scaler.scale",
+                        "the weights divided by the scales overflow (coef / scale is infinite)",
+                    )
+                })?;
+                finite_field("scaler.mean", &fi).map_err(|_| {
+                    Error::model(
+                        "scaler.mean",
+                        "the intercepts overflow when the means are folded in (intercept - coef / scale . mean is not finite)",
+                    )
+                })?;
                 (fc, fi)
             }
         };
@@ -210,6 +252,20 @@ impl LinearOvoSvm {
         self.scaler.as_ref()
     }
 
+    /// Check that rows of `got` features fit the model.
+    pub fn check_width(&self, got: usize) -> Result<()> {
+        if got != self.n_features {
+            return Err(Error::model(
+                "X",
+                format!(
+                    "the model expects {} features per row, got {got}",
+                    self.n_features
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn check_rows(&self, x: &[f64]) -> Result<usize> {
         if !x.len().is_multiple_of(self.n_features) {
             return Err(Error::model(
@@ -223,6 +279,53 @@ impl LinearOvoSvm {
         }
         check_finite("X", x)?;
         Ok(x.len() / self.n_features)
+    }
+
+    /// Decisions of one feature vector as scikit-learn computes them, z-scoring first:
+    /// slower, but finite for some `x` whose folded products overflow.
+    fn decide_one_unfolded(&self, x: &[f64], out: &mut [f64]) {
+        let z: Vec<f64> = match &self.scaler {
+            None => x.to_vec(),
+            Some(s) => x
+                .iter()
+                .zip(&s.mean)
+                .zip(&s.scale)
+                .map(|((xi, m), sc)| (xi - m) / sc)
+                .collect(),
+        };
+        for ((o, w), b) in out
+            .iter_mut()
+            .zip(self.coef.chunks_exact(self.n_features))
+            .zip(&self.intercept)
+        {
+            *o = dot(w, &z) + b;
+        }
+    }
+
+    /// Recompute the rows of `out` that overflowed in the folded form; a row that is
+    /// still not finite is an error naming the row and the size of its features.
+    fn redo_overflowed(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        let p = self.n_pairs();
+        for (r, (row, o)) in x
+            .chunks_exact(self.n_features)
+            .zip(out.chunks_exact_mut(p))
+            .enumerate()
+        {
+            if o.iter().all(|d| d.is_finite()) {
+                continue;
+            }
+            self.decide_one_unfolded(row, o);
+            if !o.iter().all(|d| d.is_finite()) {
+                let big = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                return Err(Error::model(
+                    "X",
+                    format!(
+                        "decision values overflow for row {r} (|x| up to {big:e}): the features are too large for this model"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Decisions of one feature vector into `out` (`n_pairs` values).
@@ -260,18 +363,23 @@ impl LinearOvoSvm {
         let mut out = vec![0.0; rows * p];
         if rows == 1 {
             self.decide_one(x, &mut out);
-            return Ok(out);
+        } else {
+            out.par_chunks_mut(BLOCK_ROWS * p)
+                .zip(x.par_chunks(BLOCK_ROWS * f))
+                .for_each(|(o, xb)| self.decide_block(xb, o));
         }
-        out.par_chunks_mut(BLOCK_ROWS * p)
-            .zip(x.par_chunks(BLOCK_ROWS * f))
-            .for_each(|(o, xb)| self.decide_block(xb, o));
+        if !out.iter().all(|d| d.is_finite()) {
+            self.redo_overflowed(x, &mut out)?;
+        }
         Ok(out)
     }
 
     /// The class index chosen by one row of decisions.
     pub fn vote(&self, decisions: &[f64]) -> usize {
         if self.classes.len() == 2 {
-            return usize::from(decisions[0] > 0.0);
+            // scikit-learn negates LIBSVM's decision for two classes, and LIBSVM votes
+            // for class 0 only when its decision is > 0: so d = 0 is class 1.
+            return usize::from(decisions[0] >= 0.0);
         }
         let mut votes = vec![0u32; self.classes.len()];
         for (&(i, j), &d) in self.pairs.iter().zip(decisions) {
@@ -369,6 +477,11 @@ mod tests {
             m.predict(&[1.0, 0.0, 0.0, 1.0]).unwrap(),
             vec![Label::Int(7), Label::Int(3)]
         );
+        // an exact tie, d = 0 (either sign of zero), is class 1 as in scikit-learn
+        assert_eq!(
+            m.predict(&[0.5, 1.0, -0.5, 0.0]).unwrap(),
+            vec![Label::Int(7), Label::Int(7)]
+        );
     }
 
     #[test]
@@ -432,9 +545,61 @@ mod tests {
             Some(bad_scale)
         )
         .is_err());
+        let mixed = vec![Label::Int(1), Label::Str("a".into())];
+        let e = LinearOvoSvm::new(mixed, 1, vec![1.0], vec![0.0], None).unwrap_err();
+        assert!(
+            e.to_string().starts_with("classes: labels must be all"),
+            "{e}"
+        );
         let m = LinearOvoSvm::new(labels(&["a", "b"]), 2, vec![1.0, 1.0], vec![0.0], None).unwrap();
         let e = m.predict(&[1.0, 2.0, 3.0]).unwrap_err();
         assert!(e.to_string().contains("2 features"), "{e}");
         assert!(m.predict(&[1.0, f64::NAN]).is_err());
+    }
+
+    fn one_feature(coef: f64, intercept: f64, scaler: Option<Scaler>) -> Result<LinearOvoSvm> {
+        LinearOvoSvm::new(labels(&["a", "b"]), 1, vec![coef], vec![intercept], scaler)
+    }
+
+    fn scaler(mean: f64, scale: f64) -> Option<Scaler> {
+        Some(Scaler {
+            mean: vec![mean],
+            scale: vec![scale],
+        })
+    }
+
+    #[test]
+    fn non_finite_or_overflowing_models_are_refused_naming_the_field() {
+        let cases = [
+            (one_feature(f64::NAN, 0.0, None), "coef"),
+            (one_feature(1.0, f64::INFINITY, None), "intercept"),
+            (one_feature(1.0, 0.0, scaler(f64::NAN, 1.0)), "scaler.mean"),
+            (one_feature(1.0, 0.0, scaler(0.0, 1e-310)), "scaler.scale"),
+            (one_feature(1e300, 0.0, scaler(0.0, 1e-10)), "scaler.scale"),
+            (one_feature(1e300, 0.0, scaler(1e300, 1.0)), "scaler.mean"),
+        ];
+        for (result, field) in cases {
+            let e = result.unwrap_err();
+            assert!(matches!(e, Error::Model { .. }), "{e}");
+            assert!(e.to_string().starts_with(&format!("{field}: ")), "{e}");
+        }
+    }
+
+    #[test]
+    fn overflow_of_the_folded_form_falls_back_to_z_scoring() {
+        // folded: w' = 2, b' = -2 * 5e307 = -1e308, and w' x = 2e308 overflows;
+        // z-scored: z = 1e308 - 5e307 = 5e307 and d = 2 z = 1e308 is finite.
+        let m = one_feature(2.0, 0.0, scaler(5e307, 1.0)).unwrap();
+        let d = m.decision_function(&[1e308]).unwrap();
+        assert!((d[0] - 1e308).abs() <= 1e293, "{d:?}");
+        assert_eq!(m.predict_indices(&[1e308, 0.0]).unwrap(), vec![1, 0]);
+        // a row whose decision itself overflows is an error naming X and the row
+        let m = one_feature(1e300, 0.0, None).unwrap();
+        let e = m.decision_function(&[1.0, 1e10]).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("X: decision values overflow for row 1 (|x| up to 1e10)"),
+            "{e}"
+        );
     }
 }
