@@ -27,7 +27,7 @@ def test_level_ground_keeps_the_body_still():
     np.testing.assert_allclose(r.feet, feet, atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=settings().max_examples)
 @given(
     a=st.floats(-0.6, 0.6),
     b=st.floats(-0.6, 0.6),
@@ -60,7 +60,7 @@ def test_against_numpy_lstsq_and_the_spec_geometry(a, b, c, h, seed):
 
 def test_bad_feet():
     line = np.array([[0.0, 0.0, -0.1], [0.1, 0.1, -0.1], [0.2, 0.2, -0.12]])
-    with pytest.raises(hexfeat.ShapeError, match="collinear"):
+    with pytest.raises(hexfeat.InputError, match="collinear"):  # the shape is fine
         hexfeat.level_body(line)
     with pytest.raises(hexfeat.ShapeError, match="feet"):
         hexfeat.level_body(line[:2])

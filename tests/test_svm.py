@@ -89,14 +89,14 @@ def test_tie_goes_to_lowest_index():
     # Hand-built 3-class model whose three pairs each vote for a different class.
     svc, scaler = _fit(*_problem(["a", "b", "c"], f=4, seed=2))
     svc_coef = np.zeros((3, 4))
-    native = hexfeat._native.OvoSvm(["a", "b", "c"], svc_coef, np.array([1.0, -1.0, 1.0]))
+    native = hexfeat._native.LinearOvoSvm(["a", "b", "c"], svc_coef, np.array([1.0, -1.0, 1.0]))
     model = LinearOvoSvm(native)
     # pair (a,b): +1 -> a; (a,c): -1 -> c; (b,c): +1 -> b. One vote each -> a.
     assert model.predict(np.zeros(4))[0] == "a"
     del svc, scaler
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=max(5, settings().max_examples // 2))
 @given(
     n_classes=st.integers(2, 6),
     f=st.integers(1, 40),

@@ -21,7 +21,9 @@ def as_f64(
     Integer and float32 input is converted; the caller's array is never modified
     (a float64 C-contiguous array is passed through as a read-only view by the
     native side, other input is copied). Booleans, complex numbers, strings and
-    objects are refused with a :class:`ShapeError` naming ``arg``.
+    objects are refused with a :class:`ShapeError` naming ``arg``. The number of
+    dimensions is kept (a scalar is a 0-d array) and checked against ``ndim``: no
+    argument is silently reshaped.
     """
     if type(value) is np.ndarray and value.dtype is F64 and value.flags.c_contiguous:
         arr = value
@@ -34,7 +36,8 @@ def as_f64(
             raise ShapeError(
                 f"{arg}: expected real numbers (integer or float), got dtype {arr.dtype}"
             )
-        arr = np.ascontiguousarray(arr, dtype=np.float64)
+        # not np.ascontiguousarray: it turns a 0-d array into a 1-element one
+        arr = np.asarray(arr, dtype=np.float64, order="C")
     if ndim is not None:
         allowed = (ndim,) if isinstance(ndim, int) else ndim
         if arr.ndim not in allowed:

@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import ConfigError, ShapeError
+from hexfeat.errors import ConfigError
 
 FeatureConfig = _native.FeatureConfig
 DEFAULT_CONFIG = FeatureConfig()
@@ -40,22 +40,16 @@ def _config(config: Any) -> FeatureConfig:
     return config
 
 
-def _float(arg: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise ShapeError(f"{arg}: expected a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{arg}: expected a number, got {value!r}") from None
-
-
 def pchip(x: Any, y: Any, xq: Any) -> Array:
     """Monotone piecewise cubic Hermite interpolation, as ``scipy.interpolate.PchipInterpolator``.
 
-    ``x`` (strictly increasing) and ``y`` are 1-D of equal length >= 2; ``xq`` is 1-D and
-    must lie inside ``[x[0], x[-1]]`` (no extrapolation). Returns ``y`` interpolated at ``xq``.
+    ``x`` (strictly increasing) and ``y`` are 1-D of equal length >= 2. ``xq`` may have
+    any shape, as in SciPy: the result has the shape of ``xq`` (a scalar ``xq`` gives a
+    0-d array). Every query must lie inside ``[x[0], x[-1]]`` (no extrapolation).
     """
-    return _native.pchip(as_f64("x", x, 1), as_f64("y", y, 1), as_f64("xq", xq, 1))
+    q = as_f64("xq", xq)
+    out = _native.pchip(as_f64("x", x, 1), as_f64("y", y, 1), q.reshape(-1))
+    return out.reshape(q.shape)
 
 
 def gait_phase(g: Any, config: FeatureConfig | None = None) -> Array:
@@ -81,7 +75,7 @@ def window_features(
         as_f64("t", t, (1, 2)),
         as_f64("goal", goal, 2),
         as_f64("actual", actual, 2),
-        _float("t_start", t_start),
+        t_start,
         _config(config),
     )
 
@@ -108,13 +102,12 @@ def recording_features(
     cfg = _config(config)
     if on_phase_error not in ("raise", "skip"):
         raise ConfigError(f"on_phase_error: expected 'raise' or 'skip', got {on_phase_error!r}")
-    hop_s = cfg.gait_period if hop is None else _float("hop", hop)
     return _native.recording_features(
         as_f64("t", t, (1, 2)),
         as_f64("goal", goal, 2),
         as_f64("actual", actual, 2),
         cfg,
-        hop_s,
+        cfg.gait_period if hop is None else hop,
         on_phase_error == "skip",
     )
 
@@ -129,9 +122,8 @@ def window_error(
     unused).
     """
     cfg = _config(config)
-    t0 = _float("t_start", t_start)
     e, phase = _native.window_error(
-        as_f64("t", t, (1, 2)), as_f64("goal", goal, 2), as_f64("actual", actual, 2), t0, cfg
+        as_f64("t", t, (1, 2)), as_f64("goal", goal, 2), as_f64("actual", actual, 2), t_start, cfg
     )
-    grid = t0 + np.arange(cfg.n_grid) / cfg.fs
+    grid = float(t_start) + np.arange(cfg.n_grid) / cfg.fs  # t_start checked by the native call
     return grid, e, phase

@@ -14,7 +14,6 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import ShapeError
 
 __all__ = ["BodyLevel", "level_body"]
 
@@ -37,11 +36,9 @@ class BodyLevel(NamedTuple):
 def level_body(feet: Any, height_m: float = 0.1) -> BodyLevel:
     """Level the body over ``feet`` (``(n, 3)`` foot positions, ``n >= 3``, xy not collinear).
 
-    Raises :class:`~hexfeat.ShapeError` for fewer than three, collinear or malformed
-    feet and :class:`~hexfeat.NonFiniteError` for NaN/inf.
+    Raises :class:`~hexfeat.ShapeError` for fewer than three or malformed feet, or a
+    ``height_m`` that is not a real number; :class:`~hexfeat.InputError` for collinear
+    feet; :class:`~hexfeat.NonFiniteError` for NaN/inf (located as ``feet[i, j]``).
     """
-    p = as_f64("feet", feet, 2)
-    if isinstance(height_m, (bool, np.bool_, str, bytes)):
-        raise ShapeError(f"height_m: expected a number, got {height_m!r}")
-    rot, t, leveled, plane = _native.level_body(p, float(height_m))
+    rot, t, leveled, plane = _native.level_body(as_f64("feet", feet, 2), height_m)
     return BodyLevel(rot, t, leveled, plane)

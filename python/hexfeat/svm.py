@@ -12,10 +12,10 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import ModelError, ModelFormatError
+from hexfeat.errors import InputError, ModelError
 from hexfeat.features import FeatureConfig, recording_features, window_features
 
-__all__ = ["LinearOvoSvm"]
+__all__ = ["LinearOvoSvm", "check_labels"]
 
 FORMAT_DOC = """\
 A model file is UTF-8 JSON:
@@ -38,14 +38,38 @@ A model file is UTF-8 JSON:
 """
 
 
-def _label(value: Any) -> int | str:
-    if isinstance(value, (bool, np.bool_)):
-        raise ModelError(f"classes: boolean labels are not supported, got {value!r}")
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (str, np.str_)):
-        return str(value)
-    raise ModelError(f"classes: labels must be integers or strings, got {value!r}")
+def check_labels(arg: str, labels: Any) -> list[int] | list[str]:
+    """The distinct labels of ``labels``, in first-seen order, checked against the one rule.
+
+    Labels are all strings (``str``/``numpy.str_``) or all integers (``int``/NumPy
+    integers, not ``bool``). Booleans, floats, other objects and a mix of strings and
+    integers raise :class:`ModelError` naming ``arg`` (``"classes_"`` for a model,
+    ``"y"`` for training labels). The same rule holds on export, in the native model
+    and when a model file is loaded.
+    """
+    values = np.asarray(labels) if not isinstance(labels, np.ndarray) else labels
+    kind = values.dtype.kind
+    if kind == "U":
+        return [str(v) for v in dict.fromkeys(values.ravel().tolist())]
+    if kind in "iu":
+        return [int(v) for v in dict.fromkeys(values.ravel().tolist())]
+    if kind != "O":
+        raise ModelError(
+            f"{arg}: labels must be all integers or all strings, got dtype {values.dtype}"
+        )
+    distinct = list(dict.fromkeys(values.ravel().tolist()))
+    for v in distinct:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, str, np.integer)):
+            raise ModelError(f"{arg}: labels must be all integers or all strings, got {v!r}")
+    n_str = sum(isinstance(v, str) for v in distinct)
+    if 0 < n_str < len(distinct):
+        raise ModelError(
+            f"{arg}: labels must be all integers or all strings, got {n_str} strings and "
+            f"{len(distinct) - n_str} integers"
+        )
+    if n_str:
+        return [str(v) for v in distinct]
+    return [int(v) for v in distinct]
 
 
 class LinearOvoSvm:
@@ -59,7 +83,7 @@ class LinearOvoSvm:
 
     __slots__ = ("_classes", "_native")
 
-    def __init__(self, native: _native.OvoSvm) -> None:
+    def __init__(self, native: _native.LinearOvoSvm) -> None:
         self._native = native
         self._classes = np.asarray(native.classes)
 
@@ -91,7 +115,7 @@ class LinearOvoSvm:
             coef = coef.toarray()
         coef = as_f64("svc.coef_", coef, 2)
         intercept = as_f64("svc.intercept_", svc.intercept_, 1)
-        classes = [_label(c) for c in svc.classes_]
+        classes = check_labels("classes_", svc.classes_)
         mean = scale = None
         if scaler is not None:
             if not hasattr(scaler, "n_features_in_"):
@@ -105,14 +129,9 @@ class LinearOvoSvm:
             scale = np.ones(n) if s is None else as_f64("scaler.scale_", s, 1)
         if config is None and feature_names is None:
             config = FeatureConfig()
-        if config is not None and coef.shape[1] != config.n_features:
-            raise ModelError(
-                f"svc: was fitted on {coef.shape[1]} features, but config gives "
-                f"{config.n_features}; pass the FeatureConfig the features were made with"
-            )
         meta = {"exported_from": f"sklearn {type(svc).__name__}(C={svc.C!r})"}
         meta.update(dict(metadata or {}))
-        native = _native.OvoSvm(
+        native = _native.LinearOvoSvm(
             classes,
             coef,
             intercept,
@@ -186,7 +205,9 @@ class LinearOvoSvm:
         """One-vs-one decision values, shape ``(n, n_pairs)``; a 1-D ``X`` is one row.
 
         Column ``p`` is ``w_p . z + b_p`` for pair ``pairs[p]``; positive means the
-        pair's first class (for two classes: ``classes_[1]``, as scikit-learn).
+        pair's first class, zero or negative its second. For two classes the sign is
+        scikit-learn's: ``d >= 0`` means ``classes_[1]``. A decision that overflows
+        for finite ``X`` (features near 1e308) raises :class:`ModelError` naming the row.
         """
         return self._native.decision_function(self._rows(X))
 
@@ -233,22 +254,33 @@ class LinearOvoSvm:
 
     @classmethod
     def from_json(cls, text: str, path: str = "<string>") -> LinearOvoSvm:
-        return cls(_native.OvoSvm.from_json(text, path))
+        """Parse a model file's text (``path`` labels error messages); as :meth:`load`."""
+        return cls(_native.LinearOvoSvm.from_json(text, path))
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the model file (UTF-8 JSON, format version 1)."""
+        """Write the model file (UTF-8 JSON, format version 1, see ``FORMAT_DOC``).
+
+        The file's checksum is an integrity check against accidents (a truncated copy,
+        a stray edit), not a signature: anyone who edits the file and recomputes the
+        checksum makes a file that loads. Load models only from sources you trust.
+        """
         Path(path).write_text(self.to_json(), encoding="utf-8")
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> LinearOvoSvm:
-        """Read a model file; a file of another version, truncated or edited, is a
-        :class:`ModelFormatError`."""
-        p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except UnicodeDecodeError as exc:
-            raise ModelFormatError(f"model file {p}: not UTF-8 text ({exc})") from None
-        return cls.from_json(text, str(p))
+    def load(cls, path: str | os.PathLike[str], max_bytes: int | None = None) -> LinearOvoSvm:
+        """Read a model file written by :meth:`save` (a UTF-8 byte-order mark is skipped).
+
+        A file larger than ``max_bytes`` (default 256 MiB, far above any real model)
+        is refused from its size, unread; one that is not a JSON object is refused at
+        its first byte; another version, a truncated or an edited file (checksum
+        mismatch), or a model with non-finite or overflowing numbers is a
+        :class:`~hexfeat.ModelFormatError`. The checksum is an integrity check, not a signature
+        (see :meth:`save`). A missing file raises :class:`FileNotFoundError`.
+        """
+        p = os.fspath(path)
+        if not isinstance(p, str):
+            raise InputError(f"path: expected a str or os.PathLike[str] path, got {p!r}")
+        return cls(_native.LinearOvoSvm.load(p, max_bytes))
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, LinearOvoSvm) and self.to_json() == other.to_json()

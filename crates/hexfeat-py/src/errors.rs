@@ -6,6 +6,7 @@
 use hexfeat_core::Error as CoreError;
 use pyo3::prelude::*;
 
+pyo3::import_exception!(hexfeat.errors, InputError);
 pyo3::import_exception!(hexfeat.errors, NonFiniteError);
 pyo3::import_exception!(hexfeat.errors, ShapeError);
 pyo3::import_exception!(hexfeat.errors, TimestampError);
@@ -45,6 +46,11 @@ impl From<BindError> for PyErr {
                 let msg = err.to_string();
                 match err {
                     CoreError::NonFinite { .. } => NonFiniteError::new_err(msg),
+                    // Collinear feet have the right shape: the values are what is wrong.
+                    // TODO(merge): the core's own CollinearFeet variant maps to InputError too.
+                    CoreError::Shape { ref got, .. } if got.contains("collinear") => {
+                        InputError::new_err(msg)
+                    }
                     CoreError::Shape { .. } => ShapeError::new_err(msg),
                     CoreError::NotIncreasing { .. } | CoreError::TooFewSamples { .. } => {
                         TimestampError::new_err(msg)
@@ -67,4 +73,32 @@ impl From<BindError> for PyErr {
 /// A shape error for an argument, raised from the bindings themselves.
 pub fn shape_error(arg: &str, what: impl std::fmt::Display) -> BindError {
     BindError::Py(ShapeError::new_err(format!("{arg}: {what}")))
+}
+
+/// `e`, with a non-finite value of a row-major 2-D argument located as
+/// `arg[row, column]` rather than by its flat index; `shapes` are the arguments' shapes.
+pub fn nonfinite_at(e: CoreError, shapes: &[(&str, &[usize])]) -> BindError {
+    if let CoreError::NonFinite { arg, index, value } = &e {
+        let shape = shapes.iter().find(|(a, _)| a == arg).map(|(_, s)| *s);
+        if let Some(&[_, cols]) = shape {
+            if let Some(row) = index.checked_div(cols) {
+                let col = index % cols;
+                return BindError::Py(NonFiniteError::new_err(format!(
+                    "{arg}: non-finite value {value} at {arg}[{row}, {col}]"
+                )));
+            }
+        }
+    }
+    BindError::Core(e)
+}
+
+/// An `OSError` for `path` that Python turns into its subclass (`FileNotFoundError`,
+/// `PermissionError`, ...) from the error number.
+pub fn os_error(e: &std::io::Error, path: &str) -> BindError {
+    let errno = e.raw_os_error().unwrap_or(0);
+    BindError::Py(pyo3::exceptions::PyOSError::new_err((
+        errno,
+        e.to_string(),
+        path.to_owned(),
+    )))
 }

@@ -4,7 +4,8 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-use crate::errors::{shape_error, BindResult};
+use crate::args::{real_arg, slice};
+use crate::errors::{nonfinite_at, shape_error, BindResult};
 
 /// Rotation, translation, plane and leveled feet returned together.
 type Leveled<'py> = (
@@ -19,8 +20,9 @@ type Leveled<'py> = (
 pub fn level_body_py<'py>(
     py: Python<'py>,
     feet: PyReadonlyArray2<'py, f64>,
-    height_m: f64,
+    height_m: &Bound<'py, PyAny>,
 ) -> BindResult<Leveled<'py>> {
+    let height_m = real_arg("height_m", height_m)?;
     if feet.shape()[1] != 3 {
         return Err(shape_error(
             "feet",
@@ -30,11 +32,10 @@ pub fn level_body_py<'py>(
             ),
         ));
     }
-    let flat = feet
-        .as_slice()
-        .map_err(|_| shape_error("feet", "must be C-contiguous"))?;
+    let flat = slice("feet", &feet)?;
     let rows: Vec<[f64; 3]> = flat.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect();
-    let r = hexfeat_core::level_body(&rows, height_m)?;
+    let r = hexfeat_core::level_body(&rows, height_m)
+        .map_err(|e| nonfinite_at(e, &[("feet", feet.shape())]))?;
     let rot = Array2::from_shape_fn((3, 3), |(i, j)| r.rotation[(i, j)]);
     let out = Array2::from_shape_fn((rows.len(), 3), |(i, j)| r.feet[i][j]);
     Ok((

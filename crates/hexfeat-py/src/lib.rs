@@ -4,6 +4,7 @@
 //! Python exceptions of `hexfeat.errors`, and release the GIL for heavy work.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod args;
 mod errors;
 mod features;
 mod leveling;
@@ -21,7 +22,7 @@ mod _native {
     #[pymodule_export]
     use super::leveling::level_body_py;
     #[pymodule_export]
-    use super::svm::PyOvoSvm;
+    use super::svm::PyLinearOvoSvm;
 
     use pyo3::prelude::*;
 

@@ -2,46 +2,52 @@
 
 use std::collections::BTreeMap;
 
+use hexfeat_core::model_file::DEFAULT_MAX_BYTES;
 use hexfeat_core::{FeatureConfig, Label, LinearOvoSvm, ModelFile, Scaler};
 use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::types::PyString;
 
-use crate::errors::{shape_error, BindResult};
-use crate::features::{slice2, PyFeatureConfig};
-
-/// Rows above which prediction releases the GIL.
-const DETACH_ROWS: usize = 256;
+use crate::args::{count_arg, is_integer, release_gil, repr, slice};
+use crate::errors::{os_error, shape_error, BindError, BindResult, ModelError};
+use crate::features::PyFeatureConfig;
 
 /// A linear one-vs-one SVM with its scaler, feature config and names (private;
 /// `hexfeat.LinearOvoSvm` wraps it).
-#[pyclass(frozen, name = "OvoSvm", module = "hexfeat._native")]
-pub struct PyOvoSvm {
+#[pyclass(frozen, name = "LinearOvoSvm", module = "hexfeat._native")]
+pub struct PyLinearOvoSvm {
     model: ModelFile,
 }
 
-fn labels_from_py(classes: &Bound<'_, PyAny>) -> PyResult<Vec<Label>> {
+/// The labels `classes`: Python or NumPy strings or (non-bool) integers. Whether they
+/// are all of one kind is checked by the core, for files too.
+fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label>> {
+    let refuse = |item: &Bound<'_, PyAny>, why: &str| {
+        BindError::Py(ModelError::new_err(format!(
+            "classes: labels must be all integers or all strings, {why} {}",
+            repr(item)
+        )))
+    };
     let mut out = Vec::new();
     for item in classes.try_iter()? {
         let item = item?;
-        if let Ok(s) = item.extract::<String>() {
-            out.push(Label::Str(s));
-        } else if let Ok(i) = item.extract::<i64>() {
-            out.push(Label::Int(i));
+        if item.is_instance_of::<PyString>() {
+            out.push(Label::Str(item.extract()?));
+        } else if !is_integer(&item) {
+            return Err(refuse(&item, "got"));
         } else {
-            return Err(crate::errors::ModelError::new_err(format!(
-                "classes: labels must be integers or strings, got {}",
-                item.repr()?
-            )));
+            let i = item.extract().map_err(|_| refuse(&item, "too large:"))?;
+            out.push(Label::Int(i));
         }
     }
     Ok(out)
 }
 
 #[pymethods]
-impl PyOvoSvm {
+impl PyLinearOvoSvm {
     #[new]
     #[pyo3(signature = (classes, coef, intercept, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, metadata=None))]
     #[allow(clippy::too_many_arguments)]
@@ -57,21 +63,12 @@ impl PyOvoSvm {
     ) -> BindResult<Self> {
         let classes = labels_from_py(classes)?;
         let n_features = coef.shape()[1];
-        let coef = slice2("coef", &coef)?.to_vec();
-        let intercept = intercept
-            .as_slice()
-            .map_err(|_| shape_error("intercept", "must be C-contiguous"))?
-            .to_vec();
+        let coef = slice("coef", &coef)?.to_vec();
+        let intercept = slice("intercept", &intercept)?.to_vec();
         let scaler = match (scaler_mean, scaler_scale) {
             (Some(m), Some(s)) => Some(Scaler {
-                mean: m
-                    .as_slice()
-                    .map_err(|_| shape_error("scaler_mean", "must be C-contiguous"))?
-                    .to_vec(),
-                scale: s
-                    .as_slice()
-                    .map_err(|_| shape_error("scaler_scale", "must be C-contiguous"))?
-                    .to_vec(),
+                mean: slice("scaler_mean", &m)?.to_vec(),
+                scale: slice("scaler_scale", &s)?.to_vec(),
             }),
             (None, None) => None,
             _ => {
@@ -89,7 +86,7 @@ impl PyOvoSvm {
             (None, None) => (0..n_features).map(|i| format!("x{i}")).collect(),
         };
         let model = ModelFile::new(svm, config, feature_names, metadata.unwrap_or_default())?;
-        Ok(PyOvoSvm { model })
+        Ok(PyLinearOvoSvm { model })
     }
 
     /// Class labels (int or str) in `classes_` order.
@@ -136,18 +133,12 @@ impl PyOvoSvm {
 
     #[getter]
     fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.model
-            .svm
-            .scaler()
-            .map(|s| s.mean.clone().into_pyarray(py))
+        self.scaler_part(py, |s| &s.mean)
     }
 
     #[getter]
     fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.model
-            .svm
-            .scaler()
-            .map(|s| s.scale.clone().into_pyarray(py))
+        self.scaler_part(py, |s| &s.scale)
     }
 
     #[getter]
@@ -174,15 +165,9 @@ impl PyOvoSvm {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
-        self.check_width(x.shape()[1])?;
-        let rows = x.shape()[0];
-        let xs = slice2("X", &x)?;
+        let (rows, xs) = self.rows(&x)?;
         let svm = &self.model.svm;
-        let d = if rows > DETACH_ROWS {
-            py.detach(|| svm.decision_function(xs))
-        } else {
-            svm.decision_function(xs)
-        }?;
+        let d = release_gil(py, rows, || svm.decision_function(xs))?;
         let a =
             Array2::from_shape_vec((rows, svm.n_pairs()), d).map_err(|e| shape_error("X", e))?;
         Ok(a.into_pyarray(py))
@@ -194,24 +179,16 @@ impl PyOvoSvm {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        self.check_width(x.shape()[1])?;
-        let rows = x.shape()[0];
-        let xs = slice2("X", &x)?;
+        let (rows, xs) = self.rows(&x)?;
         let svm = &self.model.svm;
-        let idx = if rows > DETACH_ROWS {
-            py.detach(|| svm.predict_indices(xs))
-        } else {
-            svm.predict_indices(xs)
-        }?;
+        let idx = release_gil(py, rows, || svm.predict_indices(xs))?;
         Ok(idx.into_pyarray(py))
     }
 
     /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
     fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
-        let xs = x
-            .as_slice()
-            .map_err(|_| shape_error("X", "must be C-contiguous"))?;
-        self.check_width(xs.len())?;
+        let xs = slice("X", &x)?;
+        self.model.svm.check_width(xs.len())?;
         Ok(self.model.svm.predict_indices(xs)?[0])
     }
 
@@ -224,22 +201,41 @@ impl PyOvoSvm {
     #[staticmethod]
     #[pyo3(signature = (text, path="<string>"))]
     fn from_json(text: &str, path: &str) -> BindResult<Self> {
-        Ok(PyOvoSvm {
+        Ok(PyLinearOvoSvm {
             model: ModelFile::from_json(text, path)?,
         })
     }
+
+    /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
+    #[staticmethod]
+    #[pyo3(signature = (path, max_bytes=None))]
+    fn load(py: Python<'_>, path: &str, max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
+        let max_bytes = match max_bytes {
+            Some(v) => count_arg("max_bytes", v)? as u64,
+            None => DEFAULT_MAX_BYTES,
+        };
+        let file = std::fs::File::open(path).map_err(|e| os_error(&e, path))?;
+        let model = release_gil(py, usize::MAX, || ModelFile::read(file, path, max_bytes))?;
+        Ok(PyLinearOvoSvm { model })
+    }
 }
 
-impl PyOvoSvm {
-    /// `got` features per row must be the model's feature count.
-    fn check_width(&self, got: usize) -> BindResult<()> {
-        let want = self.model.svm.n_features();
-        if got != want {
-            return Err(crate::errors::BindError::Core(hexfeat_core::Error::Model {
-                arg: "X".into(),
-                reason: format!("the model expects {want} features per row, got {got}"),
-            }));
-        }
-        Ok(())
+impl PyLinearOvoSvm {
+    /// One vector of the scaler as a new array (None without a scaler).
+    fn scaler_part<'py>(
+        &self,
+        py: Python<'py>,
+        part: fn(&Scaler) -> &Vec<f64>,
+    ) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.model
+            .svm
+            .scaler()
+            .map(|s| part(s).clone().into_pyarray(py))
+    }
+
+    /// The row count and data of a 2-D feature argument `X` of the model's width.
+    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
+        self.model.svm.check_width(x.shape()[1])?;
+        Ok((x.shape()[0], slice("X", x)?))
     }
 }

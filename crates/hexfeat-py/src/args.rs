@@ -1,0 +1,114 @@
+//! Arguments from Python, read one way each: arrays as slices, scalars as numbers,
+//! and heavy work run without the GIL.
+
+use numpy::ndarray::Dimension;
+use numpy::PyReadonlyArray;
+use pyo3::exceptions::PyOverflowError;
+use pyo3::marker::Ungil;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyFloat, PyInt};
+
+use crate::errors::{shape_error, BindResult};
+
+/// Work items (rows, query points) above which a call releases the GIL: below it,
+/// releasing and re-taking the GIL costs more than the work.
+const DETACH_ROWS: usize = 256;
+
+/// Run `work` of `rows` items, without the GIL when there are enough of them, so that
+/// other Python threads run meanwhile. Pass `usize::MAX` for work that is always heavy.
+pub fn release_gil<T, F>(py: Python<'_>, rows: usize, work: F) -> T
+where
+    F: Ungil + FnOnce() -> T,
+    T: Ungil,
+{
+    if rows > DETACH_ROWS {
+        py.detach(work)
+    } else {
+        work()
+    }
+}
+
+/// The data of a read-only float64 array argument `arg`, which must be C-contiguous
+/// (the Python layer makes it so).
+pub fn slice<'a, D: Dimension>(
+    arg: &str,
+    a: &'a PyReadonlyArray<'_, f64, D>,
+) -> BindResult<&'a [f64]> {
+    a.as_slice()
+        .map_err(|_| shape_error(arg, "must be a C-contiguous float64 array"))
+}
+
+/// A Python bool or a NumPy boolean (scalar or 0-d array), which would otherwise
+/// pass as 0 or 1.
+fn is_bool(v: &Bound<'_, PyAny>) -> bool {
+    v.is_instance_of::<PyBool>() || numpy_kind(v).is_some_and(|k| k == "b")
+}
+
+/// The dtype kind of a NumPy scalar or 0-d array (`None` for anything else).
+fn numpy_kind(v: &Bound<'_, PyAny>) -> Option<String> {
+    let ndim: usize = v.getattr("ndim").ok()?.extract().ok()?;
+    if ndim != 0 {
+        return Some("array".into());
+    }
+    v.getattr("dtype")
+        .ok()?
+        .getattr("kind")
+        .ok()?
+        .extract()
+        .ok()
+}
+
+/// A real number: a Python int or float, or a NumPy integer or float scalar (or 0-d
+/// array). Bools, strings, complex numbers, sequences and arrays are refused; the
+/// error is the reason, for the caller to attach to the argument's name.
+pub fn real_number(v: &Bound<'_, PyAny>) -> Result<f64, String> {
+    let plain = (v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>()) && !is_bool(v);
+    let numpy = numpy_kind(v).is_some_and(|k| matches!(k.as_str(), "i" | "u" | "f"));
+    if !(plain || numpy) {
+        return Err("must be a real number".into());
+    }
+    v.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(v.py()) {
+            format!("too large: at most {:e}", f64::MAX)
+        } else {
+            "must be a real number".into()
+        }
+    })
+}
+
+/// A Python int or a NumPy integer scalar (or 0-d array); not a bool.
+pub fn is_integer(v: &Bound<'_, PyAny>) -> bool {
+    let plain = v.is_instance_of::<PyInt>() && !is_bool(v);
+    plain || numpy_kind(v).is_some_and(|k| matches!(k.as_str(), "i" | "u"))
+}
+
+/// A non-negative integer: a Python int or a NumPy integer. Bools and floats (even
+/// whole ones) are refused; the error is the reason.
+pub fn count_number(v: &Bound<'_, PyAny>) -> Result<usize, String> {
+    if !is_integer(v) {
+        return Err("must be an integer".into());
+    }
+    let negative = v.lt(0).map_err(|_| "must be an integer".to_string())?;
+    if negative {
+        return Err("must not be negative".into());
+    }
+    v.extract::<usize>()
+        .map_err(|_| format!("too large: at most {}", usize::MAX))
+}
+
+/// A real-number argument `arg` other than a config field: a bad one is a shape error.
+pub fn real_arg(arg: &str, v: &Bound<'_, PyAny>) -> BindResult<f64> {
+    real_number(v).map_err(|reason| shape_error(arg, format!("{reason}, got {}", repr(v))))
+}
+
+/// A count argument `arg` other than a config field: a bad one is a shape error.
+pub fn count_arg(arg: &str, v: &Bound<'_, PyAny>) -> BindResult<usize> {
+    count_number(v).map_err(|reason| shape_error(arg, format!("{reason}, got {}", repr(v))))
+}
+
+/// The repr of a Python value, for error messages.
+pub fn repr(v: &Bound<'_, PyAny>) -> String {
+    v.repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "<unprintable>".into())
+}
