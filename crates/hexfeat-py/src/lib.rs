@@ -4,6 +4,7 @@
 //! Python exceptions of `hexfeat.errors`, and release the GIL for heavy work.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod args;
 mod errors;
 mod features;
 mod leveling;
@@ -24,7 +25,7 @@ mod _native {
     #[pymodule_export]
     use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
     #[pymodule_export]
-    use super::svm::PyOvoSvm;
+    use super::svm::PyLinearOvoSvm;
 
     use pyo3::prelude::*;
 

@@ -8,21 +8,12 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
+use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindResult};
 
-/// Above this many samples (rows × channels) one period is computed without the GIL.
-const DETACH_MIN_VALUES: usize = 1 << 14;
-
-fn rows<'a>(arg: &str, a: &'a PyReadonlyArray2<'_, f64>) -> BindResult<&'a [f64]> {
-    a.as_slice()
-        .map_err(|_| shape_error(arg, "must be a C-contiguous array"))
-}
-
 fn indices(arg: &str, a: &PyReadonlyArray1<'_, i64>) -> BindResult<Vec<usize>> {
-    let a = a
-        .as_slice()
-        .map_err(|_| shape_error(arg, "must be a C-contiguous array"))?;
-    a.iter()
+    slice(arg, a)?
+        .iter()
         .enumerate()
         .map(|(i, &v)| {
             usize::try_from(v).map_err(|_| {
@@ -43,12 +34,10 @@ pub fn period_features_py<'py>(
     fs: f64,
 ) -> BindResult<Bound<'py, PyArray1<f64>>> {
     let n_channels = x.shape()[1];
-    let flat = rows("x", &x)?;
-    let out = if flat.len() >= DETACH_MIN_VALUES {
-        py.detach(|| hexfeat_core::period_features(flat, n_channels, fs))?
-    } else {
-        hexfeat_core::period_features(flat, n_channels, fs)?
-    };
+    let flat = slice("x", &x)?;
+    let out = release_gil(py, flat.len(), || {
+        hexfeat_core::period_features(flat, n_channels, fs)
+    })?;
     Ok(out.into_pyarray(py))
 }
 
@@ -62,7 +51,7 @@ pub fn period_features_batch_py<'py>(
     lengths: PyReadonlyArray1<'py, i64>,
 ) -> BindResult<Bound<'py, PyArray2<f64>>> {
     let n_channels = x.shape()[1];
-    let flat = rows("x", &x)?;
+    let flat = slice("x", &x)?;
     let s = indices("starts", &starts)?;
     let l = indices("length", &lengths)?;
     if s.len() != l.len() {
@@ -81,7 +70,9 @@ pub fn period_features_batch_py<'py>(
         .map(|(start, length)| Segment { start, length })
         .collect();
     let n_periods = segments.len();
-    let out = py.detach(|| hexfeat_core::period_features_batch(flat, n_channels, fs, &segments))?;
+    let out = release_gil(py, usize::MAX, || {
+        hexfeat_core::period_features_batch(flat, n_channels, fs, &segments)
+    })?;
     let x = Array2::from_shape_vec((n_periods, n_channels * N_PERIOD_FEATURES), out)
         .map_err(|e| shape_error("x", e))?;
     Ok(x.into_pyarray(py))
