@@ -11,6 +11,7 @@ run in Rust::
 """
 
 from hexfeat._native import __version__
+from hexfeat.contact import ContactDetector, ContactOutcome
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
@@ -33,17 +34,30 @@ from hexfeat.features import (
     window_error,
     window_features,
 )
+from hexfeat.kinematics import (
+    BodyLevelBatch,
+    Hexapod,
+    LegGeometry,
+    leg_fk,
+    leg_ik,
+    level_body_batch,
+)
 from hexfeat.leveling import BodyLevel, level_body
 from hexfeat.svm import LinearOvoSvm
 
 __all__ = [
     "BodyLevel",
+    "BodyLevelBatch",
     "ConfigError",
+    "ContactDetector",
+    "ContactOutcome",
     "EmptyPhaseBinError",
     "FeatureConfig",
     "GaitPhaseError",
+    "Hexapod",
     "HexfeatError",
     "InputError",
+    "LegGeometry",
     "LinearOvoSvm",
     "ModelError",
     "ModelFormatError",
@@ -54,7 +68,10 @@ __all__ = [
     "WindowError",
     "__version__",
     "gait_phase",
+    "leg_fk",
+    "leg_ik",
     "level_body",
+    "level_body_batch",
     "pchip",
     "recording_features",
     "train",

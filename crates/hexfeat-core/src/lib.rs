@@ -41,9 +41,12 @@
 //! ```
 
 pub mod config;
+pub mod contact;
 pub mod error;
+pub mod kinematics;
 pub mod layout;
 pub mod leveling;
+pub mod leveling_batch;
 pub mod model_file;
 pub mod pchip;
 pub mod phase;
@@ -55,9 +58,12 @@ pub mod svm;
 pub mod window;
 
 pub use config::FeatureConfig;
+pub use contact::{ContactConfig, ContactDetector, ContactOutcome};
 pub use error::{Error, Result};
+pub use kinematics::{Hexapod, LegGeometry};
 pub use layout::Layout;
 pub use leveling::{level_body, BodyLevel};
+pub use leveling_batch::{level_body_batch, BodyLevelBatch};
 pub use model_file::ModelFile;
 pub use recording::{PhaseErrors, RecordingFeatures};
 pub use servo_log::ServoLog;

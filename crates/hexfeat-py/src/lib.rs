@@ -4,8 +4,10 @@
 //! Python exceptions of `hexfeat.errors`, and release the GIL for heavy work.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod contact;
 mod errors;
 mod features;
+mod kinematics;
 mod leveling;
 mod svm;
 
@@ -14,10 +16,14 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _native {
     #[pymodule_export]
+    use super::contact::PyContactDetector;
+    #[pymodule_export]
     use super::features::{
         gait_phase_py, pchip_py, recording_features_py, window_error_py, window_features_py,
         PyFeatureConfig,
     };
+    #[pymodule_export]
+    use super::kinematics::{level_body_batch_py, PyHexapod};
     #[pymodule_export]
     use super::leveling::level_body_py;
     #[pymodule_export]
