@@ -20,6 +20,7 @@ from hexfeat.channels import (
     cut_windows,
     read_sensor_csv,
 )
+from hexfeat.contact import ContactDetector, ContactOutcome
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
@@ -43,6 +44,14 @@ from hexfeat.features import (
     window_features,
 )
 from hexfeat.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.kinematics import (
+    BodyLevelBatch,
+    Hexapod,
+    LegGeometry,
+    leg_fk,
+    leg_ik,
+    level_body_batch,
+)
 from hexfeat.leveling import BodyLevel, level_body
 from hexfeat.period import (
     PERIOD_FEATURES,
@@ -56,13 +65,18 @@ from hexfeat.windows import windows_dataset
 __all__ = [
     "PERIOD_FEATURES",
     "BodyLevel",
+    "BodyLevelBatch",
     "ConfigError",
+    "ContactDetector",
+    "ContactOutcome",
     "EmptyPhaseBinError",
     "FeatureConfig",
     "FeatureSet",
     "GaitPhaseError",
+    "Hexapod",
     "HexfeatError",
     "InputError",
+    "LegGeometry",
     "LinearOvoSvm",
     "ModelError",
     "ModelFormatError",
@@ -82,7 +96,10 @@ __all__ = [
     "cut_periods",
     "cut_windows",
     "gait_phase",
+    "leg_fk",
+    "leg_ik",
     "level_body",
+    "level_body_batch",
     "pchip",
     "period_feature_names",
     "period_features",

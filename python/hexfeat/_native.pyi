@@ -8,12 +8,18 @@ import numpy.typing as npt
 __version__: str
 
 __all__ = [
+    "ContactDetector",
     "FeatureConfig",
+    "Hexapod",
     "LinearOvoSvm",
     "__version__",
     "gait_phase",
     "level_body",
+    "level_body_batch",
     "pchip",
+    "period_feature_names",
+    "period_features",
+    "period_features_batch",
     "recording_features",
     "window_error",
     "window_features",
@@ -127,4 +133,66 @@ def period_features_batch(
 ) -> _F64: ...
 def period_feature_names(channel_names: list[str]) -> list[str]: ...
 
-__all__ += ["period_feature_names", "period_features", "period_features_batch"]
+
+# --- leg kinematics, batch leveling, ground contact (kinematics.rs, contact.rs) ---
+
+
+@final
+class Hexapod:
+    def __new__(
+        cls,
+        names: list[str],
+        mount_xyz: _F64,
+        mount_yaw: _F64,
+        lengths: _F64,
+        limits: _F64,
+    ) -> Hexapod: ...
+    @staticmethod
+    def phantomx() -> Hexapod: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def mount_xyz(self) -> _F64: ...
+    @property
+    def mount_yaw(self) -> _F64: ...
+    @property
+    def lengths(self) -> _F64: ...
+    @property
+    def limits(self) -> _F64: ...
+    def fk(self, angles: _F64) -> _F64: ...
+    def ik(self, targets: _F64) -> _F64: ...
+    def leg_fk(self, leg: int, angles: _F64) -> _F64: ...
+    def leg_ik(self, leg: int, targets: _F64) -> _F64: ...
+
+def level_body_batch(feet: _F64, height_m: float) -> tuple[_F64, _F64, _F64, _F64]: ...
+
+# state is "searching", "contact" or "no_ground"
+_Outcome = tuple[str, float | None, float | None]
+
+@final
+class ContactDetector:
+    def __new__(
+        cls,
+        threshold: float,
+        persistence: int,
+        persistence_s: float,
+        baseline_samples: int,
+        n_servos: int,
+    ) -> ContactDetector: ...
+    @property
+    def threshold(self) -> float: ...
+    @property
+    def persistence(self) -> int: ...
+    @property
+    def persistence_s(self) -> float: ...
+    @property
+    def baseline_samples(self) -> int: ...
+    @property
+    def n_servos(self) -> int: ...
+    @property
+    def baseline(self) -> _F64: ...
+    @property
+    def outcome(self) -> _Outcome: ...
+    def push(self, t: float, goal: _F64, actual: _F64) -> _Outcome: ...
+    def end_descent(self, t: float) -> _Outcome: ...
+    def reset(self) -> None: ...

@@ -62,9 +62,12 @@
 //! ```
 
 pub mod config;
+pub mod contact;
 pub mod error;
+pub mod kinematics;
 pub mod layout;
 pub mod leveling;
+pub mod leveling_batch;
 pub mod model_file;
 pub mod pchip;
 pub mod period;
@@ -77,9 +80,12 @@ pub mod svm;
 pub mod window;
 
 pub use config::FeatureConfig;
+pub use contact::{ContactConfig, ContactDetector, ContactOutcome};
 pub use error::{Error, Result};
+pub use kinematics::{Hexapod, LegGeometry};
 pub use layout::Layout;
 pub use leveling::{level_body, BodyLevel};
+pub use leveling_batch::{level_body_batch, BodyLevelBatch};
 pub use model_file::ModelFile;
 pub use period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
