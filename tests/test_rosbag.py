@@ -432,3 +432,16 @@ def test_nothing_passed_is_modified(tmp_path):
     goal_joints = list(ALL_JOINTS)
     read_log(path, joints=joints, goal_topic="/goal", goal_joints=goal_joints)
     assert joints == {"lf_coxa": 0, "rf_coxa": 1} and goal_joints == ALL_JOINTS
+
+
+@pytest.mark.parametrize("fmt", ["sqlite3", "mcap-bag"])
+def test_the_storage_file_of_a_ros2_bag_on_its_own(tmp_path, fmt):
+    path, written = _write_walk(tmp_path, fmt, "JointState")
+    (storage,) = [p for p in path.iterdir() if p.suffix in (".db3", ".mcap")]
+    rec = read_log(storage, joints=SERVOS, goal_topic="/goal")
+    cols = [ALL_JOINTS.index(n) for n in SERVOS]
+    t, goal, actual, _ = _expected(written, "header", "JointState", cols)
+    np.testing.assert_array_equal(rec.t, t)
+    np.testing.assert_array_equal(rec.goal, goal)
+    np.testing.assert_array_equal(rec.actual, actual)
+    assert rec.meta["source"]["format"] == ("sqlite3" if fmt == "sqlite3" else "mcap")

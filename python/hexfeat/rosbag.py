@@ -398,9 +398,13 @@ def read_log(
     except rb.errors as exc:
         if isinstance(exc, InputError):
             raise
-        raise LogFormatError(
-            f"{path}: cannot read the {fmt} log (truncated or damaged?): {exc}"
-        ) from None
+        why = str(exc) or type(exc).__name__
+        hint = (
+            "rosbags reads MCAP files of the ros2 profile only"
+            if "profile" in why.lower()
+            else "truncated or damaged?"
+        )
+        raise LogFormatError(f"{path}: cannot read the {fmt} log ({hint}): {why}") from None
 
     for topic, stream in ((actual_topic, actual), (goal_topic, goal)):
         if stream.n_msgs == 0:
