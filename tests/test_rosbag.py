@@ -196,6 +196,8 @@ def test_read_log_gives_the_written_values(tmp_path, fmt, goal_kind, stamp):
     assert rec.terrain == "grass" and rec.location == path.stem
     assert rec.meta["counts"]["before_first_goal"]["lf_coxa"] == len(written[0]) - len(t)
     assert rec.t[0] < 10.0  # relative seconds, not 1.7e9
+    want = {"ros1": "ros1", "sqlite3": "ros2-sqlite3", "mcap-bag": "ros2-mcap", "mcap": "mcap"}
+    assert rec.meta["source"]["format"] == want[fmt]
 
 
 def test_goal_is_the_last_command_at_or_before_the_sample(tmp_path):
@@ -363,6 +365,8 @@ def test_float_array_of_the_wrong_length(tmp_path):
         read_log(path, joints=SERVOS, goal_topic="/goal")
     with pytest.raises(InputError, match="not in goal_joints"):
         read_log(path, joints=SERVOS, goal_topic="/goal", goal_joints=ALL_JOINTS[:3])
+    with pytest.raises(InputError, match="goal_joints: joint names must be distinct"):
+        read_log(path, joints=SERVOS, goal_topic="/goal", goal_joints=[*ALL_JOINTS, "lf_coxa"])
 
 
 def test_stamps_that_do_not_increase(tmp_path):
@@ -418,6 +422,8 @@ def test_bad_arguments(tmp_path):
         read_log(path, joints=SERVOS, goal_topic="/goal", stamp="receive")
     with pytest.raises(InputError, match="t0"):
         read_log(path, joints=SERVOS, goal_topic="/goal", t0=float("nan"))
+    with pytest.raises(InputError, match="t0: expected a number"):
+        read_log(path, joints=SERVOS, goal_topic="/goal", t0="0")
 
 
 def test_without_rosbags(tmp_path, monkeypatch):

@@ -191,7 +191,7 @@ def _servo_map(joints: Any) -> list[str]:
 
 
 def _detect(path: Path) -> str:
-    """The log format of ``path``: ros1, ros2 (folder), sqlite3 or mcap (single file)."""
+    """The log format of ``path``: ros1, ros2-sqlite3 or ros2-mcap (folder), sqlite3 or mcap."""
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file or directory")
     if path.is_dir():
@@ -200,7 +200,8 @@ def _detect(path: Path) -> str:
                 f"{path}: a folder but not a ROS 2 bag (no metadata.yaml in it); "
                 "pass a ROS 2 bag folder, a .bag, .db3 or .mcap file"
             )
-        return "ros2"
+        suffixes = {p.suffix for p in path.iterdir()}
+        return "ros2-mcap" if ".mcap" in suffixes and ".db3" not in suffixes else "ros2-sqlite3"
     with path.open("rb") as fh:
         head = fh.read(16)
     if head.startswith(_ROS1_MAGIC):
@@ -309,13 +310,18 @@ def read_log(
         goal_type = _msgtype(goal_type)
     t0_ns: int | None = None
     if t0 is not None:
-        if isinstance(t0, bool) or not isinstance(t0, (int, float)) or not math.isfinite(t0):
+        if isinstance(t0, bool) or not isinstance(t0, (int, float, np.integer, np.floating)):
+            raise InputError(f"t0: expected a number of seconds, got {t0!r}")
+        if not math.isfinite(t0):
             raise InputError(f"t0: expected a finite number of seconds, got {t0!r}")
-        t0_ns = int(t0) * _NS if isinstance(t0, int) else round(t0 * _NS)
+        t0_ns = int(t0) * _NS if isinstance(t0, (int, np.integer)) else round(float(t0) * _NS)
     if goal_joints is not None:
         if isinstance(goal_joints, str) or not all(isinstance(g, str) for g in goal_joints):
             raise InputError(f"goal_joints: expected a list of joint names, got {goal_joints!r}")
         goal_joints = list(goal_joints)
+        dup = sorted({g for g in goal_joints if goal_joints.count(g) > 1})
+        if dup:
+            raise InputError(f"goal_joints: joint names must be distinct, repeated: {dup}")
         absent = [n for n in names if n not in goal_joints]
         if absent:
             raise InputError(
