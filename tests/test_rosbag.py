@@ -451,3 +451,11 @@ def test_the_storage_file_of_a_ros2_bag_on_its_own(tmp_path, fmt):
     np.testing.assert_array_equal(rec.goal, goal)
     np.testing.assert_array_equal(rec.actual, actual)
     assert rec.meta["source"]["format"] == ("sqlite3" if fmt == "sqlite3" else "mcap")
+
+
+def test_topic_without_messages(tmp_path):
+    w = LogWriter(tmp_path, "ros1")
+    w.conns["/goal"] = w.w.add_connection("/goal", JS, typestore=w.ts)
+    w.joint_state("/joint_states", T0_NS, T0_NS, ["a"], [0.0])
+    with pytest.raises(LogFormatError, match="topic '/goal' holds no message"):
+        read_log(w.close(), joints=["a"], goal_topic="/goal")
