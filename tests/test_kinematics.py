@@ -356,7 +356,7 @@ def test_level_body_batch_errors_name_the_stance():
         hexfeat.level_body_batch(bad)
     line = feet.copy()
     line[1, :, 1] = 0.0
-    with pytest.raises(hexfeat.ShapeError, match=r"feet\[1\].*collinear"):
+    with pytest.raises(hexfeat.InputError, match=r"feet\[1\].*collinear"):
         hexfeat.level_body_batch(line)
     with pytest.raises(hexfeat.ShapeError, match="at least 3 feet"):
         hexfeat.level_body_batch(feet[:, :2])

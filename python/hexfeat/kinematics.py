@@ -241,8 +241,8 @@ def level_body_batch(feet: Any, height_m: float = 0.1) -> BodyLevelBatch:
 
     Each stance is leveled as by :func:`~hexfeat.level_body` (spec §4, ``docs/math.md``),
     at the same ``height_m``. Raises :class:`~hexfeat.ShapeError` for fewer than three
-    feet, collinear or malformed stances (``feet[s]`` names the first bad stance) and
-    :class:`~hexfeat.NonFiniteError` for NaN/inf.
+    feet or malformed stances, :class:`~hexfeat.InputError` for collinear feet and
+    :class:`~hexfeat.NonFiniteError` for NaN/inf (``feet[s]`` names the first bad stance).
     """
     p = as_f64("feet", feet, 3)
     if p.shape[2] != 3:

@@ -103,6 +103,15 @@ fn in_stance(e: Error, s: usize) -> Error {
     match e {
         Error::Shape { expected, got, .. } => Error::Shape { arg, expected, got },
         Error::NonFinite { index, value, .. } => Error::NonFinite { arg, index, value },
+        Error::CollinearFeet { detail, .. } => Error::CollinearFeet { arg, detail },
+        Error::NonFiniteOutput {
+            what, value, cause, ..
+        } => Error::NonFiniteOutput {
+            arg,
+            what,
+            value,
+            cause,
+        },
         other => other,
     }
 }
