@@ -133,9 +133,7 @@ def period_features_batch(
 ) -> _F64: ...
 def period_feature_names(channel_names: list[str]) -> list[str]: ...
 
-
 # --- leg kinematics, batch leveling, ground contact (kinematics.rs, contact.rs) ---
-
 
 @final
 class Hexapod:
