@@ -23,4 +23,12 @@ settings.register_profile(
     max_examples=25,
     suppress_health_check=[HealthCheck.too_slow],
 )
+# Fuzzing in CI: the hostile-input property tests again with many more cases
+# (`.ci/run` runs them under this profile for a bounded time).
+settings.register_profile(
+    "fuzz",
+    deadline=None,
+    max_examples=400,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))

@@ -28,12 +28,26 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from hexfeat.errors import InputError, ModelError
+from hexfeat._arrays import as_f64
+from hexfeat.errors import InputError, ModelError, NonFiniteError
 from hexfeat.features import FeatureConfig
-from hexfeat.svm import LinearOvoSvm
+from hexfeat.svm import LinearOvoSvm, check_labels
 from hexfeat.windows import windows_dataset
 
 __all__ = ["TerrainClassifier", "train", "windows_dataset"]
+
+
+def _labels(y: Any, n: int) -> npt.NDArray[Any]:
+    """Training labels as a 1-D array of ``n``, checked by the one label rule."""
+    if y is None or isinstance(y, (str, bytes)):
+        raise InputError(f"y: expected one label per row of X, got {y!r}")
+    if not isinstance(y, np.ndarray):
+        # an object array first, so that mixed ints and strings are seen as mixed
+        y = np.asarray(list(y) if isinstance(y, Iterable) else y, dtype=object)
+    if y.ndim != 1 or len(y) != n:
+        raise InputError(f"y: expected {n} labels (one per row of X), got shape {y.shape}")
+    check_labels("y", y)
+    return np.asarray(y.tolist()) if y.dtype.kind == "O" else y
 
 
 class TerrainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
@@ -70,13 +84,17 @@ class TerrainClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
     def fit(self, X: Any, y: Any) -> TerrainClassifier:
         """Fit scaler and SVM on window rows ``X`` ``(n, n_features)`` with labels ``y``."""
         cfg = self._cfg()
-        X = np.asarray(X, dtype=np.float64)
-        if X.ndim != 2 or X.shape[1] != cfg.n_features:
+        X = as_f64("X", X, 2)  # complex, bool, str or object X is refused, as in predict
+        if X.shape[1] != cfg.n_features:
             raise ModelError(
                 f"X: expected shape (n_windows, {cfg.n_features}) for {cfg!r}, got {X.shape}"
             )
-        y = np.asarray(y)
-        if len(np.unique(y)) < 2:
+        bad = np.argwhere(~np.isfinite(X))
+        if bad.size:
+            i, j = (int(v) for v in bad[0])
+            raise NonFiniteError(f"X: row {i}, feature {j} is {X[i, j]} (NaN/inf)")
+        y = _labels(y, len(X))
+        if len(check_labels("y", y)) < 2:
             raise InputError("y: at least two classes are needed to fit a classifier")
         self.scaler_ = StandardScaler().fit(X) if self.scale else None
         Z = self.scaler_.transform(X) if self.scaler_ is not None else X

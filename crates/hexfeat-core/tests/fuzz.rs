@@ -75,8 +75,16 @@ fn assert_finite(values: &[f64], what: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// 192 cases per target in `cargo test`; CI's fuzz step sets `PROPTEST_CASES` higher.
+fn cases() -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(192)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 192, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
 
     #[test]
     fn servo_log_and_config_to_features(
