@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 
 /// Largest servo or bin count: far beyond any robot, it keeps sizes from overflowing.
 const MAX_COUNT: usize = 100_000;
@@ -131,13 +131,17 @@ impl FeatureConfig {
         }
         let grid = self.window_s() * self.fs;
         if !(grid.is_finite() && grid.round() >= 3.0 && grid.round() <= MAX_GRID as f64) {
+            // The grid size is fs x gait_period x cycles_per_window: name all three.
             return Err(Error::config(
-                "fs",
-                self.fs,
+                "fs, gait_period",
+                short(grid.round()),
                 format!(
-                    "a window of {} s at this rate has {} grid points; between 3 and {MAX_GRID} are needed",
-                    self.window_s(),
-                    grid.round()
+                    "a window of {} s ({} cycles of gait_period {} s) sampled at fs = {} Hz \
+                     must have between 3 and {MAX_GRID} grid points",
+                    short(self.window_s()),
+                    self.cycles_per_window,
+                    short(self.gait_period),
+                    short(self.fs),
                 ),
             ));
         }

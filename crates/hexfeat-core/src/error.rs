@@ -8,6 +8,25 @@ use thiserror::Error;
 /// Result alias used throughout the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// A float as a message shows it: plain for ordinary magnitudes, in exponent form for
+/// huge or tiny ones (`1e308`, not 309 digits).
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// `s` shortened as by [`short`] when it is a long decimal number; other text as it is.
+fn short_str(s: String) -> String {
+    match s.parse::<f64>() {
+        Ok(v) if s.len() > 17 => short(v),
+        _ => s,
+    }
+}
+
 /// Everything that can go wrong in hexfeat-core.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
@@ -26,7 +45,7 @@ pub enum Error {
         got: String,
     },
     /// Timestamps are not strictly increasing.
-    #[error("{arg}: timestamps must be strictly increasing, but {arg}[{index}] = {next} follows {prev}{column}")]
+    #[error("{arg}: timestamps must be strictly increasing, but {arg}[{index}] = {} follows {}{column}", short(*next), short(*prev))]
     NotIncreasing {
         arg: String,
         index: usize,
@@ -49,7 +68,7 @@ pub enum Error {
         reason: String,
     },
     /// A query or grid point lies outside the time span of a signal.
-    #[error("{arg}: {what} {value} lies outside the data span [{lo}, {hi}]{column}")]
+    #[error("{arg}: {what} {} lies outside the data span [{}, {}]{column}", short(*value), short(*lo), short(*hi))]
     OutOfSpan {
         arg: String,
         what: String,
@@ -115,7 +134,7 @@ impl Error {
     pub(crate) fn config(field: &str, value: impl ToString, reason: impl Into<String>) -> Self {
         Error::Config {
             field: field.to_owned(),
-            value: value.to_string(),
+            value: short_str(value.to_string()),
             reason: reason.into(),
         }
     }

@@ -115,6 +115,8 @@ impl ServoLog {
                 ));
             }
         }
+        // Row-major like goal and actual, so the bindings can name the sample t[row, col].
+        check_finite("t", t)?;
         check_finite("goal", goal)?;
         check_finite("actual", actual)?;
         let times = if per_servo_times {

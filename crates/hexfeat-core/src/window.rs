@@ -1,7 +1,7 @@
 //! The 660-feature window: grid, interpolation, error, phase bins, statistics, spectrum.
 
 use crate::config::FeatureConfig;
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::layout::Layout;
 use crate::pchip::{Hermite, Located};
 use crate::phase::{gait_phase_into, phase_bin, PhaseScratch};
@@ -138,11 +138,10 @@ impl WindowExtractor {
     pub(crate) fn check_log(&self, log: &ServoLog) -> Result<()> {
         if log.n_servos() != self.config.n_servos {
             return Err(Error::config(
-                "n_servos",
-                self.config.n_servos,
+                "goal, actual",
+                format!("{} servo columns", log.n_servos()),
                 format!(
-                    "goal and actual have {} servo columns, but the config expects n_servos = {}",
-                    log.n_servos(),
+                    "the config expects n_servos = {} columns",
                     self.config.n_servos
                 ),
             ));
@@ -182,7 +181,7 @@ impl WindowExtractor {
                 };
                 return Err(Error::OutOfSpan {
                     arg: "t_start".into(),
-                    what: format!("window at t_start = {t_start}: {what}"),
+                    what: format!("window at t_start = {}: {what}", short(t_start)),
                     value,
                     lo,
                     hi,

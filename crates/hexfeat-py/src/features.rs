@@ -183,7 +183,11 @@ fn servo_log(
         actual.shape(),
     )
     .map_err(|e| {
-        let shapes = [("goal", goal.shape()), ("actual", actual.shape())];
+        let shapes = [
+            ("t", t.shape()),
+            ("goal", goal.shape()),
+            ("actual", actual.shape()),
+        ];
         nonfinite_at(e, &shapes)
     })
 }
