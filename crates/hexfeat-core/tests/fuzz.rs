@@ -129,6 +129,13 @@ proptest! {
             assert_finite(&e, "window error")?;
             prop_assert!(phase.iter().all(|p| p.is_nan() || (0.0..360.0).contains(p)));
         }
+        // A tiny hop over a long log is a legitimate request for up to 5e7 windows
+        // (gigabytes, hours in a debug build): the size limits are tested on their own;
+        // here only requests of a size a test can afford are run.
+        let windows = (t[n - 1] - t[0]) / hop;
+        if hop > 0.0 && windows > 1e5 {
+            return Ok(());
+        }
         for mode in [PhaseErrors::Raise, PhaseErrors::Skip] {
             if let Ok(rec) = ex.recording(&log, hop, mode) {
                 prop_assert_eq!(rec.features.len(), rec.starts.len() * rec.n_features);
