@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-# tests/reference.py: the independent NumPy/SciPy implementation of spec §1
+# tests/reference.py: the independent NumPy/SciPy implementation of docs/math.md §1
 sys.path.insert(0, str(ROOT / "tests"))
 
 import hexfeat  # noqa: E402

@@ -1,4 +1,4 @@
-"""NumPy baseline of spec §2: linear one-vs-one SVM prediction (LIBSVM / ``SVC(kernel="linear")``).
+"""NumPy baseline of docs/math.md §2: linear one-vs-one SVM prediction (as `SVC(kernel="linear")`).
 
 Written from ``docs/math.md`` §2, as the speed baseline for
 ``hexfeat.LinearOvoSvm.predict``; vectorized over rows, no Python loop over samples:

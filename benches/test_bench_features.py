@@ -1,4 +1,4 @@
-"""Feature extraction (spec §1): hexfeat against the NumPy/SciPy reference of tests/reference.py.
+"""Feature extraction (docs/math.md §1): hexfeat against the reference of tests/reference.py.
 
 Cases:
 

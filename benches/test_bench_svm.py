@@ -1,4 +1,4 @@
-"""Linear one-vs-one SVM prediction (spec §2): hexfeat against a NumPy baseline.
+"""Linear one-vs-one SVM prediction (docs/math.md §2): hexfeat against a NumPy baseline.
 
 A 5-class ``SVC(kernel="linear")`` on ``StandardScaler``-ed 660-feature windows, exported
 with ``hexfeat.LinearOvoSvm.from_sklearn``. Baseline: ``numpy_baseline.NumpyOvoSvm``

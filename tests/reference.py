@@ -1,4 +1,4 @@
-"""Independent NumPy/SciPy reference for hexfeat spec section 1.
+"""Independent NumPy/SciPy reference for docs/math.md §1.
 
 Written from ``docs/math.md`` (the project's copy of the feature spec) alone, not
 from the Rust code, so that the tests comparing hexfeat against it are a genuine independent check.

@@ -1,6 +1,6 @@
 """Leg kinematics against rotation matrices in NumPy, MuJoCo's own forward kinematics
 of the simulator model, and the simulator gait's inverse kinematics; batch leveling
-against a NumPy implementation of spec §4 (docs/math.md)."""
+against a NumPy implementation of docs/math.md §4."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Body leveling (spec §4) against NumPy's least squares and hand-derived geometry."""
+"""Body leveling (docs/math.md §4) against NumPy's least squares and hand-derived geometry."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The servo-error window features of Best et al. 2013 (spec §1).
+"""The servo-error window features of Best et al. 2013 (docs/math.md §1).
 
 All functions take timestamps ``t`` in seconds, shape ``(n,)`` shared by all servos or
 ``(n, S)`` one column per servo, and ``goal`` / ``actual`` positions of shape ``(n, S)``
@@ -56,7 +56,7 @@ def gait_phase(g: Any, config: FeatureConfig | None = None) -> Array:
     """Gait phase in degrees of every sample of ``g``, NaN where unused.
 
     ``g`` is the reference servo's goal on the window grid (1-D). Minima of ``g`` at
-    least ``config.min_spacing`` samples apart start the cycles (spec §1 "Gait phase").
+    least ``config.min_spacing`` samples apart start the cycles (docs/math.md §1 "Gait phase").
     Raises :class:`~hexfeat.GaitPhaseError` when ``g`` has no minimum.
     """
     return _native.gait_phase(as_f64("g", g, 1), _config(config))

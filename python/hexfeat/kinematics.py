@@ -239,7 +239,7 @@ class BodyLevelBatch(NamedTuple):
 def level_body_batch(feet: Any, height_m: float = 0.1) -> BodyLevelBatch:
     """Level the body over each stance of ``feet`` ``(n, n_feet, 3)`` (m), in parallel.
 
-    Each stance is leveled as by :func:`~hexfeat.level_body` (spec §4, ``docs/math.md``),
+    Each stance is leveled as by :func:`~hexfeat.level_body` (docs/math.md §4),
     at the same ``height_m``. Raises :class:`~hexfeat.ShapeError` for fewer than three
     feet or malformed stances, :class:`~hexfeat.InputError` for collinear feet and
     :class:`~hexfeat.NonFiniteError` for NaN/inf (``feet[s]`` names the first bad stance).

@@ -1,4 +1,4 @@
-"""Body leveling from the feet (Mrva 2015; spec §4).
+"""Body leveling from the feet (Mrva 2015; docs/math.md §4).
 
 A blind hexapod levels its body by fitting a least-squares plane through its feet and
 rotating and shifting the body frame so that the plane becomes horizontal, ``height_m``

@@ -1,4 +1,4 @@
-"""The linear one-vs-one SVM predictor (spec §2), exported from scikit-learn, run in Rust."""
+"""The linear one-vs-one SVM (docs/math.md §2): exported from scikit-learn, run in Rust."""
 
 from __future__ import annotations
 

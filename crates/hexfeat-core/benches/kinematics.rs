@@ -1,4 +1,4 @@
-//! Criterion benchmarks of leg kinematics and body leveling (Mrva 2015; spec §4).
+//! Criterion benchmarks of leg kinematics and body leveling (Mrva 2015; docs/math.md §4).
 //!
 //! Targets: one leveling of six feet <= 1 us, batch leveling >= 1 M stances/s,
 //! IK of 18 joints <= 1 us.

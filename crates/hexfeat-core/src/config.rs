@@ -1,4 +1,4 @@
-//! The feature configuration of spec §1: servo count, rates, gait period, bins.
+//! The feature configuration of docs/math.md §1: servo count, rates, gait period, bins.
 
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +17,7 @@ pub const MAX_FEATURES: usize = 10_000_000;
 /// the error signal stay below 0.8 GB.
 pub const MAX_GRID_VALUES: usize = 100_000_000;
 
-/// Parameters of the servo-error window features (spec §1, "Defaults").
+/// Parameters of the servo-error window features (docs/math.md §1, "Defaults").
 ///
 /// Build it with [`FeatureConfig::new`] (validated) or take [`FeatureConfig::default`],
 /// which gives the paper's 660 features.

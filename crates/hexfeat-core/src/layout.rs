@@ -1,4 +1,4 @@
-//! Layout and names of the feature vector (spec §1, "Layout of the vector").
+//! Layout and names of the feature vector (docs/math.md §1, "Layout of the vector").
 //!
 //! Outermost first: the phase block (servo, bin, statistic), the amplitudes (servo,
 //! bin), the spectral shape (servo, statistic), the energy (servo).

@@ -1,4 +1,4 @@
-//! Body leveling from a least-squares plane through the feet (Mrva 2015; spec §4).
+//! Body leveling from a least-squares plane through the feet (Mrva 2015; docs/math.md §4).
 //!
 //! Body frame: x forward, y left, z up. The plane `z = a x + b y + c` through the feet
 //! gives a rotation `R` whose columns are the unit vectors of

@@ -1,4 +1,4 @@
-//! Body leveling of many stances at once (spec §4), in parallel.
+//! Body leveling of many stances at once (docs/math.md §4), in parallel.
 //!
 //! Each stance goes through [`level_body`]; this file only lays the results out as flat
 //! row-major arrays and spreads the stances over rayon's threads.

@@ -1,4 +1,4 @@
-//! Gait-phase detection from the reference servo's goal (spec §1, "Gait phase").
+//! Gait-phase detection from the reference servo's goal (docs/math.md §1, "Gait phase").
 //!
 //! Minima of the commanded position mark the start of each gait cycle; the phase runs
 //! linearly from 0° to 360° between consecutive minima and is extrapolated with the

@@ -18,7 +18,7 @@ use crate::errors::{nonfinite_at, shape_error, BindError, BindResult};
 /// A 2-D and a 1-D float64 array returned together.
 type MatrixAndVector<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
-/// The feature configuration of spec §1, with its planned extractor.
+/// The feature configuration of docs/math.md §1, with its planned extractor.
 #[pyclass(frozen, eq, name = "FeatureConfig", module = "hexfeat")]
 pub struct PyFeatureConfig {
     pub extractor: Arc<WindowExtractor>,

@@ -1,4 +1,4 @@
-//! Binding of body leveling (spec §4).
+//! Binding of body leveling (docs/math.md §4).
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
