@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat.errors import ShapeError
+from hexfeat.errors import ConfigError, ShapeError
 
 F64 = np.dtype(np.float64)
 _NUMERIC_KINDS = frozenset("iuf")
@@ -44,3 +46,14 @@ def as_f64(
             want = " or ".join(f"{d}-D" for d in allowed)
             raise ShapeError(f"{arg}: expected a {want} array, got shape {arr.shape}")
     return arr
+
+
+def positive_number(arg: str, value: Any) -> float:
+    """``value`` as a positive finite float (a rate, a duration); bools and non-numbers
+    are refused with a :class:`ConfigError` naming ``arg``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{arg}: expected a positive number, got {value!r}")
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ConfigError(f"{arg}: expected a positive finite number, got {value!r}")
+    return v

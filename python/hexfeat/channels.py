@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import csv
 import math
-import numbers
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -39,7 +38,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat._arrays import as_f64
+from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import (
     ColumnError,
     ConfigError,
@@ -75,15 +74,6 @@ def _name(arg: str, value: Any) -> str:
             f"{arg}: expected a name of letters, digits, '_' or '-' (no '.'), got {value!r}"
         )
     return value
-
-
-def _positive(arg: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ConfigError(f"{arg}: expected a positive number, got {value!r}")
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"{arg}: expected a positive finite number, got {value!r}")
-    return v
 
 
 def _check_times(arg: str, t: Array) -> None:
@@ -251,7 +241,7 @@ class MultiChannelRecording:
         Returns ``(t, x)``, ``t`` ``(N,)`` and ``x`` ``(N, C)`` (channels in the order
         of :attr:`channels`), interpolated with :func:`hexfeat.pchip`.
         """
-        rate = self.default_rate_hz() if rate_hz is None else _positive("rate_hz", rate_hz)
+        rate = self.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
         t0, t1 = self.span
         n = math.floor((t1 - t0) * rate + 1e-9) + 1
         grid = t0 + np.arange(n) / rate
@@ -278,7 +268,7 @@ def _segments(
     labels: list[Any] | None,
     extra_dropped: int = 0,
 ) -> Segments:
-    rate = rec.default_rate_hz() if rate_hz is None else _positive("rate_hz", rate_hz)
+    rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
     t, x = rec.resample(rate)
     keep_s: list[int] = []
     keep_n: list[int] = []
@@ -320,9 +310,9 @@ def cut_windows(
     ``t0 + m * hop_s``, and exists while it ends inside the grid. Windows carry the label
     in force at their start when the recording has labels.
     """
-    w = _positive("window_s", window_s)
-    hop = w if hop_s is None else _positive("hop_s", hop_s)
-    rate = rec.default_rate_hz() if rate_hz is None else _positive("rate_hz", rate_hz)
+    w = positive_number("window_s", window_s)
+    hop = w if hop_s is None else positive_number("hop_s", hop_s)
+    rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
     t0, t1 = rec.span
     n = round(w * rate)
     if n < 2:
@@ -361,10 +351,10 @@ def cut_periods(
     """
     if rec.label_times is None or rec.label_values is None:
         raise InputError("labels: cut_periods needs a recording with labels over time")
-    p = _positive("period_s", period_s)
+    p = positive_number("period_s", period_s)
     if isinstance(discard, bool) or not isinstance(discard, (int, np.integer)) or discard < 0:
         raise ConfigError(f"discard: expected an integer >= 0, got {discard!r}")
-    rate = rec.default_rate_hz() if rate_hz is None else _positive("rate_hz", rate_hz)
+    rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
     n = round(p * rate)
     if n < 2:
         raise ConfigError(f"period_s: {p} s is fewer than 2 samples at {rate} Hz")
@@ -411,8 +401,8 @@ def cut_gait_cycles(
     chans = rec.channels
     if reference not in chans:
         raise InputError(f"reference: unknown channel {reference!r} (channels: {chans})")
-    p = _positive("gait_period_s", gait_period_s)
-    rate = rec.default_rate_hz() if rate_hz is None else _positive("rate_hz", rate_hz)
+    p = positive_number("gait_period_s", gait_period_s)
+    rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
     t, x = rec.resample(rate)
     g = x[:, chans.index(reference)]
     minima = cycle_starts(g, FeatureConfig(fs=rate, gait_period=p))

@@ -45,13 +45,13 @@ from __future__ import annotations
 
 import fnmatch
 import math
-import numbers
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat._arrays import positive_number
 from hexfeat.channels import Segments
 from hexfeat.errors import (
     ConfigError,
@@ -117,15 +117,6 @@ def _int_at_least(arg: str, value: Any, lo: int) -> int:
     if int(value) < lo:
         raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
     return int(value)
-
-
-def _positive(arg: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ConfigError(f"{arg}: expected a positive number, got {value!r}")
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"{arg}: expected a positive finite number, got {value!r}")
-    return v
 
 
 def resolve(patterns: Sequence[str], channels: Sequence[str]) -> list[str]:
@@ -209,7 +200,7 @@ class PhaseBins(Extractor):
             raise ShapeError(f"reference: expected a channel name, got {reference!r}")
         self.reference = reference
         self.n_bins = _int_at_least("n_bins", n_bins, 1)
-        self.gait_period_s = _positive("gait_period_s", gait_period_s)
+        self.gait_period_s = positive_number("gait_period_s", gait_period_s)
 
     def params(self) -> dict[str, Any]:
         return {
@@ -350,7 +341,7 @@ class FeatureSet:
             if not isinstance(e, Extractor):
                 raise InputError(f"extractors[{i}]: expected a hexfeat extractor, got {e!r}")
         self.extractors = exs
-        self.rate_hz = None if rate_hz is None else _positive("rate_hz", rate_hz)
+        self.rate_hz = None if rate_hz is None else positive_number("rate_hz", rate_hz)
         self.names: list[str] | None = None if names is None else [str(n) for n in names]
 
     def feature_names(self, channels: Sequence[str]) -> list[str]:
