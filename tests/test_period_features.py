@@ -237,6 +237,12 @@ def test_batch_nan_outside_the_periods_is_fine() -> None:
 def test_feature_names() -> None:
     assert len(hexfeat.PERIOD_FEATURES) == 19
     assert hexfeat.PERIOD_FEATURES[10] == "diff2_mean"
+    # the documented order of docs/math.md §3, written out by hand
+    assert hexfeat.PERIOD_FEATURES == (
+        "min", "max", "mean", "kurtosis", "skewness", "median", "std",
+        "diff1_max", "diff2_max", "diff1_mean", "diff2_mean", "integral", "envelope_mean",
+        "peak1_freq", "peak1_amp", "peak2_freq", "peak2_amp", "peak3_freq", "peak3_amp",
+    )  # fmt: skip
     names = hexfeat.period_feature_names(["knee_FL", "coxa_RR"])
     assert names == [f"{c}.{f}" for c in ("knee_FL", "coxa_RR") for f in hexfeat.PERIOD_FEATURES]
     assert names[10] == "knee_FL.diff2_mean"

@@ -74,26 +74,8 @@ __all__ = [
 
 Array = npt.NDArray[np.float64]
 
-PERIOD_FEATURES: tuple[str, ...] = (
-    "min",
-    "max",
-    "mean",
-    "kurtosis",
-    "skewness",
-    "median",
-    "std",
-    "diff1_max",
-    "diff2_max",
-    "diff1_mean",
-    "diff2_mean",
-    "integral",
-    "envelope_mean",
-    "peak1_freq",
-    "peak1_amp",
-    "peak2_freq",
-    "peak2_amp",
-    "peak3_freq",
-    "peak3_amp",
+PERIOD_FEATURES: tuple[str, ...] = tuple(
+    name.split(".", 1)[1] for name in _native.period_feature_names(["x"])
 )
 """The 19 feature-name suffixes, in layout order."""
 
