@@ -1,6 +1,6 @@
 """Leg kinematics and body leveling (Mrva 2015; docs/math.md §4): hexfeat against NumPy baselines.
 
-Baselines, in this file: ``np_level`` (docs/math.md §4 with ``np.linalg.lstsq``, one stance),
+Baselines: ``np_level`` (docs/math.md §4 with ``np.linalg.lstsq``, one stance: the tests' reference),
 ``np_level_batch`` (the same, vectorised over stances through the 3x3 normal equations
 of the centred feet), ``np_ik`` (the knee-up IK of ``hexfeat.kinematics``, vectorised
 over legs and stances). Each baseline is checked against hexfeat once, outside timing.
@@ -20,28 +20,14 @@ import numpy as np
 import pytest
 from bench_meta import tag
 
+# the one-stance baseline is the tests' NumPy reference of docs/math.md §4
+from reference import ref_level_body as np_level
+
 import hexfeat
 
 N_BATCH = 100_000
 
 COXA, FEMUR, TIBIA = 0.052, 0.066, 0.133
-
-
-def np_level(p: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    a_mat = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
-    (a, b, c), *_ = np.linalg.lstsq(a_mat, p[:, 2], rcond=None)
-    bx, by, bz = np.array([1, 0, a]), np.array([-a * b, a * a + 1, b]), np.array([-a, -b, 1])
-    rot = np.column_stack([v / np.linalg.norm(v) for v in (bx, by, bz)])
-    n = len(p)
-    sx, sy, sz = p.sum(axis=0)
-    t = np.array(
-        [
-            (sx + a * sz) / (n * np.linalg.norm(bx)),
-            (-a * b * sx + (a * a + 1) * sy + b * sz) / (n * np.linalg.norm(by)),
-            c / np.linalg.norm(bz) + h,
-        ]
-    )
-    return rot, t, p @ rot - t, np.array([a, b, c])
 
 
 def np_level_batch(p: np.ndarray, h: float) -> tuple[np.ndarray, ...]:

@@ -522,3 +522,26 @@ def make_servo_log(
         goal = np.round(goal)
         actual = np.round(actual)
     return t, goal, actual
+
+
+def ref_level_body(
+    p: np.ndarray, h: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """docs/math.md §4 in NumPy: lstsq plane, unit basis, translation, leveled feet.
+
+    Returns ``(rotation, translation, leveled feet, plane (a, b, c))`` for feet ``(n, 3)``.
+    """
+    a_mat = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
+    (a, b, c), *_ = np.linalg.lstsq(a_mat, p[:, 2], rcond=None)
+    bx, by, bz = np.array([1, 0, a]), np.array([-a * b, a * a + 1, b]), np.array([-a, -b, 1])
+    rot = np.column_stack([v / np.linalg.norm(v) for v in (bx, by, bz)])
+    n = len(p)
+    sx, sy, sz = p.sum(axis=0)
+    t = np.array(
+        [
+            (sx + a * sz) / (n * np.linalg.norm(bx)),
+            (-a * b * sx + (a * a + 1) * sy + b * sz) / (n * np.linalg.norm(by)),
+            c / np.linalg.norm(bz) + h,
+        ]
+    )
+    return rot, t, p @ rot - t, np.array([a, b, c])

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from reference import ref_level_body
 
 import hexfeat
 from hexfeat.sim.robot import COXA_M, FEMUR_M, FOOT_RADIUS_M, LEGS, TIBIA_M
@@ -298,24 +299,6 @@ def test_inputs_are_not_modified():
 # --- batch leveling ------------------------------------------------------------------------
 
 
-def ref_level(p: np.ndarray, h: float):
-    """Spec §4 in NumPy: lstsq plane, unit basis, translation, leveled feet."""
-    a_mat = np.column_stack([p[:, 0], p[:, 1], np.ones(len(p))])
-    (a, b, c), *_ = np.linalg.lstsq(a_mat, p[:, 2], rcond=None)
-    bx, by, bz = np.array([1, 0, a]), np.array([-a * b, a * a + 1, b]), np.array([-a, -b, 1])
-    rot = np.column_stack([v / np.linalg.norm(v) for v in (bx, by, bz)])
-    n = len(p)
-    sx, sy, sz = p.sum(axis=0)
-    t = np.array(
-        [
-            (sx + a * sz) / (n * np.linalg.norm(bx)),
-            (-a * b * sx + (a * a + 1) * sy + b * sz) / (n * np.linalg.norm(by)),
-            c / np.linalg.norm(bz) + h,
-        ]
-    )
-    return rot, t, p @ rot - t, np.array([a, b, c])
-
-
 def test_level_body_batch_against_numpy():
     robot = hexfeat.Hexapod()
     rng = np.random.default_rng(5)
@@ -332,7 +315,7 @@ def test_level_body_batch_against_numpy():
     r = hexfeat.level_body_batch(feet, height_m=0.12)
     assert r.rotation.shape == (n, 3, 3) and r.feet.shape == (n, 6, 3)
     for s in range(0, n, 37):
-        rot, t, lev, plane = ref_level(feet[s], 0.12)
+        rot, t, lev, plane = ref_level_body(feet[s], 0.12)
         np.testing.assert_allclose(r.rotation[s], rot, atol=1e-12)
         np.testing.assert_allclose(r.translation[s], t, atol=1e-12)
         np.testing.assert_allclose(r.feet[s], lev, atol=1e-12)
