@@ -1,6 +1,6 @@
 """Leg kinematics and body leveling (Mrva 2015; docs/math.md §4): hexfeat against NumPy baselines.
 
-Baselines: ``np_level`` (docs/math.md §4 with ``np.linalg.lstsq``, one stance: the tests' reference),
+Baselines: ``np_level`` (the tests' docs/math.md §4 reference, ``np.linalg.lstsq``, one stance),
 ``np_level_batch`` (the same, vectorised over stances through the 3x3 normal equations
 of the centred feet), ``np_ik`` (the knee-up IK of ``hexfeat.kinematics``, vectorised
 over legs and stances). Each baseline is checked against hexfeat once, outside timing.
