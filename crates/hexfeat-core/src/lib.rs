@@ -73,6 +73,7 @@ pub mod pchip;
 pub mod period;
 pub mod phase;
 pub mod phase_stats;
+pub mod predict;
 pub mod recording;
 pub mod servo_log;
 pub mod spectrum;
@@ -91,6 +92,7 @@ pub use period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
     PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
 };
+pub use predict::Classifier;
 pub use recording::{PhaseErrors, RecordingFeatures};
 pub use servo_log::ServoLog;
 pub use svm::{Label, LinearOvoSvm, Scaler};
