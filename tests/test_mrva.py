@@ -1,0 +1,199 @@
+"""The adaptive pentapod gait's controller against a pure-Python fake bus (no MuJoCo).
+
+The fake robot's body is fixed in space; the ground is a plane in its body frame. A
+leg follows its goals exactly until its foot would go below the ground: then its
+joints stay where the foot touched (the servo is blocked), so the goal-vs-actual error
+grows as the goals go on down, which is what the contact detector feels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import hexfeat
+from hexfeat.errors import ConfigError
+from hexfeat.mrva import (
+    PENTAPOD_ORDER,
+    BusReading,
+    PentapodConfig,
+    PentapodController,
+    ServoBus,
+    attitude,
+)
+
+HX = hexfeat.Hexapod()
+CFG = PentapodConfig()
+H = CFG.body_height_m
+
+
+class FakeBus:
+    """Ground ``z = a x + b y + c`` (body frame); the legs start on it below their
+    neutral points (``start_feet``, else the neutral stance at ``-H``)."""
+
+    def __init__(self, plane=(0.0, 0.0, -H), start_feet=None):
+        self.plane = plane
+        if start_feet is None:
+            start_feet = PentapodController(self, CFG).neutral
+        self.q = HX.ik(np.asarray(start_feet)).copy()
+        self.t = 0.0
+        self.writes: list[tuple[float, np.ndarray]] = []
+
+    def ground(self, x, y):
+        a, b, c = self.plane
+        return a * x + b * y + c
+
+    def read(self):
+        return BusReading(self.t, self.q.reshape(18).copy())
+
+    def write(self, goals_rad):
+        g = np.asarray(goals_rad, dtype=np.float64).reshape(6, 3)
+        self.writes.append((self.t, g.copy()))
+        feet = HX.fk(g)
+        for i in range(6):
+            if feet[i, 2] >= self.ground(feet[i, 0], feet[i, 1]) - 1e-12:
+                self.q[i] = g[i]
+
+    def wait(self, seconds):
+        self.t += seconds
+
+
+def _feet_of_writes(bus):
+    return np.array([HX.fk(g) for _, g in bus.writes])
+
+
+def test_leg_order_is_the_papers_in_project_names():
+    # LF-RR-LM-RF-LR-RM
+    assert PENTAPOD_ORDER == ("FL", "RR", "ML", "FR", "RL", "MR")
+    assert sorted(PENTAPOD_ORDER) == sorted(HX.names)
+    assert isinstance(FakeBus(), ServoBus)
+
+
+def test_walk_steps_one_leg_at_a_time_in_order_through_the_phases():
+    bus = FakeBus()
+    ctrl = PentapodController(bus, CFG)
+    ctrl.stand()
+    n_stand = len(bus.writes)
+    recs = ctrl.walk(8)
+    assert [r.leg for r in recs] == [PENTAPOD_ORDER[k % 6] for k in range(8)]
+    prev_end = -math.inf
+    for r in recs:
+        assert r.outcome == "contact"
+        assert prev_end <= r.t_lift_s < r.t_swing_s < r.t_descend_s < r.t_level_s < r.t_end_s
+        prev_end = r.t_end_s
+    # at every frame of the walk at most one foot is off the ground (5 mm up), and it is
+    # the leg whose step spans that frame
+    feet = _feet_of_writes(bus)[n_stand:]
+    times = np.array([t for t, _ in bus.writes])[n_stand:]
+    up = feet[:, :, 2] > -H + 0.005
+    assert up.sum(axis=1).max() == 1
+    for k in np.nonzero(up.any(axis=1))[0]:
+        leg = HX.names[int(np.nonzero(up[k])[0][0])]
+        owner = [r.leg for r in recs if r.t_lift_s <= times[k] < r.t_end_s]
+        assert owner == [leg]
+    # each stepped foot ends half a stride ahead of its neutral point (before leveling
+    # recentres the body) and lifted lift_m above the stance plane
+    r0 = recs[0]
+    i0 = HX.names.index(r0.leg)
+    assert r0.foothold_m[0] == pytest.approx(ctrl.neutral[i0, 0] + CFG.stride_m / 2, abs=1e-9)
+    assert feet[:, i0, 2].max() == pytest.approx(-H + CFG.lift_m, abs=1e-9)
+
+
+def test_descends_until_the_fake_reports_contact():
+    ground = -H - 0.02
+    bus = FakeBus()
+    ctrl = PentapodController(bus, CFG)
+    ctrl.stand()
+    bus.plane = (0.0, 0.0, ground)  # the ground drops 2 cm under the stepping leg
+    rec = ctrl.step_leg("FL")
+    assert rec.outcome == "contact"
+    # the foothold is the measured (blocked) foot: within one frame's descent of the ground
+    step = CFG.descent_speed_m_s * CFG.frame_s
+    assert ground <= rec.foothold_m[2] <= ground + step + 1e-9
+    # the descent went on below the ground only until the error exceeded the threshold
+    # for `persistence` samples: an error of threshold ticks is threshold/195.4 rad of
+    # femur or tibia, a few mm of foot travel, so a few frames at most
+    assert ground - 8 * step < rec.lowest_target_z_m < ground
+    assert rec.t_contact_s is not None and rec.t_descend_s < rec.t_contact_s < rec.t_level_s
+
+
+def test_no_ground_within_reach_stops_at_the_limit_and_carries_on():
+    bus = FakeBus()
+    ctrl = PentapodController(bus, CFG)
+    ctrl.stand()
+    n0 = len(bus.writes)
+    bus.plane = (0.0, 0.0, -1.0)  # a hole
+    rec = ctrl.step_leg("RR")
+    i = HX.names.index("RR")
+    limit = -H - CFG.max_depth_m
+    assert rec.outcome == "no_ground"
+    assert rec.lowest_target_z_m == pytest.approx(limit, abs=1e-12)
+    z = _feet_of_writes(bus)[n0:, i, 2]
+    assert z.min() >= limit - 1e-9
+    # the foot left in the hole is not a foothold of the leveling
+    assert rec.correction is not None and "RR" not in rec.correction.feet_used
+    assert len(rec.correction.feet_used) == 5
+    # and the gait carries on with the next leg
+    bus.plane = (0.0, 0.0, -H)
+    assert ctrl.step_leg("ML").outcome == "contact"
+
+
+@pytest.mark.parametrize(
+    ("a", "b"), [(0.0, math.tan(math.radians(10))), (math.tan(math.radians(8)), 0.0), (0.12, -0.07)]
+)
+def test_relevels_to_a_known_plane(a, b):
+    c = -H - 0.01
+    neutral = PentapodController(FakeBus(), CFG).neutral
+    feet = neutral.copy()
+    feet[:, 2] = a * feet[:, 0] + b * feet[:, 1] + c
+    bus = FakeBus(plane=(a, b, c), start_feet=feet)
+    ctrl = PentapodController(bus, CFG)
+    ctrl.hold()
+    corr = ctrl.level()
+    # hand-derived: R's first column is (1, 0, a)/|.|, so pitch = -atan(a) (nose up on a
+    # plane rising ahead); its last row is (-a, -b, 1)/|bz| . the columns, which gives
+    # tan(roll) = b / sqrt(1 + a^2)
+    assert corr.pitch == pytest.approx(-math.atan(a), abs=1e-9)
+    assert corr.roll == pytest.approx(math.atan(b / math.sqrt(1 + a * a)), abs=1e-9)
+    np.testing.assert_allclose(corr.plane, (a, b, c), atol=1e-9)
+    # the feet's centroid is (0, 0, c) (neutral xy are symmetric): the body goes to H
+    # along the plane's unit normal (-a, -b, 1)/sqrt(1 + a^2 + b^2) from it
+    assert corr.dz_m == pytest.approx(c + H / math.sqrt(1 + a * a + b * b), abs=1e-9)
+    assert corr.feet_used == HX.names
+    # the last goals put every foot H below the new body, centred under it
+    last = HX.fk(bus.writes[-1][1])
+    np.testing.assert_allclose(last[:, 2], -H, atol=1e-9)
+    np.testing.assert_allclose(last[:, :2].mean(axis=0), 0.0, atol=1e-9)
+    # the measured feet the bus was given are not modified
+    np.testing.assert_allclose(HX.fk(HX.ik(feet)), feet, atol=1e-12)
+
+
+def test_attitude_of_elementary_rotations():
+    t = 0.3
+    ry = np.array([[math.cos(t), 0, math.sin(t)], [0, 1, 0], [-math.sin(t), 0, math.cos(t)]])
+    rx = np.array([[1, 0, 0], [0, math.cos(t), -math.sin(t)], [0, math.sin(t), math.cos(t)]])
+    assert attitude(ry) == pytest.approx((0.0, t))
+    assert attitude(rx) == pytest.approx((t, 0.0))
+    with pytest.raises(hexfeat.ShapeError, match="rotation"):
+        attitude(np.eye(2))
+
+
+def test_bad_arguments_are_clear_errors():
+    with pytest.raises(ConfigError, match="bus"):
+        PentapodController(object())  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="stride_m"):
+        PentapodConfig(stride_m=-0.1)
+    with pytest.raises(ConfigError, match="descent_speed_m_s"):
+        PentapodConfig(descent_speed_m_s=0.0)
+    with pytest.raises(ConfigError, match="persistence"):
+        PentapodConfig(persistence=0)
+    ctrl = PentapodController(FakeBus(), CFG)
+    with pytest.raises(hexfeat.HexfeatError, match="stand"):
+        ctrl.step_leg("FL")
+    with pytest.raises(ConfigError, match="steps"):
+        ctrl.walk(-1)
+    ctrl.stand()
+    with pytest.raises(ConfigError, match="leg"):
+        ctrl.step_leg("XX")
