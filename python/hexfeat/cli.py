@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from hexfeat.commands import bench, demo, evaluate, evaluate_borealtc, simulate
+from hexfeat.commands import bench, demo, evaluate, evaluate_borealtc, rough_terrain, simulate
 from hexfeat.commands._common import extra_hint
 from hexfeat.errors import HexfeatError
 
@@ -177,6 +177,23 @@ def _add_demo(sub: Any) -> None:
     d.set_defaults(func=demo.run)
 
 
+def _add_rough_terrain(sub: Any) -> None:
+    r = sub.add_parser(
+        "rough-terrain",
+        help="Mrva 2015's slope/stairs/blocks experiment, both gaits (needs hexfeat[sim])",
+        description="Sweep the servo-error contact detector, then walk the regular tripod "
+        "gait and the adaptive pentapod gait over a 10° and a 20° slope, 4-cm stairs and "
+        "3-15 cm blocks from random starts; print the table, write JSON and figures.",
+    )
+    r.add_argument("--out", default="rough-terrain", help="output folder (default rough-terrain)")
+    r.add_argument(
+        "--starts", type=_int_at_least(1), default=3, help="random starts per course (default 3)"
+    )
+    r.add_argument("--seed", type=_SEED, default=0, help="seed of the sweep; S+1 the experiment's")
+    r.add_argument("--json", action="store_true", help="print the figures as JSON")
+    r.set_defaults(func=rough_terrain.run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``hexfeat``: each subcommand sets ``func`` to its ``run(args)``."""
     parser = _Parser(
@@ -186,6 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add in (_add_bench, _add_simulate, _add_evaluate, _add_evaluate_borealtc, _add_demo):
         add(sub)
+    _add_rough_terrain(sub)
     return parser
 
 

@@ -114,6 +114,10 @@ class PentapodConfig:
     above the stance plane; ``max_depth_m``: the reach limit of a descent below the
     stance plane; ``press_m``: how far below the felt foothold the foot is then held;
     ``frame_s``: control period; ``lift_s``, ``swing_s``, ``level_s``: phase durations;
+    ``settle_s``: a pause at the top before the descent, so that the swing's servo lag
+    has died out before the detector takes its baseline; ``lagged_goal``: the detector
+    compares each reading with the goal sent one frame before it (the servo's tracking
+    delay), not the latest goal;
     ``descent_speed_m_s``: descent speed; the detector settings are those of
     :class:`~hexfeat.ContactDetector` on the stepping leg's femur and tibia.
     """
@@ -125,13 +129,15 @@ class PentapodConfig:
     max_depth_m: float = 0.04
     press_m: float = 0.004
     frame_s: float = 0.02
-    lift_s: float = 0.12
-    swing_s: float = 0.16
-    level_s: float = 0.24
-    descent_speed_m_s: float = 0.08
-    threshold_ticks: float = 6.0
-    persistence: int = 2
-    baseline_samples: int = 3
+    lift_s: float = 0.10
+    swing_s: float = 0.14
+    level_s: float = 0.20
+    settle_s: float = 0.06
+    descent_speed_m_s: float = 0.10
+    threshold_ticks: float = 4.0
+    persistence: int = 3
+    baseline_samples: int = 0
+    lagged_goal: bool = True
 
     def __post_init__(self) -> None:
         for name in (
@@ -143,6 +149,7 @@ class PentapodConfig:
             "lift_s",
             "swing_s",
             "level_s",
+            "settle_s",
             "descent_speed_m_s",
             "threshold_ticks",
         ):
@@ -375,6 +382,7 @@ class PentapodController:
         t[i, 0] = self.neutral[i, 0] + cfg.stride_m / 2.0
         t[i, 1] = self.neutral[i, 1]
         rec.ik_clamped += self._move(t, cfg.swing_s)
+        rec.ik_clamped += self._move(t, cfg.settle_s)
         rec.t_descend_s = float(self.bus.read().t_s)
         self._descend(i, rec)
         st.grounded[i] = rec.outcome == "contact"
@@ -403,10 +411,14 @@ class PentapodController:
                 break
             z = z_next
             lowest = z
+            before = st.goals[i, 1:3].copy()
             rec.ik_clamped += self._send(t)
             reading = self.bus.read()
             q = np.asarray(reading.positions_rad, dtype=np.float64).reshape(6, 3)
-            goal = st.goals[i, 1:3] * TICKS_PER_RAD
+            # the servo tracks a moving goal about one frame late (its lag grows with the
+            # joint speed, which changes along a straight descent): compare the reading
+            # with the goal of the frame before, so the free leg's error stays flat
+            goal = (before if cfg.lagged_goal else st.goals[i, 1:3]) * TICKS_PER_RAD
             actual = q[i, 1:3] * TICKS_PER_RAD
             out = det.push(float(reading.t_s), goal, actual)
             if out.contact:

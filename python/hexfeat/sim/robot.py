@@ -23,6 +23,7 @@ that their contact parameters, not the feet's, are used in every foot contact.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,10 +150,13 @@ def build_mjcf(
     free: bool,
     body_height_m: float,
     timestep_s: float = 0.002,
+    course_geoms: Sequence[str] = (),
 ) -> str:
     """The model as an MJCF string; heightfield data is filled in after compiling.
 
     ``free=True`` holds the body fixed in the air (no free joint, no terrain).
+    ``course_geoms`` are extra world geoms (MJCF ``<geom>`` elements of class
+    ``terrain``, e.g. the boxes of :mod:`hexfeat.sim.rough`), added after the patches.
     """
     assets = []
     terrain = []
@@ -195,7 +199,7 @@ def build_mjcf(
   <asset>{"".join(assets)}</asset>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1" directional="true"/>
-    {"".join(terrain)}
+    {"".join(terrain)}{"".join(course_geoms) if not free else ""}
     <body name="body" pos="{_f(0, 0, body_z)}">
       {root_joint}
       <geom name="body" class="collide" type="box" size="{_f(bx / 2, by / 2, bz / 2)}"
