@@ -53,6 +53,7 @@ __all__ = [
     "ServoBus",
     "StepRecord",
     "attitude",
+    "neutral_stance",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -238,6 +239,22 @@ class _State:
     grounded: list[bool] = field(default_factory=lambda: [True] * 6)
 
 
+def neutral_stance(config: PentapodConfig | None = None, hexapod: Hexapod | None = None) -> Array:
+    """(6, 3) neutral feet (body frame, m): each foot ``reach_m`` out from its coxa joint
+    along the leg's mount direction, ``body_height_m`` below the body."""
+    cfg = config or PentapodConfig()
+    hx = hexapod or Hexapod()
+    out = np.empty((len(hx.names), 3))
+    for i, leg in enumerate(hx.legs):
+        x, y, _ = leg.mount_xyz
+        out[i] = (
+            x + cfg.reach_m * math.cos(leg.mount_yaw),
+            y + cfg.reach_m * math.sin(leg.mount_yaw),
+            -cfg.body_height_m,
+        )
+    return out
+
+
 class PentapodController:
     """Walks the adaptive pentapod gait through a :class:`ServoBus` (module docs).
 
@@ -278,22 +295,10 @@ class PentapodController:
                 n_servos=2,
             )
         )
-        self.neutral = self._neutral()
+        self.neutral = neutral_stance(self.config, self.hexapod)
         self.steps: list[StepRecord] = []
         self.corrections: list[Correction] = []
         self._state: _State | None = None
-
-    def _neutral(self) -> Array:
-        cfg = self.config
-        out = np.empty((6, 3))
-        for i, leg in enumerate(self.hexapod.legs):
-            x, y, _ = leg.mount_xyz
-            out[i] = (
-                x + cfg.reach_m * math.cos(leg.mount_yaw),
-                y + cfg.reach_m * math.sin(leg.mount_yaw),
-                -cfg.body_height_m,
-            )
-        return out
 
     def standing_angles(self) -> Array:
         """(18,) joint angles of the neutral stance (rad)."""

@@ -37,7 +37,14 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat.errors import ConfigError
-from hexfeat.mrva import BusReading, PentapodConfig, PentapodController, StepRecord
+from hexfeat.kinematics import Hexapod
+from hexfeat.mrva import (
+    BusReading,
+    PentapodConfig,
+    PentapodController,
+    StepRecord,
+    neutral_stance,
+)
 from hexfeat.sim import servo
 from hexfeat.sim.gait import TripodGait
 from hexfeat.sim.robot import JOINTS, LEGS, build_mjcf, servo_direction
@@ -405,8 +412,7 @@ def walk_course(
     cfg = config or PentapodConfig()
     frame = cfg.frame_s
     if gait == "adaptive":
-        probe = PentapodController(_NullBus(), cfg)
-        q0 = probe.standing_angles()
+        q0 = Hexapod().ik(neutral_stance(cfg)).reshape(18)
         body_z = cfg.body_height_m + 0.006
     else:
         tri = TripodGait()
@@ -457,19 +463,6 @@ def walk_course(
         log=bus.log_arrays(),
         records=records,
     )
-
-
-class _NullBus:
-    """A bus that is never driven (to build a controller for its stance only)."""
-
-    def read(self) -> BusReading:
-        return BusReading(0.0, np.zeros(18))
-
-    def write(self, goals_rad: Array) -> None:
-        del goals_rad
-
-    def wait(self, seconds: float) -> None:
-        del seconds
 
 
 #: A leg is truly on the ground when its contact force exceeds this (N).
