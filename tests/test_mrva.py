@@ -1,9 +1,11 @@
 """The adaptive pentapod gait's controller against a pure-Python fake bus (no MuJoCo).
 
 The fake robot's body is fixed in space; the ground is a plane in its body frame. A
-leg follows its goals exactly until its foot would go below the ground: then its
-joints stay where the foot touched (the servo is blocked), so the goal-vs-actual error
-grows as the goals go on down, which is what the contact detector feels.
+servo reaches each goal one frame after it was written (the tracking delay the
+controller's ``lagged_goal`` assumes), unless that would put the leg's foot below the
+ground: then the leg's joints stay where the foot touched (the servo is blocked), so
+the goal-vs-actual error grows as the goals go on down, which is what the contact
+detector feels.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ class FakeBus:
         if start_feet is None:
             start_feet = PentapodController(self, CFG).neutral
         self.q = HX.ik(np.asarray(start_feet)).copy()
+        self.pending = self.q.copy()
+        self.late = self.q.copy()
         self.t = 0.0
         self.writes: list[tuple[float, np.ndarray]] = []
 
@@ -51,13 +55,15 @@ class FakeBus:
     def write(self, goals_rad):
         g = np.asarray(goals_rad, dtype=np.float64).reshape(6, 3)
         self.writes.append((self.t, g.copy()))
-        feet = HX.fk(g)
-        for i in range(6):
-            if feet[i, 2] >= self.ground(feet[i, 0], feet[i, 1]) - 1e-12:
-                self.q[i] = g[i]
+        self.late, self.pending = self.pending, g.copy()
 
     def wait(self, seconds):
         self.t += seconds
+        feet = HX.fk(self.late)
+        for i in range(6):
+            if feet[i, 2] >= self.ground(feet[i, 0], feet[i, 1]) - 1e-12:
+                self.q[i] = self.late[i]
+        self.late = self.pending.copy()
 
 
 def _feet_of_writes(bus):
@@ -197,3 +203,39 @@ def test_bad_arguments_are_clear_errors():
     ctrl.stand()
     with pytest.raises(ConfigError, match="leg"):
         ctrl.step_leg("XX")
+
+
+def test_config_takes_numpy_numbers_and_refuses_bools():
+    cfg = PentapodConfig(stride_m=np.float32(0.05), persistence=np.int64(2))
+    assert type(cfg.stride_m) is float and type(cfg.persistence) is int
+    for field, bad in [("lift_m", True), ("persistence", 2.0), ("threshold_ticks", "4")]:
+        with pytest.raises(ConfigError, match=field):
+            PentapodConfig(**{field: bad})
+    with pytest.raises(ConfigError, match="frame_s"):
+        PentapodConfig(frame_s=math.inf)
+
+
+def test_nothing_the_caller_passed_is_modified():
+    class Scribbler(FakeBus):
+        """A bus that scribbles over the goals it was handed."""
+
+        def write(self, goals_rad):
+            super().write(goals_rad)
+            goals_rad[:] = 0.0
+
+    bus = Scribbler()
+    cfg = PentapodConfig()
+    ctrl = PentapodController(bus, cfg)
+    ctrl.stand()
+    rec = ctrl.step_leg("FL")
+    assert rec.outcome == "contact"
+    assert cfg == PentapodConfig()
+    # the controller's own goals are not the arrays the bus scribbled on: the same walk
+    # on a polite bus writes the same goals
+    polite = FakeBus()
+    other = PentapodController(polite, PentapodConfig())
+    other.stand()
+    other.step_leg("FL")
+    assert len(polite.writes) == len(bus.writes)
+    for (_, a), (_, b) in zip(polite.writes, bus.writes, strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -154,21 +154,30 @@ class PentapodConfig:
             "descent_speed_m_s",
             "threshold_ticks",
         ):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
-                raise ConfigError(f"{name}: expected a positive number, got {v!r}")
-            if not math.isfinite(v):
-                raise ConfigError(f"{name}: expected a finite number, got {v!r}")
+            v = _real(name, getattr(self, name))
+            if not v > 0 or not math.isfinite(v):
+                raise ConfigError(f"{name}: expected a finite number > 0, got {v!r}")
+            object.__setattr__(self, name, v)
         for name in ("stride_m", "press_m"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v < 1:
+            v = _real(name, getattr(self, name))
+            if not 0 <= v < 1:
                 raise ConfigError(f"{name}: expected a number in [0, 1) m, got {v!r}")
-        if not isinstance(self.persistence, int) or self.persistence < 1:
-            raise ConfigError(f"persistence: expected an integer >= 1, got {self.persistence!r}")
-        if not isinstance(self.baseline_samples, int) or self.baseline_samples < 0:
-            raise ConfigError(
-                f"baseline_samples: expected an integer >= 0, got {self.baseline_samples!r}"
-            )
+            object.__setattr__(self, name, v)
+        for name, lo in (("persistence", 1), ("baseline_samples", 0)):
+            v = getattr(self, name)
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or v < lo:
+                raise ConfigError(f"{name}: expected an integer >= {lo}, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        if isinstance(self.lagged_goal, (bool, np.bool_)):
+            object.__setattr__(self, "lagged_goal", bool(self.lagged_goal))
+        else:
+            raise ConfigError(f"lagged_goal: expected True or False, got {self.lagged_goal!r}")
+
+
+def _real(name: str, v: Any) -> float:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"{name}: expected a number, got {v!r}")
+    return float(v)
 
 
 class Correction(NamedTuple):
