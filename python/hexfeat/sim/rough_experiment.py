@@ -2,9 +2,10 @@
 and the contact detector's false- and missed-contact rates against MuJoCo's contacts.
 
 1. **Detector sweep** (seed ``S``): the adaptive gait walks the ``blocks`` course of
-   seed ``S`` once per setting of :data:`SWEEP_THRESHOLDS` × :data:`SWEEP_PERSISTENCE`;
-   the setting with the fewest false plus missed contacts (then the smaller median
-   timing error, then the higher threshold) is chosen.
+   seed ``S`` for 40 s once per setting of :data:`SWEEP_THRESHOLDS` ×
+   :data:`SWEEP_PERSISTENCE`; the setting with the fewest false, missed and late
+   (more than :data:`LATE_S` after the true contact) detections, then the smaller median
+   timing error, then the higher threshold, is chosen.
 2. **Experiment** (seed ``S + 1``): the regular tripod gait and the adaptive gait (with
    the chosen detector) walk each course of :data:`~hexfeat.sim.rough.COURSES` (blocks
    of seed ``S + 1``) from ``starts`` random starts (:func:`~hexfeat.sim.rough.draw_start`).
@@ -35,6 +36,7 @@ from hexfeat.sim.rough import (
 
 __all__ = [
     "ADAPTIVE_SECONDS",
+    "LATE_S",
     "SWEEP_PERSISTENCE",
     "SWEEP_THRESHOLDS",
     "TRIPOD_SECONDS",
@@ -45,12 +47,16 @@ __all__ = [
 ]
 
 #: Longest walk of each gait (s of simulation after the settle); the adaptive gait
-#: needs about 80 s for a course at its 0.5–1 cm/s, the tripod 2–4 s when it gets across.
-ADAPTIVE_SECONDS = 100.0
+#: makes 0.2–0.5 cm/s (it crossed the 10° slope in about 116 s), the tripod 25 cm/s on
+#: flat ground, 2–4 s for a course when it gets across.
+ADAPTIVE_SECONDS = 180.0
 TRIPOD_SECONDS = 20.0
-SWEEP_SECONDS = 20.0
-SWEEP_THRESHOLDS: tuple[float, ...] = (3.0, 4.0, 6.0)
-SWEEP_PERSISTENCE: tuple[int, ...] = (1, 2, 3)
+SWEEP_SECONDS = 40.0
+SWEEP_THRESHOLDS: tuple[float, ...] = (3.0, 4.0, 5.0, 6.0)
+SWEEP_PERSISTENCE: tuple[int, ...] = (2, 3)
+#: A detection this much after the true contact counts as late in the sweep: the leg has
+#: pushed on for 2 cm (at 0.1 m/s), lifting the body.
+LATE_S = 0.2
 
 
 def sweep_detector(
@@ -64,12 +70,14 @@ def sweep_detector(
     for thr, per in _bar(grid, total=len(grid), desc="detector sweep", enabled=show):
         cfg = PentapodConfig(threshold_ticks=thr, persistence=per)
         run = walk_course(course, "adaptive", start, seconds=seconds, seed=seed, config=cfg)
-        rates = contact_rates(score_descents(run))
-        rows.append({"threshold_ticks": thr, "persistence": per, **rates})
+        scored = score_descents(run)
+        late = sum(1 for s in scored if s["verdict"] == "hit" and s["error_s"] > LATE_S)
+        rates = contact_rates(scored)
+        rows.append({"threshold_ticks": thr, "persistence": per, "late": late, **rates})
 
     def key(r: dict[str, Any]) -> tuple[float, float, float]:
         timing = r["timing_median_s"]
-        errors = r["false"] + r["missed"]
+        errors = r["false"] + r["missed"] + r["late"]
         return (errors, timing if timing is not None else 1e9, -r["threshold_ticks"])
 
     best = min(rows, key=key)
