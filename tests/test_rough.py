@@ -177,3 +177,35 @@ def test_adaptive_smoke_walk_on_flat_ground_moves_forward():
     assert run.summary()["belly_contact_share"] == 0.0
     scored = score_descents(run)
     assert sum(s["verdict"] == "hit" for s in scored) >= len(scored) - 1
+
+
+def test_experiment_table_and_json_on_a_tiny_run():
+    from hexfeat.sim.rough_experiment import format_table, run_experiment, run_json, table_rows
+
+    runs = run_experiment(1, 0, courses=("flat",), adaptive_s=3.0, tripod_s=1.5, show=False)
+    assert [(r.course, r.gait, r.start) for r in runs] == [
+        ("flat", "tripod", 0),
+        ("flat", "adaptive", 0),
+    ]
+    rows = table_rows(runs)
+    assert [(r["gait"], r["starts"]) for r in rows] == [("tripod", 1), ("adaptive", 1)]
+    # the row's figures are the run's own
+    assert rows[0]["progress_m_mean"] == runs[0].progress_m
+    assert rows[1]["steps_mean"] == len(runs[1].records)
+    text = format_table(rows)
+    assert text.count("\n") == 3 and "| flat | adaptive | 0/1 |" in text
+    js = run_json(runs[1])
+    assert js["outcomes"]["contact"] + js["outcomes"]["no_ground"] == len(runs[1].records)
+    assert len(js["track"]["t_s"]) == len(js["track"]["pitch_deg"]) > 10
+    with pytest.raises(ConfigError, match="starts"):
+        run_experiment(0, 0)
+
+
+def test_rough_terrain_usage_errors_are_one_line(capsys):
+    from hexfeat.cli import main
+
+    assert main(["rough-terrain", "--starts", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hexfeat rough-terrain:") and "--starts" in err
+    assert err.count("\n") == 1
+    assert main(["rough-terrain", "--seed", "-1"]) == 2
