@@ -10,7 +10,8 @@ One step of leg ``L`` (legs in the paper's order LF–RR–LM–RF–LR–RM, th
 FL, RR, ML, FR, RL, MR: :data:`PENTAPOD_ORDER`), the other five standing:
 
 1. **lift**: the foot rises to ``lift_m`` above the stance plane (body frame);
-2. **swing**: it moves forward to its neutral point plus half a stride;
+2. **swing**: it moves forward to its neutral point plus half a stride, and holds
+   there for ``settle_s`` (part of the swing in :class:`StepRecord`);
 3. **descend**: it goes down at ``descent_speed_m_s`` while a
    :class:`~hexfeat.ContactDetector` watches the femur and tibia goal-vs-actual error
    (in AX-12 ticks). On contact the foot is held where the measured angles put it,
