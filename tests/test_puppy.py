@@ -1,0 +1,167 @@
+"""The simulated Puppy: gaits move as their parameters say, epochs, label only via physics."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from hexfeat.channels import cut_periods
+from hexfeat.errors import InputError
+from hexfeat.sim import puppy as P
+
+FLAT = P.GroundParams("styrofoam", 0.9, False)
+FOIL = P.GroundParams("foil", 0.39, False)
+
+
+def _run(gait: str, ground: P.GroundParams = FLAT, epochs: int = 3, seed: int = 1) -> P.PuppyRun:
+    return P.simulate_puppy(ground, [gait] * epochs, seed=seed, heading_rad=0.3)
+
+
+def _forward_m(r: P.PuppyRun) -> float:
+    """Distance walked along the start heading after the first second."""
+    d = r.body_xy_m[-1] - r.body_xy_m[50]
+    h = float(r.yaw_rad[50])
+    return float(d[0] * math.cos(h) + d[1] * math.sin(h))
+
+
+def _yaw_deg(r: P.PuppyRun) -> float:
+    return math.degrees(float(r.yaw_rad[-1] - r.yaw_rad[50]))
+
+
+def test_hips_follow_the_1hz_sine_targets() -> None:
+    r = _run("walk")
+    # the commanded goals are the gait's sine, quantised to the servo's ticks
+    want = P.hip_targets(P.GAITS["walk"], r.t)
+    tick = 1.0 / P.servo.TICKS_PER_RAD
+    assert np.max(np.abs(r.hip_goal - want)) <= 0.5 * tick + 1e-12
+    hip = r.data["hip"][50:]
+    for j in range(4):
+        # the encoder follows the goal closely, and its spectrum peaks at 1 Hz
+        assert np.corrcoef(hip[:, j], r.hip_goal[50:, j])[0, 1] > 0.95
+        x = hip[:, j] - hip[:, j].mean()
+        spec = np.abs(np.fft.rfft(x))
+        f = np.fft.rfftfreq(x.size, 1.0 / P.SAMPLE_RATE_HZ)
+        assert f[int(np.argmax(spec))] == pytest.approx(P.FREQUENCY_HZ, abs=0.11)
+        # amplitude: half the peak-to-peak of the sine, within the servo's lag
+        amp = 0.5 * (np.percentile(hip[:, j], 99) - np.percentile(hip[:, j], 1))
+        assert amp == pytest.approx(P.GAITS["walk"].amplitude[j], rel=0.25)
+
+
+def test_phase_lags_as_the_parameters_say() -> None:
+    # bound: front pair in phase, hind pair in phase, hind a quarter cycle behind
+    g = P.hip_targets(P.GAITS["bound"], np.arange(0, 2, 0.02))
+    np.testing.assert_array_equal(g[:, 0], g[:, 1])
+    np.testing.assert_array_equal(g[:, 2], g[:, 3])
+    r = _run("bound", epochs=2)
+    hip = r.data["hip"][50:]
+    assert np.corrcoef(hip[:, 0], hip[:, 1])[0, 1] > 0.95
+    assert np.corrcoef(hip[:, 2], hip[:, 3])[0, 1] > 0.95
+    # a quarter-cycle lag: front and hind nearly uncorrelated (cos 90 deg = 0)
+    assert abs(np.corrcoef(hip[:, 0], hip[:, 2])[0, 1]) < 0.3
+    # pace: lateral pairs in phase, left and right in antiphase
+    p = P.hip_targets(P.GAITS["pace"], np.arange(0, 2, 0.02))
+    assert np.corrcoef(p[:, 0], p[:, 2])[0, 1] == pytest.approx(1.0)
+    assert np.corrcoef(p[:, 0], p[:, 1])[0, 1] == pytest.approx(-1.0)
+
+
+@pytest.mark.parametrize("ground", [FLAT, FOIL], ids=["styrofoam", "foil"])
+def test_each_gait_moves_as_named(ground: P.GroundParams) -> None:
+    for gait in ("bound", "walk", "crawl"):
+        assert _forward_m(_run(gait, ground)) > 0.1, gait
+    assert _forward_m(_run("trot_back", ground)) < -0.1
+    assert _yaw_deg(_run("turn_left", ground)) > 5.0
+    assert _yaw_deg(_run("turn_right", ground)) < -5.0
+    assert _yaw_deg(_run("bound_left", ground)) > _yaw_deg(_run("bound_right", ground)) + 10.0
+
+
+def test_knees_are_passive_springs() -> None:
+    r = _run("bound", epochs=2)
+    knee = r.data["knee"]
+    # standing on the springs, the knees sit near their rest angles and swing with the gait
+    assert np.all(np.sign(knee.mean(axis=0)) == np.array([-1, -1, 1, 1]))
+    assert np.all(knee.std(axis=0) > 0.01)
+    # the feet carry the robot's weight on average (touch sensors, N)
+    weight = 9.81 * (P.BODY_MASS_KG + 4 * (P.THIGH_MASS_KG + P.SHANK_MASS_KG + 0.005))
+    total = r.data["pressure"].sum(axis=1).mean()
+    assert total == pytest.approx(weight, rel=0.5)
+    # the accelerometer at rest reads gravity upwards
+    assert r.data["acc"][:, 2].mean() == pytest.approx(9.81, rel=0.15)
+
+
+def test_random_commands_are_low_passed() -> None:
+    r = _run("random", epochs=2)
+    assert 0.15 < float(r.hip_goal.std()) < 0.5
+    # the command itself, over a long stretch: a 1 Hz second-order low-pass leaves
+    # (1 + (f/1 Hz)^2)^-2 of the white noise's power, about 1 % above 3 Hz
+    x = P._random_commands(20000, np.random.default_rng(0))
+    assert float(x.std()) == pytest.approx(0.3)
+    spec = np.abs(np.fft.rfft(x - x.mean(axis=0), axis=0)) ** 2
+    f = np.fft.rfftfreq(x.shape[0], 1.0 / P.SAMPLE_RATE_HZ)
+    share = spec[f > 3.0].sum(axis=0) / spec.sum(axis=0)
+    assert np.all(share < 0.03)
+
+
+def test_label_reaches_the_data_only_through_physics() -> None:
+    sched = ["walk", "random", "bound"]
+    a = P.simulate_puppy(P.GroundParams("rubber", 0.8, True, 0.02), sched, seed=3)
+    b = P.simulate_puppy(P.GroundParams("foil", 0.8, True, 0.02), sched, seed=3)
+    for s in P.MODALITIES:
+        np.testing.assert_array_equal(a.data[s], b.data[s])
+    # ...and a physical difference does change the data
+    c = P.simulate_puppy(P.GroundParams("rubber", 0.39, True, 0.02), sched, seed=3)
+    assert not np.array_equal(a.data["knee"], c.data["knee"])
+
+
+def test_runs_of_a_ground_differ_physically() -> None:
+    g0, g1 = P.draw_ground("cardboard", 0, 5), P.draw_ground("cardboard", 1, 5)
+    assert g0.friction != g1.friction and g0.ridge_phase_m != g1.ridge_phase_m
+    for g in (g0, g1):
+        assert 0.64 <= g.friction <= 1.10 and g.ridged
+    assert P.draw_ground("foil", 3, 5).friction == 0.39
+    assert not P.draw_ground("styrofoam", 0, 5).ridged
+    assert P.draw_ground("rubber", 0, 5) == P.draw_ground("rubber", 0, 5)
+
+
+def test_schedule_changes_gait_every_epoch() -> None:
+    s = P.draw_schedule(60.0, seed=2)
+    assert len(s) == 30 and set(s) <= set(P.GAIT_NAMES)
+    assert all(a != b for a, b in itertools.pairwise(s))
+    assert len(set(s)) >= 6
+
+
+def test_epoch_cutting_keeps_the_second_period() -> None:
+    r = P.simulate_puppy(FLAT, ["walk", "bound", "crawl"], seed=4)
+    seg = cut_periods(r.to_recording(), period_s=1.0, rate_hz=P.SAMPLE_RATE_HZ)
+    # 3 epochs of 2 s: the second second of each, 50 samples at 50 Hz
+    np.testing.assert_allclose(seg.start_times, [1.0, 3.0, 5.0])
+    assert seg.labels == ["walk", "bound", "crawl"]
+    np.testing.assert_array_equal(seg.lengths, [50, 50, 50])
+    assert seg.channels[:5] == ["hip.FL", "hip.FR", "hip.HL", "hip.HR", "knee.FL"]
+    assert len(seg.channels) == 18
+
+
+def test_dataset_roundtrip(tmp_path: object) -> None:
+    from pathlib import Path
+
+    out = Path(str(tmp_path))
+    dirs = P.simulate_puppy_dataset(out, 1, seed=1, seconds=4.0, grounds=["foil"], workers=1)
+    assert len(dirs) == 1
+    (rec,) = P.read_puppy_dataset(out)
+    again = P.simulate_puppy_run("foil", 0, 1, 4.0)
+    assert rec.meta["ground"] == "foil" and rec.meta["run"] == 0
+    np.testing.assert_array_equal(rec.sensors[1].data, again.data["knee"])
+    assert rec.label_values == again.schedule
+
+
+def test_bad_input_is_refused() -> None:
+    with pytest.raises(InputError, match="ground"):
+        P.draw_ground("grass", 0, 0)
+    with pytest.raises(InputError, match="schedule"):
+        P.simulate_puppy(FLAT, ["gallop"])
+    with pytest.raises(InputError, match="runs"):
+        P.simulate_puppy_dataset("/nonexistent", 0)
