@@ -14,8 +14,8 @@ from hexfeat.channels import cut_periods
 from hexfeat.errors import InputError
 from hexfeat.sim import puppy as P
 
-FLAT = P.GroundParams("styrofoam", 0.9, False)
-FOIL = P.GroundParams("foil", 0.39, False)
+FLAT = P.GroundParams("styrofoam", 0.9, softness_s=0.02)
+FOIL = P.GroundParams("foil", 0.39)
 
 
 def _run(gait: str, ground: P.GroundParams = FLAT, epochs: int = 3, seed: int = 1) -> P.PuppyRun:
@@ -108,12 +108,12 @@ def test_random_commands_are_low_passed() -> None:
 
 def test_label_reaches_the_data_only_through_physics() -> None:
     sched = ["walk", "random", "bound"]
-    a = P.simulate_puppy(P.GroundParams("rubber", 0.8, True, 0.02), sched, seed=3)
-    b = P.simulate_puppy(P.GroundParams("foil", 0.8, True, 0.02), sched, seed=3)
+    a = P.simulate_puppy(P.GroundParams("rubber", 0.8, 0.06, 0.02, 0.02), sched, seed=3)
+    b = P.simulate_puppy(P.GroundParams("foil", 0.8, 0.06, 0.02, 0.02), sched, seed=3)
     for s in P.MODALITIES:
         np.testing.assert_array_equal(a.data[s], b.data[s])
     # ...and a physical difference does change the data
-    c = P.simulate_puppy(P.GroundParams("rubber", 0.39, True, 0.02), sched, seed=3)
+    c = P.simulate_puppy(P.GroundParams("rubber", 0.39, 0.06, 0.02, 0.02), sched, seed=3)
     assert not np.array_equal(a.data["knee"], c.data["knee"])
 
 
@@ -124,6 +124,7 @@ def test_runs_of_a_ground_differ_physically() -> None:
         assert 0.64 <= g.friction <= 1.10 and g.ridged
     assert P.draw_ground("foil", 3, 5).friction == 0.39
     assert not P.draw_ground("styrofoam", 0, 5).ridged
+    assert P.draw_ground("rubber", 0, 5).ridge_spacing_m > g0.ridge_spacing_m
     assert P.draw_ground("rubber", 0, 5) == P.draw_ground("rubber", 0, 5)
 
 

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from hexfeat.commands import bench, demo, evaluate, evaluate_borealtc, simulate
+from hexfeat.commands import study as study_cmd
 from hexfeat.commands._common import extra_hint
 from hexfeat.errors import HexfeatError
 
@@ -177,6 +178,28 @@ def _add_demo(sub: Any) -> None:
     d.set_defaults(func=demo.run)
 
 
+def _add_study(sub: Any) -> None:
+    s = sub.add_parser(
+        "study",
+        help="Hoffmann et al. 2014's quadruped study on a simulated Puppy (needs hexfeat[sim])",
+        description="Simulate a Puppy-like quadruped running nine gaits and random commands "
+        "on four grounds (cached), compute the 19 period features per channel per 1-s "
+        "period and print the accuracy table by gait and modality, forward selection and "
+        "PCA; figures as PNG.",
+    )
+    s.add_argument("--out", default=None, help="folder for the tables and figures")
+    s.add_argument(
+        "--seed", type=_SEED, default=study_cmd.STUDY_SEED, help="seed of the simulation and CV"
+    )
+    s.add_argument(
+        "--runs", type=_int_at_least(1), default=10, help="runs of 10-fold CV (default 10)"
+    )
+    s.add_argument("--json", action="store_true", help="print the results as JSON")
+    s.add_argument("--sim-runs", type=_int_at_least(1), default=None, help=argparse.SUPPRESS)
+    s.add_argument("--cache", default=None, help=argparse.SUPPRESS)
+    s.set_defaults(func=study_cmd.run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``hexfeat``: each subcommand sets ``func`` to its ``run(args)``."""
     parser = _Parser(
@@ -186,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add in (_add_bench, _add_simulate, _add_evaluate, _add_evaluate_borealtc, _add_demo):
         add(sub)
+    _add_study(sub)
     return parser
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import tempfile
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -39,8 +40,8 @@ from sklearn.utils.metaestimators import available_if
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-import hexfeat
 from hexfeat.errors import InputError, ModelError, ModelFormatError
+from hexfeat.svm import LinearOvoSvm
 
 __all__ = [
     "GaitConditionedClassifier",
@@ -234,6 +235,14 @@ class GaitConditionedClassifier(ClassifierMixin, BaseEstimator):  # type: ignore
         )
 
 
+def _package_attr(name: str) -> Any:
+    """``hexfeat.<name>`` if this hexfeat has it (the Rust predictors other modules add,
+    e.g. ``KernelOvoSvm``), else ``None``. Read from the already imported package (a
+    submodule is only imported after its package), not imported here: no module of
+    hexfeat imports the package root."""
+    return getattr(sys.modules.get("hexfeat"), name, None)
+
+
 def _last_step(est: Any) -> tuple[Any, Any]:
     """``(scaler, final)`` of a fitted estimator: a bare classifier, or a Pipeline of an
     optional ``StandardScaler`` and a classifier."""
@@ -262,20 +271,20 @@ def export_estimator(est: Any, feature_names: Sequence[str] | None = None) -> An
         n = int(getattr(final, "n_features_in_", 0))
         names = [f"f{i}" for i in range(n)]
     if isinstance(final, SVC) and final.kernel == "linear":
-        return hexfeat.LinearOvoSvm.from_sklearn(final, scaler, feature_names=names)
+        return LinearOvoSvm.from_sklearn(final, scaler, feature_names=names)
     target = None
     if isinstance(final, SVC) and final.kernel == "rbf":
         target = "KernelOvoSvm"
     elif isinstance(final, GaussianNB):
         target = "GaussianNaiveBayes"
-    cls = getattr(hexfeat, target, None) if target else None
+    cls = _package_attr(target) if target else None
     if cls is None:
         raise ModelError(
             f"estimator: {type(final).__name__}"
             f"{'(kernel=' + repr(final.kernel) + ')' if isinstance(final, SVC) else ''} "
             "has no Rust predictor in this hexfeat (exportable: SVC(kernel='linear')"
-            f"{', SVC(kernel=rbf)' if hasattr(hexfeat, 'KernelOvoSvm') else ''}"
-            f"{', GaussianNB' if hasattr(hexfeat, 'GaussianNaiveBayes') else ''})"
+            f"{', SVC(kernel=rbf)' if _package_attr('KernelOvoSvm') else ''}"
+            f"{', GaussianNB' if _package_attr('GaussianNaiveBayes') else ''})"
         )
     return cls.from_sklearn(final, scaler=scaler, feature_names=names)
 
@@ -286,8 +295,8 @@ def _model_from_json(text: str) -> Any:
     except (ValueError, AttributeError):
         raise ModelFormatError("gait models: a model is not a JSON object") from None
     if fmt == "hexfeat-linear-ovo-svm":
-        return hexfeat.LinearOvoSvm.from_json(text)
-    load = getattr(hexfeat, "load_model", None)
+        return LinearOvoSvm.from_json(text)
+    load = _package_attr("load_model")
     if load is None:
         raise ModelFormatError(f"gait models: unknown model format {fmt!r}")
     fd, tmp = tempfile.mkstemp(suffix=".json")

@@ -34,9 +34,14 @@ through the physics.
 Grounds (:data:`GROUNDS`): plastic foil (friction 0.39), cardboard (0.64 to 1.10),
 Styrofoam (0.74 to 1.06) and rubber (0.76 to 0.91), the paper's ranges; each run
 draws its own friction within its ground's range. Cardboard and rubber are
-**ridged**: 1-cm ridges (half-round: capsules of 5 mm radius across the floor,
-:data:`RIDGE_SPACING_M` apart, the first at a phase drawn per run) against the 6-cm
-shank; foil and Styrofoam are flat.
+**ridged**: 1-cm ridges (half-round: capsules of 5 mm radius across the floor, the
+first at a phase drawn per run) against the 6-cm shank, 3 cm apart on corrugated
+cardboard and 6 cm apart on the rubber mat; foil and Styrofoam are flat. Styrofoam and
+rubber give under the feet (a soft contact, MuJoCo ``solref`` time constant 20 ms),
+foil and cardboard hardly (5 ms). Ridge spacing and softness are this simulation's
+assumptions (the paper gives no figures for them): with one ridge pattern and one
+softness for all, cardboard and rubber, whose friction ranges overlap, differ in
+nothing but a friction draw.
 The floor is **open** (10 x 10 m, ridges over all of it): no walls and no wall
 avoidance; a run is short enough (:data:`RUN_SECONDS`) that the robot, starting at
 the centre with a random heading, cannot leave it (its fastest gaits cover a few cm/s).
@@ -106,7 +111,6 @@ KNEE_DAMPING_NMS_RAD = 0.005
 KNEE_REST_RAD = 0.35
 RIDGE_HEIGHT_M = 0.01
 RIDGE_WIDTH_M = 0.01
-RIDGE_SPACING_M = 0.05
 FLOOR_HALF_M = 5.0
 
 KNEE_NOISE_RAD = 0.002
@@ -166,25 +170,33 @@ GAITS: dict[str, GaitParams] = {
 #: Every control of a run: the nine gaits, then ``random``.
 GAIT_NAMES: tuple[str, ...] = (*GAITS, "random")
 
-#: Grounds: friction range (a run draws uniformly within it) and whether ridged.
-GROUNDS: dict[str, tuple[tuple[float, float], bool]] = {
-    "foil": ((0.39, 0.39), False),
-    "cardboard": ((0.64, 1.10), True),
-    "styrofoam": ((0.74, 1.06), False),
-    "rubber": ((0.76, 0.91), True),
+#: Grounds: friction range (a run draws uniformly within it), ridge spacing (m, 0:
+#: flat) and contact time constant (s: larger is softer).
+GROUNDS: dict[str, tuple[tuple[float, float], float, float]] = {
+    "foil": ((0.39, 0.39), 0.0, 0.005),
+    "cardboard": ((0.64, 1.10), 0.03, 0.005),
+    "styrofoam": ((0.74, 1.06), 0.0, 0.02),
+    "rubber": ((0.76, 0.91), 0.06, 0.02),
 }
 
 
 @dataclass(frozen=True)
 class GroundParams:
     """One run's ground: ``label`` (only for bookkeeping: the simulation never reads
-    it), sliding ``friction``, ``ridged`` and the ridges' ``ridge_phase_m`` (offset of
-    the first ridge from the floor's centre, m)."""
+    it), sliding ``friction``, ``ridge_spacing_m`` (0: flat), the ridges'
+    ``ridge_phase_m`` (offset of the first ridge from the floor's centre, m) and the
+    contact's ``softness_s`` (MuJoCo ``solref`` time constant, s)."""
 
     label: str
     friction: float
-    ridged: bool
+    ridge_spacing_m: float = 0.0
     ridge_phase_m: float = 0.0
+    softness_s: float = 0.005
+
+    @property
+    def ridged(self) -> bool:
+        """Whether the ground has ridges."""
+        return self.ridge_spacing_m > 0.0
 
     def physics(self) -> dict[str, Any]:
         """The fields the simulation uses (everything but the label)."""
@@ -215,11 +227,11 @@ def draw_ground(label: str, run: int, seed: int) -> GroundParams:
     if label not in GROUNDS:
         raise InputError(f"ground: expected one of {list(GROUNDS)}, got {label!r}")
     _check_int("run", run)
-    (lo, hi), ridged = GROUNDS[label]
+    (lo, hi), spacing, soft = GROUNDS[label]
     rng = _rng(seed, list(GROUNDS).index(label), run, 0)
     friction = float(rng.uniform(lo, hi)) if hi > lo else lo
-    phase = float(rng.uniform(0.0, RIDGE_SPACING_M)) if ridged else 0.0
-    return GroundParams(label, friction, ridged, phase)
+    phase = float(rng.uniform(0.0, spacing)) if spacing > 0 else 0.0
+    return GroundParams(label, friction, spacing, phase, soft)
 
 
 def draw_schedule(seconds: float, seed: int, gaits: Sequence[str] = GAIT_NAMES) -> list[str]:
@@ -291,10 +303,11 @@ def puppy_mjcf(ground: GroundParams) -> str:
         )
         del i
     ridges = []
-    if phys["ridged"]:
-        n = int(FLOOR_HALF_M / RIDGE_SPACING_M)
+    spacing = float(phys["ridge_spacing_m"])
+    if spacing > 0.0:
+        n = int(FLOOR_HALF_M / spacing)
         for k in range(-n, n):
-            xk = phys["ridge_phase_m"] + k * RIDGE_SPACING_M
+            xk = phys["ridge_phase_m"] + k * spacing
             ridges.append(
                 f'<geom type="capsule" class="ground" size="{RIDGE_HEIGHT_M / 2}" '
                 f'fromto="{_f(xk, -FLOOR_HALF_M, 0, xk, FLOOR_HALF_M, 0)}"/>'
@@ -322,7 +335,7 @@ def puppy_mjcf(ground: GroundParams) -> str:
     <default class="limb"><geom contype="0" conaffinity="0"/></default>
     <default class="foot"><geom contype="1" conaffinity="0" condim="3"/></default>
     <default class="ground"><geom contype="0" conaffinity="1" condim="3" priority="1"
-      friction="{_f(fr, 0.005, 0.0001)}"/></default>
+      friction="{_f(fr, 0.005, 0.0001)}" solref="{_f(phys["softness_s"], 1.0)}"/></default>
   </default>
   <worldbody>
     <geom name="floor" type="plane" class="ground" size="{_f(FLOOR_HALF_M, FLOOR_HALF_M, 0.1)}"/>
