@@ -213,3 +213,38 @@ def test_modality_of() -> None:
     assert modality_of("knee.FL.kurtosis") == "knee"
     est = GaitConditionedClassifier(GaussianNB())
     assert clone(est).get_params()["estimator"].__class__ is GaussianNB
+
+
+def test_study_command_usage_and_missing_mujoco(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    import sys
+
+    from hexfeat.cli import main
+
+    assert main(["study", "--runs", "0"]) == 2
+    assert "--runs" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    assert main(["study", "--cache", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hexfeat study: ")
+    assert 'pip install "hexfeat[sim]"' in err[0]
+    assert not any(tmp_path.iterdir())
+
+
+def test_study_features_of_a_small_dataset(tmp_path: Path) -> None:
+    pytest.importorskip("mujoco")
+    from hexfeat.commands.study import features
+    from hexfeat.period import period_features
+    from hexfeat.sim.puppy import read_puppy_dataset, simulate_puppy_dataset
+
+    simulate_puppy_dataset(tmp_path, 1, seed=3, seconds=6.0, grounds=["foil", "rubber"], workers=1)
+    X, names, grounds, gaits = features(tmp_path)
+    # 3 epochs of 2 s per run, the second period of each kept
+    assert X.shape == (6, 18 * 19) and grounds == ["foil"] * 3 + ["rubber"] * 3
+    assert names[0] == "hip.FL.min" and names[-1] == "gyro.z.peak3_amp"
+    rec = read_puppy_dataset(tmp_path)[0]
+    assert gaits[:3] == rec.label_values
+    # row 0 is the 19 features of every channel over samples 50..99 (t = 1 s to 2 s)
+    x = np.column_stack([s.data[50:100] for s in rec.sensors])
+    np.testing.assert_allclose(X[0], period_features(x, 50.0), rtol=1e-12)

@@ -59,6 +59,7 @@ from hexfeat.period import (
     period_features,
     period_features_batch,
 )
+from hexfeat.study import GaitConditionedClassifier, GaitModels
 from hexfeat.svm import LinearOvoSvm
 from hexfeat.windows import windows_dataset
 
@@ -72,6 +73,8 @@ __all__ = [
     "EmptyPhaseBinError",
     "FeatureConfig",
     "FeatureSet",
+    "GaitConditionedClassifier",
+    "GaitModels",
     "GaitPhaseError",
     "Hexapod",
     "HexfeatError",

@@ -12,7 +12,8 @@ families (:mod:`hexfeat.sim.terrain`), and records the six front-leg servos at a
     rec = simulate_location(site, seconds=30.0, seed=1, pose=draw_run_pose(site, 0, seed=1))
 
 :func:`simulate_dataset` (:mod:`hexfeat.sim.dataset`) simulates a whole dataset, every
-run at a location from its own start pose on the site.
+run at a location from its own start pose on the site. :mod:`hexfeat.sim.puppy` is a
+Puppy-like quadruped with many gaits (Hoffmann et al. 2014).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from hexfeat.sim.dataset import (
     simulate_dataset,
     simulate_run,
 )
+from hexfeat.sim.puppy import read_puppy_dataset, simulate_puppy, simulate_puppy_dataset
 from hexfeat.sim.robot import FRONT_SERVOS, JOINTS
 from hexfeat.sim.simulate import (
     ROBOT_NAME,
@@ -58,8 +60,11 @@ __all__ = [
     "draw_location",
     "draw_run_pose",
     "heightfield",
+    "read_puppy_dataset",
     "simulate_course",
     "simulate_dataset",
     "simulate_location",
+    "simulate_puppy",
+    "simulate_puppy_dataset",
     "simulate_run",
 ]
