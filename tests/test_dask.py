@@ -5,6 +5,7 @@ re-runs that overwrite, predictions with a model sent once per worker."""
 from __future__ import annotations
 
 import concurrent.futures
+import json
 import os
 import subprocess
 import sys
@@ -126,7 +127,7 @@ def test_parquet_equals_recording_features_and_skips_bad_logs(
     assert sorted(reasons) == sorted([logs["corrupt"], logs["short"], logs["missing"]])
     assert "RowError" in reasons[logs["corrupt"]] and "truncated" in reasons[logs["corrupt"]]
     assert "shorter than one window" in reasons[logs["short"]]
-    assert "No such file" in reasons[logs["missing"]]
+    assert "no such file" in reasons[logs["missing"]]
     assert summary.dashboard is not None and summary.dashboard.startswith("http")
     assert "skipped 3 logs" in summary.to_text()
 
@@ -327,3 +328,27 @@ def test_labels_override_and_bag_without_options(logs: dict[str, Any], tmp_path:
 def test_import_hexfeat_does_not_import_dask() -> None:
     code = "import sys, hexfeat; sys.exit('dask' in sys.modules or 'distributed' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_cli_extract(
+    logs: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hexfeat.cli import main
+
+    folder = Path(logs["good"][0]).parent
+    out = tmp_path / "out"
+    argv = ["extract", str(folder), "--out", str(out), "--threads", "--workers", "2", "--json"]
+    assert _bounded(lambda: main(argv)) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert "dashboard http" in captured.err
+    assert summary["logs"] == 8  # the folder's *.csv: six good, the corrupt and the short one
+    assert sorted(s["log"] for s in summary["skipped"]) == sorted([logs["corrupt"], logs["short"]])
+    _check_rows(pd.read_parquet(out), logs["good"])
+    assert main(["extract", logs["short"], "--out", str(tmp_path / "o2"), "--threads"]) == 1
+    assert "no window in any log" in capsys.readouterr().err
+    assert main(["extract", logs["good"][0], "--out", str(out), "--partition-by", "day"]) == 2
+    assert main(["extract", str(tmp_path / "empty*.csv"), "--out", str(out)]) == 1
+    assert "matches no file" in capsys.readouterr().err
+    assert main(["extract", logs["good"][0], "--out", str(out), "--joints", "a,b"]) == 1
+    assert "--goal-topic" in capsys.readouterr().err

@@ -1,7 +1,7 @@
 """The ``hexfeat`` command line: the argument parser and the one error handler.
 
 Each command lives in its own module under :mod:`hexfeat.commands` (``bench``,
-``simulate``, ``evaluate``, ``evaluate_borealtc``, ``demo``) as
+``simulate``, ``evaluate``, ``evaluate_borealtc``, ``demo``, ``extract``) as
 ``run(args) -> exit status``. Errors end in one line ``hexfeat <command>: <problem>``
 on stderr: status 2 for a usage error (caught by the parser, before any work), 1 for
 a failure during the run (a :class:`~hexfeat.HexfeatError`, an ``OSError``, a missing
@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from hexfeat.commands import bench, demo, evaluate, evaluate_borealtc, simulate
+from hexfeat.commands import extract as extract_cmd
 from hexfeat.commands._common import extra_hint
 from hexfeat.errors import HexfeatError
 
@@ -177,6 +178,46 @@ def _add_demo(sub: Any) -> None:
     d.set_defaults(func=demo.run)
 
 
+def _add_extract(sub: Any) -> None:
+    x = sub.add_parser(
+        "extract",
+        help="window features or predictions of many logs to Parquet (needs hexfeat[dask])",
+        description="Window features (or, with --model, predictions and decision values) "
+        "of many logs on a Dask cluster, written to Parquet: one file per log (or per "
+        "label). LOGS: recording files, folders of them, ROS bags/MCAP files (with "
+        "--joints and --goal-topic), fsspec URLs or glob patterns. "
+        'Needs pip install "hexfeat[dask]".',
+    )
+    x.add_argument("logs", nargs="+", metavar="LOGS", help="logs, folders, URLs or patterns")
+    x.add_argument("--out", required=True, help="output folder (or fsspec URL) of Parquet files")
+    x.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    x.add_argument("--model", default=None, help="exported model file: predictions, not features")
+    x.add_argument(
+        "--workers",
+        type=_int_at_least(1),
+        default=None,
+        help="workers of the local cluster (default: CPUs; ignored with --scheduler)",
+    )
+    x.add_argument("--threads", action="store_true", help="local workers as threads, not processes")
+    x.add_argument("--partition-by", choices=("log", "label"), default="log")
+    x.add_argument(
+        "--logs-per-partition", type=_int_at_least(1), default=1, help="logs per task (default 1)"
+    )
+    x.add_argument(
+        "--hop",
+        type=_float_in(0.0, math.inf, lo_open=True),
+        default=None,
+        help="seconds between window starts (default: the gait period)",
+    )
+    x.add_argument("--with-features", action="store_true", help="with --model: keep features")
+    x.add_argument("--joints", default=None, help="bags/MCAP: comma-separated joints, servo order")
+    x.add_argument("--goal-topic", default=None, help="bags/MCAP: topic of the goals")
+    x.add_argument("--actual-topic", default=None, help="bags/MCAP: topic of the positions")
+    x.add_argument("--terrain", default=None, help="bags/MCAP: terrain label of the logs")
+    x.add_argument("--json", action="store_true", help="print the summary as JSON")
+    x.set_defaults(func=extract_cmd.run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``hexfeat``: each subcommand sets ``func`` to its ``run(args)``."""
     parser = _Parser(
@@ -186,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add in (_add_bench, _add_simulate, _add_evaluate, _add_evaluate_borealtc, _add_demo):
         add(sub)
+    _add_extract(sub)
     return parser
 
 

@@ -312,7 +312,10 @@ def _read(log: str, job: _Job) -> Recording:
         return read_log(path, **opts)
 
     if _is_local(log):
-        return read_local(_local_path(log))
+        path = _local_path(log)
+        if not os.path.exists(path):
+            raise InputError(f"{path}: no such file or folder")
+        return read_local(path)
     suffix = "".join(Path(log.split("?")[0]).suffixes[-1:])
     with tempfile.TemporaryDirectory(prefix="hexfeat-log-") as tmp:
         local = os.path.join(tmp, "log" + suffix)
