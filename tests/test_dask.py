@@ -352,3 +352,21 @@ def test_cli_extract(
     assert "matches no file" in capsys.readouterr().err
     assert main(["extract", logs["good"][0], "--out", str(out), "--joints", "a,b"]) == 1
     assert "--goal-topic" in capsys.readouterr().err
+
+
+def test_cli_extract_on_a_scheduler_address(
+    proc_client: Client, logs: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    address = proc_client.scheduler.address
+    assert address.startswith("tcp://")
+    out = tmp_path / "out"
+    argv = ["extract", *logs["good"][:2], "--out", str(out), "--scheduler", address]
+    assert _bounded(lambda: main_cli(argv)) == 0
+    assert "2 logs on 2 workers" in capsys.readouterr().err
+    _check_rows(pd.read_parquet(out), logs["good"][:2])
+
+
+def main_cli(argv: list[str]) -> int:
+    from hexfeat.cli import main
+
+    return main(argv)

@@ -555,6 +555,16 @@ def training_set(
 
 # ------------------------------------------------------------------------- to Parquet
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
+#: zstd; dictionaries and min/max statistics only for the label columns (on the 660
+#: float feature columns they cost more than they save). A file of 666 columns has a
+#: footer of about 340 kB whatever its rows, and writing it costs about as much as the
+#: features of a one-minute log: partitions of many logs (``logs_per_partition``) make
+#: smaller output, faster.
+_PARQUET_OPTIONS: dict[str, Any] = {
+    "compression": "zstd",
+    "use_dictionary": ["log", "terrain", "location", "prediction"],
+    "write_statistics": list(LABEL_COLUMNS),
+}
 
 
 def _safe(s: str, limit: int = 60) -> str:
@@ -565,6 +575,19 @@ def part_name(logs: Sequence[str]) -> str:
     """The file name of the partition of ``logs``: the first log's stem and a digest."""
     stem = _safe(Path(logs[0].rstrip("/").split("?")[0]).stem)
     return f"{stem}-{_digest(logs)}.parquet"
+
+
+def _arrow(frame: pd.DataFrame) -> pa.Table:
+    """``frame`` as an Arrow table, column by column from NumPy (``Table.from_pandas``
+    takes 20 times longer on 666 columns and adds 200 kB of pandas metadata a file)."""
+    cols: dict[str, Any] = {}
+    for name in frame.columns:
+        col = frame[name]
+        if col.dtype.kind in "biuf":
+            cols[str(name)] = pa.array(col.to_numpy())
+        else:
+            cols[str(name)] = pa.array(col.astype(object).tolist(), type=pa.string())
+    return pa.table(cols)
 
 
 def _write(
@@ -586,9 +609,9 @@ def _write(
             continue
         fs.makedirs(path.rsplit("/", 1)[0], exist_ok=True)
         tmp = f"{path}.tmp-{uuid.uuid4().hex}"
-        table = pa.Table.from_pandas(part.reset_index(drop=True), preserve_index=False)
+        table = _arrow(part)
         with fs.open(tmp, "wb") as f:
-            pq.write_table(table, f)
+            pq.write_table(table, f, **_PARQUET_OPTIONS)
         fs.mv(tmp, path)  # a rename: a re-run replaces the file, never adds to it
         files.append(path)
     # Rows of these logs from an earlier run under another name (now skipped, or now
