@@ -12,6 +12,7 @@ The logs are written once per session with :mod:`hexfeat.synthetic` and the reco
 writer: 200 distinct 1-minute logs (64 windows each); the 1 000 and 3 000 sets add
 hard links to them under other names (distinct log ids, files, Parquet outputs; the
 page cache holds them all, so reading is CPU-bound as on a worker with a local disk).
+Partitions of ``LOGS_PER_PARTITION`` logs (one Parquet file each).
 Each case starts its own cluster outside the timed part and runs once untimed first
 on 8 logs (the workers import hexfeat). Speed is never asserted here.
 """
@@ -37,6 +38,9 @@ N_DISTINCT = 200
 LOG_S = 60.0
 WINDOWS_PER_LOG = 64  # 1-minute log, 2.7-s windows every 0.9 s
 SCALING = [100, 1_000, 3_000]
+#: Logs per task and Parquet file: a file's 666-column footer costs about as much to
+#: write as the features of a one-minute log, so one file per log measures Parquet.
+LOGS_PER_PARTITION = 10
 #: Median time per window of each run, for the flatness target of the scaling cases.
 _MEDIANS: dict[str, float] = {}
 
@@ -96,7 +100,7 @@ def two_threads() -> Iterator[Client]:
 
 def _run(benchmark: Any, client: Client, logs: list[str], out: Path, rounds: int) -> None:
     def go() -> hd.ExtractSummary:
-        return hd.extract(logs, out, client=client, logs_per_partition=1)
+        return hd.extract(logs, out, client=client, logs_per_partition=LOGS_PER_PARTITION)
 
     # warm-up: every worker imports hexfeat and dask.dataframe (a few logs each)
     hd.extract(logs[:8], out.parent / f"{out.name}-warm-up", client=client)
