@@ -12,7 +12,15 @@ from hexfeat.confusion import ConfusionTable
 __all__ = ["EXTRAS", "extra_hint", "print_table", "require", "try_figures", "warn"]
 
 #: Optional modules and the extra of hexfeat that installs each.
-EXTRAS: dict[str, str] = {"mujoco": "sim", "matplotlib": "plots"}
+EXTRAS: dict[str, str] = {
+    "mujoco": "sim",
+    "matplotlib": "plots",
+    "rosbags": "ros",
+    "dask": "dask",
+    "distributed": "dask",
+    "pyarrow": "dask",
+    "fsspec": "dask",
+}
 
 
 def extra_hint(exc: ImportError) -> str | None:
