@@ -77,6 +77,7 @@ pub mod predict;
 pub mod recording;
 pub mod servo_log;
 pub mod spectrum;
+pub mod streaming;
 pub mod svm;
 pub mod window;
 
@@ -95,5 +96,8 @@ pub use period::{
 pub use predict::Classifier;
 pub use recording::{PhaseErrors, RecordingFeatures};
 pub use servo_log::ServoLog;
+pub use streaming::{
+    Outcome, SkipReason, Smoothing, StreamOptions, StreamingClassifier, WindowResult,
+};
 pub use svm::{Label, LinearOvoSvm, Scaler};
 pub use window::{WindowExtractor, WindowScratch};

@@ -11,6 +11,7 @@ mod features;
 mod kinematics;
 mod leveling;
 mod period;
+mod streaming;
 mod svm;
 
 use pyo3::prelude::*;
@@ -30,6 +31,8 @@ mod _native {
     use super::leveling::level_body_py;
     #[pymodule_export]
     use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
+    #[pymodule_export]
+    use super::streaming::PyStreamingClassifier;
     #[pymodule_export]
     use super::svm::PyLinearOvoSvm;
 
