@@ -59,6 +59,7 @@ from hexfeat.period import (
     period_features,
     period_features_batch,
 )
+from hexfeat.streaming import StreamingClassifier, StreamResult
 from hexfeat.svm import LinearOvoSvm
 from hexfeat.windows import windows_dataset
 
@@ -88,6 +89,8 @@ __all__ = [
     "Sensor",
     "ShapeError",
     "Spectrum",
+    "StreamResult",
+    "StreamingClassifier",
     "TerrainClassifier",
     "TimestampError",
     "WindowError",

@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from hexfeat.commands import bench, demo, evaluate, evaluate_borealtc, simulate
+from hexfeat.commands import bench, classify, demo, evaluate, evaluate_borealtc, simulate
 from hexfeat.commands._common import extra_hint
 from hexfeat.errors import HexfeatError
 
@@ -177,6 +177,47 @@ def _add_demo(sub: Any) -> None:
     d.set_defaults(func=demo.run)
 
 
+def _add_classify(sub: Any) -> None:
+    c = sub.add_parser(
+        "classify",
+        help="stream a recording, bag or MCAP file through a model, window by window",
+        description="Stream LOG (a hexfeat recording CSV, a ROS 1/2 bag or an MCAP file) "
+        "through the streaming classifier in chunks as a robot would; print the timeline, "
+        "the latency per window (median, p99, max) and the CPU time.",
+    )
+    c.add_argument("model", help="model file (LinearOvoSvm.save / TerrainClassifier.export)")
+    c.add_argument("log", help="recording .csv, ROS 1 .bag, ROS 2 bag folder/.db3, or .mcap")
+    c.add_argument(
+        "--hop",
+        type=_float_in(0.0, MAX_SECONDS, lo_open=True),
+        default=None,
+        help="seconds between windows (default: the model's gait period)",
+    )
+    c.add_argument("--chunk", type=_int_at_least(1), default=1, help="samples per push (default 1)")
+    c.add_argument("--realtime", action="store_true", help="push at the recorded speed")
+    c.add_argument(
+        "--smooth", type=_int_at_least(1), default=None, metavar="K", help="smooth over K windows"
+    )
+    c.add_argument(
+        "--smooth-by", choices=["majority", "sum"], default="majority", help="smoothing rule"
+    )
+    c.add_argument("--joints", default=None, help="bag/MCAP: joint names in servo order, a,b,c")
+    c.add_argument("--goal-topic", default=None, help="bag/MCAP: the topic of the goals")
+    c.add_argument(
+        "--actual-topic", default="/joint_states", help="bag/MCAP: present positions topic"
+    )
+    c.add_argument(
+        "--goal-joints", default=None, help="bag/MCAP: joints of a Float64MultiArray goal"
+    )
+    c.add_argument(
+        "--stamp", choices=["header", "log"], default="header", help="bag/MCAP: time source"
+    )
+    c.add_argument("--plot", default=None, metavar="PNG", help="save the timeline plot")
+    c.add_argument("--out", default=None, metavar="FILE", help="save the results (.csv or .json)")
+    c.add_argument("--quiet", action="store_true", help="print only the summary")
+    c.set_defaults(func=classify.run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``hexfeat``: each subcommand sets ``func`` to its ``run(args)``."""
     parser = _Parser(
@@ -184,7 +225,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="Terrain classification from a legged robot's servo feedback.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for add in (_add_bench, _add_simulate, _add_evaluate, _add_evaluate_borealtc, _add_demo):
+    for add in (
+        _add_bench,
+        _add_simulate,
+        _add_evaluate,
+        _add_evaluate_borealtc,
+        _add_demo,
+        _add_classify,
+    ):
         add(sub)
     return parser
 

@@ -66,7 +66,9 @@ pub enum SkipReason {
     Phase(String),
     /// Two consecutive samples of `servo` the window depends on are more than the
     /// stream's `max_gap` apart (default: one window). One result stands for all
-    /// `n_windows` consecutive windows across the gap.
+    /// `n_windows` consecutive windows across the gap, reported as soon as the two
+    /// samples after the gap have arrived (some of them may end later than the
+    /// newest sample then).
     Gap { servo: usize, from: f64, to: f64 },
     /// A goal or actual reading of `servo` at time `t` that the window depends on is
     /// NaN or infinite.
@@ -645,7 +647,7 @@ impl StreamingClassifier {
                     return Ok(());
                 }
             }
-            self.window(t_first, t_m, t_last, out)?;
+            self.window(t_first, t_m, out)?;
             self.drop_old(t_first);
         }
     }
@@ -726,23 +728,15 @@ impl StreamingClassifier {
     }
 
     /// Compute window `self.next` (at `t_m`) and advance past it.
-    fn window(
-        &mut self,
-        t_first: f64,
-        t_m: f64,
-        t_last: f64,
-        out: &mut Vec<WindowResult>,
-    ) -> Result<()> {
+    fn window(&mut self, t_first: f64, t_m: f64, out: &mut Vec<WindowResult>) -> Result<()> {
         let m = self.next;
         self.fill_log();
         if let Some((reason, after_gap)) = self.check_window(t_m) {
             let mut end = m + 1;
             if let Some(after) = after_gap {
                 // Windows starting before the sample after the gap all span it.
-                let skip = |k: usize| {
-                    let tk = self.start(t_first, k);
-                    tk < after && tk + self.window_s <= t_last
-                };
+                // Reported at once: they span the gap whatever samples come later.
+                let skip = |k: usize| self.start(t_first, k) < after;
                 let mut step = 1;
                 while skip(end + step - 1) {
                     end += step;

@@ -1,0 +1,202 @@
+"""Online classification: push servo samples as they arrive, get a result every hop.
+
+The results equal, bit for bit, what :func:`hexfeat.recording_features` and the model's
+``decision_function``/``predict`` give offline on the same windows (the rule and the
+outcomes are in ``docs/streaming.md``)::
+
+    stream = hexfeat.StreamingClassifier(model)        # model.config gives the windows
+    for t, goal, actual in chunks:                      # any chunk size
+        for r in stream.push(t, goal, actual):
+            print(r.t_start, r.t_end, r.label if not r.skipped else r.reason)
+    stream.finish()                                     # the windows at the recording's end
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from hexfeat import _native
+from hexfeat._arrays import as_f64
+from hexfeat.errors import ConfigError, ModelError
+
+__all__ = ["StreamResult", "StreamingClassifier"]
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class StreamResult:
+    """One window's result (or, for a gap, ``n_windows`` consecutive skipped windows).
+
+    ``label`` is the class after smoothing (the window's own class without smoothing),
+    ``window_label`` the window's own class, ``decision`` the model's scores of the
+    window (decision values for an SVM), ``t_start``/``t_end`` the window's span in
+    seconds. A skipped window has ``skipped=True``, ``label=None``, and ``reason``
+    (``"phase"``, ``"gap"``, ``"non_finite"``, ``"stalled"``, ``"overflow"``) with a
+    ``message``. ``features`` is the feature vector when the stream keeps features.
+    """
+
+    index: int
+    n_windows: int
+    t_start: float
+    t_end: float
+    label: Any
+    window_label: Any
+    decision: Array | None
+    reason: str | None
+    message: str | None
+    features: Array | None = None
+
+    @property
+    def skipped(self) -> bool:
+        return self.reason is not None
+
+
+def _native_model(model: Any) -> Any:
+    """The native model object of a hexfeat model (the one place that knows the model
+    classes: a new model class with a ``_native`` model file object is taken as is)."""
+    from hexfeat.svm import LinearOvoSvm
+
+    if isinstance(model, LinearOvoSvm):
+        return model._native
+    native = getattr(model, "_native", None)
+    if native is not None and hasattr(native, "to_json"):
+        return native
+    raise ModelError(
+        f"model: expected an exported hexfeat model (e.g. hexfeat.LinearOvoSvm, "
+        f"TerrainClassifier().export(...)), got {type(model).__name__}"
+    )
+
+
+def _smoothing(smoothing: Any) -> tuple[str | None, int | None]:
+    if smoothing is None:
+        return None, None
+    if isinstance(smoothing, (int, np.integer)) and not isinstance(smoothing, bool):
+        return "majority", int(smoothing)
+    if (
+        isinstance(smoothing, tuple)
+        and len(smoothing) == 2
+        and smoothing[0] in ("majority", "sum")
+        and isinstance(smoothing[1], (int, np.integer))
+        and not isinstance(smoothing[1], bool)
+    ):
+        return str(smoothing[0]), int(smoothing[1])
+    raise ConfigError(
+        "smoothing: expected None, a window count k (majority vote of the last k "
+        f"windows), or ('majority', k) / ('sum', k), got {smoothing!r}"
+    )
+
+
+class StreamingClassifier:
+    """Classify servo samples as they arrive, window by window.
+
+    ``model`` is an exported hexfeat model with a feature config (its windows and
+    features). ``hop`` (seconds between window starts) defaults to the config's gait
+    period, like :func:`hexfeat.recording_features`. ``smoothing``: ``None``, ``k``
+    (majority of the last ``k`` classified windows; a tie goes to the tied class chosen
+    most recently) or ``("sum", k)`` (the class of the summed scores). ``max_gap``
+    (seconds, default one window): a window spanning a longer interval between two
+    samples is skipped with reason ``"gap"``. ``keep_features`` returns each window's
+    feature vector with its result.
+    """
+
+    __slots__ = ("_classes", "_native")
+
+    def __init__(
+        self,
+        model: Any,
+        hop: float | None = None,
+        smoothing: Any = None,
+        *,
+        max_gap: float | None = None,
+        keep_features: bool = False,
+    ) -> None:
+        native_model = _native_model(model)
+        mode, k = _smoothing(smoothing)
+        self._native = _native.StreamingClassifier(
+            native_model, hop, max_gap, mode, k, bool(keep_features)
+        )
+        self._classes = np.asarray(native_model.classes)
+
+    @property
+    def classes_(self) -> npt.NDArray[Any]:
+        return self._classes.copy()
+
+    @property
+    def hop(self) -> float:
+        return self._native.hop
+
+    @property
+    def window_s(self) -> float:
+        """Window length in seconds."""
+        return self._native.window_s
+
+    @property
+    def max_gap(self) -> float:
+        return self._native.max_gap
+
+    @property
+    def buffered_rows(self) -> int:
+        """Samples held now (at most one window's worth plus four)."""
+        return self._native.buffered_rows
+
+    @property
+    def capacity_rows(self) -> int:
+        """Samples the ring buffer holds without growing."""
+        return self._native.capacity_rows
+
+    @property
+    def duplicates(self) -> int:
+        """Exact duplicate rows dropped since the last reset."""
+        return self._native.duplicates
+
+    @property
+    def next_window_start(self) -> float | None:
+        return self._native.next_window_start
+
+    def push(self, t: Any, goal: Any, actual: Any) -> list[StreamResult]:
+        """Push ``n`` samples: ``t`` ``(n,)`` or ``(n, S)``, ``goal``/``actual`` ``(n, S)``.
+
+        Returns the results the chunk completed, in window order. A chunk with a
+        late, out-of-order or repeated-time sample (other than an exact duplicate
+        row, which is dropped) or a non-finite timestamp raises and changes nothing.
+        """
+        raw = self._native.push(
+            as_f64("t", t, (1, 2)), as_f64("goal", goal, 2), as_f64("actual", actual, 2)
+        )
+        return [self._result(r) for r in raw]
+
+    def finish(self) -> list[StreamResult]:
+        """The windows still waiting, computed as the offline path does at the end of
+        a recording; pushing again needs :meth:`reset`."""
+        return [self._result(r) for r in self._native.finish()]
+
+    def reset(self) -> None:
+        """Forget every sample and result (keeps the buffer's capacity)."""
+        self._native.reset()
+
+    def _result(self, r: tuple[Any, ...]) -> StreamResult:
+        index, n_windows, t_start, t_end, cls, smoothed, scores, reason, message, feats = r
+        classes = self._classes
+        return StreamResult(
+            index=index,
+            n_windows=n_windows,
+            t_start=t_start,
+            t_end=t_end,
+            label=None if smoothed is None else classes[smoothed],
+            window_label=None if cls is None else classes[cls],
+            decision=scores,
+            reason=reason,
+            message=message,
+            features=feats,
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"StreamingClassifier(hop={self.hop}, window_s={self.window_s}, "
+            f"buffered_rows={self.buffered_rows})"
+        )

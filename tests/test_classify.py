@@ -1,0 +1,145 @@
+"""``hexfeat classify``: a ROS 1 bag, an MCAP file and a recording CSV written here are
+classified end to end; the labels equal the offline path (`recording_features` +
+`predict` on the log as `read_log`/`read_recording` read it); errors exit 1 or 2 with
+one clear line."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hexfeat
+from hexfeat import cli, synthetic
+from hexfeat.recording import Recording, read_recording, write_recording
+
+SERVOS = ["lf_coxa", "lf_femur", "lf_tibia", "rf_coxa", "rf_femur", "rf_tibia"]
+NS = 1_000_000_000
+T0_NS = 1_700_000_000 * NS
+
+
+@pytest.fixture(scope="module")
+def model_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    logs, labels = synthetic.terrain_like_logs(n_per_class=1, seconds=25.0, seed=3)
+    path = tmp_path_factory.mktemp("model") / "terrain.json"
+    hexfeat.train(logs, labels).save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return synthetic.servo_log(20.0, seed=4, lag_s=0.04, load_ticks=6.0, noise_ticks=1.5)
+
+
+def offline_labels(model_path: Path, t, goal, actual) -> list[str]:
+    model = hexfeat.LinearOvoSvm.load(model_path)
+    X, _ = hexfeat.recording_features(t, goal, actual, model.config, on_phase_error="skip")
+    return [str(v) for v in model.predict(X)]
+
+
+def run(capsys, argv):
+    status = cli.main(argv)
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def write_bag(tmp: Path, fmt: str, walk) -> Path:
+    pytest.importorskip("rosbags")
+    from test_rosbag import LogWriter
+
+    t, goal, actual = walk
+    w = LogWriter(tmp, fmt)
+    stamps = T0_NS + np.round(t * NS).astype(np.int64)
+    for i, ns in enumerate(stamps):
+        ns = int(ns)
+        # the goal is commanded a little before the servo reports its position
+        w.joint_state("/goal", ns - 2_000_000, ns - 5_000_000, SERVOS, goal[i])
+        w.joint_state("/joint_states", ns + 1_000_000, ns, SERVOS, actual[i])
+    return w.close()
+
+
+@pytest.mark.parametrize("fmt", ["ros1", "mcap"])
+def test_a_bag_and_an_mcap_file_end_to_end(tmp_path, capsys, model_path, walk, fmt):
+    log = write_bag(tmp_path, fmt, walk)
+    out_json = tmp_path / "res.json"
+    argv = ["classify", str(model_path), str(log), "--joints", ",".join(SERVOS)]
+    argv += ["--goal-topic", "/goal", "--chunk", "3", "--out", str(out_json)]
+    status, out, err = run(capsys, argv)
+    assert status == 0, err
+    assert "latency per window: median" in out and "p99" in out and "CPU time" in out
+    from hexfeat.rosbag import read_log
+
+    rec = read_log(log, joints=SERVOS, goal_topic="/goal")
+    want = offline_labels(model_path, rec.t, rec.goal, rec.actual)
+    doc = json.loads(out_json.read_text())
+    got = [w["label"] for w in doc["windows"] if not w["skipped"]]
+    assert got == want and len(got) > 10
+    assert doc["summary"]["windows_classified"] == len(want)
+    assert doc["summary"]["latency_us_median"] > 0
+
+
+def test_a_recording_csv_with_a_plot_and_csv_results(tmp_path, capsys, model_path, walk):
+    t, goal, actual = walk
+    rec = Recording(
+        t=t,
+        goal=goal,
+        actual=actual,
+        terrain="grass",
+        location="g1",
+        meta={"robot": "test", "servos": SERVOS, "units": {"t": "s"}},
+    )
+    path = write_recording(rec, tmp_path / "walk.csv")
+    back = read_recording(path)
+    out_csv = tmp_path / "res.csv"
+    png = tmp_path / "timeline.png"
+    argv = ["classify", str(model_path), str(path), "--out", str(out_csv), "--quiet"]
+    pytest.importorskip("matplotlib")
+    status, out, _err = run(capsys, [*argv, "--plot", str(png)])
+    assert status == 0, out
+    assert png.stat().st_size > 1000
+    with out_csv.open() as fh:
+        rows = list(csv.DictReader(fh))
+    got = [r["label"] for r in rows if r["skipped"] == "False"]
+    assert got == offline_labels(model_path, back.t, back.goal, back.actual)
+    assert "decision_0" in rows[0]
+    # smoothing and realtime are accepted (a short log: realtime takes its duration)
+    status, _out, err = run(capsys, ["classify", str(model_path), str(path), "--smooth", "3"])
+    assert status == 0, err
+
+
+def test_realtime_paces_the_pushes(tmp_path, capsys, model_path):
+    t, goal, actual = synthetic.servo_log(3.5, seed=2)
+    rec = Recording(t=t, goal=goal, actual=actual, terrain="x", location="x", meta={})
+    path = write_recording(rec, tmp_path / "short.csv")
+    argv = ["classify", str(model_path), str(path), "--realtime", "--out", str(tmp_path / "r.json")]
+    status, _out, err = run(capsys, argv)
+    assert status == 0, err
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["summary"]["wall_s"] >= t[-1] - t[0] - 0.05  # not a timing bound on hexfeat
+
+
+def test_errors_are_one_line_with_status_1_or_2(tmp_path, capsys, model_path, walk):
+    status, _, err = run(capsys, ["classify", str(model_path)])
+    assert status == 2 and "classify" in err
+    status, _, err = run(capsys, ["classify", str(model_path), "x.csv", "--chunk", "0"])
+    assert status == 2 and "--chunk" in err
+    status, _, err = run(capsys, ["classify", str(tmp_path / "none.json"), "x.csv"])
+    assert status == 1 and err.startswith("hexfeat classify: ") and "none.json" in err
+    status, _, err = run(capsys, ["classify", str(model_path), str(tmp_path / "none.csv")])
+    assert status == 1 and "none.csv" in err
+    bag = tmp_path / "walk.bag"
+    bag.write_bytes(b"#ROSBAG V2.0\n")
+    status, _, err = run(capsys, ["classify", str(model_path), str(bag)])
+    assert status == 1 and "--joints" in err and "--goal-topic" in err
+    if pytest.importorskip("rosbags"):
+        argv = ["classify", str(model_path), str(bag), "--joints", "a,b,c,d,e,f"]
+        status, _, err = run(capsys, [*argv, "--goal-topic", "/goal"])
+        assert status == 1 and "walk.bag" in err
+    status, _, err = run(
+        capsys, ["classify", str(model_path), str(bag), "--out", str(tmp_path / "r.txt")]
+    )
+    assert status == 1 and "--out" in err
+    assert all(len(e.strip().splitlines()) == 1 for e in [err])
