@@ -638,7 +638,7 @@ impl StreamingClassifier {
             }
             let t_m = self.start(t_first, self.next);
             let t_last = self.row_t_min(len - 1);
-            if !(t_m + self.window_s <= t_last) {
+            if t_m + self.window_s > t_last {
                 return Ok(());
             }
             if !at_end {

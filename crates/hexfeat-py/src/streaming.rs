@@ -144,9 +144,10 @@ impl PyStreamingClassifier {
             slice("actual", &actual)?,
         );
         let (t_shape, g_shape, a_shape) = (t.shape(), goal.shape(), actual.shape());
-        let rows = g_shape.first().copied().unwrap_or(0);
         let inner = &mut self.inner;
-        let out = release_gil(py, rows, || {
+        // Always without the GIL: a push that completes a window costs ~20 us, releasing
+        // the GIL well under 1 us, and other Python threads run meanwhile.
+        let out = release_gil(py, usize::MAX, || {
             inner.push(ts, t_shape, gs, g_shape, as_, a_shape)
         })
         .map_err(|e| nonfinite_at(e, &[("t", t_shape), ("goal", g_shape), ("actual", a_shape)]))?;

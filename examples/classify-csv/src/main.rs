@@ -1,0 +1,215 @@
+//! `hexfeat-classify-csv MODEL [CSV]`: classify a hexfeat recording CSV (a path, or
+//! stdin when absent or `-`) with a model file written by `LinearOvoSvm.save` /
+//! `TerrainClassifier.export`, streaming it row by row through the core's
+//! `StreamingClassifier`, with no Python. One line per window on stdout:
+//!
+//! ```text
+//! <t_start> <t_end> <label>
+//! <t_start> <t_end> skipped <reason>: <message>
+//! ```
+//!
+//! The CSV is the `hexfeat-recording` format (`docs/streaming.md`): `# key: value`
+//! metadata lines, a header of `t` or `t_<servo>` and `goal_<servo>`, `actual_<servo>`
+//! columns, one row per sample. Errors go to stderr with exit status 1 (2 for usage).
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::Path;
+use std::process::ExitCode;
+
+use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
+use hexfeat_core::{Classifier, ModelFile, WindowExtractor};
+
+/// Rows pushed at once: a robot's read loop hands over a few samples at a time.
+const CHUNK_ROWS: usize = 16;
+
+/// Column indices of one servo's time, goal and actual.
+struct Columns {
+    t: Vec<usize>,
+    goal: Vec<usize>,
+    actual: Vec<usize>,
+}
+
+fn columns(header: &str, n_servos: usize) -> Result<Columns, String> {
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let find = |name: &str| names.iter().position(|n| *n == name);
+    let goals: Vec<(usize, &str)> = names
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| n.strip_prefix("goal_").map(|s| (i, s)))
+        .collect();
+    if goals.len() != n_servos {
+        return Err(format!(
+            "header: {} goal_<servo> columns, but the model's config has n_servos = {n_servos}",
+            goals.len()
+        ));
+    }
+    let mut cols = Columns {
+        t: Vec::new(),
+        goal: Vec::new(),
+        actual: Vec::new(),
+    };
+    let shared = find("t");
+    for (g, servo) in goals {
+        cols.goal.push(g);
+        cols.actual.push(
+            find(&format!("actual_{servo}"))
+                .ok_or_else(|| format!("header: no actual_{servo} column"))?,
+        );
+        if shared.is_none() {
+            cols.t.push(
+                find(&format!("t_{servo}"))
+                    .ok_or_else(|| format!("header: no t or t_{servo} column"))?,
+            );
+        }
+    }
+    if let Some(t) = shared {
+        cols.t.push(t);
+    }
+    Ok(cols)
+}
+
+fn print(
+    results: &[WindowResult],
+    model: &dyn Classifier,
+    out: &mut impl Write,
+) -> Result<(), String> {
+    for r in results {
+        let line = match &r.outcome {
+            Outcome::Classified { smoothed, .. } => format!(
+                "{:.3} {:.3} {}",
+                r.t_start,
+                r.t_end,
+                model.classes()[*smoothed]
+            ),
+            Outcome::Skipped(reason) => format!(
+                "{:.3} {:.3} skipped {}: {reason}",
+                r.t_start,
+                r.t_end,
+                reason.kind()
+            ),
+        };
+        writeln!(out, "{line}").map_err(|e| format!("stdout: {e}"))?;
+    }
+    Ok(())
+}
+
+fn run(model_path: &str, input: Box<dyn Read>, label: &str) -> Result<usize, String> {
+    let file = ModelFile::load(Path::new(model_path)).map_err(|e| e.to_string())?;
+    let config = file
+        .config
+        .ok_or_else(|| format!("{model_path}: the model has no feature config"))?;
+    let n_servos = config.n_servos;
+    let hop = config.gait_period;
+    let extractor = WindowExtractor::new(config).map_err(|e| e.to_string())?;
+    let options = StreamOptions {
+        hop,
+        max_gap: None,
+        smoothing: None,
+        keep_features: false,
+    };
+    let mut stream = StreamingClassifier::new(Box::new(file.svm), extractor, options)
+        .map_err(|e| e.to_string())?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut cols: Option<Columns> = None;
+    let (mut t, mut goal, mut actual) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rows = 0;
+    let mut windows = 0;
+    let flush = |stream: &mut StreamingClassifier,
+                 t: &mut Vec<f64>,
+                 goal: &mut Vec<f64>,
+                 actual: &mut Vec<f64>,
+                 tw: usize,
+                 out: &mut std::io::StdoutLock<'_>|
+     -> Result<usize, String> {
+        let n = goal.len() / n_servos;
+        let t_shape = if tw == 1 { vec![n] } else { vec![n, n_servos] };
+        let shape = [n, n_servos];
+        let results = stream
+            .push(t, &t_shape, goal, &shape, actual, &shape)
+            .map_err(|e| e.to_string())?;
+        t.clear();
+        goal.clear();
+        actual.clear();
+        print(&results, stream.model(), out)?;
+        Ok(results.len())
+    };
+    for (line_no, line) in BufReader::new(input).lines().enumerate() {
+        let line = line.map_err(|e| format!("{label}: {e}"))?;
+        let text = line.trim();
+        if text.is_empty() || text.starts_with('#') {
+            continue;
+        }
+        let Some(c) = &cols else {
+            cols = Some(columns(text, n_servos).map_err(|e| format!("{label}: {e}"))?);
+            continue;
+        };
+        let values: Vec<&str> = text.split(',').collect();
+        let num = |i: usize| -> Result<f64, String> {
+            values
+                .get(i)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .ok_or_else(|| format!("{label}:{}: column {} is not a number", line_no + 1, i + 1))
+        };
+        for &i in &c.t {
+            t.push(num(i)?);
+        }
+        for &i in &c.goal {
+            goal.push(num(i)?);
+        }
+        for &i in &c.actual {
+            actual.push(num(i)?);
+        }
+        rows += 1;
+        if rows % CHUNK_ROWS == 0 {
+            let tw = c.t.len();
+            windows += flush(&mut stream, &mut t, &mut goal, &mut actual, tw, &mut out)
+                .map_err(|e| format!("{label}: {e}"))?;
+        }
+    }
+    let Some(c) = &cols else {
+        return Err(format!("{label}: no header line"));
+    };
+    if !goal.is_empty() {
+        let tw = c.t.len();
+        windows += flush(&mut stream, &mut t, &mut goal, &mut actual, tw, &mut out)
+            .map_err(|e| format!("{label}: {e}"))?;
+    }
+    let tail = stream.finish().map_err(|e| e.to_string())?;
+    print(&tail, stream.model(), &mut out)?;
+    Ok(windows + tail.len())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (model, csv) = match args.as_slice() {
+        [m] => (m.as_str(), "-"),
+        [m, c] => (m.as_str(), c.as_str()),
+        _ => {
+            eprintln!("usage: hexfeat-classify-csv MODEL.json [RECORDING.csv | -]");
+            return ExitCode::from(2);
+        }
+    };
+    let input: Box<dyn Read> = if csv == "-" {
+        Box::new(std::io::stdin())
+    } else {
+        match std::fs::File::open(csv) {
+            Ok(f) => Box::new(f),
+            Err(e) => {
+                eprintln!("hexfeat-classify-csv: {csv}: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    };
+    let label = if csv == "-" { "<stdin>" } else { csv };
+    match run(model, input, label) {
+        Ok(n) => {
+            eprintln!("hexfeat-classify-csv: {n} results");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("hexfeat-classify-csv: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
