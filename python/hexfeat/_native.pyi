@@ -12,6 +12,7 @@ __all__ = [
     "FeatureConfig",
     "Hexapod",
     "LinearOvoSvm",
+    "StreamingClassifier",
     "__version__",
     "gait_phase",
     "level_body",
