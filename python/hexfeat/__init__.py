@@ -59,6 +59,7 @@ from hexfeat.period import (
     period_features,
     period_features_batch,
 )
+from hexfeat.streaming import StreamingClassifier, StreamResult
 from hexfeat.study import GaitConditionedClassifier, GaitModels
 from hexfeat.svm import LinearOvoSvm
 from hexfeat.windows import windows_dataset
@@ -91,6 +92,8 @@ __all__ = [
     "Sensor",
     "ShapeError",
     "Spectrum",
+    "StreamResult",
+    "StreamingClassifier",
     "TerrainClassifier",
     "TimestampError",
     "WindowError",
