@@ -66,6 +66,17 @@ fn benches(c: &mut Criterion) {
                 .expect("window")
         })
     });
+    // Cycling through 32 consecutive windows: repeating one lets the branch predictor
+    // learn it and flatters the figure.
+    let starts: Vec<f64> = (0..32).map(|m| 100.0 + 0.9 * m as f64).collect();
+    let mut next = starts.iter().cycle();
+    c.bench_function("window_into cycled over 32 windows (660 features)", |b| {
+        b.iter(|| {
+            let t0 = *next.next().expect("cycle");
+            ex.window_into(&log, black_box(t0), &mut scratch, &mut out)
+                .expect("window")
+        })
+    });
     let mut g = c.benchmark_group("recording");
     let n_windows = ex.starts(&log, 0.9).expect("starts").len();
     g.throughput(Throughput::Elements(n_windows as u64));
@@ -90,6 +101,10 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("predict 10000 x 660 (5 classes)", |b| {
         b.iter(|| m.predict_indices(black_box(&xb)).expect("predict"))
+    });
+    // The floor of batch prediction: one pass reading the same array.
+    g.bench_function("plain sum of the same 10000 x 660 array", |b| {
+        b.iter(|| black_box(&xb).iter().sum::<f64>())
     });
     g.finish();
 }

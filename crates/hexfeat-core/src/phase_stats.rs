@@ -7,26 +7,31 @@ pub const N_PHASE_STATS: usize = 5;
 pub const PHASE_STAT_NAMES: [&str; N_PHASE_STATS] = ["min", "max", "mean", "median", "std"];
 
 /// Above this many values a bin is sorted with the standard O(n log n) sort.
-const INSERTION_SORT_MAX: usize = 32;
+const RANK_SORT_MAX: usize = 32;
 
-/// Sort a slice of finite values: insertion sort for the ~17 values of a default
-/// bin (fastest there), the standard sort for large bins (insertion sort is
-/// quadratic). Both give the same ascending order of the values.
+/// Sort a slice of finite values ascending.
+///
+/// Up to [`RANK_SORT_MAX`] values (a default bin holds ~17) each value goes straight
+/// to its rank, `#{j < i: v[j] <= v[i]} + #{j > i: v[j] < v[i]}`: counting without
+/// branches (the comparisons vectorize) beats an insertion sort, whose loop exits
+/// the branch predictor cannot learn on noisy data. The ranks are the positions of
+/// a stable sort, so the result is exactly the insertion sort's (ties, `-0.0` and
+/// `0.0` included). Large bins use the standard sort (the rank count is quadratic).
 #[inline]
 fn sort_small(values: &mut [f64]) {
-    if values.len() > INSERTION_SORT_MAX {
+    let n = values.len();
+    if n > RANK_SORT_MAX {
         values.sort_unstable_by(f64::total_cmp);
         return;
     }
-    for i in 1..values.len() {
-        let v = values[i];
-        let mut j = i;
-        while j > 0 && values[j - 1] > v {
-            values[j] = values[j - 1];
-            j -= 1;
-        }
-        values[j] = v;
+    let mut sorted = [0.0f64; RANK_SORT_MAX];
+    for (i, &v) in values.iter().enumerate() {
+        let before: usize = values[..i].iter().map(|&u| usize::from(u <= v)).sum();
+        let after: usize = values[i + 1..].iter().map(|&u| usize::from(u < v)).sum();
+        // A rank is at most n - 1 (it counts the n - 1 other values).
+        sorted[before + after] = v;
     }
+    values.copy_from_slice(&sorted[..n]);
 }
 
 /// Min, max, mean, median and sample standard deviation (`n - 1`; 0 for one value).
@@ -96,13 +101,42 @@ mod tests {
         bin_statistics(&mut v, &mut out);
         assert_eq!(&out[..4], &[0.0, 1000.0, 500.0, 500.0]);
         assert!((out[4] - 83_583.5f64.sqrt()).abs() < 1e-9);
-        // the insertion path and the sort path order alike
-        let mut a: Vec<f64> = (0..INSERTION_SORT_MAX)
+        // the rank path and the sort path order alike
+        let mut a: Vec<f64> = (0..RANK_SORT_MAX)
             .map(|k| ((k * 7) % 11) as f64 - 5.0)
             .collect();
         let mut b = a.clone();
         sort_small(&mut a);
         b.sort_unstable_by(f64::total_cmp);
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn rank_sort_is_the_stable_sort_bit_for_bit() {
+        // Ties and both signed zeros: the ranks place every value where the standard
+        // library's stable sort (by the partial order, -0.0 == 0.0) puts it.
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        for n in 1..=RANK_SORT_MAX {
+            for _ in 0..20 {
+                let v: Vec<f64> = (0..n)
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 7;
+                        state ^= state << 17;
+                        match state % 7 {
+                            0 => 0.0,
+                            1 => -0.0,
+                            k => (k as f64 - 3.5) * 0.25,
+                        }
+                    })
+                    .collect();
+                let mut want = v.clone();
+                want.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+                let mut got = v.clone();
+                sort_small(&mut got);
+                let bits = |x: &[f64]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "n = {n}, {v:?}");
+            }
+        }
     }
 }
