@@ -102,9 +102,19 @@ fn benches(c: &mut Criterion) {
     g.bench_function("predict 10000 x 660 (5 classes)", |b| {
         b.iter(|| m.predict_indices(black_box(&xb)).expect("predict"))
     });
-    // The floor of batch prediction: one pass reading the same array.
+    // The floor of batch prediction: one pass reading the same array, summed with
+    // eight partial sums (as NumPy's `X.sum()`) so that memory, not the latency of one
+    // chain of additions, bounds it.
     g.bench_function("plain sum of the same 10000 x 660 array", |b| {
-        b.iter(|| black_box(&xb).iter().sum::<f64>())
+        b.iter(|| {
+            let mut acc = [0.0f64; 8];
+            for c in black_box(&xb).chunks_exact(8) {
+                for l in 0..8 {
+                    acc[l] += c[l];
+                }
+            }
+            acc.iter().sum::<f64>()
+        })
     });
     g.finish();
 }

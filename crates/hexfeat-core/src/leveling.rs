@@ -6,7 +6,7 @@
 //! the leveled feet `R^T p - t` have zero mean x and y, and a foot on the plane sits at
 //! `z = -h`: the body `h` above the ground, parallel to it.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{check_finite, Error, Result};
 
@@ -41,30 +41,33 @@ fn power_of_two_below(v: f64) -> f64 {
     }
 }
 
-/// The least-squares plane `z = a x + b y + c` through the feet, solved stably.
+/// The least-squares plane `z = a x + b y + c` through the feet `p` (row-major
+/// `(n, 3)`), solved stably.
 ///
 /// The xy are centred on their mean (the intercept then decouples: `c` follows from
-/// the means), scaled by a power of two to order one (no overflow or underflow in the
-/// SVD at 1e154 or 1e-200), and the `n x 2` system is solved by SVD. Collinearity is
-/// judged from the ratio of its singular values, independent of the feet's scale.
-fn plane(feet: &[[f64; 3]]) -> Result<[f64; 3]> {
-    let n = feet.len();
+/// the means) and scaled by a power of two to order one (no overflow or underflow at
+/// 1e154 or 1e-200). The `n x 2` system is solved by a QR factorization (Gram–Schmidt
+/// with one reorthogonalization, "twice is enough", applied to the right-hand side
+/// too): backward stable like the SVD it replaces, with no normal equations (whose
+/// squared condition number could not resolve the collinearity threshold), on the
+/// stack, in a few passes over the feet. Collinearity is judged from the ratio of the
+/// singular values of the 2 x 2 factor `R` (those of the centred xy), independent of
+/// the feet's scale.
+fn plane(p: &[f64]) -> Result<[f64; 3]> {
+    let n = p.len() / 3;
     let nf = n as f64;
+    let rows = || p.chunks_exact(3);
     // Means computed from values scaled to order one, so the sums cannot overflow.
-    let peak = feet
-        .iter()
-        .flat_map(|p| p.iter().map(|v| v.abs()))
-        .fold(0.0f64, f64::max);
+    let peak = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let outer = if peak > 0.0 {
         power_of_two_below(peak)
     } else {
         1.0
     };
-    let mean = |k: usize| feet.iter().map(|p| p[k] / outer).sum::<f64>() / nf * outer;
+    let mean = |k: usize| rows().map(|r| r[k] / outer).sum::<f64>() / nf * outer;
     let (mx, my, mz) = (mean(0), mean(1), mean(2));
-    let spread = feet
-        .iter()
-        .flat_map(|p| [(p[0] - mx).abs(), (p[1] - my).abs()])
+    let spread = rows()
+        .flat_map(|r| [(r[0] - mx).abs(), (r[1] - my).abs()])
         .fold(0.0f64, f64::max);
     if !(spread > 0.0 && spread.is_finite()) {
         return Err(Error::CollinearFeet {
@@ -73,10 +76,33 @@ fn plane(feet: &[[f64; 3]]) -> Result<[f64; 3]> {
         });
     }
     let scale = power_of_two_below(spread);
-    let design = DMatrix::from_fn(n, 2, |i, j| (feet[i][j] - [mx, my][j]) / scale);
-    let z = DVector::from_fn(n, |i, _| (feet[i][2] - mz) / scale);
-    let svd = design.svd(true, true);
-    let (s_max, s_min) = (svd.singular_values.max(), svd.singular_values.min());
+    // Columns u (x), v (y) and the right-hand side z, centred and scaled; recomputed
+    // from the feet in every pass rather than stored (n is any size).
+    let uvz = |r: &[f64]| {
+        [
+            (r[0] - mx) / scale,
+            (r[1] - my) / scale,
+            (r[2] - mz) / scale,
+        ]
+    };
+    let sum = |f: &dyn Fn([f64; 3]) -> f64| rows().map(|r| f(uvz(r))).sum::<f64>();
+    let r11 = sum(&|[u, _, _]| u * u).sqrt();
+    // q1 = u / r11 (zero when every centred x is zero: then R has a zero row).
+    let inv11 = if r11 > 0.0 { 1.0 / r11 } else { 0.0 };
+    let q1 = |u: f64| u * inv11;
+    // w = v - r12 q1, orthogonalized twice.
+    let r12a = sum(&|[u, v, _]| q1(u) * v);
+    let r12b = sum(&|[u, v, _]| q1(u) * (v - r12a * q1(u)));
+    let r12 = r12a + r12b;
+    let w = |u: f64, v: f64| (v - r12a * q1(u)) - r12b * q1(u);
+    let r22 = sum(&|[u, v, _]| w(u, v) * w(u, v)).sqrt();
+    // Singular values of R = [[r11, r12], [0, r22]]: their product is |r11 r22| and the
+    // sum of their squares is F; the larger from a difference without cancellation.
+    let f = r11 * r11 + r12 * r12 + r22 * r22;
+    let prod = (r11 * r22).abs();
+    let gap = ((r11 - r22).abs().powi(2) + r12 * r12) * (f + 2.0 * prod);
+    let s_max = ((f + gap.sqrt()) / 2.0).sqrt();
+    let s_min = prod / s_max;
     if s_min.is_nan() || s_min <= COLLINEAR_TOL * s_max {
         return Err(Error::CollinearFeet {
             arg: "feet".into(),
@@ -85,11 +111,11 @@ fn plane(feet: &[[f64; 3]]) -> Result<[f64; 3]> {
             ),
         });
     }
-    let coef = svd.solve(&z, 0.0).map_err(|e| Error::CollinearFeet {
-        arg: "feet".into(),
-        detail: format!(" ({e})"),
-    })?;
-    let (a, b) = (coef[0], coef[1]);
+    // Q^T z, z reduced against q1 before it meets q2 (modified Gram–Schmidt).
+    let qz1 = sum(&|[u, _, z]| q1(u) * z);
+    let qz2 = sum(&|[u, v, z]| (w(u, v) / r22) * (z - qz1 * q1(u)));
+    let b = qz2 / r22;
+    let a = (qz1 - r12 * b) / r11;
     Ok([a, b, mz - a * mx - b * my])
 }
 
@@ -99,14 +125,30 @@ fn plane(feet: &[[f64; 3]]) -> Result<[f64; 3]> {
 /// their spread (`CollinearFeet`), non-finite values or height (`NonFinite`), a plane
 /// or leveled feet that overflow double precision (`NonFiniteOutput`).
 pub fn level_body(feet: &[[f64; 3]], height_m: f64) -> Result<BodyLevel> {
-    let n = feet.len();
+    let mut leveled = vec![[0.0; 3]; feet.len()];
+    let (plane, rotation, translation) =
+        level_into(feet.as_flattened(), height_m, leveled.as_flattened_mut())?;
+    Ok(BodyLevel {
+        plane,
+        rotation,
+        translation,
+        feet: leveled,
+    })
+}
+
+/// Plane, rotation and translation of one leveling.
+pub(crate) type Leveling = ([f64; 3], Matrix3<f64>, Vector3<f64>);
+
+/// [`level_body`] of the row-major `(n, 3)` feet `p`, the leveled feet written to
+/// `leveled` (`3n` values), with no allocation.
+pub(crate) fn level_into(p: &[f64], height_m: f64, leveled: &mut [f64]) -> Result<Leveling> {
+    let n = p.len() / 3;
     if n < 3 {
         return Err(Error::shape("feet", "at least 3 feet", format!("{n}")));
     }
-    let flat: Vec<f64> = feet.iter().flatten().copied().collect();
-    check_finite("feet", &flat)?;
+    check_finite("feet", p)?;
     check_finite("height_m", &[height_m])?;
-    let [a, b, c] = plane(feet)?;
+    let [a, b, c] = plane(p)?;
     let bx = Vector3::new(1.0, 0.0, a);
     let by = Vector3::new(-a * b, a * a + 1.0, b);
     let bz = Vector3::new(-a, -b, 1.0);
@@ -117,8 +159,8 @@ pub fn level_body(feet: &[[f64; 3]], height_m: f64) -> Result<BodyLevel> {
     };
     let (nx, ny, nz) = (norm(&bx), norm(&by), norm(&bz));
     let rotation = Matrix3::from_columns(&[bx / nx, by / ny, bz / nz]);
-    let (sx, sy, sz) = feet.iter().fold((0.0, 0.0, 0.0), |(x, y, zz), p| {
-        (x + p[0], y + p[1], zz + p[2])
+    let (sx, sy, sz) = p.chunks_exact(3).fold((0.0, 0.0, 0.0), |(x, y, zz), r| {
+        (x + r[0], y + r[1], zz + r[2])
     });
     let nf = n as f64;
     let translation = Vector3::new(
@@ -127,21 +169,15 @@ pub fn level_body(feet: &[[f64; 3]], height_m: f64) -> Result<BodyLevel> {
         c / nz + height_m,
     );
     let rt = rotation.transpose();
-    let leveled: Vec<[f64; 3]> = feet
-        .iter()
-        .map(|p| {
-            let q = rt * Vector3::new(p[0], p[1], p[2]) - translation;
-            [q[0], q[1], q[2]]
-        })
-        .collect();
-    let outputs = [
-        ("the plane", [a, b, c].to_vec()),
-        ("the rotation", rotation.iter().copied().collect()),
-        ("the translation", translation.iter().copied().collect()),
-        (
-            "the leveled feet",
-            leveled.iter().flatten().copied().collect(),
-        ),
+    for (r, out) in p.chunks_exact(3).zip(leveled.chunks_exact_mut(3)) {
+        let q = rt * Vector3::new(r[0], r[1], r[2]) - translation;
+        out.copy_from_slice(q.as_slice());
+    }
+    let outputs: [(&str, &[f64]); 4] = [
+        ("the plane", &[a, b, c]),
+        ("the rotation", rotation.as_slice()),
+        ("the translation", translation.as_slice()),
+        ("the leveled feet", leveled),
     ];
     for (what, values) in outputs {
         if let Some(&v) = values.iter().find(|v| !v.is_finite()) {
@@ -155,12 +191,7 @@ pub fn level_body(feet: &[[f64; 3]], height_m: f64) -> Result<BodyLevel> {
             });
         }
     }
-    Ok(BodyLevel {
-        plane: [a, b, c],
-        rotation,
-        translation,
-        feet: leveled,
-    })
+    Ok(([a, b, c], rotation, translation))
 }
 
 #[cfg(test)]

@@ -1,14 +1,15 @@
 //! Body leveling of many stances at once (docs/math.md §4), in parallel.
 //!
-//! Each stance goes through [`level_body`]; this file only lays the results out as flat
+//! Each stance goes through [`crate::level_body`]'s arithmetic (written in place, no
+//! allocation per stance); this file only lays the results out as flat
 //! row-major arrays and spreads the stances over rayon's threads.
 
 use rayon::prelude::*;
 
 use crate::error::{check_finite, Error, Result};
-use crate::leveling::level_body;
+use crate::leveling::level_into;
 
-/// Stances per rayon task: one leveling takes about a microsecond.
+/// Stances per rayon task: one leveling takes well under a microsecond.
 const MIN_STANCES_PER_TASK: usize = 128;
 
 /// The results of [`level_body_batch`], flat row-major arrays.
@@ -30,7 +31,7 @@ pub struct BodyLevelBatch {
 
 /// Level the body over each of `n_stances` stances of `n_feet` feet: `feet` is row-major
 /// `(n_stances, n_feet, 3)`, metres, body frame; `height_m` is the body height of every
-/// stance. Errors as [`level_body`]; an error in a stance names it (`feet[s]`), the
+/// stance. Errors as [`crate::level_body`]; an error in a stance names it (`feet[s]`), the
 /// lowest failing stance being reported.
 pub fn level_body_batch(
     feet: &[f64],
@@ -72,19 +73,15 @@ pub fn level_body_batch(
         .enumerate()
         .with_min_len(MIN_STANCES_PER_TASK)
         .filter_map(|(s, ((((rot, tr), lev), pl), p))| {
-            let rows: Vec<[f64; 3]> = p.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect();
-            match level_body(&rows, height_m) {
-                Ok(r) => {
+            match level_into(p, height_m, lev) {
+                Ok((plane, rotation, translation)) => {
                     for i in 0..3 {
                         for j in 0..3 {
-                            rot[3 * i + j] = r.rotation[(i, j)];
+                            rot[3 * i + j] = rotation[(i, j)];
                         }
                     }
-                    tr.copy_from_slice(r.translation.as_slice());
-                    pl.copy_from_slice(&r.plane);
-                    for (dst, src) in lev.chunks_exact_mut(3).zip(&r.feet) {
-                        dst.copy_from_slice(src);
-                    }
+                    tr.copy_from_slice(translation.as_slice());
+                    pl.copy_from_slice(&plane);
                     None
                 }
                 Err(e) => Some((s, in_stance(e, s))),
@@ -119,6 +116,7 @@ fn in_stance(e: Error, s: usize) -> Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::leveling::level_body;
 
     const XY: [(f64, f64); 6] = [
         (0.2, 0.15),

@@ -53,8 +53,9 @@ pub struct Hermite {
     m_off: usize,
     /// Slopes of knots `lo ..= lo + len`.
     d: Vec<f64>,
-    c0: Vec<f64>,
-    c1: Vec<f64>,
+    /// `[d[i], c1[i], c0[i]]` of every interval held, side by side: one evaluation
+    /// reads one place.
+    pieces: Vec<[f64; 3]>,
 }
 
 impl Hermite {
@@ -125,12 +126,12 @@ impl Hermite {
         let len = hi - lo;
         let (h, m) = (&self.h[j..j + len], &self.m[j..j + len]);
         let (d0, d1) = (&self.d[..len], &self.d[1..=len]);
-        self.c0.clear();
-        self.c1.clear();
+        self.pieces.clear();
         for k in 0..len {
             let t = (d0[k] + d1[k] - 2.0 * m[k]) / h[k];
-            self.c0.push(t / h[k]);
-            self.c1.push((m[k] - d0[k]) / h[k] - t);
+            let c0 = t / h[k];
+            let c1 = (m[k] - d0[k]) / h[k] - t;
+            self.pieces.push([d0[k], c1, c0]);
         }
     }
 
@@ -142,15 +143,43 @@ impl Hermite {
     /// Evaluate at located points: `out[k]` is the interpolant at the `k`-th point.
     pub fn eval_into(&self, y: &[f64], at: &Located, out: &mut [f64]) {
         for ((o, &i), &s) in out.iter_mut().zip(&at.interval).zip(&at.offset) {
+            *o = self.eval_at(y, i as usize, s);
+        }
+    }
+
+    /// `y[i] + d s + c1 s^2 + c0 s^3` on interval `i`, in SciPy's order of operations.
+    #[inline]
+    fn eval_at(&self, y: &[f64], i: usize, s: f64) -> f64 {
+        let [d, c1, c0] = self.pieces[i - self.lo];
+        let mut z = s;
+        let mut res = y[i] + d * z;
+        z *= s;
+        res += c1 * z;
+        z *= s;
+        res += c0 * z;
+        res
+    }
+
+    /// Two signals on the same located points in one pass: `goal_out[k]` is the goal
+    /// interpolant `goal` (pieces of `goal_y`) and `diff_out[k]` the `actual` one minus
+    /// it, each value exactly as [`Hermite::eval_into`] gives it.
+    pub fn eval_diff_into(
+        actual: (&Hermite, &[f64]),
+        goal: (&Hermite, &[f64]),
+        at: &Located,
+        goal_out: &mut [f64],
+        diff_out: &mut [f64],
+    ) {
+        let ((ha, ya), (hg, yg)) = (actual, goal);
+        for (((e, g), &i), &s) in diff_out
+            .iter_mut()
+            .zip(goal_out.iter_mut())
+            .zip(&at.interval)
+            .zip(&at.offset)
+        {
             let i = i as usize;
-            let k = i - self.lo;
-            let mut z = s;
-            let mut res = y[i] + self.d[k] * z;
-            z *= s;
-            res += self.c1[k] * z;
-            z *= s;
-            res += self.c0[k] * z;
-            *o = res;
+            *g = hg.eval_at(yg, i, s);
+            *e = ha.eval_at(ya, i, s) - *g;
         }
     }
 }

@@ -7,36 +7,59 @@ pub const N_PHASE_STATS: usize = 5;
 pub const PHASE_STAT_NAMES: [&str; N_PHASE_STATS] = ["min", "max", "mean", "median", "std"];
 
 /// Above this many values a bin is sorted with the standard O(n log n) sort.
-const RANK_SORT_MAX: usize = 32;
+const RANK_MAX: usize = 32;
 
-/// Sort a slice of finite values ascending.
-///
-/// Up to [`RANK_SORT_MAX`] values (a default bin holds ~17) each value goes straight
-/// to its rank, `#{j < i: v[j] <= v[i]} + #{j > i: v[j] < v[i]}`: counting without
-/// branches (the comparisons vectorize) beats an insertion sort, whose loop exits
-/// the branch predictor cannot learn on noisy data. The ranks are the positions of
-/// a stable sort, so the result is exactly the insertion sort's (ties, `-0.0` and
-/// `0.0` included). Large bins use the standard sort (the rank count is quadratic).
+/// Stable rank of `values[i]`: `#{j < i: v[j] <= v[i]} + #{j > i: v[j] < v[i]}`, its
+/// position in a stable ascending sort (ties in time order, `-0.0 == 0.0`).
 #[inline]
-fn sort_small(values: &mut [f64]) {
+fn stable_rank(values: &[f64], i: usize) -> usize {
+    let v = values[i];
+    let before: usize = values[..i].iter().map(|&u| usize::from(u <= v)).sum();
+    let after: usize = values[i + 1..].iter().map(|&u| usize::from(u < v)).sum();
+    before + after
+}
+
+/// Min, max and median of up to [`RANK_MAX`] finite values (a default bin holds ~17),
+/// exactly as read off a stable sort, without sorting: the extremes in one pass (the
+/// first minimum and the last maximum in time order, as a stable sort places ties),
+/// the middle value(s) by counting ranks without branches (the comparisons vectorize),
+/// stopping once found. An insertion sort spends its time in loop exits that the
+/// branch predictor cannot learn on noisy data.
+fn small_order_stats(values: &[f64]) -> (f64, f64, f64) {
     let n = values.len();
-    if n > RANK_SORT_MAX {
-        values.sort_unstable_by(f64::total_cmp);
-        return;
+    let (mut min, mut max) = (values[0], values[0]);
+    for &v in &values[1..] {
+        if v < min {
+            min = v;
+        }
+        if v >= max {
+            max = v;
+        }
     }
-    let mut sorted = [0.0f64; RANK_SORT_MAX];
+    let (want_lo, want_hi) = ((n - 1) / 2, n / 2);
+    let (mut lo, mut hi) = (None, None);
     for (i, &v) in values.iter().enumerate() {
-        let before: usize = values[..i].iter().map(|&u| usize::from(u <= v)).sum();
-        let after: usize = values[i + 1..].iter().map(|&u| usize::from(u < v)).sum();
-        // A rank is at most n - 1 (it counts the n - 1 other values).
-        sorted[before + after] = v;
+        let r = stable_rank(values, i);
+        if r == want_lo {
+            lo = Some(v);
+        }
+        if r == want_hi {
+            hi = Some(v);
+        }
+        if lo.is_some() && hi.is_some() {
+            break;
+        }
     }
-    values.copy_from_slice(&sorted[..n]);
+    // Finite values have distinct ranks 0..n, so both are found.
+    let (lo, hi) = (lo.unwrap_or(f64::NAN), hi.unwrap_or(f64::NAN));
+    let median = if n % 2 == 1 { lo } else { (lo + hi) / 2.0 };
+    (min, max, median)
 }
 
 /// Min, max, mean, median and sample standard deviation (`n - 1`; 0 for one value).
 ///
-/// `values` must be finite and not empty; it is reordered (sorted) in place.
+/// `values` must be finite and not empty; it may be reordered in place (bins of more
+/// than [`RANK_MAX`] values are sorted).
 pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
     let n = values.len();
     let mean = sum(values.iter().copied()) / n as f64;
@@ -46,15 +69,20 @@ pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
     } else {
         0.0
     };
-    // Sorted, the extremes are the ends: no separate min/max pass.
-    sort_small(values);
-    let median = if n % 2 == 1 {
-        values[n / 2]
+    let (min, max, median) = if n <= RANK_MAX {
+        small_order_stats(values)
     } else {
-        (values[n / 2 - 1] + values[n / 2]) / 2.0
+        // Sorted, the extremes are the ends.
+        values.sort_unstable_by(f64::total_cmp);
+        let median = if n % 2 == 1 {
+            values[n / 2]
+        } else {
+            (values[n / 2 - 1] + values[n / 2]) / 2.0
+        };
+        (values[0], values[n - 1], median)
     };
-    out[0] = values[0];
-    out[1] = values[n - 1];
+    out[0] = min;
+    out[1] = max;
     out[2] = mean;
     out[3] = median;
     out[4] = std;
@@ -101,22 +129,21 @@ mod tests {
         bin_statistics(&mut v, &mut out);
         assert_eq!(&out[..4], &[0.0, 1000.0, 500.0, 500.0]);
         assert!((out[4] - 83_583.5f64.sqrt()).abs() < 1e-9);
-        // the rank path and the sort path order alike
-        let mut a: Vec<f64> = (0..RANK_SORT_MAX)
-            .map(|k| ((k * 7) % 11) as f64 - 5.0)
-            .collect();
+        // the rank path and the sort path agree where they meet
+        let a: Vec<f64> = (0..RANK_MAX).map(|k| ((k * 7) % 11) as f64 - 5.0).collect();
         let mut b = a.clone();
-        sort_small(&mut a);
         b.sort_unstable_by(f64::total_cmp);
-        assert_eq!(a, b);
+        let (lo, hi, med) = small_order_stats(&a);
+        assert_eq!((lo, hi), (b[0], b[RANK_MAX - 1]));
+        assert_eq!(med, (b[RANK_MAX / 2 - 1] + b[RANK_MAX / 2]) / 2.0);
     }
 
     #[test]
-    fn rank_sort_is_the_stable_sort_bit_for_bit() {
-        // Ties and both signed zeros: the ranks place every value where the standard
-        // library's stable sort (by the partial order, -0.0 == 0.0) puts it.
+    fn order_statistics_are_the_stable_sort_s_bit_for_bit() {
+        // Ties and both signed zeros: min, max and median are those of the standard
+        // library's stable sort (by the partial order, -0.0 == 0.0), bit for bit.
         let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        for n in 1..=RANK_SORT_MAX {
+        for n in 1..=RANK_MAX {
             for _ in 0..20 {
                 let v: Vec<f64> = (0..n)
                     .map(|_| {
@@ -132,10 +159,18 @@ mod tests {
                     .collect();
                 let mut want = v.clone();
                 want.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
-                let mut got = v.clone();
-                sort_small(&mut got);
-                let bits = |x: &[f64]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&got), bits(&want), "n = {n}, {v:?}");
+                let median = if n % 2 == 1 {
+                    want[n / 2]
+                } else {
+                    (want[n / 2 - 1] + want[n / 2]) / 2.0
+                };
+                let (lo, hi, med) = small_order_stats(&v);
+                let bits = |x: [f64; 3]| x.map(f64::to_bits);
+                assert_eq!(
+                    bits([lo, hi, med]),
+                    bits([want[0], want[n - 1], median]),
+                    "n = {n}, {v:?}"
+                );
             }
         }
     }

@@ -95,6 +95,36 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// `(dot(a0, x), dot(a1, x))`, each summed in exactly `dot`'s order.
+#[inline]
+fn dot2(a0: &[f64], a1: &[f64], x: &[f64]) -> (f64, f64) {
+    let mut acc0 = [0.0f64; 8];
+    let mut acc1 = [0.0f64; 8];
+    let whole = x.len() - x.len() % 8;
+    let (c0, r0) = a0.split_at(whole);
+    let (c1, r1) = a1.split_at(whole);
+    let (cx, rx) = x.split_at(whole);
+    for ((p, q), y) in c0
+        .chunks_exact(8)
+        .zip(c1.chunks_exact(8))
+        .zip(cx.chunks_exact(8))
+    {
+        for l in 0..8 {
+            acc0[l] += p[l] * y[l];
+            acc1[l] += q[l] * y[l];
+        }
+    }
+    let fold = |acc: [f64; 8]| {
+        ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+    };
+    let (mut s0, mut s1) = (fold(acc0), fold(acc1));
+    for ((p, q), y) in r0.iter().zip(r1).zip(rx) {
+        s0 += p * y;
+        s1 += q * y;
+    }
+    (s0, s1)
+}
+
 impl LinearOvoSvm {
     /// A validated model.
     ///
@@ -277,7 +307,10 @@ impl LinearOvoSvm {
                 ),
             ));
         }
-        check_finite("X", x)?;
+        // No pass over `x` for finiteness here: a NaN or infinity in a row makes every
+        // decision of that row non-finite (NaN * 0 is NaN), so the check runs only when
+        // a decision is not finite (`decision_function`), and batch prediction reads `X`
+        // once.
         Ok(x.len() / self.n_features)
     }
 
@@ -330,10 +363,22 @@ impl LinearOvoSvm {
 
     /// Decisions of one feature vector into `out` (`n_pairs` values).
     fn decide_one(&self, x: &[f64], out: &mut [f64]) {
-        for ((o, w), b) in out
+        let f = self.n_features;
+        // Two weight rows per pass: `x` is loaded half as often, each row summed
+        // exactly as `dot` sums it.
+        let mut o = out.chunks_exact_mut(2);
+        let mut w = self.folded_coef.chunks_exact(2 * f);
+        let mut b = self.folded_intercept.chunks_exact(2);
+        for ((o, w), b) in (&mut o).zip(&mut w).zip(&mut b) {
+            let (d0, d1) = dot2(&w[..f], &w[f..], x);
+            o[0] = d0 + b[0];
+            o[1] = d1 + b[1];
+        }
+        for ((o, w), b) in o
+            .into_remainder()
             .iter_mut()
-            .zip(self.folded_coef.chunks_exact(self.n_features))
-            .zip(&self.folded_intercept)
+            .zip(w.remainder().chunks_exact(f))
+            .zip(b.remainder())
         {
             *o = dot(w, x) + b;
         }
@@ -369,6 +414,7 @@ impl LinearOvoSvm {
                 .for_each(|(o, xb)| self.decide_block(xb, o));
         }
         if !out.iter().all(|d| d.is_finite()) {
+            check_finite("X", x)?;
             self.redo_overflowed(x, &mut out)?;
         }
         Ok(out)
@@ -381,7 +427,15 @@ impl LinearOvoSvm {
             // for class 0 only when its decision is > 0: so d = 0 is class 1.
             return usize::from(decisions[0] >= 0.0);
         }
-        let mut votes = vec![0u32; self.classes.len()];
+        let mut few = [0u32; 64];
+        let mut many = Vec::new();
+        let votes: &mut [u32] = match few.get_mut(..self.classes.len()) {
+            Some(v) => v,
+            None => {
+                many.resize(self.classes.len(), 0);
+                &mut many
+            }
+        };
         for (&(i, j), &d) in self.pairs.iter().zip(decisions) {
             votes[if d > 0.0 { i } else { j }] += 1;
         }

@@ -30,6 +30,7 @@ pub struct WindowScratch {
     grid: Vec<f64>,
     located: Located,
     hermite: Hermite,
+    hermite_actual: Hermite,
     goal: Vec<f64>,
     error: Vec<f64>,
     gait_goal: Vec<f64>,
@@ -194,23 +195,22 @@ impl WindowExtractor {
             }
             let at = &scratch.located;
             let e = &mut scratch.error[s * n..(s + 1) * n];
-            match prepared {
-                Some(pieces) => {
-                    pieces[2 * s].eval_into(log.goal(s), at, &mut scratch.goal);
-                    pieces[2 * s + 1].eval_into(log.actual(s), at, e);
-                }
+            let (hg, ha) = match prepared {
+                Some(pieces) => (&pieces[2 * s], &pieces[2 * s + 1]),
                 None => {
                     scratch.hermite.build(t, log.goal(s), at.lo, at.hi);
-                    scratch
-                        .hermite
-                        .eval_into(log.goal(s), at, &mut scratch.goal);
-                    scratch.hermite.build(t, log.actual(s), at.lo, at.hi);
-                    scratch.hermite.eval_into(log.actual(s), at, e);
+                    scratch.hermite_actual.build(t, log.actual(s), at.lo, at.hi);
+                    (&scratch.hermite, &scratch.hermite_actual)
                 }
-            }
-            for (ek, gk) in e.iter_mut().zip(&scratch.goal) {
-                *ek -= gk;
-            }
+            };
+            // e = actual - goal, both interpolated in one pass.
+            Hermite::eval_diff_into(
+                (ha, log.actual(s)),
+                (hg, log.goal(s)),
+                at,
+                &mut scratch.goal,
+                e,
+            );
             if s == self.config.phase_servo {
                 scratch.gait_goal.clear();
                 scratch.gait_goal.extend_from_slice(&scratch.goal);
