@@ -72,8 +72,8 @@ pub fn level_body_batch(
         .zip(feet.par_chunks(per))
         .enumerate()
         .with_min_len(MIN_STANCES_PER_TASK)
-        .filter_map(|(s, ((((rot, tr), lev), pl), p))| {
-            match level_into(p, height_m, lev) {
+        .filter_map(
+            |(s, ((((rot, tr), lev), pl), p))| match level_into(p, height_m, lev) {
                 Ok((plane, rotation, translation)) => {
                     for i in 0..3 {
                         for j in 0..3 {
@@ -85,8 +85,8 @@ pub fn level_body_batch(
                     None
                 }
                 Err(e) => Some((s, in_stance(e, s))),
-            }
-        })
+            },
+        )
         .min_by_key(|(s, _)| *s);
     match first_error {
         Some((_, e)) => Err(e),
