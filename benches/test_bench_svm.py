@@ -8,7 +8,8 @@ with ``hexfeat.LinearOvoSvm.from_sklearn``. Baseline: ``numpy_baseline.NumpyOvoS
 Cases:
 
 3a. one vector (660,). Target: median <= 2 us.
-3b. 10 000 vectors (10 000, 660). Target: >= 5 M vectors/s.
+3b. 10 000 vectors (10 000, 660). Target: >= 5 M vectors/s, and within 1.5x of a bare
+    ``X.sum()`` of the same array (timed beside it).
 """
 
 from __future__ import annotations
@@ -126,3 +127,13 @@ def test_predict_batch_sklearn(benchmark, svm_setup, baseline):
     svc, scaler = svm_setup.svc, svm_setup.scaler
     out = benchmark(lambda: svc.predict(scaler.transform(X)))
     assert out.shape == (len(X),)
+
+
+@pytest.mark.benchmark(**BATCH)
+def test_predict_batch_floor(benchmark, svm_setup, baseline):
+    # The issue's yardstick: a bare X.sum() reads the same array once; batch prediction
+    # should stay within 1.5x of it (the report lists only hexfeat/baseline/sklearn).
+    X = svm_setup.X
+    _tag_batch(benchmark, "floor", "X.sum() of the same array", len(X))
+    out = benchmark(X.sum)
+    assert np.isfinite(out)
