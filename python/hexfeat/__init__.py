@@ -24,6 +24,7 @@ from hexfeat.contact import ContactDetector, ContactOutcome
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
+    FeatureMismatchError,
     GaitPhaseError,
     HexfeatError,
     InputError,
@@ -53,6 +54,7 @@ from hexfeat.kinematics import (
     level_body_batch,
 )
 from hexfeat.leveling import BodyLevel, level_body
+from hexfeat.models import GaussianNaiveBayes, KernelOvoSvm, load_model
 from hexfeat.period import (
     PERIOD_FEATURES,
     period_feature_names,
@@ -71,11 +73,14 @@ __all__ = [
     "ContactOutcome",
     "EmptyPhaseBinError",
     "FeatureConfig",
+    "FeatureMismatchError",
     "FeatureSet",
     "GaitPhaseError",
+    "GaussianNaiveBayes",
     "Hexapod",
     "HexfeatError",
     "InputError",
+    "KernelOvoSvm",
     "LegGeometry",
     "LinearOvoSvm",
     "ModelError",
@@ -100,6 +105,7 @@ __all__ = [
     "leg_ik",
     "level_body",
     "level_body_batch",
+    "load_model",
     "pchip",
     "period_feature_names",
     "period_features",

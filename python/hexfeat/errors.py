@@ -13,6 +13,7 @@ __all__ = [
     "ConfigError",
     "DatasetError",
     "EmptyPhaseBinError",
+    "FeatureMismatchError",
     "GaitPhaseError",
     "HexfeatError",
     "InputError",
@@ -93,3 +94,8 @@ class RowError(RecordingFormatError):
 
 class DatasetError(InputError):
     """A dataset folder does not exist or holds no recording."""
+
+
+class FeatureMismatchError(ModelError):
+    """Features were made by another feature set than the model's: other extractors,
+    channels, rate or names (the message names the first difference)."""

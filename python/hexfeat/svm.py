@@ -14,6 +14,7 @@ from hexfeat import _native
 from hexfeat._arrays import as_f64
 from hexfeat.errors import InputError, ModelError
 from hexfeat.features import FeatureConfig, recording_features, window_features
+from hexfeat.featureset import DescribedModel, FeatureSet, feature_set_json
 
 __all__ = ["LinearOvoSvm", "check_labels"]
 
@@ -72,7 +73,7 @@ def check_labels(arg: str, labels: Any) -> list[int] | list[str]:
     return [int(v) for v in distinct]
 
 
-class LinearOvoSvm:
+class LinearOvoSvm(DescribedModel):
     """A linear one-vs-one SVM, predicting in Rust exactly as ``SVC(kernel="linear")``.
 
     Build it with :meth:`from_sklearn` (or :meth:`hexfeat.TerrainClassifier.export`),
@@ -97,12 +98,15 @@ class LinearOvoSvm:
         *,
         feature_names: Sequence[str] | None = None,
         metadata: Mapping[str, str] | None = None,
+        feature_set: FeatureSet | None = None,
     ) -> LinearOvoSvm:
         """Export a fitted ``sklearn.svm.SVC(kernel="linear")`` and optional ``StandardScaler``.
 
         ``config`` is the :class:`FeatureConfig` the features were computed with; it
         defaults to ``FeatureConfig()`` (660 features) unless ``feature_names`` is given,
-        in which case the model describes a feature set of your own.
+        in which case the model describes a feature set of your own. ``feature_set``
+        is the :class:`~hexfeat.FeatureSet` the features come from (its names are the
+        default ``feature_names``); the model then refuses features of another set.
         """
         if not hasattr(svc, "support_vectors_") or not hasattr(svc, "classes_"):
             raise ModelError(f"svc: expected a fitted sklearn.svm.SVC, got {type(svc).__name__}")
@@ -127,6 +131,9 @@ class LinearOvoSvm:
             s = getattr(scaler, "scale_", None)
             mean = np.zeros(n) if m is None else as_f64("scaler.mean_", m, 1)
             scale = np.ones(n) if s is None else as_f64("scaler.scale_", s, 1)
+        if feature_names is None and feature_set is not None and feature_set.names is not None:
+            feature_names = feature_set.names
+        fs_json = feature_set_json(feature_set)
         if config is None and feature_names is None:
             config = FeatureConfig()
         meta = {"exported_from": f"sklearn {type(svc).__name__}(C={svc.C!r})"}
@@ -140,6 +147,7 @@ class LinearOvoSvm:
             config,
             None if feature_names is None else [str(n) for n in feature_names],
             meta,
+            fs_json,
         )
         return cls(native)
 

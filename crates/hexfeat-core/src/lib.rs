@@ -61,14 +61,17 @@
 //! # Ok::<(), hexfeat_core::Error>(())
 //! ```
 
+pub mod any_model;
 pub mod config;
 pub mod contact;
 pub mod error;
+pub mod kernel_svm;
 pub mod kinematics;
 pub mod layout;
 pub mod leveling;
 pub mod leveling_batch;
 pub mod model_file;
+pub mod naive_bayes;
 pub mod pchip;
 pub mod period;
 pub mod phase;
@@ -80,14 +83,17 @@ pub mod spectrum;
 pub mod svm;
 pub mod window;
 
+pub use any_model::{AnyModel, SavedModel};
 pub use config::FeatureConfig;
 pub use contact::{ContactConfig, ContactDetector, ContactOutcome};
 pub use error::{Error, Result};
+pub use kernel_svm::{Kernel, KernelOvoSvm};
 pub use kinematics::{Hexapod, LegGeometry};
 pub use layout::Layout;
 pub use leveling::{level_body, BodyLevel};
 pub use leveling_batch::{level_body_batch, BodyLevelBatch};
 pub use model_file::ModelFile;
+pub use naive_bayes::GaussianNaiveBayes;
 pub use period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
     PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,

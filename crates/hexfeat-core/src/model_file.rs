@@ -9,6 +9,7 @@
 //!     "classes": ["concrete", "grass", ...] | [0, 1, ...],
 //!     "config": { "n_servos": 6, "fs": 100.0, ... } | null,
 //!     "feature_names": ["s0.phase00.min", ...],
+//!     "feature_set": { ... },            (optional; absent when the model has none)
 //!     "scaler": { "mean": [...], "scale": [...] } | null,
 //!     "pairs": [[0, 1], [0, 2], ...],
 //!     "coef": [[...n_features...], ...n_pairs...],
@@ -17,6 +18,11 @@
 //!   }
 //! }
 //! ```
+//! The kernel SVM (`"hexfeat-kernel-ovo-svm"`) and the Gaussian naive Bayes
+//! (`"hexfeat-gaussian-nb"`) files share the envelope and the description fields;
+//! [`crate::any_model::SavedModel`] reads any of the three (`docs/model-format.md`
+//! documents every field).
+//!
 //! Numbers are written with the shortest representation that reads back to the same
 //! `f64`, so a saved model predicts bit for bit as the one in memory. The checksum is
 //! computed over the model re-serialized compactly, so re-indenting the file is fine
@@ -35,6 +41,7 @@ use std::fs::File;
 use std::io::{Read, Write};
 use std::path::Path;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::config::FeatureConfig;
@@ -42,9 +49,15 @@ use crate::error::{Error, Result};
 use crate::layout::Layout;
 use crate::svm::{Label, LinearOvoSvm, Scaler};
 
-/// The `format` string of a model file.
+/// The `format` string of a linear SVM model file.
 pub const FORMAT: &str = "hexfeat-linear-ovo-svm";
-/// The file version this build writes and reads.
+/// The `format` string of a kernel SVM model file.
+pub const KERNEL_FORMAT: &str = "hexfeat-kernel-ovo-svm";
+/// The `format` string of a Gaussian naive Bayes model file.
+pub const NAIVE_BAYES_FORMAT: &str = "hexfeat-gaussian-nb";
+/// Every format this build reads.
+pub const FORMATS: [&str; 3] = [FORMAT, KERNEL_FORMAT, NAIVE_BAYES_FORMAT];
+/// The file version this build writes and reads (for every format).
 pub const VERSION: u64 = 1;
 /// The largest file [`ModelFile::load`] reads: 256 MiB, hundreds of times a realistic
 /// model (660 features and 45 class pairs make about 0.6 MB).
@@ -60,6 +73,8 @@ struct Payload {
     classes: Vec<Label>,
     config: Option<FeatureConfig>,
     feature_names: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    feature_set: Option<serde_json::Value>,
     scaler: Option<Scaler>,
     pairs: Vec<[usize; 2]>,
     coef: Vec<Vec<f64>>,
@@ -77,11 +92,11 @@ struct Header {
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Document {
+struct Document<P> {
     format: String,
     version: u64,
     checksum: String,
-    model: Payload,
+    model: P,
 }
 
 /// A predictor together with what its features mean.
@@ -91,6 +106,9 @@ pub struct ModelFile {
     /// The feature configuration the model was trained on (None for other feature sets).
     pub config: Option<FeatureConfig>,
     pub feature_names: Vec<String>,
+    /// The description of the feature set the model expects (a JSON object the
+    /// Python layer interprets, e.g. `FeatureSet.to_dict()`), if any.
+    pub feature_set: Option<serde_json::Value>,
     pub metadata: BTreeMap<String, String>,
 }
 
@@ -112,7 +130,7 @@ impl Write for Fnv1a64 {
     }
 }
 
-fn checksum(payload: &Payload) -> Result<String> {
+fn checksum<P: Serialize>(payload: &P) -> Result<String> {
     let mut h = Fnv1a64(0xcbf2_9ce4_8422_2325);
     serde_json::to_writer(&mut h, payload).map_err(|e| Error::ModelFormat {
         path: String::new(),
@@ -144,6 +162,177 @@ fn io_error(path: &str, e: &std::io::Error) -> Error {
     }
 }
 
+/// A model-format error for `path`.
+pub(crate) fn format_error(path: &str, reason: impl Into<String>) -> Error {
+    Error::ModelFormat {
+        path: path.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+/// The description check shared by every model: the config (if any) gives the model's
+/// width and its layout's names, there is one name per feature, and the feature set
+/// (if any) is a JSON object.
+pub(crate) fn check_description(
+    n_features: usize,
+    config: Option<&FeatureConfig>,
+    feature_names: &[String],
+    feature_set: Option<&serde_json::Value>,
+) -> Result<()> {
+    if let Some(c) = config {
+        c.validate()?;
+        if c.n_features() != n_features {
+            return Err(Error::model(
+                "config",
+                format!(
+                    "the config gives {} features but the model has {n_features}; pass the FeatureConfig the features were made with",
+                    c.n_features(),
+                ),
+            ));
+        }
+    }
+    if feature_names.len() != n_features {
+        return Err(Error::model(
+            "feature_names",
+            format!(
+                "{} names for a model of {n_features} features",
+                feature_names.len(),
+            ),
+        ));
+    }
+    if let Some(c) = config {
+        let expected = Layout::new(c).names();
+        if let Some(i) = (0..expected.len()).find(|&i| expected[i] != feature_names[i]) {
+            return Err(Error::model(
+                "feature_names",
+                format!(
+                    "name {i} is {:?} but the config's layout has {:?} there",
+                    feature_names[i], expected[i]
+                ),
+            ));
+        }
+    }
+    if let Some(v) = feature_set {
+        if !v.is_object() {
+            return Err(Error::model(
+                "feature_set",
+                "must be a JSON object (e.g. FeatureSet.to_dict())",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The text of a document of `format` holding `payload` (pretty-printed JSON).
+pub(crate) fn write_document<P: Serialize>(format: &str, payload: &P) -> Result<String> {
+    let doc = Document {
+        format: format.to_owned(),
+        version: VERSION,
+        checksum: checksum(payload)?,
+        model: payload,
+    };
+    serde_json::to_string_pretty(&doc).map_err(|e| format_error("", e.to_string()))
+}
+
+/// The `format` of a file's bytes (BOM skipped): one of [`FORMATS`], in a file of
+/// version [`VERSION`]; anything else is an error naming what was found.
+pub fn file_format(bytes: &[u8], path: &str) -> Result<&'static str> {
+    let bad = |reason: String| format_error(path, reason);
+    let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
+    if let Some(reason) = first_byte_problem(bytes) {
+        return Err(bad(reason));
+    }
+    let header: Header = serde_json::from_slice(bytes).map_err(|e| {
+        if e.is_eof() {
+            bad(format!("the file ends early (truncated?): {e}"))
+        } else {
+            bad(format!("not valid JSON: {e}"))
+        }
+    })?;
+    let known = FORMATS.join(", ");
+    let format = match header.format.as_ref().map(|v| v.as_str()) {
+        Some(Some(f)) => match FORMATS.iter().find(|k| **k == f) {
+            Some(k) => *k,
+            None => {
+                return Err(bad(format!(
+                    "format is {f:?}, not one of the model formats ({known})"
+                )))
+            }
+        },
+        Some(None) | None => {
+            return Err(bad(format!(
+                "no \"format\" field: not a hexfeat model file ({known})"
+            )))
+        }
+    };
+    match header.version.as_ref().and_then(|v| v.as_u64()) {
+        Some(VERSION) => Ok(format),
+        Some(other) => Err(bad(format!(
+            "file version {other} is not supported; this hexfeat reads version {VERSION}"
+        ))),
+        None => Err(bad("no integer \"version\" field".into())),
+    }
+}
+
+/// The payload of a document whose header [`file_format`] accepted, its checksum checked.
+pub(crate) fn read_document<P: DeserializeOwned + Serialize>(
+    bytes: &[u8],
+    path: &str,
+) -> Result<P> {
+    let bad = |reason: String| format_error(path, reason);
+    let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
+    let doc: Document<P> =
+        serde_json::from_slice(bytes).map_err(|e| bad(format!("malformed: {e}")))?;
+    let expected = checksum(&doc.model)?;
+    if doc.checksum != expected {
+        return Err(bad(format!(
+            "checksum mismatch (file says {}, content gives {expected}): the file was edited or damaged",
+            doc.checksum
+        )));
+    }
+    Ok(doc.model)
+}
+
+/// The bytes of an open file of at most `max_bytes` bytes; `path` labels error
+/// messages. The size is checked before reading, and the first bytes before the rest.
+pub fn read_bytes(mut file: File, path: &str, max_bytes: u64) -> Result<Vec<u8>> {
+    let bad = |reason: String| format_error(path, reason);
+    let too_big = |n: u64| {
+        bad(format!(
+            "{} is over the limit of {}; raise max_bytes to read a larger model",
+            size(n),
+            size(max_bytes)
+        ))
+    };
+    let len = file.metadata().map_err(|e| io_error(path, &e))?.len();
+    if len > max_bytes {
+        return Err(too_big(len));
+    }
+    let mut bytes = Vec::new();
+    let capacity = usize::try_from(len.saturating_add(1)).unwrap_or(usize::MAX);
+    bytes
+        .try_reserve_exact(capacity)
+        .map_err(|_| bad(format!("cannot allocate {} to read it", size(len))))?;
+    (&mut file)
+        .take(HEAD_BYTES.min(max_bytes))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(path, &e))?;
+    if let Some(reason) = first_byte_problem(bytes.strip_prefix(BOM).unwrap_or(&bytes)) {
+        return Err(bad(reason));
+    }
+    // One byte more than allowed tells a file that grew since its size was read.
+    let rest = max_bytes
+        .saturating_add(1)
+        .saturating_sub(bytes.len() as u64);
+    file.take(rest)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(path, &e))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
 impl ModelFile {
     /// Bundle a predictor with its feature description, checking that they agree.
     pub fn new(
@@ -152,47 +341,26 @@ impl ModelFile {
         feature_names: Vec<String>,
         metadata: BTreeMap<String, String>,
     ) -> Result<Self> {
-        if let Some(c) = &config {
-            c.validate()?;
-            if c.n_features() != svm.n_features() {
-                return Err(Error::model(
-                    "config",
-                    format!(
-                        "the config gives {} features but the model has {}; pass the FeatureConfig the features were made with",
-                        c.n_features(),
-                        svm.n_features()
-                    ),
-                ));
-            }
-        }
-        if feature_names.len() != svm.n_features() {
-            return Err(Error::model(
-                "feature_names",
-                format!(
-                    "{} names for a model of {} features",
-                    feature_names.len(),
-                    svm.n_features()
-                ),
-            ));
-        }
-        if let Some(c) = &config {
-            let expected = Layout::new(c).names();
-            if let Some(i) = (0..expected.len()).find(|&i| expected[i] != feature_names[i]) {
-                return Err(Error::model(
-                    "feature_names",
-                    format!(
-                        "name {i} is {:?} but the config's layout has {:?} there",
-                        feature_names[i], expected[i]
-                    ),
-                ));
-            }
-        }
+        check_description(svm.n_features(), config.as_ref(), &feature_names, None)?;
         Ok(ModelFile {
             svm,
             config,
             feature_names,
+            feature_set: None,
             metadata,
         })
+    }
+
+    /// The same model describing its feature set (a JSON object), or none.
+    pub fn with_feature_set(mut self, feature_set: Option<serde_json::Value>) -> Result<Self> {
+        check_description(
+            self.svm.n_features(),
+            self.config.as_ref(),
+            &self.feature_names,
+            feature_set.as_ref(),
+        )?;
+        self.feature_set = feature_set;
+        Ok(self)
     }
 
     fn payload(&self) -> Payload {
@@ -201,6 +369,7 @@ impl ModelFile {
             classes: self.svm.classes().to_vec(),
             config: self.config.clone(),
             feature_names: self.feature_names.clone(),
+            feature_set: self.feature_set.clone(),
             scaler: self.svm.scaler().cloned(),
             pairs: self.svm.pairs().iter().map(|&(i, j)| [i, j]).collect(),
             coef: self
@@ -216,17 +385,7 @@ impl ModelFile {
 
     /// The file's text (pretty-printed JSON).
     pub fn to_json(&self) -> Result<String> {
-        let model = self.payload();
-        let doc = Document {
-            format: FORMAT.into(),
-            version: VERSION,
-            checksum: checksum(&model)?,
-            model,
-        };
-        serde_json::to_string_pretty(&doc).map_err(|e| Error::ModelFormat {
-            path: String::new(),
-            reason: e.to_string(),
-        })
+        write_document(FORMAT, &self.payload())
     }
 
     /// Parse a file's text; `path` only labels error messages.
@@ -237,49 +396,22 @@ impl ModelFile {
     /// Parse a file's bytes (UTF-8 JSON, an initial byte-order mark skipped); `path`
     /// only labels error messages.
     pub fn from_slice(bytes: &[u8], path: &str) -> Result<Self> {
-        let bad = |reason: String| Error::ModelFormat {
-            path: path.to_owned(),
-            reason,
-        };
-        let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
-        if let Some(reason) = first_byte_problem(bytes) {
-            return Err(bad(reason));
+        let format = file_format(bytes, path)?;
+        if format != FORMAT {
+            return Err(format_error(
+                path,
+                format!(
+                    "format is {format:?}, expected {FORMAT:?} (hexfeat.load_model reads any model file)"
+                ),
+            ));
         }
-        let header: Header = serde_json::from_slice(bytes).map_err(|e| {
-            if e.is_eof() {
-                bad(format!("the file ends early (truncated?): {e}"))
-            } else {
-                bad(format!("not valid JSON: {e}"))
-            }
-        })?;
-        match header.format.as_ref().map(|v| v.as_str()) {
-            Some(Some(FORMAT)) => {}
-            Some(Some(other)) => {
-                return Err(bad(format!("format is {other:?}, expected {FORMAT:?}")))
-            }
-            Some(None) | None => {
-                return Err(bad(format!("no \"format\" field: not a {FORMAT} file")))
-            }
-        }
-        match header.version.as_ref().and_then(|v| v.as_u64()) {
-            Some(VERSION) => {}
-            Some(other) => {
-                return Err(bad(format!(
-                    "file version {other} is not supported; this hexfeat reads version {VERSION}"
-                )))
-            }
-            None => return Err(bad("no integer \"version\" field".into())),
-        }
-        let doc: Document =
-            serde_json::from_slice(bytes).map_err(|e| bad(format!("malformed: {e}")))?;
-        let expected = checksum(&doc.model)?;
-        if doc.checksum != expected {
-            return Err(bad(format!(
-                "checksum mismatch (file says {}, content gives {expected}): the file was edited or damaged",
-                doc.checksum
-            )));
-        }
-        let m = doc.model;
+        Self::from_checked_slice(bytes, path)
+    }
+
+    /// Parse the bytes of a file whose header [`file_format`] found to be [`FORMAT`].
+    pub(crate) fn from_checked_slice(bytes: &[u8], path: &str) -> Result<Self> {
+        let bad = |reason: String| format_error(path, reason);
+        let m: Payload = read_document(bytes, path)?;
         let f = m.feature_names.len();
         if m.coef.iter().any(|row| row.len() != f) {
             return Err(bad(format!(
@@ -294,7 +426,9 @@ impl ModelFile {
                 "pairs are not the lexicographic one-vs-one pairs of the classes".into(),
             ));
         }
-        ModelFile::new(svm, m.config, m.feature_names, m.metadata).map_err(|e| bad(e.to_string()))
+        ModelFile::new(svm, m.config, m.feature_names, m.metadata)
+            .and_then(|mf| mf.with_feature_set(m.feature_set))
+            .map_err(|e| bad(e.to_string()))
     }
 
     /// Write the file.
@@ -318,44 +452,8 @@ impl ModelFile {
     /// Read an open file of at most `max_bytes` bytes; `path` labels error messages.
     ///
     /// The size is checked before reading, and the first bytes before the rest.
-    pub fn read(mut file: File, path: &str, max_bytes: u64) -> Result<Self> {
-        let bad = |reason: String| Error::ModelFormat {
-            path: path.to_owned(),
-            reason,
-        };
-        let too_big = |n: u64| {
-            bad(format!(
-                "{} is over the limit of {}; raise max_bytes to read a larger model",
-                size(n),
-                size(max_bytes)
-            ))
-        };
-        let len = file.metadata().map_err(|e| io_error(path, &e))?.len();
-        if len > max_bytes {
-            return Err(too_big(len));
-        }
-        let mut bytes = Vec::new();
-        let capacity = usize::try_from(len.saturating_add(1)).unwrap_or(usize::MAX);
-        bytes
-            .try_reserve_exact(capacity)
-            .map_err(|_| bad(format!("cannot allocate {} to read it", size(len))))?;
-        (&mut file)
-            .take(HEAD_BYTES.min(max_bytes))
-            .read_to_end(&mut bytes)
-            .map_err(|e| io_error(path, &e))?;
-        if let Some(reason) = first_byte_problem(bytes.strip_prefix(BOM).unwrap_or(&bytes)) {
-            return Err(bad(reason));
-        }
-        // One byte more than allowed tells a file that grew since its size was read.
-        let rest = max_bytes
-            .saturating_add(1)
-            .saturating_sub(bytes.len() as u64);
-        file.take(rest)
-            .read_to_end(&mut bytes)
-            .map_err(|e| io_error(path, &e))?;
-        if bytes.len() as u64 > max_bytes {
-            return Err(too_big(bytes.len() as u64));
-        }
+    pub fn read(file: File, path: &str, max_bytes: u64) -> Result<Self> {
+        let bytes = read_bytes(file, path, max_bytes)?;
         Self::from_slice(&bytes, path)
     }
 }

@@ -10,6 +10,7 @@ mod errors;
 mod features;
 mod kinematics;
 mod leveling;
+mod models;
 mod period;
 mod svm;
 
@@ -28,6 +29,8 @@ mod _native {
     use super::kinematics::{level_body_batch_py, PyHexapod};
     #[pymodule_export]
     use super::leveling::level_body_py;
+    #[pymodule_export]
+    use super::models::{load_model_py, model_from_json_py, PyGaussianNaiveBayes, PyKernelOvoSvm};
     #[pymodule_export]
     use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
     #[pymodule_export]

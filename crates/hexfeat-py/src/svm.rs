@@ -24,7 +24,7 @@ pub struct PyLinearOvoSvm {
 
 /// The labels `classes`: Python or NumPy strings or (non-bool) integers. Whether they
 /// are all of one kind is checked by the core, for files too.
-fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label>> {
+pub(crate) fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label>> {
     let refuse = |item: &Bound<'_, PyAny>, why: &str| {
         BindError::Py(ModelError::new_err(format!(
             "classes: labels must be all integers or all strings, {why} {}",
@@ -49,7 +49,7 @@ fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label>> {
 #[pymethods]
 impl PyLinearOvoSvm {
     #[new]
-    #[pyo3(signature = (classes, coef, intercept, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, metadata=None))]
+    #[pyo3(signature = (classes, coef, intercept, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, metadata=None, feature_set=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         classes: &Bound<'_, PyAny>,
@@ -60,6 +60,7 @@ impl PyLinearOvoSvm {
         config: Option<&PyFeatureConfig>,
         feature_names: Option<Vec<String>>,
         metadata: Option<BTreeMap<String, String>>,
+        feature_set: Option<&str>,
     ) -> BindResult<Self> {
         let classes = labels_from_py(classes)?;
         let n_features = coef.shape()[1];
@@ -85,7 +86,8 @@ impl PyLinearOvoSvm {
             (None, Some(c)) => hexfeat_core::Layout::new(c).names(),
             (None, None) => (0..n_features).map(|i| format!("x{i}")).collect(),
         };
-        let model = ModelFile::new(svm, config, feature_names, metadata.unwrap_or_default())?;
+        let model = ModelFile::new(svm, config, feature_names, metadata.unwrap_or_default())?
+            .with_feature_set(crate::models::feature_set_from(feature_set)?)?;
         Ok(PyLinearOvoSvm { model })
     }
 
@@ -159,6 +161,12 @@ impl PyLinearOvoSvm {
         self.model.metadata.clone()
     }
 
+    /// The feature set's description as JSON text (None without one).
+    #[getter]
+    fn feature_set(&self) -> Option<String> {
+        crate::models::feature_set_text(self.model.feature_set.as_ref())
+    }
+
     /// Decision values `(n, n_pairs)` of `X` (2-D float64, C-contiguous).
     fn decision_function<'py>(
         &self,
@@ -221,6 +229,11 @@ impl PyLinearOvoSvm {
 }
 
 impl PyLinearOvoSvm {
+    /// The Python object of a model read from a file.
+    pub(crate) fn from_model(model: ModelFile) -> Self {
+        PyLinearOvoSvm { model }
+    }
+
     /// One vector of the scaler as a new array (None without a scaler).
     fn scaler_part<'py>(
         &self,

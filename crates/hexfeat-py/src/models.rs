@@ -1,0 +1,662 @@
+//! Bindings of the kernel SVM and Gaussian naive Bayes predictors, and `load_model`,
+//! which reads a model file of any format.
+
+use std::collections::BTreeMap;
+
+use hexfeat_core::model_file::DEFAULT_MAX_BYTES;
+use hexfeat_core::{
+    AnyModel, FeatureConfig, GaussianNaiveBayes, Kernel, KernelOvoSvm, Label, ModelFile,
+    SavedModel, Scaler,
+};
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+
+use crate::args::{count_arg, release_gil, slice};
+use crate::errors::{os_error, shape_error, BindError, BindResult, ModelError};
+use crate::features::PyFeatureConfig;
+use crate::svm::{labels_from_py, PyLinearOvoSvm};
+
+/// Labels as Python ints and strs.
+fn labels_to_py<'py>(py: Python<'py>, labels: &[Label]) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    labels
+        .iter()
+        .map(|l| match l {
+            Label::Int(i) => Ok(i.into_pyobject(py)?.into_any()),
+            Label::Str(s) => Ok(s.into_pyobject(py)?.into_any()),
+        })
+        .collect()
+}
+
+/// The optional scaler from its two arrays (both or neither).
+fn scaler_from(
+    mean: Option<PyReadonlyArray1<'_, f64>>,
+    scale: Option<PyReadonlyArray1<'_, f64>>,
+) -> BindResult<Option<Scaler>> {
+    match (mean, scale) {
+        (Some(m), Some(s)) => Ok(Some(Scaler {
+            mean: slice("scaler_mean", &m)?.to_vec(),
+            scale: slice("scaler_scale", &s)?.to_vec(),
+        })),
+        (None, None) => Ok(None),
+        _ => Err(shape_error(
+            "scaler_mean",
+            "scaler_mean and scaler_scale come together",
+        )),
+    }
+}
+
+/// The feature-set description from its JSON text.
+pub fn feature_set_from(text: Option<&str>) -> BindResult<Option<serde_json::Value>> {
+    text.map(|t| {
+        serde_json::from_str(t).map_err(|e| {
+            BindError::Py(ModelError::new_err(format!(
+                "feature_set: not valid JSON: {e}"
+            )))
+        })
+    })
+    .transpose()
+}
+
+/// The feature-set description as JSON text.
+pub fn feature_set_text(v: Option<&serde_json::Value>) -> Option<String> {
+    v.map(serde_json::Value::to_string)
+}
+
+/// The model with its description, names defaulting to the config's or `x0..`.
+fn describe(
+    model: AnyModel,
+    config: Option<&PyFeatureConfig>,
+    feature_names: Option<Vec<String>>,
+    feature_set: Option<&str>,
+    metadata: Option<BTreeMap<String, String>>,
+) -> BindResult<SavedModel> {
+    use hexfeat_core::Classifier;
+    let n = model.n_features();
+    let config: Option<FeatureConfig> = config.map(|c| c.config().clone());
+    let names = match (feature_names, &config) {
+        (Some(names), _) => names,
+        (None, Some(c)) => hexfeat_core::Layout::new(c).names(),
+        (None, None) => (0..n).map(|i| format!("x{i}")).collect(),
+    };
+    Ok(SavedModel::new(
+        model,
+        config,
+        names,
+        feature_set_from(feature_set)?,
+        metadata.unwrap_or_default(),
+    )?)
+}
+
+fn matrix<'py>(
+    py: Python<'py>,
+    arg: &str,
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+) -> BindResult<Bound<'py, PyArray2<f64>>> {
+    let a = Array2::from_shape_vec((rows, cols), v).map_err(|e| shape_error(arg, e))?;
+    Ok(a.into_pyarray(py))
+}
+
+fn max_bytes_arg(max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<u64> {
+    match max_bytes {
+        Some(v) => Ok(count_arg("max_bytes", v)? as u64),
+        None => Ok(DEFAULT_MAX_BYTES),
+    }
+}
+
+fn read_saved(
+    py: Python<'_>,
+    path: &str,
+    max_bytes: Option<&Bound<'_, PyAny>>,
+) -> BindResult<SavedModel> {
+    let max_bytes = max_bytes_arg(max_bytes)?;
+    let file = std::fs::File::open(path).map_err(|e| os_error(&e, path))?;
+    Ok(release_gil(py, usize::MAX, || {
+        SavedModel::read(file, path, max_bytes)
+    })?)
+}
+
+fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
+    BindError::Py(crate::errors::ModelFormatError::new_err(format!(
+        "model file {path}: format is {:?}, expected {want:?} (hexfeat.load_model reads any model file)",
+        got.model.format()
+    )))
+}
+
+/// A kernel one-vs-one SVM (`SVC`) with its scaler and feature description (private;
+/// `hexfeat.KernelOvoSvm` wraps it).
+#[pyclass(frozen, name = "KernelOvoSvm", module = "hexfeat._native")]
+pub struct PyKernelOvoSvm {
+    saved: SavedModel,
+    svm: KernelOvoSvm,
+}
+
+impl PyKernelOvoSvm {
+    fn from_saved(saved: SavedModel, path: &str) -> BindResult<Self> {
+        match &saved.model {
+            AnyModel::Kernel(svm) => Ok(PyKernelOvoSvm {
+                svm: svm.clone(),
+                saved,
+            }),
+            _ => Err(wrong_kind(
+                path,
+                hexfeat_core::model_file::KERNEL_FORMAT,
+                &saved,
+            )),
+        }
+    }
+
+    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
+        self.svm.check_width(x.shape()[1])?;
+        Ok((x.shape()[0], slice("X", x)?))
+    }
+}
+
+#[pymethods]
+impl PyKernelOvoSvm {
+    #[new]
+    #[pyo3(signature = (classes, kernel, support_vectors, n_support, dual_coef, intercept, gamma=0.0, coef0=0.0, degree=3, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        classes: &Bound<'_, PyAny>,
+        kernel: &str,
+        support_vectors: PyReadonlyArray2<'_, f64>,
+        n_support: Vec<usize>,
+        dual_coef: PyReadonlyArray2<'_, f64>,
+        intercept: PyReadonlyArray1<'_, f64>,
+        gamma: f64,
+        coef0: f64,
+        degree: u32,
+        scaler_mean: Option<PyReadonlyArray1<'_, f64>>,
+        scaler_scale: Option<PyReadonlyArray1<'_, f64>>,
+        config: Option<&PyFeatureConfig>,
+        feature_names: Option<Vec<String>>,
+        feature_set: Option<&str>,
+        metadata: Option<BTreeMap<String, String>>,
+    ) -> BindResult<Self> {
+        let classes = labels_from_py(classes)?;
+        let kernel = match kernel {
+            "rbf" => Kernel::Rbf { gamma },
+            "linear" => Kernel::Linear,
+            "poly" => Kernel::Poly {
+                gamma,
+                coef0,
+                degree,
+            },
+            "sigmoid" => Kernel::Sigmoid { gamma, coef0 },
+            other => {
+                return Err(BindError::Py(ModelError::new_err(format!(
+                    "kernel: expected 'rbf', 'linear', 'poly' or 'sigmoid', got {other:?}"
+                ))))
+            }
+        };
+        let n_features = support_vectors.shape()[1];
+        let svm = KernelOvoSvm::new(
+            classes,
+            n_features,
+            kernel,
+            slice("support_vectors", &support_vectors)?.to_vec(),
+            n_support,
+            slice("dual_coef", &dual_coef)?.to_vec(),
+            slice("intercept", &intercept)?.to_vec(),
+            scaler_from(scaler_mean, scaler_scale)?,
+        )?;
+        let saved = describe(
+            AnyModel::Kernel(svm.clone()),
+            config,
+            feature_names,
+            feature_set,
+            metadata,
+        )?;
+        Ok(PyKernelOvoSvm { saved, svm })
+    }
+
+    #[getter]
+    fn config(&self) -> BindResult<Option<PyFeatureConfig>> {
+        match &self.saved.config {
+            Some(c) => Ok(Some(PyFeatureConfig::from_config(c.clone())?)),
+            None => Ok(None),
+        }
+    }
+
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        self.saved.feature_names.clone()
+    }
+
+    /// The feature set's description as JSON text (None without one).
+    #[getter]
+    fn feature_set(&self) -> Option<String> {
+        feature_set_text(self.saved.feature_set.as_ref())
+    }
+
+    #[getter]
+    fn metadata(&self) -> BTreeMap<String, String> {
+        self.saved.metadata.clone()
+    }
+
+    /// The model file's text.
+    fn to_json(&self) -> BindResult<String> {
+        Ok(self.saved.to_json()?)
+    }
+
+    #[getter]
+    fn classes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        labels_to_py(py, self.svm.classes())
+    }
+
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.svm.n_features()
+    }
+
+    #[getter]
+    fn n_pairs(&self) -> usize {
+        self.svm.n_pairs()
+    }
+
+    #[getter]
+    fn pairs(&self) -> Vec<(usize, usize)> {
+        self.svm.pairs().to_vec()
+    }
+
+    /// The kernel's name: "rbf", "linear", "poly" or "sigmoid".
+    #[getter]
+    fn kernel(&self) -> &'static str {
+        match self.svm.kernel() {
+            Kernel::Rbf { .. } => "rbf",
+            Kernel::Linear => "linear",
+            Kernel::Poly { .. } => "poly",
+            Kernel::Sigmoid { .. } => "sigmoid",
+        }
+    }
+
+    /// The kernel's gamma (0.0 for the linear kernel).
+    #[getter]
+    fn gamma(&self) -> f64 {
+        match *self.svm.kernel() {
+            Kernel::Rbf { gamma } | Kernel::Poly { gamma, .. } | Kernel::Sigmoid { gamma, .. } => {
+                gamma
+            }
+            Kernel::Linear => 0.0,
+        }
+    }
+
+    #[getter]
+    fn coef0(&self) -> f64 {
+        match *self.svm.kernel() {
+            Kernel::Poly { coef0, .. } | Kernel::Sigmoid { coef0, .. } => coef0,
+            _ => 0.0,
+        }
+    }
+
+    #[getter]
+    fn degree(&self) -> u32 {
+        match *self.svm.kernel() {
+            Kernel::Poly { degree, .. } => degree,
+            _ => 3,
+        }
+    }
+
+    #[getter]
+    fn support_vectors<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let s = &self.svm;
+        matrix(
+            py,
+            "support_vectors",
+            s.n_sv(),
+            s.n_features(),
+            s.support_vectors().to_vec(),
+        )
+    }
+
+    #[getter]
+    fn n_support(&self) -> Vec<usize> {
+        self.svm.n_support().to_vec()
+    }
+
+    #[getter]
+    fn dual_coef<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let s = &self.svm;
+        matrix(
+            py,
+            "dual_coef",
+            s.classes().len() - 1,
+            s.n_sv(),
+            s.dual_coef().to_vec(),
+        )
+    }
+
+    #[getter]
+    fn intercept<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.svm.intercept().to_vec().into_pyarray(py)
+    }
+
+    #[getter]
+    fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.svm.scaler().map(|s| s.mean.clone().into_pyarray(py))
+    }
+
+    #[getter]
+    fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.svm.scaler().map(|s| s.scale.clone().into_pyarray(py))
+    }
+
+    /// Decision values `(n, n_pairs)` of `X` (2-D float64, C-contiguous).
+    fn decision_function<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let (rows, xs) = self.rows(&x)?;
+        let svm = &self.svm;
+        // every row costs n_sv kernel values: worth releasing the GIL from a few rows on
+        let d = release_gil(py, rows.saturating_mul(svm.n_sv()), || {
+            svm.decision_function(xs)
+        })?;
+        matrix(py, "X", rows, svm.n_pairs(), d)
+    }
+
+    /// Predicted class indices (into `classes`) of `X`.
+    fn predict_indices<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
+        let (rows, xs) = self.rows(&x)?;
+        let svm = &self.svm;
+        let idx = release_gil(py, rows.saturating_mul(svm.n_sv()), || {
+            svm.predict_indices(xs)
+        })?;
+        Ok(idx.into_pyarray(py))
+    }
+
+    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
+    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
+        let xs = slice("X", &x)?;
+        self.svm.check_width(xs.len())?;
+        let i = self.svm.predict_indices(xs)?;
+        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
+    }
+
+    /// Parse a model file's text; `path` labels error messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, path="<string>"))]
+    fn from_json(text: &str, path: &str) -> BindResult<Self> {
+        Self::from_saved(SavedModel::from_json(text, path)?, path)
+    }
+
+    /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
+    #[staticmethod]
+    #[pyo3(signature = (path, max_bytes=None))]
+    fn load(py: Python<'_>, path: &str, max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
+        Self::from_saved(read_saved(py, path, max_bytes)?, path)
+    }
+}
+
+/// A Gaussian naive Bayes model (`GaussianNB`) with its scaler and feature description
+/// (private; `hexfeat.GaussianNaiveBayes` wraps it).
+#[pyclass(frozen, name = "GaussianNaiveBayes", module = "hexfeat._native")]
+pub struct PyGaussianNaiveBayes {
+    saved: SavedModel,
+    nb: GaussianNaiveBayes,
+}
+
+impl PyGaussianNaiveBayes {
+    fn from_saved(saved: SavedModel, path: &str) -> BindResult<Self> {
+        match &saved.model {
+            AnyModel::NaiveBayes(nb) => Ok(PyGaussianNaiveBayes {
+                nb: nb.clone(),
+                saved,
+            }),
+            _ => Err(wrong_kind(
+                path,
+                hexfeat_core::model_file::NAIVE_BAYES_FORMAT,
+                &saved,
+            )),
+        }
+    }
+
+    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
+        self.nb.check_width(x.shape()[1])?;
+        Ok((x.shape()[0], slice("X", x)?))
+    }
+
+    fn per_class<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+        f: fn(&GaussianNaiveBayes, &[f64]) -> hexfeat_core::Result<Vec<f64>>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let (rows, xs) = self.rows(&x)?;
+        let nb = &self.nb;
+        let out = release_gil(py, rows, || f(nb, xs))?;
+        matrix(py, "X", rows, nb.classes().len(), out)
+    }
+}
+
+#[pymethods]
+impl PyGaussianNaiveBayes {
+    #[new]
+    #[pyo3(signature = (classes, theta, var, class_prior, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        classes: &Bound<'_, PyAny>,
+        theta: PyReadonlyArray2<'_, f64>,
+        var: PyReadonlyArray2<'_, f64>,
+        class_prior: PyReadonlyArray1<'_, f64>,
+        scaler_mean: Option<PyReadonlyArray1<'_, f64>>,
+        scaler_scale: Option<PyReadonlyArray1<'_, f64>>,
+        config: Option<&PyFeatureConfig>,
+        feature_names: Option<Vec<String>>,
+        feature_set: Option<&str>,
+        metadata: Option<BTreeMap<String, String>>,
+    ) -> BindResult<Self> {
+        let classes = labels_from_py(classes)?;
+        let n_features = theta.shape()[1];
+        if var.shape() != theta.shape() {
+            return Err(shape_error(
+                "var",
+                format!(
+                    "expected the shape of theta {:?}, got {:?}",
+                    theta.shape(),
+                    var.shape()
+                ),
+            ));
+        }
+        let nb = GaussianNaiveBayes::new(
+            classes,
+            n_features,
+            slice("theta", &theta)?.to_vec(),
+            slice("var", &var)?.to_vec(),
+            slice("class_prior", &class_prior)?.to_vec(),
+            scaler_from(scaler_mean, scaler_scale)?,
+        )?;
+        let saved = describe(
+            AnyModel::NaiveBayes(nb.clone()),
+            config,
+            feature_names,
+            feature_set,
+            metadata,
+        )?;
+        Ok(PyGaussianNaiveBayes { saved, nb })
+    }
+
+    #[getter]
+    fn config(&self) -> BindResult<Option<PyFeatureConfig>> {
+        match &self.saved.config {
+            Some(c) => Ok(Some(PyFeatureConfig::from_config(c.clone())?)),
+            None => Ok(None),
+        }
+    }
+
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        self.saved.feature_names.clone()
+    }
+
+    /// The feature set's description as JSON text (None without one).
+    #[getter]
+    fn feature_set(&self) -> Option<String> {
+        feature_set_text(self.saved.feature_set.as_ref())
+    }
+
+    #[getter]
+    fn metadata(&self) -> BTreeMap<String, String> {
+        self.saved.metadata.clone()
+    }
+
+    /// The model file's text.
+    fn to_json(&self) -> BindResult<String> {
+        Ok(self.saved.to_json()?)
+    }
+
+    #[getter]
+    fn classes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        labels_to_py(py, self.nb.classes())
+    }
+
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.nb.n_features()
+    }
+
+    #[getter]
+    fn theta<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let nb = &self.nb;
+        matrix(
+            py,
+            "theta",
+            nb.classes().len(),
+            nb.n_features(),
+            nb.theta().to_vec(),
+        )
+    }
+
+    #[getter]
+    fn var<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let nb = &self.nb;
+        matrix(
+            py,
+            "var",
+            nb.classes().len(),
+            nb.n_features(),
+            nb.var().to_vec(),
+        )
+    }
+
+    #[getter]
+    fn class_prior<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.nb.class_prior().to_vec().into_pyarray(py)
+    }
+
+    #[getter]
+    fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.nb.scaler().map(|s| s.mean.clone().into_pyarray(py))
+    }
+
+    #[getter]
+    fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.nb.scaler().map(|s| s.scale.clone().into_pyarray(py))
+    }
+
+    /// Class probabilities `(n, n_classes)` of `X`.
+    fn predict_proba<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        self.per_class(py, x, GaussianNaiveBayes::predict_proba)
+    }
+
+    /// Log class probabilities `(n, n_classes)` of `X`.
+    fn predict_log_proba<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        self.per_class(py, x, GaussianNaiveBayes::predict_log_proba)
+    }
+
+    /// Joint log likelihoods `(n, n_classes)` of `X`.
+    fn joint_log_likelihood<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        self.per_class(py, x, GaussianNaiveBayes::joint_log_likelihood)
+    }
+
+    /// Predicted class indices (into `classes`) of `X`.
+    fn predict_indices<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
+        let (rows, xs) = self.rows(&x)?;
+        let nb = &self.nb;
+        let idx = release_gil(py, rows, || nb.predict_indices(xs))?;
+        Ok(idx.into_pyarray(py))
+    }
+
+    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
+    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
+        let xs = slice("X", &x)?;
+        self.nb.check_width(xs.len())?;
+        let i = self.nb.predict_indices(xs)?;
+        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
+    }
+
+    /// Parse a model file's text; `path` labels error messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, path="<string>"))]
+    fn from_json(text: &str, path: &str) -> BindResult<Self> {
+        Self::from_saved(SavedModel::from_json(text, path)?, path)
+    }
+
+    /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
+    #[staticmethod]
+    #[pyo3(signature = (path, max_bytes=None))]
+    fn load(py: Python<'_>, path: &str, max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
+        Self::from_saved(read_saved(py, path, max_bytes)?, path)
+    }
+}
+
+/// The native model a `SavedModel` holds, as its Python class.
+fn into_py_model(py: Python<'_>, saved: SavedModel, path: &str) -> BindResult<Py<PyAny>> {
+    Ok(match saved.model {
+        AnyModel::Kernel(_) => Py::new(py, PyKernelOvoSvm::from_saved(saved, path)?)?.into_any(),
+        AnyModel::NaiveBayes(_) => {
+            Py::new(py, PyGaussianNaiveBayes::from_saved(saved, path)?)?.into_any()
+        }
+        AnyModel::Linear(svm) => {
+            let file = ModelFile::new(svm, saved.config, saved.feature_names, saved.metadata)?
+                .with_feature_set(saved.feature_set)?;
+            Py::new(py, PyLinearOvoSvm::from_model(file))?.into_any()
+        }
+    })
+}
+
+/// Read a model file of any format (at most `max_bytes` bytes, None: 256 MiB): a
+/// `LinearOvoSvm`, `KernelOvoSvm` or `GaussianNaiveBayes`.
+#[pyfunction(name = "load_model")]
+#[pyo3(signature = (path, max_bytes=None))]
+pub fn load_model_py(
+    py: Python<'_>,
+    path: &str,
+    max_bytes: Option<&Bound<'_, PyAny>>,
+) -> BindResult<Py<PyAny>> {
+    let saved = read_saved(py, path, max_bytes)?;
+    into_py_model(py, saved, path)
+}
+
+/// Parse a model file's text of any format; `path` labels error messages.
+#[pyfunction(name = "model_from_json")]
+#[pyo3(signature = (text, path="<string>"))]
+pub fn model_from_json_py(py: Python<'_>, text: &str, path: &str) -> BindResult<Py<PyAny>> {
+    into_py_model(py, SavedModel::from_json(text, path)?, path)
+}
