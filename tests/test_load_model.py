@@ -87,9 +87,7 @@ def test_a_feature_set_trains_exports_loads_and_predicts(tmp_path, data, kind):
     np.testing.assert_array_equal(back.predict(X), est.predict(X))
     # features recomputed by the model's own feature set, per recording
     for seg in segs[:3]:
-        np.testing.assert_array_equal(
-            back.predict_features(seg), est.predict(fs.transform(seg)[0])
-        )
+        np.testing.assert_array_equal(back.predict_features(seg), est.predict(fs.transform(seg)[0]))
     if kind == "nb":
         np.testing.assert_allclose(back.predict_proba(X), est.predict_proba(X), rtol=1e-9)
     back.check_feature_set(feature_set())
