@@ -83,6 +83,10 @@ def test_a_feature_set_trains_exports_loads_and_predicts(tmp_path, data, kind):
     model.save(path)
     back = load_model(path)
     assert type(back) is cls and back == model
+    doc = json.loads(path.read_text())
+    assert doc["model"]["feature_set"] == json.loads(json.dumps(fs.to_dict()))
+    if kind == "svm":  # the NB's variances hold numbers Python writes otherwise (1e-05)
+        assert doc["checksum"] == _fnv(doc["model"])  # as docs/model-format.md computes it
     assert back.feature_set == fs
     np.testing.assert_array_equal(back.predict(X), est.predict(X))
     # features recomputed by the model's own feature set, per recording
