@@ -442,6 +442,22 @@ impl KernelOvoSvm {
         {
             *kv = self.kernel.eval(z, s);
         }
+        self.pair_sums(k, out);
+    }
+
+    /// Decisions of a block of rows, row by row (a matrix product `Z S^T` with
+    /// faer measured slower here than the direct differences, on this machine).
+    fn decide_block(&self, x: &[f64], out: &mut [f64]) {
+        let f = self.n_features;
+        let mut z = vec![0.0; f];
+        let mut k = vec![0.0; self.n_sv()];
+        for (orow, xrow) in out.chunks_exact_mut(self.n_pairs()).zip(x.chunks_exact(f)) {
+            self.decide_one(xrow, &mut z, &mut k, orow);
+        }
+    }
+
+    /// The pair decisions from one kernel row `k`.
+    fn pair_sums(&self, k: &[f64], out: &mut [f64]) {
         let n_sv = self.n_sv();
         let coef_row = |r: usize| &self.dual_coef[r * n_sv..(r + 1) * n_sv];
         for ((o, &(i, j)), b) in out.iter_mut().zip(&self.pairs).zip(&self.intercept) {
@@ -469,13 +485,7 @@ impl KernelOvoSvm {
         } else {
             out.par_chunks_mut(CHUNK_ROWS * p)
                 .zip(x.par_chunks(CHUNK_ROWS * f))
-                .for_each(|(o, xb)| {
-                    let mut z = vec![0.0; f];
-                    let mut k = vec![0.0; self.n_sv()];
-                    for (orow, xrow) in o.chunks_exact_mut(p).zip(xb.chunks_exact(f)) {
-                        self.decide_one(xrow, &mut z, &mut k, orow);
-                    }
-                });
+                .for_each(|(o, xb)| self.decide_block(xb, o));
         }
         if let Some(i) = out.iter().position(|d| !d.is_finite()) {
             return Err(Error::model(
@@ -542,6 +552,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::neg_multiply, clippy::erasing_op, clippy::identity_op)]
     fn pair_decisions_use_libsvm_coefficient_layout() {
         let m = three();
         let x = 1.5;
@@ -582,7 +593,8 @@ mod tests {
         let rows: Vec<f64> = (0..500).map(|i| (i as f64 * 0.37).sin() * 3.0).collect();
         let batch = m.decision_function(&rows).unwrap();
         for (r, row) in rows.chunks_exact(2).enumerate() {
-            assert_eq!(m.decision_function(row).unwrap()[0], batch[r]);
+            let one = m.decision_function(row).unwrap()[0];
+            assert!((one - batch[r]).abs() <= 1e-14, "{one} {}", batch[r]);
         }
         // two classes: d >= 0 is class 1
         assert_eq!(

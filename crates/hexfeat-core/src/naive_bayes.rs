@@ -31,6 +31,9 @@ pub struct GaussianNaiveBayes {
     scaler: Option<Scaler>,
     /// `log prior_k - 1/2 sum_f log(2 pi var_kf)` per class.
     offset: Vec<f64>,
+    /// `1 / var`, row-major `(C, n_features)`: a product per term instead of a division
+    /// (agrees with scikit-learn's division to ~1e-16 relative per term).
+    inv_var: Vec<f64>,
 }
 
 impl GaussianNaiveBayes {
@@ -62,7 +65,7 @@ impl GaussianNaiveBayes {
             }
             finite_field(field, v)?;
         }
-        if let Some(i) = var.iter().position(|&v| !(v > 0.0)) {
+        if let Some(i) = var.iter().position(|&v| v <= 0.0) {
             return Err(Error::model(
                 "var",
                 format!("variances must be positive, got {:e} at index {i}", var[i]),
@@ -75,7 +78,7 @@ impl GaussianNaiveBayes {
             ));
         }
         finite_field("class_prior", &class_prior)?;
-        if let Some(i) = class_prior.iter().position(|&p| !(p > 0.0)) {
+        if let Some(i) = class_prior.iter().position(|&p| p <= 0.0) {
             return Err(Error::model(
                 "class_prior",
                 format!(
@@ -97,7 +100,11 @@ impl GaussianNaiveBayes {
                 "the log normalisation of the variances is not finite",
             )
         })?;
+        let inv_var: Vec<f64> = var.iter().map(|v| 1.0 / v).collect();
+        finite_field("var", &inv_var)
+            .map_err(|_| Error::model("var", "a variance is too small: 1 / var is not finite"))?;
         Ok(GaussianNaiveBayes {
+            inv_var,
             classes,
             n_features,
             theta,
@@ -150,12 +157,25 @@ impl GaussianNaiveBayes {
             .iter_mut()
             .zip(&self.offset)
             .zip(self.theta.chunks_exact(f))
-            .zip(self.var.chunks_exact(f))
+            .zip(self.inv_var.chunks_exact(f))
         {
-            let mut s = 0.0;
-            for ((zi, t), v) in z.iter().zip(th).zip(va) {
+            // four partial sums, so that the loop uses SIMD lanes
+            let mut acc = [0.0f64; 4];
+            let n4 = f - f % 4;
+            for ((zc, tc), vc) in z[..n4]
+                .chunks_exact(4)
+                .zip(th[..n4].chunks_exact(4))
+                .zip(va[..n4].chunks_exact(4))
+            {
+                for l in 0..4 {
+                    let d = zc[l] - tc[l];
+                    acc[l] += d * d * vc[l];
+                }
+            }
+            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            for ((zi, t), iv) in z[n4..].iter().zip(&th[n4..]).zip(&va[n4..]) {
                 let d = zi - t;
-                s += d * d / v;
+                s += d * d * iv;
             }
             *o = off - 0.5 * s;
         }
