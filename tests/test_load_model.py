@@ -222,3 +222,23 @@ def test_corrupt_edited_and_wrong_files_are_errors(tmp_path, data):
         load_model(tmp_path / "missing.json")
     with pytest.raises(hexfeat.ModelFormatError, match="bytes"):
         load_model(tmp_path / "k.json", max_bytes=10)
+
+
+def test_the_shipped_borealtc_model_exports_and_predicts_in_rust(tmp_path):
+    from pathlib import Path
+
+    from hexfeat import borealtc
+
+    runs = borealtc.read_borealtc(Path(__file__).parent / "data" / "borealtc-mini")
+    w = borealtc.borealtc_windows(runs[:4])
+    model = borealtc.export_shipped_model(w)
+    est = borealtc.MODELS[borealtc.SHIPPED_MODEL](w.X.shape[1]).fit(w.X, w.y)
+    np.testing.assert_array_equal(model.predict(w.X), est.predict(w.X))
+    model.save(tmp_path / "boreal.json")
+    back = load_model(tmp_path / "boreal.json")
+    assert back == model and back.feature_set == borealtc.default_feature_set().__class__.from_dict(
+        w.feature_set
+    )
+    seg = cut_windows(runs[0].recording, borealtc.WINDOW_S, borealtc.HOP_S, borealtc.RATE_HZ)
+    np.testing.assert_array_equal(back.predict_features(seg), est.predict(w.X[: len(seg)]))
+    assert borealtc.predict_us_per_window(back, w.X[:20], repeats=1) > 0.0

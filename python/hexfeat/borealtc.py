@@ -50,6 +50,7 @@ from hexfeat.channels import MultiChannelRecording, Segments, cut_windows, read_
 from hexfeat.confusion import ConfusionTable, confusion_table
 from hexfeat.errors import DatasetError, InputError
 from hexfeat.featureset import FeatureSet, PeriodStats
+from hexfeat.models import KernelOvoSvm
 
 __all__ = [
     "HOP_S",
@@ -63,6 +64,8 @@ __all__ = [
     "borealtc_windows",
     "default_feature_set",
     "evaluate_borealtc",
+    "export_shipped_model",
+    "predict_us_per_window",
     "read_borealtc",
 ]
 
@@ -248,3 +251,32 @@ def evaluate_borealtc(
             "by_run": confusion_table(y, p_g, title=f"{m}: leave-one-run-out"),
         }
     return out
+
+
+def export_shipped_model(windows: BorealWindows) -> KernelOvoSvm:
+    """The shipped model (:data:`SHIPPED_MODEL`, the RBF SVM pipeline) fitted on every
+    window and exported to Rust with the windows' feature set, so that it refuses
+    features of another set and can compute its own (:meth:`KernelOvoSvm.predict_features`)."""
+    est = MODELS[SHIPPED_MODEL](windows.X.shape[1]).fit(windows.X, windows.y)
+    fs = FeatureSet.from_dict(windows.feature_set) if windows.feature_set else None
+    return KernelOvoSvm.from_sklearn(
+        est,
+        feature_names=windows.names,
+        feature_set=fs,
+        metadata={"trained_on": f"BorealTC layout, {len(np.unique(windows.groups))} runs"},
+    )
+
+
+def predict_us_per_window(model: KernelOvoSvm, X: Array, repeats: int = 3) -> float:
+    """The Rust prediction time per window (µs): the best of ``repeats`` passes over the
+    rows of ``X``, one window per call, as a robot classifies them."""
+    rows = [np.ascontiguousarray(r) for r in np.asarray(X, dtype=np.float64)]
+    if not rows:
+        raise InputError("X: no window to time")
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for r in rows:
+            model.predict(r)
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / len(rows)
