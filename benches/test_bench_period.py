@@ -1,5 +1,6 @@
 """Period features (docs/math.md §3): hexfeat against the NumPy/SciPy reference of
-tests/test_period_features.py, and kymora's closest features when it is installed.
+tests/test_period_features.py, and the closest features of kymora, tsfresh and tsfel
+when they are installed (each computing its equivalents of the 19 on the same series).
 
 Cases:
 
@@ -45,6 +46,49 @@ KYMORA_FEATURES = [
     "mean_second_derivative_central",
     "dominant_frequency",
 ]
+
+
+# tsfresh's closest calculators (feature_calculators, one call per feature and series)
+TSFRESH_FEATURES = [
+    ("minimum", ()),
+    ("maximum", ()),
+    ("mean", ()),
+    ("kurtosis", ()),
+    ("skewness", ()),
+    ("median", ()),
+    ("standard_deviation", ()),
+    ("mean_abs_change", ()),
+    ("mean_second_derivative_central", ()),
+    ("abs_energy", ()),
+]
+
+# tsfel's closest features (tsfel.feature_extraction.features; "fs" where it takes one):
+# the integral (auc) and spectral peak (max_frequency) are there, unlike in kymora
+TSFEL_FEATURES = [
+    ("calc_min", False),
+    ("calc_max", False),
+    ("calc_mean", False),
+    ("kurtosis", False),
+    ("skewness", False),
+    ("calc_median", False),
+    ("calc_std", False),
+    ("mean_abs_diff", False),
+    ("auc", True),
+    ("max_frequency", True),
+    ("fundamental_frequency", True),
+]
+
+
+def _tsfresh_one():
+    fc = pytest.importorskip("tsfresh.feature_extraction.feature_calculators")
+    fns = [(getattr(fc, name), args) for name, args in TSFRESH_FEATURES]
+    return lambda x: np.array([float(f(x, *a)) for f, a in fns])
+
+
+def _tsfel_one():
+    tf = pytest.importorskip("tsfel.feature_extraction.features")
+    fns = [(getattr(tf, name), with_fs) for name, with_fs in TSFEL_FEATURES]
+    return lambda x: np.array([float(f(x, FS) if w else f(x)) for f, w in fns])
 
 
 def _walk(n_samples: int, channels: int, seed: int) -> np.ndarray:
@@ -128,6 +172,22 @@ def test_period_one_kymora(benchmark, periods):
     assert out.shape == (1, len(KYMORA_FEATURES))
 
 
+@pytest.mark.benchmark(group="period 1 one channel-period", warmup=True)
+def test_period_one_tsfresh(benchmark, periods):
+    one = _tsfresh_one()
+    tag_one(benchmark, "tsfresh", f"tsfresh feature_calculators, {len(TSFRESH_FEATURES)} features")
+    out = benchmark(_cycled(lambda x, fs: one(x), periods))
+    assert out.shape == (len(TSFRESH_FEATURES),)
+
+
+@pytest.mark.benchmark(group="period 1 one channel-period", warmup=True)
+def test_period_one_tsfel(benchmark, periods):
+    one = _tsfel_one()
+    tag_one(benchmark, "tsfel", f"tsfel features, {len(TSFEL_FEATURES)} features")
+    out = benchmark(_cycled(lambda x, fs: one(x), periods))
+    assert out.shape == (len(TSFEL_FEATURES),)
+
+
 # --- case 2: the core's per-period cost -------------------------------------------------
 
 
@@ -175,6 +235,19 @@ def test_period_core_kymora(benchmark, one_channel):
     assert out.shape == (N_ONE_CHANNEL, len(KYMORA_FEATURES))
 
 
+@pytest.mark.benchmark(group="period 2 batch, one channel")
+@pytest.mark.parametrize("lib", ["tsfresh", "tsfel"])
+def test_period_core_peers(benchmark, one_channel, lib):
+    one = _tsfresh_one() if lib == "tsfresh" else _tsfel_one()
+    n = len(TSFRESH_FEATURES) if lib == "tsfresh" else len(TSFEL_FEATURES)
+    x, starts = one_channel
+    tag_core(benchmark, lib, f"{lib}, {n} features per period")
+    out = benchmark.pedantic(
+        lambda: np.stack([one(x[s : s + N, 0]) for s in starts]), rounds=1, iterations=1
+    )
+    assert out.shape == (N_ONE_CHANNEL, n)
+
+
 # --- case 3: a 10-minute walk of 18 joints ----------------------------------------------
 
 
@@ -220,3 +293,18 @@ def test_period_walk_kymora(benchmark, walk):
     tag_walk(benchmark, "kymora", f"kymora.extract_features, {len(KYMORA_FEATURES)} features")
     out = benchmark(kymora.extract_features, rows, features=KYMORA_FEATURES)
     assert out.shape == (N_PERIODS * N_JOINTS, len(KYMORA_FEATURES))
+
+
+@pytest.mark.benchmark(group="period 3 batch, 18 joints")
+@pytest.mark.parametrize("lib", ["tsfresh", "tsfel"])
+def test_period_walk_peers(benchmark, walk, lib):
+    one = _tsfresh_one() if lib == "tsfresh" else _tsfel_one()
+    n = len(TSFRESH_FEATURES) if lib == "tsfresh" else len(TSFEL_FEATURES)
+    x, starts = walk
+    tag_walk(benchmark, lib, f"{lib}, {n} features per channel-period")
+    out = benchmark.pedantic(
+        lambda: np.stack([one(x[s : s + N, j]) for s in starts for j in range(N_JOINTS)]),
+        rounds=1,
+        iterations=1,
+    )
+    assert out.shape == (N_PERIODS * N_JOINTS, n)
