@@ -296,3 +296,37 @@ def test_nothing_the_user_passed_is_modified(model, walk):
     hexfeat.StreamingClassifier(model).push(t, goal, actual)
     for a, b in zip(walk, copies, strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("kind", ["rbf", "naive_bayes"])
+def test_kernel_and_naive_bayes_models_stream_as_they_predict_offline(walk, kind):
+    """Any exported model streams: an RBF SVM and Gaussian naive Bayes trained with
+    scikit-learn on window features give online what scikit-learn gives offline."""
+    from sklearn.naive_bayes import GaussianNB
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    logs, labels = synthetic.terrain_like_logs(n_per_class=1, seconds=25.0, seed=3)
+    config = hexfeat.FeatureConfig()
+    rows, ys = [], []
+    for (t, goal, actual), label in zip(logs, labels):
+        X, _ = hexfeat.recording_features(t, goal, actual, config, on_phase_error="skip")
+        rows.append(X)
+        ys += [label] * len(X)
+    X_train, y_train = np.vstack(rows), np.array(ys)
+    if kind == "rbf":
+        est = make_pipeline(StandardScaler(), SVC(kernel="rbf", gamma="auto")).fit(X_train, y_train)
+        exported = hexfeat.KernelOvoSvm.from_sklearn(est, feature_set=config)
+    else:
+        est = make_pipeline(StandardScaler(), GaussianNB()).fit(X_train, y_train)
+        exported = hexfeat.GaussianNaiveBayes.from_sklearn(est, feature_set=config)
+    t, goal, actual = walk
+    results = replay(hexfeat.StreamingClassifier(exported), t, goal, actual, [7, 13, 1, 40])
+    X, starts = hexfeat.recording_features(t, goal, actual, config, on_phase_error="skip")
+    got = [r for r in results if not r.skipped]
+    assert [r.t_start for r in got] == starts.tolist()
+    assert [r.label for r in got] == est.predict(X).tolist()
+    scores = est.predict_proba(X) if kind == "naive_bayes" else None
+    if scores is not None:
+        np.testing.assert_allclose([r.decision for r in got], scores, rtol=1e-9, atol=1e-12)

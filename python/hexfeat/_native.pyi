@@ -212,7 +212,7 @@ _StreamResult = tuple[
 class StreamingClassifier:
     def __new__(
         cls,
-        model: LinearOvoSvm,
+        model: LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes,
         hop: float | None = None,
         max_gap: float | None = None,
         smoothing: str | None = None,

@@ -59,16 +59,12 @@ class StreamResult:
 def _native_model(model: Any) -> Any:
     """The native model object of a hexfeat model (the one place that knows the model
     classes: a new model class with a ``_native`` model file object is taken as is)."""
-    from hexfeat.svm import LinearOvoSvm
-
-    if isinstance(model, LinearOvoSvm):
-        return model._native
     native = getattr(model, "_native", None)
     if native is not None and hasattr(native, "to_json"):
         return native
     raise ModelError(
-        f"model: expected an exported hexfeat model (e.g. hexfeat.LinearOvoSvm, "
-        f"TerrainClassifier().export(...)), got {type(model).__name__}"
+        f"model: expected an exported hexfeat model (hexfeat.LinearOvoSvm, KernelOvoSvm, "
+        f"GaussianNaiveBayes or hexfeat.load_model(path)), got {type(model).__name__}"
     )
 
 

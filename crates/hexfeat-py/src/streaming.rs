@@ -1,7 +1,7 @@
 //! Bindings of the streaming classifier (`hexfeat.StreamingClassifier` wraps it).
 
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
-use hexfeat_core::{Classifier, FeatureConfig, ModelFile, Smoothing, WindowExtractor};
+use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
@@ -19,17 +19,17 @@ pub fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(Box<dyn Classifier>, 
         .and_then(|t| t.extract())
         .map_err(|_| {
             BindError::Py(ModelError::new_err(format!(
-                "model: expected a hexfeat model (LinearOvoSvm), got {}",
+                "model: expected a hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",
                 crate::args::repr(model)
             )))
         })?;
-    let file = ModelFile::from_json(&text, "<model>")?;
+    let file = SavedModel::from_json(&text, "<model>")?;
     let Some(config) = file.config else {
         return Err(BindError::Py(ModelError::new_err(
             "model: has no feature config (it was not trained on hexfeat window features), so the stream cannot know its windows",
         )));
     };
-    Ok((Box::new(file.svm), config))
+    Ok((Box::new(file.model), config))
 }
 
 /// A streaming classifier over a native model (private; `hexfeat.StreamingClassifier`
