@@ -310,7 +310,7 @@ def test_kernel_and_naive_bayes_models_stream_as_they_predict_offline(walk, kind
     logs, labels = synthetic.terrain_like_logs(n_per_class=1, seconds=25.0, seed=3)
     config = hexfeat.FeatureConfig()
     rows, ys = [], []
-    for (t, goal, actual), label in zip(logs, labels):
+    for (t, goal, actual), label in zip(logs, labels, strict=True):
         X, _ = hexfeat.recording_features(t, goal, actual, config, on_phase_error="skip")
         rows.append(X)
         ys += [label] * len(X)
