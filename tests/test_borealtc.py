@@ -110,10 +110,11 @@ def test_cli_prints_accuracies_and_json(capsys: pytest.CaptureFixture[str]) -> N
     for m in MODELS:
         assert 0.0 <= d["models"][m]["kfold_accuracy"] <= 1.0
         assert 0.0 <= d["models"][m]["by_run_accuracy"] <= 1.0
-    assert d["feature_us_per_window"] > 0
+    assert d["feature_us_per_window"] > 0 and d["predict_us_per_window"] > 0
     assert main(["evaluate-borealtc", str(MINI)]) == 0
     out = capsys.readouterr().out
     assert "leave-one-run-out" in out and "µs per window" in out and "by run" in out
+    assert "KernelOvoSvm" in out
 
 
 def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

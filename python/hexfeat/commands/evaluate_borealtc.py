@@ -14,6 +14,8 @@ from hexfeat.borealtc import (
     WINDOW_S,
     borealtc_windows,
     evaluate_borealtc,
+    export_shipped_model,
+    predict_us_per_window,
     read_borealtc,
 )
 from hexfeat.commands._common import print_table
@@ -24,10 +26,13 @@ __all__ = ["run"]
 def run(args: argparse.Namespace) -> int:
     """``hexfeat evaluate-borealtc DIR [--json]``: reads every run, cuts 1.7-s windows,
     computes the features, prints each model's accuracies, the shipped model's confusion
-    tables and the feature time per window (or all of it as one JSON object)."""
+    tables, the feature time per window and the shipped model's Rust prediction time per
+    window (or all of it as one JSON object)."""
     runs = read_borealtc(args.dataset)
     ws = borealtc_windows(runs)
     results = evaluate_borealtc(ws)
+    # The shipped model fitted on every window and run in Rust: its prediction time.
+    predict_us = predict_us_per_window(export_shipped_model(ws), ws.X)
     summary: dict[str, Any] = {
         "runs": len(runs),
         "windows": len(ws.y),
@@ -38,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
         "n_features": len(ws.names),
         "feature_us_per_window": ws.feature_us_per_window,
         "cut_us_per_window": 1e6 * ws.cut_s / max(1, len(ws.y)),
+        "predict_us_per_window": predict_us,
         "shipped_model": SHIPPED_MODEL,
         "published_5fold_full_dataset": PUBLISHED,
         "models": {
@@ -66,5 +72,8 @@ def run(args: argparse.Namespace) -> int:
     print()
     for table in results[SHIPPED_MODEL].values():
         print_table(table)
-    print(f"feature time {ws.feature_us_per_window:.0f} µs per window")
+    print(
+        f"feature time {ws.feature_us_per_window:.0f} µs per window; the shipped model "
+        f"in Rust (KernelOvoSvm) predicts in {predict_us:.0f} µs per window"
+    )
     return 0
