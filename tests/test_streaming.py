@@ -330,3 +330,17 @@ def test_kernel_and_naive_bayes_models_stream_as_they_predict_offline(walk, kind
     scores = est.predict_proba(X) if kind == "naive_bayes" else None
     if scores is not None:
         np.testing.assert_allclose([r.decision for r in got], scores, rtol=1e-9, atol=1e-12)
+
+
+def test_a_mujoco_simulated_walk_streams_as_it_is_classified_offline(model):
+    """The equality on the simulator's recordings (MuJoCo physics, AX-12 emulation,
+    jittered per-servo bus reads), in bus-sized chunks of a few reads."""
+    pytest.importorskip("mujoco")
+    from hexfeat.sim.simulate import simulate_location
+    from hexfeat.sim.terrain import draw_location
+
+    rec = simulate_location(draw_location("grass", 0, seed=5), 12.0, seed=21)
+    assert rec.t.ndim == 2  # per-servo timestamps, as the bus reads them
+    stream = hexfeat.StreamingClassifier(model, keep_features=True)
+    results = replay(stream, rec.t, rec.goal, rec.actual, [1, 3, 6])
+    assert_equals_offline(model, results, rec.t, rec.goal, rec.actual, model.config.gait_period)
