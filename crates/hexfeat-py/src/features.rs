@@ -246,7 +246,11 @@ pub fn window_features_py<'py>(
     let log = servo_log(&t, &goal, &actual)?;
     let ex = &config.extractor;
     let mut out = vec![0.0; ex.n_features()];
-    SCRATCH.with(|s| ex.window_into(&log, t_start, &mut s.borrow_mut(), &mut out))?;
+    // One window is tens of microseconds, the GIL's release and re-take well under one:
+    // always release it, so that Python threads extracting windows run at once.
+    release_gil(py, usize::MAX, || {
+        SCRATCH.with(|s| ex.window_into(&log, t_start, &mut s.borrow_mut(), &mut out))
+    })?;
     Ok(out.into_pyarray(py))
 }
 
