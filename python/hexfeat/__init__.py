@@ -11,6 +11,7 @@ run in Rust::
 """
 
 from hexfeat._native import __version__
+from hexfeat.channel_stream import MultiChannelStreamingClassifier
 from hexfeat.channels import (
     MultiChannelRecording,
     Segments,
@@ -90,6 +91,7 @@ __all__ = [
     "ModelError",
     "ModelFormatError",
     "MultiChannelRecording",
+    "MultiChannelStreamingClassifier",
     "NonFiniteError",
     "PeriodStats",
     "PhaseBins",

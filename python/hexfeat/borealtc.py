@@ -168,6 +168,8 @@ class BorealWindows:
     cut_s: float = 0.0
     feature_s: float = 0.0
     feature_set: dict[str, Any] = field(default_factory=dict)
+    window_s: float = WINDOW_S
+    hop_s: float = HOP_S
 
     @property
     def feature_us_per_window(self) -> float:
@@ -202,6 +204,8 @@ def borealtc_windows(
         cut_s=t1 - t0,
         feature_s=t2 - t1,
         feature_set=fs.to_dict(),
+        window_s=window_s,
+        hop_s=hop_s,
     )
 
 
@@ -256,14 +260,20 @@ def evaluate_borealtc(
 def export_shipped_model(windows: BorealWindows) -> KernelOvoSvm:
     """The shipped model (:data:`SHIPPED_MODEL`, the RBF SVM pipeline) fitted on every
     window and exported to Rust with the windows' feature set, so that it refuses
-    features of another set and can compute its own (:meth:`KernelOvoSvm.predict_features`)."""
+    features of another set and can compute its own (:meth:`KernelOvoSvm.predict_features`),
+    with the windows in its metadata (``window_s``, ``hop_s``) for
+    :class:`hexfeat.MultiChannelStreamingClassifier`."""
     est = MODELS[SHIPPED_MODEL](windows.X.shape[1]).fit(windows.X, windows.y)
     fs = FeatureSet.from_dict(windows.feature_set) if windows.feature_set else None
     return KernelOvoSvm.from_sklearn(
         est,
         feature_names=windows.names,
         feature_set=fs,
-        metadata={"trained_on": f"BorealTC layout, {len(np.unique(windows.groups))} runs"},
+        metadata={
+            "trained_on": f"BorealTC layout, {len(np.unique(windows.groups))} runs",
+            "window_s": repr(windows.window_s),
+            "hop_s": repr(windows.hop_s),
+        },
     )
 
 

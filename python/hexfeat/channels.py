@@ -243,12 +243,8 @@ class MultiChannelRecording:
         """
         rate = self.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
         t0, t1 = self.span
-        n = math.floor((t1 - t0) * rate + 1e-9) + 1
-        grid = t0 + np.arange(n) / rate
-        grid = grid[grid <= t1]
-        cols = [
-            pchip(s.t, s.data[:, j], grid) for s in self.sensors for j in range(s.data.shape[1])
-        ]
+        grid = t0 + np.arange(grid_size(t0, t1, rate)) / rate
+        cols = [c for s in self.sensors for c in on_grid(s.t, s.data, grid)]
         return grid, np.ascontiguousarray(np.column_stack(cols))
 
     def labels_at(self, times: Any) -> list[Any]:
@@ -258,6 +254,40 @@ class MultiChannelRecording:
         tq = as_f64("times", times, 1)
         idx = np.searchsorted(self.label_times, tq, side="right") - 1
         return [self.label_values[i] if i >= 0 else None for i in idx.tolist()]
+
+
+def on_grid(t: Array, data: Array, grid: Array) -> list[Array]:
+    """Every column of ``data`` (samples at ``t``) interpolated at ``grid`` with
+    :func:`hexfeat.pchip`: the resampling rule of :meth:`MultiChannelRecording.resample`,
+    shared with the streaming classifier (a knot's slope depends only on its
+    neighbours, so the samples around a window give the values of the whole
+    recording, bit for bit)."""
+    return [pchip(t, data[:, j], grid) for j in range(data.shape[1])]
+
+
+def window_offset(m: int, hop_s: float, rate_hz: float) -> int:
+    """Grid sample where window ``m`` of :func:`cut_windows` starts: ``round(m hop rate)``."""
+    return round(m * hop_s * rate_hz)
+
+
+def start_sample(start_s: float, t0: float, rate_hz: float) -> int:
+    """The grid sample of a segment starting at ``start_s``: a start within 1e-6 of a
+    sample is that sample (float rounding of ``k / rate``)."""
+    return math.ceil((start_s - t0) * rate_hz - 1e-6)
+
+
+def grid_count(t0: float, t1: float, rate_hz: float) -> int:
+    """``floor((t1 - t0) rate + 1e-9) + 1``: the grid samples :func:`cut_windows` counts
+    on ``[t0, t1]`` (one more than :func:`grid_size` when rounding puts the last past ``t1``)."""
+    return math.floor((t1 - t0) * rate_hz + 1e-9) + 1
+
+
+def grid_size(t0: float, t1: float, rate_hz: float) -> int:
+    """Samples of the grid ``t0 + k / rate`` that are ``<= t1``."""
+    n = grid_count(t0, t1, rate_hz)
+    while n > 0 and t0 + (n - 1) / rate_hz > t1:
+        n -= 1
+    return n
 
 
 def _segments(
@@ -275,8 +305,7 @@ def _segments(
     keep_l: list[Any] = []
     dropped = extra_dropped
     for i, (s, n) in enumerate(zip(starts_s, lengths_n, strict=True)):
-        # A start within 1e-6 of a sample is that sample (float rounding of k / rate).
-        k = math.ceil((s - t[0]) * rate - 1e-6)
+        k = start_sample(s, float(t[0]), rate)
         if k < 0 or k + n > t.size:
             dropped += 1
             continue
@@ -317,11 +346,11 @@ def cut_windows(
     n = round(w * rate)
     if n < 2:
         raise ConfigError(f"window_s: {w} s is fewer than 2 samples at {rate} Hz")
-    n_grid = math.floor((t1 - t0) * rate + 1e-9) + 1
+    n_grid = grid_count(t0, t1, rate)
     starts: list[float] = []
     m = 0
     while True:
-        k = round(m * hop * rate)
+        k = window_offset(m, hop, rate)
         if k + n > n_grid:
             break
         starts.append(t0 + k / rate)
