@@ -4,6 +4,7 @@ different rates; its outcomes for bad input, gaps, smoothing and memory."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -303,3 +304,27 @@ def test_constructor_errors(sim):
         hexfeat.MultiChannelStreamingClassifier(servo, sensors)
     with pytest.raises(hexfeat.ModelError, match="carrying a FeatureSet"):
         hexfeat.MultiChannelStreamingClassifier(object(), sensors)
+
+
+# -- hexfeat classify with a feature-set model -----------------------------------------
+
+
+def test_classify_command_streams_sensor_csvs(boreal, tmp_path, capsys):
+    from hexfeat import cli
+
+    runs, model = boreal
+    path = tmp_path / "bor.json"
+    model.save(path)
+    run = next(r for r in runs if r.group == "SNOW/04")
+    logs = [f"{s}=" + str(BOREAL / "SNOW" / f"{s}_04.csv") for s in ("imu", "pro")]
+    out = tmp_path / "r.json"
+    assert cli.main(["classify", str(path), *logs, "--chunk", "7", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "windows classified" in text
+    got = json.loads(out.read_text())
+    seg = cut_windows(run.recording, 1.7, 1.7, 100.0)
+    assert [w["window_label"] for w in got["windows"]] == list(model.predict_features(seg))
+    assert got["summary"]["windows_classified"] == len(seg)
+    # a servo-style LOG for a feature-set model is refused with the form it needs
+    assert cli.main(["classify", str(path), logs[0].split("=", 1)[1]]) != 0
+    assert "NAME=FILE.csv" in capsys.readouterr().err

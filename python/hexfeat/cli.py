@@ -172,6 +172,12 @@ def _add_evaluate_borealtc(sub: Any) -> None:
     )
     b.add_argument("dataset", help="folder in the BorealTC layout")
     b.add_argument("--json", action="store_true", help="print the figures as JSON")
+    b.add_argument(
+        "--export",
+        default=None,
+        metavar="MODEL",
+        help="save the shipped model, fitted on every window, for hexfeat classify",
+    )
     b.set_defaults(func=evaluate_borealtc.run)
 
 
@@ -274,8 +280,13 @@ def _add_classify(sub: Any) -> None:
         "through the streaming classifier in chunks as a robot would; print the timeline, "
         "the latency per window (median, p99, max) and the CPU time.",
     )
-    c.add_argument("model", help="model file (LinearOvoSvm.save / TerrainClassifier.export)")
-    c.add_argument("log", help="recording .csv, ROS 1 .bag, ROS 2 bag folder/.db3, or .mcap")
+    c.add_argument("model", help="model file (hexfeat.load_model: any exported model)")
+    c.add_argument(
+        "log",
+        nargs="+",
+        help="servo model: recording .csv, ROS 1 .bag, ROS 2 bag folder/.db3, or .mcap; "
+        "feature-set model: one NAME=FILE.csv per sensor (e.g. imu=imu_02.csv pro=pro_02.csv)",
+    )
     c.add_argument(
         "--hop",
         type=_float_in(0.0, MAX_SECONDS, lo_open=True),

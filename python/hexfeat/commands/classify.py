@@ -1,11 +1,18 @@
-"""``hexfeat classify MODEL LOG``: stream a log through the classifier as a robot would.
+"""``hexfeat classify MODEL LOG...``: stream a log through the classifier as a robot would.
 
-LOG is a hexfeat recording CSV (:mod:`hexfeat.recording`) or a ROS 1 bag, ROS 2 bag
-(folder or ``.db3``) or MCAP file (:func:`hexfeat.rosbag.read_log`: ``--joints`` and
-``--goal-topic`` are then required). The samples are pushed ``--chunk`` rows at a time
-into a :class:`hexfeat.StreamingClassifier`, as fast as possible or, with
-``--realtime``, at the recorded speed; each window's latency is the wall time of the
-push that completed it.
+For a servo-feature model LOG is one hexfeat recording CSV (:mod:`hexfeat.recording`)
+or a ROS 1 bag, ROS 2 bag (folder or ``.db3``) or MCAP file
+(:func:`hexfeat.rosbag.read_log`: ``--joints`` and ``--goal-topic`` are then required),
+pushed ``--chunk`` rows at a time into a :class:`hexfeat.StreamingClassifier`.
+
+For a model carrying a :class:`hexfeat.FeatureSet` (e.g. the BorealTC model of
+``hexfeat evaluate-borealtc --export``) each LOG is one sensor, ``NAME=FILE.csv`` (a
+sensor CSV ``time,ch1,...``, :func:`hexfeat.channels.read_sensor_csv`), in the order
+of the recording the model was trained on; every sensor's rows are pushed ``--chunk``
+at a time, interleaved by time, into a :class:`hexfeat.MultiChannelStreamingClassifier`.
+
+Pushes go as fast as possible or, with ``--realtime``, at the recorded speed; each
+window's latency is the wall time of the push that completed it.
 """
 
 from __future__ import annotations
@@ -14,15 +21,19 @@ import argparse
 import csv
 import json
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hexfeat.channel_stream import MultiChannelStreamingClassifier
+from hexfeat.channels import Sensor, read_sensor_csv
 from hexfeat.errors import InputError
+from hexfeat.models import load_model
 from hexfeat.recording import Recording, read_recording
 from hexfeat.streaming import StreamingClassifier, StreamResult
-from hexfeat.svm import LinearOvoSvm
 
 __all__ = ["read_any_log", "run"]
 
@@ -49,30 +60,66 @@ def read_any_log(path: Path, args: argparse.Namespace) -> Recording:
     )
 
 
-def _stream(
-    stream: StreamingClassifier, rec: Recording, chunk: int, realtime: bool
-) -> tuple[list[tuple[StreamResult, float]], float, float]:
-    """Results with the latency (s) of the push that completed them; wall and CPU s."""
+Push = tuple[float, Callable[[], list[StreamResult]]]
+
+
+def _servo_pushes(stream: StreamingClassifier, rec: Recording, chunk: int) -> list[Push]:
     t, goal, actual = rec.t, rec.goal, rec.actual
     t_col = t if t.ndim == 1 else t.max(axis=1)
-    out: list[tuple[StreamResult, float]] = []
-    cpu0, wall0 = time.process_time(), time.perf_counter()
+    out: list[Push] = []
     for i in range(0, len(goal), chunk):
         j = min(i + chunk, len(goal))
+        out.append((float(t_col[j - 1]), partial(stream.push, t[i:j], goal[i:j], actual[i:j])))
+    return out
+
+
+def _sensor_pushes(
+    stream: MultiChannelStreamingClassifier, sensors: list[Sensor], chunk: int
+) -> list[Push]:
+    """Every sensor's rows ``chunk`` at a time, in the order of their last timestamps."""
+    out: list[Push] = []
+    for s in sensors:
+        for i in range(0, s.t.size, chunk):
+            j = min(i + chunk, s.t.size)
+            out.append((float(s.t[j - 1]), partial(stream.push, s.name, s.t[i:j], s.data[i:j])))
+    out.sort(key=lambda p: p[0])
+    return out
+
+
+def _stream(
+    pushes: list[Push], finish: Callable[[], list[StreamResult]], realtime: bool
+) -> tuple[list[tuple[StreamResult, float]], float, float]:
+    """Results with the latency (s) of the push that completed them; wall and CPU s."""
+    out: list[tuple[StreamResult, float]] = []
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    t_first = pushes[0][0] if pushes else 0.0
+    for t_due, push in pushes:
         if realtime:
-            due = wall0 + float(t_col[j - 1] - t_col[0])
-            pause = due - time.perf_counter()
+            pause = wall0 + (t_due - t_first) - time.perf_counter()
             if pause > 0:
                 time.sleep(pause)
         start = time.perf_counter()
-        results = stream.push(t[i:j], goal[i:j], actual[i:j])
+        results = push()
         took = time.perf_counter() - start
         out += [(r, took) for r in results]
     start = time.perf_counter()
-    tail = stream.finish()
+    tail = finish()
     took = time.perf_counter() - start
     out += [(r, took) for r in tail]
     return out, time.perf_counter() - wall0, time.process_time() - cpu0
+
+
+def _read_sensors(logs: list[str]) -> list[Sensor]:
+    sensors: list[Sensor] = []
+    for arg in logs:
+        name, eq, path = arg.partition("=")
+        if not eq or not name or not path:
+            raise InputError(
+                f"LOG: the model carries a feature set, so each LOG is one sensor as "
+                f"NAME=FILE.csv (e.g. imu=imu_02.csv), got {arg!r}"
+            )
+        sensors.append(read_sensor_csv(Path(path), name))
+    return sensors
 
 
 def _row(r: StreamResult, latency_s: float) -> dict[str, Any]:
@@ -130,28 +177,45 @@ def _plot(path: Path, rows: list[dict[str, Any]], classes: list[Any], title: str
 
 def run(args: argparse.Namespace) -> int:
     """Classify LOG with MODEL; print the timeline and the latency figures."""
-    model = LinearOvoSvm.load(args.model)
+    model = load_model(args.model)
     if args.out is not None and Path(args.out).suffix.lower() not in (".csv", ".json"):
         raise InputError(f"--out: expected a .csv or .json file name, got {args.out!r}")
     if args.plot is not None:
         from hexfeat.commands._common import require
 
         require("matplotlib")
-    rec = read_any_log(Path(args.log), args)
     smoothing: Any = None
     if args.smooth:
         smoothing = (args.smooth_by, args.smooth)
-    stream = StreamingClassifier(model, hop=args.hop, smoothing=smoothing)
-    results, wall, cpu = _stream(stream, rec, args.chunk, args.realtime)
+    logs = list(args.log)
+    stream: StreamingClassifier | MultiChannelStreamingClassifier
+    if model.feature_set is not None:
+        sensors = _read_sensors(logs)
+        stream = MultiChannelStreamingClassifier(
+            model, {s.name: list(s.channels) for s in sensors}, hop_s=args.hop, smoothing=smoothing
+        )
+        pushes = _sensor_pushes(stream, sensors, args.chunk)
+        samples = sum(int(s.t.size) for s in sensors)
+        capacity: Any = stream.buffered_rows
+    else:
+        if len(logs) != 1:
+            raise InputError(
+                f"LOG: a servo-feature model classifies one log, got {len(logs)}: {logs}"
+            )
+        rec = read_any_log(Path(logs[0]), args)
+        stream = StreamingClassifier(model, hop=args.hop, smoothing=smoothing)
+        pushes = _servo_pushes(stream, rec, args.chunk)
+        samples = int(rec.goal.shape[0])
+        capacity = stream.capacity_rows
+    results, wall, cpu = _stream(pushes, stream.finish, args.realtime)
     rows = [_row(r, lat) for r, lat in results]
     lat_us = np.array([r["latency_us"] for r in rows if not r["skipped"]])
-    samples = int(rec.goal.shape[0])
     skipped: dict[str, int] = {}
     for r in rows:
         if r["skipped"]:
             skipped[r["reason"]] = skipped.get(r["reason"], 0) + r["n_windows"]
     summary: dict[str, Any] = {
-        "log": str(args.log),
+        "log": " ".join(logs),
         "samples": samples,
         "chunk": args.chunk,
         "realtime": bool(args.realtime),
@@ -164,7 +228,7 @@ def run(args: argparse.Namespace) -> int:
         "latency_us_max": float(lat_us.max()) if len(lat_us) else None,
         "cpu_s": cpu,
         "wall_s": wall,
-        "buffer_capacity_rows": stream.capacity_rows,
+        "buffer_capacity_rows": capacity,
         "duplicates_dropped": stream.duplicates,
     }
     if not args.quiet:
@@ -194,6 +258,11 @@ def run(args: argparse.Namespace) -> int:
         _write_out(Path(args.out), rows, summary)
         print(f"results: {args.out}")
     if args.plot is not None:
-        _plot(Path(args.plot), rows, list(stream.classes_.tolist()), f"hexfeat classify {args.log}")
+        _plot(
+            Path(args.plot),
+            rows,
+            list(stream.classes_.tolist()),
+            f"hexfeat classify {' '.join(logs)}",
+        )
         print(f"timeline plot: {args.plot}")
     return 0

@@ -24,7 +24,7 @@ __all__ = ["run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    """``hexfeat evaluate-borealtc DIR [--json]``: reads every run, cuts 1.7-s windows,
+    """``hexfeat evaluate-borealtc DIR [--json] [--export MODEL.json]``: reads every run, cuts 1.7-s windows,
     computes the features, prints each model's accuracies, the shipped model's confusion
     tables, the feature time per window and the shipped model's Rust prediction time per
     window (or all of it as one JSON object)."""
@@ -32,7 +32,10 @@ def run(args: argparse.Namespace) -> int:
     ws = borealtc_windows(runs)
     results = evaluate_borealtc(ws)
     # The shipped model fitted on every window and run in Rust: its prediction time.
-    predict_us = predict_us_per_window(export_shipped_model(ws), ws.X)
+    shipped = export_shipped_model(ws)
+    predict_us = predict_us_per_window(shipped, ws.X)
+    if args.export is not None:
+        shipped.save(args.export)
     summary: dict[str, Any] = {
         "runs": len(runs),
         "windows": len(ws.y),
@@ -44,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
         "feature_us_per_window": ws.feature_us_per_window,
         "cut_us_per_window": 1e6 * ws.cut_s / max(1, len(ws.y)),
         "predict_us_per_window": predict_us,
+        "exported": args.export,
         "shipped_model": SHIPPED_MODEL,
         "published_5fold_full_dataset": PUBLISHED,
         "models": {
@@ -76,4 +80,9 @@ def run(args: argparse.Namespace) -> int:
         f"feature time {ws.feature_us_per_window:.0f} µs per window; the shipped model "
         f"in Rust (KernelOvoSvm) predicts in {predict_us:.0f} µs per window"
     )
+    if args.export is not None:
+        print(
+            f"shipped model saved to {args.export} (stream a run with: hexfeat classify "
+            f"{args.export} imu=imu_XX.csv pro=pro_XX.csv)"
+        )
     return 0
