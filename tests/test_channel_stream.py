@@ -262,6 +262,8 @@ def test_bad_input_raises_and_keeps_nothing(sim):
         stream.push("imu", [np.inf], imu.data[10:11])
     with pytest.raises(hexfeat.TimestampError, match="time order"):
         stream.push("imu", imu.t[5:7], imu.data[5:7])
+    with pytest.raises(hexfeat.TimestampError, match=r"t\[1\]: .* time order"):
+        stream.push("imu", imu.t[[11, 10]], imu.data[[11, 10]])
     other = imu.data[9:10] + 1.0
     with pytest.raises(hexfeat.TimestampError, match="time order"):
         stream.push("imu", imu.t[9:10], other)

@@ -281,11 +281,35 @@ class MultiChannelStreamingClassifier:
             raise NonFiniteError(f"data[{r}, {j}]: {sensor}.{name} is {x[r, j]}")
         if tt.size == 0:
             return []
-        prev_t = np.concatenate([buf.t[-1:], tt[:-1]])
-        prev_x = np.concatenate([buf.x[-1:], x[:-1]])
-        if buf.t.size == 0:
-            prev_t = np.concatenate([[-np.inf], prev_t])[: tt.size]
-            prev_x = np.concatenate([np.full((1, c), np.nan), prev_x])[: tt.size]
+        steps_ok = tt.size == 1 or bool((tt[1:] > tt[:-1]).all())
+        if steps_ok and (buf.t.size == 0 or tt[0] > buf.t[-1]):
+            keep = None  # the common case: every sample later than the one before
+        else:
+            keep = self._check_order(sensor, buf, tt, x)
+            if not keep.any():
+                return []
+            tt, x = tt[keep], x[keep]
+        buf.t = np.concatenate([buf.t, tt])
+        buf.x = np.concatenate([buf.x, x])
+        if buf.first is None:
+            buf.first = float(buf.t[0])
+        out = self._advance(at_end=False)
+        if self._t0 is not None:
+            buf.drop_before(self._t0 + self._start(self._m) / self._rate)
+        return out
+
+    def _check_order(
+        self, sensor: str, buf: _SensorBuffer, tt: Array, x: Array
+    ) -> npt.NDArray[np.bool_]:
+        """The rows to keep: raises for a sample not later than the one before it
+        (unless it is an exact duplicate of it, which is dropped and counted)."""
+        c = x.shape[1]
+        if buf.t.size:
+            prev_t = np.concatenate([buf.t[-1:], tt[:-1]])
+            prev_x = np.concatenate([buf.x[-1:], x[:-1]])
+        else:
+            prev_t = np.concatenate([[-np.inf], tt[:-1]])
+            prev_x = np.concatenate([np.full((1, c), np.nan), x[:-1]])
         same = tt == prev_t
         dup = same & np.all(x == prev_x, axis=1)
         late = np.flatnonzero((tt < prev_t) | (same & ~dup))
@@ -295,18 +319,9 @@ class MultiChannelStreamingClassifier:
                 f"t[{i}]: samples of sensor {sensor!r} must come in time order, got "
                 f"{tt[i]!r} after {prev_t[i]!r}"
             )
-        keep = ~dup
         self._duplicates += int(dup.sum())
-        if not keep.any():
-            return []
-        buf.t = np.concatenate([buf.t, tt[keep]])
-        buf.x = np.concatenate([buf.x, x[keep]])
-        if buf.first is None:
-            buf.first = float(buf.t[0])
-        out = self._advance(at_end=False)
-        if self._t0 is not None:
-            buf.drop_before(self._t0 + self._start(self._m) / self._rate)
-        return out
+        keep: npt.NDArray[np.bool_] = ~dup
+        return keep
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
