@@ -527,3 +527,57 @@ def test_round_trip_property(rec: Recording) -> None:
     }
     assert back.meta == expected
     assert back.servos == rec.servos
+
+
+_FORMATS = ("{!r}", "{:.6e}", "{:.3f}", "{:g}", " {:+.4E}\t", "{:.0f}.", "{:.17g}")
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    values=st.lists(
+        st.floats(allow_nan=False, allow_infinity=False, min_value=-1e300, max_value=1e300),
+        min_size=4,
+        max_size=4,
+    ),
+    fmt=st.sampled_from(_FORMATS),
+)
+def test_rows_parse_as_python_float(tmp_path: Path, values: list[float], fmt: str) -> None:
+    """Every cell reads as Python's ``float`` of its text (the reference), whatever path
+    (the whole-file fast path or the line-by-line reader) the file takes."""
+    cells = [fmt.format(v) for v in values]
+    if any(not recording._NUMBER.fullmatch(c.strip(" \t")) for c in cells):
+        reject()
+
+    def edit(lines: list[str]) -> list[str]:
+        row = lines[-2].split(",")
+        row[4], row[5], row[7], row[8] = cells
+        return [*lines[:-2], ",".join(row), lines[-1]]
+
+    back = read_recording(_edit(tmp_path, edit))
+    got = [back.goal[-2, 1], back.actual[-2, 1], back.goal[-2, 2], back.actual[-2, 2]]
+    assert got == [float(c) for c in cells]
+
+
+def test_rows_with_cells_moved_between_lines_are_refused(tmp_path: Path) -> None:
+    """One line a cell short and the next a cell long: the counts add up over the file,
+    but the first bad line is named."""
+
+    def edit(lines: list[str]) -> list[str]:
+        a, b = lines[-3].split(","), lines[-2].split(",")
+        b.append(a.pop())
+        return [*lines[:-3], ",".join(a), ",".join(b), lines[-1]]
+
+    with pytest.raises(RowError, match=r"bad\.csv:\d+: row truncated"):
+        read_recording(_edit(tmp_path, edit))
+
+
+def test_rows_overflowing_to_infinity_are_refused(tmp_path: Path) -> None:
+    def edit(lines: list[str]) -> list[str]:
+        row = lines[-2].split(",")
+        row[4] = "1e999"
+        return [*lines[:-2], ",".join(row), lines[-1]]
+
+    with pytest.raises(RowError, match="not a finite number: '1e999'"):
+        read_recording(_edit(tmp_path, edit))

@@ -519,6 +519,61 @@ def read_recording(path: str | Path) -> Recording:
             f"(expected {','.join(own)} or {','.join(shared)})"
         )
     width = len(header)
+    fast = _fast_rows(lines, i + 1, width)
+    a = fast if fast is not None else _slow_rows(p, lines, i, header)
+    if per_servo_t:
+        t = a[:, 0::3]
+        goal = a[:, 1::3]
+        actual = a[:, 2::3]
+    else:
+        t = a[:, 0]
+        goal = a[:, 1::2]
+        actual = a[:, 2::2]
+    extra_meta = {k: v for k, v in meta.items() if k not in (_FORMAT_KEY, "terrain", "location")}
+    return Recording(
+        t=np.ascontiguousarray(t),
+        goal=np.ascontiguousarray(goal),
+        actual=np.ascontiguousarray(actual),
+        terrain=meta["terrain"],
+        location=meta["location"],
+        meta=extra_meta,
+    )
+
+
+#: What a data row may hold besides the numbers' characters: after deleting these, a
+#: well-formed body is empty.
+_ROW_CHARS = str.maketrans("", "", "0123456789+-.eE,\n" + _BLANK)
+
+
+def _fast_rows(lines: list[str], start: int, width: int) -> npt.NDArray[np.float64] | None:
+    """The data rows when every one is well formed and finite; ``None`` sends the file
+    to the line-by-line reader, which names the first bad line.
+
+    Within the characters of :data:`_NUMBER` (ASCII digits, sign, point, exponent) and
+    blanks, ``float`` accepts a cell exactly when :data:`_NUMBER` matches it (``inf``,
+    ``nan``, ``1_0`` and non-ASCII digits need other characters), so the check is one
+    pass over the text and ``float`` of each cell."""
+    body = [ln for ln in lines[start:] if ln.strip(_BLANK)]
+    if not body:
+        return None
+    text = "\n".join(body)
+    if text.translate(_ROW_CHARS):
+        return None
+    if any(ln.count(",") != width - 1 for ln in body):
+        return None
+    try:
+        values = [float(c) for c in text.replace("\n", ",").split(",")]
+    except ValueError:
+        return None
+    a = np.array(values, dtype=np.float64)
+    if not np.isfinite(a).all():
+        return None
+    return a.reshape(-1, width)
+
+
+def _slow_rows(p: Path, lines: list[str], i: int, header: list[str]) -> npt.NDArray[np.float64]:
+    """The data rows, line by line: the first bad line raises :class:`RowError`."""
+    width = len(header)
     rows: list[list[float]] = []
     for j in range(i + 1, len(lines)):
         line = lines[j]
@@ -544,24 +599,7 @@ def read_recording(path: str | Path) -> Recording:
         rows.append(row)
     if not rows:
         raise RowError(f"{p}: no data rows after the column header (line {i + 1})")
-    a = np.array(rows, dtype=np.float64)
-    if per_servo_t:
-        t = a[:, 0::3]
-        goal = a[:, 1::3]
-        actual = a[:, 2::3]
-    else:
-        t = a[:, 0]
-        goal = a[:, 1::2]
-        actual = a[:, 2::2]
-    extra_meta = {k: v for k, v in meta.items() if k not in (_FORMAT_KEY, "terrain", "location")}
-    return Recording(
-        t=np.ascontiguousarray(t),
-        goal=np.ascontiguousarray(goal),
-        actual=np.ascontiguousarray(actual),
-        terrain=meta["terrain"],
-        location=meta["location"],
-        meta=extra_meta,
-    )
+    return np.array(rows, dtype=np.float64)
 
 
 def _safe_name(s: str) -> str:
