@@ -148,11 +148,13 @@ def table(benchmarks: list[dict[str, Any]]) -> str:
             f"| {case} | {fmt_cell(hx)} | {fmt_cell(base)} | {ratio:.3g}× "
             f"| {hx['extra_info']['target']} | {met(hx)} |"
         )
-        sk = impls.get("sklearn")
-        if sk is not None:
-            ratio = sk["stats"]["median"] / hx["stats"]["median"]
+        # every other implementation of the case (scikit-learn, peer libraries): context
+        for name in sorted(k for k in impls if k not in ("hexfeat", "baseline")):
+            other = impls[name]
+            ratio = other["stats"]["median"] / hx["stats"]["median"]
+            shown = "scikit-learn" if name == "sklearn" else name
             lines.append(
-                f"| ↳ same, against scikit-learn (context) | {fmt_cell(hx)} | {fmt_cell(sk)} "
+                f"| ↳ same, against {shown} (context) | {fmt_cell(hx)} | {fmt_cell(other)} "
                 f"| {ratio:.3g}× | | |"
             )
     timed = list(dict.fromkeys(b["extra_info"]["label"] for b in benchmarks))
