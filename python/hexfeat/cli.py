@@ -312,6 +312,13 @@ def _add_classify(sub: Any) -> None:
     c.add_argument(
         "--stamp", choices=["header", "log"], default="header", help="bag/MCAP: time source"
     )
+    c.add_argument(
+        "--sensors",
+        default=None,
+        metavar="JSON",
+        help="feature-set model and a bag/MCAP LOG: a JSON file (or text) mapping each sensor "
+        'to its topic, e.g. {"imu": "/imu/data"} (hexfeat.rosbag.read_sensors)',
+    )
     c.add_argument("--plot", default=None, metavar="PNG", help="save the timeline plot")
     c.add_argument("--out", default=None, metavar="FILE", help="save the results (.csv or .json)")
     c.add_argument("--quiet", action="store_true", help="print only the summary")

@@ -85,16 +85,28 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat.channels import MultiChannelRecording, Sensor
 from hexfeat.errors import InputError, NonFiniteError, TimestampError
 from hexfeat.recording import Recording
 
-__all__ = ["GOAL_TYPES", "JOINT_STATE", "LogFormatError", "read_log"]
+__all__ = [
+    "GOAL_TYPES",
+    "IMU_CHANNELS",
+    "JOINT_STATE",
+    "SENSOR_TYPES",
+    "LogFormatError",
+    "SensorTopic",
+    "read_log",
+    "read_sensors",
+    "sensor_topic",
+]
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
@@ -515,3 +527,288 @@ def _increasing(
         f"{path}: {topic} stamps of joint {joint!r} (servo {servo}) are not {order}: "
         f"sample {i} at {b!r} s follows {a!r} s (relative to t0){hint}"
     )
+
+
+# -- any sensor: IMU, joint states and arrays into a MultiChannelRecording -------------
+
+IMU = "sensor_msgs/msg/Imu"
+FLOAT32_MULTI_ARRAY = "std_msgs/msg/Float32MultiArray"
+#: Message types a sensor topic of :func:`read_sensors` may have.
+SENSOR_TYPES = (IMU, JOINT_STATE, FLOAT64_MULTI_ARRAY, FLOAT32_MULTI_ARRAY)
+#: The channels of an ``Imu`` message: angular velocity, then linear acceleration.
+IMU_CHANNELS = ("wx", "wy", "wz", "ax", "ay", "az")
+#: The ``JointState`` fields a sensor may read.
+JOINT_FIELDS = ("position", "velocity", "effort")
+_SPEC_KEYS = ("topic", "joints", "fields", "channels")
+
+
+@dataclass(frozen=True)
+class SensorTopic:
+    """What one sensor of :func:`read_sensors` reads: its ``topic``; for a
+    ``JointState``, the ``joints`` (default: those of the topic's first message, in its
+    order) and ``fields`` (default ``("position",)``), channels laid out field after
+    field, joint after joint; ``channels``: the channel names (default ``IMU_CHANNELS``
+    for an IMU, the joint names for one field, ``FIELD_JOINT`` for several, ``ch0``...
+    for an array)."""
+
+    topic: str
+    joints: tuple[str, ...] | None = None
+    fields: tuple[str, ...] = ("position",)
+    channels: tuple[str, ...] | None = None
+
+
+def _names(arg: str, v: Any) -> tuple[str, ...]:
+    if isinstance(v, str) or not isinstance(v, Sequence) or not v:
+        raise InputError(f"{arg}: expected a non-empty list of names, got {v!r}")
+    out = tuple(v)
+    if not all(isinstance(n, str) and n for n in out):
+        raise InputError(f"{arg}: expected non-empty strings, got {list(out)!r}")
+    dup = sorted({n for n in out if out.count(n) > 1})
+    if dup:
+        raise InputError(f"{arg}: names must be distinct, repeated: {dup}")
+    return out
+
+
+def sensor_topic(name: str, spec: Any) -> SensorTopic:
+    """A :class:`SensorTopic` from a topic name or a dict with the keys ``topic``,
+    ``joints``, ``fields``, ``channels`` (e.g. from JSON); :class:`InputError` naming
+    the sensor for anything else."""
+    if isinstance(spec, SensorTopic):
+        return spec
+    if isinstance(spec, str):
+        spec = {"topic": spec}
+    if not isinstance(spec, Mapping):
+        raise InputError(
+            f"sensors[{name!r}]: expected a topic name or a dict with keys {list(_SPEC_KEYS)}, "
+            f"got {spec!r}"
+        )
+    extra = sorted(set(spec) - set(_SPEC_KEYS))
+    if extra:
+        raise InputError(f"sensors[{name!r}]: unknown keys {extra} (known: {list(_SPEC_KEYS)})")
+    topic = spec.get("topic")
+    if not isinstance(topic, str) or not topic:
+        raise InputError(f"sensors[{name!r}]: 'topic' must be a topic name, got {topic!r}")
+    joints = spec.get("joints")
+    fields = _names(f"sensors[{name!r}].fields", spec.get("fields", ["position"]))
+    bad = [f for f in fields if f not in JOINT_FIELDS]
+    if bad:
+        raise InputError(f"sensors[{name!r}].fields: {bad} not in {list(JOINT_FIELDS)}")
+    channels = spec.get("channels")
+    return SensorTopic(
+        topic,
+        None if joints is None else _names(f"sensors[{name!r}].joints", joints),
+        fields,
+        None if channels is None else _names(f"sensors[{name!r}].channels", channels),
+    )
+
+
+class _SensorRows:
+    """Rows (integer ns, values) of one sensor topic."""
+
+    def __init__(self, name: str, spec: SensorTopic, msgtype: str) -> None:
+        self.name, self.spec, self.msgtype = name, spec, msgtype
+        self.t: list[int] = []
+        self.x: list[list[float]] = []
+        self.joints = spec.joints
+        self.width: int | None = None
+        self.incomplete = 0
+        self.n_msgs = 0
+
+    def add(self, where: str, msg: Any, log_ns: int, stamp: str) -> None:
+        self.n_msgs += 1
+        if self.msgtype == IMU:
+            w, a = msg.angular_velocity, msg.linear_acceleration
+            row = [float(w.x), float(w.y), float(w.z), float(a.x), float(a.y), float(a.z)]
+            t = _stamp_ns(msg) if stamp == "header" else log_ns
+        elif self.msgtype == JOINT_STATE:
+            names = list(msg.name)
+            if self.joints is None:
+                self.joints = tuple(names)
+            lookup = {n: i for i, n in enumerate(names)}
+            if len(lookup) != len(names):
+                raise LogFormatError(f"{where}: a joint is named twice in {names}")
+            if any(j not in lookup for j in self.joints):
+                self.incomplete += 1  # a row needs every channel: the message is skipped
+                return
+            row = []
+            for f in self.spec.fields:
+                values = list(getattr(msg, f))
+                if len(values) != len(names):
+                    raise LogFormatError(
+                        f"{where}: {f} holds {len(values)} values for {len(names)} joint names"
+                    )
+                row += [float(values[lookup[j]]) for j in self.joints]
+            t = _stamp_ns(msg) if stamp == "header" else log_ns
+        else:
+            off = int(msg.layout.data_offset)
+            row = [float(v) for v in list(msg.data)[off:]]
+            if self.width is None:
+                self.width = len(row)
+            if len(row) != self.width:
+                raise LogFormatError(
+                    f"{where}: data holds {len(row)} values after data_offset {off}, the "
+                    f"topic's first message {self.width}"
+                )
+            t = log_ns  # arrays have no header
+        bad = [i for i, v in enumerate(row) if not math.isfinite(v)]
+        if bad:
+            raise NonFiniteError(f"{where}: value {bad[0]} of the row is {row[bad[0]]!r}")
+        self.t.append(t)
+        self.x.append(row)
+
+    def channel_names(self) -> tuple[str, ...]:
+        if self.msgtype == IMU:
+            default: tuple[str, ...] = IMU_CHANNELS
+        elif self.msgtype == JOINT_STATE:
+            joints = self.joints or ()
+            fields = self.spec.fields
+            default = (
+                joints if len(fields) == 1 else tuple(f"{f}_{j}" for f in fields for j in joints)
+            )
+        else:
+            default = tuple(f"ch{k}" for k in range(self.width or 0))
+        names = self.spec.channels if self.spec.channels is not None else default
+        width = len(self.x[0]) if self.x else len(default)
+        if len(names) != width:
+            raise InputError(
+                f"sensors[{self.name!r}].channels: {len(names)} names for {width} values a row"
+            )
+        return names
+
+
+def read_sensors(
+    path: str | Path,
+    sensors: Mapping[str, str | Mapping[str, Any] | SensorTopic],
+    *,
+    stamp: str = "header",
+    t0: float | None = None,
+    meta: Mapping[str, Any] | None = None,
+) -> MultiChannelRecording:
+    """Read sensor topics of a ROS 1/ROS 2 bag or MCAP file into a
+    :class:`~hexfeat.channels.MultiChannelRecording`, one :class:`~hexfeat.channels.Sensor`
+    per entry of ``sensors`` (in its order), for :func:`hexfeat.cut_windows`, a
+    :class:`hexfeat.FeatureSet` or :class:`hexfeat.MultiChannelStreamingClassifier`.
+
+    ``sensors`` maps a sensor name to a topic name or a :class:`SensorTopic` (or its
+    dict). Topic types: ``sensor_msgs/msg/Imu`` (channels ``wx wy wz ax ay az``: angular
+    velocity, linear acceleration), ``sensor_msgs/msg/JointState`` (the chosen fields of
+    the chosen joints, looked up by name in every message; a message without one of
+    them is skipped and counted) and ``std_msgs/msg/Float64MultiArray`` /
+    ``Float32MultiArray`` (``data`` from ``layout.data_offset``; log times, as they have
+    no header). ``stamp``: ``"header"`` or ``"log"``. Times are seconds from ``t0``
+    (default: the earliest time read), subtracted as integer nanoseconds (module
+    docstring, "Time"); ``meta`` of the recording holds ``t0_ns``, ``t0_unix_s``,
+    ``source`` and ``counts`` besides what is passed.
+
+    Errors as :func:`read_log`: :class:`LogFormatError` for a missing topic (listing
+    the topics), a wrong type, a joint in no message, malformed messages;
+    :class:`~hexfeat.errors.TimestampError` for times that do not increase strictly;
+    :class:`~hexfeat.errors.NonFiniteError` for NaN or infinite values.
+    """
+    rb = _rosbags()
+    path = Path(path)
+    if stamp not in ("header", "log"):
+        raise InputError(f"stamp: expected 'header' or 'log', got {stamp!r}")
+    if not isinstance(sensors, Mapping) or not sensors:
+        raise InputError(
+            f"sensors: expected a mapping of sensor name to topic, e.g. {{'imu': '/imu/data'}}, "
+            f"got {sensors!r}"
+        )
+    specs = {str(k): sensor_topic(str(k), v) for k, v in sensors.items()}
+    t0_ns: int | None = None
+    if t0 is not None:
+        if isinstance(t0, bool) or not isinstance(t0, (int, float, np.integer, np.floating)):
+            raise InputError(f"t0: expected a number of seconds, got {t0!r}")
+        if not math.isfinite(t0):
+            raise InputError(f"t0: expected a finite number of seconds, got {t0!r}")
+        t0_ns = int(t0) * _NS if isinstance(t0, (int, np.integer)) else round(float(t0) * _NS)
+    fmt = _detect(path)
+    try:
+        with rb.AnyReader([path], default_typestore=rb.typestore) as reader:
+            topics = reader.topics
+            rows: dict[str, _SensorRows] = {}
+            by_topic: dict[str, list[_SensorRows]] = {}
+            conns = []
+            for name, spec in specs.items():
+                info = topics.get(spec.topic)
+                if info is None:
+                    raise LogFormatError(
+                        f"{path}: no topic {spec.topic!r} (sensor {name!r}); the log has: "
+                        f"{_topic_list(topics)}"
+                    )
+                if info.msgtype not in SENSOR_TYPES:
+                    raise LogFormatError(
+                        f"{path}: topic {spec.topic!r} (sensor {name!r}) has type "
+                        f"{info.msgtype}, expected one of {', '.join(SENSOR_TYPES)}"
+                    )
+                if info.msgtype != JOINT_STATE and (
+                    spec.joints is not None or spec.fields != ("position",)
+                ):
+                    raise InputError(
+                        f"sensors[{name!r}]: joints and fields are for a {JOINT_STATE} topic; "
+                        f"{spec.topic!r} is a {info.msgtype}"
+                    )
+                rows[name] = _SensorRows(name, spec, info.msgtype)
+                if spec.topic not in by_topic:
+                    conns += info.connections
+                by_topic.setdefault(spec.topic, []).append(rows[name])
+            for conn, log_ns, raw in reader.messages(connections=conns):
+                msg = reader.deserialize(raw, conn.msgtype)
+                for r in by_topic[conn.topic]:
+                    r.add(f"{path}: {conn.topic} message {r.n_msgs}", msg, log_ns, stamp)
+    except rb.errors as exc:
+        if isinstance(exc, InputError):
+            raise
+        why = str(exc) or type(exc).__name__
+        raise LogFormatError(
+            f"{path}: cannot read the {fmt} log (truncated or damaged?): {why}"
+        ) from None
+
+    for r in rows.values():
+        if r.n_msgs == 0:
+            raise LogFormatError(
+                f"{path}: topic {r.spec.topic!r} (sensor {r.name!r}) holds no message"
+            )
+        if not r.x:
+            raise LogFormatError(
+                f"{path}: no message of {r.spec.topic!r} names every joint of sensor "
+                f"{r.name!r}: {list(r.joints or ())}"
+            )
+    if t0_ns is None:
+        t0_ns = min(r.t[0] for r in rows.values())
+    out: list[Sensor] = []
+    for r in rows.values():
+        t_ns = np.asarray(r.t, dtype=np.int64)
+        d = np.diff(t_ns)
+        bad = np.flatnonzero(d <= 0)
+        if bad.size:
+            i = int(bad[0]) + 1
+            a, b = ((t_ns[i - 1 : i + 1] - t0_ns) / _NS).tolist()
+            hint = " (try stamp='log' to use the receive times)" if stamp == "header" else ""
+            raise TimestampError(
+                f"{path}: {r.spec.topic} times of sensor {r.name!r} are not strictly "
+                f"increasing: row {i} at {b!r} s follows {a!r} s (relative to t0){hint}"
+            )
+        rel = (t_ns - np.int64(t0_ns)).astype(np.float64) / _NS
+        try:
+            out.append(Sensor(r.name, rel, np.asarray(r.x, dtype=np.float64), r.channel_names()))
+        except InputError as exc:
+            raise type(exc)(
+                f"{path}: sensor {r.name!r}: {exc} (name the channels with 'channels')"
+            ) from None
+    info_meta: dict[str, Any] = {
+        **dict(meta or {}),
+        "t0_unix_s": t0_ns / _NS,
+        "t0_ns": int(t0_ns),
+        "source": {
+            "file": str(path),
+            "format": fmt,
+            "stamp": stamp,
+            "topics": {n: {"topic": r.spec.topic, "type": r.msgtype} for n, r in rows.items()},
+        },
+        "counts": {
+            n: {"messages": r.n_msgs, "rows": len(r.x), "incomplete": r.incomplete}
+            for n, r in rows.items()
+        },
+    }
+    return MultiChannelRecording(out, meta=info_meta)

@@ -8,8 +8,10 @@ pushed ``--chunk`` rows at a time into a :class:`hexfeat.StreamingClassifier`.
 For a model carrying a :class:`hexfeat.FeatureSet` (e.g. the BorealTC model of
 ``hexfeat evaluate-borealtc --export``) each LOG is one sensor, ``NAME=FILE.csv`` (a
 sensor CSV ``time,ch1,...``, :func:`hexfeat.channels.read_sensor_csv`), in the order
-of the recording the model was trained on; every sensor's rows are pushed ``--chunk``
-at a time, interleaved by time, into a :class:`hexfeat.MultiChannelStreamingClassifier`.
+of the recording the model was trained on, or LOG is one bag/MCAP file with
+``--sensors`` mapping each sensor to its topic (:func:`hexfeat.rosbag.read_sensors`);
+every sensor's rows are pushed ``--chunk`` at a time, interleaved by time, into a
+:class:`hexfeat.MultiChannelStreamingClassifier`.
 
 Pushes go as fast as possible or, with ``--realtime``, at the recorded speed; each
 window's latency is the wall time of the push that completed it.
@@ -109,14 +111,38 @@ def _stream(
     return out, time.perf_counter() - wall0, time.process_time() - cpu0
 
 
-def _read_sensors(logs: list[str]) -> list[Sensor]:
+def _sensor_spec(text: str) -> Any:
+    """``--sensors``: a JSON file, or JSON text."""
+    p = Path(text)
+    try:
+        raw = p.read_text(encoding="utf-8") if p.is_file() else text
+        return json.loads(raw)
+    except (OSError, ValueError) as exc:
+        raise InputError(
+            f"--sensors: expected a JSON file or JSON text, got {text!r}: {exc}"
+        ) from None
+
+
+def _read_sensors(logs: list[str], args: argparse.Namespace) -> list[Sensor]:
+    if len(logs) == 1 and "=" not in logs[0]:
+        if args.sensors is None:
+            raise InputError(
+                f"LOG: the model carries a feature set, so a bag/MCAP LOG needs --sensors "
+                f'(each sensor\'s topic, e.g. \'{{"imu": "/imu/data"}}\'), or give one '
+                f"NAME=FILE.csv per sensor; got {logs[0]!r}"
+            )
+        from hexfeat.rosbag import read_sensors
+
+        rec = read_sensors(Path(logs[0]), _sensor_spec(args.sensors), stamp=args.stamp)
+        return list(rec.sensors)
     sensors: list[Sensor] = []
     for arg in logs:
         name, eq, path = arg.partition("=")
         if not eq or not name or not path:
             raise InputError(
                 f"LOG: the model carries a feature set, so each LOG is one sensor as "
-                f"NAME=FILE.csv (e.g. imu=imu_02.csv), got {arg!r}"
+                f"NAME=FILE.csv (e.g. imu=imu_02.csv) or one bag/MCAP file with --sensors, "
+                f"got {arg!r}"
             )
         sensors.append(read_sensor_csv(Path(path), name))
     return sensors
@@ -190,7 +216,7 @@ def run(args: argparse.Namespace) -> int:
     logs = list(args.log)
     stream: StreamingClassifier | MultiChannelStreamingClassifier
     if model.feature_set is not None:
-        sensors = _read_sensors(logs)
+        sensors = _read_sensors(logs, args)
         stream = MultiChannelStreamingClassifier(
             model, {s.name: list(s.channels) for s in sensors}, hop_s=args.hop, smoothing=smoothing
         )

@@ -24,10 +24,11 @@ __all__ = ["run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    """``hexfeat evaluate-borealtc DIR [--json] [--export MODEL.json]``: reads every run, cuts 1.7-s windows,
-    computes the features, prints each model's accuracies, the shipped model's confusion
-    tables, the feature time per window and the shipped model's Rust prediction time per
-    window (or all of it as one JSON object)."""
+    """``hexfeat evaluate-borealtc DIR [--json] [--export MODEL.json]``: reads every
+    run, cuts 1.7-s windows, computes the features, prints each model's accuracies, the
+    shipped model's confusion tables, the feature time per window and the shipped
+    model's Rust prediction time per window (or all of it as one JSON object);
+    ``--export`` saves the shipped model."""
     runs = read_borealtc(args.dataset)
     ws = borealtc_windows(runs)
     results = evaluate_borealtc(ws)
