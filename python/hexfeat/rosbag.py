@@ -11,8 +11,18 @@ install): ``pip install "hexfeat[ros]"``. ::
                    goal_topic="/goal_joint_states")
     X, starts = hexfeat.recording_features(rec.t, rec.goal, rec.actual)
 
-What is read
-------------
+:func:`read_sensors` reads any sensor topics (``sensor_msgs/Imu``, chosen fields and
+joints of ``sensor_msgs/JointState``, ``std_msgs`` arrays) into a
+:class:`~hexfeat.channels.MultiChannelRecording` for feature sets and
+:class:`hexfeat.MultiChannelStreamingClassifier`; its rules are in its docstring. ::
+
+    rec = read_sensors("husky.mcap", {"imu": "/imu/data",
+                                      "pro": {"topic": "/wheels", "joints": ["left", "right"],
+                                              "fields": ["effort", "velocity"],
+                                              "channels": ["curL", "curR", "velL", "velR"]}})
+
+What is read (:func:`read_log`)
+-------------------------------
 - ``path``: a ROS 1 bag (``.bag``), a ROS 2 bag folder (``metadata.yaml`` with SQLite3
   ``.db3`` or ``.mcap`` storage), a single ``.db3`` file, or a single MCAP file of the
   ``ros2`` profile (what ROS 2 and Foxglove write for ROS 2 messages). The format is
