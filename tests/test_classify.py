@@ -143,3 +143,47 @@ def test_errors_are_one_line_with_status_1_or_2(tmp_path, capsys, model_path, wa
     )
     assert status == 1 and "--out" in err
     assert all(len(e.strip().splitlines()) == 1 for e in [err])
+
+
+def test_any_exported_servo_model_classifies(tmp_path, capsys, walk):
+    """`hexfeat classify` loads any model file: an RBF SVM and a naive Bayes trained on
+    the servo features, each equal to scikit-learn's labels offline."""
+    from sklearn.naive_bayes import GaussianNB
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    config = hexfeat.FeatureConfig()
+    logs, labels = synthetic.terrain_like_logs(n_per_class=1, seconds=25.0, seed=5)
+    rows, ys = [], []
+    for (t, g, a), y in zip(logs, labels, strict=True):
+        X, _ = hexfeat.recording_features(t, g, a, config, on_phase_error="skip")
+        rows.append(X)
+        ys += [y] * len(X)
+    X_train, y_train = np.vstack(rows), np.array(ys)
+    t, goal, actual = walk
+    rec = Recording(
+        t=t,
+        goal=goal,
+        actual=actual,
+        terrain="grass",
+        location="g1",
+        meta={"robot": "test", "servos": SERVOS, "units": {"t": "s"}},
+    )
+    path = write_recording(rec, tmp_path / "walk.csv")
+    back = read_recording(path)
+    X, _ = hexfeat.recording_features(back.t, back.goal, back.actual, config, on_phase_error="skip")
+    for name, est, cls in (
+        ("rbf", make_pipeline(StandardScaler(), SVC(gamma="auto")), hexfeat.KernelOvoSvm),
+        ("nb", make_pipeline(StandardScaler(), GaussianNB()), hexfeat.GaussianNaiveBayes),
+    ):
+        est.fit(X_train, y_train)
+        mpath = tmp_path / f"{name}.json"
+        cls.from_sklearn(est, feature_set=config).save(mpath)
+        out = tmp_path / f"{name}.json.out.json"
+        status, _out, err = run(
+            capsys, ["classify", str(mpath), str(path), "--quiet", "--out", str(out)]
+        )
+        assert status == 0, err
+        got = [w["label"] for w in json.loads(out.read_text())["windows"] if not w["skipped"]]
+        assert got == est.predict(X).tolist()
