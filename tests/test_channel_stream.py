@@ -330,3 +330,29 @@ def test_classify_command_streams_sensor_csvs(boreal, tmp_path, capsys):
     # a servo-style LOG for a feature-set model is refused with the form it needs
     assert cli.main(["classify", str(path), logs[0].split("=", 1)[1]]) != 0
     assert "NAME=FILE.csv" in capsys.readouterr().err
+
+
+def test_sensors_starting_and_ending_at_other_times(sim):
+    """The grid starts at the latest first sample and ends at the earliest last one, as
+    offline; samples before t0 are kept only until every sensor has started."""
+    recs, nb, lin = sim[:3]
+    rec = recs[("rubber", 0)]
+    imu, knee, pres = rec.sensors
+    late = pres.t > 1.3
+    early = knee.t < 6.9
+    shifted = MultiChannelRecording(
+        [
+            imu,
+            Sensor("knee", knee.t[early], knee.data[early], knee.channels),
+            Sensor("pressure", pres.t[late], pres.data[late], pres.channels),
+        ]
+    )
+    seg = cut_windows(shifted, 1.0, 0.5, 50.0)
+    assert seg.start_times[0] > 1.3
+    for model in (nb, lin):
+        stream = hexfeat.MultiChannelStreamingClassifier(model, sensors_of(rec), keep_features=True)
+        res = stream_all(stream, messages(shifted, np.random.default_rng(9), 11))
+        assert_equal_offline(model, res, seg)
+        stream.reset()
+        again = stream_all(stream, messages(shifted, np.random.default_rng(10), 3))
+        assert_equal_offline(model, again, seg)
