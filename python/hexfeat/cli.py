@@ -276,9 +276,10 @@ def _add_classify(sub: Any) -> None:
     c = sub.add_parser(
         "classify",
         help="stream a recording, bag or MCAP file through a model, window by window",
-        description="Stream LOG (a hexfeat recording CSV, a ROS 1/2 bag or an MCAP file) "
-        "through the streaming classifier in chunks as a robot would; print the timeline, "
-        "the latency per window (median, p99, max) and the CPU time.",
+        description="Stream LOG (a hexfeat recording CSV, a ROS 1/2 bag or an MCAP file; "
+        "for a model carrying a feature set, one NAME=FILE.csv per sensor or a bag/MCAP "
+        "file with --sensors) through the streaming classifier in chunks as a robot would; "
+        "print the timeline, the latency per window (median, p99, max) and the CPU time.",
     )
     c.add_argument("model", help="model file (hexfeat.load_model: any exported model)")
     c.add_argument(
