@@ -7,10 +7,27 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hexfeat.channels import MultiChannelRecording, Segments, Sensor, cut_windows
-from hexfeat.errors import ConfigError, InputError, ModelError, ModelFormatError
-from hexfeat.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.errors import (
+    ConfigError,
+    EmptyPhaseBinError,
+    InputError,
+    ModelError,
+    ModelFormatError,
+    NonFiniteError,
+    ShapeError,
+)
+from hexfeat.featureset import (
+    FeatureSet,
+    PeriodStats,
+    PhaseBins,
+    Spectrum,
+    phase_bin_features,
+    spectrum_features,
+)
 from hexfeat.period import PERIOD_FEATURES
 
 RATE = 100.0
@@ -202,3 +219,72 @@ def test_bad_arguments_are_clear_errors() -> None:
     with pytest.raises(InputError, match=r"'imu\.wx\.min' is computed twice"):
         FeatureSet([PeriodStats(["imu.*"]), PeriodStats(["imu.wx"])]).transform(seg)
     assert isinstance(seg, Segments)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(40, 300),
+    c=st.integers(1, 4),
+    n_bins=st.integers(1, 8),
+)
+def test_phase_bin_features_of_random_channels_match_the_reference(seed, n, c, n_bins) -> None:
+    """Random channels and phases (some NaN, negative or >= 360: unused) against the
+    NumPy reference, and the inputs left as they were."""
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, c)) * 10.0 ** rng.integers(-3, 4)
+    phi = rng.uniform(-20.0, 380.0, n)
+    phi[rng.random(n) < 0.1] = np.nan
+    phi[: n_bins * 2] = (np.arange(n_bins * 2) % n_bins + 0.5) * 360.0 / n_bins  # no bin empty
+    x0, phi0 = x.copy(), phi.copy()
+    got = phase_bin_features(x, phi, n_bins)
+    ref_phi = np.where((phi >= 0) & (phi < 360), phi, np.nan)
+    want = np.concatenate([_ref_phase_bins(x[:, j], ref_phi, n_bins) for j in range(c)])
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(x).max())
+    np.testing.assert_array_equal(x, x0)
+    np.testing.assert_array_equal(phi, phi0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(8, 400), c=st.integers(1, 3))
+def test_spectrum_features_of_random_channels_match_the_reference(seed, n, c) -> None:
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, c)) + rng.normal(size=c)
+    k = int(rng.integers(1, n // 2 + 2))
+    fs = float(rng.uniform(1.0, 500.0))
+    got = spectrum_features(x, fs, k)
+    with np.errstate(invalid="ignore", divide="ignore"):  # one bin: no spread
+        refs = [_ref_spectrum(x[:, j], fs, k) for j in range(c)]
+    amps = np.concatenate([a for a, _ in refs])
+    rest = np.array([r for _, r in refs])
+    np.testing.assert_allclose(got[: c * k], amps, rtol=1e-9, atol=1e-12)
+    if k > 1:  # one bin has no spread: the reference divides by zero there
+        np.testing.assert_allclose(
+            got[c * k : c * k + 4 * c], rest[:, :4].reshape(-1), rtol=1e-8, atol=1e-9
+        )
+    np.testing.assert_allclose(got[c * k + 4 * c :], rest[:, 4], rtol=1e-9)
+
+
+def test_block_functions_refuse_bad_input() -> None:
+    x = np.ones((10, 2))
+    phi = np.linspace(0, 359, 10)
+    with pytest.raises(EmptyPhaseBinError, match="phase bin 2 of 3 received no sample"):
+        phase_bin_features(x, np.where(phi < 240, phi, np.nan), 3)
+    bad = x.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(NonFiniteError, match="x: non-finite value NaN at index 7"):
+        phase_bin_features(bad, phi, 2)
+    with pytest.raises(ShapeError, match="phase_deg"):
+        phase_bin_features(x, phi[:5], 2)
+    with pytest.raises(ConfigError, match="n_bins"):
+        phase_bin_features(x, phi, 0)
+    with pytest.raises(ConfigError, match="n_bins: 7 frequency bins need at least 12 samples"):
+        spectrum_features(x, 100.0, 7)
+    with pytest.raises(InputError, match="fs"):
+        spectrum_features(x, -1.0, 2)
+    with pytest.raises(NonFiniteError):
+        spectrum_features(bad, 100.0, 2)
+    # one channel as a 1-D array
+    np.testing.assert_array_equal(
+        spectrum_features(x[:, 0], 100.0, 3), spectrum_features(x[:, :1], 100.0, 3)
+    )

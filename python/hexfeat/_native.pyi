@@ -25,7 +25,9 @@ __all__ = [
     "period_feature_names",
     "period_features",
     "period_features_batch",
+    "phase_bin_block",
     "recording_features",
+    "spectrum_block",
     "window_error",
     "window_features",
 ]
@@ -358,3 +360,5 @@ def load_model(
 def model_from_json(
     text: str, path: str = "<string>"
 ) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes: ...
+def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
+def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...

@@ -30,11 +30,9 @@ Extractors:
   "Frequency-domain features": Hamming-windowed amplitudes, spectral shape, energy) over
   any channel.
 
-:class:`PhaseBins` and :class:`Spectrum` are **the Python path**, written in NumPy here:
-the core's :func:`hexfeat.window_features` computes the same statistics, but only over
-``actual - goal`` of a servo layout it interpolates itself, and feeding it a channel as
-``goal + channel`` would not give the channel back exactly (rounding of the sum and the
-difference). A Rust version over arbitrary channels is the next step.
+:class:`PhaseBins` and :class:`Spectrum` run in Rust (``hexfeat_core::phase_bin_block``
+and ``spectrum_block``, the statistics of the servo path over any channel), segment by
+segment; the gait phase of :class:`PhaseBins` is the core's :func:`hexfeat.gait_phase`.
 
 A feature set is a plain dict with :meth:`FeatureSet.to_dict` / :meth:`FeatureSet.from_dict`
 (JSON-safe), so an exported model can carry it and refuse the features of another set
@@ -52,7 +50,8 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat._arrays import positive_number
+from hexfeat import _native
+from hexfeat._arrays import as_f64, positive_number
 from hexfeat.channels import Segments
 from hexfeat.errors import (
     ConfigError,
@@ -187,8 +186,8 @@ class PeriodStats(Extractor):
 class PhaseBins(Extractor):
     """Best et al.'s phase-bin statistics (min, max, mean, median, std with ``n - 1``) of
     each channel in ``n_bins`` gait-phase bins; the phase of each segment from the
-    minima of ``reference`` (:func:`hexfeat.gait_phase` with ``gait_period_s``). The
-    Python path (NumPy)."""
+    minima of ``reference`` (:func:`hexfeat.gait_phase` with ``gait_period_s``), in
+    Rust."""
 
     kind = "PhaseBins"
 
@@ -240,7 +239,7 @@ class Spectrum(Extractor):
     """Best et al.'s frequency block of each channel (docs/math.md §1): ``n_bins``
     amplitudes of the Hamming-windowed DFT, spectral centroid, spread, skewness and
     kurtosis, energy; laid out amplitudes (channel, bin), shape (channel, 4), energy
-    (channel), as the spec's vector. The Python path (NumPy)."""
+    (channel), as the spec's vector, in Rust."""
 
     kind = "Spectrum"
 
@@ -267,61 +266,39 @@ class Spectrum(Extractor):
 _KINDS: dict[str, type[Extractor]] = {k.kind: k for k in (PeriodStats, PhaseBins, Spectrum)}
 
 
+def _block_input(x: Any) -> Array:
+    """``x`` as a C-contiguous float64 ``(N, C)`` array (a 1-D ``x`` is one channel)."""
+    xa = as_f64("x", x, (1, 2))
+    if xa.ndim == 1:
+        xa = xa.reshape(-1, 1)
+    return np.ascontiguousarray(xa)
+
+
 def phase_bin_features(x: Any, phase_deg: Any, n_bins: int) -> Array:
     """Phase-bin statistics of the columns of ``x`` ``(N, C)`` with the phase
     ``phase_deg`` ``(N,)`` in degrees (NaN or outside ``[0, 360)``: unused); bin
     ``min(floor(phi * n_bins / 360), n_bins - 1)``. Returns ``(C * n_bins * 5,)`` laid out
     channel, bin, (min, max, mean, median, std with ``n - 1``, 0 for one sample).
-    Raises :class:`~hexfeat.EmptyPhaseBinError` for a bin with no sample."""
-    xa = np.asarray(x, dtype=np.float64)
-    phi = np.asarray(phase_deg, dtype=np.float64)
-    used = np.isfinite(phi) & (phi >= 0.0) & (phi < 360.0)
-    bins = np.minimum(np.floor(phi[used] * n_bins / 360.0).astype(np.int64), n_bins - 1)
-    xu = xa[used]
-    out = np.empty((xa.shape[1], n_bins, 5))
-    for b in range(n_bins):
-        v = xu[bins == b]
-        if v.shape[0] == 0:
-            raise EmptyPhaseBinError(f"phase bin {b} of {n_bins} received no sample")
-        out[:, b, 0] = v.min(axis=0)
-        out[:, b, 1] = v.max(axis=0)
-        out[:, b, 2] = v.mean(axis=0)
-        out[:, b, 3] = np.median(v, axis=0)
-        out[:, b, 4] = v.std(axis=0, ddof=1) if v.shape[0] > 1 else 0.0
-    return out.reshape(-1)
+    Computed in Rust (``hexfeat_core::phase_bin_block``). Raises
+    :class:`~hexfeat.EmptyPhaseBinError` for a bin with no sample and
+    :class:`~hexfeat.NonFiniteError` for a non-finite ``x``."""
+    n = _int_at_least("n_bins", n_bins, 1)
+    return _native.phase_bin_block(_block_input(x), as_f64("phase_deg", phase_deg, 1), n)
 
 
 def spectrum_features(x: Any, fs: float, n_bins: int) -> Array:
     """Frequency block of the columns of ``x`` ``(N, C)`` sampled at ``fs`` Hz
-    (docs/math.md §1): ``(C * (n_bins + 5),)``, amplitudes, shape, energy. Raises
-    :class:`~hexfeat.ConfigError` when ``n_bins > N // 2 + 1``."""
-    xa = np.asarray(x, dtype=np.float64)
+    (docs/math.md §1): ``(C * (n_bins + 5),)``, amplitudes, shape, energy. Computed in
+    Rust (``hexfeat_core::spectrum_block``). Raises :class:`~hexfeat.ConfigError` when
+    ``n_bins > N // 2 + 1``."""
+    xa = _block_input(x)
+    k = _int_at_least("n_bins", n_bins, 1)
     n = xa.shape[0]
-    if n_bins > n // 2 + 1:
+    if k > n // 2 + 1:
         raise ConfigError(
-            f"n_bins: {n_bins} frequency bins need at least {2 * (n_bins - 1)} samples, got {n}"
+            f"n_bins: {k} frequency bins need at least {2 * (k - 1)} samples, got {n}"
         )
-    w = np.hamming(n)
-    amp = np.abs(np.fft.rfft(w[:, None] * xa, axis=0))[:n_bins] / w.sum()
-    amp[1:] *= 2.0
-    f = np.arange(n_bins) * fs / n
-    total = amp.sum(axis=0)
-    c = xa.shape[1]
-    shape = np.zeros((c, 4))
-    for j in range(c):
-        if total[j] == 0.0:
-            continue
-        p = amp[:, j] / total[j]
-        mu = float(f @ p)
-        var = float(((f - mu) ** 2) @ p)
-        sd = math.sqrt(var)
-        shape[j, 0] = mu
-        shape[j, 1] = sd
-        if sd > 0.0:
-            shape[j, 2] = float(((f - mu) ** 3) @ p) / sd**3
-            shape[j, 3] = float(((f - mu) ** 4) @ p) / sd**4
-    energy = (amp**2).sum(axis=0)
-    return np.concatenate([amp.T.reshape(-1), shape.reshape(-1), energy])
+    return _native.spectrum_block(xa, positive_number("fs", fs), k)
 
 
 class FeatureSet:

@@ -62,6 +62,7 @@
 //! ```
 
 pub mod any_model;
+pub mod channel_blocks;
 pub mod config;
 pub mod contact;
 pub mod error;
@@ -85,6 +86,7 @@ pub mod svm;
 pub mod window;
 
 pub use any_model::{AnyModel, SavedModel};
+pub use channel_blocks::{phase_bin_block, spectrum_block};
 pub use config::FeatureConfig;
 pub use contact::{ContactConfig, ContactDetector, ContactOutcome};
 pub use error::{Error, Result};

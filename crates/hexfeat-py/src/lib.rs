@@ -5,6 +5,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod args;
+mod channel_blocks;
 mod contact;
 mod errors;
 mod features;
@@ -19,6 +20,8 @@ use pyo3::prelude::*;
 
 #[pymodule]
 mod _native {
+    #[pymodule_export]
+    use super::channel_blocks::{phase_bin_block_py, spectrum_block_py};
     #[pymodule_export]
     use super::contact::PyContactDetector;
     #[pymodule_export]
