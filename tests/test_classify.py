@@ -40,6 +40,18 @@ def offline_labels(model_path: Path, t, goal, actual) -> list[str]:
     return [str(v) for v in model.predict(X)]
 
 
+def write_walk_csv(tmp_path: Path, t, goal, actual) -> Path:
+    rec = Recording(
+        t=t,
+        goal=goal,
+        actual=actual,
+        terrain="grass",
+        location="g1",
+        meta={"robot": "test", "servos": SERVOS, "units": {"t": "s"}},
+    )
+    return write_recording(rec, tmp_path / "walk.csv")
+
+
 def run(capsys, argv):
     status = cli.main(argv)
     out, err = capsys.readouterr()
@@ -83,15 +95,7 @@ def test_a_bag_and_an_mcap_file_end_to_end(tmp_path, capsys, model_path, walk, f
 
 def test_a_recording_csv_with_a_plot_and_csv_results(tmp_path, capsys, model_path, walk):
     t, goal, actual = walk
-    rec = Recording(
-        t=t,
-        goal=goal,
-        actual=actual,
-        terrain="grass",
-        location="g1",
-        meta={"robot": "test", "servos": SERVOS, "units": {"t": "s"}},
-    )
-    path = write_recording(rec, tmp_path / "walk.csv")
+    path = write_walk_csv(tmp_path, t, goal, actual)
     back = read_recording(path)
     out_csv = tmp_path / "res.csv"
     png = tmp_path / "timeline.png"
@@ -162,15 +166,7 @@ def test_any_exported_servo_model_classifies(tmp_path, capsys, walk):
         ys += [y] * len(X)
     X_train, y_train = np.vstack(rows), np.array(ys)
     t, goal, actual = walk
-    rec = Recording(
-        t=t,
-        goal=goal,
-        actual=actual,
-        terrain="grass",
-        location="g1",
-        meta={"robot": "test", "servos": SERVOS, "units": {"t": "s"}},
-    )
-    path = write_recording(rec, tmp_path / "walk.csv")
+    path = write_walk_csv(tmp_path, t, goal, actual)
     back = read_recording(path)
     X, _ = hexfeat.recording_features(back.t, back.goal, back.actual, config, on_phase_error="skip")
     for name, est, cls in (

@@ -250,6 +250,17 @@ def _topic_list(topics: Mapping[str, Any]) -> str:
     return ", ".join(f"{k} ({v.msgtype})" for k, v in sorted(topics.items())) or "none"
 
 
+def _t0_ns(t0: Any) -> int | None:
+    """``t0`` seconds as integer nanoseconds (an int exactly); ``None`` stays ``None``."""
+    if t0 is None:
+        return None
+    if isinstance(t0, bool) or not isinstance(t0, (int, float, np.integer, np.floating)):
+        raise InputError(f"t0: expected a number of seconds, got {t0!r}")
+    if not math.isfinite(t0):
+        raise InputError(f"t0: expected a finite number of seconds, got {t0!r}")
+    return int(t0) * _NS if isinstance(t0, (int, np.integer)) else round(float(t0) * _NS)
+
+
 def _stamp_ns(msg: Any) -> int:
     st = msg.header.stamp
     return int(st.sec) * _NS + int(st.nanosec)
@@ -330,13 +341,7 @@ def read_log(
         if not isinstance(goal_type, str) or _msgtype(goal_type) not in GOAL_TYPES:
             raise InputError(f"goal_type: expected one of {list(GOAL_TYPES)}, got {goal_type!r}")
         goal_type = _msgtype(goal_type)
-    t0_ns: int | None = None
-    if t0 is not None:
-        if isinstance(t0, bool) or not isinstance(t0, (int, float, np.integer, np.floating)):
-            raise InputError(f"t0: expected a number of seconds, got {t0!r}")
-        if not math.isfinite(t0):
-            raise InputError(f"t0: expected a finite number of seconds, got {t0!r}")
-        t0_ns = int(t0) * _NS if isinstance(t0, (int, np.integer)) else round(float(t0) * _NS)
+    t0_ns = _t0_ns(t0)
     if goal_joints is not None:
         if isinstance(goal_joints, str) or not all(isinstance(g, str) for g in goal_joints):
             raise InputError(f"goal_joints: expected a list of joint names, got {goal_joints!r}")
@@ -725,13 +730,7 @@ def read_sensors(
             f"got {sensors!r}"
         )
     specs = {str(k): sensor_topic(str(k), v) for k, v in sensors.items()}
-    t0_ns: int | None = None
-    if t0 is not None:
-        if isinstance(t0, bool) or not isinstance(t0, (int, float, np.integer, np.floating)):
-            raise InputError(f"t0: expected a number of seconds, got {t0!r}")
-        if not math.isfinite(t0):
-            raise InputError(f"t0: expected a finite number of seconds, got {t0!r}")
-        t0_ns = int(t0) * _NS if isinstance(t0, (int, np.integer)) else round(float(t0) * _NS)
+    t0_ns = _t0_ns(t0)
     fmt = _detect(path)
     try:
         with rb.AnyReader([path], default_typestore=rb.typestore) as reader:
