@@ -16,8 +16,9 @@ use crate::config::FeatureConfig;
 use crate::error::{Error, Result};
 use crate::kernel_svm::{Kernel, KernelOvoSvm};
 use crate::model_file::{
-    check_description, file_format, format_error, read_bytes, read_document, write_document,
-    ModelFile, DEFAULT_MAX_BYTES, FORMAT, KERNEL_FORMAT, NAIVE_BAYES_FORMAT,
+    check_description, file_format, format_error, load_file, read_bytes, read_document,
+    write_document, write_file, ModelFile, DEFAULT_MAX_BYTES, FORMAT, KERNEL_FORMAT,
+    NAIVE_BAYES_FORMAT,
 };
 use crate::naive_bayes::{first_max, GaussianNaiveBayes};
 use crate::predict::Classifier;
@@ -47,24 +48,6 @@ impl AnyModel {
             AnyModel::Kernel(m) => m,
             AnyModel::NaiveBayes(m) => m,
         }
-    }
-}
-
-impl Classifier for KernelOvoSvm {
-    fn classes(&self) -> &[Label] {
-        KernelOvoSvm::classes(self)
-    }
-    fn n_features(&self) -> usize {
-        KernelOvoSvm::n_features(self)
-    }
-    fn n_scores(&self) -> usize {
-        self.n_pairs()
-    }
-    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
-        self.decision_function(x)
-    }
-    fn choose(&self, scores: &[f64]) -> usize {
-        self.vote(scores)
     }
 }
 
@@ -323,21 +306,12 @@ impl SavedModel {
 
     /// Write the file.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = self.to_json()?;
-        std::fs::write(path, text).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })
+        write_file(path, &self.to_json()?)
     }
 
     /// Read a model file of any format, of at most [`DEFAULT_MAX_BYTES`].
     pub fn load(path: &Path) -> Result<Self> {
-        let label = path.display().to_string();
-        let file = File::open(path).map_err(|e| Error::Io {
-            path: label.clone(),
-            reason: e.to_string(),
-        })?;
-        Self::read(file, &label, DEFAULT_MAX_BYTES)
+        load_file(path, DEFAULT_MAX_BYTES, Self::from_slice)
     }
 
     /// Read an open model file of at most `max_bytes` bytes (a larger one is refused

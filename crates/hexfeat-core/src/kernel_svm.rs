@@ -20,8 +20,12 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{Error, Result};
+use crate::predict::{labels_at, Classifier};
 use crate::svm::{ovo_pairs, Label, Scaler};
+use crate::validate::{
+    check_classes, check_intercept, check_rows, check_scaler, check_width, finite_field,
+};
 
 /// Rows per parallel task of batch prediction.
 const CHUNK_ROWS: usize = 64;
@@ -148,94 +152,6 @@ fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-/// Check model field `field` for non-finite values (a model error).
-pub(crate) fn finite_field(field: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(Error::model(
-            field,
-            format!(
-                "non-finite value {} at index {i}: a model must be finite",
-                values[i]
-            ),
-        )),
-    }
-}
-
-/// Check a class list as `classes_` is: two or more, sorted, distinct, one kind.
-pub(crate) fn check_classes(classes: &[Label]) -> Result<()> {
-    let c = classes.len();
-    if c < 2 {
-        return Err(Error::model(
-            "classes",
-            format!("at least two classes are needed, got {c}"),
-        ));
-    }
-    let ints = classes
-        .iter()
-        .filter(|l| matches!(l, Label::Int(_)))
-        .count();
-    if ints != 0 && ints != c {
-        return Err(Error::model(
-            "classes",
-            format!(
-                "labels must be all integers or all strings, got {ints} integers and {} strings",
-                c - ints
-            ),
-        ));
-    }
-    if classes.windows(2).any(|w| w[0] >= w[1]) {
-        return Err(Error::model(
-            "classes",
-            "classes must be sorted and distinct, as classes_ is",
-        ));
-    }
-    Ok(())
-}
-
-/// Check an optional scaler of `n_features` means and positive normal scales.
-pub(crate) fn check_scaler(scaler: Option<&Scaler>, n_features: usize) -> Result<()> {
-    if let Some(s) = scaler {
-        if s.mean.len() != n_features || s.scale.len() != n_features {
-            return Err(Error::model(
-                "scaler",
-                format!(
-                    "expected {n_features} means and scales, got {} and {}",
-                    s.mean.len(),
-                    s.scale.len()
-                ),
-            ));
-        }
-        finite_field("scaler.mean", &s.mean)?;
-        finite_field("scaler.scale", &s.scale)?;
-        if let Some(i) = s.scale.iter().position(|&v| !(v > 0.0 && v.is_normal())) {
-            return Err(Error::model(
-                "scaler.scale",
-                format!(
-                    "scales must be positive normal numbers, got {:e} at feature {i}",
-                    s.scale[i]
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The number of rows of row-major `x` of `n_features` columns, checked finite.
-pub(crate) fn check_rows(x: &[f64], n_features: usize) -> Result<usize> {
-    if !x.len().is_multiple_of(n_features) {
-        return Err(Error::model(
-            "X",
-            format!(
-                "the model expects {n_features} features per row; {} values do not make whole rows",
-                x.len()
-            ),
-        ));
-    }
-    check_finite("X", x)?;
-    Ok(x.len() / n_features)
-}
-
 /// `x` z-scored into `out` (copied when there is no scaler).
 #[inline]
 pub(crate) fn z_score(scaler: Option<&Scaler>, x: &[f64], out: &mut [f64]) {
@@ -349,15 +265,7 @@ impl KernelOvoSvm {
             ));
         }
         let n_pairs = c * (c - 1) / 2;
-        if intercept.len() != n_pairs {
-            return Err(Error::model(
-                "intercept",
-                format!(
-                    "expected {n_pairs} values for {c} classes, got {}",
-                    intercept.len()
-                ),
-            ));
-        }
+        check_intercept(&intercept, n_pairs, c)?;
         finite_field("support_vectors", &support_vectors)?;
         finite_field("dual_coef", &dual_coef)?;
         finite_field("intercept", &intercept)?;
@@ -421,16 +329,7 @@ impl KernelOvoSvm {
 
     /// Check that rows of `got` features fit the model.
     pub fn check_width(&self, got: usize) -> Result<()> {
-        if got != self.n_features {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the model expects {} features per row, got {got}",
-                    self.n_features
-                ),
-            ));
-        }
-        Ok(())
+        check_width(self.n_features, got)
     }
 
     /// Decisions of one row into `out`, with scratch `z` (`n_features`) and `k` (`n_sv`).
@@ -506,19 +405,12 @@ impl KernelOvoSvm {
 
     /// Predicted class indices (into [`KernelOvoSvm::classes`]) of row-major `x`.
     pub fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
-        let d = self.decision_function(x)?;
-        Ok(d.chunks_exact(self.n_pairs())
-            .map(|row| self.vote(row))
-            .collect())
+        Classifier::predict_indices(self, x)
     }
 
     /// Predicted labels of row-major `x`.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<Label>> {
-        Ok(self
-            .predict_indices(x)?
-            .into_iter()
-            .map(|i| self.classes[i].clone())
-            .collect())
+        Ok(labels_at(&self.classes, self.predict_indices(x)?))
     }
 }
 
@@ -622,114 +514,45 @@ mod tests {
 
     #[test]
     fn inconsistent_models_and_input_are_errors_naming_the_field() {
-        let base = || {
-            (
-                labels(&["a", "b"]),
-                vec![0.0, 1.0],
-                vec![1usize, 1],
-                vec![1.0, -1.0],
-                vec![0.0],
-            )
+        struct Parts {
+            classes: Vec<Label>,
+            kernel: Kernel,
+            sv: Vec<f64>,
+            ns: Vec<usize>,
+            dc: Vec<f64>,
+            b: Vec<f64>,
+        }
+        let base = || Parts {
+            classes: labels(&["a", "b"]),
+            kernel: Kernel::Linear,
+            sv: vec![0.0, 1.0],
+            ns: vec![1usize, 1],
+            dc: vec![1.0, -1.0],
+            b: vec![0.0],
         };
-        let (c, sv, ns, dc, b) = base();
+        // the base model with one part changed
+        let with = |edit: fn(&mut Parts)| {
+            let mut p = base();
+            edit(&mut p);
+            KernelOvoSvm::new(p.classes, 1, p.kernel, p.sv, p.ns, p.dc, p.b, None)
+        };
         let cases = [
+            (with(|p| p.ns = vec![1]), "n_support"),
+            (with(|p| p.sv = vec![0.0]), "support_vectors"),
+            (with(|p| p.dc = vec![1.0]), "dual_coef"),
+            (with(|p| p.b = vec![]), "intercept"),
             (
-                KernelOvoSvm::new(
-                    c.clone(),
-                    1,
-                    Kernel::Linear,
-                    sv.clone(),
-                    vec![1],
-                    dc.clone(),
-                    b.clone(),
-                    None,
-                ),
-                "n_support",
-            ),
-            (
-                KernelOvoSvm::new(
-                    c.clone(),
-                    1,
-                    Kernel::Linear,
-                    vec![0.0],
-                    ns.clone(),
-                    dc.clone(),
-                    b.clone(),
-                    None,
-                ),
-                "support_vectors",
-            ),
-            (
-                KernelOvoSvm::new(
-                    c.clone(),
-                    1,
-                    Kernel::Linear,
-                    sv.clone(),
-                    ns.clone(),
-                    vec![1.0],
-                    b.clone(),
-                    None,
-                ),
-                "dual_coef",
-            ),
-            (
-                KernelOvoSvm::new(
-                    c.clone(),
-                    1,
-                    Kernel::Linear,
-                    sv.clone(),
-                    ns.clone(),
-                    dc.clone(),
-                    vec![],
-                    None,
-                ),
-                "intercept",
-            ),
-            (
-                KernelOvoSvm::new(
-                    c.clone(),
-                    1,
-                    Kernel::Rbf { gamma: f64::NAN },
-                    sv.clone(),
-                    ns.clone(),
-                    dc.clone(),
-                    b.clone(),
-                    None,
-                ),
+                with(|p| p.kernel = Kernel::Rbf { gamma: f64::NAN }),
                 "kernel.gamma",
             ),
-            (
-                KernelOvoSvm::new(
-                    c.clone(),
-                    1,
-                    Kernel::Linear,
-                    vec![0.0, f64::INFINITY],
-                    ns.clone(),
-                    dc.clone(),
-                    b.clone(),
-                    None,
-                ),
-                "support_vectors",
-            ),
-            (
-                KernelOvoSvm::new(
-                    labels(&["b", "a"]),
-                    1,
-                    Kernel::Linear,
-                    sv.clone(),
-                    ns.clone(),
-                    dc.clone(),
-                    b.clone(),
-                    None,
-                ),
-                "classes",
-            ),
+            (with(|p| p.sv = vec![0.0, f64::INFINITY]), "support_vectors"),
+            (with(|p| p.classes = labels(&["b", "a"])), "classes"),
         ];
         for (r, field) in cases {
             let e = r.unwrap_err();
             assert!(e.to_string().starts_with(&format!("{field}: ")), "{e}");
         }
-        let m = KernelOvoSvm::new(c, 1, Kernel::Linear, sv, ns, dc, b, None).unwrap();
+        let m = with(|_| {}).unwrap();
         assert!(m.predict(&[f64::NAN]).is_err());
         let m2 = KernelOvoSvm::new(
             labels(&["a", "b"]),

@@ -82,6 +82,7 @@ pub mod servo_log;
 pub mod spectrum;
 pub mod streaming;
 pub mod svm;
+mod validate;
 pub mod window;
 
 pub use any_model::{AnyModel, SavedModel};

@@ -162,6 +162,24 @@ fn io_error(path: &str, e: &std::io::Error) -> Error {
     }
 }
 
+/// Write a model file's `text` to `path`.
+pub(crate) fn write_file(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|e| io_error(&path.display().to_string(), &e))
+}
+
+/// Open `path` and parse its at most `max_bytes` bytes with `parse` (given the bytes
+/// and the path as the label of error messages).
+pub(crate) fn load_file<T>(
+    path: &Path,
+    max_bytes: u64,
+    parse: impl FnOnce(&[u8], &str) -> Result<T>,
+) -> Result<T> {
+    let label = path.display().to_string();
+    let file = File::open(path).map_err(|e| io_error(&label, &e))?;
+    let bytes = read_bytes(file, &label, max_bytes)?;
+    parse(&bytes, &label)
+}
+
 /// A model-format error for `path`.
 pub(crate) fn format_error(path: &str, reason: impl Into<String>) -> Error {
     Error::ModelFormat {
@@ -433,8 +451,7 @@ impl ModelFile {
 
     /// Write the file.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = self.to_json()?;
-        std::fs::write(path, text).map_err(|e| io_error(&path.display().to_string(), &e))
+        write_file(path, &self.to_json()?)
     }
 
     /// Read a file of at most [`DEFAULT_MAX_BYTES`].
@@ -444,9 +461,7 @@ impl ModelFile {
 
     /// Read a file of at most `max_bytes` bytes (a larger one is refused unread).
     pub fn load_limited(path: &Path, max_bytes: u64) -> Result<Self> {
-        let label = path.display().to_string();
-        let file = File::open(path).map_err(|e| io_error(&label, &e))?;
-        Self::read(file, &label, max_bytes)
+        load_file(path, max_bytes, Self::from_slice)
     }
 
     /// Read an open file of at most `max_bytes` bytes; `path` labels error messages.

@@ -14,8 +14,10 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::kernel_svm::{check_classes, check_rows, check_scaler, finite_field, z_score};
+use crate::kernel_svm::z_score;
+use crate::predict::labels_at;
 use crate::svm::{Label, Scaler};
+use crate::validate::{check_classes, check_rows, check_scaler, check_width, finite_field};
 
 /// Rows per parallel task of batch prediction.
 const CHUNK_ROWS: usize = 256;
@@ -138,16 +140,7 @@ impl GaussianNaiveBayes {
 
     /// Check that rows of `got` features fit the model.
     pub fn check_width(&self, got: usize) -> Result<()> {
-        if got != self.n_features {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the model expects {} features per row, got {got}",
-                    self.n_features
-                ),
-            ));
-        }
-        Ok(())
+        check_width(self.n_features, got)
     }
 
     fn jll_one(&self, x: &[f64], z: &mut [f64], out: &mut [f64]) {
@@ -244,11 +237,7 @@ impl GaussianNaiveBayes {
 
     /// Predicted labels of row-major `x`.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<Label>> {
-        Ok(self
-            .predict_indices(x)?
-            .into_iter()
-            .map(|i| self.classes[i].clone())
-            .collect())
+        Ok(labels_at(&self.classes, self.predict_indices(x)?))
     }
 }
 
@@ -326,43 +315,26 @@ mod tests {
 
     #[test]
     fn bad_models_name_the_field() {
-        let l = || vec![Label::Int(0), Label::Int(1)];
+        // (theta, var, class_prior) of a two-class, one-feature model
+        let new = |(theta, var, prior): (Vec<f64>, Vec<f64>, Vec<f64>)| {
+            GaussianNaiveBayes::new(
+                vec![Label::Int(0), Label::Int(1)],
+                1,
+                theta,
+                var,
+                prior,
+                None,
+            )
+        };
         let cases = [
+            (new((vec![0.0], vec![1.0, 1.0], vec![0.5, 0.5])), "theta"),
+            (new((vec![0.0, 1.0], vec![1.0, 0.0], vec![0.5, 0.5])), "var"),
             (
-                GaussianNaiveBayes::new(l(), 1, vec![0.0], vec![1.0, 1.0], vec![0.5, 0.5], None),
-                "theta",
-            ),
-            (
-                GaussianNaiveBayes::new(
-                    l(),
-                    1,
-                    vec![0.0, 1.0],
-                    vec![1.0, 0.0],
-                    vec![0.5, 0.5],
-                    None,
-                ),
-                "var",
-            ),
-            (
-                GaussianNaiveBayes::new(
-                    l(),
-                    1,
-                    vec![0.0, 1.0],
-                    vec![1.0, 1.0],
-                    vec![0.0, 1.0],
-                    None,
-                ),
+                new((vec![0.0, 1.0], vec![1.0, 1.0], vec![0.0, 1.0])),
                 "class_prior",
             ),
             (
-                GaussianNaiveBayes::new(
-                    l(),
-                    1,
-                    vec![0.0, f64::NAN],
-                    vec![1.0, 1.0],
-                    vec![0.5, 0.5],
-                    None,
-                ),
+                new((vec![0.0, f64::NAN], vec![1.0, 1.0], vec![0.5, 0.5])),
                 "theta",
             ),
         ];

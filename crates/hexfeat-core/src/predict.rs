@@ -1,9 +1,10 @@
-//! The one interface every exported classifier offers: the linear one-vs-one SVM
-//! ([`crate::svm::LinearOvoSvm`]) and the models added beside it implement
-//! [`Classifier`], so the streaming classifier, the model file and the bindings take
-//! any of them the same way.
+//! The one interface every exported classifier offers: the linear and kernel one-vs-one
+//! SVMs (here) and the Gaussian naive Bayes (`any_model.rs`) implement [`Classifier`],
+//! so the streaming classifier, the model file and the bindings take any of them the
+//! same way.
 
 use crate::error::Result;
+use crate::kernel_svm::KernelOvoSvm;
 use crate::svm::{Label, LinearOvoSvm};
 
 /// A trained classifier over feature vectors of a fixed width.
@@ -35,23 +36,36 @@ pub trait Classifier: Send + Sync {
     }
 }
 
-impl Classifier for LinearOvoSvm {
-    fn classes(&self) -> &[Label] {
-        LinearOvoSvm::classes(self)
-    }
-    fn n_features(&self) -> usize {
-        LinearOvoSvm::n_features(self)
-    }
-    fn n_scores(&self) -> usize {
-        self.n_pairs()
-    }
-    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
-        self.decision_function(x)
-    }
-    fn choose(&self, scores: &[f64]) -> usize {
-        self.vote(scores)
-    }
+/// The labels of class indices `indices` (into `classes`).
+pub(crate) fn labels_at(classes: &[Label], indices: Vec<usize>) -> Vec<Label> {
+    indices.into_iter().map(|i| classes[i].clone()).collect()
 }
+
+/// [`Classifier`] for a one-vs-one SVM: its scores are the pair decisions
+/// (`decision_function`), its choice the vote.
+macro_rules! ovo_classifier {
+    ($($svm:ty),+) => {$(
+        impl Classifier for $svm {
+            fn classes(&self) -> &[Label] {
+                <$svm>::classes(self)
+            }
+            fn n_features(&self) -> usize {
+                <$svm>::n_features(self)
+            }
+            fn n_scores(&self) -> usize {
+                self.n_pairs()
+            }
+            fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+                self.decision_function(x)
+            }
+            fn choose(&self, scores: &[f64]) -> usize {
+                self.vote(scores)
+            }
+        }
+    )+};
+}
+
+ovo_classifier!(LinearOvoSvm, KernelOvoSvm);
 
 #[cfg(test)]
 mod tests {

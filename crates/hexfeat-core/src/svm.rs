@@ -139,32 +139,8 @@ impl LinearOvoSvm {
         intercept: Vec<f64>,
         scaler: Option<Scaler>,
     ) -> Result<Self> {
+        crate::validate::check_classes(&classes)?;
         let c = classes.len();
-        if c < 2 {
-            return Err(Error::model(
-                "classes",
-                format!("at least two classes are needed, got {c}"),
-            ));
-        }
-        let ints = classes
-            .iter()
-            .filter(|l| matches!(l, Label::Int(_)))
-            .count();
-        if ints != 0 && ints != c {
-            return Err(Error::model(
-                "classes",
-                format!(
-                    "labels must be all integers or all strings, got {ints} integers and {} strings",
-                    c - ints
-                ),
-            ));
-        }
-        if classes.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(Error::model(
-                "classes",
-                "classes must be sorted and distinct, as classes_ is",
-            ));
-        }
         if n_features == 0 {
             return Err(Error::model("coef", "a model needs at least one feature"));
         }
@@ -178,43 +154,11 @@ impl LinearOvoSvm {
                 ),
             ));
         }
-        if intercept.len() != n_pairs {
-            return Err(Error::model(
-                "intercept",
-                format!(
-                    "expected {n_pairs} values for {c} classes, got {}",
-                    intercept.len()
-                ),
-            ));
-        }
+        crate::validate::check_intercept(&intercept, n_pairs, c)?;
         finite_field("coef", &coef)?;
         finite_field("intercept", &intercept)?;
         let pairs = ovo_pairs(c);
-        if let Some(s) = &scaler {
-            if s.mean.len() != n_features || s.scale.len() != n_features {
-                return Err(Error::model(
-                    "scaler",
-                    format!(
-                        "expected {n_features} means and scales, got {} and {}",
-                        s.mean.len(),
-                        s.scale.len()
-                    ),
-                ));
-            }
-            finite_field("scaler.mean", &s.mean)?;
-            finite_field("scaler.scale", &s.scale)?;
-            // A subnormal scale folds into weights of ~1e308 and more: refused, as
-            // StandardScaler never makes one (it replaces near-zero scales by 1).
-            if let Some(i) = s.scale.iter().position(|&v| !(v > 0.0 && v.is_normal())) {
-                return Err(Error::model(
-                    "scaler.scale",
-                    format!(
-                        "scales must be positive normal numbers, got {:e} at feature {i}",
-                        s.scale[i]
-                    ),
-                ));
-            }
-        }
+        crate::validate::check_scaler(scaler.as_ref(), n_features)?;
         let (folded_coef, folded_intercept) = match &scaler {
             None => (coef.clone(), intercept.clone()),
             Some(s) => {
