@@ -2,7 +2,7 @@
 
 use hexfeat_core::kinematics::{Hexapod, LegGeometry};
 use hexfeat_core::Error as CoreError;
-use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::ndarray::{Array1, Array2, Array3, Ix2, Ix3};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArray3, PyUntypedArrayMethods,
@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};
 use crate::errors::BindResult;
+use crate::leveling::Leveled;
 
 fn shape(arg: &str, expected: impl Into<String>, got: impl Into<String>) -> CoreError {
     CoreError::Shape {
@@ -215,21 +216,13 @@ impl PyHexapod {
     }
 }
 
-/// Rotations, translations, leveled feet and planes of many stances.
-type LeveledBatch<'py> = (
-    Bound<'py, PyArray3<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray3<f64>>,
-    Bound<'py, PyArray2<f64>>,
-);
-
 /// `(rotation (n, 3, 3), translation (n, 3), leveled feet (n, k, 3), plane (n, 3))`.
 #[pyfunction(name = "level_body_batch")]
 pub fn level_body_batch_py<'py>(
     py: Python<'py>,
     feet: PyReadonlyArray3<'py, f64>,
     height_m: f64,
-) -> BindResult<LeveledBatch<'py>> {
+) -> BindResult<Leveled<'py, Ix3, Ix2>> {
     let s = feet.shape().to_vec();
     if s[2] != 3 {
         return Err(shape(

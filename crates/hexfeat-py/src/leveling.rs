@@ -1,18 +1,19 @@
 //! Binding of body leveling (docs/math.md §4).
 
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::ndarray::{Array2, Ix1, Ix2};
+use numpy::{IntoPyArray, PyArray, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use crate::args::{real_arg, slice};
 use crate::errors::{nonfinite_at, shape_error, BindResult};
 
-/// Rotation, translation, plane and leveled feet returned together.
-type Leveled<'py> = (
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray1<f64>>,
+/// Rotation, translation, leveled feet and plane returned together: of one stance
+/// (`M` = `Ix2`, `V` = `Ix1`) or of many (`Ix3`, `Ix2`: one more leading axis).
+pub(crate) type Leveled<'py, M = Ix2, V = Ix1> = (
+    Bound<'py, PyArray<f64, M>>,
+    Bound<'py, PyArray<f64, V>>,
+    Bound<'py, PyArray<f64, M>>,
+    Bound<'py, PyArray<f64, V>>,
 );
 
 /// `(rotation (3, 3), translation (3,), leveled feet (n, 3), plane (a, b, c))`.

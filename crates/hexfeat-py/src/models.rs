@@ -19,8 +19,122 @@ use crate::errors::{os_error, shape_error, BindError, BindResult, ModelError};
 use crate::features::PyFeatureConfig;
 use crate::svm::{labels_from_py, PyLinearOvoSvm};
 
+/// The `#[pymethods]` of a native model class: what every model class offers (its
+/// `classes`, `n_features`, scaler, description — `config`, `feature_names`,
+/// `feature_set`, `metadata` — and `to_json`), stated once, then the class's own methods.
+///
+/// `description` names the field holding the description and the file (a [`SavedModel`]
+/// or a [`ModelFile`]: both have the fields `config`, `feature_names`, `feature_set`,
+/// `metadata` and a `to_json`); `model` is the path to the core model (with `classes()`,
+/// `n_features()` and `scaler()`). With `from_saved`, the class's constructor from a
+/// [`SavedModel`], `from_json` and `load` are added too.
+macro_rules! model_pymethods {
+    (
+        $class:ident {
+            description: $desc:ident,
+            model: $($model:ident).+
+            $(, from_saved: $from_saved:ident)? $(,)?
+        }
+        $($methods:tt)*
+    ) => {
+        #[::pyo3::pymethods]
+        impl $class {
+            /// Class labels (int or str) in `classes_` order.
+            #[getter]
+            fn classes<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+            ) -> ::pyo3::PyResult<Vec<::pyo3::Bound<'py, ::pyo3::PyAny>>> {
+                $crate::models::labels_to_py(py, self.$($model).+.classes())
+            }
+
+            #[getter]
+            fn n_features(&self) -> usize {
+                self.$($model).+.n_features()
+            }
+
+            #[getter]
+            fn scaler_mean<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+            ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
+                use ::numpy::IntoPyArray;
+                self.$($model).+.scaler().map(|s| s.mean.clone().into_pyarray(py))
+            }
+
+            #[getter]
+            fn scaler_scale<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+            ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
+                use ::numpy::IntoPyArray;
+                self.$($model).+.scaler().map(|s| s.scale.clone().into_pyarray(py))
+            }
+
+            #[getter]
+            fn config(
+                &self,
+            ) -> $crate::errors::BindResult<Option<$crate::features::PyFeatureConfig>> {
+                match &self.$desc.config {
+                    Some(c) => Ok(Some($crate::features::PyFeatureConfig::from_config(
+                        c.clone(),
+                    )?)),
+                    None => Ok(None),
+                }
+            }
+
+            #[getter]
+            fn feature_names(&self) -> Vec<String> {
+                self.$desc.feature_names.clone()
+            }
+
+            /// The feature set's description as JSON text (None without one).
+            #[getter]
+            fn feature_set(&self) -> Option<String> {
+                $crate::models::feature_set_text(self.$desc.feature_set.as_ref())
+            }
+
+            #[getter]
+            fn metadata(&self) -> ::std::collections::BTreeMap<String, String> {
+                self.$desc.metadata.clone()
+            }
+
+            /// The model file's text.
+            fn to_json(&self) -> $crate::errors::BindResult<String> {
+                Ok(self.$desc.to_json()?)
+            }
+
+            $(
+            /// Parse a model file's text; `path` labels error messages.
+            #[staticmethod]
+            #[pyo3(signature = (text, path="<string>"))]
+            fn from_json(text: &str, path: &str) -> $crate::errors::BindResult<Self> {
+                Self::$from_saved(::hexfeat_core::SavedModel::from_json(text, path)?, path)
+            }
+
+            /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
+            #[staticmethod]
+            #[pyo3(signature = (path, max_bytes=None))]
+            fn load(
+                py: ::pyo3::Python<'_>,
+                path: &str,
+                max_bytes: Option<&::pyo3::Bound<'_, ::pyo3::PyAny>>,
+            ) -> $crate::errors::BindResult<Self> {
+                Self::$from_saved($crate::models::read_saved(py, path, max_bytes)?, path)
+            }
+            )?
+
+            $($methods)*
+        }
+    };
+}
+pub(crate) use model_pymethods;
+
 /// Labels as Python ints and strs.
-fn labels_to_py<'py>(py: Python<'py>, labels: &[Label]) -> PyResult<Vec<Bound<'py, PyAny>>> {
+pub(crate) fn labels_to_py<'py>(
+    py: Python<'py>,
+    labels: &[Label],
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
     labels
         .iter()
         .map(|l| match l {
@@ -108,7 +222,7 @@ fn max_bytes_arg(max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<u64> {
     }
 }
 
-fn read_saved(
+pub(crate) fn read_saved(
     py: Python<'_>,
     path: &str,
     max_bytes: Option<&Bound<'_, PyAny>>,
@@ -156,8 +270,13 @@ impl PyKernelOvoSvm {
     }
 }
 
-#[pymethods]
-impl PyKernelOvoSvm {
+model_pymethods! {
+    PyKernelOvoSvm {
+        description: saved,
+        model: svm,
+        from_saved: from_saved,
+    }
+
     #[new]
     #[pyo3(signature = (classes, kernel, support_vectors, n_support, dual_coef, intercept, gamma=0.0, coef0=0.0, degree=3, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
     #[allow(clippy::too_many_arguments)]
@@ -213,45 +332,6 @@ impl PyKernelOvoSvm {
             metadata,
         )?;
         Ok(PyKernelOvoSvm { saved, svm })
-    }
-
-    #[getter]
-    fn config(&self) -> BindResult<Option<PyFeatureConfig>> {
-        match &self.saved.config {
-            Some(c) => Ok(Some(PyFeatureConfig::from_config(c.clone())?)),
-            None => Ok(None),
-        }
-    }
-
-    #[getter]
-    fn feature_names(&self) -> Vec<String> {
-        self.saved.feature_names.clone()
-    }
-
-    /// The feature set's description as JSON text (None without one).
-    #[getter]
-    fn feature_set(&self) -> Option<String> {
-        feature_set_text(self.saved.feature_set.as_ref())
-    }
-
-    #[getter]
-    fn metadata(&self) -> BTreeMap<String, String> {
-        self.saved.metadata.clone()
-    }
-
-    /// The model file's text.
-    fn to_json(&self) -> BindResult<String> {
-        Ok(self.saved.to_json()?)
-    }
-
-    #[getter]
-    fn classes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        labels_to_py(py, self.svm.classes())
-    }
-
-    #[getter]
-    fn n_features(&self) -> usize {
-        self.svm.n_features()
     }
 
     #[getter]
@@ -336,16 +416,6 @@ impl PyKernelOvoSvm {
         self.svm.intercept().to_vec().into_pyarray(py)
     }
 
-    #[getter]
-    fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.svm.scaler().map(|s| s.mean.clone().into_pyarray(py))
-    }
-
-    #[getter]
-    fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.svm.scaler().map(|s| s.scale.clone().into_pyarray(py))
-    }
-
     /// Decision values `(n, n_pairs)` of `X` (2-D float64, C-contiguous).
     fn decision_function<'py>(
         &self,
@@ -381,20 +451,6 @@ impl PyKernelOvoSvm {
         self.svm.check_width(xs.len())?;
         let i = self.svm.predict_indices(xs)?;
         i.first().copied().ok_or_else(|| shape_error("X", "no row"))
-    }
-
-    /// Parse a model file's text; `path` labels error messages.
-    #[staticmethod]
-    #[pyo3(signature = (text, path="<string>"))]
-    fn from_json(text: &str, path: &str) -> BindResult<Self> {
-        Self::from_saved(SavedModel::from_json(text, path)?, path)
-    }
-
-    /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
-    #[staticmethod]
-    #[pyo3(signature = (path, max_bytes=None))]
-    fn load(py: Python<'_>, path: &str, max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
-        Self::from_saved(read_saved(py, path, max_bytes)?, path)
     }
 }
 
@@ -439,8 +495,13 @@ impl PyGaussianNaiveBayes {
     }
 }
 
-#[pymethods]
-impl PyGaussianNaiveBayes {
+model_pymethods! {
+    PyGaussianNaiveBayes {
+        description: saved,
+        model: nb,
+        from_saved: from_saved,
+    }
+
     #[new]
     #[pyo3(signature = (classes, theta, var, class_prior, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
     #[allow(clippy::too_many_arguments)]
@@ -487,45 +548,6 @@ impl PyGaussianNaiveBayes {
     }
 
     #[getter]
-    fn config(&self) -> BindResult<Option<PyFeatureConfig>> {
-        match &self.saved.config {
-            Some(c) => Ok(Some(PyFeatureConfig::from_config(c.clone())?)),
-            None => Ok(None),
-        }
-    }
-
-    #[getter]
-    fn feature_names(&self) -> Vec<String> {
-        self.saved.feature_names.clone()
-    }
-
-    /// The feature set's description as JSON text (None without one).
-    #[getter]
-    fn feature_set(&self) -> Option<String> {
-        feature_set_text(self.saved.feature_set.as_ref())
-    }
-
-    #[getter]
-    fn metadata(&self) -> BTreeMap<String, String> {
-        self.saved.metadata.clone()
-    }
-
-    /// The model file's text.
-    fn to_json(&self) -> BindResult<String> {
-        Ok(self.saved.to_json()?)
-    }
-
-    #[getter]
-    fn classes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        labels_to_py(py, self.nb.classes())
-    }
-
-    #[getter]
-    fn n_features(&self) -> usize {
-        self.nb.n_features()
-    }
-
-    #[getter]
     fn theta<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
         let nb = &self.nb;
         matrix(
@@ -552,16 +574,6 @@ impl PyGaussianNaiveBayes {
     #[getter]
     fn class_prior<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.nb.class_prior().to_vec().into_pyarray(py)
-    }
-
-    #[getter]
-    fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.nb.scaler().map(|s| s.mean.clone().into_pyarray(py))
-    }
-
-    #[getter]
-    fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.nb.scaler().map(|s| s.scale.clone().into_pyarray(py))
     }
 
     /// Class probabilities `(n, n_classes)` of `X`.
@@ -609,20 +621,6 @@ impl PyGaussianNaiveBayes {
         self.nb.check_width(xs.len())?;
         let i = self.nb.predict_indices(xs)?;
         i.first().copied().ok_or_else(|| shape_error("X", "no row"))
-    }
-
-    /// Parse a model file's text; `path` labels error messages.
-    #[staticmethod]
-    #[pyo3(signature = (text, path="<string>"))]
-    fn from_json(text: &str, path: &str) -> BindResult<Self> {
-        Self::from_saved(SavedModel::from_json(text, path)?, path)
-    }
-
-    /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
-    #[staticmethod]
-    #[pyo3(signature = (path, max_bytes=None))]
-    fn load(py: Python<'_>, path: &str, max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<Self> {
-        Self::from_saved(read_saved(py, path, max_bytes)?, path)
     }
 }
 

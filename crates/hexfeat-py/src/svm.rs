@@ -46,8 +46,12 @@ pub(crate) fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label
     Ok(out)
 }
 
-#[pymethods]
-impl PyLinearOvoSvm {
+crate::models::model_pymethods! {
+    PyLinearOvoSvm {
+        description: model,
+        model: model.svm,
+    }
+
     #[new]
     #[pyo3(signature = (classes, coef, intercept, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, metadata=None, feature_set=None))]
     #[allow(clippy::too_many_arguments)]
@@ -91,25 +95,6 @@ impl PyLinearOvoSvm {
         Ok(PyLinearOvoSvm { model })
     }
 
-    /// Class labels (int or str) in `classes_` order.
-    #[getter]
-    fn classes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        self.model
-            .svm
-            .classes()
-            .iter()
-            .map(|l| match l {
-                Label::Int(i) => Ok(i.into_pyobject(py)?.into_any()),
-                Label::Str(s) => Ok(s.into_pyobject(py)?.into_any()),
-            })
-            .collect()
-    }
-
-    #[getter]
-    fn n_features(&self) -> usize {
-        self.model.svm.n_features()
-    }
-
     #[getter]
     fn n_pairs(&self) -> usize {
         self.model.svm.n_pairs()
@@ -131,40 +116,6 @@ impl PyLinearOvoSvm {
     #[getter]
     fn intercept<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.model.svm.intercept().to_vec().into_pyarray(py)
-    }
-
-    #[getter]
-    fn scaler_mean<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.scaler_part(py, |s| &s.mean)
-    }
-
-    #[getter]
-    fn scaler_scale<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.scaler_part(py, |s| &s.scale)
-    }
-
-    #[getter]
-    fn config(&self) -> BindResult<Option<PyFeatureConfig>> {
-        match &self.model.config {
-            Some(c) => Ok(Some(PyFeatureConfig::from_config(c.clone())?)),
-            None => Ok(None),
-        }
-    }
-
-    #[getter]
-    fn feature_names(&self) -> Vec<String> {
-        self.model.feature_names.clone()
-    }
-
-    #[getter]
-    fn metadata(&self) -> BTreeMap<String, String> {
-        self.model.metadata.clone()
-    }
-
-    /// The feature set's description as JSON text (None without one).
-    #[getter]
-    fn feature_set(&self) -> Option<String> {
-        crate::models::feature_set_text(self.model.feature_set.as_ref())
     }
 
     /// Decision values `(n, n_pairs)` of `X` (2-D float64, C-contiguous).
@@ -200,11 +151,6 @@ impl PyLinearOvoSvm {
         Ok(self.model.svm.predict_indices(xs)?[0])
     }
 
-    /// The model file's text.
-    fn to_json(&self) -> BindResult<String> {
-        Ok(self.model.to_json()?)
-    }
-
     /// Parse a model file's text; `path` labels error messages.
     #[staticmethod]
     #[pyo3(signature = (text, path="<string>"))]
@@ -232,18 +178,6 @@ impl PyLinearOvoSvm {
     /// The Python object of a model read from a file.
     pub(crate) fn from_model(model: ModelFile) -> Self {
         PyLinearOvoSvm { model }
-    }
-
-    /// One vector of the scaler as a new array (None without a scaler).
-    fn scaler_part<'py>(
-        &self,
-        py: Python<'py>,
-        part: fn(&Scaler) -> &Vec<f64>,
-    ) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.model
-            .svm
-            .scaler()
-            .map(|s| part(s).clone().into_pyarray(py))
     }
 
     /// The row count and data of a 2-D feature argument `X` of the model's width.
