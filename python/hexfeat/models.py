@@ -23,7 +23,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypedDict, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -128,6 +128,50 @@ def _description(
         if list(fs.names) != names:
             raise ModelError("feature_names: differ from the feature set's names")
     return config, names, feature_set_json(fs)
+
+
+class _Parts(TypedDict):
+    """The keyword arguments every native model constructor shares."""
+
+    scaler_mean: npt.NDArray[np.float64] | None
+    scaler_scale: npt.NDArray[np.float64] | None
+    config: FeatureConfig | None
+    feature_names: list[str] | None
+    feature_set: str | None
+    metadata: dict[str, str]
+
+
+def _export_parts(
+    est: Any,
+    scaler: Any,
+    n_features: int,
+    feature_names: Sequence[str] | None,
+    feature_set: FeatureSet | FeatureConfig | None,
+    exported_from: str,
+    metadata: Mapping[str, str] | None,
+) -> tuple[list[int] | list[str], _Parts]:
+    """The checked ``classes_`` of a fitted estimator ``est`` of ``n_features`` and the
+    rest of an export: the scaler's arrays, the description (names from ``scaler``
+    when it was fitted on a DataFrame, else from ``est``) and the metadata
+    (``exported_from`` first, then ``metadata``)."""
+    classes = check_labels("classes_", est.classes_)
+    mean, scale = _scaler_arrays(scaler, n_features)
+    config, names, fs_json = _description(
+        scaler if scaler is not None and hasattr(scaler, "feature_names_in_") else est,
+        feature_names,
+        feature_set,
+    )
+    meta = {"exported_from": exported_from}
+    meta.update(dict(metadata or {}))
+    parts: _Parts = {
+        "scaler_mean": mean,
+        "scaler_scale": scale,
+        "config": config,
+        "feature_names": names,
+        "feature_set": fs_json,
+        "metadata": meta,
+    }
+    return classes, parts
 
 
 def _dense(arg: str, a: Any, ndim: int) -> npt.NDArray[np.float64]:
@@ -268,15 +312,15 @@ class KernelOvoSvm(_Model):
         dual = _dense("svc.dual_coef_", est.dual_coef_, 2)
         intercept = as_f64("svc.intercept_", est.intercept_, 1)
         n_support = [int(v) for v in np.asarray(est.n_support_).tolist()]
-        classes = check_labels("classes_", est.classes_)
-        mean, scale = _scaler_arrays(scaler, sv.shape[1])
-        config, names, fs_json = _description(
-            scaler if scaler is not None and hasattr(scaler, "feature_names_in_") else est,
+        classes, parts = _export_parts(
+            est,
+            scaler,
+            sv.shape[1],
             feature_names,
             feature_set,
+            f"sklearn SVC(kernel={est.kernel!r}, C={est.C!r})",
+            metadata,
         )
-        meta = {"exported_from": f"sklearn SVC(kernel={est.kernel!r}, C={est.C!r})"}
-        meta.update(dict(metadata or {}))
         native = _native.KernelOvoSvm(
             classes,
             est.kernel,
@@ -287,12 +331,7 @@ class KernelOvoSvm(_Model):
             gamma=float(est._gamma),
             coef0=float(est.coef0),
             degree=int(est.degree),
-            scaler_mean=mean,
-            scaler_scale=scale,
-            config=config,
-            feature_names=names,
-            feature_set=fs_json,
-            metadata=meta,
+            **parts,
         )
         return cls(native)
 
@@ -367,27 +406,16 @@ class GaussianNaiveBayes(_Model):
         theta = as_f64("nb.theta_", est.theta_, 2)
         var = as_f64("nb.var_", est.var_, 2)
         prior = as_f64("nb.class_prior_", est.class_prior_, 1)
-        classes = check_labels("classes_", est.classes_)
-        mean, scale = _scaler_arrays(scaler, theta.shape[1])
-        config, names, fs_json = _description(
-            scaler if scaler is not None and hasattr(scaler, "feature_names_in_") else est,
+        classes, parts = _export_parts(
+            est,
+            scaler,
+            theta.shape[1],
             feature_names,
             feature_set,
+            f"sklearn GaussianNB(var_smoothing={est.var_smoothing!r})",
+            metadata,
         )
-        meta = {"exported_from": f"sklearn GaussianNB(var_smoothing={est.var_smoothing!r})"}
-        meta.update(dict(metadata or {}))
-        native = _native.GaussianNaiveBayes(
-            classes,
-            theta,
-            var,
-            prior,
-            scaler_mean=mean,
-            scaler_scale=scale,
-            config=config,
-            feature_names=names,
-            feature_set=fs_json,
-            metadata=meta,
-        )
+        native = _native.GaussianNaiveBayes(classes, theta, var, prior, **parts)
         return cls(native)
 
     @property
