@@ -424,21 +424,26 @@ def _digest(logs: Sequence[str]) -> str:
     return hashlib.sha1("\0".join(logs).encode()).hexdigest()[:16]
 
 
-def _plan(
-    logs: Any,
-    config: Any,
-    model: Any,
-    hop: Any,
-    on_phase_error: str,
-    labels: Sequence[str] | None,
-    reader: Reader | None,
-    rosbag_options: Mapping[str, Any] | None,
-    logs_per_partition: Any,
-    with_features: bool,
-    client: Any,
-) -> _Plan:
+@dataclass(frozen=True)
+class _Options:
+    """The arguments :func:`windows_frame`, :func:`training_set` and :func:`extract`
+    share besides ``logs``, ``config``, ``model`` and ``client``, as the user gave them
+    (checked by :func:`_plan`), in the order of their signatures."""
+
+    hop: Any
+    on_phase_error: str
+    labels: Sequence[str] | None
+    reader: Reader | None
+    rosbag_options: Mapping[str, Any] | None
+    logs_per_partition: Any
+    with_features: bool
+
+
+def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) -> _Plan:
+    o = options
+    on_phase_error, reader, rosbag_options = o.on_phase_error, o.reader, o.rosbag_options
     paths = _log_list(logs)
-    labs = _labels_list(labels, len(paths))
+    labs = _labels_list(o.labels, len(paths))
     m = _model(model)
     cfg = _config(config, m)
     if on_phase_error not in ("raise", "skip"):
@@ -449,7 +454,7 @@ def _plan(
         raise InputError(
             f"rosbag_options: expected a dict of read_log options, got {rosbag_options!r}"
         )
-    k = _positive_int("logs_per_partition", logs_per_partition)
+    k = _positive_int("logs_per_partition", o.logs_per_partition)
     classes: tuple[Any, ...] = ()
     n_dec = 0
     if m is not None:
@@ -458,11 +463,11 @@ def _plan(
         n_dec = int(probe.reshape(1, -1).shape[1])
     job = _Job(
         config=cfg,
-        hop=_hop(hop),
+        hop=_hop(o.hop),
         on_phase_error=on_phase_error,
         reader=reader,
         rosbag_options=None if rosbag_options is None else dict(rosbag_options),
-        with_features=m is None or bool(with_features),
+        with_features=m is None or bool(o.with_features),
         predict=m is not None,
         classes=classes,
         n_decisions=n_dec,
@@ -496,19 +501,13 @@ def windows_frame(
     ``distributed.Client`` to broadcast the model with (default: the current client, if
     any); the frame is computed by whatever scheduler computes it.
     """
-    plan = _plan(
-        logs,
-        config,
-        model,
-        hop,
-        on_phase_error,
-        labels,
-        reader,
-        rosbag_options,
-        logs_per_partition,
-        with_features,
-        client,
+    options = _Options(
+        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, with_features
     )
+    return _lazy_frame(_plan(logs, config, model, client, options))
+
+
+def _lazy_frame(plan: _Plan) -> dd.DataFrame:
     concat = delayed(_concat, pure=True)
     parts = [concat(t, plan.job) for t in plan.tasks()]
     frame: dd.DataFrame = dd.from_delayed(parts, meta=_empty_frame(plan.job), verify_meta=False)
@@ -530,17 +529,10 @@ def training_set(
     """``(X, y, groups)`` of ``logs`` computed on the cluster, for
     :class:`hexfeat.TerrainClassifier` (as :func:`hexfeat.windows_dataset`: ``y`` the
     terrain, ``groups`` the location, rows in log order)."""
-    frame = windows_frame(
-        logs,
-        config,
-        hop=hop,
-        on_phase_error=on_phase_error,
-        labels=labels,
-        reader=reader,
-        rosbag_options=rosbag_options,
-        logs_per_partition=logs_per_partition,
-        client=client,
+    options = _Options(
+        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, False
     )
+    frame = _lazy_frame(_plan(logs, config, None, client, options))
     cl = _client(client)
     df: pd.DataFrame = cl.compute(frame).result() if cl is not None else frame.compute()  # type: ignore[no-untyped-call]
     cfg = _config(config, None)
@@ -683,19 +675,10 @@ def extract(
         raise InputError(f"out: expected a folder path or URL, got {out!r}")
     out_s = os.fspath(out)
     t0 = time.perf_counter()
-    plan = _plan(
-        logs,
-        config,
-        model,
-        hop,
-        on_phase_error,
-        labels,
-        reader,
-        rosbag_options,
-        logs_per_partition,
-        with_features,
-        client,
+    options = _Options(
+        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, with_features
     )
+    plan = _plan(logs, config, model, client, options)
     write = delayed(_write, pure=False)  # a side effect: never taken from a cache
     tasks = [
         write(t, g, plan.job, out_s, partition_by)
