@@ -3,6 +3,11 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use hexfeat_core::pchip::{Hermite, Located};
+use hexfeat_core::phase::{gait_phase_into, phase_bin, PhaseScratch};
+use hexfeat_core::phase_stats::bin_statistics;
+use hexfeat_core::spectrum::Spectrum;
+use hexfeat_core::window::window_grid;
 use hexfeat_core::{
     FeatureConfig, Label, LinearOvoSvm, PhaseErrors, Scaler, ServoLog, WindowExtractor,
     WindowScratch,
@@ -119,5 +124,162 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(core, benches);
+/// The stages of one window, each timed alone on the 32 cycled windows of `benches`
+/// (what `window_into` spends where; the sum is a little below the whole, which also
+/// checks its arguments and the finiteness of the output).
+fn stages(c: &mut Criterion) {
+    let config = FeatureConfig::default();
+    let ex = WindowExtractor::new(config.clone()).expect("config");
+    let log = servo_log(600.0);
+    let (n, n_servos, n_bins) = (config.n_grid(), config.n_servos, config.n_phase_bins);
+    let starts: Vec<f64> = (0..32).map(|m| 100.0 + 0.9 * m as f64).collect();
+    let windows: Vec<(Vec<f64>, Vec<f64>)> = starts
+        .iter()
+        .map(|&t0| ex.window_error_and_phase(&log, t0).expect("window"))
+        .collect();
+    let mut grid = Vec::new();
+    window_grid(0.0, config.fs, n, &mut grid);
+    // The raw rows around one window, as the Python API hands them over.
+    let rows: (Vec<f64>, Vec<f64>, Vec<f64>) = {
+        let t = log.times(0);
+        let lo = t.partition_point(|&v| v < 100.0 - 0.2);
+        let hi = t.partition_point(|&v| v < 100.0 + config.window_s() + 0.2);
+        let mut goal = Vec::new();
+        let mut actual = Vec::new();
+        for i in lo..hi {
+            for s in 0..n_servos {
+                goal.push(log.goal(s)[i]);
+                actual.push(log.actual(s)[i]);
+            }
+        }
+        (t[lo..hi].to_vec(), goal, actual)
+    };
+    let m = rows.0.len();
+    c.bench_function("stage: ServoLog::from_row_major (~62 rows x 6)", |b| {
+        b.iter(|| {
+            ServoLog::from_row_major(
+                black_box(&rows.0),
+                &[m],
+                &rows.1,
+                &[m, n_servos],
+                &rows.2,
+                &[m, n_servos],
+            )
+            .expect("log")
+        })
+    });
+    let mut next = starts.iter().cycle();
+    let mut at = Located::default();
+    c.bench_function("stage: locate the grid (shared timestamps)", |b| {
+        b.iter(|| {
+            let t0 = *next.next().expect("cycle");
+            at.locate_sorted_from(log.times(0), black_box(t0), &grid);
+        })
+    });
+    let (mut hg, mut ha) = (Hermite::default(), Hermite::default());
+    let mut next = starts.iter().cycle();
+    c.bench_function("stage: build the pieces (6 servos x goal, actual)", |b| {
+        b.iter(|| {
+            let t0 = *next.next().expect("cycle");
+            at.locate_sorted_from(log.times(0), t0, &grid);
+            for s in 0..n_servos {
+                hg.build(log.times(s), log.goal(s), at.lo, at.hi);
+                ha.build(log.times(s), log.actual(s), at.lo, at.hi);
+            }
+        })
+    });
+    let (mut goal, mut e) = (vec![0.0; n], vec![0.0; n]);
+    at.locate_sorted_from(log.times(0), starts[0], &grid);
+    hg.build(log.times(0), log.goal(0), at.lo, at.hi);
+    ha.build(log.times(0), log.actual(0), at.lo, at.hi);
+    c.bench_function("stage: evaluate goal and error (6 servos)", |b| {
+        b.iter(|| {
+            for _ in 0..n_servos {
+                Hermite::eval_diff_into(
+                    (&ha, log.actual(0)),
+                    (&hg, log.goal(0)),
+                    black_box(&at),
+                    &mut goal,
+                    &mut e,
+                );
+            }
+        })
+    });
+    let gait_goals: Vec<Vec<f64>> = starts
+        .iter()
+        .map(|&t0| {
+            at.locate_sorted_from(log.times(0), t0, &grid);
+            hg.build(log.times(0), log.goal(0), at.lo, at.hi);
+            let mut g = vec![0.0; n];
+            hg.eval_into(log.goal(0), &at, &mut g);
+            g
+        })
+        .collect();
+    let mut phase_scratch = PhaseScratch::default();
+    let mut phase = vec![0.0; n];
+    let mut next = gait_goals.iter().cycle();
+    c.bench_function("stage: gait phase", |b| {
+        b.iter(|| {
+            gait_phase_into(
+                black_box(next.next().expect("cycle")),
+                config.min_spacing(),
+                config.period_samples(),
+                &mut phase_scratch,
+                &mut phase,
+            )
+            .expect("phase")
+        })
+    });
+    // Sample indices of every bin, grouped beforehand: the statistics alone are timed.
+    let groups: Vec<Vec<Vec<usize>>> = windows
+        .iter()
+        .map(|(_, phase)| {
+            let mut g = vec![Vec::new(); n_bins];
+            for (k, &p) in phase.iter().enumerate() {
+                if let Some(b) = phase_bin(p, n_bins) {
+                    g[b].push(k);
+                }
+            }
+            g
+        })
+        .collect();
+    let mut values = Vec::new();
+    let mut stats = vec![0.0; 5 * n_bins * n_servos];
+    let mut next = windows.iter().zip(&groups).cycle();
+    c.bench_function("stage: bin statistics (6 servos x 16 bins)", |b| {
+        b.iter(|| {
+            let ((error, _), bins) = next.next().expect("cycle");
+            for s in 0..n_servos {
+                let e = &error[s * n..(s + 1) * n];
+                for (bin, idx) in bins.iter().enumerate() {
+                    values.clear();
+                    values.extend(idx.iter().map(|&k| e[k]));
+                    let at = 5 * (s * n_bins + bin);
+                    bin_statistics(&mut values, &mut stats[at..at + 5]);
+                }
+            }
+        })
+    });
+    let spectrum = Spectrum::new(n, config.n_freq_bins, config.fs).expect("spectrum");
+    let mut scratch = spectrum.scratch();
+    let (mut amp, mut shape) = (vec![0.0; config.n_freq_bins], [0.0; 4]);
+    let mut next = windows.iter().cycle();
+    c.bench_function("stage: spectrum (6 servos)", |b| {
+        b.iter(|| {
+            let (error, _) = next.next().expect("cycle");
+            for s in 0..n_servos {
+                spectrum
+                    .features_into(
+                        &error[s * n..(s + 1) * n],
+                        &mut scratch,
+                        &mut amp,
+                        &mut shape,
+                    )
+                    .expect("spectrum");
+            }
+        })
+    });
+}
+
+criterion_group!(core, benches, stages);
 criterion_main!(core);

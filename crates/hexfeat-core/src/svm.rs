@@ -125,6 +125,54 @@ fn dot2(a0: &[f64], a1: &[f64], x: &[f64]) -> (f64, f64) {
     (s0, s1)
 }
 
+/// [`dot2`] in 256-bit vectors on CPUs with AVX2 (checked at run time through `pulp`,
+/// safe code): lanes `0..4` of the low and of the high accumulator are `dot2`'s partial
+/// sums `0..4` and `4..8`, added in the same order and folded the same way (no fused
+/// multiply-add), so the results are `dot2`'s bit for bit, at a third of the time.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use pulp::x86::V3;
+    use pulp::Simd;
+
+    #[inline(always)]
+    fn fold(lo: pulp::f64x4, hi: pulp::f64x4) -> f64 {
+        let (l, h): ([f64; 4], [f64; 4]) = (pulp::cast(lo), pulp::cast(hi));
+        ((l[0] + l[1]) + (l[2] + l[3])) + ((h[0] + h[1]) + (h[2] + h[3]))
+    }
+
+    #[inline(always)]
+    pub(super) fn dot2(simd: V3, a0: &[f64], a1: &[f64], x: &[f64]) -> (f64, f64) {
+        let whole = x.len() - x.len() % 8;
+        let (v0, _) = V3::as_simd_f64s(&a0[..whole]);
+        let (v1, _) = V3::as_simd_f64s(&a1[..whole]);
+        let (vx, _) = V3::as_simd_f64s(&x[..whole]);
+        let zero = simd.splat_f64s(0.0);
+        let (mut lo0, mut hi0, mut lo1, mut hi1) = (zero, zero, zero, zero);
+        for ((p, q), y) in v0
+            .chunks_exact(2)
+            .zip(v1.chunks_exact(2))
+            .zip(vx.chunks_exact(2))
+        {
+            lo0 = simd.add_f64s(lo0, simd.mul_f64s(p[0], y[0]));
+            hi0 = simd.add_f64s(hi0, simd.mul_f64s(p[1], y[1]));
+            lo1 = simd.add_f64s(lo1, simd.mul_f64s(q[0], y[0]));
+            hi1 = simd.add_f64s(hi1, simd.mul_f64s(q[1], y[1]));
+        }
+        let (mut s0, mut s1) = (fold(lo0, hi0), fold(lo1, hi1));
+        for ((p, q), y) in a0[whole..].iter().zip(&a1[whole..]).zip(&x[whole..]) {
+            s0 += p * y;
+            s1 += q * y;
+        }
+        (s0, s1)
+    }
+
+    /// The CPU's AVX2 token, if it has AVX2 and FMA (x86-64-v3).
+    #[inline]
+    pub(super) fn detect() -> Option<V3> {
+        V3::try_new()
+    }
+}
+
 impl LinearOvoSvm {
     /// A validated model.
     ///
@@ -363,6 +411,24 @@ impl LinearOvoSvm {
 
     /// Decisions of one feature vector into `out` (`n_pairs` values).
     fn decide_one(&self, x: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = avx2::detect() {
+            return simd.vectorize(
+                #[inline(always)]
+                || self.decide_one_with(|a0, a1, x| avx2::dot2(simd, a0, a1, x), x, out),
+            );
+        }
+        self.decide_one_with(dot2, x, out);
+    }
+
+    /// [`LinearOvoSvm::decide_one`] with a given `dot2` (each equal to [`dot2`]).
+    #[inline(always)]
+    fn decide_one_with(
+        &self,
+        dot2: impl Fn(&[f64], &[f64], &[f64]) -> (f64, f64),
+        x: &[f64],
+        out: &mut [f64],
+    ) {
         let f = self.n_features;
         // Two weight rows per pass: `x` is loaded half as often, each row summed
         // exactly as `dot` sums it.

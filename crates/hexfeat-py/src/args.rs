@@ -62,6 +62,12 @@ fn numpy_kind(v: &Bound<'_, PyAny>) -> Option<String> {
 /// array). Bools, strings, complex numbers, sequences and arrays are refused; the
 /// error is the reason, for the caller to attach to the argument's name.
 pub fn real_number(v: &Bound<'_, PyAny>) -> Result<f64, String> {
+    // The common case first: a Python float (exactly, not a subclass such as a NumPy
+    // scalar) is read directly, without the attribute look-ups below, which raise and
+    // discard an AttributeError for plain Python numbers (about 1 µs per argument).
+    if let Ok(f) = v.cast_exact::<PyFloat>() {
+        return Ok(f.value());
+    }
     let plain = (v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>()) && !is_bool(v);
     let numpy = numpy_kind(v).is_some_and(|k| matches!(k.as_str(), "i" | "u" | "f"));
     if !(plain || numpy) {
