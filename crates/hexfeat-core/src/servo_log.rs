@@ -17,7 +17,81 @@ pub struct ServoLog {
     actual: Vec<f64>,
 }
 
-fn shape_str(shape: &[usize]) -> String {
+/// `(n, S, per_servo_times)` of row-major timestamps `t` of shape `(n,)` or `(n, S)`
+/// and positions `goal`, `actual` of shape `(n, S)`; an error names the argument whose
+/// shape (or number of values) disagrees. With `servos`, `S` must be that (a stream's
+/// model), else at least one. Shared by [`ServoLog::from_row_major`] and the streaming
+/// classifier's chunks.
+pub(crate) fn chunk_shape(
+    (t, t_shape): (&[f64], &[usize]),
+    (goal, goal_shape): (&[f64], &[usize]),
+    (actual, actual_shape): (&[f64], &[usize]),
+    servos: Option<usize>,
+) -> Result<(usize, usize, bool)> {
+    let (n, s) = match (goal_shape, servos) {
+        (&[n, s], None) if s > 0 => (n, s),
+        (&[n, s], Some(want)) if s == want => (n, s),
+        (&[_, 0], None) => {
+            return Err(Error::shape(
+                "goal",
+                "at least one servo column",
+                "shape (n, 0)",
+            ))
+        }
+        (other, None) => {
+            return Err(Error::shape(
+                "goal",
+                "a 2-D array of shape (n_samples, n_servos)",
+                format!("shape {}", shape_str(other)),
+            ))
+        }
+        (other, Some(want)) => {
+            return Err(Error::shape(
+                "goal",
+                format!("a 2-D array of shape (n, {want}) (the model's n_servos)"),
+                format!("shape {}", shape_str(other)),
+            ))
+        }
+    };
+    if actual_shape != goal_shape {
+        return Err(Error::shape(
+            "actual",
+            format!("shape {} (the shape of goal)", shape_str(goal_shape)),
+            format!("shape {}", shape_str(actual_shape)),
+        ));
+    }
+    let per_servo_times = match t_shape {
+        &[tn] if tn == n => false,
+        &[tn, ts] if tn == n && ts == s => true,
+        other => {
+            return Err(Error::shape(
+                "t",
+                format!(
+                    "shape ({n},) or ({n}, {s}) to match goal {}",
+                    shape_str(goal_shape)
+                ),
+                format!("shape {}", shape_str(other)),
+            ))
+        }
+    };
+    let sizes = [
+        (t, "t", t_shape),
+        (goal, "goal", goal_shape),
+        (actual, "actual", actual_shape),
+    ];
+    for (data, arg, shape) in sizes {
+        if data.len() != shape.iter().product::<usize>() {
+            return Err(Error::shape(
+                arg,
+                format!("{} values", shape.iter().product::<usize>()),
+                format!("{}", data.len()),
+            ));
+        }
+    }
+    Ok((n, s, per_servo_times))
+}
+
+pub(crate) fn shape_str(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         _ => format!(
@@ -56,64 +130,18 @@ impl ServoLog {
         actual: &[f64],
         actual_shape: &[usize],
     ) -> Result<Self> {
-        let (n, s) = match goal_shape {
-            &[n, s] => (n, s),
-            other => {
-                return Err(Error::shape(
-                    "goal",
-                    "a 2-D array of shape (n_samples, n_servos)",
-                    format!("shape {}", shape_str(other)),
-                ))
-            }
-        };
-        if s == 0 {
-            return Err(Error::shape(
-                "goal",
-                "at least one servo column",
-                "shape (n, 0)",
-            ));
-        }
-        if actual_shape != goal_shape {
-            return Err(Error::shape(
-                "actual",
-                format!("shape {} (the shape of goal)", shape_str(goal_shape)),
-                format!("shape {}", shape_str(actual_shape)),
-            ));
-        }
-        let per_servo_times = match t_shape {
-            &[tn] if tn == n => false,
-            &[tn, ts] if tn == n && ts == s => true,
-            other => {
-                return Err(Error::shape(
-                    "t",
-                    format!(
-                        "shape ({n},) or ({n}, {s}) to match goal {}",
-                        shape_str(goal_shape)
-                    ),
-                    format!("shape {}", shape_str(other)),
-                ))
-            }
-        };
+        let (n, s, per_servo_times) = chunk_shape(
+            (t, t_shape),
+            (goal, goal_shape),
+            (actual, actual_shape),
+            None,
+        )?;
         if n < 2 {
             return Err(Error::TooFewSamples {
                 arg: "t".into(),
                 needed: 2,
                 got: n,
             });
-        }
-        let sizes = [
-            (t, "t", t_shape),
-            (goal, "goal", goal_shape),
-            (actual, "actual", actual_shape),
-        ];
-        for (data, arg, shape) in sizes {
-            if data.len() != shape.iter().product::<usize>() {
-                return Err(Error::shape(
-                    arg,
-                    format!("{} values", shape.iter().product::<usize>()),
-                    format!("{}", data.len()),
-                ));
-            }
         }
         // Row-major like goal and actual, so the bindings can name the sample t[row, col].
         check_finite("t", t)?;

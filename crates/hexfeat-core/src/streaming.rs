@@ -39,7 +39,7 @@ use std::fmt;
 
 use crate::error::{check_finite, Error, Result};
 use crate::predict::Classifier;
-use crate::servo_log::ServoLog;
+use crate::servo_log::{chunk_shape, ServoLog};
 use crate::window::{WindowExtractor, WindowScratch};
 
 /// Most rows the buffer holds while waiting for a window (e.g. a servo whose clock
@@ -268,20 +268,6 @@ impl fmt::Debug for StreamingClassifier {
     }
 }
 
-fn shape_str(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
@@ -437,62 +423,22 @@ impl StreamingClassifier {
             ));
         }
         let s = self.n_servos;
-        let n = match goal_shape {
-            &[n, gs] if gs == s => n,
-            other => {
-                return Err(Error::shape(
-                    "goal",
-                    format!("a 2-D array of shape (n, {s}) (the model's n_servos)"),
-                    format!("shape {}", shape_str(other)),
-                ))
-            }
-        };
-        if actual_shape != goal_shape {
+        let (n, _, per) = chunk_shape(
+            (t, t_shape),
+            (goal, goal_shape),
+            (actual, actual_shape),
+            Some(s),
+        )?;
+        if let Some(p) = self.per_servo.filter(|&p| p != per) {
+            let shape = |per: bool| if per { "(n, S)" } else { "(n,)" };
+            let want = format!("timestamps of shape {} like the earlier chunks", shape(p));
             return Err(Error::shape(
-                "actual",
-                format!("shape {} (the shape of goal)", shape_str(goal_shape)),
-                format!("shape {}", shape_str(actual_shape)),
+                "t",
+                format!("{want} of this stream (reset() to change)"),
+                format!("shape {}", shape(per)),
             ));
         }
-        let per = match t_shape {
-            &[tn] if tn == n => false,
-            &[tn, ts] if tn == n && ts == s => true,
-            other => {
-                return Err(Error::shape(
-                    "t",
-                    format!("shape ({n},) or ({n}, {s}) to match goal"),
-                    format!("shape {}", shape_str(other)),
-                ))
-            }
-        };
-        if let Some(p) = self.per_servo {
-            if p != per {
-                let (was, now) = if p {
-                    ("(n, S)", "(n,)")
-                } else {
-                    ("(n,)", "(n, S)")
-                };
-                return Err(Error::shape(
-                    "t",
-                    format!("timestamps of shape {was} like the earlier chunks of this stream (reset() to change)"),
-                    format!("shape {now}"),
-                ));
-            }
-        }
         let tw = if per { s } else { 1 };
-        for (data, arg, len) in [
-            (t, "t", n * tw),
-            (goal, "goal", n * s),
-            (actual, "actual", n * s),
-        ] {
-            if data.len() != len {
-                return Err(Error::shape(
-                    arg,
-                    format!("{len} values"),
-                    format!("{}", data.len()),
-                ));
-            }
-        }
         if n == 0 {
             return Ok(Vec::new());
         }
@@ -849,195 +795,4 @@ impl StreamingClassifier {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::config::FeatureConfig;
-    use crate::recording::PhaseErrors;
-    use crate::svm::{Label, LinearOvoSvm};
-
-    const S: usize = 6;
-
-    /// A walking-like log: `n` rows at ~`rate` Hz with jitter, row-major goal/actual.
-    fn log_rows(n: usize, rate: f64, per_servo: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let tw = if per_servo { S } else { 1 };
-        let mut t = Vec::new();
-        let (mut g, mut a) = (Vec::new(), Vec::new());
-        for i in 0..n {
-            for j in 0..tw {
-                let jitter = 0.2 * (((i * 7 + j * 3) % 5) as f64 - 2.0) / 5.0;
-                t.push(100.0 + (i as f64 + jitter) / rate);
-            }
-            let ti = t[i * tw];
-            for s in 0..S {
-                let ph = 2.0 * std::f64::consts::PI * (ti / 0.9 + 0.5 * (s % 2) as f64);
-                let goal = 512.0 + 90.0 * ph.cos() + 4.0 * (2.0 * ph + 0.7).cos();
-                g.push(goal.round());
-                a.push((goal + 6.0 * ph.sin() + ((i * 13 + s * 5) % 7) as f64 - 3.0).round());
-            }
-        }
-        (t, g, a)
-    }
-
-    fn model() -> LinearOvoSvm {
-        let f = FeatureConfig::default();
-        let n_f = WindowExtractor::new(f).unwrap().n_features();
-        let coef: Vec<f64> = (0..3 * n_f)
-            .map(|i| (((i * 7919) % 1000) as f64 - 500.0) / 5e4)
-            .collect();
-        let classes = ["a", "b", "c"].map(|s| Label::Str(s.into())).to_vec();
-        LinearOvoSvm::new(classes, n_f, coef, vec![0.1, -0.2, 0.3], None).unwrap()
-    }
-
-    fn stream(hop: f64, smoothing: Option<Smoothing>) -> StreamingClassifier {
-        StreamingClassifier::new(
-            Box::new(model()),
-            WindowExtractor::new(FeatureConfig::default()).unwrap(),
-            StreamOptions {
-                hop,
-                max_gap: None,
-                smoothing,
-                keep_features: true,
-            },
-        )
-        .unwrap()
-    }
-
-    fn run(
-        sc: &mut StreamingClassifier,
-        (t, g, a): &(Vec<f64>, Vec<f64>, Vec<f64>),
-        tw: usize,
-        chunks: &[usize],
-    ) -> Vec<WindowResult> {
-        let n = g.len() / S;
-        let mut out = Vec::new();
-        let (mut i, mut c) = (0, 0);
-        while i < n {
-            let k = chunks[c % chunks.len()].min(n - i);
-            c += 1;
-            let t_shape: Vec<usize> = if tw == 1 { vec![k] } else { vec![k, S] };
-            out.extend(
-                sc.push(
-                    &t[i * tw..(i + k) * tw],
-                    &t_shape,
-                    &g[i * S..(i + k) * S],
-                    &[k, S],
-                    &a[i * S..(i + k) * S],
-                    &[k, S],
-                )
-                .unwrap(),
-            );
-            i += k;
-        }
-        out.extend(sc.finish().unwrap());
-        out
-    }
-
-    #[test]
-    fn equals_the_offline_path_bit_for_bit_in_any_chunking() {
-        for per_servo in [false, true] {
-            let tw = if per_servo { S } else { 1 };
-            let data = log_rows(400, 20.0, per_servo);
-            let n = 400;
-            let t_shape: Vec<usize> = if per_servo { vec![n, S] } else { vec![n] };
-            let log =
-                ServoLog::from_row_major(&data.0, &t_shape, &data.1, &[n, S], &data.2, &[n, S])
-                    .unwrap();
-            let ex = WindowExtractor::new(FeatureConfig::default()).unwrap();
-            for hop in [0.9, 0.35, 3.1] {
-                let offline = ex.recording(&log, hop, PhaseErrors::Skip).unwrap();
-                assert!(offline.starts.len() >= 5 * (0.9 / hop).floor() as usize);
-                let svm = model();
-                let scores = svm.decision_function(&offline.features).unwrap();
-                for chunks in [vec![1], vec![7, 1, 30], vec![400]] {
-                    let mut sc = stream(hop, None);
-                    let got = run(&mut sc, &data, tw, &chunks);
-                    let classified: Vec<&WindowResult> = got
-                        .iter()
-                        .filter(|r| matches!(r.outcome, Outcome::Classified { .. }))
-                        .collect();
-                    assert_eq!(classified.len(), offline.starts.len(), "hop {hop}");
-                    for (r, row) in classified.iter().enumerate() {
-                        assert_eq!(row.t_start.to_bits(), offline.starts[r].to_bits());
-                        let f = &offline.features[r * 660..(r + 1) * 660];
-                        assert!(same_bits(row.features.as_deref().unwrap(), f), "window {r}");
-                        let Outcome::Classified {
-                            class, scores: s, ..
-                        } = &row.outcome
-                        else {
-                            unreachable!()
-                        };
-                        let one = svm.decision_function(f).unwrap();
-                        assert!(same_bits(s, &one));
-                        assert!((s[0] - scores[r * 3]).abs() <= 1e-9 * (1.0 + s[0].abs()));
-                        assert_eq!(*class, svm.vote(&one));
-                    }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn memory_stays_bounded_over_a_long_stream() {
-        let data = log_rows(4000, 20.0, false);
-        let mut sc = stream(0.9, None);
-        let n = 4000;
-        let mut caps = Vec::new();
-        for i in (0..n).step_by(50) {
-            sc.push(
-                &data.0[i..i + 50],
-                &[50],
-                &data.1[i * S..(i + 50) * S],
-                &[50, S],
-                &data.2[i * S..(i + 50) * S],
-                &[50, S],
-            )
-            .unwrap();
-            caps.push(sc.capacity_rows());
-            // One window of 2.7 s at 20 Hz is 54 rows: four more at most are kept.
-            assert!(sc.buffered_rows() <= 54 + 4 + 1, "{}", sc.buffered_rows());
-        }
-        assert!(caps[10..].iter().all(|&c| c == caps[10]));
-        assert_eq!(caps[10], 64);
-    }
-
-    #[test]
-    fn late_and_duplicate_rows() {
-        let (t, g, a) = log_rows(10, 20.0, false);
-        let mut sc = stream(0.9, None);
-        sc.push(&t[..5], &[5], &g[..30], &[5, S], &a[..30], &[5, S])
-            .unwrap();
-        // An exact repeat of the last row is dropped.
-        sc.push(&t[4..6], &[2], &g[24..36], &[2, S], &a[24..36], &[2, S])
-            .unwrap();
-        assert_eq!(sc.duplicates(), 1);
-        assert_eq!(sc.buffered_rows(), 6);
-        // The same time with other readings, or an earlier time, is refused whole.
-        let mut other = a[30..36].to_vec();
-        other[0] += 1.0;
-        let e = sc
-            .push(&t[5..6], &[1], &g[30..36], &[1, S], &other, &[1, S])
-            .unwrap_err();
-        assert!(matches!(e, Error::NotIncreasing { .. }), "{e}");
-        assert!(e.to_string().contains("nothing of this chunk"), "{e}");
-        let e = sc
-            .push(&[t[9], t[3]], &[2], &g[..12], &[2, S], &a[..12], &[2, S])
-            .unwrap_err();
-        assert!(matches!(e, Error::NotIncreasing { index: 1, .. }), "{e}");
-        assert_eq!(sc.buffered_rows(), 6);
-        let e = sc
-            .push(&[f64::NAN], &[1], &g[..6], &[1, S], &a[..6], &[1, S])
-            .unwrap_err();
-        assert!(matches!(e, Error::NonFinite { .. }), "{e}");
-    }
-
-    #[test]
-    fn majority_smoothing_by_hand() {
-        let mut sc = stream(0.9, Some(Smoothing::Majority(3)));
-        let picks: Vec<usize> = [0, 1, 1, 2, 0, 2, 0]
-            .iter()
-            .map(|&c| sc.smooth(c, &[0.0; 3]))
-            .collect();
-        // windows: [0] [0,1] [0,1,1] [1,1,2] [1,2,0] [2,0,2] [0,2,0]
-        assert_eq!(picks, vec![0, 1, 1, 1, 0, 2, 0]);
-    }
-}
+mod tests;
