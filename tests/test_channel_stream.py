@@ -306,6 +306,9 @@ def test_constructor_errors(sim):
         hexfeat.MultiChannelStreamingClassifier(servo, sensors)
     with pytest.raises(hexfeat.ModelError, match="carrying a FeatureSet"):
         hexfeat.MultiChannelStreamingClassifier(object(), sensors)
+    # and the servo stream points a feature-set model to this one
+    with pytest.raises(hexfeat.ModelError, match="MultiChannelStreamingClassifier"):
+        hexfeat.StreamingClassifier(no_meta)
 
 
 # -- hexfeat classify with a feature-set model -----------------------------------------

@@ -112,6 +112,12 @@ class StreamingClassifier:
         keep_features: bool = False,
     ) -> None:
         native_model = _native_model(model)
+        if native_model.config is None and native_model.feature_set is not None:
+            raise ModelError(
+                "model: it carries a FeatureSet (multi-channel features), not the servo "
+                "window features this stream computes; stream it with "
+                "hexfeat.MultiChannelStreamingClassifier(model, sensors=...)"
+            )
         mode, k = _smoothing(smoothing)
         self._native = _native.StreamingClassifier(
             native_model, hop, max_gap, mode, k, bool(keep_features)

@@ -58,18 +58,6 @@ pub struct LinearOvoSvm {
     folded_intercept: Vec<f64>,
 }
 
-/// Check that every value of model field `field` is finite: a model error, as the
-/// model (not the caller's data) is what is wrong.
-fn finite_field(field: &str, values: &[f64]) -> Result<()> {
-    check_finite(field, values).map_err(|e| match e {
-        Error::NonFinite { index, value, .. } => Error::model(
-            field,
-            format!("non-finite value {value} at index {index}: a model must be finite"),
-        ),
-        other => other,
-    })
-}
-
 /// The pairs `(i, j)`, `i < j`, of `n` classes in lexicographic order.
 pub fn ovo_pairs(n: usize) -> Vec<(usize, usize)> {
     (0..n)
@@ -203,8 +191,8 @@ impl LinearOvoSvm {
             ));
         }
         crate::validate::check_intercept(&intercept, n_pairs, c)?;
-        finite_field("coef", &coef)?;
-        finite_field("intercept", &intercept)?;
+        crate::validate::finite_field("coef", &coef)?;
+        crate::validate::finite_field("intercept", &intercept)?;
         let pairs = ovo_pairs(c);
         crate::validate::check_scaler(scaler.as_ref(), n_features)?;
         let (folded_coef, folded_intercept) = match &scaler {
@@ -217,13 +205,13 @@ impl LinearOvoSvm {
                     fc.extend(w.iter().zip(&s.scale).map(|(wi, sc)| wi / sc));
                     fi.push(b - dot(&fc[start..], &s.mean));
                 }
-                finite_field("scaler.scale", &fc).map_err(|_| {
+                crate::validate::finite_field("scaler.scale", &fc).map_err(|_| {
                     Error::model(
                         "scaler.scale",
                         "the weights divided by the scales overflow (coef / scale is infinite)",
                     )
                 })?;
-                finite_field("scaler.mean", &fi).map_err(|_| {
+                crate::validate::finite_field("scaler.mean", &fi).map_err(|_| {
                     Error::model(
                         "scaler.mean",
                         "the intercepts overflow when the means are folded in (intercept - coef / scale . mean is not finite)",
@@ -276,16 +264,7 @@ impl LinearOvoSvm {
 
     /// Check that rows of `got` features fit the model.
     pub fn check_width(&self, got: usize) -> Result<()> {
-        if got != self.n_features {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the model expects {} features per row, got {got}",
-                    self.n_features
-                ),
-            ));
-        }
-        Ok(())
+        crate::validate::check_width(self.n_features, got)
     }
 
     fn check_rows(&self, x: &[f64]) -> Result<usize> {
