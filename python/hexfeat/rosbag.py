@@ -261,6 +261,17 @@ def _t0_ns(t0: Any) -> int | None:
     return int(t0) * _NS if isinstance(t0, (int, np.integer)) else round(float(t0) * _NS)
 
 
+def _unreadable(path: Path, fmt: str, exc: BaseException) -> LogFormatError:
+    """The error for a log rosbags cannot read, with the likely cause."""
+    why = str(exc) or type(exc).__name__
+    hint = (
+        "rosbags reads MCAP files of the ros2 profile only"
+        if "profile" in why.lower()
+        else "truncated or damaged?"
+    )
+    return LogFormatError(f"{path}: cannot read the {fmt} log ({hint}): {why}")
+
+
 def _stamp_ns(msg: Any) -> int:
     st = msg.header.stamp
     return int(st.sec) * _NS + int(st.nanosec)
@@ -431,13 +442,7 @@ def read_log(
     except rb.errors as exc:
         if isinstance(exc, InputError):
             raise
-        why = str(exc) or type(exc).__name__
-        hint = (
-            "rosbags reads MCAP files of the ros2 profile only"
-            if "profile" in why.lower()
-            else "truncated or damaged?"
-        )
-        raise LogFormatError(f"{path}: cannot read the {fmt} log ({hint}): {why}") from None
+        raise _unreadable(path, fmt, exc) from None
 
     for topic, stream in ((actual_topic, actual), (goal_topic, goal)):
         if stream.n_msgs == 0:
@@ -768,10 +773,7 @@ def read_sensors(
     except rb.errors as exc:
         if isinstance(exc, InputError):
             raise
-        why = str(exc) or type(exc).__name__
-        raise LogFormatError(
-            f"{path}: cannot read the {fmt} log (truncated or damaged?): {why}"
-        ) from None
+        raise _unreadable(path, fmt, exc) from None
 
     for r in rows.values():
         if r.n_msgs == 0:
