@@ -408,8 +408,8 @@ class MultiChannelStreamingClassifier:
             X, _ = self._fs.transform(seg)
         except GaitPhaseError as exc:
             return self._skipped(m, 1, first, str(exc), reason="phase")
-        cls = int(np.flatnonzero(self._classes == self._model.predict(X)[0])[0])
         scores = self._scores(X)[0]
+        cls = self._window_class(X, scores)
         return StreamResult(
             index=m,
             n_windows=1,
@@ -449,6 +449,15 @@ class MultiChannelStreamingClassifier:
         if hasattr(self._model, "decision_function"):
             return np.asarray(self._model.decision_function(X), dtype=np.float64).reshape(1, -1)
         return np.asarray(self._model.predict_proba(X), dtype=np.float64).reshape(1, -1)
+
+    def _window_class(self, X: Array, scores: Array) -> int:
+        """The window's own class: for an SVM the vote on its decision values, which is
+        what ``predict`` computes from the same decisions (no second pass over the
+        support vectors); for naive Bayes ``predict`` itself (the first maximum of the
+        joint log likelihood, which the probabilities may tie)."""
+        if hasattr(self._model, "decision_function"):
+            return self._choose(scores)
+        return int(np.flatnonzero(self._classes == self._model.predict(X)[0])[0])
 
     def _choose(self, scores: Array) -> int:
         """The class of summed scores: the one-vs-one vote (ties to the lowest index;
