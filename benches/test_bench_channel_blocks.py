@@ -20,10 +20,10 @@ import numpy as np
 import pytest
 from bench_meta import tag
 
-from hexfeat.borealtc import RATE_HZ, read_borealtc
-from hexfeat.channels import Segments, cut_windows
-from hexfeat.features import FeatureConfig, gait_phase
-from hexfeat.featureset import FeatureSet, PhaseBins, Spectrum
+from hexfeat.evaluation.borealtc import RATE_HZ, read_borealtc
+from hexfeat.features.channels import Segments, cut_windows
+from hexfeat.features.featureset import FeatureSet, PhaseBins, Spectrum
+from hexfeat.features.servo import FeatureConfig, gait_phase
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
 CASE = "feature set: PhaseBins + Spectrum over 10 BorealTC channels, 1.7-s window -> 1 100 features"

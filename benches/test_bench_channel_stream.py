@@ -26,14 +26,14 @@ from scipy.interpolate import PchipInterpolator
 from test_period_features import ref_period
 
 import hexfeat
-from hexfeat.borealtc import (
+from hexfeat.evaluation.borealtc import (
     MODELS,
     SHIPPED_MODEL,
     borealtc_windows,
     export_shipped_model,
     read_borealtc,
 )
-from hexfeat.channels import cut_windows
+from hexfeat.features.channels import cut_windows
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
 CASE = (

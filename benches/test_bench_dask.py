@@ -1,4 +1,4 @@
-"""Fleet scale (issue 12): ``hexfeat.dask.extract`` of 1-minute logs to Parquet on a
+"""Fleet scale (issue 12): ``hexfeat.fleet.dask.extract`` of 1-minute logs to Parquet on a
 ``distributed.LocalCluster``.
 
 - 200 logs on 2 worker processes against 1 (target: 2 workers >= 1.8x one), and on 2
@@ -30,8 +30,8 @@ from bench_meta import tag
 pytest.importorskip("distributed")
 from distributed import Client, LocalCluster
 
-import hexfeat.dask as hd
-from hexfeat.recording import Recording, write_recording
+import hexfeat.fleet.dask as hd
+from hexfeat.io.recording import Recording, write_recording
 from hexfeat.synthetic import servo_log
 
 N_DISTINCT = 200
@@ -120,7 +120,7 @@ def test_extract_200_logs_1_worker(benchmark: Any, fleet: dict[str, Any], one_wo
         "baseline",
         items=len(logs) * WINDOWS_PER_LOG,
         unit="window",
-        label="hexfeat.dask.extract on a LocalCluster of 1 worker process",
+        label="hexfeat.fleet.dask.extract on a LocalCluster of 1 worker process",
     )
     _run(benchmark, one_worker, logs, fleet["out"] / "w1", rounds=2)
     _MEDIANS["1 worker"] = benchmark.stats.stats.median
@@ -139,7 +139,7 @@ def test_extract_200_logs_2_workers(benchmark: Any, fleet: dict[str, Any], two_w
         unit="window",
         target=">= 1.8x one worker",
         target_min_rate=None if one is None else 1.8 * n / one,
-        label="hexfeat.dask.extract on a LocalCluster of 2 worker processes",
+        label="hexfeat.fleet.dask.extract on a LocalCluster of 2 worker processes",
     )
     _run(benchmark, two_workers, logs, fleet["out"] / "w2", rounds=2)
 
@@ -154,7 +154,7 @@ def test_extract_200_logs_2_threads(benchmark: Any, fleet: dict[str, Any], two_t
         items=len(logs) * WINDOWS_PER_LOG,
         unit="window",
         target="context (GIL-bound CSV reading)",
-        label="hexfeat.dask.extract on a LocalCluster of 2 worker threads",
+        label="hexfeat.fleet.dask.extract on a LocalCluster of 2 worker threads",
     )
     _run(benchmark, two_threads, logs, fleet["out"] / "t2", rounds=2)
 
@@ -172,7 +172,7 @@ def test_extract_scaling(
         items=n_logs * WINDOWS_PER_LOG,
         unit="window",
         target="time per window flat within 20 % over 100 / 1 000 / 3 000 logs",
-        label="hexfeat.dask.extract on a LocalCluster of 2 worker processes",
+        label="hexfeat.fleet.dask.extract on a LocalCluster of 2 worker processes",
     )
     _run(benchmark, two_workers, logs, fleet["out"] / f"s{n_logs}", rounds=1)
 
@@ -187,6 +187,6 @@ def test_extract_short_logs(benchmark: Any, fleet: dict[str, Any], two_workers: 
         items=len(logs),
         unit="log",
         target="overhead per log (compare with the per-window time)",
-        label="hexfeat.dask.extract on a LocalCluster of 2 worker processes",
+        label="hexfeat.fleet.dask.extract on a LocalCluster of 2 worker processes",
     )
     _run(benchmark, two_workers, logs, fleet["out"] / "short", rounds=2)

@@ -22,8 +22,8 @@ import pytest
 from bench_meta import tag
 from test_period_features import ref_period
 
-from hexfeat.borealtc import RATE_HZ, default_feature_set, read_borealtc
-from hexfeat.channels import Segments, cut_windows
+from hexfeat.evaluation.borealtc import RATE_HZ, default_feature_set, read_borealtc
+from hexfeat.features.channels import Segments, cut_windows
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
 CASE = "feature set: BorealTC 1.7-s window, 10 channels -> 190 period features"

@@ -2,7 +2,7 @@
 
 Baselines: ``np_level`` (the tests' docs/math.md §4 reference, ``np.linalg.lstsq``, one stance),
 ``np_level_batch`` (the same, vectorised over stances through the 3x3 normal equations
-of the centred feet), ``np_ik`` (the knee-up IK of ``hexfeat.kinematics``, vectorised
+of the centred feet), ``np_ik`` (the knee-up IK of ``hexfeat.robot.kinematics``, vectorised
 over legs and stances). Each baseline is checked against hexfeat once, outside timing.
 
 Cases:

@@ -2,7 +2,7 @@
 
 A BorealTC-sized problem: 190 features (19 period features x 10 channels), 5 classes,
 1 500 training rows; ``Pipeline(StandardScaler(), SVC(kernel="rbf", C=1,
-gamma="auto"))`` (the paper's settings, :func:`hexfeat.models.paper_svm`) and
+gamma="auto"))`` (the paper's settings, :func:`hexfeat.models.exported.paper_svm`) and
 ``GaussianNB()``. Cases, each hexfeat vs scikit-learn's ``predict`` of the same fitted
 estimator (the baseline), the ratio in the report:
 
@@ -24,7 +24,7 @@ from bench_meta import tag
 from sklearn.naive_bayes import GaussianNB
 
 import hexfeat
-from hexfeat.models import paper_svm
+from hexfeat.models.exported import paper_svm
 
 N_FEATURES, N_CLASSES, N_TRAIN, N_BATCH, N_CYCLED = 190, 5, 1_500, 10_000, 32
 

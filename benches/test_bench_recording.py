@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from bench_meta import tag
 
-from hexfeat.recording import Recording, read_recording, write_recording
+from hexfeat.io.recording import Recording, read_recording, write_recording
 
 CASE = "read_recording: 10-min recording CSV, 12 000 rows x 13 columns"
 

@@ -11,7 +11,7 @@ from sklearn.svm import SVC
 
 import hexfeat
 from hexfeat import LinearOvoSvm
-from hexfeat.svm import check_labels
+from hexfeat.models.linear import check_labels
 
 FEET = np.array([[0.2, 0.15, -0.1], [0.0, 0.2, -0.1], [-0.2, 0.15, -0.1], [0.0, -0.2, -0.1]])
 NOT_REAL = [None, 1j, [0.1], np.array([0.1]), "0.1", b"0.1", True, np.True_, np.array(True)]

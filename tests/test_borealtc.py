@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hexfeat.borealtc import (
+from hexfeat.cli import main
+from hexfeat.errors import DatasetError, RowError
+from hexfeat.evaluation.borealtc import (
     MODELS,
     BorealWindows,
     borealtc_windows,
     evaluate_borealtc,
     read_borealtc,
 )
-from hexfeat.cli import main
-from hexfeat.errors import DatasetError, RowError
 
 MINI = Path(__file__).parent / "data" / "borealtc-mini"
 TERRAINS = ["ASPHALT", "FLOORING", "ICE", "SANDY_LOAM", "SNOW"]

@@ -16,9 +16,9 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 import hexfeat
-from hexfeat.borealtc import borealtc_windows, export_shipped_model, read_borealtc
-from hexfeat.channels import MultiChannelRecording, Sensor, cut_windows
-from hexfeat.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.evaluation.borealtc import borealtc_windows, export_shipped_model, read_borealtc
+from hexfeat.features.channels import MultiChannelRecording, Sensor, cut_windows
+from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
 from hexfeat.sim import puppy as P
 
 BOREAL = Path(__file__).parent / "data" / "borealtc-mini"

@@ -8,14 +8,6 @@ import numpy as np
 import pytest
 from scipy.interpolate import PchipInterpolator
 
-from hexfeat.channels import (
-    MultiChannelRecording,
-    Sensor,
-    cut_gait_cycles,
-    cut_periods,
-    cut_windows,
-    read_sensor_csv,
-)
 from hexfeat.errors import (
     ColumnError,
     GaitPhaseError,
@@ -25,6 +17,14 @@ from hexfeat.errors import (
     ShapeError,
     TimestampError,
     WindowError,
+)
+from hexfeat.features.channels import (
+    MultiChannelRecording,
+    Sensor,
+    cut_gait_cycles,
+    cut_periods,
+    cut_windows,
+    read_sensor_csv,
 )
 
 MINI = Path(__file__).parent / "data" / "borealtc-mini"

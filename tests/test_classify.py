@@ -14,7 +14,7 @@ import pytest
 
 import hexfeat
 from hexfeat import cli, synthetic
-from hexfeat.recording import Recording, read_recording, write_recording
+from hexfeat.io.recording import Recording, read_recording, write_recording
 
 SERVOS = ["lf_coxa", "lf_femur", "lf_tibia", "rf_coxa", "rf_femur", "rf_tibia"]
 NS = 1_000_000_000
@@ -82,7 +82,7 @@ def test_a_bag_and_an_mcap_file_end_to_end(tmp_path, capsys, model_path, walk, f
     status, out, err = run(capsys, argv)
     assert status == 0, err
     assert "latency per window: median" in out and "p99" in out and "CPU time" in out
-    from hexfeat.rosbag import read_log
+    from hexfeat.io.rosbag import read_log
 
     rec = read_log(log, joints=SERVOS, goal_topic="/goal")
     want = offline_labels(model_path, rec.t, rec.goal, rec.actual)

@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from hexfeat import cli
-from hexfeat.commands import bench
-from hexfeat.recording import Recording, write_dataset
+from hexfeat.cli import bench
+from hexfeat.io.recording import Recording, write_dataset
 from hexfeat.synthetic import terrain_like_logs
 
 

@@ -1,4 +1,4 @@
-"""hexfeat.dask on a LocalCluster of two workers started here: Parquet equal to
+"""hexfeat.fleet.dask on a LocalCluster of two workers started here: Parquet equal to
 ``recording_features`` row for row, skipped logs with their reasons, a killed worker,
 re-runs that overwrite, predictions with a model sent once per worker."""
 
@@ -24,8 +24,8 @@ import pandas as pd
 from distributed import Client, LocalCluster
 
 import hexfeat
-import hexfeat.dask as hd
-from hexfeat.recording import Recording, read_recording, write_recording
+import hexfeat.fleet.dask as hd
+from hexfeat.io.recording import Recording, read_recording, write_recording
 from hexfeat.synthetic import servo_log
 
 TERRAINS = ("grass", "rocks", "mulch")

@@ -14,11 +14,11 @@ from sklearn.metrics import confusion_matrix
 
 import hexfeat
 from hexfeat import cli
-from hexfeat.commands import demo
-from hexfeat.evaluate import cross_validate
-from hexfeat.recording import read_dataset
+from hexfeat.cli import demo
+from hexfeat.evaluation.cross_validation import cross_validate
+from hexfeat.features.windows import extract_windows
+from hexfeat.io.recording import read_dataset
 from hexfeat.sim.dataset import MAX_REDRAWS, MIN_SPEED_SHARE
-from hexfeat.windows import extract_windows
 
 if not hasattr(hexfeat, "TerrainClassifier"):
     pytest.skip("hexfeat native module not built", allow_module_level=True)

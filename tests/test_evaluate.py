@@ -13,16 +13,16 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from hexfeat.confusion import (
+from hexfeat.errors import InputError
+from hexfeat.evaluation.confusion import (
     ConfusionTable,
     class_order,
     confusion_table,
     merge_labels,
     save_tables,
 )
-from hexfeat.errors import InputError
-from hexfeat.evaluate import check_labels, cross_validate
-from hexfeat.windows import WindowSet
+from hexfeat.evaluation.cross_validation import check_labels, cross_validate
+from hexfeat.features.windows import WindowSet
 
 CLASSES = ["concrete", "grass", "mulch", "rocks", "free"]
 
@@ -86,7 +86,7 @@ def test_text_and_json_layout(tmp_path: Path) -> None:
 
 def test_confusion_png(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
-    from hexfeat.plots import plot_confusions
+    from hexfeat.evaluation.plots import plot_confusions
 
     y, pred = _labels(4)
     written = plot_confusions({"lolo": confusion_table(y, pred)}, tmp_path)
@@ -191,9 +191,9 @@ def test_with_terrain_classifier() -> None:
 
 
 def test_windows_dataset_stacks_recording_features() -> None:
-    from hexfeat.features import recording_features
+    from hexfeat.features.servo import recording_features
+    from hexfeat.features.windows import extract_windows, windows_dataset
     from hexfeat.synthetic import terrain_like_logs
-    from hexfeat.windows import extract_windows, windows_dataset
 
     logs, labels = terrain_like_logs(n_per_class=1, seconds=12.0, seed=2)
     X, y, g = windows_dataset(logs, labels, show_progress=False)
@@ -211,9 +211,9 @@ def test_windows_dataset_stacks_recording_features() -> None:
 
 def test_windows_errors_name_the_recording() -> None:
     from hexfeat.errors import TimestampError, WindowError
-    from hexfeat.features import FeatureConfig
+    from hexfeat.features.servo import FeatureConfig
+    from hexfeat.features.windows import windows_dataset
     from hexfeat.synthetic import servo_log
-    from hexfeat.windows import windows_dataset
 
     t, goal, actual = servo_log(10.0, seed=1)
     with pytest.raises(InputError, match="no recording"):

@@ -10,7 +10,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hexfeat.channels import MultiChannelRecording, Segments, Sensor, cut_windows
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
@@ -20,7 +19,8 @@ from hexfeat.errors import (
     NonFiniteError,
     ShapeError,
 )
-from hexfeat.featureset import (
+from hexfeat.features.channels import MultiChannelRecording, Segments, Sensor, cut_windows
+from hexfeat.features.featureset import (
     FeatureSet,
     PeriodStats,
     PhaseBins,
@@ -28,7 +28,7 @@ from hexfeat.featureset import (
     phase_bin_features,
     spectrum_features,
 )
-from hexfeat.period import PERIOD_FEATURES
+from hexfeat.features.period import PERIOD_FEATURES
 
 RATE = 100.0
 

@@ -13,7 +13,7 @@ from sklearn.svm import SVC
 
 import hexfeat
 from hexfeat import KernelOvoSvm
-from hexfeat.models import paper_svm
+from hexfeat.models.exported import paper_svm
 
 RTOL = 1e-9
 

@@ -29,7 +29,7 @@ from hexfeat import (
     cut_windows,
     load_model,
 )
-from hexfeat.models import model_from_json, paper_naive_bayes, paper_svm
+from hexfeat.models.exported import model_from_json, paper_naive_bayes, paper_svm
 
 RATE = 100.0
 
@@ -227,7 +227,7 @@ def test_corrupt_edited_and_wrong_files_are_errors(tmp_path, data):
 def test_the_shipped_borealtc_model_exports_and_predicts_in_rust(tmp_path):
     from pathlib import Path
 
-    from hexfeat import borealtc
+    from hexfeat.evaluation import borealtc
 
     runs = borealtc.read_borealtc(Path(__file__).parent / "data" / "borealtc-mini")
     w = borealtc.borealtc_windows(runs[:4])

@@ -17,7 +17,7 @@ import pytest
 
 import hexfeat
 from hexfeat.errors import ConfigError
-from hexfeat.mrva import (
+from hexfeat.robot.mrva import (
     PENTAPOD_ORDER,
     BusReading,
     PentapodConfig,

@@ -14,7 +14,7 @@ from test_kernel_svm import problem
 
 import hexfeat
 from hexfeat import GaussianNaiveBayes
-from hexfeat.models import paper_naive_bayes
+from hexfeat.models.exported import paper_naive_bayes
 
 RTOL = 1e-9
 

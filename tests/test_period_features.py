@@ -16,7 +16,7 @@ import scipy.signal
 import scipy.stats
 
 import hexfeat
-from hexfeat import period as period_mod
+from hexfeat.features import period as period_mod
 
 RTOL = 1e-9
 # amplitudes this close (relative to the period's largest) are a tie: lower bin first

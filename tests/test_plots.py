@@ -12,9 +12,9 @@ pytest.importorskip("matplotlib")
 from reference import ref_gait_phase
 from scipy.interpolate import PchipInterpolator
 
-from hexfeat.features import FeatureConfig
-from hexfeat.plots import _phase_and_error, gait_phase_deg, plot_gait_phase
-from hexfeat.recording import Recording
+from hexfeat.evaluation.plots import _phase_and_error, gait_phase_deg, plot_gait_phase
+from hexfeat.features.servo import FeatureConfig
+from hexfeat.io.recording import Recording
 from hexfeat.synthetic import servo_log
 
 

@@ -10,8 +10,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from hexfeat.channels import cut_periods
 from hexfeat.errors import InputError
+from hexfeat.features.channels import cut_periods
 from hexfeat.sim import puppy as P
 
 FLAT = P.GroundParams("styrofoam", 0.9, softness_s=0.02)

@@ -14,9 +14,9 @@ from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
 import hexfeat.errors
-from hexfeat import recording
 from hexfeat.errors import InputError, NonFiniteError, RecordingFormatError
-from hexfeat.recording import (
+from hexfeat.io import recording
+from hexfeat.io.recording import (
     MAX_META_DEPTH,
     ColumnError,
     DatasetError,

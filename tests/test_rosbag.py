@@ -1,4 +1,4 @@
-"""hexfeat.rosbag: ROS 1 bags, ROS 2 bags (SQLite3, MCAP) and MCAP files written with
+"""hexfeat.io.rosbag: ROS 1 bags, ROS 2 bags (SQLite3, MCAP) and MCAP files written with
 rosbags' own writers, read back and compared with the values the test wrote."""
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from rosbags.typesys import Stores, get_typestore
 
 import hexfeat
 from hexfeat.errors import InputError, NonFiniteError, TimestampError
-from hexfeat.rosbag import LogFormatError, read_log
+from hexfeat.io.rosbag import LogFormatError, read_log
 from hexfeat.synthetic import servo_log
 
 NS = 1_000_000_000

@@ -1,4 +1,4 @@
-"""hexfeat.rosbag.read_sensors: IMU, joint-state and array topics of bags and MCAP files
+"""hexfeat.io.rosbag.read_sensors: IMU, joint-state and array topics of bags and MCAP files
 (written with rosbags' writers) into a MultiChannelRecording; a real BorealTC-mini run
 written as a bag reads back to its CSV values and streams through `hexfeat classify`."""
 
@@ -15,10 +15,10 @@ pytest.importorskip("rosbags")
 from test_rosbag import JS, NS, T0_NS, LogWriter
 
 from hexfeat import cli
-from hexfeat.borealtc import borealtc_windows, export_shipped_model, read_borealtc
-from hexfeat.channels import cut_windows
 from hexfeat.errors import InputError, NonFiniteError, TimestampError
-from hexfeat.rosbag import LogFormatError, read_sensors, sensor_topic
+from hexfeat.evaluation.borealtc import borealtc_windows, export_shipped_model, read_borealtc
+from hexfeat.features.channels import cut_windows
+from hexfeat.io.rosbag import LogFormatError, read_sensors, sensor_topic
 
 IMU = "sensor_msgs/msg/Imu"
 MINI = Path(__file__).parent / "data" / "borealtc-mini"

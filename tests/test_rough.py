@@ -12,8 +12,8 @@ pytest.importorskip("mujoco")
 import mujoco
 
 from hexfeat.errors import ConfigError
-from hexfeat.kinematics import Hexapod
-from hexfeat.mrva import ServoBus, StepRecord, neutral_stance
+from hexfeat.robot.kinematics import Hexapod
+from hexfeat.robot.mrva import ServoBus, StepRecord, neutral_stance
 from hexfeat.sim.robot import build_mjcf
 from hexfeat.sim.rough import (
     OBSTACLE_X_M,

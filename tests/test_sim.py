@@ -15,8 +15,8 @@ pytest.importorskip("mujoco")
 from scipy.interpolate import PchipInterpolator
 
 from hexfeat.errors import InputError
-from hexfeat.plots import gait_phase_deg
-from hexfeat.recording import Recording, read_dataset
+from hexfeat.evaluation.plots import gait_phase_deg
+from hexfeat.io.recording import Recording, read_dataset
 from hexfeat.sim import (
     FRONT_SERVOS,
     SITE_RADIUS_M,

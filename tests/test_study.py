@@ -1,4 +1,4 @@
-"""hexfeat.study: the gait-conditioned classifier, forward selection, PCA, the table."""
+"""hexfeat.evaluation.study: the gait-conditioned classifier, forward selection, PCA, the table."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from sklearn.svm import SVC
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from hexfeat.errors import InputError, ModelError
-from hexfeat.study import (
+from hexfeat.evaluation.study import (
     GaitConditionedClassifier,
     GaitModels,
     accuracy_table,
@@ -234,8 +234,8 @@ def test_study_command_usage_and_missing_mujoco(
 
 def test_study_features_of_a_small_dataset(tmp_path: Path) -> None:
     pytest.importorskip("mujoco")
-    from hexfeat.commands.study import features
-    from hexfeat.period import period_features
+    from hexfeat.cli.study import features
+    from hexfeat.features.period import period_features
     from hexfeat.sim.puppy import read_puppy_dataset, simulate_puppy_dataset
 
     simulate_puppy_dataset(tmp_path, 1, seed=3, seconds=6.0, grounds=["foil", "rubber"], workers=1)

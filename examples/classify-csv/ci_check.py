@@ -13,7 +13,7 @@ from pathlib import Path
 
 import hexfeat
 from hexfeat import synthetic
-from hexfeat.recording import Recording, read_recording, write_recording
+from hexfeat.io.recording import Recording, read_recording, write_recording
 
 
 def main(binary: str) -> int:

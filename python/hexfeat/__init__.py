@@ -11,17 +11,6 @@ run in Rust::
 """
 
 from hexfeat._native import __version__
-from hexfeat.channel_stream import MultiChannelStreamingClassifier
-from hexfeat.channels import (
-    MultiChannelRecording,
-    Segments,
-    Sensor,
-    cut_gait_cycles,
-    cut_periods,
-    cut_windows,
-    read_sensor_csv,
-)
-from hexfeat.contact import ContactDetector, ContactOutcome
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
@@ -36,8 +25,24 @@ from hexfeat.errors import (
     TimestampError,
     WindowError,
 )
-from hexfeat.estimators import TerrainClassifier, train
-from hexfeat.features import (
+from hexfeat.evaluation.study import GaitConditionedClassifier, GaitModels
+from hexfeat.features.channels import (
+    MultiChannelRecording,
+    Segments,
+    Sensor,
+    cut_gait_cycles,
+    cut_periods,
+    cut_windows,
+    read_sensor_csv,
+)
+from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.features.period import (
+    PERIOD_FEATURES,
+    period_feature_names,
+    period_features,
+    period_features_batch,
+)
+from hexfeat.features.servo import (
     FeatureConfig,
     gait_phase,
     pchip,
@@ -45,8 +50,12 @@ from hexfeat.features import (
     window_error,
     window_features,
 )
-from hexfeat.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
-from hexfeat.kinematics import (
+from hexfeat.features.windows import windows_dataset
+from hexfeat.models.estimators import TerrainClassifier, train
+from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, load_model
+from hexfeat.models.linear import LinearOvoSvm
+from hexfeat.robot.contact import ContactDetector, ContactOutcome
+from hexfeat.robot.kinematics import (
     BodyLevelBatch,
     Hexapod,
     LegGeometry,
@@ -54,18 +63,9 @@ from hexfeat.kinematics import (
     leg_ik,
     level_body_batch,
 )
-from hexfeat.leveling import BodyLevel, level_body
-from hexfeat.models import GaussianNaiveBayes, KernelOvoSvm, load_model
-from hexfeat.period import (
-    PERIOD_FEATURES,
-    period_feature_names,
-    period_features,
-    period_features_batch,
-)
-from hexfeat.streaming import StreamingClassifier, StreamResult
-from hexfeat.study import GaitConditionedClassifier, GaitModels
-from hexfeat.svm import LinearOvoSvm
-from hexfeat.windows import windows_dataset
+from hexfeat.robot.leveling import BodyLevel, level_body
+from hexfeat.streaming.channels import MultiChannelStreamingClassifier
+from hexfeat.streaming.servo import StreamingClassifier, StreamResult
 
 __all__ = [
     "PERIOD_FEATURES",

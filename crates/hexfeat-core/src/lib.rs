@@ -61,52 +61,47 @@
 //! # Ok::<(), hexfeat_core::Error>(())
 //! ```
 
-pub mod any_model;
 pub mod channel_blocks;
 pub mod config;
 pub mod contact;
 pub mod error;
-pub mod kernel_svm;
 pub mod kinematics;
 pub mod layout;
 pub mod leveling;
 pub mod leveling_batch;
-pub mod model_file;
-pub mod naive_bayes;
+pub mod model;
 pub mod pchip;
 pub mod period;
 pub mod phase;
 pub mod phase_stats;
-pub mod predict;
 pub mod recording;
 pub mod servo_log;
 pub mod spectrum;
 pub mod streaming;
-pub mod svm;
-mod validate;
 pub mod window;
 
-pub use any_model::{AnyModel, SavedModel};
 pub use channel_blocks::{phase_bin_block, spectrum_block};
 pub use config::FeatureConfig;
 pub use contact::{ContactConfig, ContactDetector, ContactOutcome};
 pub use error::{Error, Result};
-pub use kernel_svm::{Kernel, KernelOvoSvm};
 pub use kinematics::{Hexapod, LegGeometry};
 pub use layout::Layout;
 pub use leveling::{level_body, BodyLevel};
 pub use leveling_batch::{level_body_batch, BodyLevelBatch};
-pub use model_file::ModelFile;
-pub use naive_bayes::GaussianNaiveBayes;
+pub use model::any_model::{AnyModel, SavedModel};
+pub use model::classifier::Classifier;
+pub use model::classifier::{Label, Scaler};
+pub use model::kernel_svm::{Kernel, KernelOvoSvm};
+pub use model::model_file::ModelFile;
+pub use model::naive_bayes::GaussianNaiveBayes;
+pub use model::svm::LinearOvoSvm;
 pub use period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
     PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
 };
-pub use predict::Classifier;
 pub use recording::{PhaseErrors, RecordingFeatures};
 pub use servo_log::ServoLog;
 pub use streaming::{
     Outcome, SkipReason, Smoothing, StreamOptions, StreamingClassifier, WindowResult,
 };
-pub use svm::{Label, LinearOvoSvm, Scaler};
 pub use window::{WindowExtractor, WindowScratch};

@@ -38,7 +38,7 @@ use std::collections::VecDeque;
 use std::fmt;
 
 use crate::error::{check_finite, Error, Result};
-use crate::predict::Classifier;
+use crate::model::classifier::Classifier;
 use crate::servo_log::{chunk_shape, ServoLog};
 use crate::window::{WindowExtractor, WindowScratch};
 

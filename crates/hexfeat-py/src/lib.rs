@@ -11,6 +11,7 @@ mod errors;
 mod features;
 mod kinematics;
 mod leveling;
+mod model_common;
 mod models;
 mod period;
 mod streaming;

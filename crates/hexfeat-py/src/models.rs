@@ -3,10 +3,9 @@
 
 use std::collections::BTreeMap;
 
-use hexfeat_core::model_file::DEFAULT_MAX_BYTES;
 use hexfeat_core::{
-    AnyModel, FeatureConfig, GaussianNaiveBayes, Kernel, KernelOvoSvm, Label, ModelFile,
-    SavedModel, Scaler,
+    AnyModel, FeatureConfig, GaussianNaiveBayes, Kernel, KernelOvoSvm, ModelFile, SavedModel,
+    Scaler,
 };
 use numpy::ndarray::Array2;
 use numpy::{
@@ -14,135 +13,11 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
-use crate::args::{count_arg, release_gil, slice};
-use crate::errors::{os_error, shape_error, BindError, BindResult, ModelError};
+use crate::args::{release_gil, slice};
+use crate::errors::{shape_error, BindError, BindResult, ModelError};
 use crate::features::PyFeatureConfig;
-use crate::svm::{labels_from_py, PyLinearOvoSvm};
-
-/// The `#[pymethods]` of a native model class: what every model class offers (its
-/// `classes`, `n_features`, scaler, description — `config`, `feature_names`,
-/// `feature_set`, `metadata` — and `to_json`), stated once, then the class's own methods.
-///
-/// `description` names the field holding the description and the file (a [`SavedModel`]
-/// or a [`ModelFile`]: both have the fields `config`, `feature_names`, `feature_set`,
-/// `metadata` and a `to_json`); `model` is the path to the core model (with `classes()`,
-/// `n_features()` and `scaler()`). With `from_saved`, the class's constructor from a
-/// [`SavedModel`], `from_json` and `load` are added too.
-macro_rules! model_pymethods {
-    (
-        $class:ident {
-            description: $desc:ident,
-            model: $($model:ident).+
-            $(, from_saved: $from_saved:ident)? $(,)?
-        }
-        $($methods:tt)*
-    ) => {
-        #[::pyo3::pymethods]
-        impl $class {
-            /// Class labels (int or str) in `classes_` order.
-            #[getter]
-            fn classes<'py>(
-                &self,
-                py: ::pyo3::Python<'py>,
-            ) -> ::pyo3::PyResult<Vec<::pyo3::Bound<'py, ::pyo3::PyAny>>> {
-                $crate::models::labels_to_py(py, self.$($model).+.classes())
-            }
-
-            #[getter]
-            fn n_features(&self) -> usize {
-                self.$($model).+.n_features()
-            }
-
-            #[getter]
-            fn scaler_mean<'py>(
-                &self,
-                py: ::pyo3::Python<'py>,
-            ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
-                use ::numpy::IntoPyArray;
-                self.$($model).+.scaler().map(|s| s.mean.clone().into_pyarray(py))
-            }
-
-            #[getter]
-            fn scaler_scale<'py>(
-                &self,
-                py: ::pyo3::Python<'py>,
-            ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
-                use ::numpy::IntoPyArray;
-                self.$($model).+.scaler().map(|s| s.scale.clone().into_pyarray(py))
-            }
-
-            #[getter]
-            fn config(
-                &self,
-            ) -> $crate::errors::BindResult<Option<$crate::features::PyFeatureConfig>> {
-                match &self.$desc.config {
-                    Some(c) => Ok(Some($crate::features::PyFeatureConfig::from_config(
-                        c.clone(),
-                    )?)),
-                    None => Ok(None),
-                }
-            }
-
-            #[getter]
-            fn feature_names(&self) -> Vec<String> {
-                self.$desc.feature_names.clone()
-            }
-
-            /// The feature set's description as JSON text (None without one).
-            #[getter]
-            fn feature_set(&self) -> Option<String> {
-                $crate::models::feature_set_text(self.$desc.feature_set.as_ref())
-            }
-
-            #[getter]
-            fn metadata(&self) -> ::std::collections::BTreeMap<String, String> {
-                self.$desc.metadata.clone()
-            }
-
-            /// The model file's text.
-            fn to_json(&self) -> $crate::errors::BindResult<String> {
-                Ok(self.$desc.to_json()?)
-            }
-
-            $(
-            /// Parse a model file's text; `path` labels error messages.
-            #[staticmethod]
-            #[pyo3(signature = (text, path="<string>"))]
-            fn from_json(text: &str, path: &str) -> $crate::errors::BindResult<Self> {
-                Self::$from_saved(::hexfeat_core::SavedModel::from_json(text, path)?, path)
-            }
-
-            /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
-            #[staticmethod]
-            #[pyo3(signature = (path, max_bytes=None))]
-            fn load(
-                py: ::pyo3::Python<'_>,
-                path: &str,
-                max_bytes: Option<&::pyo3::Bound<'_, ::pyo3::PyAny>>,
-            ) -> $crate::errors::BindResult<Self> {
-                Self::$from_saved($crate::models::read_saved(py, path, max_bytes)?, path)
-            }
-            )?
-
-            $($methods)*
-        }
-    };
-}
-pub(crate) use model_pymethods;
-
-/// Labels as Python ints and strs.
-pub(crate) fn labels_to_py<'py>(
-    py: Python<'py>,
-    labels: &[Label],
-) -> PyResult<Vec<Bound<'py, PyAny>>> {
-    labels
-        .iter()
-        .map(|l| match l {
-            Label::Int(i) => Ok(i.into_pyobject(py)?.into_any()),
-            Label::Str(s) => Ok(s.into_pyobject(py)?.into_any()),
-        })
-        .collect()
-}
+use crate::model_common::{feature_set_from, labels_from_py, model_pymethods, read_saved};
+use crate::svm::PyLinearOvoSvm;
 
 /// The optional scaler from its two arrays (both or neither).
 fn scaler_from(
@@ -160,23 +35,6 @@ fn scaler_from(
             "scaler_mean and scaler_scale come together",
         )),
     }
-}
-
-/// The feature-set description from its JSON text.
-pub fn feature_set_from(text: Option<&str>) -> BindResult<Option<serde_json::Value>> {
-    text.map(|t| {
-        serde_json::from_str(t).map_err(|e| {
-            BindError::Py(ModelError::new_err(format!(
-                "feature_set: not valid JSON: {e}"
-            )))
-        })
-    })
-    .transpose()
-}
-
-/// The feature-set description as JSON text.
-pub fn feature_set_text(v: Option<&serde_json::Value>) -> Option<String> {
-    v.map(serde_json::Value::to_string)
 }
 
 /// The model with its description, names defaulting to the config's or `x0..`.
@@ -215,25 +73,6 @@ fn matrix<'py>(
     Ok(a.into_pyarray(py))
 }
 
-fn max_bytes_arg(max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<u64> {
-    match max_bytes {
-        Some(v) => Ok(count_arg("max_bytes", v)? as u64),
-        None => Ok(DEFAULT_MAX_BYTES),
-    }
-}
-
-pub(crate) fn read_saved(
-    py: Python<'_>,
-    path: &str,
-    max_bytes: Option<&Bound<'_, PyAny>>,
-) -> BindResult<SavedModel> {
-    let max_bytes = max_bytes_arg(max_bytes)?;
-    let file = std::fs::File::open(path).map_err(|e| os_error(&e, path))?;
-    Ok(release_gil(py, usize::MAX, || {
-        SavedModel::read(file, path, max_bytes)
-    })?)
-}
-
 fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
     BindError::Py(crate::errors::ModelFormatError::new_err(format!(
         "model file {path}: format is {:?}, expected {want:?} (hexfeat.load_model reads any model file)",
@@ -258,7 +97,7 @@ impl PyKernelOvoSvm {
             }),
             _ => Err(wrong_kind(
                 path,
-                hexfeat_core::model_file::KERNEL_FORMAT,
+                hexfeat_core::model::model_file::KERNEL_FORMAT,
                 &saved,
             )),
         }
@@ -471,7 +310,7 @@ impl PyGaussianNaiveBayes {
             }),
             _ => Err(wrong_kind(
                 path,
-                hexfeat_core::model_file::NAIVE_BAYES_FORMAT,
+                hexfeat_core::model::model_file::NAIVE_BAYES_FORMAT,
                 &saved,
             )),
         }

@@ -2,18 +2,18 @@
 
 use std::collections::BTreeMap;
 
-use hexfeat_core::model_file::DEFAULT_MAX_BYTES;
-use hexfeat_core::{FeatureConfig, Label, LinearOvoSvm, ModelFile, Scaler};
+use hexfeat_core::model::model_file::DEFAULT_MAX_BYTES;
+use hexfeat_core::{FeatureConfig, LinearOvoSvm, ModelFile, Scaler};
 use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::PyString;
 
-use crate::args::{count_arg, is_integer, release_gil, repr, slice};
-use crate::errors::{os_error, shape_error, BindError, BindResult, ModelError};
+use crate::args::{count_arg, release_gil, slice};
+use crate::errors::{os_error, shape_error, BindResult};
 use crate::features::PyFeatureConfig;
+use crate::model_common::labels_from_py;
 
 /// A linear one-vs-one SVM with its scaler, feature config and names (private;
 /// `hexfeat.LinearOvoSvm` wraps it).
@@ -22,31 +22,7 @@ pub struct PyLinearOvoSvm {
     model: ModelFile,
 }
 
-/// The labels `classes`: Python or NumPy strings or (non-bool) integers. Whether they
-/// are all of one kind is checked by the core, for files too.
-pub(crate) fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label>> {
-    let refuse = |item: &Bound<'_, PyAny>, why: &str| {
-        BindError::Py(ModelError::new_err(format!(
-            "classes: labels must be all integers or all strings, {why} {}",
-            repr(item)
-        )))
-    };
-    let mut out = Vec::new();
-    for item in classes.try_iter()? {
-        let item = item?;
-        if item.is_instance_of::<PyString>() {
-            out.push(Label::Str(item.extract()?));
-        } else if !is_integer(&item) {
-            return Err(refuse(&item, "got"));
-        } else {
-            let i = item.extract().map_err(|_| refuse(&item, "too large:"))?;
-            out.push(Label::Int(i));
-        }
-    }
-    Ok(out)
-}
-
-crate::models::model_pymethods! {
+crate::model_common::model_pymethods! {
     PyLinearOvoSvm {
         description: model,
         model: model.svm,
@@ -91,7 +67,7 @@ crate::models::model_pymethods! {
             (None, None) => (0..n_features).map(|i| format!("x{i}")).collect(),
         };
         let model = ModelFile::new(svm, config, feature_names, metadata.unwrap_or_default())?
-            .with_feature_set(crate::models::feature_set_from(feature_set)?)?;
+            .with_feature_set(crate::model_common::feature_set_from(feature_set)?)?;
         Ok(PyLinearOvoSvm { model })
     }
 

@@ -5,7 +5,7 @@ has 18 emulated AX-12A servos (:mod:`hexfeat.sim.servo`), walks the open-loop tr
 gait of Best et al. 2013 (:mod:`hexfeat.sim.gait`) over terrain drawn from five
 families (:mod:`hexfeat.sim.terrain`), and records the six front-leg servos at about
 20 Hz with serial-bus timing (:mod:`hexfeat.sim.simulate`) as
-:class:`hexfeat.recording.Recording` objects::
+:class:`hexfeat.io.recording.Recording` objects::
 
     from hexfeat.sim import draw_location, draw_run_pose, simulate_location
     site = draw_location("grass", 0, seed=1)

@@ -30,7 +30,7 @@ import numpy as np
 from tqdm import tqdm  # type: ignore[import-untyped]
 
 from hexfeat.errors import InputError
-from hexfeat.recording import Recording, write_dataset
+from hexfeat.io.recording import Recording, write_dataset
 from hexfeat.sim.gait import TripodGait
 from hexfeat.sim.simulate import RunPose, simulate_location
 from hexfeat.sim.terrain import TERRAINS, LocationParams, draw_location
@@ -140,7 +140,7 @@ def simulate_dataset(
     each, and write them as a dataset to ``out`` (in parallel over ``workers``
     processes, default one per CPU); returns the written files.
 
-    Layout as :func:`hexfeat.recording.write_dataset` (``DIR/<terrain>/<location>.csv``,
+    Layout as :func:`hexfeat.io.recording.write_dataset` (``DIR/<terrain>/<location>.csv``,
     ``-2``, ``-3``, ... for further runs). A progress bar is drawn on a terminal.
     """
     terr = list(terrains) if terrains is not None else list(TERRAINS)

@@ -20,7 +20,7 @@ swings the foot backwards). The ``random`` control gives each hip its own
 low-passed random command (white noise through a second-order 1 Hz low-pass, scaled
 to about the gaits' amplitude). A run changes the gait at random every 2 s (the next
 gait always differs from the current one), the epochs of Hoffmann et al. 2014; the
-period cutting of :func:`hexfeat.channels.cut_periods` then keeps only the second 1-s
+period cutting of :func:`hexfeat.features.channels.cut_periods` then keeps only the second 1-s
 period of each epoch.
 
 Every sensor is sampled at 50 Hz (every 10th 2-ms physics step) with a little noise:
@@ -61,8 +61,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat.channels import MultiChannelRecording, Sensor, read_sensor_csv
 from hexfeat.errors import InputError
+from hexfeat.features.channels import MultiChannelRecording, Sensor, read_sensor_csv
 from hexfeat.sim import servo
 
 __all__ = [
@@ -373,7 +373,7 @@ class PuppyRun:
     meta: dict[str, Any]
 
     def to_recording(self) -> MultiChannelRecording:
-        """The run as a :class:`~hexfeat.channels.MultiChannelRecording`: one sensor per
+        """The run as a :class:`~hexfeat.features.channels.MultiChannelRecording`: one sensor per
         modality, the gait of each epoch as labels, the ground in ``meta``."""
         sensors = [Sensor(s, self.t, self.data[s], MODALITIES[s]) for s in MODALITIES]
         times = [k * EPOCH_S for k in range(len(self.schedule))]
@@ -518,7 +518,7 @@ def write_puppy_run(run: PuppyRun, directory: str | Path) -> Path:
 
 def read_puppy_dataset(directory: str | Path) -> list[MultiChannelRecording]:
     """Every run written by :func:`simulate_puppy_dataset` under ``directory``, as
-    :class:`~hexfeat.channels.MultiChannelRecording` (``meta["ground"]``, ``["run"]``)."""
+    :class:`~hexfeat.features.channels.MultiChannelRecording` (``meta["ground"]``, ``["run"]``)."""
     root = Path(directory)
     runs = sorted(p.parent for p in root.glob("*/*/meta.json"))
     if not runs:

@@ -1,4 +1,4 @@
-"""Mrva 2015's rough courses in MuJoCo, the simulator as a :class:`~hexfeat.mrva.ServoBus`,
+"""Mrva 2015's rough courses in MuJoCo, the simulator as a :class:`~hexfeat.robot.mrva.ServoBus`,
 and one walk of either gait over a course.
 
 Courses (x forward from the robot's start, metres; all of hard, wood-like ground:
@@ -37,8 +37,8 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat.errors import ConfigError
-from hexfeat.kinematics import Hexapod
-from hexfeat.mrva import (
+from hexfeat.robot.kinematics import Hexapod
+from hexfeat.robot.mrva import (
     BusReading,
     PentapodConfig,
     PentapodController,
@@ -226,7 +226,7 @@ def draw_start(seed: int, index: int) -> StartPose:
 
 
 class SimBus:
-    """The MuJoCo robot on a course as a :class:`~hexfeat.mrva.ServoBus` (module docs).
+    """The MuJoCo robot on a course as a :class:`~hexfeat.robot.mrva.ServoBus` (module docs).
 
     The log (:meth:`log_arrays`) has, per frame: ``t_s``, ``body_xyz_m`` (k, 3),
     ``roll``/``pitch``/``yaw`` (rad, Z-Y-X; positive pitch = nose down),
@@ -405,7 +405,7 @@ def walk_course(
 
     The tripod gait is :class:`hexfeat.sim.gait.TripodGait` open loop, as the terrain
     demo walks it (ramped in over one cycle, no steering); the adaptive gait is
-    :class:`hexfeat.mrva.PentapodController` with ``config``.
+    :class:`hexfeat.robot.mrva.PentapodController` with ``config``.
     """
     if gait not in ("adaptive", "tripod"):
         raise ConfigError(f"gait: expected 'adaptive' or 'tripod', got {gait!r}")

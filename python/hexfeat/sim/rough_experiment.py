@@ -23,7 +23,7 @@ import numpy as np
 
 from hexfeat._progress import progress as _bar
 from hexfeat.errors import ConfigError
-from hexfeat.mrva import PentapodConfig
+from hexfeat.robot.mrva import PentapodConfig
 from hexfeat.sim.rough import (
     COURSES,
     RoughRun,

@@ -19,7 +19,7 @@ from matplotlib.artist import Artist
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from hexfeat.mrva import PENTAPOD_ORDER, PHASES, StepRecord
+from hexfeat.robot.mrva import PENTAPOD_ORDER, PHASES, StepRecord
 from hexfeat.sim.rough import RoughRun
 
 __all__ = ["plot_course", "plot_gait_sequence"]

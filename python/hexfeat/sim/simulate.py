@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from hexfeat.recording import DEFAULT_UNITS, Recording
+from hexfeat.io.recording import DEFAULT_UNITS, Recording
 from hexfeat.sim import servo
 from hexfeat.sim.gait import TripodGait
 from hexfeat.sim.robot import (

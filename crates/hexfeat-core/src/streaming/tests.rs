@@ -2,8 +2,8 @@
 
 use super::*;
 use crate::config::FeatureConfig;
+use crate::model::svm::{Label, LinearOvoSvm};
 use crate::recording::PhaseErrors;
-use crate::svm::{Label, LinearOvoSvm};
 
 const S: usize = 6;
 

@@ -1,0 +1,446 @@
+//! Any exported classifier, and the file of any of them.
+//!
+//! [`AnyModel`] is the linear SVM, the kernel SVM or the Gaussian naive Bayes behind
+//! one [`Classifier`]; [`SavedModel`] is one of them with the description of its
+//! features (config, names, feature set, metadata), read from and written to the model
+//! file of its format (`docs/model-format.md`): `"hexfeat-linear-ovo-svm"` exactly as
+//! [`ModelFile`] writes it, `"hexfeat-kernel-ovo-svm"`, `"hexfeat-gaussian-nb"`.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::FeatureConfig;
+use crate::error::{Error, Result};
+use crate::model::classifier::{Classifier, Label, Scaler};
+use crate::model::kernel_svm::{Kernel, KernelOvoSvm};
+use crate::model::model_file::{
+    check_description, file_format, format_error, load_file, read_bytes, read_document,
+    write_document, write_file, ModelFile, DEFAULT_MAX_BYTES, FORMAT, KERNEL_FORMAT,
+    NAIVE_BAYES_FORMAT,
+};
+use crate::model::naive_bayes::{first_max, GaussianNaiveBayes};
+use crate::model::svm::LinearOvoSvm;
+
+/// One of the exported classifiers.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyModel {
+    Linear(LinearOvoSvm),
+    Kernel(KernelOvoSvm),
+    NaiveBayes(GaussianNaiveBayes),
+}
+
+impl AnyModel {
+    /// The `format` string of the model's file.
+    pub fn format(&self) -> &'static str {
+        match self {
+            AnyModel::Linear(_) => FORMAT,
+            AnyModel::Kernel(_) => KERNEL_FORMAT,
+            AnyModel::NaiveBayes(_) => NAIVE_BAYES_FORMAT,
+        }
+    }
+
+    fn classifier(&self) -> &dyn Classifier {
+        match self {
+            AnyModel::Linear(m) => m,
+            AnyModel::Kernel(m) => m,
+            AnyModel::NaiveBayes(m) => m,
+        }
+    }
+}
+
+/// Scores of the naive Bayes are its probabilities (`predict_proba`); its prediction
+/// is the first maximum of the joint log likelihood, as scikit-learn's (the maximum
+/// probability is the same class except where rounding ties two of them).
+impl Classifier for GaussianNaiveBayes {
+    fn classes(&self) -> &[Label] {
+        GaussianNaiveBayes::classes(self)
+    }
+    fn n_features(&self) -> usize {
+        GaussianNaiveBayes::n_features(self)
+    }
+    fn n_scores(&self) -> usize {
+        self.classes().len()
+    }
+    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.predict_proba(x)
+    }
+    fn choose(&self, scores: &[f64]) -> usize {
+        first_max(scores)
+    }
+    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+        GaussianNaiveBayes::predict_indices(self, x)
+    }
+}
+
+impl Classifier for AnyModel {
+    fn classes(&self) -> &[Label] {
+        self.classifier().classes()
+    }
+    fn n_features(&self) -> usize {
+        self.classifier().n_features()
+    }
+    fn n_scores(&self) -> usize {
+        self.classifier().n_scores()
+    }
+    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.classifier().scores(x)
+    }
+    fn choose(&self, scores: &[f64]) -> usize {
+        self.classifier().choose(scores)
+    }
+    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+        self.classifier().predict_indices(x)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KernelPayload {
+    classes: Vec<Label>,
+    config: Option<FeatureConfig>,
+    feature_names: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    feature_set: Option<serde_json::Value>,
+    scaler: Option<Scaler>,
+    kernel: Kernel,
+    n_support: Vec<usize>,
+    support_vectors: Vec<Vec<f64>>,
+    dual_coef: Vec<Vec<f64>>,
+    intercept: Vec<f64>,
+    metadata: BTreeMap<String, String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NaiveBayesPayload {
+    classes: Vec<Label>,
+    config: Option<FeatureConfig>,
+    feature_names: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    feature_set: Option<serde_json::Value>,
+    scaler: Option<Scaler>,
+    theta: Vec<Vec<f64>>,
+    var: Vec<Vec<f64>>,
+    class_prior: Vec<f64>,
+    metadata: BTreeMap<String, String>,
+}
+
+fn rows(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
+    flat.chunks_exact(width.max(1))
+        .map(<[f64]>::to_vec)
+        .collect()
+}
+
+/// Rows of equal `width` joined, or an error naming `field`.
+fn join(field: &str, rows: Vec<Vec<f64>>, width: usize, path: &str) -> Result<Vec<f64>> {
+    if let Some(i) = rows.iter().position(|r| r.len() != width) {
+        return Err(format_error(
+            path,
+            format!(
+                "{field}: row {i} has {} values, expected {width} (one per {})",
+                rows[i].len(),
+                if field == "dual_coef" {
+                    "support vector"
+                } else {
+                    "feature name"
+                }
+            ),
+        ));
+    }
+    Ok(rows.concat())
+}
+
+/// A classifier with what its features mean: the unit of a model file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SavedModel {
+    pub model: AnyModel,
+    /// The servo-feature configuration the model was trained on, if any.
+    pub config: Option<FeatureConfig>,
+    pub feature_names: Vec<String>,
+    /// The JSON description of the feature set the model expects, if any (opaque here;
+    /// the Python layer reads `FeatureSet.to_dict()` from it).
+    pub feature_set: Option<serde_json::Value>,
+    pub metadata: BTreeMap<String, String>,
+}
+
+impl From<ModelFile> for SavedModel {
+    fn from(m: ModelFile) -> Self {
+        SavedModel {
+            model: AnyModel::Linear(m.svm),
+            config: m.config,
+            feature_names: m.feature_names,
+            feature_set: m.feature_set,
+            metadata: m.metadata,
+        }
+    }
+}
+
+impl SavedModel {
+    /// Bundle a classifier with its feature description, checking that they agree.
+    pub fn new(
+        model: AnyModel,
+        config: Option<FeatureConfig>,
+        feature_names: Vec<String>,
+        feature_set: Option<serde_json::Value>,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<Self> {
+        check_description(
+            model.n_features(),
+            config.as_ref(),
+            &feature_names,
+            feature_set.as_ref(),
+        )?;
+        Ok(SavedModel {
+            model,
+            config,
+            feature_names,
+            feature_set,
+            metadata,
+        })
+    }
+
+    /// The file's text (pretty-printed JSON).
+    pub fn to_json(&self) -> Result<String> {
+        let d = self;
+        match &self.model {
+            AnyModel::Linear(svm) => ModelFile::new(
+                svm.clone(),
+                d.config.clone(),
+                d.feature_names.clone(),
+                d.metadata.clone(),
+            )?
+            .with_feature_set(d.feature_set.clone())?
+            .to_json(),
+            AnyModel::Kernel(m) => {
+                let f = m.n_features();
+                let payload = KernelPayload {
+                    classes: m.classes().to_vec(),
+                    config: d.config.clone(),
+                    feature_names: d.feature_names.clone(),
+                    feature_set: d.feature_set.clone(),
+                    scaler: m.scaler().cloned(),
+                    kernel: m.kernel().clone(),
+                    n_support: m.n_support().to_vec(),
+                    support_vectors: rows(m.support_vectors(), f),
+                    dual_coef: rows(m.dual_coef(), m.n_sv()),
+                    intercept: m.intercept().to_vec(),
+                    metadata: d.metadata.clone(),
+                };
+                write_document(KERNEL_FORMAT, &payload)
+            }
+            AnyModel::NaiveBayes(m) => {
+                let f = m.n_features();
+                let payload = NaiveBayesPayload {
+                    classes: m.classes().to_vec(),
+                    config: d.config.clone(),
+                    feature_names: d.feature_names.clone(),
+                    feature_set: d.feature_set.clone(),
+                    scaler: m.scaler().cloned(),
+                    theta: rows(m.theta(), f),
+                    var: rows(m.var(), f),
+                    class_prior: m.class_prior().to_vec(),
+                    metadata: d.metadata.clone(),
+                };
+                write_document(NAIVE_BAYES_FORMAT, &payload)
+            }
+        }
+    }
+
+    /// Parse a file's text; `path` only labels error messages.
+    pub fn from_json(text: &str, path: &str) -> Result<Self> {
+        Self::from_slice(text.as_bytes(), path)
+    }
+
+    /// Parse a model file of any format (UTF-8 JSON, a byte-order mark skipped).
+    pub fn from_slice(bytes: &[u8], path: &str) -> Result<Self> {
+        let bad = |e: Error| format_error(path, e.to_string());
+        match file_format(bytes, path)? {
+            KERNEL_FORMAT => {
+                let m: KernelPayload = read_document(bytes, path)?;
+                let f = m.feature_names.len();
+                let n_sv = m.support_vectors.len();
+                let sv = join("support_vectors", m.support_vectors, f, path)?;
+                let dc = join("dual_coef", m.dual_coef, n_sv, path)?;
+                let svm = KernelOvoSvm::new(
+                    m.classes,
+                    f,
+                    m.kernel,
+                    sv,
+                    m.n_support,
+                    dc,
+                    m.intercept,
+                    m.scaler,
+                )
+                .map_err(bad)?;
+                SavedModel::new(
+                    AnyModel::Kernel(svm),
+                    m.config,
+                    m.feature_names,
+                    m.feature_set,
+                    m.metadata,
+                )
+                .map_err(bad)
+            }
+            NAIVE_BAYES_FORMAT => {
+                let m: NaiveBayesPayload = read_document(bytes, path)?;
+                let f = m.feature_names.len();
+                let theta = join("theta", m.theta, f, path)?;
+                let var = join("var", m.var, f, path)?;
+                let nb = GaussianNaiveBayes::new(m.classes, f, theta, var, m.class_prior, m.scaler)
+                    .map_err(bad)?;
+                SavedModel::new(
+                    AnyModel::NaiveBayes(nb),
+                    m.config,
+                    m.feature_names,
+                    m.feature_set,
+                    m.metadata,
+                )
+                .map_err(bad)
+            }
+            _ => Ok(ModelFile::from_checked_slice(bytes, path)?.into()),
+        }
+    }
+
+    /// Write the file.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        write_file(path, &self.to_json()?)
+    }
+
+    /// Read a model file of any format, of at most [`DEFAULT_MAX_BYTES`].
+    pub fn load(path: &Path) -> Result<Self> {
+        load_file(path, DEFAULT_MAX_BYTES, Self::from_slice)
+    }
+
+    /// Read an open model file of at most `max_bytes` bytes (a larger one is refused
+    /// unread); `path` labels error messages.
+    pub fn read(file: File, path: &str, max_bytes: u64) -> Result<Self> {
+        let bytes = read_bytes(file, path, max_bytes)?;
+        Self::from_slice(&bytes, path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kernel() -> SavedModel {
+        let svm = KernelOvoSvm::new(
+            vec![Label::Int(1), Label::Int(2), Label::Int(5)],
+            2,
+            Kernel::Rbf { gamma: 0.3 },
+            vec![0.1, 1.0 / 3.0, -2.5e-300, 7.0, 1e300, -0.0, 0.5, 0.25],
+            vec![1, 2, 1],
+            vec![0.5, -0.25, 1.5, 2.0, 0.1, 0.2, -0.3, 0.4],
+            vec![0.5, -1.25, std::f64::consts::PI],
+            Some(Scaler {
+                mean: vec![1.0, 2.0],
+                scale: vec![0.5, 3.0],
+            }),
+        )
+        .unwrap();
+        let fs = serde_json::json!({"format": "hexfeat.featureset", "names": ["a", "b"]});
+        SavedModel::new(
+            AnyModel::Kernel(svm),
+            None,
+            vec!["a".into(), "b".into()],
+            Some(fs),
+            BTreeMap::new(),
+        )
+        .unwrap()
+    }
+
+    fn bayes() -> SavedModel {
+        let nb = GaussianNaiveBayes::new(
+            vec![Label::Str("x".into()), Label::Str("y".into())],
+            2,
+            vec![0.1, 0.2, 1e-300, 3.0],
+            vec![1.0 / 7.0, 2.0, 3.0, 4.0],
+            vec![0.3, 0.7],
+            None,
+        )
+        .unwrap();
+        SavedModel::new(
+            AnyModel::NaiveBayes(nb),
+            None,
+            vec!["f0".into(), "f1".into()],
+            None,
+            BTreeMap::from([("k".to_string(), "v".to_string())]),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn every_format_round_trips_exactly() {
+        for m in [kernel(), bayes()] {
+            let text = m.to_json().unwrap();
+            assert_eq!(SavedModel::from_json(&text, "mem").unwrap(), m);
+        }
+        let lin = LinearOvoSvm::new(
+            vec![Label::Int(0), Label::Int(1)],
+            1,
+            vec![0.5],
+            vec![0.1],
+            None,
+        )
+        .unwrap();
+        let mf = ModelFile::new(lin, None, vec!["x".into()], BTreeMap::new()).unwrap();
+        let text = mf.to_json().unwrap();
+        assert!(
+            !text.contains("feature_set"),
+            "v1 files are written as before"
+        );
+        let any = SavedModel::from_json(&text, "mem").unwrap();
+        assert_eq!(any.to_json().unwrap(), text);
+        assert!(matches!(any.model, AnyModel::Linear(_)));
+    }
+
+    #[test]
+    fn edited_and_inconsistent_files_are_errors() {
+        let text = kernel().to_json().unwrap();
+        let e = SavedModel::from_json(&text.replacen("0.3", "0.4", 1), "f").unwrap_err();
+        assert!(e.to_string().contains("checksum"), "{e}");
+        let e = SavedModel::from_json(&text[..text.len() - 10], "f").unwrap_err();
+        assert!(e.to_string().contains("truncated"), "{e}");
+        let e = ModelFile::from_json(&text, "f").unwrap_err();
+        assert!(e.to_string().contains("load_model"), "{e}");
+        let other = text.replacen(KERNEL_FORMAT, "hexfeat-forest", 1);
+        let e = SavedModel::from_json(&other, "f").unwrap_err();
+        assert!(e.to_string().contains("\"hexfeat-forest\""), "{e}");
+        let e = SavedModel::new(
+            bayes().model,
+            None,
+            vec!["f0".into()],
+            None,
+            BTreeMap::new(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().starts_with("feature_names"), "{e}");
+        let e = SavedModel::new(
+            bayes().model,
+            None,
+            vec!["f0".into(), "f1".into()],
+            Some(serde_json::json!([1])),
+            BTreeMap::new(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().starts_with("feature_set"), "{e}");
+    }
+
+    #[test]
+    fn any_model_predicts_through_the_trait() {
+        let m = bayes().model;
+        let x = [0.0, 0.0, 5.0, 5.0];
+        let AnyModel::NaiveBayes(nb) = &m else {
+            unreachable!()
+        };
+        assert_eq!(
+            Classifier::predict_indices(&m, &x).unwrap(),
+            nb.predict_indices(&x).unwrap()
+        );
+        assert_eq!(m.scores(&x).unwrap(), nb.predict_proba(&x).unwrap());
+        assert_eq!(m.n_scores(), 2);
+    }
+}

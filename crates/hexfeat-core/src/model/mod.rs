@@ -1,0 +1,18 @@
+//! Every exported classifier, and the one interface they share.
+//!
+//! Layers, bottom up (no module uses one above it):
+//! - [`classifier`]: class labels, the scaler, the one-vs-one pairs, the vote and the
+//!   label rule, and the [`Classifier`](classifier::Classifier) trait;
+//! - `validate`: the checks every model's constructor shares;
+//! - [`svm`] (linear one-vs-one SVM), [`kernel_svm`] (kernel SVM),
+//!   [`naive_bayes`] (Gaussian naive Bayes): the predictors;
+//! - [`model_file`]: the linear SVM's file and the shared envelope (`docs/model-format.md`);
+//! - [`any_model`]: any model file, any predictor ([`any_model::SavedModel`]).
+
+pub mod any_model;
+pub mod classifier;
+pub mod kernel_svm;
+pub mod model_file;
+pub mod naive_bayes;
+pub mod svm;
+mod validate;

@@ -1,0 +1,196 @@
+//! What every native model class shares, stated once: the common `#[pymethods]`
+//! ([`model_pymethods!`]), labels to and from Python, the feature-set description, and
+//! reading a model file of any format.
+
+use hexfeat_core::model::model_file::DEFAULT_MAX_BYTES;
+use hexfeat_core::{Label, SavedModel};
+use pyo3::prelude::*;
+use pyo3::types::PyString;
+
+use crate::args::{count_arg, is_integer, release_gil, repr};
+use crate::errors::{os_error, BindError, BindResult, ModelError};
+
+/// The `#[pymethods]` of a native model class: what every model class offers (its
+/// `classes`, `n_features`, scaler, description — `config`, `feature_names`,
+/// `feature_set`, `metadata` — and `to_json`), stated once, then the class's own methods.
+///
+/// `description` names the field holding the description and the file (a [`SavedModel`]
+/// or a [`ModelFile`]: both have the fields `config`, `feature_names`, `feature_set`,
+/// `metadata` and a `to_json`); `model` is the path to the core model (with `classes()`,
+/// `n_features()` and `scaler()`). With `from_saved`, the class's constructor from a
+/// [`SavedModel`], `from_json` and `load` are added too.
+macro_rules! model_pymethods {
+    (
+        $class:ident {
+            description: $desc:ident,
+            model: $($model:ident).+
+            $(, from_saved: $from_saved:ident)? $(,)?
+        }
+        $($methods:tt)*
+    ) => {
+        #[::pyo3::pymethods]
+        impl $class {
+            /// Class labels (int or str) in `classes_` order.
+            #[getter]
+            fn classes<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+            ) -> ::pyo3::PyResult<Vec<::pyo3::Bound<'py, ::pyo3::PyAny>>> {
+                $crate::model_common::labels_to_py(py, self.$($model).+.classes())
+            }
+
+            #[getter]
+            fn n_features(&self) -> usize {
+                self.$($model).+.n_features()
+            }
+
+            #[getter]
+            fn scaler_mean<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+            ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
+                use ::numpy::IntoPyArray;
+                self.$($model).+.scaler().map(|s| s.mean.clone().into_pyarray(py))
+            }
+
+            #[getter]
+            fn scaler_scale<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+            ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
+                use ::numpy::IntoPyArray;
+                self.$($model).+.scaler().map(|s| s.scale.clone().into_pyarray(py))
+            }
+
+            #[getter]
+            fn config(
+                &self,
+            ) -> $crate::errors::BindResult<Option<$crate::features::PyFeatureConfig>> {
+                match &self.$desc.config {
+                    Some(c) => Ok(Some($crate::features::PyFeatureConfig::from_config(
+                        c.clone(),
+                    )?)),
+                    None => Ok(None),
+                }
+            }
+
+            #[getter]
+            fn feature_names(&self) -> Vec<String> {
+                self.$desc.feature_names.clone()
+            }
+
+            /// The feature set's description as JSON text (None without one).
+            #[getter]
+            fn feature_set(&self) -> Option<String> {
+                $crate::model_common::feature_set_text(self.$desc.feature_set.as_ref())
+            }
+
+            #[getter]
+            fn metadata(&self) -> ::std::collections::BTreeMap<String, String> {
+                self.$desc.metadata.clone()
+            }
+
+            /// The model file's text.
+            fn to_json(&self) -> $crate::errors::BindResult<String> {
+                Ok(self.$desc.to_json()?)
+            }
+
+            $(
+            /// Parse a model file's text; `path` labels error messages.
+            #[staticmethod]
+            #[pyo3(signature = (text, path="<string>"))]
+            fn from_json(text: &str, path: &str) -> $crate::errors::BindResult<Self> {
+                Self::$from_saved(::hexfeat_core::SavedModel::from_json(text, path)?, path)
+            }
+
+            /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
+            #[staticmethod]
+            #[pyo3(signature = (path, max_bytes=None))]
+            fn load(
+                py: ::pyo3::Python<'_>,
+                path: &str,
+                max_bytes: Option<&::pyo3::Bound<'_, ::pyo3::PyAny>>,
+            ) -> $crate::errors::BindResult<Self> {
+                Self::$from_saved($crate::model_common::read_saved(py, path, max_bytes)?, path)
+            }
+            )?
+
+            $($methods)*
+        }
+    };
+}
+pub(crate) use model_pymethods;
+
+/// Labels as Python ints and strs.
+pub(crate) fn labels_to_py<'py>(
+    py: Python<'py>,
+    labels: &[Label],
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    labels
+        .iter()
+        .map(|l| match l {
+            Label::Int(i) => Ok(i.into_pyobject(py)?.into_any()),
+            Label::Str(s) => Ok(s.into_pyobject(py)?.into_any()),
+        })
+        .collect()
+}
+
+/// The labels `classes`: Python or NumPy strings or (non-bool) integers. Whether they
+/// are all of one kind is checked by the core, for files too.
+pub(crate) fn labels_from_py(classes: &Bound<'_, PyAny>) -> BindResult<Vec<Label>> {
+    let refuse = |item: &Bound<'_, PyAny>, why: &str| {
+        BindError::Py(ModelError::new_err(format!(
+            "classes: labels must be all integers or all strings, {why} {}",
+            repr(item)
+        )))
+    };
+    let mut out = Vec::new();
+    for item in classes.try_iter()? {
+        let item = item?;
+        if item.is_instance_of::<PyString>() {
+            out.push(Label::Str(item.extract()?));
+        } else if !is_integer(&item) {
+            return Err(refuse(&item, "got"));
+        } else {
+            let i = item.extract().map_err(|_| refuse(&item, "too large:"))?;
+            out.push(Label::Int(i));
+        }
+    }
+    Ok(out)
+}
+
+/// The feature-set description from its JSON text.
+pub fn feature_set_from(text: Option<&str>) -> BindResult<Option<serde_json::Value>> {
+    text.map(|t| {
+        serde_json::from_str(t).map_err(|e| {
+            BindError::Py(ModelError::new_err(format!(
+                "feature_set: not valid JSON: {e}"
+            )))
+        })
+    })
+    .transpose()
+}
+
+/// The feature-set description as JSON text.
+pub fn feature_set_text(v: Option<&serde_json::Value>) -> Option<String> {
+    v.map(serde_json::Value::to_string)
+}
+
+pub(crate) fn max_bytes_arg(max_bytes: Option<&Bound<'_, PyAny>>) -> BindResult<u64> {
+    match max_bytes {
+        Some(v) => Ok(count_arg("max_bytes", v)? as u64),
+        None => Ok(DEFAULT_MAX_BYTES),
+    }
+}
+
+pub(crate) fn read_saved(
+    py: Python<'_>,
+    path: &str,
+    max_bytes: Option<&Bound<'_, PyAny>>,
+) -> BindResult<SavedModel> {
+    let max_bytes = max_bytes_arg(max_bytes)?;
+    let file = std::fs::File::open(path).map_err(|e| os_error(&e, path))?;
+    Ok(release_gil(py, usize::MAX, || {
+        SavedModel::read(file, path, max_bytes)
+    })?)
+}

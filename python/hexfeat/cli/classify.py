@@ -1,0 +1,294 @@
+"""``hexfeat classify MODEL LOG...``: stream a log through the classifier as a robot would.
+
+For a servo-feature model LOG is one hexfeat recording CSV (:mod:`hexfeat.io.recording`)
+or a ROS 1 bag, ROS 2 bag (folder or ``.db3``) or MCAP file
+(:func:`hexfeat.io.rosbag.read_log`: ``--joints`` and ``--goal-topic`` are then required),
+pushed ``--chunk`` rows at a time into a :class:`hexfeat.StreamingClassifier`.
+
+For a model carrying a :class:`hexfeat.FeatureSet` (e.g. the BorealTC model of
+``hexfeat evaluate-borealtc --export``) each LOG is one sensor, ``NAME=FILE.csv`` (a
+sensor CSV ``time,ch1,...``, :func:`hexfeat.features.channels.read_sensor_csv`), in the order
+of the recording the model was trained on, or LOG is one bag/MCAP file with
+``--sensors`` mapping each sensor to its topic (:func:`hexfeat.io.rosbag.read_sensors`);
+every sensor's rows are pushed ``--chunk`` at a time, interleaved by time, into a
+:class:`hexfeat.MultiChannelStreamingClassifier`.
+
+Pushes go as fast as possible or, with ``--realtime``, at the recorded speed; each
+window's latency is the wall time of the push that completed it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexfeat.errors import InputError
+from hexfeat.features.channels import Sensor, read_sensor_csv
+from hexfeat.io.recording import Recording, read_recording
+from hexfeat.models.exported import load_model
+from hexfeat.streaming.channels import MultiChannelStreamingClassifier
+from hexfeat.streaming.servo import StreamingClassifier, StreamResult
+
+__all__ = ["read_any_log", "run"]
+
+
+def read_any_log(path: Path, args: argparse.Namespace) -> Recording:
+    """A recording CSV by its ``.csv`` suffix, else a bag or MCAP file."""
+    if path.suffix.lower() == ".csv":
+        return read_recording(path)
+    if not args.joints or not args.goal_topic:
+        raise InputError(
+            f"{path}: not a .csv recording, so read as a ROS bag or MCAP file, which needs "
+            "--joints (joint names in servo order, comma separated) and --goal-topic"
+        )
+    from hexfeat.io.rosbag import read_log
+
+    goal_joints = args.goal_joints.split(",") if args.goal_joints else None
+    return read_log(
+        path,
+        joints=[j.strip() for j in args.joints.split(",")],
+        goal_topic=args.goal_topic,
+        actual_topic=args.actual_topic,
+        goal_joints=goal_joints,
+        stamp=args.stamp,
+    )
+
+
+Push = tuple[float, Callable[[], list[StreamResult]]]
+
+
+def _servo_pushes(stream: StreamingClassifier, rec: Recording, chunk: int) -> list[Push]:
+    t, goal, actual = rec.t, rec.goal, rec.actual
+    t_col = t if t.ndim == 1 else t.max(axis=1)
+    out: list[Push] = []
+    for i in range(0, len(goal), chunk):
+        j = min(i + chunk, len(goal))
+        out.append((float(t_col[j - 1]), partial(stream.push, t[i:j], goal[i:j], actual[i:j])))
+    return out
+
+
+def _sensor_pushes(
+    stream: MultiChannelStreamingClassifier, sensors: list[Sensor], chunk: int
+) -> list[Push]:
+    """Every sensor's rows ``chunk`` at a time, in the order of their last timestamps."""
+    out: list[Push] = []
+    for s in sensors:
+        for i in range(0, s.t.size, chunk):
+            j = min(i + chunk, s.t.size)
+            out.append((float(s.t[j - 1]), partial(stream.push, s.name, s.t[i:j], s.data[i:j])))
+    out.sort(key=lambda p: p[0])
+    return out
+
+
+def _stream(
+    pushes: list[Push], finish: Callable[[], list[StreamResult]], realtime: bool
+) -> tuple[list[tuple[StreamResult, float]], float, float]:
+    """Results with the latency (s) of the push that completed them; wall and CPU s."""
+    out: list[tuple[StreamResult, float]] = []
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    t_first = pushes[0][0] if pushes else 0.0
+    for t_due, push in pushes:
+        if realtime:
+            pause = wall0 + (t_due - t_first) - time.perf_counter()
+            if pause > 0:
+                time.sleep(pause)
+        start = time.perf_counter()
+        results = push()
+        took = time.perf_counter() - start
+        out += [(r, took) for r in results]
+    start = time.perf_counter()
+    tail = finish()
+    took = time.perf_counter() - start
+    out += [(r, took) for r in tail]
+    return out, time.perf_counter() - wall0, time.process_time() - cpu0
+
+
+def _sensor_spec(text: str) -> Any:
+    """``--sensors``: a JSON file, or JSON text."""
+    p = Path(text)
+    try:
+        raw = p.read_text(encoding="utf-8") if p.is_file() else text
+        return json.loads(raw)
+    except (OSError, ValueError) as exc:
+        raise InputError(
+            f"--sensors: expected a JSON file or JSON text, got {text!r}: {exc}"
+        ) from None
+
+
+def _read_sensors(logs: list[str], args: argparse.Namespace) -> list[Sensor]:
+    if len(logs) == 1 and "=" not in logs[0]:
+        if args.sensors is None:
+            raise InputError(
+                f"LOG: the model carries a feature set, so a bag/MCAP LOG needs --sensors "
+                f'(each sensor\'s topic, e.g. \'{{"imu": "/imu/data"}}\'), or give one '
+                f"NAME=FILE.csv per sensor; got {logs[0]!r}"
+            )
+        from hexfeat.io.rosbag import read_sensors
+
+        rec = read_sensors(Path(logs[0]), _sensor_spec(args.sensors), stamp=args.stamp)
+        return list(rec.sensors)
+    sensors: list[Sensor] = []
+    for arg in logs:
+        name, eq, path = arg.partition("=")
+        if not eq or not name or not path:
+            raise InputError(
+                f"LOG: the model carries a feature set, so each LOG is one sensor as "
+                f"NAME=FILE.csv (e.g. imu=imu_02.csv) or one bag/MCAP file with --sensors, "
+                f"got {arg!r}"
+            )
+        sensors.append(read_sensor_csv(Path(path), name))
+    return sensors
+
+
+def _row(r: StreamResult, latency_s: float) -> dict[str, Any]:
+    return {
+        "index": r.index,
+        "n_windows": r.n_windows,
+        "t_start": r.t_start,
+        "t_end": r.t_end,
+        "label": None if r.label is None else r.label.item(),
+        "window_label": None if r.window_label is None else r.window_label.item(),
+        "skipped": r.skipped,
+        "reason": r.reason,
+        "message": r.message,
+        "latency_us": 1e6 * latency_s,
+        "decision": None if r.decision is None else r.decision.tolist(),
+    }
+
+
+def _write_out(path: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) -> None:
+    if path.suffix.lower() == ".json":
+        path.write_text(json.dumps({"summary": summary, "windows": rows}, indent=1) + "\n")
+        return
+    if path.suffix.lower() != ".csv":
+        raise InputError(f"--out: expected a .csv or .json file name, got {str(path)!r}")
+    n_scores = max((len(r["decision"]) for r in rows if r["decision"]), default=0)
+    fields = [k for k in rows[0] if k != "decision"] if rows else []
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(fields + [f"decision_{k}" for k in range(n_scores)])
+        for r in rows:
+            d = r["decision"] or [""] * n_scores
+            w.writerow([r[k] if r[k] is not None else "" for k in fields] + list(d))
+
+
+def _plot(path: Path, rows: list[dict[str, Any]], classes: list[Any], title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 0.5 * len(classes) + 1.8))
+    ys = {c: k for k, c in enumerate(classes)}
+    for r in rows:
+        if r["skipped"]:
+            ax.axvspan(r["t_start"], r["t_end"], color="0.85", lw=0)
+            continue
+        ax.plot([r["t_start"], r["t_end"]], [ys[r["label"]]] * 2, lw=6, solid_capstyle="butt")
+    ax.set_yticks(range(len(classes)), [str(c) for c in classes])
+    ax.set_xlabel("time (s); grey: skipped windows")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Classify LOG with MODEL; print the timeline and the latency figures."""
+    model = load_model(args.model)
+    if args.out is not None and Path(args.out).suffix.lower() not in (".csv", ".json"):
+        raise InputError(f"--out: expected a .csv or .json file name, got {args.out!r}")
+    if args.plot is not None:
+        from hexfeat.cli._common import require
+
+        require("matplotlib")
+    smoothing: Any = None
+    if args.smooth:
+        smoothing = (args.smooth_by, args.smooth)
+    logs = list(args.log)
+    stream: StreamingClassifier | MultiChannelStreamingClassifier
+    if model.feature_set is not None:
+        sensors = _read_sensors(logs, args)
+        stream = MultiChannelStreamingClassifier(
+            model, {s.name: list(s.channels) for s in sensors}, hop_s=args.hop, smoothing=smoothing
+        )
+        pushes = _sensor_pushes(stream, sensors, args.chunk)
+        samples = sum(int(s.t.size) for s in sensors)
+        capacity: Any = stream.buffered_rows
+    else:
+        if len(logs) != 1:
+            raise InputError(
+                f"LOG: a servo-feature model classifies one log, got {len(logs)}: {logs}"
+            )
+        rec = read_any_log(Path(logs[0]), args)
+        stream = StreamingClassifier(model, hop=args.hop, smoothing=smoothing)
+        pushes = _servo_pushes(stream, rec, args.chunk)
+        samples = int(rec.goal.shape[0])
+        capacity = stream.capacity_rows
+    results, wall, cpu = _stream(pushes, stream.finish, args.realtime)
+    rows = [_row(r, lat) for r, lat in results]
+    lat_us = np.array([r["latency_us"] for r in rows if not r["skipped"]])
+    skipped: dict[str, int] = {}
+    for r in rows:
+        if r["skipped"]:
+            skipped[r["reason"]] = skipped.get(r["reason"], 0) + r["n_windows"]
+    summary: dict[str, Any] = {
+        "log": " ".join(logs),
+        "samples": samples,
+        "chunk": args.chunk,
+        "realtime": bool(args.realtime),
+        "hop_s": stream.hop,
+        "window_s": stream.window_s,
+        "windows_classified": len(lat_us),
+        "windows_skipped": skipped,
+        "latency_us_median": float(np.median(lat_us)) if len(lat_us) else None,
+        "latency_us_p99": float(np.percentile(lat_us, 99)) if len(lat_us) else None,
+        "latency_us_max": float(lat_us.max()) if len(lat_us) else None,
+        "cpu_s": cpu,
+        "wall_s": wall,
+        "buffer_capacity_rows": capacity,
+        "duplicates_dropped": stream.duplicates,
+    }
+    if not args.quiet:
+        print(f"{'t_start':>9} {'t_end':>9}  {'label':<12} {'window':<12} latency")
+        for r in rows:
+            if r["skipped"]:
+                what = f"skipped x{r['n_windows']} ({r['reason']}): {r['message']}"
+                print(f"{r['t_start']:9.2f} {r['t_end']:9.2f}  {what}")
+            else:
+                print(
+                    f"{r['t_start']:9.2f} {r['t_end']:9.2f}  {r['label']!s:<12} "
+                    f"{r['window_label']!s:<12} {r['latency_us']:8.1f} us"
+                )
+        print()
+    if len(lat_us):
+        print(
+            f"{len(lat_us)} windows classified from {samples} samples in chunks of "
+            f"{args.chunk}; latency per window: median {summary['latency_us_median']:.1f} us, "
+            f"p99 {summary['latency_us_p99']:.1f} us, max {summary['latency_us_max']:.1f} us"
+        )
+    else:
+        print(f"no window classified from {samples} samples")
+    if skipped:
+        print("skipped windows: " + ", ".join(f"{k} {v}" for k, v in sorted(skipped.items())))
+    print(f"CPU time {cpu:.3f} s, wall time {wall:.3f} s{' (realtime)' if args.realtime else ''}")
+    if args.out is not None:
+        _write_out(Path(args.out), rows, summary)
+        print(f"results: {args.out}")
+    if args.plot is not None:
+        _plot(
+            Path(args.plot),
+            rows,
+            list(stream.classes_.tolist()),
+            f"hexfeat classify {' '.join(logs)}",
+        )
+        print(f"timeline plot: {args.plot}")
+    return 0

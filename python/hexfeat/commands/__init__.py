@@ -1,2 +1,0 @@
-"""The commands of ``hexfeat``, one module each: ``bench``, ``simulate``, ``evaluate``,
-``demo``. Each has ``run(args) -> exit status``; the parser is :mod:`hexfeat.cli`."""

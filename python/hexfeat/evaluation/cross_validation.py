@@ -1,0 +1,207 @@
+"""Evaluation as in Best et al. (2013): 10-fold and leave-one-location-out validation.
+
+Windows are cut from every recording of a dataset by
+:func:`~hexfeat.features.windows.extract_windows`
+(one feature vector per ``FeatureConfig().window_s`` window, every gait period) and carry
+their recording's terrain label and location. Two schemes are run on them:
+
+- **stratified k-fold** (k = 10, shuffled): windows of one location fall in the
+  training and the test folds alike, so the classifier can recognise the *site*
+  (the paper's Table 1);
+- **leave-one-location-out**: every location is held out in turn and predicted by a
+  model trained on all other locations, which asks whether the *class* generalises
+  to a new site (Table 2).
+
+Class merges such as ``"rocks+mulch"`` relabel those classes as one before training
+(Table 3). The tables are :class:`hexfeat.evaluation.confusion.ConfusionTable`. This module
+computes only: it neither prints nor plots (see :mod:`hexfeat.evaluation.plots` and the
+``hexfeat evaluate`` command for that).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from sklearn.base import BaseEstimator, clone
+from sklearn.model_selection import LeaveOneGroupOut, StratifiedKFold
+
+from hexfeat._progress import progress
+from hexfeat.errors import InputError
+from hexfeat.evaluation.confusion import (
+    CLASS_ORDER,
+    ConfusionTable,
+    class_order,
+    confusion_table,
+    merge_labels,
+    save_tables,
+)
+from hexfeat.features.servo import FeatureConfig
+from hexfeat.features.windows import WindowSet, extract_windows
+from hexfeat.models.estimators import TerrainClassifier
+
+__all__ = [
+    "CLASS_ORDER",
+    "SCHEMES",
+    "ConfusionTable",
+    "WindowSet",
+    "check_labels",
+    "class_order",
+    "confusion_table",
+    "cross_validate",
+    "evaluate_dataset",
+    "evaluations",
+    "extract_windows",
+    "merge_labels",
+    "merged_suffix",
+    "save_tables",
+]
+
+#: The two validation schemes, in the order they are run.
+SCHEMES: tuple[str, ...] = ("kfold", "lolo")
+
+
+def _default_estimator(C: float, config: FeatureConfig | None) -> BaseEstimator:
+    try:
+        c = float(C)
+    except (TypeError, ValueError):
+        c = math.nan
+    if isinstance(C, bool) or not (math.isfinite(c) and c > 0):
+        raise InputError(f"C: the SVM regularisation must be a finite number > 0, got {C!r}")
+    est: BaseEstimator = TerrainClassifier(config=config, C=c)
+    return est
+
+
+def check_labels(labels: npt.ArrayLike, merges: Sequence[str] = ()) -> npt.NDArray[np.str_]:
+    """``labels`` with ``merges`` applied (:func:`~hexfeat.evaluation.confusion.merge_labels`),
+    checked to hold two or more classes."""
+    y = merge_labels(labels, merges)
+    classes = np.unique(y)
+    if len(classes) < 2:
+        have = f"one class only ({str(classes[0])!r})" if len(classes) else "no label"
+        raise InputError(f"labels: the data hold {have}; classification needs two or more")
+    return y
+
+
+def _splitter(
+    windows: WindowSet, y: npt.NDArray[np.str_], scheme: str, k: int, seed: int
+) -> tuple[Any, str]:
+    if scheme == "kfold":
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 2:
+            raise InputError(f"k: the number of folds must be an integer >= 2, got {k!r}")
+        counts = np.unique(y, return_counts=True)[1]
+        if counts.min() < k:
+            raise InputError(
+                f"k: stratified {k}-fold needs at least {k} windows per class, have {counts.min()}"
+            )
+        cv = StratifiedKFold(n_splits=int(k), shuffle=True, random_state=seed)
+        return cv.split(windows.X, y), f"stratified {k}-fold cross-validation"
+    if scheme == "lolo":
+        n_loc = len(np.unique(windows.groups))
+        if n_loc < 2:
+            raise InputError(f"groups: leave-one-location-out needs two or more, have {n_loc}")
+        return LeaveOneGroupOut().split(windows.X, y, windows.groups), (
+            "leave-one-location-out cross-validation"
+        )
+    raise InputError(f"scheme: expected 'kfold' or 'lolo', got {scheme!r}")
+
+
+def cross_validate(
+    windows: WindowSet,
+    scheme: str,
+    *,
+    merges: Sequence[str] = (),
+    k: int = 10,
+    seed: int = 0,
+    C: float = 1.0,
+    estimator: BaseEstimator | None = None,
+    config: FeatureConfig | None = None,
+    show_progress: bool | None = None,
+) -> tuple[npt.NDArray[np.str_], ConfusionTable]:
+    """Cross-validated predictions of every window and their confusion table.
+
+    ``scheme`` is ``"kfold"`` (stratified, ``k`` folds, shuffled with ``seed``) or
+    ``"lolo"`` (leave one location out). ``estimator`` defaults to
+    :class:`hexfeat.TerrainClassifier` (standard scaling + linear one-vs-one SVM,
+    regularisation ``C``). Each fold fits a fresh clone of the estimator on the other
+    folds, as :func:`sklearn.model_selection.cross_val_predict`; a progress bar over the
+    folds is drawn on a terminal (``show_progress=None``).
+    """
+    y = check_labels(windows.y, merges)
+    est = clone(estimator) if estimator is not None else _default_estimator(C, config)
+    splits, title = _splitter(windows, y, scheme, k, seed)
+    if merges:
+        title += " (merged: " + ", ".join(merges) + ")"
+    pred = np.empty(len(y), dtype=object)
+    for train, test in progress(list(splits), desc=title, enabled=show_progress):
+        model = clone(est).fit(windows.X[train], y[train])
+        pred[test] = model.predict(windows.X[test])
+    pred_s = np.asarray(pred.tolist()).astype(np.str_)
+    return pred_s, confusion_table(y, pred_s, title=title)
+
+
+def evaluations(
+    windows: WindowSet,
+    *,
+    merges: Sequence[str] = (),
+    k: int = 10,
+    seed: int = 0,
+    C: float = 1.0,
+    estimator: BaseEstimator | None = None,
+    show_progress: bool | None = None,
+) -> Iterator[tuple[str, ConfusionTable]]:
+    """``(scheme, table)`` of each of :data:`SCHEMES` in turn, as each is computed (so a
+    caller can show the first table before the second is done)."""
+    for scheme in SCHEMES:
+        _, table = cross_validate(
+            windows,
+            scheme,
+            merges=merges,
+            k=k,
+            seed=seed,
+            C=C,
+            estimator=estimator,
+            show_progress=show_progress,
+        )
+        yield scheme, table
+
+
+def evaluate_dataset(
+    recordings: Sequence[Any],
+    out_dir: str | Path | None = None,
+    *,
+    merges: Sequence[str] = (),
+    k: int = 10,
+    seed: int = 0,
+    C: float = 1.0,
+    windows: WindowSet | None = None,
+    estimator: BaseEstimator | None = None,
+    show_progress: bool | None = None,
+) -> dict[str, ConfusionTable]:
+    """Run k-fold and leave-one-location-out validation; optionally save the JSON tables.
+
+    Returns ``{"kfold": table, "lolo": table}``. ``windows`` (from
+    :func:`~hexfeat.features.windows.extract_windows`) saves extracting them again. With
+    ``out_dir``, writes ``confusion_<scheme>.json`` there (``_merged`` appended to the
+    names when ``merges`` are given).
+    """
+    ws = windows
+    if ws is None:
+        ws = extract_windows(recordings, show_progress=show_progress)
+    tables = dict(
+        evaluations(
+            ws, merges=merges, k=k, seed=seed, C=C, estimator=estimator, show_progress=show_progress
+        )
+    )
+    if out_dir is not None:
+        save_tables(tables, out_dir, suffix=merged_suffix(merges))
+    return tables
+
+
+def merged_suffix(merges: Sequence[str]) -> str:
+    """The file-name suffix of tables computed with ``merges``: ``"_merged"`` or ``""``."""
+    return "_merged" if merges else ""

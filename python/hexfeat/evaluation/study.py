@@ -1,0 +1,677 @@
+"""The study of Hoffmann et al. 2014 on any robot's recordings: one classifier per gait,
+forward feature selection, PCA, and the accuracy table by gait and modality.
+
+Everything works on a feature matrix ``X`` ``(n_periods, n_features)`` with feature
+names ``SENSOR.CHANNEL.FEATURE`` (as :class:`hexfeat.FeatureSet` gives them), the
+ground labels ``y`` and the gait of each period ``gaits``. A feature's **modality** is
+its name up to the first dot (the sensor: ``knee``, ``acc``, ...), or what a
+``modality`` function given by the user says.
+
+:class:`GaitConditionedClassifier` needs the gait **inside** ``X`` so that it is a
+plain scikit-learn classifier (``cross_val_score``, ``Pipeline``, ``GridSearchCV`` pass
+only ``X`` and ``y``): the gait is the column ``gait_column`` of ``X`` (default the
+last), holding a numeric code per gait; :func:`with_gait` appends such a column to a
+feature matrix and returns the codes' gait names. The column is dropped before the
+per-gait estimators see the features.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.model_selection import RepeatedStratifiedKFold, StratifiedKFold, cross_val_score
+from sklearn.naive_bayes import GaussianNB
+from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from sklearn.utils.metaestimators import available_if
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from hexfeat.errors import InputError, ModelError, ModelFormatError
+from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, model_from_json
+from hexfeat.models.linear import LinearOvoSvm
+
+__all__ = [
+    "GaitConditionedClassifier",
+    "GaitModels",
+    "ModalityTable",
+    "SelectionResult",
+    "accuracy_table",
+    "export_estimator",
+    "forward_selection",
+    "modality_of",
+    "naive_bayes",
+    "pca_components",
+    "rbf_svm",
+    "with_gait",
+]
+
+Array = npt.NDArray[np.float64]
+
+#: The ``format`` of a :class:`GaitModels` file.
+GAIT_MODELS_FORMAT = "hexfeat-gait-models"
+
+
+def rbf_svm() -> Pipeline:
+    """The paper's SVM: z-scored features, ``SVC(kernel="rbf", C=1, gamma=1/n_features)``
+    (``gamma="auto"`` is exactly ``1 / n_features``)."""
+    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=1.0, gamma="auto"))
+
+
+def naive_bayes() -> Pipeline:
+    """The paper's naive Bayes: z-scored features, ``GaussianNB()`` (the scaling only
+    changes GaussianNB's variance floor, ``1e-9`` times the largest variance)."""
+    return make_pipeline(StandardScaler(), GaussianNB())
+
+
+def modality_of(name: str) -> str:
+    """``"knee"`` of ``"knee.FL.kurtosis"``: a feature name up to its first dot."""
+    return name.split(".", 1)[0]
+
+
+def with_gait(X: Any, gaits: Sequence[Any]) -> tuple[Array, list[Any]]:
+    """``X`` with the gait code of each row appended as its last column, and the gait of
+    each code (code ``i`` is ``names[i]``, gaits in sorted order)."""
+    Xa = np.asarray(X, dtype=np.float64)
+    if Xa.ndim != 2:
+        raise InputError(f"X: expected a 2-D feature matrix, got shape {Xa.shape}")
+    g = list(gaits)
+    if len(g) != Xa.shape[0]:
+        raise InputError(f"gaits: expected one gait per row of X ({Xa.shape[0]}), got {len(g)}")
+    names = sorted(set(g), key=str)
+    code = {n: i for i, n in enumerate(names)}
+    col = np.array([code[v] for v in g], dtype=np.float64).reshape(-1, 1)
+    return np.hstack([Xa, col]), names
+
+
+# -- the meta-estimator --------------------------------------------------------------
+
+
+def _has_proba(self: GaitConditionedClassifier) -> bool:
+    est = self.estimator if self.estimator is not None else rbf_svm()
+    return hasattr(est, "predict_proba")
+
+
+class GaitConditionedClassifier(ClassifierMixin, BaseEstimator):  # type: ignore[misc]
+    """One clone of ``estimator`` per gait; each sample is classified by its gait's clone.
+
+    ``estimator``: any scikit-learn classifier (default :func:`rbf_svm`, the paper's
+    SVM). ``gait_column``: the column of ``X`` that holds the gait code (default ``-1``,
+    the last; see :func:`with_gait`); it is removed before the clones see ``X``.
+    ``unknown_gait``: what to do with a gait code at prediction time that had no
+    training sample: ``"error"`` (default) raises :class:`~hexfeat.InputError`;
+    ``"pooled"`` uses one more clone trained on all samples.
+
+    A gait whose training samples all carry one class is answered with that class
+    (no clone is fitted, as a classifier cannot be trained on one class).
+
+    Attributes after ``fit``: ``classes_``, ``gaits_`` (the gait codes seen, sorted),
+    ``estimators_`` (gait code -> fitted clone, or ``None`` for a one-class gait),
+    ``constant_`` (gait code -> class of a one-class gait), ``pooled_`` (the pooled
+    clone or ``None``), ``n_features_in_`` (including the gait column).
+    """
+
+    def __init__(
+        self, estimator: Any = None, gait_column: int = -1, unknown_gait: str = "error"
+    ) -> None:
+        self.estimator = estimator
+        self.gait_column = gait_column
+        self.unknown_gait = unknown_gait
+
+    def _column(self, n_features: int) -> int:
+        c = self.gait_column
+        if isinstance(c, bool) or not isinstance(c, (int, np.integer)):
+            raise InputError(f"gait_column: expected an integer column index, got {c!r}")
+        if not -n_features <= int(c) < n_features:
+            raise InputError(
+                f"gait_column: {c} is not a column of X, which has {n_features} columns"
+            )
+        return int(c) % n_features
+
+    def _split(self, X: Array) -> tuple[Array, Array]:
+        c = self._column(X.shape[1])
+        return X[:, c], np.delete(X, c, axis=1)
+
+    def fit(self, X: Any, y: Any) -> GaitConditionedClassifier:
+        """Fit one clone per gait code found in ``X[:, gait_column]``."""
+        if self.unknown_gait not in ("error", "pooled"):
+            raise InputError(
+                f"unknown_gait: expected 'error' or 'pooled', got {self.unknown_gait!r}"
+            )
+        X, y = validate_data(self, X, y, ensure_min_features=2)
+        check_classification_targets(y)
+        self.classes_ = np.unique(y)
+        gait, Xf = self._split(X)
+        base = self.estimator if self.estimator is not None else rbf_svm()
+        self.gaits_ = np.unique(gait)
+        self.estimators_: dict[float, Any] = {}
+        self.constant_: dict[float, Any] = {}
+        for g in self.gaits_.tolist():
+            m = gait == g
+            ym = y[m]
+            if np.unique(ym).size == 1:
+                self.estimators_[g] = None
+                self.constant_[g] = ym[0]
+            else:
+                self.estimators_[g] = clone(base).fit(Xf[m], ym)
+        self.pooled_ = None
+        if self.unknown_gait == "pooled" and self.classes_.size > 1:
+            self.pooled_ = clone(base).fit(Xf, y)
+        return self
+
+    def _routes(self, X: Any) -> tuple[Array, Array, list[tuple[Any, Any, npt.NDArray[Any]]]]:
+        check_is_fitted(self)
+        Xv = validate_data(self, X, reset=False)
+        gait, Xf = self._split(Xv)
+        known = np.isin(gait, self.gaits_)
+        routes: list[tuple[Any, Any, npt.NDArray[Any]]] = []
+        if not known.all():
+            i = int(np.flatnonzero(~known)[0])
+            if self.unknown_gait == "error" or (self.pooled_ is None and self.classes_.size > 1):
+                raise InputError(
+                    f"X[{i}, {self.gait_column}]: gait code {float(gait[i])!r} had no training "
+                    f"samples (known: {self.gaits_.tolist()}); use unknown_gait='pooled' "
+                    "to classify such samples with a classifier of all gaits"
+                )
+            routes.append(("pooled", self.pooled_, np.flatnonzero(~known)))
+        for g in self.gaits_.tolist():
+            idx = np.flatnonzero(gait == g)
+            if idx.size:
+                routes.append((g, self.estimators_[g], idx))
+        return gait, Xf, routes
+
+    def predict(self, X: Any) -> npt.NDArray[Any]:
+        """The class of each row, by its gait's classifier."""
+        _, Xf, routes = self._routes(X)
+        out = np.empty(Xf.shape[0], dtype=self.classes_.dtype)
+        for g, est, idx in routes:
+            if est is None:
+                out[idx] = self.constant_[g] if g != "pooled" else self.classes_[0]
+            else:
+                out[idx] = est.predict(Xf[idx])
+        return out
+
+    @available_if(_has_proba)  # type: ignore[untyped-decorator]
+    def predict_proba(self, X: Any) -> Array:
+        """Class probabilities ``(n, len(classes_))``; a gait's classifier that never saw
+        a class gives it probability 0."""
+        _, Xf, routes = self._routes(X)
+        out = np.zeros((Xf.shape[0], self.classes_.size))
+        for g, est, idx in routes:
+            if est is None:
+                c = self.constant_[g] if g != "pooled" else self.classes_[0]
+                out[idx, int(np.searchsorted(self.classes_, c))] = 1.0
+            else:
+                cols = np.searchsorted(self.classes_, est.classes_)
+                out[np.ix_(idx, cols)] = est.predict_proba(Xf[idx])
+        return out
+
+    def to_rust(self, feature_names: Sequence[str] | None = None) -> GaitModels:
+        """Every gait's classifier exported to a Rust predictor (:func:`export_estimator`),
+        as :class:`GaitModels`. ``feature_names``: the names of the features without the
+        gait column."""
+        check_is_fitted(self)
+        models: dict[float, Any] = {}
+        for g in self.gaits_.tolist():
+            est = self.estimators_[g]
+            models[g] = None if est is None else export_estimator(est, feature_names)
+        return GaitModels(
+            gait_column=self._column(int(self.n_features_in_)),
+            n_features_in=int(self.n_features_in_),
+            models=models,
+            constant={g: self.constant_[g] for g in self.constant_},
+        )
+
+
+def _last_step(est: Any) -> tuple[Any, Any]:
+    """``(scaler, final)`` of a fitted estimator: a bare classifier, or a Pipeline of an
+    optional ``StandardScaler`` and a classifier."""
+    if isinstance(est, Pipeline):
+        steps = [s for _, s in est.steps if s is not None and s != "passthrough"]
+        if len(steps) == 1:
+            return None, steps[0]
+        if len(steps) == 2 and isinstance(steps[0], StandardScaler):
+            return steps[0], steps[1]
+        raise ModelError(
+            "estimator: only a classifier or a Pipeline(StandardScaler, classifier) can be "
+            f"exported, got a Pipeline of {[type(s).__name__ for s in steps]}"
+        )
+    return None, est
+
+
+def export_estimator(est: Any, feature_names: Sequence[str] | None = None) -> Any:
+    """A fitted estimator as hexfeat's Rust predictor: ``SVC(kernel="linear")`` to
+    :class:`hexfeat.LinearOvoSvm`, ``SVC(kernel="rbf")`` to ``hexfeat.KernelOvoSvm`` and
+    ``GaussianNB`` to ``hexfeat.GaussianNaiveBayes`` (when this hexfeat has them), each
+    alone or after a ``StandardScaler`` in a Pipeline. Anything else is a
+    :class:`~hexfeat.ModelError`."""
+    scaler, final = _last_step(est)
+    names = None if feature_names is None else [str(n) for n in feature_names]
+    if names is None:
+        n = int(getattr(final, "n_features_in_", 0))
+        names = [f"f{i}" for i in range(n)]
+    if isinstance(final, SVC) and final.kernel == "linear":
+        return LinearOvoSvm.from_sklearn(final, scaler, feature_names=names)
+    cls: Any = None
+    if isinstance(final, SVC) and final.kernel == "rbf":
+        cls = KernelOvoSvm
+    elif isinstance(final, GaussianNB):
+        cls = GaussianNaiveBayes
+    if cls is None:
+        raise ModelError(
+            f"estimator: {type(final).__name__}"
+            f"{'(kernel=' + repr(final.kernel) + ')' if isinstance(final, SVC) else ''} "
+            "has no Rust predictor in hexfeat (exportable: SVC(kernel='linear'), "
+            "SVC(kernel='rbf'), GaussianNB)"
+        )
+    return cls.from_sklearn(final, scaler=scaler, feature_names=names)
+
+
+def _model_from_json(text: str) -> Any:
+    return model_from_json(text, "<a model inside a gait-models file>")
+
+
+@dataclass
+class GaitModels:
+    """The exported per-gait predictors of a :class:`GaitConditionedClassifier`:
+    ``models`` gait code -> Rust predictor (``None`` for a one-class gait, answered by
+    ``constant``). :meth:`predict` routes rows as the classifier does; :meth:`save`
+    writes one JSON file holding every model's own file text."""
+
+    gait_column: int
+    n_features_in: int
+    models: dict[float, Any]
+    constant: dict[float, Any] = field(default_factory=dict)
+
+    def predict(self, X: Any) -> npt.NDArray[Any]:
+        """The class of each row, by its gait's Rust predictor."""
+        Xa = np.asarray(X, dtype=np.float64)
+        if Xa.ndim != 2 or Xa.shape[1] != self.n_features_in:
+            raise InputError(
+                f"X: expected shape (n, {self.n_features_in}) with the gait in column "
+                f"{self.gait_column}, got {Xa.shape}"
+            )
+        gait = Xa[:, self.gait_column]
+        Xf = np.delete(Xa, self.gait_column, axis=1)
+        out: list[Any] = [None] * Xa.shape[0]
+        for i in np.flatnonzero(~np.isin(gait, list(self.models))).tolist():
+            raise InputError(f"X[{i}, {self.gait_column}]: unknown gait code {float(gait[i])!r}")
+        for g, model in self.models.items():
+            idx = np.flatnonzero(gait == g)
+            if not idx.size:
+                continue
+            pred = [self.constant[g]] * idx.size if model is None else model.predict(Xf[idx])
+            for k, p in zip(idx.tolist(), list(pred), strict=True):
+                out[k] = p
+        return np.asarray(out)
+
+    def to_json(self) -> str:
+        """The file text: format, version, gait column, and each gait's model text."""
+        entries = []
+        for g, m in self.models.items():
+            entries.append(
+                {
+                    "gait": g,
+                    "model": None if m is None else m.to_json(),
+                    "constant": _jsonable(self.constant.get(g)),
+                }
+            )
+        doc = {
+            "format": GAIT_MODELS_FORMAT,
+            "version": 1,
+            "gait_column": self.gait_column,
+            "n_features_in": self.n_features_in,
+            "gaits": entries,
+        }
+        return json.dumps(doc, indent=1) + "\n"
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`to_json` to ``path``."""
+        Path(path).write_text(self.to_json(), encoding="utf-8")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> GaitModels:
+        """Read a file written by :meth:`save`; a malformed file is a
+        :class:`~hexfeat.ModelFormatError`."""
+        p = Path(path)
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except ValueError:
+            raise ModelFormatError(f"{p}: not a JSON file") from None
+        if not isinstance(doc, dict) or doc.get("format") != GAIT_MODELS_FORMAT:
+            raise ModelFormatError(f"{p}: expected format {GAIT_MODELS_FORMAT!r}")
+        if doc.get("version") != 1:
+            raise ModelFormatError(f"{p}: unsupported version {doc.get('version')!r}")
+        models: dict[float, Any] = {}
+        constant: dict[float, Any] = {}
+        try:
+            for e in doc["gaits"]:
+                g = float(e["gait"])
+                models[g] = None if e["model"] is None else _model_from_json(e["model"])
+                if e.get("constant") is not None:
+                    constant[g] = e["constant"]
+            return cls(int(doc["gait_column"]), int(doc["n_features_in"]), models, constant)
+        except (KeyError, TypeError) as exc:
+            raise ModelFormatError(f"{p}: malformed gait entry ({exc})") from None
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+# -- forward selection ---------------------------------------------------------------
+
+
+@dataclass
+class SelectionResult:
+    """Forward selection over ``runs`` runs: ``chosen[r]`` the feature indices run ``r``
+    chose in order, ``scores[r]`` the CV accuracy after each choice; ``names``."""
+
+    names: list[str]
+    chosen: list[list[int]]
+    scores: list[list[float]]
+    modality: Callable[[str], str] = modality_of
+
+    def feature_counts(self) -> Counter[str]:
+        """How many runs chose each feature."""
+        return Counter(self.names[j] for run in self.chosen for j in run)
+
+    def modality_counts(self) -> Counter[str]:
+        """How often each modality was chosen, over all runs and steps."""
+        return Counter(self.modality(self.names[j]) for run in self.chosen for j in run)
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-safe dict of the runs and the counts."""
+        return {
+            "chosen": [[self.names[j] for j in run] for run in self.chosen],
+            "scores": self.scores,
+            "feature_counts": dict(self.feature_counts().most_common()),
+            "modality_counts": dict(self.modality_counts().most_common()),
+        }
+
+
+def _nb_loglik_terms(
+    Xtr: Array, ytr: npt.NDArray[Any], Xte: Array, classes: npt.NDArray[Any]
+) -> tuple[Array, Array]:
+    """Per-feature Gaussian log-likelihood terms ``(n_test, n_classes, n_features)`` and
+    log priors ``(n_classes,)``, as GaussianNB computes them (variance floor
+    ``1e-9 * max variance`` over all features)."""
+    eps = 1e-9 * float(np.var(Xtr, axis=0).max())
+    mu = np.stack([Xtr[ytr == c].mean(axis=0) for c in classes])
+    var = np.stack([Xtr[ytr == c].var(axis=0) for c in classes]) + eps
+    prior = np.array([np.mean(ytr == c) for c in classes])
+    d = Xte[:, None, :] - mu[None, :, :]
+    terms = -0.5 * np.log(2.0 * math.pi * var)[None] - 0.5 * d * d / var[None]
+    return terms, np.log(prior)
+
+
+def _select_nb(
+    X: Array,
+    y: npt.NDArray[Any],
+    folds: list[tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]],
+    max_features: int,
+    tol: float,
+) -> tuple[list[int], list[float]]:
+    classes = np.unique(y)
+    parts = []
+    for tr, te in folds:
+        terms, lp = _nb_loglik_terms(X[tr], y[tr], X[te], classes)
+        parts.append((terms, lp, np.searchsorted(classes, y[te])))
+    n = X.shape[0]
+    chosen: list[int] = []
+    scores: list[float] = []
+    acc_sum = [np.zeros((te_terms.shape[0], classes.size)) + lp for te_terms, lp, _ in parts]
+    best_prev = -math.inf
+    while len(chosen) < min(max_features, X.shape[1]):
+        hits = np.zeros(X.shape[1])
+        for (terms, _, yt), base in zip(parts, acc_sum, strict=True):
+            total = base[:, :, None] + terms  # (n_test, classes, features)
+            hits += (np.argmax(total, axis=1) == yt[:, None]).sum(axis=0)
+        hits[chosen] = -1.0
+        j = int(np.argmax(hits))  # ties: the lowest index
+        score = float(hits[j]) / n
+        if score <= best_prev + tol:
+            break
+        chosen.append(j)
+        scores.append(score)
+        best_prev = score
+        for k, (terms, _, _) in enumerate(parts):
+            acc_sum[k] = acc_sum[k] + terms[:, :, j]
+    return chosen, scores
+
+
+def _select_generic(
+    est: Any,
+    X: Array,
+    y: npt.NDArray[Any],
+    cv: StratifiedKFold,
+    max_features: int,
+    tol: float,
+) -> tuple[list[int], list[float]]:
+    chosen: list[int] = []
+    scores: list[float] = []
+    best_prev = -math.inf
+    n = X.shape[0]
+    folds = list(cv.split(X, y))
+    while len(chosen) < min(max_features, X.shape[1]):
+        best_j, best = -1, -math.inf
+        for j in range(X.shape[1]):
+            if j in chosen:
+                continue
+            cols = [*chosen, j]
+            hits = 0.0
+            for tr, te in folds:
+                m = clone(est).fit(X[np.ix_(tr, cols)], y[tr])
+                hits += float(np.sum(m.predict(X[np.ix_(te, cols)]) == y[te]))
+            if hits / n > best:
+                best_j, best = j, hits / n
+        if best <= best_prev + tol:
+            break
+        chosen.append(best_j)
+        scores.append(best)
+        best_prev = best
+    return chosen, scores
+
+
+def forward_selection(
+    X: Any,
+    y: Any,
+    names: Sequence[str],
+    *,
+    estimator: Any = None,
+    max_features: int = 10,
+    runs: int = 10,
+    folds: int = 10,
+    tol: float = 0.0,
+    seed: int = 0,
+    modality: Callable[[str], str] = modality_of,
+) -> SelectionResult:
+    """Greedy forward selection of up to ``max_features`` features, repeated ``runs``
+    times, each run scored by ``folds``-fold stratified CV with its own shuffle.
+
+    At each step the feature whose addition gives the highest CV accuracy (the share
+    of all samples predicted right over the folds; ties to the lower index) is added,
+    as long as it improves the accuracy by more than ``tol``. ``estimator``: the
+    classifier scored (default ``None``: Gaussian naive Bayes, the fast path: its
+    log-likelihood is a sum over features, so every candidate of a step is scored at
+    once from per-feature terms, exactly the GaussianNB of the chosen subset up to
+    the variance floor, which is taken over all features). Any other estimator is
+    refitted for every candidate and fold (slow: use small data). The features are
+    z-scored with the whole set's mean and standard deviation first.
+    """
+    Xa = np.asarray(X, dtype=np.float64)
+    ya = np.asarray(y)
+    nm = [str(n) for n in names]
+    if Xa.ndim != 2 or Xa.shape[1] != len(nm) or Xa.shape[0] != ya.shape[0]:
+        raise InputError(
+            f"X, y, names: expected X (n, {len(nm)}) and y (n,), got {Xa.shape} and {ya.shape}"
+        )
+    if not np.isfinite(Xa).all():
+        raise InputError("X: contains NaN or infinity")
+    for arg, v, lo in (("max_features", max_features, 1), ("runs", runs, 1), ("folds", folds, 2)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise InputError(f"{arg}: expected an integer >= {lo}, got {v!r}")
+    sd = Xa.std(axis=0)
+    Xs = (Xa - Xa.mean(axis=0)) / np.where(sd > 0, sd, 1.0)
+    chosen: list[list[int]] = []
+    scores: list[list[float]] = []
+    for r in range(runs):
+        cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed + r)
+        if estimator is None:
+            c, s = _select_nb(Xs, ya, list(cv.split(Xs, ya)), max_features, tol)
+        else:
+            c, s = _select_generic(estimator, Xs, ya, cv, max_features, tol)
+        chosen.append(c)
+        scores.append(s)
+    return SelectionResult(nm, chosen, scores, modality)
+
+
+# -- PCA -----------------------------------------------------------------------------
+
+
+def pca_components(X: Any, share: float = 0.9) -> int:
+    """The number of principal components of the z-scored ``X`` that explain at least
+    ``share`` of the variance."""
+    from sklearn.decomposition import PCA
+
+    Xa = np.asarray(X, dtype=np.float64)
+    if not 0.0 < share <= 1.0:
+        raise InputError(f"share: expected a number in (0, 1], got {share!r}")
+    if Xa.ndim != 2 or Xa.shape[0] < 2:
+        raise InputError(f"X: expected a 2-D matrix of two or more rows, got {Xa.shape}")
+    Xs = StandardScaler().fit_transform(Xa)
+    ratio = PCA().fit(Xs).explained_variance_ratio_
+    return int(np.searchsorted(np.cumsum(ratio), share - 1e-12) + 1)
+
+
+# -- the accuracy table --------------------------------------------------------------
+
+
+@dataclass
+class ModalityTable:
+    """Mean CV accuracy (0..1) by row (pooled, per gait, ...) and column (all modalities,
+    each alone), for the SVM and naive Bayes; ``runs`` x ``folds`` CV."""
+
+    rows: list[str]
+    columns: list[str]
+    svm: dict[str, dict[str, float]]
+    nb: dict[str, dict[str, float]]
+    n_samples: dict[str, int]
+    runs: int
+    folds: int
+
+    def to_text(self) -> str:
+        """The table as text: SVM accuracy % with naive Bayes in brackets."""
+        w = max(len(r) for r in self.rows) + 2
+        head = "".ljust(w) + "".join(c.rjust(14) for c in self.columns) + "      n"
+        lines = [
+            f"accuracy %, SVM (naive Bayes), {self.runs} x {self.folds}-fold CV",
+            head,
+        ]
+        for r in self.rows:
+            cells = "".join(
+                f"{100 * self.svm[r][c]:.1f} ({100 * self.nb[r][c]:.1f})".rjust(14)
+                for c in self.columns
+            )
+            lines.append(r.ljust(w) + cells + f"{self.n_samples[r]:7d}")
+        return "\n".join(lines) + "\n"
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-safe dict."""
+        return {
+            "rows": self.rows,
+            "columns": self.columns,
+            "svm": self.svm,
+            "naive_bayes": self.nb,
+            "n_samples": self.n_samples,
+            "runs": self.runs,
+            "folds": self.folds,
+        }
+
+
+def _cv_mean(
+    est: Any, X: Array, y: npt.NDArray[Any], runs: int, folds: int, seed: int, jobs: int
+) -> float:
+    cv = RepeatedStratifiedKFold(n_splits=folds, n_repeats=runs, random_state=seed)
+    return float(np.mean(cross_val_score(est, X, y, cv=cv, n_jobs=jobs)))
+
+
+def accuracy_table(
+    X: Any,
+    y: Any,
+    gaits: Sequence[Any],
+    names: Sequence[str],
+    *,
+    pooled_gaits: Sequence[Any] | None = None,
+    runs: int = 10,
+    folds: int = 10,
+    seed: int = 0,
+    n_jobs: int | None = None,
+    modality: Callable[[str], str] = modality_of,
+    progress: Callable[[str], None] | None = None,
+) -> ModalityTable:
+    """Table 2/3 of Hoffmann et al. 2014: mean accuracy of ``runs`` runs of
+    ``folds``-fold stratified CV, the SVM (:func:`rbf_svm`) and naive Bayes
+    (:func:`naive_bayes`), with all features and with each modality's alone.
+
+    Rows: ``pooled`` (one classifier for the samples of all ``pooled_gaits``, default
+    every gait), ``per-gait`` (a :class:`GaitConditionedClassifier` on the same
+    samples: one classifier per gait), then each gait alone (trained and tested on
+    that gait's samples). ``progress`` is called with each row's name as it starts.
+    """
+    Xa = np.asarray(X, dtype=np.float64)
+    ya = np.asarray(y)
+    g = list(gaits)
+    nm = [str(n) for n in names]
+    if Xa.ndim != 2 or Xa.shape != (ya.shape[0], len(nm)) or len(g) != ya.shape[0]:
+        raise InputError(
+            f"X, y, gaits, names: expected X (n, {len(nm)}), y and gaits of n, got X "
+            f"{Xa.shape}, y {ya.shape}, {len(g)} gaits"
+        )
+    mods = list(dict.fromkeys(modality(n) for n in nm))
+    columns = ["all", *mods]
+    colidx = {"all": np.arange(len(nm))}
+    colidx.update({m: np.array([i for i, n in enumerate(nm) if modality(n) == m]) for m in mods})
+    pool = list(dict.fromkeys(g)) if pooled_gaits is None else list(pooled_gaits)
+    garr = np.asarray([str(v) for v in g])
+    in_pool = np.isin(garr, [str(p) for p in pool])
+    rows = ["pooled", "per-gait", *[str(v) for v in dict.fromkeys(g)]]
+    svm: dict[str, dict[str, float]] = {}
+    nb: dict[str, dict[str, float]] = {}
+    n_samples: dict[str, int] = {}
+    jobs = 1 if n_jobs is None else n_jobs
+    for r in rows:
+        if progress is not None:
+            progress(r)
+        if r in ("pooled", "per-gait"):
+            m = in_pool
+        else:
+            m = garr == r
+        n_samples[r] = int(m.sum())
+        svm[r], nb[r] = {}, {}
+        for c in columns:
+            Xc = Xa[np.ix_(m, colidx[c])]
+            yc = ya[m]
+            if r == "per-gait":
+                Xg, _ = with_gait(Xc, list(garr[m]))
+                s_est: Any = GaitConditionedClassifier(rbf_svm())
+                n_est: Any = GaitConditionedClassifier(naive_bayes())
+                svm[r][c] = _cv_mean(s_est, Xg, yc, runs, folds, seed, jobs)
+                nb[r][c] = _cv_mean(n_est, Xg, yc, runs, folds, seed, jobs)
+            else:
+                svm[r][c] = _cv_mean(rbf_svm(), Xc, yc, runs, folds, seed, jobs)
+                nb[r][c] = _cv_mean(naive_bayes(), Xc, yc, runs, folds, seed, jobs)
+    return ModalityTable(rows, columns, svm, nb, n_samples, runs, folds)

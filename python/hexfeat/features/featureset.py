@@ -1,0 +1,562 @@
+"""Composable feature sets: which extractors over which channels of a recording.
+
+::
+
+    fs = FeatureSet(
+        [
+            PeriodStats(channels=["imu.*"]),
+            PhaseBins(channels=["leg.knee_*"], reference="leg.hip_FL", n_bins=16),
+            Spectrum(channels=["imu.a*"], n_bins=25),
+        ],
+        rate_hz=100,
+    )
+    X, names = fs.transform(segments)  # segments from hexfeat.features.channels.cut_*
+
+Channels are chosen by shell-style patterns (:func:`fnmatch.fnmatchcase`) over the full
+channel names ``SENSOR.CHANNEL``; each pattern must match at least one channel, and a
+channel matched by several patterns is taken once. The feature vector is the extractors'
+blocks one after another; names are ``CHANNEL.FEATURE`` (``imu.wx.kurtosis``).
+
+Extractors:
+
+- :class:`PeriodStats`: Hoffmann et al.'s 19 period features per channel
+  (docs/math.md §3), computed in Rust by :func:`hexfeat.period_features_batch`, one call
+  per recording (the periods run in parallel).
+- :class:`PhaseBins`: Best et al.'s phase-bin statistics (docs/math.md §1, "Gait phase"
+  and "Phase-domain features") over any channel instead of the servo error; the phase
+  comes from the core's :func:`hexfeat.gait_phase` on the reference channel of each
+  segment.
+- :class:`Spectrum`: Best et al.'s frequency block (docs/math.md §1,
+  "Frequency-domain features": Hamming-windowed amplitudes, spectral shape, energy) over
+  any channel.
+
+:class:`PhaseBins` and :class:`Spectrum` run in Rust (``hexfeat_core::phase_bin_block``
+and ``spectrum_block``, the statistics of the servo path over any channel), segment by
+segment; the gait phase of :class:`PhaseBins` is the core's :func:`hexfeat.gait_phase`.
+
+A feature set is a plain dict with :meth:`FeatureSet.to_dict` / :meth:`FeatureSet.from_dict`
+(JSON-safe), so an exported model can carry it and refuse the features of another set
+with :meth:`FeatureSet.check_names`.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from hexfeat import _native
+from hexfeat._arrays import as_f64, positive_number
+from hexfeat.errors import (
+    ConfigError,
+    EmptyPhaseBinError,
+    FeatureMismatchError,
+    InputError,
+    ModelError,
+    ModelFormatError,
+    ShapeError,
+)
+from hexfeat.features.channels import Segments
+from hexfeat.features.period import PERIOD_FEATURES, period_features_batch
+from hexfeat.features.servo import FeatureConfig, gait_phase
+
+__all__ = [
+    "FORMAT",
+    "DescribedModel",
+    "Extractor",
+    "FeatureSet",
+    "PeriodStats",
+    "PhaseBins",
+    "Spectrum",
+    "feature_set_json",
+    "phase_bin_features",
+    "spectrum_features",
+]
+
+Array = npt.NDArray[np.float64]
+
+#: The ``format`` value of :meth:`FeatureSet.to_dict`.
+FORMAT = "hexfeat.features.featureset"
+_VERSION = 1
+
+PHASE_STATS: tuple[str, ...] = ("min", "max", "mean", "median", "std")
+#: Spectral-shape name suffixes; ``spectral_`` keeps them apart from the period
+#: features' ``skewness`` and ``kurtosis`` of the same channel.
+SHAPE: tuple[str, ...] = (
+    "spectral_centroid",
+    "spectral_spread",
+    "spectral_skewness",
+    "spectral_kurtosis",
+)
+
+
+def _patterns(channels: Any) -> tuple[str, ...]:
+    if isinstance(channels, str):
+        raise ShapeError(
+            f"channels: expected a list of channel patterns, got the string {channels!r}"
+        )
+    try:
+        pats = tuple(channels)
+    except TypeError:
+        raise ShapeError(
+            f"channels: expected a list of channel patterns, got {channels!r}"
+        ) from None
+    if not pats:
+        raise ShapeError("channels: expected one or more channel patterns, got none")
+    for i, p in enumerate(pats):
+        if not isinstance(p, str) or not p:
+            raise ShapeError(f"channels[{i}]: expected a non-empty str, got {p!r}")
+    return pats
+
+
+def _int_at_least(arg: str, value: Any, lo: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
+    if int(value) < lo:
+        raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
+    return int(value)
+
+
+def resolve(patterns: Sequence[str], channels: Sequence[str]) -> list[str]:
+    """The channels matched by ``patterns``: pattern after pattern, each pattern's
+    matches in the recording's order, each channel once. A pattern matching nothing is an
+    :class:`~hexfeat.InputError`."""
+    out: list[str] = []
+    for p in patterns:
+        hits = [c for c in channels if fnmatch.fnmatchcase(c, p)]
+        if not hits:
+            raise InputError(f"channels: pattern {p!r} matches no channel of {list(channels)}")
+        out.extend(c for c in hits if c not in out)
+    return out
+
+
+class Extractor:
+    """Base of the extractors: ``channels`` patterns, a block of features per segment."""
+
+    kind: ClassVar[str] = ""
+
+    def __init__(self, channels: Sequence[str]) -> None:
+        self.channels = _patterns(channels)
+
+    def params(self) -> dict[str, Any]:
+        """The JSON-safe parameters besides ``kind`` and ``channels``."""
+        return {}
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "channels": list(self.channels), **self.params()}
+
+    def names(self, chans: list[str]) -> list[str]:
+        """The feature names of this block for the resolved channels ``chans``."""
+        raise NotImplementedError
+
+    def transform(self, seg: Segments, chans: list[str]) -> Array:
+        """``(len(seg), n_features)`` for the resolved channels ``chans``."""
+        raise NotImplementedError
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Extractor) and self.to_dict() == other.to_dict()
+
+    def __hash__(self) -> int:
+        return hash(repr(self.to_dict()))
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items() if k != "kind")
+        return f"{type(self).__name__}({args})"
+
+
+class PeriodStats(Extractor):
+    """Hoffmann et al.'s 19 period features of each channel (docs/math.md §3), in Rust."""
+
+    kind = "PeriodStats"
+
+    def names(self, chans: list[str]) -> list[str]:
+        return [f"{c}.{f}" for c in chans for f in PERIOD_FEATURES]
+
+    def transform(self, seg: Segments, chans: list[str]) -> Array:
+        idx = [seg.channels.index(c) for c in chans]
+        x = np.ascontiguousarray(seg.x[:, idx])
+        return period_features_batch(x, seg.rate_hz, seg.starts, seg.lengths)
+
+
+class PhaseBins(Extractor):
+    """Best et al.'s phase-bin statistics (min, max, mean, median, std with ``n - 1``) of
+    each channel in ``n_bins`` gait-phase bins; the phase of each segment from the
+    minima of ``reference`` (:func:`hexfeat.gait_phase` with ``gait_period_s``), in
+    Rust."""
+
+    kind = "PhaseBins"
+
+    def __init__(
+        self,
+        channels: Sequence[str],
+        reference: str,
+        n_bins: int = 16,
+        gait_period_s: float = 0.9,
+    ) -> None:
+        super().__init__(channels)
+        if not isinstance(reference, str) or not reference:
+            raise ShapeError(f"reference: expected a channel name, got {reference!r}")
+        self.reference = reference
+        self.n_bins = _int_at_least("n_bins", n_bins, 1)
+        self.gait_period_s = positive_number("gait_period_s", gait_period_s)
+
+    def params(self) -> dict[str, Any]:
+        return {
+            "reference": self.reference,
+            "n_bins": self.n_bins,
+            "gait_period_s": self.gait_period_s,
+        }
+
+    def names(self, chans: list[str]) -> list[str]:
+        return [
+            f"{c}.phase{b:02d}.{s}" for c in chans for b in range(self.n_bins) for s in PHASE_STATS
+        ]
+
+    def transform(self, seg: Segments, chans: list[str]) -> Array:
+        if self.reference not in seg.channels:
+            raise InputError(
+                f"reference: unknown channel {self.reference!r} (channels: {seg.channels})"
+            )
+        idx = [seg.channels.index(c) for c in chans]
+        r = seg.channels.index(self.reference)
+        cfg = FeatureConfig(fs=seg.rate_hz, gait_period=self.gait_period_s)
+        out = np.empty((len(seg), len(chans) * self.n_bins * 5))
+        for i, (s, n) in enumerate(zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)):
+            phi = gait_phase(seg.x[s : s + n, r], cfg)
+            try:
+                out[i] = phase_bin_features(seg.x[s : s + n, idx], phi, self.n_bins)
+            except EmptyPhaseBinError as exc:
+                raise EmptyPhaseBinError(f"segment {i} (start {seg.t[s]:.3f} s): {exc}") from None
+        return out
+
+
+class Spectrum(Extractor):
+    """Best et al.'s frequency block of each channel (docs/math.md §1): ``n_bins``
+    amplitudes of the Hamming-windowed DFT, spectral centroid, spread, skewness and
+    kurtosis, energy; laid out amplitudes (channel, bin), shape (channel, 4), energy
+    (channel), as the spec's vector, in Rust."""
+
+    kind = "Spectrum"
+
+    def __init__(self, channels: Sequence[str], n_bins: int = 25) -> None:
+        super().__init__(channels)
+        self.n_bins = _int_at_least("n_bins", n_bins, 1)
+
+    def params(self) -> dict[str, Any]:
+        return {"n_bins": self.n_bins}
+
+    def names(self, chans: list[str]) -> list[str]:
+        amps = [f"{c}.amp{k:02d}" for c in chans for k in range(self.n_bins)]
+        shape = [f"{c}.{s}" for c in chans for s in SHAPE]
+        return amps + shape + [f"{c}.energy" for c in chans]
+
+    def transform(self, seg: Segments, chans: list[str]) -> Array:
+        idx = [seg.channels.index(c) for c in chans]
+        out = np.empty((len(seg), len(chans) * (self.n_bins + 5)))
+        for i, (s, n) in enumerate(zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)):
+            out[i] = spectrum_features(seg.x[s : s + n, idx], seg.rate_hz, self.n_bins)
+        return out
+
+
+_KINDS: dict[str, type[Extractor]] = {k.kind: k for k in (PeriodStats, PhaseBins, Spectrum)}
+
+
+def _block_input(x: Any) -> Array:
+    """``x`` as a C-contiguous float64 ``(N, C)`` array (a 1-D ``x`` is one channel)."""
+    xa = as_f64("x", x, (1, 2))
+    if xa.ndim == 1:
+        xa = xa.reshape(-1, 1)
+    return np.ascontiguousarray(xa)
+
+
+def phase_bin_features(x: Any, phase_deg: Any, n_bins: int) -> Array:
+    """Phase-bin statistics of the columns of ``x`` ``(N, C)`` with the phase
+    ``phase_deg`` ``(N,)`` in degrees (NaN or outside ``[0, 360)``: unused); bin
+    ``min(floor(phi * n_bins / 360), n_bins - 1)``. Returns ``(C * n_bins * 5,)`` laid out
+    channel, bin, (min, max, mean, median, std with ``n - 1``, 0 for one sample).
+    Computed in Rust (``hexfeat_core::phase_bin_block``). Raises
+    :class:`~hexfeat.EmptyPhaseBinError` for a bin with no sample and
+    :class:`~hexfeat.NonFiniteError` for a non-finite ``x``."""
+    n = _int_at_least("n_bins", n_bins, 1)
+    return _native.phase_bin_block(_block_input(x), as_f64("phase_deg", phase_deg, 1), n)
+
+
+def spectrum_features(x: Any, fs: float, n_bins: int) -> Array:
+    """Frequency block of the columns of ``x`` ``(N, C)`` sampled at ``fs`` Hz
+    (docs/math.md §1): ``(C * (n_bins + 5),)``, amplitudes, shape, energy. Computed in
+    Rust (``hexfeat_core::spectrum_block``). Raises :class:`~hexfeat.ConfigError` when
+    ``n_bins > N // 2 + 1``."""
+    xa = _block_input(x)
+    k = _int_at_least("n_bins", n_bins, 1)
+    n = xa.shape[0]
+    if k > n // 2 + 1:
+        raise ConfigError(
+            f"n_bins: {k} frequency bins need at least {2 * (k - 1)} samples, got {n}"
+        )
+    return _native.spectrum_block(xa, positive_number("fs", fs), k)
+
+
+class FeatureSet:
+    """Extractors over channels of segments sampled at ``rate_hz`` (``None``: any rate).
+
+    :meth:`transform` gives ``(X, names)``; the names are fixed by the first transform
+    (or given to the constructor, e.g. from :meth:`from_dict`) and later transforms must
+    give the same, so one set never mixes two layouts.
+    """
+
+    def __init__(
+        self,
+        extractors: Sequence[Extractor],
+        rate_hz: float | None = None,
+        names: Sequence[str] | None = None,
+    ) -> None:
+        exs = list(extractors)
+        if not exs:
+            raise InputError("extractors: expected one or more extractors, got none")
+        for i, e in enumerate(exs):
+            if not isinstance(e, Extractor):
+                raise InputError(f"extractors[{i}]: expected a hexfeat extractor, got {e!r}")
+        self.extractors = exs
+        self.rate_hz = None if rate_hz is None else positive_number("rate_hz", rate_hz)
+        self.names: list[str] | None = None if names is None else [str(n) for n in names]
+
+    def feature_names(self, channels: Sequence[str]) -> list[str]:
+        """The names the set gives for a recording with ``channels``."""
+        chans = list(channels)
+        names = [n for e in self.extractors for n in e.names(resolve(e.channels, chans))]
+        seen: set[str] = set()
+        for n in names:
+            if n in seen:
+                raise InputError(
+                    f"extractors: feature {n!r} is computed twice (two extractors of one "
+                    "kind over one channel?)"
+                )
+            seen.add(n)
+        return names
+
+    def transform(self, segments: Segments | Sequence[Segments]) -> tuple[Array, list[str]]:
+        """``(X, names)``: ``X`` ``(n_segments, n_features)``, segments of several
+        recordings stacked in order."""
+        segs = [segments] if isinstance(segments, Segments) else list(segments)
+        if not segs:
+            raise InputError("segments: expected one or more Segments, got none")
+        blocks = []
+        for k, seg in enumerate(segs):
+            if not isinstance(seg, Segments):
+                raise InputError(f"segments[{k}]: expected hexfeat.Segments, got {seg!r}")
+            if self.rate_hz is not None and not math.isclose(
+                seg.rate_hz, self.rate_hz, rel_tol=1e-9
+            ):
+                raise InputError(
+                    f"segments[{k}]: sampled at {seg.rate_hz} Hz, the feature set expects "
+                    f"{self.rate_hz} Hz (cut with rate_hz={self.rate_hz})"
+                )
+            names = self.feature_names(seg.channels)
+            if self.names is not None:
+                self.check_names(names)
+            self.names = names
+            parts = [e.transform(seg, resolve(e.channels, seg.channels)) for e in self.extractors]
+            blocks.append(np.hstack(parts) if len(seg) else np.empty((0, len(names))))
+        assert self.names is not None
+        return np.vstack(blocks), list(self.names)
+
+    def check_names(self, names: Sequence[str]) -> None:
+        """Raise :class:`~hexfeat.ModelError` naming the first difference between
+        ``names`` and this set's names (count, or position and both names)."""
+        if self.names is None:
+            raise ModelError("feature set: has no feature names yet (transform a recording first)")
+        got = list(names)
+        for i, (a, b) in enumerate(zip(self.names, got, strict=False)):
+            if a != b:
+                raise ModelError(f"feature names: feature {i} is {b!r}, this feature set has {a!r}")
+        if len(got) != len(self.names):
+            raise ModelError(
+                f"feature names: got {len(got)} features, this feature set has {len(self.names)}"
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-safe dict: format, version, rate, extractors and (once known) names."""
+        return {
+            "format": FORMAT,
+            "version": _VERSION,
+            "rate_hz": self.rate_hz,
+            "extractors": [e.to_dict() for e in self.extractors],
+            "names": None if self.names is None else list(self.names),
+        }
+
+    @classmethod
+    def from_dict(cls, d: Any) -> FeatureSet:
+        """Inverse of :meth:`to_dict`; a malformed dict is a :class:`~hexfeat.ModelFormatError`."""
+        if not isinstance(d, dict) or d.get("format") != FORMAT:
+            raise ModelFormatError(f"feature set: expected a dict with format {FORMAT!r}")
+        if d.get("version") != _VERSION:
+            raise ModelFormatError(f"feature set: unsupported version {d.get('version')!r}")
+        exs = d.get("extractors")
+        if not isinstance(exs, list):
+            raise ModelFormatError("feature set: 'extractors' must be a list")
+        built: list[Extractor] = []
+        for i, e in enumerate(exs):
+            if not isinstance(e, dict) or e.get("kind") not in _KINDS:
+                raise ModelFormatError(
+                    f"feature set: extractors[{i}]: unknown kind (known: {sorted(_KINDS)})"
+                )
+            kw = {k: v for k, v in e.items() if k != "kind"}
+            try:
+                built.append(_KINDS[e["kind"]](**kw))
+            except (TypeError, InputError) as exc:
+                raise ModelFormatError(f"feature set: extractors[{i}]: {exc}") from None
+        names = d.get("names")
+        if names is not None and not (
+            isinstance(names, list) and all(isinstance(n, str) for n in names)
+        ):
+            raise ModelFormatError("feature set: 'names' must be a list of str or null")
+        try:
+            return cls(built, rate_hz=d.get("rate_hz"), names=names)
+        except InputError as exc:
+            raise ModelFormatError(f"feature set: {exc}") from None
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, FeatureSet) and self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"FeatureSet({self.extractors!r}, rate_hz={self.rate_hz!r})"
+
+
+def feature_set_json(feature_set: FeatureSet | None) -> str | None:
+    """The JSON text a model file keeps of ``feature_set`` (None without one)."""
+    if feature_set is None:
+        return None
+    if not isinstance(feature_set, FeatureSet):
+        raise ModelError(
+            f"feature_set: expected a hexfeat.FeatureSet or FeatureConfig, got {feature_set!r}"
+        )
+    return json.dumps(feature_set.to_dict(), allow_nan=False)
+
+
+def _without_names(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in d.items() if k != "names"}
+
+
+class DescribedModel:
+    """What every exported model knows of its features: the servo-feature ``config`` or
+    a :class:`FeatureSet`, the ``feature_names``, free ``metadata``; and the checks that
+    refuse features of another set (:class:`~hexfeat.errors.FeatureMismatchError`).
+
+    A mixin of :class:`hexfeat.LinearOvoSvm`, :class:`hexfeat.KernelOvoSvm` and
+    :class:`hexfeat.GaussianNaiveBayes`; needs ``self._native`` and ``self.predict``.
+    """
+
+    __slots__ = ()
+
+    def _described(self) -> Any:
+        """The native model (``self._native`` of the class using the mixin)."""
+        return self.__getattribute__("_native")
+
+    def predict(self, X: Any) -> npt.NDArray[Any]:
+        raise NotImplementedError
+
+    @property
+    def feature_names(self) -> list[str]:
+        """One name per feature, in the model's order."""
+        return list(self._described().feature_names)
+
+    @property
+    def metadata(self) -> dict[str, str]:
+        return dict(self._described().metadata)
+
+    @property
+    def config(self) -> FeatureConfig | None:
+        """The servo-feature config the model was trained on (None for other features)."""
+        cfg: FeatureConfig | None = self._described().config
+        return cfg
+
+    @property
+    def feature_set(self) -> FeatureSet | None:
+        """The :class:`FeatureSet` the model expects (None when it has none)."""
+        text = self._described().feature_set
+        if text is None:
+            return None
+        return FeatureSet.from_dict(json.loads(text))
+
+    def check_feature_names(self, names: Sequence[str]) -> None:
+        """Raise :class:`~hexfeat.errors.FeatureMismatchError` naming the first
+        difference between ``names`` and the model's feature names."""
+        own = self.feature_names
+        got = [str(n) for n in names]
+        for i, (a, b) in enumerate(zip(own, got, strict=False)):
+            if a != b:
+                raise FeatureMismatchError(
+                    f"feature names: feature {i} is {b!r}, the model expects {a!r}"
+                )
+        if len(got) != len(own):
+            raise FeatureMismatchError(
+                f"feature names: got {len(got)} features, the model expects {len(own)}"
+            )
+
+    def check_feature_set(self, feature_set: FeatureSet | FeatureConfig) -> None:
+        """Raise :class:`~hexfeat.errors.FeatureMismatchError` unless ``feature_set``
+        makes the features this model expects: the same extractors, channels and rate
+        (and names, once known) for a :class:`FeatureSet`, the same config for a
+        :class:`~hexfeat.FeatureConfig`."""
+        if isinstance(feature_set, FeatureConfig):
+            own_cfg = self.config
+            if own_cfg is None:
+                raise FeatureMismatchError(
+                    "feature set: the model was not trained on hexfeat servo window features"
+                )
+            if own_cfg != feature_set:
+                raise FeatureMismatchError(
+                    f"feature set: the model was trained with {own_cfg!r}, not {feature_set!r}"
+                )
+            return
+        if not isinstance(feature_set, FeatureSet):
+            raise InputError(
+                f"feature_set: expected a hexfeat.FeatureSet or FeatureConfig, got {feature_set!r}"
+            )
+        own = self.feature_set
+        if own is None:
+            raise FeatureMismatchError(
+                "feature set: the model carries no feature set (it was exported without one)"
+            )
+        a, b = _without_names(own.to_dict()), _without_names(feature_set.to_dict())
+        if a["rate_hz"] != b["rate_hz"]:
+            raise FeatureMismatchError(
+                f"feature set: rate {b['rate_hz']!r} Hz, the model expects {a['rate_hz']!r} Hz"
+            )
+        if a["extractors"] != b["extractors"]:
+            for i, (ea, eb) in enumerate(zip(a["extractors"], b["extractors"], strict=False)):
+                if ea != eb:
+                    raise FeatureMismatchError(
+                        f"feature set: extractor {i} is {eb!r}, the model expects {ea!r}"
+                    )
+            raise FeatureMismatchError(
+                f"feature set: {len(b['extractors'])} extractors, the model expects "
+                f"{len(a['extractors'])}"
+            )
+        if feature_set.names is not None:
+            self.check_feature_names(feature_set.names)
+
+    def features(self, segments: Segments | Sequence[Segments]) -> Array:
+        """``X`` of ``segments`` computed with the model's own feature set, checked to
+        give the model's feature names."""
+        own = self.feature_set
+        if own is None:
+            raise FeatureMismatchError(
+                "feature set: the model carries no feature set (it was exported without one)"
+            )
+        own.names = None  # the names of this recording are checked against the model's
+        X, names = own.transform(segments)
+        self.check_feature_names(names)
+        return X
+
+    def predict_features(self, segments: Segments | Sequence[Segments]) -> npt.NDArray[Any]:
+        """Labels of ``segments`` (from :func:`hexfeat.cut_windows` and friends), their
+        features computed with the model's own feature set."""
+        return self.predict(self.features(segments))
