@@ -25,6 +25,7 @@ from hexfeat.errors import (
     TimestampError,
     WindowError,
 )
+from hexfeat.evaluation.borealtc import read_borealtc
 from hexfeat.evaluation.study import GaitConditionedClassifier, GaitModels
 from hexfeat.features.channels import (
     MultiChannelRecording,
@@ -51,6 +52,7 @@ from hexfeat.features.servo import (
     window_features,
 )
 from hexfeat.features.windows import windows_dataset
+from hexfeat.io.recording import Recording, read_recording, write_recording
 from hexfeat.models.estimators import TerrainClassifier, train
 from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, load_model
 from hexfeat.models.linear import LinearOvoSvm
@@ -95,6 +97,7 @@ __all__ = [
     "NonFiniteError",
     "PeriodStats",
     "PhaseBins",
+    "Recording",
     "Segments",
     "Sensor",
     "ShapeError",
@@ -118,10 +121,13 @@ __all__ = [
     "period_feature_names",
     "period_features",
     "period_features_batch",
+    "read_borealtc",
+    "read_recording",
     "read_sensor_csv",
     "recording_features",
     "train",
     "window_error",
     "window_features",
     "windows_dataset",
+    "write_recording",
 ]
