@@ -41,16 +41,12 @@ import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator, clone
 from sklearn.model_selection import LeaveOneGroupOut, StratifiedKFold
-from sklearn.naive_bayes import GaussianNB
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
 
 from hexfeat.errors import DatasetError, InputError
 from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
 from hexfeat.features.channels import MultiChannelRecording, Segments, cut_windows, read_sensor_csv
 from hexfeat.features.featureset import FeatureSet, PeriodStats
-from hexfeat.models.exported import KernelOvoSvm
+from hexfeat.models.exported import KernelOvoSvm, linear_svm, paper_naive_bayes, paper_svm
 
 __all__ = [
     "HOP_S",
@@ -81,15 +77,18 @@ PUBLISHED: dict[str, float] = {"SVM (four moments)": 0.780, "CNN": 0.940, "Mamba
 
 
 def _gnb(n_features: int) -> BaseEstimator:
-    return GaussianNB()
+    est: BaseEstimator = paper_naive_bayes()
+    return est
 
 
 def _rbf(n_features: int) -> BaseEstimator:
-    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=1.0, gamma=1.0 / n_features))
+    est: BaseEstimator = paper_svm()  # gamma="auto" is exactly 1 / n_features
+    return est
 
 
 def _linear(n_features: int) -> BaseEstimator:
-    return make_pipeline(StandardScaler(), SVC(kernel="linear", C=1.0))
+    est: BaseEstimator = linear_svm()
+    return est
 
 
 #: The models evaluated, by name: a factory of a fresh estimator for ``n_features``.

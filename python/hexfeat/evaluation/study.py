@@ -30,17 +30,19 @@ import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.model_selection import RepeatedStratifiedKFold, StratifiedKFold, cross_val_score
-from sklearn.naive_bayes import GaussianNB
-from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
 from sklearn.utils.metaestimators import available_if
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from hexfeat.errors import InputError, ModelError, ModelFormatError
-from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, model_from_json
-from hexfeat.models.linear import LinearOvoSvm
+from hexfeat.errors import InputError, ModelFormatError
+from hexfeat.models.exported import (
+    export_sklearn,
+    model_from_json,
+    paper_naive_bayes,
+    paper_svm,
+)
 
 __all__ = [
     "GaitConditionedClassifier",
@@ -64,15 +66,17 @@ GAIT_MODELS_FORMAT = "hexfeat-gait-models"
 
 
 def rbf_svm() -> Pipeline:
-    """The paper's SVM: z-scored features, ``SVC(kernel="rbf", C=1, gamma=1/n_features)``
-    (``gamma="auto"`` is exactly ``1 / n_features``)."""
-    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=1.0, gamma="auto"))
+    """The paper's SVM, :func:`hexfeat.models.paper_svm`: z-scored features,
+    ``SVC(kernel="rbf", C=1, gamma=1/n_features)``."""
+    est: Pipeline = paper_svm(scale=True)
+    return est
 
 
 def naive_bayes() -> Pipeline:
-    """The paper's naive Bayes: z-scored features, ``GaussianNB()`` (the scaling only
-    changes GaussianNB's variance floor, ``1e-9`` times the largest variance)."""
-    return make_pipeline(StandardScaler(), GaussianNB())
+    """The study's naive Bayes, :func:`hexfeat.models.paper_naive_bayes` on z-scored
+    features (``scale=True``)."""
+    est: Pipeline = paper_naive_bayes(scale=True)
+    return est
 
 
 def modality_of(name: str) -> str:
@@ -234,48 +238,15 @@ class GaitConditionedClassifier(ClassifierMixin, BaseEstimator):  # type: ignore
         )
 
 
-def _last_step(est: Any) -> tuple[Any, Any]:
-    """``(scaler, final)`` of a fitted estimator: a bare classifier, or a Pipeline of an
-    optional ``StandardScaler`` and a classifier."""
-    if isinstance(est, Pipeline):
-        steps = [s for _, s in est.steps if s is not None and s != "passthrough"]
-        if len(steps) == 1:
-            return None, steps[0]
-        if len(steps) == 2 and isinstance(steps[0], StandardScaler):
-            return steps[0], steps[1]
-        raise ModelError(
-            "estimator: only a classifier or a Pipeline(StandardScaler, classifier) can be "
-            f"exported, got a Pipeline of {[type(s).__name__ for s in steps]}"
-        )
-    return None, est
-
-
 def export_estimator(est: Any, feature_names: Sequence[str] | None = None) -> Any:
-    """A fitted estimator as hexfeat's Rust predictor: ``SVC(kernel="linear")`` to
-    :class:`hexfeat.LinearOvoSvm`, ``SVC(kernel="rbf")`` to ``hexfeat.KernelOvoSvm`` and
-    ``GaussianNB`` to ``hexfeat.GaussianNaiveBayes`` (when this hexfeat has them), each
-    alone or after a ``StandardScaler`` in a Pipeline. Anything else is a
-    :class:`~hexfeat.ModelError`."""
-    scaler, final = _last_step(est)
+    """A fitted estimator as hexfeat's Rust predictor, by
+    :func:`hexfeat.models.exported.export_sklearn`, its features named ``feature_names``
+    (default ``f0, f1, ...``)."""
     names = None if feature_names is None else [str(n) for n in feature_names]
     if names is None:
-        n = int(getattr(final, "n_features_in_", 0))
-        names = [f"f{i}" for i in range(n)]
-    if isinstance(final, SVC) and final.kernel == "linear":
-        return LinearOvoSvm.from_sklearn(final, scaler, feature_names=names)
-    cls: Any = None
-    if isinstance(final, SVC) and final.kernel == "rbf":
-        cls = KernelOvoSvm
-    elif isinstance(final, GaussianNB):
-        cls = GaussianNaiveBayes
-    if cls is None:
-        raise ModelError(
-            f"estimator: {type(final).__name__}"
-            f"{'(kernel=' + repr(final.kernel) + ')' if isinstance(final, SVC) else ''} "
-            "has no Rust predictor in hexfeat (exportable: SVC(kernel='linear'), "
-            "SVC(kernel='rbf'), GaussianNB)"
-        )
-    return cls.from_sklearn(final, scaler=scaler, feature_names=names)
+        final = est.steps[-1][1] if isinstance(est, Pipeline) else est
+        names = [f"f{i}" for i in range(int(getattr(final, "n_features_in_", 0)))]
+    return export_sklearn(est, names)
 
 
 def _model_from_json(text: str) -> Any:

@@ -55,7 +55,6 @@ from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
-    FeatureMismatchError,
     InputError,
     ModelError,
     ModelFormatError,
@@ -67,7 +66,6 @@ from hexfeat.features.servo import FeatureConfig, gait_phase
 
 __all__ = [
     "FORMAT",
-    "DescribedModel",
     "Extractor",
     "FeatureSet",
     "PeriodStats",
@@ -438,125 +436,3 @@ def feature_set_json(feature_set: FeatureSet | None) -> str | None:
             f"feature_set: expected a hexfeat.FeatureSet or FeatureConfig, got {feature_set!r}"
         )
     return json.dumps(feature_set.to_dict(), allow_nan=False)
-
-
-def _without_names(d: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in d.items() if k != "names"}
-
-
-class DescribedModel:
-    """What every exported model knows of its features: the servo-feature ``config`` or
-    a :class:`FeatureSet`, the ``feature_names``, free ``metadata``; and the checks that
-    refuse features of another set (:class:`~hexfeat.errors.FeatureMismatchError`).
-
-    A mixin of :class:`hexfeat.LinearOvoSvm`, :class:`hexfeat.KernelOvoSvm` and
-    :class:`hexfeat.GaussianNaiveBayes`; needs ``self._native`` and ``self.predict``.
-    """
-
-    __slots__ = ()
-
-    def _described(self) -> Any:
-        """The native model (``self._native`` of the class using the mixin)."""
-        return self.__getattribute__("_native")
-
-    def predict(self, X: Any) -> npt.NDArray[Any]:
-        raise NotImplementedError
-
-    @property
-    def feature_names(self) -> list[str]:
-        """One name per feature, in the model's order."""
-        return list(self._described().feature_names)
-
-    @property
-    def metadata(self) -> dict[str, str]:
-        return dict(self._described().metadata)
-
-    @property
-    def config(self) -> FeatureConfig | None:
-        """The servo-feature config the model was trained on (None for other features)."""
-        cfg: FeatureConfig | None = self._described().config
-        return cfg
-
-    @property
-    def feature_set(self) -> FeatureSet | None:
-        """The :class:`FeatureSet` the model expects (None when it has none)."""
-        text = self._described().feature_set
-        if text is None:
-            return None
-        return FeatureSet.from_dict(json.loads(text))
-
-    def check_feature_names(self, names: Sequence[str]) -> None:
-        """Raise :class:`~hexfeat.errors.FeatureMismatchError` naming the first
-        difference between ``names`` and the model's feature names."""
-        own = self.feature_names
-        got = [str(n) for n in names]
-        for i, (a, b) in enumerate(zip(own, got, strict=False)):
-            if a != b:
-                raise FeatureMismatchError(
-                    f"feature names: feature {i} is {b!r}, the model expects {a!r}"
-                )
-        if len(got) != len(own):
-            raise FeatureMismatchError(
-                f"feature names: got {len(got)} features, the model expects {len(own)}"
-            )
-
-    def check_feature_set(self, feature_set: FeatureSet | FeatureConfig) -> None:
-        """Raise :class:`~hexfeat.errors.FeatureMismatchError` unless ``feature_set``
-        makes the features this model expects: the same extractors, channels and rate
-        (and names, once known) for a :class:`FeatureSet`, the same config for a
-        :class:`~hexfeat.FeatureConfig`."""
-        if isinstance(feature_set, FeatureConfig):
-            own_cfg = self.config
-            if own_cfg is None:
-                raise FeatureMismatchError(
-                    "feature set: the model was not trained on hexfeat servo window features"
-                )
-            if own_cfg != feature_set:
-                raise FeatureMismatchError(
-                    f"feature set: the model was trained with {own_cfg!r}, not {feature_set!r}"
-                )
-            return
-        if not isinstance(feature_set, FeatureSet):
-            raise InputError(
-                f"feature_set: expected a hexfeat.FeatureSet or FeatureConfig, got {feature_set!r}"
-            )
-        own = self.feature_set
-        if own is None:
-            raise FeatureMismatchError(
-                "feature set: the model carries no feature set (it was exported without one)"
-            )
-        a, b = _without_names(own.to_dict()), _without_names(feature_set.to_dict())
-        if a["rate_hz"] != b["rate_hz"]:
-            raise FeatureMismatchError(
-                f"feature set: rate {b['rate_hz']!r} Hz, the model expects {a['rate_hz']!r} Hz"
-            )
-        if a["extractors"] != b["extractors"]:
-            for i, (ea, eb) in enumerate(zip(a["extractors"], b["extractors"], strict=False)):
-                if ea != eb:
-                    raise FeatureMismatchError(
-                        f"feature set: extractor {i} is {eb!r}, the model expects {ea!r}"
-                    )
-            raise FeatureMismatchError(
-                f"feature set: {len(b['extractors'])} extractors, the model expects "
-                f"{len(a['extractors'])}"
-            )
-        if feature_set.names is not None:
-            self.check_feature_names(feature_set.names)
-
-    def features(self, segments: Segments | Sequence[Segments]) -> Array:
-        """``X`` of ``segments`` computed with the model's own feature set, checked to
-        give the model's feature names."""
-        own = self.feature_set
-        if own is None:
-            raise FeatureMismatchError(
-                "feature set: the model carries no feature set (it was exported without one)"
-            )
-        own.names = None  # the names of this recording are checked against the model's
-        X, names = own.transform(segments)
-        self.check_feature_names(names)
-        return X
-
-    def predict_features(self, segments: Segments | Sequence[Segments]) -> npt.NDArray[Any]:
-        """Labels of ``segments`` (from :func:`hexfeat.cut_windows` and friends), their
-        features computed with the model's own feature set."""
-        return self.predict(self.features(segments))

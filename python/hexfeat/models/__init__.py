@@ -12,6 +12,8 @@ from hexfeat.models.estimators import TerrainClassifier, train
 from hexfeat.models.exported import (
     GaussianNaiveBayes,
     KernelOvoSvm,
+    export_sklearn,
+    linear_svm,
     load_model,
     model_from_json,
     paper_naive_bayes,
@@ -24,6 +26,8 @@ __all__ = [
     "KernelOvoSvm",
     "LinearOvoSvm",
     "TerrainClassifier",
+    "export_sklearn",
+    "linear_svm",
     "load_model",
     "model_from_json",
     "paper_naive_bayes",

@@ -22,22 +22,24 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
-from typing import Any, TypedDict, TypeVar
+from typing import Any, TypedDict
 
 import numpy as np
 import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import InputError, ModelError
-from hexfeat.features.featureset import DescribedModel, FeatureSet, feature_set_json
+from hexfeat.errors import ModelError
+from hexfeat.features.featureset import FeatureSet, feature_set_json
 from hexfeat.features.servo import FeatureConfig
+from hexfeat.models.base import ExportedModel, model_path
 from hexfeat.models.linear import LinearOvoSvm, check_labels
 
 __all__ = [
     "GaussianNaiveBayes",
     "KernelOvoSvm",
+    "export_sklearn",
+    "linear_svm",
     "load_model",
     "model_from_json",
     "paper_naive_bayes",
@@ -45,13 +47,13 @@ __all__ = [
 ]
 
 _KERNELS = ("rbf", "linear", "poly", "sigmoid")
-_M = TypeVar("_M", bound="_Model")
 
 
 def paper_svm(scale: bool = True) -> Any:
     """Hoffmann et al.'s RBF SVM, unfitted: ``SVC(kernel="rbf", C=1, gamma="auto")``
     (scikit-learn's ``gamma="auto"`` is exactly ``1 / n_features``, taken at ``fit``),
-    behind a ``StandardScaler`` when ``scale`` (a ``Pipeline``)."""
+    behind a ``StandardScaler`` when ``scale`` (a ``Pipeline``). The study, the
+    BorealTC evaluation and the per-gait classifier all use this one."""
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
     from sklearn.svm import SVC
@@ -60,12 +62,27 @@ def paper_svm(scale: bool = True) -> Any:
     return make_pipeline(StandardScaler(), svc) if scale else svc
 
 
-def paper_naive_bayes() -> Any:
-    """Hoffmann et al.'s naive Bayes, unfitted: ``GaussianNB()`` (no scaler: a per-class
-    Gaussian per feature does not depend on the features' units)."""
+def paper_naive_bayes(scale: bool = False) -> Any:
+    """Hoffmann et al.'s naive Bayes, unfitted: ``GaussianNB()``. Without a scaler by
+    default (a per-class Gaussian per feature does not depend on the features' units);
+    ``scale=True`` puts a ``StandardScaler`` before it, as the study does (z-scoring only
+    changes GaussianNB's variance floor, ``1e-9`` times the largest variance)."""
     from sklearn.naive_bayes import GaussianNB
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
 
-    return GaussianNB()
+    return make_pipeline(StandardScaler(), GaussianNB()) if scale else GaussianNB()
+
+
+def linear_svm(C: float = 1.0, scale: bool = True) -> Any:
+    """Best et al.'s linear one-vs-one SVM, unfitted: ``SVC(kernel="linear", C=C)``
+    behind a ``StandardScaler`` when ``scale``."""
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    svc = SVC(kernel="linear", C=C)
+    return make_pipeline(StandardScaler(), svc) if scale else svc
 
 
 def _split_pipeline(arg: str, est: Any, scaler: Any) -> tuple[Any, Any]:
@@ -180,93 +197,7 @@ def _dense(arg: str, a: Any, ndim: int) -> npt.NDArray[np.float64]:
     return as_f64(arg, a, ndim)
 
 
-class _Model(DescribedModel):
-    """Shared face of the exported models over a native one."""
-
-    __slots__ = ("_classes", "_native")
-    _native_type: Any = None
-
-    def __init__(self, native: Any) -> None:
-        self._native = native
-        self._classes = np.asarray(native.classes)
-
-    @property
-    def classes_(self) -> npt.NDArray[Any]:
-        """Class labels, sorted, as the estimator's ``classes_``."""
-        return self._classes
-
-    @property
-    def n_features_in_(self) -> int:
-        n: int = self._native.n_features
-        return n
-
-    @property
-    def scaler_mean(self) -> npt.NDArray[np.float64] | None:
-        m: npt.NDArray[np.float64] | None = self._native.scaler_mean
-        return m
-
-    @property
-    def scaler_scale(self) -> npt.NDArray[np.float64] | None:
-        s: npt.NDArray[np.float64] | None = self._native.scaler_scale
-        return s
-
-    def _rows(self, X: Any) -> npt.NDArray[np.float64]:
-        x = as_f64("X", X, (1, 2))
-        return x.reshape(1, -1) if x.ndim == 1 else x
-
-    def predict(self, X: Any) -> npt.NDArray[Any]:
-        """Predicted labels of ``X`` (``(n, n_features)``; a 1-D ``X`` is one row)."""
-        x = as_f64("X", X, (1, 2))
-        if x.ndim == 1:
-            i = self._native.predict_index(x)
-            return self._classes[i : i + 1]
-        out: npt.NDArray[Any] = self._classes.take(self._native.predict_indices(x))
-        return out
-
-    def to_json(self) -> str:
-        """The model file's text (``docs/model-format.md``)."""
-        text: str = self._native.to_json()
-        return text
-
-    @classmethod
-    def from_json(cls: type[_M], text: str, path: str = "<string>") -> _M:
-        """Parse a model file's text of this class's format (``path`` labels errors)."""
-        return cls(cls._native_type.from_json(text, path))
-
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the model file (UTF-8 JSON, ``docs/model-format.md``). The checksum is
-        an integrity check against accidents, not a signature."""
-        Path(path).write_text(self.to_json(), encoding="utf-8")
-
-    @classmethod
-    def load(cls: type[_M], path: str | os.PathLike[str], max_bytes: int | None = None) -> _M:
-        """Read a model file of this class's format written by :meth:`save` (a file over
-        ``max_bytes``, default 256 MiB, is refused unread; an edited, truncated or
-        other-format file is a :class:`~hexfeat.ModelFormatError`)."""
-        return cls(cls._native_type.load(_path(path), max_bytes))
-
-    def __eq__(self, other: object) -> bool:
-        return (
-            isinstance(other, _Model)
-            and type(other) is type(self)
-            and self.to_json() == other.to_json()
-        )
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        classes = ", ".join(repr(c) for c in self._classes.tolist())
-        return f"{type(self).__name__}(classes=[{classes}], n_features={self.n_features_in_})"
-
-
-def _path(path: Any) -> str:
-    p = os.fspath(path)
-    if not isinstance(p, str):
-        raise InputError(f"path: expected a str or os.PathLike[str] path, got {p!r}")
-    return p
-
-
-class KernelOvoSvm(_Model):
+class KernelOvoSvm(ExportedModel):
     """A kernel one-vs-one SVM predicting in Rust exactly as ``sklearn.svm.SVC``.
 
     Build it with :meth:`from_sklearn`; ``decision_function`` has one column per class
@@ -375,7 +306,7 @@ class KernelOvoSvm(_Model):
         return d[:, 0] if len(self._classes) == 2 else d
 
 
-class GaussianNaiveBayes(_Model):
+class GaussianNaiveBayes(ExportedModel):
     """Gaussian naive Bayes predicting in Rust as ``sklearn.naive_bayes.GaussianNB``."""
 
     __slots__ = ()
@@ -456,6 +387,48 @@ _WRAPPERS: dict[type, type] = {
 }
 
 
+def export_sklearn(
+    estimator: Any,
+    feature_names: Sequence[str] | None = None,
+    feature_set: FeatureSet | FeatureConfig | None = None,
+    *,
+    metadata: Mapping[str, str] | None = None,
+) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes:
+    """The one export: a fitted scikit-learn estimator as hexfeat's Rust predictor.
+
+    ``SVC(kernel="linear")`` becomes a :class:`~hexfeat.LinearOvoSvm`, any other
+    ``SVC`` a :class:`KernelOvoSvm`, ``GaussianNB`` a :class:`GaussianNaiveBayes`; each
+    alone or after a ``StandardScaler`` in a ``Pipeline``. ``feature_set``: the
+    :class:`~hexfeat.FeatureSet` or servo :class:`~hexfeat.FeatureConfig` the features
+    come from. Anything else is a :class:`~hexfeat.ModelError`."""
+    from sklearn.naive_bayes import GaussianNB
+    from sklearn.svm import SVC
+
+    final, scaler = _split_pipeline("estimator", estimator, None)
+    if isinstance(final, SVC) and final.kernel == "linear":
+        return LinearOvoSvm.from_sklearn(
+            final,
+            scaler,
+            config=feature_set if isinstance(feature_set, FeatureConfig) else None,
+            feature_names=feature_names,
+            metadata=metadata,
+            feature_set=feature_set if isinstance(feature_set, FeatureSet) else None,
+        )
+    if isinstance(final, SVC):
+        return KernelOvoSvm.from_sklearn(
+            final, scaler, feature_names, feature_set, metadata=metadata
+        )
+    if isinstance(final, GaussianNB):
+        return GaussianNaiveBayes.from_sklearn(
+            final, scaler, feature_names, feature_set, metadata=metadata
+        )
+    kernel = f"(kernel={final.kernel!r})" if isinstance(final, SVC) else ""
+    raise ModelError(
+        f"estimator: {type(final).__name__}{kernel} has no Rust predictor in hexfeat "
+        "(exportable: SVC, GaussianNB, alone or after a StandardScaler)"
+    )
+
+
 def _wrap(native: Any) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes:
     out: LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes = _WRAPPERS[type(native)](native)
     return out
@@ -467,7 +440,7 @@ def load_model(
     """Read a model file of any format: a :class:`~hexfeat.LinearOvoSvm`,
     :class:`KernelOvoSvm` or :class:`GaussianNaiveBayes`, whichever the file holds
     (checks as :meth:`KernelOvoSvm.load`)."""
-    return _wrap(_native.load_model(_path(path), max_bytes))
+    return _wrap(_native.load_model(model_path(path), max_bytes))
 
 
 def model_from_json(

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -12,9 +10,10 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import InputError, ModelError
-from hexfeat.features.featureset import DescribedModel, FeatureSet, feature_set_json
+from hexfeat.errors import ModelError
+from hexfeat.features.featureset import FeatureSet, feature_set_json
 from hexfeat.features.servo import FeatureConfig, recording_features, window_features
+from hexfeat.models.base import ExportedModel
 
 __all__ = ["LinearOvoSvm", "check_labels"]
 
@@ -73,7 +72,7 @@ def check_labels(arg: str, labels: Any) -> list[int] | list[str]:
     return [int(v) for v in distinct]
 
 
-class LinearOvoSvm(DescribedModel):
+class LinearOvoSvm(ExportedModel):
     """A linear one-vs-one SVM, predicting in Rust exactly as ``SVC(kernel="linear")``.
 
     Build it with :meth:`from_sklearn` (or :meth:`hexfeat.TerrainClassifier.export`),
@@ -82,11 +81,8 @@ class LinearOvoSvm(DescribedModel):
     the feature names, so the model knows which features it expects.
     """
 
-    __slots__ = ("_classes", "_native")
-
-    def __init__(self, native: _native.LinearOvoSvm) -> None:
-        self._native = native
-        self._classes = np.asarray(native.classes)
+    __slots__ = ()
+    _native_type = _native.LinearOvoSvm
 
     # construction -------------------------------------------------------------------
     @classmethod
@@ -153,62 +149,27 @@ class LinearOvoSvm(DescribedModel):
 
     # properties ----------------------------------------------------------------------
     @property
-    def classes_(self) -> npt.NDArray[Any]:
-        """Class labels, sorted, as ``SVC.classes_``."""
-        return self._classes
-
-    @property
-    def n_features_in_(self) -> int:
-        return self._native.n_features
-
-    @property
     def n_pairs(self) -> int:
         """Number of decision columns: ``C(C-1)/2``, or 1 for two classes."""
-        return self._native.n_pairs
+        n: int = self._native.n_pairs
+        return n
 
     @property
     def pairs(self) -> list[tuple[int, int]]:
         """Class index pairs ``(i, j)`` of the decision columns."""
-        return self._native.pairs
+        return [(int(i), int(j)) for i, j in self._native.pairs]
 
     @property
     def coef_(self) -> npt.NDArray[np.float64]:
-        return self._native.coef
+        w: npt.NDArray[np.float64] = self._native.coef
+        return w
 
     @property
     def intercept_(self) -> npt.NDArray[np.float64]:
-        return self._native.intercept
-
-    @property
-    def scaler_mean(self) -> npt.NDArray[np.float64] | None:
-        return self._native.scaler_mean
-
-    @property
-    def scaler_scale(self) -> npt.NDArray[np.float64] | None:
-        return self._native.scaler_scale
-
-    @property
-    def config(self) -> FeatureConfig | None:
-        """The feature config the model was trained on (None for a custom feature set)."""
-        return self._native.config
-
-    @property
-    def feature_names(self) -> list[str]:
-        return self._native.feature_names
-
-    @property
-    def metadata(self) -> dict[str, str]:
-        return self._native.metadata
-
-    def __repr__(self) -> str:
-        classes = ", ".join(repr(c) for c in self._classes.tolist())
-        return f"LinearOvoSvm(classes=[{classes}], n_features={self.n_features_in_})"
+        b: npt.NDArray[np.float64] = self._native.intercept
+        return b
 
     # prediction ----------------------------------------------------------------------
-    def _rows(self, X: Any) -> npt.NDArray[np.float64]:
-        x = as_f64("X", X, (1, 2))
-        return x.reshape(1, -1) if x.ndim == 1 else x
-
     def decision_function(self, X: Any) -> npt.NDArray[np.float64]:
         """One-vs-one decision values, shape ``(n, n_pairs)``; a 1-D ``X`` is one row.
 
@@ -217,15 +178,8 @@ class LinearOvoSvm(DescribedModel):
         scikit-learn's: ``d >= 0`` means ``classes_[1]``. A decision that overflows
         for finite ``X`` (features near 1e308) raises :class:`ModelError` naming the row.
         """
-        return self._native.decision_function(self._rows(X))
-
-    def predict(self, X: Any) -> npt.NDArray[Any]:
-        """Predicted labels of ``X`` (``(n, n_features)``; a 1-D ``X`` is one row)."""
-        x = as_f64("X", X, (1, 2))
-        if x.ndim == 1:  # the robot's case: one window, one label, no batch overhead
-            i = self._native.predict_index(x)
-            return self._classes[i : i + 1]
-        return self._classes.take(self._native.predict_indices(x))
+        d: npt.NDArray[np.float64] = self._native.decision_function(self._rows(X))
+        return d
 
     def check_config(self, config: FeatureConfig) -> None:
         """Raise :class:`ModelError` unless ``config`` is the config the model was trained on."""
@@ -254,43 +208,3 @@ class LinearOvoSvm(DescribedModel):
         if cfg is None:
             raise ModelError("config: this model was not trained on hexfeat window features")
         return cfg
-
-    # files ----------------------------------------------------------------------------
-    def to_json(self) -> str:
-        """The model file's text (see ``hexfeat.models.linear.FORMAT_DOC``)."""
-        return self._native.to_json()
-
-    @classmethod
-    def from_json(cls, text: str, path: str = "<string>") -> LinearOvoSvm:
-        """Parse a model file's text (``path`` labels error messages); as :meth:`load`."""
-        return cls(_native.LinearOvoSvm.from_json(text, path))
-
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the model file (UTF-8 JSON, format version 1, see ``FORMAT_DOC``).
-
-        The file's checksum is an integrity check against accidents (a truncated copy,
-        a stray edit), not a signature: anyone who edits the file and recomputes the
-        checksum makes a file that loads. Load models only from sources you trust.
-        """
-        Path(path).write_text(self.to_json(), encoding="utf-8")
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str], max_bytes: int | None = None) -> LinearOvoSvm:
-        """Read a model file written by :meth:`save` (a UTF-8 byte-order mark is skipped).
-
-        A file larger than ``max_bytes`` (default 256 MiB, far above any real model)
-        is refused from its size, unread; one that is not a JSON object is refused at
-        its first byte; another version, a truncated or an edited file (checksum
-        mismatch), or a model with non-finite or overflowing numbers is a
-        :class:`~hexfeat.ModelFormatError`. The checksum is an integrity check, not a signature
-        (see :meth:`save`). A missing file raises :class:`FileNotFoundError`.
-        """
-        p = os.fspath(path)
-        if not isinstance(p, str):
-            raise InputError(f"path: expected a str or os.PathLike[str] path, got {p!r}")
-        return cls(_native.LinearOvoSvm.load(p, max_bytes))
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, LinearOvoSvm) and self.to_json() == other.to_json()
-
-    __hash__ = None  # type: ignore[assignment]
