@@ -27,9 +27,11 @@ __all__ = [
     "period_features_batch",
     "phase_bin_block",
     "recording_features",
+    "resample_sensors",
     "spectrum_block",
     "window_error",
     "window_features",
+    "window_offsets",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -329,3 +331,5 @@ def model_from_json(
 ) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes: ...
 def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
 def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
+def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...
+def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...

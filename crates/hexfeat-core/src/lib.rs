@@ -75,6 +75,7 @@ pub mod period;
 pub mod phase;
 pub mod phase_stats;
 pub mod recording;
+pub mod resample;
 pub mod servo_log;
 pub mod spectrum;
 pub mod streaming;

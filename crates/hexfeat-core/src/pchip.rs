@@ -196,6 +196,16 @@ pub struct Located {
 }
 
 impl Located {
+    /// Number of located points.
+    pub fn len(&self) -> usize {
+        self.interval.len()
+    }
+
+    /// Whether no point is located.
+    pub fn is_empty(&self) -> bool {
+        self.interval.is_empty()
+    }
+
     /// Locate sorted `xq`, all inside `[x[0], x[n-1]]`, in strictly increasing `x`.
     pub fn locate_sorted(&mut self, x: &[f64], xq: &[f64]) {
         self.locate_sorted_from(x, 0.0, xq);

@@ -1,11 +1,16 @@
 //! Bindings of the phase-bin and spectrum blocks over any channels (docs/math.md §1),
-//! used by `hexfeat.featureset.PhaseBins` and `Spectrum`.
+//! used by `hexfeat.features.featureset.PhaseBins` and `Spectrum`; resampling several
+//! sensors onto one grid and the multi-channel window rule.
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use hexfeat_core::resample::SensorSamples;
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};
-use crate::errors::BindResult;
+use crate::errors::{shape_error, BindResult};
 
 /// `C * n_bins * 5` phase-bin statistics of `x` (`(n, C)`, float64, C order) with the
 /// phase `phase_deg` (`(n,)` degrees).
@@ -41,5 +46,59 @@ pub fn spectrum_block_py<'py>(
     let out = release_gil(py, flat.len(), || {
         hexfeat_core::spectrum_block(flat, n_channels, fs, n_bins)
     })?;
+    Ok(out.into_pyarray(py))
+}
+
+/// Every channel of the sensors `(t_i (n_i,), data_i (n_i, C_i))` on the grid
+/// `t0 + k / rate_hz` of their common span (`hexfeat_core::resample`): `(t (N,),
+/// x (N, sum C_i))`, channels in parallel with the GIL released.
+#[pyfunction(name = "resample_sensors")]
+pub fn resample_sensors_py<'py>(
+    py: Python<'py>,
+    times: Vec<PyReadonlyArray1<'py, f64>>,
+    data: Vec<PyReadonlyArray2<'py, f64>>,
+    rate_hz: f64,
+) -> BindResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    if times.len() != data.len() {
+        return Err(shape_error(
+            "data",
+            format!(
+                "one data array per times array ({}), got {}",
+                times.len(),
+                data.len()
+            ),
+        ));
+    }
+    let mut sensors = Vec::with_capacity(times.len());
+    for (i, (t, d)) in times.iter().zip(&data).enumerate() {
+        sensors.push(SensorSamples {
+            t: slice(&format!("times[{i}]"), t)?,
+            data: slice(&format!("data[{i}]"), d)?,
+            n_channels: d.shape()[1],
+        });
+    }
+    let rows: usize = sensors.iter().map(|s| s.t.len()).sum();
+    let grid = release_gil(py, rows, || {
+        hexfeat_core::resample::resample(&sensors, rate_hz)
+    })?;
+    let n = grid.t.len();
+    let x =
+        Array2::from_shape_vec((n, grid.n_channels), grid.x).map_err(|e| shape_error("x", e))?;
+    Ok((grid.t.into_pyarray(py), x.into_pyarray(py)))
+}
+
+/// First grid samples of the windows of `n` samples every `hop_s` seconds on `n_grid`
+/// counted grid samples at `rate_hz` (the multi-channel window rule,
+/// `hexfeat_core::resample::window_offsets`).
+#[pyfunction(name = "window_offsets")]
+pub fn window_offsets_py<'py>(
+    py: Python<'py>,
+    n_grid: usize,
+    n: usize,
+    hop_s: f64,
+    rate_hz: f64,
+) -> BindResult<Bound<'py, PyArray1<i64>>> {
+    let k = hexfeat_core::resample::window_offsets(n_grid, n, hop_s, rate_hz)?;
+    let out: Vec<i64> = k.into_iter().map(|v| v as i64).collect();
     Ok(out.into_pyarray(py))
 }

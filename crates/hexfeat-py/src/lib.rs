@@ -22,7 +22,9 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _native {
     #[pymodule_export]
-    use super::channel_blocks::{phase_bin_block_py, spectrum_block_py};
+    use super::channel_blocks::{
+        phase_bin_block_py, resample_sensors_py, spectrum_block_py, window_offsets_py,
+    };
     #[pymodule_export]
     use super::contact::PyContactDetector;
     #[pymodule_export]

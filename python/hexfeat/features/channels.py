@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat import _native
 from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import (
     ColumnError,
@@ -242,10 +243,11 @@ class MultiChannelRecording:
         of :attr:`channels`), interpolated with :func:`hexfeat.pchip`.
         """
         rate = self.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
-        t0, t1 = self.span
-        grid = t0 + np.arange(grid_size(t0, t1, rate)) / rate
-        cols = [c for s in self.sensors for c in on_grid(s.t, s.data, grid)]
-        return grid, np.ascontiguousarray(np.column_stack(cols))
+        self.span  # noqa: B018  (the same WindowError as before for no common span)
+        t, x = _native.resample_sensors(
+            [s.t for s in self.sensors], [s.data for s in self.sensors], rate
+        )
+        return t, x
 
     def labels_at(self, times: Any) -> list[Any]:
         """The label in force at each of ``times`` (``None`` before the first label time)."""
@@ -266,7 +268,8 @@ def on_grid(t: Array, data: Array, grid: Array) -> list[Array]:
 
 
 def window_offset(m: int, hop_s: float, rate_hz: float) -> int:
-    """Grid sample where window ``m`` of :func:`cut_windows` starts: ``round(m hop rate)``."""
+    """Grid sample where window ``m`` of :func:`cut_windows` starts: ``round(m hop rate)``
+    (ties to even; the rule of ``hexfeat_core::resample::window_offset``)."""
     return round(m * hop_s * rate_hz)
 
 
@@ -347,14 +350,7 @@ def cut_windows(
     if n < 2:
         raise ConfigError(f"window_s: {w} s is fewer than 2 samples at {rate} Hz")
     n_grid = grid_count(t0, t1, rate)
-    starts: list[float] = []
-    m = 0
-    while True:
-        k = window_offset(m, hop, rate)
-        if k + n > n_grid:
-            break
-        starts.append(t0 + k / rate)
-        m += 1
+    starts = [t0 + int(k) / rate for k in _native.window_offsets(n_grid, n, hop, rate)]
     labels = rec.labels_at(starts) if rec.label_times is not None else None
     return _segments(rec, rate, starts, [n] * len(starts), labels)
 
