@@ -156,7 +156,7 @@ pub fn window_offsets(n_grid: usize, n: usize, hop: f64, rate: f64) -> Result<Ve
         return Ok(Vec::new());
     }
     let estimate = ((n_grid - n) as f64 / (hop * rate)).floor();
-    if !(estimate < MAX_WINDOWS as f64) {
+    if estimate.is_nan() || estimate >= MAX_WINDOWS as f64 {
         return Err(Error::config(
             "hop_s",
             hop,
