@@ -49,6 +49,9 @@ pub fn spectrum_block_py<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// The grid times and the channels on it.
+type OnGrid<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Every channel of the sensors `(t_i (n_i,), data_i (n_i, C_i))` on the grid
 /// `t0 + k / rate_hz` of their common span (`hexfeat_core::resample`): `(t (N,),
 /// x (N, sum C_i))`, channels in parallel with the GIL released.
@@ -58,7 +61,7 @@ pub fn resample_sensors_py<'py>(
     times: Vec<PyReadonlyArray1<'py, f64>>,
     data: Vec<PyReadonlyArray2<'py, f64>>,
     rate_hz: f64,
-) -> BindResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> BindResult<OnGrid<'py>> {
     if times.len() != data.len() {
         return Err(shape_error(
             "data",
