@@ -322,6 +322,18 @@ class FeatureSet:
         self.extractors = exs
         self.rate_hz = None if rate_hz is None else positive_number("rate_hz", rate_hz)
         self.names: list[str] | None = None if names is None else [str(n) for n in names]
+        # names and each extractor's channels per recording layout, made once: a dataset
+        # of many recordings has one or a few layouts
+        self._layouts: dict[tuple[Any, ...], tuple[list[str], list[list[str]]]] = {}
+
+    def _layout(self, channels: Sequence[str]) -> tuple[list[str], list[list[str]]]:
+        key = (tuple(channels), *(id(e) for e in self.extractors))
+        hit = self._layouts.get(key)
+        if hit is None:
+            chans = list(channels)
+            hit = (self.feature_names(chans), [resolve(e.channels, chans) for e in self.extractors])
+            self._layouts[key] = hit
+        return hit
 
     def feature_names(self, channels: Sequence[str]) -> list[str]:
         """The names the set gives for a recording with ``channels``."""
@@ -354,11 +366,12 @@ class FeatureSet:
                     f"segments[{k}]: sampled at {seg.rate_hz} Hz, the feature set expects "
                     f"{self.rate_hz} Hz (cut with rate_hz={self.rate_hz})"
                 )
-            names = self.feature_names(seg.channels)
-            if self.names is not None:
+            names, resolved = self._layout(seg.channels)
+            if self.names is None:
+                self.names = list(names)
+            else:
                 self.check_names(names)
-            self.names = names
-            parts = [e.transform(seg, resolve(e.channels, seg.channels)) for e in self.extractors]
+            parts = [e.transform(seg, ch) for e, ch in zip(self.extractors, resolved, strict=True)]
             blocks.append(np.hstack(parts) if len(seg) else np.empty((0, len(names))))
         assert self.names is not None
         return np.vstack(blocks), list(self.names)
