@@ -7,7 +7,7 @@ The ten runs of ``tests/data/borealtc-mini`` are resampled to 100 Hz and cut int
   (Hoffmann's 19 period features of the 10 channels, 190 per window; one
   ``period_features_batch`` call per run);
 - ``baseline``: the same 190 features by the NumPy/SciPy reference of
-  ``tests/test_period_features.py`` (``ref_period``), window after window.
+  ``tests/features/test_period_features.py`` (``ref_period``), window after window.
 
 The report gives both per window and their ratio. No target: this is the cost of the
 generic multi-channel path on real recordings (sampling jitter, two rates).

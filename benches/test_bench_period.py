@@ -1,5 +1,5 @@
 """Period features (docs/math.md §3): hexfeat against the NumPy/SciPy reference of
-tests/test_period_features.py, and the closest features of kymora, tsfresh and tsfel
+tests/features/test_period_features.py, and the closest features of kymora, tsfresh and tsfel
 when they are installed (each computing its equivalents of the 19 on the same series).
 
 Cases:

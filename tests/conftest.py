@@ -32,3 +32,17 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+# Slow tests (MuJoCo simulations, Dask clusters) carry the ``slow`` marker, by folder:
+# ``pytest -m "not slow"`` is the quick loop; ``.ci/run`` runs everything.
+_SLOW = ("sim", "fleet")
+_SLOW_FILES = ("test_demo.py", "test_study.py", "test_puppy.py", "test_rough.py")
+
+
+def pytest_collection_modifyitems(config, items):  # type: ignore[no-untyped-def]
+    import pytest
+
+    for item in items:
+        parts = item.path.parts
+        if any(p in _SLOW for p in parts[-2:-1]) or item.path.name in _SLOW_FILES:
+            item.add_marker(pytest.mark.slow)

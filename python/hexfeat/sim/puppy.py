@@ -154,7 +154,7 @@ def _g(amp: Sequence[float], off: Sequence[float], lag: Sequence[float]) -> Gait
 #: trot back the same diagonal legs' sequence run the other way round (FL, HR, FR,
 #: HL), pace moves the lateral pairs in phase. The directions (bound, walk, crawl
 #: forward, trot back backward, turns and sided bounds to their side) were checked on
-#: the flat grounds (tests/test_puppy.py); on the ridged grounds the feet, which never
+#: the flat grounds (tests/sim/test_puppy.py); on the ridged grounds the feet, which never
 #: leave the ground far, often catch on the ridges and the straight gaits barely move.
 GAITS: dict[str, GaitParams] = {
     "bound": _g((0.35, 0.35, 0.35, 0.35), (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.25, 0.25)),

@@ -21,7 +21,7 @@ from hexfeat.features.channels import cut_windows
 from hexfeat.io.rosbag import LogFormatError, read_sensors, sensor_topic
 
 IMU = "sensor_msgs/msg/Imu"
-MINI = Path(__file__).parent / "data" / "borealtc-mini"
+MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 WHEELS = {
     "topic": "/wheels",
     "joints": ["left", "right"],

@@ -257,9 +257,6 @@ def test_terrain_classifier_in_pipeline_and_cv():
 
 
 def test_train_from_recordings(tmp_path):
-    import sys
-
-    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     from reference import make_servo_log
 
     recs, labels = [], []

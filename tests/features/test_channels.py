@@ -27,7 +27,7 @@ from hexfeat.features.channels import (
     read_sensor_csv,
 )
 
-MINI = Path(__file__).parent / "data" / "borealtc-mini"
+MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 
 
 def _uniform(name: str, t0: float, t1: float, rate: float, chans: list[str]) -> Sensor:

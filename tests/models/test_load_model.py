@@ -229,7 +229,7 @@ def test_the_shipped_borealtc_model_exports_and_predicts_in_rust(tmp_path):
 
     from hexfeat.evaluation import borealtc
 
-    runs = borealtc.read_borealtc(Path(__file__).parent / "data" / "borealtc-mini")
+    runs = borealtc.read_borealtc(Path(__file__).resolve().parents[1] / "data" / "borealtc-mini")
     w = borealtc.borealtc_windows(runs[:4])
     model = borealtc.export_shipped_model(w)
     est = borealtc.MODELS[borealtc.SHIPPED_MODEL](w.X.shape[1]).fit(w.X, w.y)

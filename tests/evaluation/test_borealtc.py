@@ -20,7 +20,7 @@ from hexfeat.evaluation.borealtc import (
     read_borealtc,
 )
 
-MINI = Path(__file__).parent / "data" / "borealtc-mini"
+MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 TERRAINS = ["ASPHALT", "FLOORING", "ICE", "SANDY_LOAM", "SNOW"]
 
 

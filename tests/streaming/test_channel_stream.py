@@ -21,7 +21,7 @@ from hexfeat.features.channels import MultiChannelRecording, Sensor, cut_windows
 from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
 from hexfeat.sim import puppy as P
 
-BOREAL = Path(__file__).parent / "data" / "borealtc-mini"
+BOREAL = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 
 
 def messages(rec: MultiChannelRecording, rng: np.random.Generator, most: int) -> list:
