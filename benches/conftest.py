@@ -21,6 +21,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 # tests/reference.py: the independent NumPy/SciPy implementation of docs/math.md §1
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(1, str(ROOT / "tests" / "features"))  # test_period_features: references
 
 import hexfeat  # noqa: E402
 from hexfeat.synthetic import servo_log, terrain_like_logs  # noqa: E402

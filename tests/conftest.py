@@ -1,8 +1,18 @@
 """Shared pytest/hypothesis configuration for the hexfeat test suite."""
 
 import os
+import sys
+from pathlib import Path
 
 from hypothesis import HealthCheck, settings
+
+# Tests share a few helpers across folders (``from test_rosbag import LogWriter``): every
+# folder of the suite is importable, as the one flat folder was.
+_HERE = Path(__file__).resolve().parent
+for _sub in sorted(_HERE.iterdir()):
+    if _sub.is_dir() and _sub.name != "data" and not _sub.name.startswith((".", "_")):
+        if str(_sub) not in sys.path:
+            sys.path.append(str(_sub))
 
 settings.register_profile(
     "default",
