@@ -92,9 +92,11 @@ arguments an :class:`~hexfeat.errors.InputError`. Without `rosbags` installed,
 
 from __future__ import annotations
 
+import importlib
 import math
+import sqlite3
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -150,6 +152,9 @@ def _rosbags() -> Any:
         ) from exc
     ns: dict[str, Any] = {
         "AnyReader": AnyReader,
+        # What rosbags raises on a damaged log. Only the calls into rosbags are guarded
+        # with these (:class:`_LogReader`), so an error of hexfeat's own code is never
+        # taken for a damaged file.
         "errors": (
             AnyReaderError,
             rosbag1.ReaderError,
@@ -158,14 +163,38 @@ def _rosbags() -> Any:
             TypesysError,
             AssertionError,  # rosbags asserts on some malformed type definitions
             KeyError,
+            IndexError,
             EOFError,
+            TypeError,  # ord() of the empty read past the end of a cut MCAP file
             UnicodeDecodeError,
             ValueError,
+            OverflowError,  # a damaged length or offset too large for a seek
+            MemoryError,  # a damaged length field asks for more bytes than exist
+            RecursionError,  # YAML nested too deeply for the parser
+            RuntimeError,  # lz4 on a damaged chunk
             struct.error,
+            *_storage_errors(),
         ),
         "typestore": get_typestore(Stores.ROS2_HUMBLE),
     }
     return type("_Rosbags", (), ns)
+
+
+def _storage_errors() -> tuple[type[BaseException], ...]:
+    """The errors of the storage and decompression libraries under rosbags: SQLite
+    (rosbags reads ``.db3`` files with apsw) and zstd."""
+    out: list[type[BaseException]] = [sqlite3.Error]
+    for module, name in (("apsw", "Error"), ("compression.zstd", "ZstdError")):
+        try:
+            out.append(getattr(importlib.import_module(module), name))
+        except (ImportError, AttributeError):
+            pass
+    if len(out) == 2:  # Python < 3.14: the backport
+        try:
+            out.append(importlib.import_module("backports.zstd").ZstdError)
+        except (ImportError, AttributeError):
+            pass
+    return tuple(out)
 
 
 def _msgtype(name: str) -> str:
@@ -264,12 +293,95 @@ def _t0_ns(t0: Any) -> int | None:
 def _unreadable(path: Path, fmt: str, exc: BaseException) -> LogFormatError:
     """The error for a log rosbags cannot read, with the likely cause."""
     why = str(exc) or type(exc).__name__
-    hint = (
-        "rosbags reads MCAP files of the ros2 profile only"
-        if "profile" in why.lower()
-        else "truncated or damaged?"
-    )
+    if "profile" in why.lower():
+        hint = "rosbags reads MCAP files of the ros2 profile only"
+    elif isinstance(exc, MemoryError):
+        hint = "a length field asks for more bytes than exist: truncated or damaged?"
+    elif isinstance(exc, RecursionError):
+        hint = "nested too deeply: damaged?"
+    else:
+        hint = "truncated or damaged?"
+    if type(exc).__module__ == "builtins" and why != type(exc).__name__:
+        why = f"{type(exc).__name__}: {why}"
     return LogFormatError(f"{path}: cannot read the {fmt} log ({hint}): {why}")
+
+
+class _LogReader:
+    """``rosbags.highlevel.AnyReader`` with every call into it guarded: what it raises
+    on a damaged log (``rb.errors``) leaves as a :class:`LogFormatError` naming the
+    file; the code that uses what it read is not guarded, so its errors stay its own."""
+
+    def __init__(self, rb: Any, path: Path, fmt: str) -> None:
+        self.rb, self.path, self.fmt = rb, path, fmt
+        self.reader: Any = None
+        if fmt in ("ros2-mcap", "ros2-sqlite3"):
+            _check_metadata(path / "metadata.yaml")
+
+    def __enter__(self) -> _LogReader:
+        try:
+            reader = self.rb.AnyReader([self.path], default_typestore=self.rb.typestore)
+            self.reader = reader.__enter__()  # AnyReader closes what it opened on failure
+        except self.rb.errors as exc:
+            raise _unreadable(self.path, self.fmt, exc) from exc
+        return self
+
+    def __exit__(self, *exc_info: Any) -> None:
+        reader, self.reader = self.reader, None
+        try:
+            reader.__exit__(*exc_info)
+        except self.rb.errors as exc:
+            if exc_info[0] is None:  # else the error being raised is the one to report
+                raise _unreadable(self.path, self.fmt, exc) from exc
+
+    @property
+    def topics(self) -> Mapping[str, Any]:
+        return self.reader.topics  # type: ignore[no-any-return]
+
+    def messages(self, connections: list[Any]) -> Iterator[tuple[Any, int, Any]]:
+        """``(connection, log time ns, deserialized message)`` in log-time order."""
+        try:
+            it = iter(self.reader.messages(connections=connections))
+        except self.rb.errors as exc:
+            raise _unreadable(self.path, self.fmt, exc) from exc
+        while True:
+            try:
+                item = next(it, None)
+                if item is None:
+                    return
+                conn, log_ns, raw = item
+                msg = self.reader.deserialize(raw, conn.msgtype)
+            except self.rb.errors as exc:
+                raise _unreadable(self.path, self.fmt, exc) from exc
+            yield conn, int(log_ns), msg
+
+
+#: Most ``[`` / ``{`` open at once in a ``metadata.yaml`` (rosbag2 writes two or three).
+_MAX_FLOW_DEPTH = 100
+#: Largest ``metadata.yaml`` read (rosbag2 writes a few kB, plus ~100 B a storage file).
+_MAX_METADATA_BYTES = 64 << 20
+
+
+def _check_metadata(path: Path) -> None:
+    """Refuse a ``metadata.yaml`` the YAML parser would spend seconds on before failing
+    (flow collections nested thousands deep cost it quadratic time) or that is far
+    larger than rosbag2 writes; the rest is rosbags' to check."""
+    try:
+        size = path.stat().st_size
+        if size > _MAX_METADATA_BYTES:
+            raise LogFormatError(
+                f"{path}: {size} bytes, more than a rosbag2 metadata.yaml holds "
+                f"(limit {_MAX_METADATA_BYTES}): not a bag's metadata?"
+            )
+        data = np.frombuffer(path.read_bytes(), dtype=np.uint8)
+    except OSError as exc:
+        raise LogFormatError(f"{path}: cannot read the bag's metadata: {exc}") from exc
+    step = np.isin(data, (0x5B, 0x7B)).astype(np.int64) - np.isin(data, (0x5D, 0x7D))
+    depth = int(np.cumsum(step).max()) if data.size else 0
+    if depth > _MAX_FLOW_DEPTH:
+        raise LogFormatError(
+            f"{path}: brackets nested {depth} deep (a rosbag2 metadata.yaml nests a few): "
+            "damaged or not a bag's metadata?"
+        )
 
 
 def _stamp_ns(msg: Any) -> int:
@@ -367,82 +479,76 @@ def read_log(
             )
     fmt = _detect(path)
 
-    try:
-        with rb.AnyReader([path], default_typestore=rb.typestore) as reader:
-            topics = reader.topics
-            actual_info = topics.get(actual_topic)
-            goal_info = topics.get(goal_topic)
-            for arg, topic, info in (
-                ("actual_topic", actual_topic, actual_info),
-                ("goal_topic", goal_topic, goal_info),
-            ):
-                if info is None:
-                    raise LogFormatError(
-                        f"{path}: no topic {topic!r} ({arg}); the log has: {_topic_list(topics)}"
-                    )
-            if actual_info is None or goal_info is None:  # reported just above
-                raise AssertionError
-            if actual_info.msgtype != JOINT_STATE:
+    with _LogReader(rb, path, fmt) as reader:
+        topics = reader.topics
+        actual_info = topics.get(actual_topic)
+        goal_info = topics.get(goal_topic)
+        for arg, topic, info in (
+            ("actual_topic", actual_topic, actual_info),
+            ("goal_topic", goal_topic, goal_info),
+        ):
+            if info is None:
                 raise LogFormatError(
-                    f"{path}: actual_topic {actual_topic!r} has type {actual_info.msgtype}, "
-                    f"expected {JOINT_STATE}"
+                    f"{path}: no topic {topic!r} ({arg}); the log has: {_topic_list(topics)}"
                 )
-            gtype = goal_info.msgtype
-            if gtype not in GOAL_TYPES or (goal_type is not None and gtype != goal_type):
-                want = goal_type if goal_type is not None else " or ".join(GOAL_TYPES)
-                raise LogFormatError(
-                    f"{path}: goal_topic {goal_topic!r} has type {gtype}, expected {want}"
-                )
-            array_names = goal_joints if goal_joints is not None else names
-            if gtype != FLOAT64_MULTI_ARRAY and goal_joints is not None:
-                raise InputError(
-                    f"goal_joints: only for a {FLOAT64_MULTI_ARRAY} goal topic; "
-                    f"{goal_topic!r} is a {gtype}, whose messages name their joints"
-                )
-            actual = _Stream(names)
-            goal = _Stream(names)
-            zero_stamp = 0
-            no_point = 0
-            conns = [*actual_info.connections]
-            if goal_topic != actual_topic:
-                conns += goal_info.connections
-            for conn, log_ns, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
-                if conn.topic == actual_topic:
-                    where = f"{path}: {actual_topic} message {actual.n_msgs}"
-                    t_ns = _stamp_ns(msg) if stamp == "header" else log_ns
-                    actual.add(where, t_ns, list(msg.name), list(msg.position))
-                    actual.n_msgs += 1
-                if conn.topic != goal_topic:
+        if actual_info is None or goal_info is None:  # reported just above
+            raise AssertionError
+        if actual_info.msgtype != JOINT_STATE:
+            raise LogFormatError(
+                f"{path}: actual_topic {actual_topic!r} has type {actual_info.msgtype}, "
+                f"expected {JOINT_STATE}"
+            )
+        gtype = goal_info.msgtype
+        if gtype not in GOAL_TYPES or (goal_type is not None and gtype != goal_type):
+            want = goal_type if goal_type is not None else " or ".join(GOAL_TYPES)
+            raise LogFormatError(
+                f"{path}: goal_topic {goal_topic!r} has type {gtype}, expected {want}"
+            )
+        array_names = goal_joints if goal_joints is not None else names
+        if gtype != FLOAT64_MULTI_ARRAY and goal_joints is not None:
+            raise InputError(
+                f"goal_joints: only for a {FLOAT64_MULTI_ARRAY} goal topic; "
+                f"{goal_topic!r} is a {gtype}, whose messages name their joints"
+            )
+        actual = _Stream(names)
+        goal = _Stream(names)
+        zero_stamp = 0
+        no_point = 0
+        conns = [*actual_info.connections]
+        if goal_topic != actual_topic:
+            conns += goal_info.connections
+        for conn, log_ns, msg in reader.messages(conns):
+            if conn.topic == actual_topic:
+                where = f"{path}: {actual_topic} message {actual.n_msgs}"
+                t_ns = _stamp_ns(msg) if stamp == "header" else log_ns
+                actual.add(where, t_ns, list(msg.name), list(msg.position))
+                actual.n_msgs += 1
+            if conn.topic != goal_topic:
+                continue
+            where = f"{path}: {goal_topic} message {goal.n_msgs}"
+            goal.n_msgs += 1
+            if gtype == JOINT_STATE:
+                t_ns = _stamp_ns(msg) if stamp == "header" else log_ns
+                goal.add(where, t_ns, list(msg.name), list(msg.position))
+            elif gtype == JOINT_TRAJECTORY:
+                t_ns = _stamp_ns(msg) if stamp == "header" else log_ns
+                if stamp == "header" and t_ns == 0:
+                    t_ns = log_ns
+                    zero_stamp += 1
+                if not msg.points:
+                    no_point += 1
                     continue
-                where = f"{path}: {goal_topic} message {goal.n_msgs}"
-                goal.n_msgs += 1
-                if gtype == JOINT_STATE:
-                    t_ns = _stamp_ns(msg) if stamp == "header" else log_ns
-                    goal.add(where, t_ns, list(msg.name), list(msg.position))
-                elif gtype == JOINT_TRAJECTORY:
-                    t_ns = _stamp_ns(msg) if stamp == "header" else log_ns
-                    if stamp == "header" and t_ns == 0:
-                        t_ns = log_ns
-                        zero_stamp += 1
-                    if not msg.points:
-                        no_point += 1
-                        continue
-                    goal.add(where, t_ns, list(msg.joint_names), list(msg.points[0].positions))
-                else:
-                    off = int(msg.layout.data_offset)
-                    data = list(msg.data)[off:]
-                    if len(data) != len(array_names):
-                        raise LogFormatError(
-                            f"{where}: data holds {len(data)} values after data_offset {off}, "
-                            f"expected {len(array_names)} (one per name of "
-                            f"{'goal_joints' if goal_joints is not None else 'joints'})"
-                        )
-                    goal.add(where, log_ns, array_names, data)
-    except rb.errors as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise _unreadable(path, fmt, exc) from None
+                goal.add(where, t_ns, list(msg.joint_names), list(msg.points[0].positions))
+            else:
+                off = int(msg.layout.data_offset)
+                data = list(msg.data)[off:]
+                if len(data) != len(array_names):
+                    raise LogFormatError(
+                        f"{where}: data holds {len(data)} values after data_offset {off}, "
+                        f"expected {len(array_names)} (one per name of "
+                        f"{'goal_joints' if goal_joints is not None else 'joints'})"
+                    )
+                goal.add(where, log_ns, array_names, data)
 
     for topic, stream in ((actual_topic, actual), (goal_topic, goal)):
         if stream.n_msgs == 0:
@@ -737,43 +843,37 @@ def read_sensors(
     specs = {str(k): sensor_topic(str(k), v) for k, v in sensors.items()}
     t0_ns = _t0_ns(t0)
     fmt = _detect(path)
-    try:
-        with rb.AnyReader([path], default_typestore=rb.typestore) as reader:
-            topics = reader.topics
-            rows: dict[str, _SensorRows] = {}
-            by_topic: dict[str, list[_SensorRows]] = {}
-            conns = []
-            for name, spec in specs.items():
-                info = topics.get(spec.topic)
-                if info is None:
-                    raise LogFormatError(
-                        f"{path}: no topic {spec.topic!r} (sensor {name!r}); the log has: "
-                        f"{_topic_list(topics)}"
-                    )
-                if info.msgtype not in SENSOR_TYPES:
-                    raise LogFormatError(
-                        f"{path}: topic {spec.topic!r} (sensor {name!r}) has type "
-                        f"{info.msgtype}, expected one of {', '.join(SENSOR_TYPES)}"
-                    )
-                if info.msgtype != JOINT_STATE and (
-                    spec.joints is not None or spec.fields != ("position",)
-                ):
-                    raise InputError(
-                        f"sensors[{name!r}]: joints and fields are for a {JOINT_STATE} topic; "
-                        f"{spec.topic!r} is a {info.msgtype}"
-                    )
-                rows[name] = _SensorRows(name, spec, info.msgtype)
-                if spec.topic not in by_topic:
-                    conns += info.connections
-                by_topic.setdefault(spec.topic, []).append(rows[name])
-            for conn, log_ns, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
-                for r in by_topic[conn.topic]:
-                    r.add(f"{path}: {conn.topic} message {r.n_msgs}", msg, log_ns, stamp)
-    except rb.errors as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise _unreadable(path, fmt, exc) from None
+    with _LogReader(rb, path, fmt) as reader:
+        topics = reader.topics
+        rows: dict[str, _SensorRows] = {}
+        by_topic: dict[str, list[_SensorRows]] = {}
+        conns = []
+        for name, spec in specs.items():
+            info = topics.get(spec.topic)
+            if info is None:
+                raise LogFormatError(
+                    f"{path}: no topic {spec.topic!r} (sensor {name!r}); the log has: "
+                    f"{_topic_list(topics)}"
+                )
+            if info.msgtype not in SENSOR_TYPES:
+                raise LogFormatError(
+                    f"{path}: topic {spec.topic!r} (sensor {name!r}) has type "
+                    f"{info.msgtype}, expected one of {', '.join(SENSOR_TYPES)}"
+                )
+            if info.msgtype != JOINT_STATE and (
+                spec.joints is not None or spec.fields != ("position",)
+            ):
+                raise InputError(
+                    f"sensors[{name!r}]: joints and fields are for a {JOINT_STATE} topic; "
+                    f"{spec.topic!r} is a {info.msgtype}"
+                )
+            rows[name] = _SensorRows(name, spec, info.msgtype)
+            if spec.topic not in by_topic:
+                conns += info.connections
+            by_topic.setdefault(spec.topic, []).append(rows[name])
+        for conn, log_ns, msg in reader.messages(conns):
+            for r in by_topic[conn.topic]:
+                r.add(f"{path}: {conn.topic} message {r.n_msgs}", msg, log_ns, stamp)
 
     for r in rows.values():
         if r.n_msgs == 0:
