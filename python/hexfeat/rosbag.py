@@ -308,30 +308,39 @@ def _unreadable(path: Path, fmt: str, exc: BaseException) -> LogFormatError:
 
 class _LogReader:
     """``rosbags.highlevel.AnyReader`` with every call into it guarded: what it raises
-    on a damaged log (``rb.errors``) leaves as a :class:`LogFormatError` naming the
-    file; the code that uses what it read is not guarded, so its errors stay its own."""
+    on a damaged log (``rb.errors``, and the ``OSError`` without an errno of bz2 on a
+    damaged chunk) leaves as a :class:`LogFormatError` naming the file; the code that
+    uses what it read is not guarded, so its errors stay its own."""
 
     def __init__(self, rb: Any, path: Path, fmt: str) -> None:
         self.rb, self.path, self.fmt = rb, path, fmt
+        self.caught: tuple[type[BaseException], ...] = (*rb.errors, OSError)
         self.reader: Any = None
         if fmt in ("ros2-mcap", "ros2-sqlite3"):
             _check_metadata(path / "metadata.yaml")
+
+    def _error(self, exc: BaseException) -> LogFormatError:
+        """The error for ``exc`` raised in rosbags; an ``OSError`` of the system (it
+        has an errno: a read failed, not the data) is raised again as it is."""
+        if isinstance(exc, OSError) and exc.errno is not None:
+            raise exc
+        return _unreadable(self.path, self.fmt, exc)
 
     def __enter__(self) -> _LogReader:
         try:
             reader = self.rb.AnyReader([self.path], default_typestore=self.rb.typestore)
             self.reader = reader.__enter__()  # AnyReader closes what it opened on failure
-        except self.rb.errors as exc:
-            raise _unreadable(self.path, self.fmt, exc) from exc
+        except self.caught as exc:
+            raise self._error(exc) from exc
         return self
 
     def __exit__(self, *exc_info: Any) -> None:
         reader, self.reader = self.reader, None
         try:
             reader.__exit__(*exc_info)
-        except self.rb.errors as exc:
+        except self.caught as exc:
             if exc_info[0] is None:  # else the error being raised is the one to report
-                raise _unreadable(self.path, self.fmt, exc) from exc
+                raise self._error(exc) from exc
 
     @property
     def topics(self) -> Mapping[str, Any]:
@@ -341,8 +350,8 @@ class _LogReader:
         """``(connection, log time ns, deserialized message)`` in log-time order."""
         try:
             it = iter(self.reader.messages(connections=connections))
-        except self.rb.errors as exc:
-            raise _unreadable(self.path, self.fmt, exc) from exc
+        except self.caught as exc:
+            raise self._error(exc) from exc
         while True:
             try:
                 item = next(it, None)
@@ -350,8 +359,8 @@ class _LogReader:
                     return
                 conn, log_ns, raw = item
                 msg = self.reader.deserialize(raw, conn.msgtype)
-            except self.rb.errors as exc:
-                raise _unreadable(self.path, self.fmt, exc) from exc
+            except self.caught as exc:
+                raise self._error(exc) from exc
             yield conn, int(log_ns), msg
 
 
