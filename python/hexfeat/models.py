@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import InputError, ModelError
+from hexfeat.errors import InputError, ModelError, ModelFormatError
 from hexfeat.features import FeatureConfig
 from hexfeat.featureset import DescribedModel, FeatureSet, feature_set_json
 from hexfeat.svm import LinearOvoSvm, check_labels
@@ -260,9 +260,12 @@ class _Model(DescribedModel):
 
 
 def _path(path: Any) -> str:
+    """The path of a model file to read: a str, not a directory."""
     p = os.fspath(path)
     if not isinstance(p, str):
         raise InputError(f"path: expected a str or os.PathLike[str] path, got {p!r}")
+    if os.path.isdir(p):
+        raise ModelFormatError(f"model file {p}: a directory, not a model file")
     return p
 
 

@@ -40,7 +40,7 @@ from sklearn.utils.metaestimators import available_if
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from hexfeat.errors import InputError, ModelError, ModelFormatError
+from hexfeat.errors import HexfeatError, InputError, ModelError, ModelFormatError
 from hexfeat.svm import LinearOvoSvm
 
 __all__ = [
@@ -292,7 +292,7 @@ def export_estimator(est: Any, feature_names: Sequence[str] | None = None) -> An
 def _model_from_json(text: str) -> Any:
     try:
         fmt = json.loads(text).get("format")
-    except (ValueError, AttributeError):
+    except (ValueError, AttributeError, RecursionError):
         raise ModelFormatError("gait models: a model is not a JSON object") from None
     if fmt == "hexfeat-linear-ovo-svm":
         return LinearOvoSvm.from_json(text)
@@ -306,6 +306,93 @@ def _model_from_json(text: str) -> Any:
         return load(tmp)
     finally:
         os.unlink(tmp)
+
+
+#: Largest :class:`GaitModels` file read (as ``hexfeat.load_model``'s default).
+MAX_GAIT_MODELS_BYTES = 256 << 20
+#: Most columns of a :class:`GaitModels` input (the limit of features per config).
+MAX_GAIT_MODELS_COLUMNS = 10**7 + 1
+
+
+def _int_field(p: Path, name: str, v: Any, lo: int, hi: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ModelFormatError(f"{p}: {name}: expected an integer, got {v!r}")
+    if not lo <= v <= hi:
+        raise ModelFormatError(f"{p}: {name}: {v} is not in [{lo}, {hi}]")
+    return v
+
+
+def _finite(v: Any) -> bool:
+    """``v`` is a number (not a bool) a float64 holds finitely: not NaN, not infinite,
+    not an integer beyond float range."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
+
+
+def _is_label(c: Any) -> bool:
+    """A class label a file may hold: a string or a finite number."""
+    return isinstance(c, str) or _finite(c)
+
+
+def _gait_entries(
+    p: Path, doc: dict[str, Any], n_features: int
+) -> tuple[dict[float, Any], dict[float, Any]]:
+    """The models and constants of the ``gaits`` of a :class:`GaitModels` file, each
+    entry checked: a finite, distinct gait code; a model of ``n_features`` features or
+    ``null`` with a ``constant`` class."""
+    entries = doc.get("gaits")
+    if not isinstance(entries, list) or not entries:
+        raise ModelFormatError(f"{p}: gaits: expected a non-empty list of gait entries")
+    models: dict[float, Any] = {}
+    constant: dict[float, Any] = {}
+    for i, e in enumerate(entries):
+        where = f"{p}: gaits[{i}]"
+        if not isinstance(e, dict):
+            raise ModelFormatError(f"{where}: expected an object, got {type(e).__name__}")
+        extra = sorted(set(e) - {"gait", "model", "constant"})
+        if extra or "gait" not in e or "model" not in e:
+            raise ModelFormatError(
+                f"{where}: expected the keys 'gait', 'model' and 'constant', got {sorted(e)}"
+            )
+        g = e["gait"]
+        if not _finite(g):
+            raise ModelFormatError(f"{where}.gait: expected a finite gait code, got {g!r}")
+        g = float(g)
+        if g in models:
+            raise ModelFormatError(f"{where}.gait: gait code {g!r} is given twice")
+        text, c = e["model"], e.get("constant")
+        if text is None:
+            if not _is_label(c):
+                raise ModelFormatError(
+                    f"{where}.constant: a gait without a model needs its one class (a string "
+                    f"or a finite number), got {c!r}"
+                )
+            models[g], constant[g] = None, c
+            continue
+        if not isinstance(text, str):
+            raise ModelFormatError(
+                f"{where}.model: expected a model file's text, got {type(text).__name__}"
+            )
+        try:
+            model = _model_from_json(text)
+        except HexfeatError as exc:
+            raise ModelFormatError(f"{where}.model: {exc}") from exc
+        n_in = int(getattr(model, "n_features_in_", -1))
+        if n_in != n_features:
+            raise ModelFormatError(
+                f"{where}.model: a model of {n_in} features, but the gait models take "
+                f"n_features_in - 1 = {n_features} features besides the gait column"
+            )
+        models[g] = model
+        if c is not None:
+            if not _is_label(c):
+                raise ModelFormatError(f"{where}.constant: expected a class label, got {c!r}")
+            constant[g] = c
+    return models, constant
 
 
 @dataclass
@@ -368,28 +455,42 @@ class GaitModels:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> GaitModels:
-        """Read a file written by :meth:`save`; a malformed file is a
-        :class:`~hexfeat.ModelFormatError`."""
+        """Read a file written by :meth:`save`. A file that is not one, or that holds
+        what :meth:`predict` cannot use (a gait code that is not a finite number or is
+        given twice, no gait, a gait column outside the columns, a model of another
+        feature count), is a :class:`~hexfeat.ModelFormatError` naming the file and the
+        field; a file over 256 MiB is refused unread."""
         p = Path(path)
         try:
-            doc = json.loads(p.read_text(encoding="utf-8"))
-        except ValueError:
-            raise ModelFormatError(f"{p}: not a JSON file") from None
+            if p.is_dir():
+                raise ModelFormatError(f"{p}: a directory, not a gait models file")
+            size = p.stat().st_size
+            if size > MAX_GAIT_MODELS_BYTES:
+                raise ModelFormatError(
+                    f"{p}: {size} bytes, over the {MAX_GAIT_MODELS_BYTES} a gait models file "
+                    "may have"
+                )
+            text = p.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ModelFormatError(f"{p}: not a JSON file (not UTF-8: {exc})") from exc
+        try:
+            doc = json.loads(text)  # NaN and Infinity are refused by the field checks
+        except RecursionError as exc:
+            raise ModelFormatError(f"{p}: not a gait models file (nested too deeply)") from exc
+        except ValueError as exc:
+            raise ModelFormatError(f"{p}: not a JSON file ({exc})") from exc
         if not isinstance(doc, dict) or doc.get("format") != GAIT_MODELS_FORMAT:
             raise ModelFormatError(f"{p}: expected format {GAIT_MODELS_FORMAT!r}")
-        if doc.get("version") != 1:
-            raise ModelFormatError(f"{p}: unsupported version {doc.get('version')!r}")
-        models: dict[float, Any] = {}
-        constant: dict[float, Any] = {}
-        try:
-            for e in doc["gaits"]:
-                g = float(e["gait"])
-                models[g] = None if e["model"] is None else _model_from_json(e["model"])
-                if e.get("constant") is not None:
-                    constant[g] = e["constant"]
-            return cls(int(doc["gait_column"]), int(doc["n_features_in"]), models, constant)
-        except (KeyError, TypeError) as exc:
-            raise ModelFormatError(f"{p}: malformed gait entry ({exc})") from None
+        version = doc.get("version")
+        if isinstance(version, bool) or not isinstance(version, int) or version != 1:
+            raise ModelFormatError(f"{p}: unsupported version {version!r}")
+        extra = sorted(set(doc) - {"format", "version", "gait_column", "n_features_in", "gaits"})
+        if extra:
+            raise ModelFormatError(f"{p}: unknown fields {extra}")
+        n_in = _int_field(p, "n_features_in", doc.get("n_features_in"), 2, MAX_GAIT_MODELS_COLUMNS)
+        col = _int_field(p, "gait_column", doc.get("gait_column"), -n_in, n_in - 1)
+        models, constant = _gait_entries(p, doc, n_in - 1)
+        return cls(col % n_in, n_in, models, constant)
 
 
 def _jsonable(v: Any) -> Any:
