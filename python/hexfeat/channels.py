@@ -44,6 +44,7 @@ from hexfeat.errors import (
     ConfigError,
     InputError,
     NonFiniteError,
+    RecordingFormatError,
     RowError,
     ShapeError,
     TimestampError,
@@ -463,8 +464,15 @@ def read_sensor_csv(path: str | Path, name: str, time_column: str = "time") -> S
     numbers. Errors (:class:`~hexfeat.ColumnError`, :class:`~hexfeat.RowError`, or the
     :class:`Sensor` checks) name the file and, for a row, its line."""
     p = Path(path)
-    with p.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
+    try:
+        with p.open(newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except UnicodeDecodeError as exc:
+        raise RecordingFormatError(
+            f"{p}: not a CSV text file (byte {exc.start} is not UTF-8: {exc.reason})"
+        ) from exc
+    except csv.Error as exc:  # e.g. a field over the csv module's size limit
+        raise RowError(f"{p}: not a sensor CSV file: {exc}") from exc
     rows = [r for r in rows if r]
     if not rows:
         raise ColumnError(f"{p}: empty file, expected a header line '{time_column},...'")

@@ -100,6 +100,7 @@ __all__ = [
     "LogResult",
     "extract",
     "load_model",
+    "output_folder",
     "read_windows",
     "training_set",
     "windows_frame",
@@ -284,6 +285,33 @@ class _Job:
     predict: bool
     classes: tuple[Any, ...] = ()
     n_decisions: int = 0
+
+
+def output_folder(out: Any) -> str:
+    """``out`` as the folder path or URL :func:`extract` writes to, checked before any
+    work: an existing file, or a path under a file, is an :class:`InputError` (else
+    every task would fail on it, after the logs were read)."""
+    if not isinstance(out, (str, os.PathLike)) or not os.fspath(out):
+        raise InputError(f"out: expected a folder path or URL, got {out!r}")
+    out_s = os.fspath(out)
+    if not isinstance(out_s, str):
+        raise InputError(f"out: expected a str or os.PathLike[str] path, got {out!r}")
+    if not _is_local(out_s):
+        fs, root = fsspec.core.url_to_fs(out_s)
+        if fs.isfile(root):
+            raise InputError(f"out: {out_s!r} is a file, not a folder for the Parquet files")
+        return out_s
+    p = Path(_local_path(out_s))
+    for q in (p, *p.parents):
+        if not q.exists():
+            continue
+        if not q.is_dir():
+            what = "is a file" if q == p else f"is under {str(q)!r}, a file"
+            raise InputError(f"out: {out_s!r} {what}, not a folder for the Parquet files")
+        if not os.access(q, os.W_OK | os.X_OK):
+            raise InputError(f"out: cannot write under {str(q)!r} (permission denied)")
+        break
+    return out_s
 
 
 def _is_local(log: str) -> bool:
@@ -671,9 +699,7 @@ def extract(
     """
     if partition_by not in _PARTITION_BY:
         raise ConfigError(f"partition_by: expected 'log' or 'label', got {partition_by!r}")
-    if not isinstance(out, (str, os.PathLike)) or not os.fspath(out):
-        raise InputError(f"out: expected a folder path or URL, got {out!r}")
-    out_s = os.fspath(out)
+    out_s = output_folder(out)
     t0 = time.perf_counter()
     options = _Options(
         hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, with_features

@@ -3,13 +3,23 @@
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
 from hexfeat.confusion import ConfusionTable
+from hexfeat.errors import InputError
 
-__all__ = ["EXTRAS", "extra_hint", "print_table", "require", "try_figures", "warn"]
+__all__ = [
+    "EXTRAS",
+    "extra_hint",
+    "output_folder",
+    "print_table",
+    "require",
+    "try_figures",
+    "warn",
+]
 
 #: Optional modules and the extra of hexfeat that installs each.
 EXTRAS: dict[str, str] = {
@@ -36,6 +46,22 @@ def extra_hint(exc: ImportError) -> str | None:
 def require(module: str) -> None:
     """Import ``module`` now, so a missing extra fails before any work is done."""
     importlib.import_module(module)
+
+
+def output_folder(option: str, path: Path) -> Path:
+    """``path``, a folder a command will write to, checked before any work: an existing
+    file, or a path under a file, or a folder it cannot write to is an
+    :class:`~hexfeat.InputError` naming ``option``."""
+    for q in (path, *path.parents):
+        if not q.exists():
+            continue
+        if not q.is_dir():
+            what = "is a file" if q == path else f"is under {str(q)!r}, a file"
+            raise InputError(f"{option}: {str(path)!r} {what}, not a folder")
+        if not os.access(q, os.W_OK | os.X_OK):
+            raise InputError(f"{option}: cannot write under {str(q)!r} (permission denied)")
+        break
+    return path
 
 
 def warn(command: str, message: str) -> None:

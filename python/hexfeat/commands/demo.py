@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat._progress import Progress
-from hexfeat.commands._common import print_table, require, try_figures
+from hexfeat.commands._common import output_folder, print_table, require, try_figures
 from hexfeat.confusion import ConfusionTable, class_order, save_tables
 from hexfeat.estimators import TerrainClassifier
 from hexfeat.evaluate import evaluations, merged_suffix
@@ -151,11 +151,14 @@ def _figures(
 
 def run(args: argparse.Namespace) -> int:
     """``hexfeat demo``: simulate (cached), train, evaluate both ways, walk the course."""
-    require("mujoco")
     t_start = time.perf_counter()
-    root = Path(args.cache) if getattr(args, "cache", None) else cache_dir()
-    ds = _ensure_demo_dataset(root)
+    # Where it writes, checked before minutes of simulation.
+    given = getattr(args, "cache", None)
+    root = output_folder("--cache" if given else "the cache folder", Path(given or cache_dir()))
     out = Path(args.out) if getattr(args, "out", None) else root / DEMO_VERSION / "results"
+    output_folder("--out", out)
+    require("mujoco")
+    ds = _ensure_demo_dataset(root)
     out.mkdir(parents=True, exist_ok=True)
     recs = read_dataset(ds)
     cfg = FeatureConfig()

@@ -64,6 +64,20 @@ def _rosbag_options(args: argparse.Namespace) -> dict[str, Any] | None:
     return opts
 
 
+def _check_scheduler(address: str) -> None:
+    """Refuse an address that is none before a ``Client`` is made of it (a client that
+    fails to start leaves a traceback at exit and a few seconds of waiting)."""
+    from distributed.comm.addressing import get_address_host_port
+
+    try:
+        get_address_host_port(address)
+    except ValueError as exc:
+        raise InputError(
+            f"--scheduler: {exc} (expected the address of a running Dask scheduler, "
+            "e.g. tcp://10.0.0.5:8786)"
+        ) from exc
+
+
 def run(args: argparse.Namespace) -> int:
     try:
         from distributed import Client, LocalCluster
@@ -74,6 +88,9 @@ def run(args: argparse.Namespace) -> int:
         return 1
     logs = expand_logs(list(args.logs))
     rosbag = _rosbag_options(args)
+    hd.output_folder(args.out)  # refused now, not by every task after the cluster started
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
     with ExitStack() as stack:
         if args.scheduler is not None:
             client = stack.enter_context(

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat._progress import Progress
-from hexfeat.commands._common import require, try_figures
+from hexfeat.commands._common import output_folder, require, try_figures
 from hexfeat.commands.demo import cache_dir
 
 __all__ = ["SIM_RUNS", "STUDY_SEED", "run"]
@@ -160,19 +160,22 @@ def _save(fig: Any, path: Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     """``hexfeat study``: simulate (cached), extract, tables, selection, PCA, figures."""
+    t0 = time.perf_counter()
+    # Where it writes, checked before minutes of simulation.
+    given = getattr(args, "cache", None)
+    root = output_folder("--cache" if given else "the cache folder", Path(given or cache_dir()))
+    out = Path(args.out) if getattr(args, "out", None) else root / STUDY_VERSION / "results"
+    output_folder("--out", out)
     require("mujoco")
     from hexfeat.sim.puppy import GAITS
     from hexfeat.study import accuracy_table, forward_selection
 
-    t0 = time.perf_counter()
     seed = int(getattr(args, "seed", STUDY_SEED))
     cv_runs = int(getattr(args, "runs", 10))
     quiet = bool(getattr(args, "json", False))
     sim_runs = int(getattr(args, "sim_runs", None) or SIM_RUNS)
-    root = Path(args.cache) if getattr(args, "cache", None) else cache_dir()
     ds = _dataset(root, seed, sim_runs)
     t_sim = time.perf_counter() - t0
-    out = Path(args.out) if getattr(args, "out", None) else root / STUDY_VERSION / "results"
     out.mkdir(parents=True, exist_ok=True)
     X, names, grounds, gaits = features(ds)
     _say(
