@@ -297,7 +297,10 @@ def output_folder(out: Any) -> str:
     if not isinstance(out_s, str):
         raise InputError(f"out: expected a str or os.PathLike[str] path, got {out!r}")
     if not _is_local(out_s):
-        fs, root = fsspec.core.url_to_fs(out_s)
+        try:
+            fs, root = fsspec.core.url_to_fs(out_s)
+        except (ImportError, ValueError) as exc:  # an unknown protocol, its package missing
+            raise InputError(f"out: cannot write to {out_s!r}: {exc}") from exc
         if fs.isfile(root):
             raise InputError(f"out: {out_s!r} is a file, not a folder for the Parquet files")
         return out_s

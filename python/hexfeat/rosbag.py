@@ -598,9 +598,9 @@ def read_log(
             f"first goal on {goal_topic!r}; at least two are needed"
         )
     tail = {name: len(c) - n for name, c in zip(names, t_cols, strict=True)}
-    t_ns = np.column_stack([c[:n] for c in t_cols])
-    rel = (t_ns - np.int64(t0_ns)).astype(np.float64) / _NS
-    shared = all(np.array_equal(t_ns[:, 0], t_ns[:, s]) for s in range(n_servos))
+    cols_ns = np.column_stack([c[:n] for c in t_cols])
+    rel = (cols_ns - np.int64(t0_ns)).astype(np.float64) / _NS
+    shared = all(np.array_equal(cols_ns[:, 0], cols_ns[:, s]) for s in range(n_servos))
     t = rel[:, 0].copy() if shared else rel
     meta: dict[str, Any] = {
         "robot": robot,
