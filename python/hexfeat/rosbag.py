@@ -86,8 +86,11 @@ the topics with their types), a wrong message type, an unknown joint (listing th
 joints that exist), malformed messages. Stamps that are not strictly increasing after
 the mapping are a :class:`~hexfeat.errors.TimestampError` naming the joint and the
 sample; NaN or infinite positions a :class:`~hexfeat.errors.NonFiniteError`; bad
-arguments an :class:`~hexfeat.errors.InputError`. Without `rosbags` installed,
-:func:`read_log` raises ``ImportError`` with the install hint.
+arguments an :class:`~hexfeat.errors.InputError`. A damaged log (cut, overwritten,
+bytes inserted or deleted) is read or refused with one of these errors, never with an
+exception of the parsers under rosbags (``tests/test_hostile_logs.py`` mutates logs of
+every format). Without `rosbags` installed, :func:`read_log` raises ``ImportError``
+with the install hint.
 """
 
 from __future__ import annotations
