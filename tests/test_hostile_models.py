@@ -225,12 +225,12 @@ def _loads_or_refuses(path: Path, X: np.ndarray) -> None:
     # what loads can predict rows of its own width (or names the unknown gait code)
     rows = np.zeros((2, models.n_features_in))
     rows[:, models.gait_column] = next(iter(models.models))
-    out = models.predict(rows)
-    assert out.shape == (2,)
-    try:
-        models.predict(X) if X.shape[1] == models.n_features_in else None
-    except InputError:
-        pass
+    assert models.predict(rows).shape == (2,)
+    if X.shape[1] == models.n_features_in:
+        try:
+            assert models.predict(X).shape == (X.shape[0],)
+        except InputError as exc:  # a gait code of X the edited file no longer has
+            assert "unknown gait code" in str(exc)
 
 
 @given(
