@@ -182,6 +182,16 @@ def test_mcap_with_bytes_deleted_inserted_or_overwritten(good_logs, tmp_path, ki
     assert kinds <= {"NoneType", "LogFormatError"} and "LogFormatError" in kinds, kinds
 
 
+def test_mcap_chunk_index_overwritten(good_logs, tmp_path):
+    """0xff over a chunk index's offset near the end: a seek to a negative offset
+    (``OSError`` EINVAL in rosbags), not a failure of the system."""
+    path, data_file = _copy(good_logs["mcap-bag"], tmp_path)
+    data = data_file.read_bytes()
+    data_file.write_bytes(_ff_run(data, len(data) - 369, 9))
+    with pytest.raises(LogFormatError, match="OSError"):
+        _read_log(path)
+
+
 def test_a_db3_file_cut_or_overwritten(good_logs, tmp_path):
     """SQLite reports a damaged database file as ``apsw.CorruptError``."""
     path, data_file = _copy(good_logs["sqlite3"], tmp_path)
@@ -265,6 +275,8 @@ def mutations(draw: st.DrawFn) -> tuple[str, Callable[[bytes], bytes]]:
     bits = draw(st.lists(st.integers(0, 7), min_size=1, max_size=8))
 
     def mutate(data: bytes) -> bytes:
+        if not data:
+            return junk if kind in ("insert", "splice") else data
         at = int(where * len(data))
         if kind == "truncate":
             return data[:at]

@@ -95,6 +95,7 @@ with the install hint.
 
 from __future__ import annotations
 
+import errno
 import importlib
 import math
 import sqlite3
@@ -311,9 +312,9 @@ def _unreadable(path: Path, fmt: str, exc: BaseException) -> LogFormatError:
 
 class _LogReader:
     """``rosbags.highlevel.AnyReader`` with every call into it guarded: what it raises
-    on a damaged log (``rb.errors``, and the ``OSError`` without an errno of bz2 on a
-    damaged chunk) leaves as a :class:`LogFormatError` naming the file; the code that
-    uses what it read is not guarded, so its errors stay its own."""
+    on a damaged log (``rb.errors``, and the ``OSError`` of bz2 on a damaged chunk or
+    of a seek to a damaged offset) leaves as a :class:`LogFormatError` naming the
+    file; the code that uses what it read is not guarded, so its errors stay its own."""
 
     def __init__(self, rb: Any, path: Path, fmt: str) -> None:
         self.rb, self.path, self.fmt = rb, path, fmt
@@ -323,9 +324,10 @@ class _LogReader:
             _check_metadata(path / "metadata.yaml")
 
     def _error(self, exc: BaseException) -> LogFormatError:
-        """The error for ``exc`` raised in rosbags; an ``OSError`` of the system (it
-        has an errno: a read failed, not the data) is raised again as it is."""
-        if isinstance(exc, OSError) and exc.errno is not None:
+        """The error for ``exc`` raised in rosbags. An ``OSError`` is the data's when it
+        has no errno (bz2) or is ``EINVAL`` (a seek to a damaged, negative offset);
+        any other (a read that failed, a permission) is raised again as it is."""
+        if isinstance(exc, OSError) and exc.errno not in (None, errno.EINVAL):
             raise exc
         return _unreadable(self.path, self.fmt, exc)
 
