@@ -12,12 +12,18 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+import hexfeat
 from hexfeat import cli
 from hexfeat.commands import bench
-from hexfeat.recording import Recording, write_dataset
+from hexfeat.confusion import merge_labels
+from hexfeat.estimators import TerrainClassifier
+from hexfeat.features import FeatureConfig
+from hexfeat.recording import Recording, read_dataset, write_dataset
 from hexfeat.synthetic import terrain_like_logs
+from hexfeat.windows import extract_windows
 
 
 def _run(capsys: pytest.CaptureFixture[str], argv: list[str]) -> tuple[int, str, str]:
@@ -171,6 +177,45 @@ def test_evaluate_failure_after_a_table_keeps_the_table(
     assert status == 1
     assert "stratified 2-fold" in stdout  # computed before the failure, so printed
     assert str(blocker) in _one_line(err, "evaluate")
+
+
+@pytest.mark.parametrize("merge", [None, "rocks+mulch"])
+def test_evaluate_export_writes_a_model_that_classify_streams(
+    capsys: pytest.CaptureFixture[str], dataset: Path, tmp_path: Path, merge: str | None
+) -> None:
+    model = tmp_path / "model.json"
+    argv = ["evaluate", str(dataset), "--out", str(tmp_path / "eval"), "--folds", "2"]
+    argv += ["--merge", merge] if merge else []
+    status, stdout, err = _run(capsys, [*argv, "--export", str(model)])
+    assert status == 0, err
+    assert f"saved to {model}" in stdout
+    # The file loads and classifies as the same classifier fitted in Python.
+    ws = extract_windows(read_dataset(dataset))
+    y = merge_labels(ws.y, [merge] if merge else [])
+    ref = TerrainClassifier(C=1.0).fit(ws.X, y)
+    loaded = hexfeat.load_model(model)
+    assert isinstance(loaded, hexfeat.LinearOvoSvm)
+    assert [str(c) for c in loaded.classes_] == [str(c) for c in ref.classes_]
+    assert loaded.config == FeatureConfig()
+    np.testing.assert_array_equal(loaded.predict(ws.X), ref.predict(ws.X))
+    np.testing.assert_allclose(
+        loaded.decision_function(ws.X), ref.decision_function(ws.X), rtol=1e-12, atol=1e-12
+    )
+    # ... and hexfeat classify streams a recording through it, no Python code needed.
+    log = sorted(dataset.rglob("*.csv"))[0]
+    status, stdout, err = _run(capsys, ["classify", str(model), str(log), "--quiet"])
+    assert status == 0, err
+    assert stdout.strip()
+
+
+@pytest.mark.parametrize("where", ["dir", "no-parent"])
+def test_evaluate_export_to_a_bad_path_is_refused_before_work(
+    capsys: pytest.CaptureFixture[str], dataset: Path, tmp_path: Path, where: str
+) -> None:
+    target = tmp_path if where == "dir" else tmp_path / "missing" / "model.json"
+    status, stdout, err = _run(capsys, ["evaluate", str(dataset), "--export", str(target)])
+    assert status == 1 and stdout == ""
+    assert "--export" in _one_line(err, "evaluate")
 
 
 @pytest.mark.parametrize("argv", [SIM, ["demo"]])

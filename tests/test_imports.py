@@ -7,12 +7,29 @@ under ``if TYPE_CHECKING:``.
 from __future__ import annotations
 
 import ast
+import importlib.util
+import os
 from pathlib import Path
 
-PKG = Path(__file__).resolve().parents[1] / "python" / "hexfeat"
+
+def _package_dir() -> Path:
+    """The sources to check: ``$HEXFEAT_REPO/python/hexfeat`` when that is set, else the
+    repository's ``python/hexfeat`` beside ``tests/``, else (a copy of ``tests/`` run
+    against an installed wheel, as CI does) the installed package."""
+    repo = os.environ.get("HEXFEAT_REPO")
+    src = Path(repo or Path(__file__).resolve().parents[1]) / "python" / "hexfeat"
+    if repo or src.is_dir():
+        return src
+    spec = importlib.util.find_spec("hexfeat")
+    assert spec is not None and spec.submodule_search_locations, "hexfeat is not installed"
+    return Path(next(iter(spec.submodule_search_locations)))
+
+
+PKG = _package_dir()
 
 
 def _modules() -> dict[str, Path]:
+    assert (PKG / "__init__.py").is_file(), f"no package sources in {PKG}"
     out = {}
     for p in sorted(PKG.rglob("*.py")):
         parts = ["hexfeat", *p.relative_to(PKG).with_suffix("").parts]

@@ -159,6 +159,13 @@ def _add_evaluate(sub: Any) -> None:
         default=1.0,
         help="SVM regularisation, > 0 (default 1)",
     )
+    e.add_argument(
+        "--export",
+        default=None,
+        metavar="MODEL",
+        help="save the classifier fitted on every window (merged labels with --merge) "
+        "as a model file for hexfeat classify",
+    )
     e.set_defaults(func=evaluate.run)
 
 
@@ -189,7 +196,13 @@ def _add_demo(sub: Any) -> None:
         "course of unseen terrain and print the tables and where the plots are.",
     )
     d.add_argument("--cache", default=None, help=argparse.SUPPRESS)
-    d.add_argument("--out", default=None, help=argparse.SUPPRESS)
+    d.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="folder for the tables, figures and model (default: beside the cache, "
+        "$HEXFEAT_CACHE or ~/.cache/hexfeat)",
+    )
     d.set_defaults(func=demo.run)
 
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from hexfeat.commands._common import print_table, try_figures
 from hexfeat.confusion import save_tables
+from hexfeat.errors import InputError
+from hexfeat.estimators import TerrainClassifier
 from hexfeat.evaluate import check_labels, evaluations, merged_suffix
 from hexfeat.recording import read_dataset
 from hexfeat.windows import extract_windows
@@ -15,11 +17,17 @@ __all__ = ["run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    """``hexfeat evaluate DATASET [--merge rocks+mulch] [--out DIR] [--folds 10] [-C 1]``.
+    """``hexfeat evaluate DATASET [--merge rocks+mulch] [--out DIR] [--folds 10] [-C 1]
+    [--export MODEL]``.
 
     Each table is printed and its JSON written as soon as it is computed; the PNG
     figures come last and are skipped with a warning when matplotlib is missing.
+    ``--export`` then fits the same classifier on every window (with the merged labels)
+    and saves it for ``hexfeat classify`` (:func:`hexfeat.load_model`).
     """
+    export = getattr(args, "export", None)
+    if export is not None and (Path(export).is_dir() or not Path(export).parent.is_dir()):
+        raise InputError(f"--export {export}: expected a file path in an existing folder")
     recs = read_dataset(args.dataset)
     merges = list(args.merge or [])
     check_labels([r.terrain for r in recs], merges)  # before the long part
@@ -39,4 +47,9 @@ def run(args: argparse.Namespace) -> int:
 
     kinds = "JSON and PNG" if try_figures("evaluate", draw) is not None else "JSON"
     print(f"confusion matrices ({kinds}) in {out}")
+    if export is not None:
+        y = check_labels(ws.y, merges)
+        TerrainClassifier(C=args.C).fit(ws.X, y).export(export)
+        print(f"model fitted on all {len(y)} windows saved to {export}")
+        print(f"  (stream a recording with: hexfeat classify {export} RECORDING.csv)")
     return 0

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm  # type: ignore[import-untyped]
 
+from hexfeat._progress import stage
 from hexfeat.errors import InputError
 from hexfeat.recording import Recording, write_dataset
 from hexfeat.sim.gait import TripodGait
@@ -161,9 +162,9 @@ def simulate_dataset(
     ]
     n_workers = workers if workers is not None else max(1, min(len(tasks), os.cpu_count() or 1))
     recs: list[Recording] = []
-    with tqdm(
-        total=len(tasks), desc=f"simulating {len(tasks)} runs of {seconds:g} s", disable=None
-    ) as bar:
+    desc = f"simulating {len(tasks)} runs of {seconds:g} s"
+    stage(desc)  # one line in a log (within stage_lines), the bar on a terminal
+    with tqdm(total=len(tasks), desc=desc, disable=None) as bar:
         if n_workers <= 1:
             for task in tasks:
                 recs.append(_simulate_task(task))
