@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
 import json
+import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -15,6 +19,7 @@ from sklearn.metrics import confusion_matrix
 import hexfeat
 from hexfeat import cli
 from hexfeat.commands import demo
+from hexfeat.confusion import ConfusionTable
 from hexfeat.evaluate import cross_validate
 from hexfeat.recording import read_dataset
 from hexfeat.sim.dataset import MAX_REDRAWS, MIN_SPEED_SHARE
@@ -90,8 +95,20 @@ def test_demo_tiny(
     cache, out = tmp_path / "cache", tmp_path / "out"
     assert cli.main(["demo", "--cache", str(cache), "--out", str(out)]) == 0
     text = capsys.readouterr()
+    first = text.out.splitlines()[0]
+    assert first.startswith("hexfeat demo: simulating 10 runs into the cache "), first
+    assert str(cache / demo.DEMO_VERSION / "dataset") in first and str(out) in first
+    assert "mujoco " in first and "scikit-learn " in first
     assert "stratified 10-fold" in text.out and "leave-one-location-out" in text.out
     assert "demo finished" in text.out
+    # Off a terminal (as under pytest), one line per stage on stderr.
+    stages = [ln.split("] ", 1)[1] for ln in text.err.splitlines() if ln.startswith("[")]
+    assert stages[0] == "simulating 10 runs of 14 s", stages
+    assert "drawing the figures" in stages and len(stages) >= 6
+    # The model that walked the course, for hexfeat classify.
+    model = hexfeat.load_model(out / "model.json")
+    assert sorted(str(c) for c in model.classes_) == sorted(TERRAINS)
+    (stdout := tmp_path / "stdout.txt").write_text(text.out, encoding="utf-8")
     for name in (
         "fig3_goal_actual.png",
         "fig4_gait_phase.png",
@@ -106,6 +123,61 @@ def test_demo_tiny(
     assert set(summary) >= {"kfold", "lolo", "kfold_merged", "lolo_merged", "course"}
     course = summary["course"]
     assert len(course["predicted"]) == len(course["actual"]) > 0
+    # figures.json: each docs/ figure's SHA-256 and the digest of the printed results,
+    # computed as the CI check computes it from the printed output.
+    manifest = json.loads((out / "figures.json").read_text(encoding="utf-8"))
+    assert sorted(manifest["figures"]) == sorted(demo.DOC_FIGURES)
+    for name, sha in manifest["figures"].items():
+        assert hashlib.sha256((out / name).read_bytes()).hexdigest() == sha
+    check = _check_script()
+    if check is not None:
+        found = check.results(stdout.read_text(encoding="utf-8"))
+        assert len(found["tables"]) == 4 and len(found["summary"]) == 6
+        assert found["course"] == [ln for ln in text.out.splitlines() if ln.startswith("course:")]
+        assert check.digest(found) == manifest["results_sha256"]
+        assert check.results(check.render(found)) == found
     # A second run uses the cached dataset.
     assert cli.main(["demo", "--cache", str(cache), "--out", str(out)]) == 0
-    assert "using the cached demo dataset" in capsys.readouterr().err
+    again = capsys.readouterr()
+    assert "using the cached demo dataset" in again.err
+    assert again.out.startswith("hexfeat demo: reusing the dataset cached in ")
+
+
+def _check_script() -> Any:
+    """``.ci/check_demo_tables.py`` of the repository, or ``None`` when the tests run
+    from a copy outside it (against an installed wheel)."""
+    repo = os.environ.get("HEXFEAT_REPO") or Path(__file__).resolve().parents[1]
+    path = Path(repo) / ".ci" / "check_demo_tables.py"
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("check_demo_tables", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_summary_table_layout() -> None:
+    def table(classes: list[str], diag: list[int]) -> ConfusionTable:
+        m = np.diag(diag).astype(np.int64)
+        m[0, 1] = 1  # one grass window predicted as concrete
+        return ConfusionTable(classes, m)
+
+    plain = table(TERRAINS, [10, 9, 8, 7, 6])
+    merged = table(["concrete", "grass", "rocks+mulch", "free"], [10, 9, 15, 6])
+    tables = {"kfold": plain, "lolo": plain, "kfold_merged": merged, "lolo_merged": merged}
+    lines = demo.summary_table(tables)
+    assert lines[0] == (
+        f"| seed {demo.DEMO_SEED} (the demo's) | concrete | grass | mulch | rocks | free "
+        "| accuracy |"
+    )
+    assert lines[1] == "|---|---|---|---|---|---|---|"
+    assert lines[2] == (
+        "| stratified 10-fold (paper Table 1) | 90.9 / 100 | 100 / 90.0 | 100 / 100 "
+        "| 100 / 100 | 100 / 100 | 97.6 % |"
+    )
+    assert lines[4] == (
+        "| 10-fold, rocks+mulch merged (Table 3) | 90.9 / 100 | 100 / 90.0 "
+        "| 100 / 100 (merged) | | 100 / 100 | 97.6 % |"
+    )
+    assert len(lines) == 6

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
-from hexfeat._progress import Progress, progress
+from hexfeat._progress import Progress, progress, stage, stage_lines
 
 
 def test_progress_yields_all_items_and_draws(capsys: pytest.CaptureFixture[str]) -> None:
@@ -33,3 +35,19 @@ def test_progress_bar_clips_and_finishes(capsys: pytest.CaptureFixture[str]) -> 
     bar.update(1)  # going back is ignored
     err = capsys.readouterr().err
     assert "x" in err and "100%" in err and err.endswith("\n")
+
+
+def test_stage_lines_one_line_per_stage_off_a_terminal(capsys: pytest.CaptureFixture[str]) -> None:
+    with stage_lines():
+        assert list(progress(range(3), desc="stage one")) == [0, 1, 2]
+        bar = Progress("stage two", 1.0)
+        bar.update(1.0)
+        stage("stage three")
+        assert list(progress(range(2), desc="not drawn when refused", enabled=False)) == [0, 1]
+    lines = capsys.readouterr().err.splitlines()
+    assert all(re.match(r"^\[ *\d+ s\] ", line) for line in lines), lines
+    assert [line.split("] ", 1)[1] for line in lines] == ["stage one", "stage two", "stage three"]
+    # Outside the block, library calls are silent again.
+    assert list(progress(range(2), desc="quiet")) == [0, 1]
+    stage("quiet")
+    assert capsys.readouterr().err == ""

@@ -124,9 +124,10 @@ def summary_table(tables: dict[str, ConfusionTable]) -> list[str]:
 
 def results_digest(paragraphs: Sequence[str]) -> str:
     """SHA-256 of the printed results: the confusion tables, the course line and the
-    summary table, each as printed, joined by blank lines (as
+    summary table, each as printed without trailing spaces, joined by blank lines (as
     ``.ci/check_demo_tables.py`` computes it from the demo's output)."""
-    return hashlib.sha256("\n\n".join(paragraphs).encode("utf-8")).hexdigest()
+    text = "\n\n".join("\n".join(ln.rstrip() for ln in p.splitlines()) for p in paragraphs)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _sha256(path: Path) -> str:
