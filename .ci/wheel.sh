@@ -44,8 +44,8 @@ python3 -m twine check --strict "$whl" "${sdists[0]}"
 # source install of .ci/run already compiles the same crates).
 sdist_dir=$(mktemp -d)
 tar -xzf "${sdists[0]}" -C "$sdist_dir"
-(cd "$sdist_dir"/hexfeat-* && test -f Cargo.lock && cargo metadata --locked --offline \
-    --format-version 1 >/dev/null)
+(cd "$sdist_dir"/hexfeat-* && test -f Cargo.lock && cargo metadata --locked --format-version 1 \
+    >/dev/null)
 rm -rf "$sdist_dir"
 lap "audit"
 
@@ -64,11 +64,17 @@ norust() {
     env -u CARGO_HOME -u RUSTUP_HOME -u RUSTUP_TOOLCHAIN -u CARGO_TARGET_DIR -u PYTHONPATH \
         -u PYTHONHOME VIRTUAL_ENV="$venv" PATH="$venv/bin:$norust_path" "$@"
 }
-if norust bash -c 'command -v cargo || command -v rustc'; then
-    echo "a Rust toolchain is still on PATH of the fresh environment" >&2
-    exit 1
-fi
-echo "no cargo, no rustc on PATH"
+norust python - <<'EOF'
+import shutil
+import sys
+
+found = {t: shutil.which(t) for t in ("cargo", "rustc", "rustup")}
+if any(found.values()):
+    sys.exit(f"a Rust toolchain is still on PATH of the fresh environment: {found}")
+if sys.prefix == sys.base_prefix:
+    sys.exit(f"python {sys.executable} is not the fresh virtual environment's")
+print(f"no cargo, no rustc, no rustup on PATH; python {sys.executable}")
+EOF
 # Binary packages only: nothing may need a compiler (hexfeat itself comes from the wheel).
 norust python -m pip install -q --only-binary :all: "$whl[test]"
 lap "install from the wheel"

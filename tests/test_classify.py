@@ -183,3 +183,28 @@ def test_any_exported_servo_model_classifies(tmp_path, capsys, walk):
         assert status == 0, err
         got = [w["label"] for w in json.loads(out.read_text())["windows"] if not w["skipped"]]
         assert got == est.predict(X).tolist()
+
+
+def test_plot_colours_one_per_label_and_no_grey() -> None:
+    from hexfeat.commands.classify import label_colors
+
+    classes = ["concrete", "grass", "mulch", "rocks", "free", "ice", "sand"]
+    colors = label_colors(classes)
+    assert sorted(colors) == sorted(classes)
+    assert len(set(colors.values())) == len(classes)  # one colour per label
+    assert "#7f7f7f" not in colors.values()  # grey is for skipped windows only
+    assert colors["grass"] == "#2ca02c"  # a terrain keeps its colour of hexfeat.plots
+    assert label_colors([0, 1]) == {"0": "#1f77b4", "1": "#ff7f0e"}
+
+
+def test_plot_spans_do_not_overlap() -> None:
+    from hexfeat.commands.classify import timeline_spans
+
+    rows = [
+        {"t_start": 0.0, "t_end": 2.7, "skipped": False, "label": "a"},
+        {"t_start": 0.9, "t_end": 3.6, "skipped": True, "label": None},
+        {"t_start": 1.8, "t_end": 4.5, "skipped": False, "label": "b"},
+    ]
+    spans = timeline_spans(rows)
+    assert [(x0, x1) for _, x0, x1 in spans] == [(0.0, 0.9), (0.9, 1.8), (1.8, 4.5)]
+    assert [r["label"] for r, _, _ in spans] == ["a", None, "b"]

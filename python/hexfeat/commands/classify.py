@@ -37,7 +37,7 @@ from hexfeat.models import load_model
 from hexfeat.recording import Recording, read_recording
 from hexfeat.streaming import StreamingClassifier, StreamResult
 
-__all__ = ["read_any_log", "run"]
+__all__ = ["label_colors", "read_any_log", "run", "timeline_spans"]
 
 
 def read_any_log(path: Path, args: argparse.Namespace) -> Recording:
@@ -180,22 +180,75 @@ def _write_out(path: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) 
             w.writerow([r[k] if r[k] is not None else "" for k in fields] + list(d))
 
 
+#: Colours of the plot's labels: matplotlib's tab10 without its grey (grey is for
+#: skipped windows only); the terrains keep their colours of hexfeat.plots.
+_PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
+_PALETTE += ("#bcbd22", "#17becf")
+_SKIPPED = "0.8"
+
+
+def label_colors(classes: list[Any]) -> dict[str, str]:
+    """One colour per class label, none of them grey; a terrain keeps its colour of
+    :data:`hexfeat.plots.TERRAIN_COLORS` (unless grey); other labels take the first free
+    palette colour (cycling past nine labels)."""
+    from hexfeat.plots import TERRAIN_COLORS
+
+    names = [str(c) for c in classes]
+    out: dict[str, str] = {}
+    for n in names:
+        c = TERRAIN_COLORS.get(n)
+        if c is not None and c in _PALETTE and c not in out.values():
+            out[n] = c
+    free = [c for c in _PALETTE if c not in out.values()]
+    k = 0
+    for n in names:
+        if n not in out:
+            out[n] = free[k] if k < len(free) else _PALETTE[k % len(_PALETTE)]
+            k += 1
+    return out
+
+
+def timeline_spans(rows: list[dict[str, Any]]) -> list[tuple[dict[str, Any], float, float]]:
+    """``(row, x0, x1)`` of each result: its start to the next one's start (the last to
+    its end), so windows that overlap in time are not drawn over each other."""
+    order = sorted(rows, key=lambda r: float(r["t_start"]))
+    spans = []
+    for k, r in enumerate(order):
+        x0 = float(r["t_start"])
+        x1 = float(r["t_end"])
+        if k + 1 < len(order):
+            x1 = min(x1, float(order[k + 1]["t_start"]))
+        spans.append((r, x0, max(x0, x1)))
+    return spans
+
+
+def _short(log: str) -> str:
+    """A log argument without its folders (``imu=/a/b/imu_02.csv`` -> ``imu=imu_02.csv``)."""
+    name, eq, file = log.partition("=")
+    if not eq or not name or "/" in name:
+        name, eq, file = "", "", log
+    return f"{name}{eq}{Path(file).name}"
+
+
 def _plot(path: Path, rows: list[dict[str, Any]], classes: list[Any], title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(10, 0.5 * len(classes) + 1.8))
-    ys = {c: k for k, c in enumerate(classes)}
-    for r in rows:
+    fig, ax = plt.subplots(figsize=(10, 0.5 * len(classes) + 2.0))
+    ys = {str(c): k for k, c in enumerate(classes)}
+    colors = label_colors(classes)
+    for r, x0, x1 in timeline_spans(rows):
         if r["skipped"]:
-            ax.axvspan(r["t_start"], r["t_end"], color="0.85", lw=0)
-            continue
-        ax.plot([r["t_start"], r["t_end"]], [ys[r["label"]]] * 2, lw=6, solid_capstyle="butt")
+            ax.axvspan(x0, x1, color=_SKIPPED, lw=0)
+        else:
+            label = str(r["label"])
+            ax.barh(ys[label], x1 - x0, left=x0, height=0.6, color=colors[label], lw=0)
     ax.set_yticks(range(len(classes)), [str(c) for c in classes])
-    ax.set_xlabel("time (s); grey: skipped windows")
-    ax.set_title(title)
+    ax.set_ylim(-0.6, len(classes) - 0.4)
+    ax.set_xlabel("time (s): each window from its start to the next one's; grey: skipped")
+    ax.set_title(title, fontsize=10, wrap=True)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -288,7 +341,7 @@ def run(args: argparse.Namespace) -> int:
             Path(args.plot),
             rows,
             list(stream.classes_.tolist()),
-            f"hexfeat classify {' '.join(logs)}",
+            "hexfeat classify " + " ".join(_short(x) for x in logs),
         )
         print(f"timeline plot: {args.plot}")
     return 0
