@@ -89,8 +89,9 @@ def run(args: argparse.Namespace) -> int:
         f"{rates['missed_rate']:.1%} ({rates['missed']}/{rates['true_contacts']}), timing "
         f"error median {_ms(rates['timing_median_s'])}, p90 {_ms(rates['timing_p90_s'])}"
     )
-    extra = f" and {len(figures)} figures" if figures else ""
-    print(f"wrote {out / 'rough_terrain.json'}{extra}")
+    print(f"wrote {out / 'rough_terrain.json'}" + (" and the figures:" if figures else ""))
+    for fig in figures or []:
+        print(f"  {fig}")
     print(f"took {wall:.0f} s")
     return 0
 
