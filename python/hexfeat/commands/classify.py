@@ -182,8 +182,8 @@ def _write_out(path: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) 
 
 #: Colours of the plot's labels: matplotlib's tab10 without its grey (grey is for
 #: skipped windows only); the terrains keep their colours of hexfeat.plots.
-_PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
-_PALETTE += ("#bcbd22", "#17becf")
+_PALETTE: tuple[str, ...] = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd")
+_PALETTE += ("#8c564b", "#e377c2", "#bcbd22", "#17becf")
 _SKIPPED = "0.8"
 
 
