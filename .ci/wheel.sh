@@ -15,7 +15,7 @@ lap() { echo "   ($1: $((SECONDS - t0)) s)"; t0=$SECONDS; }
 
 echo "== wheel: maturin build --release --locked, maturin sdist -> $dist"
 rm -f "$dist"/hexfeat-*.whl "$dist"/hexfeat-*.tar.gz
-python3 -m pip install -q auditwheel twine
+python3 -m pip install -q auditwheel patchelf twine  # patchelf: for auditwheel repair
 maturin build --release --locked --out "$dist"
 maturin sdist --out "$dist"
 lap "build"
@@ -96,7 +96,7 @@ if where.is_relative_to(repo):
 if not where.is_relative_to(Path(sys.prefix).resolve()):
     sys.exit(f"hexfeat was not imported from the fresh environment ({sys.prefix})")
 EOF
-norust python -m pytest tests -q -p no:cacheprovider
+norust python -m pytest tests -q -rs -p no:cacheprovider  # -rs: say why a test skipped
 lap "tests against the wheel"
 cd "$repo"
 rm -rf "$work"
