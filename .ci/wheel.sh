@@ -14,7 +14,7 @@ t0=$SECONDS
 lap() { echo "   ($1: $((SECONDS - t0)) s)"; t0=$SECONDS; }
 
 echo "== wheel: maturin build --release --locked, maturin sdist -> $dist"
-rm -f "$dist"/hexfeat-*.whl "$dist"/hexfeat-*.tar.gz
+rm -rf "$dist"/hexfeat-*.whl "$dist"/hexfeat-*.tar.gz "$dist/repaired"
 python3 -m pip install -q auditwheel patchelf twine  # patchelf: for auditwheel repair
 maturin build --release --locked --out "$dist"
 maturin sdist --out "$dist"
