@@ -10,11 +10,29 @@ the bindings crates, by module file.
 from __future__ import annotations
 
 import ast
+import importlib.util
+import os
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-PKG = ROOT / "python" / "hexfeat"
+import pytest
+
+#: The repository: ``$HEXFEAT_REPO`` when set, else the folder above ``tests/``.
+ROOT = Path(os.environ.get("HEXFEAT_REPO") or Path(__file__).resolve().parents[1])
+
+
+def _package_dir() -> Path:
+    """The sources to check: ``ROOT/python/hexfeat`` when it exists, else (a copy of
+    ``tests/`` run against an installed wheel, as CI does) the installed package."""
+    src = ROOT / "python" / "hexfeat"
+    if src.is_dir():
+        return src
+    spec = importlib.util.find_spec("hexfeat")
+    assert spec is not None and spec.submodule_search_locations, "hexfeat is not installed"
+    return Path(next(iter(spec.submodule_search_locations)))
+
+
+PKG = _package_dir()
 
 #: The package's layers, bottom up. A module may import its own layer and those below;
 #: the package root (``hexfeat/__init__.py``) may import anything.
@@ -32,6 +50,7 @@ LAYERS: list[set[str]] = [
 
 
 def _modules() -> dict[str, Path]:
+    assert (PKG / "__init__.py").is_file(), f"no package sources in {PKG}"
     out = {}
     for p in sorted(PKG.rglob("*.py")):
         parts = ["hexfeat", *p.relative_to(PKG).with_suffix("").parts]
@@ -220,6 +239,9 @@ def _rust_graph(src: Path) -> dict[str, set[str]]:
     return graph
 
 
+@pytest.mark.skipif(
+    not (ROOT / "crates").is_dir(), reason="the Rust sources are not beside the tests"
+)
 def test_rust_core_and_bindings_have_no_module_cycle() -> None:
     for crate in ("hexfeat-core", "hexfeat-py"):
         graph = _rust_graph(ROOT / "crates" / crate / "src")
