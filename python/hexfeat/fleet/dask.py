@@ -34,6 +34,18 @@ too with ``with_features=True``. Windows are those of :func:`hexfeat.recording_f
 (same config, ``hop`` and ``on_phase_error``): the rows of a log equal its
 ``recording_features`` row for row.
 
+Any feature set
+---------------
+``config`` may be a :class:`~hexfeat.FeatureSet` instead of a servo ``FeatureConfig``,
+and ``model`` any exported model that carries one (a BorealTC model, a quadruped's):
+then each log is a :class:`~hexfeat.MultiChannelRecording` — read by ``reader`` (a
+function ``(local_path) -> MultiChannelRecording``), or a bag/MCAP file read with
+:func:`hexfeat.io.rosbag.read_sensors` and ``rosbag_options={"sensors": ...}`` — cut by
+:func:`hexfeat.cut_windows` into windows of ``window_s`` every ``hop`` seconds (default:
+the model's metadata ``window_s``/``hop_s``), and its rows are those of
+``FeatureSet.transform`` (and the model) row for row. ``terrain`` and ``location`` come
+from the recording's ``meta`` (or ``labels``).
+
 Partitions and files
 --------------------
 One partition per log (or per ``logs_per_partition`` logs). :func:`extract` writes each
@@ -90,6 +102,8 @@ from dask.base import compute as dask_compute
 from dask.delayed import delayed
 
 from hexfeat.errors import ConfigError, HexfeatError, InputError, ModelError
+from hexfeat.features.channels import MultiChannelRecording, cut_windows
+from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig, recording_features
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model as _load_model
@@ -113,7 +127,8 @@ _MODEL_CACHE: dict[str, Any] = {}
 LABEL_COLUMNS = ("log", "window", "start_s", "end_s", "terrain", "location")
 _PARTITION_BY = ("log", "label")
 
-Reader = Callable[[str], Recording]
+Reader = Callable[[str], Any]  # -> Recording, or MultiChannelRecording for a feature set
+Features = FeatureConfig | FeatureSet
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -183,23 +198,64 @@ def _model(model: Any) -> Any:
                 f"model: expected an exported hexfeat model (with predict, decision_function "
                 f"and config) or its file, got {type(model).__name__} without {attr}"
             )
-    if not isinstance(getattr(model, "config", None), FeatureConfig):
+    if not isinstance(getattr(model, "config", None), FeatureConfig) and not isinstance(
+        getattr(model, "feature_set", None), FeatureSet
+    ):
         raise ModelError(
-            "model: has no FeatureConfig (.config is None): it was not trained on hexfeat "
-            "window features, so hexfeat.fleet.dask cannot make its features"
+            "model: carries neither a FeatureConfig nor a FeatureSet: hexfeat.fleet.dask "
+            "cannot make its features"
         )
     return model
 
 
-def _config(config: Any, model: Any) -> FeatureConfig:
-    if config is not None and not isinstance(config, FeatureConfig):
-        raise ConfigError(f"config: expected a hexfeat.FeatureConfig, got {type(config).__name__}")
+def _config(config: Any, model: Any) -> Features:
+    if config is not None and not isinstance(config, (FeatureConfig, FeatureSet)):
+        raise ConfigError(
+            f"config: expected a hexfeat.FeatureConfig or FeatureSet, got {type(config).__name__}"
+        )
     if model is None:
         return config if config is not None else FeatureConfig()
-    own: FeatureConfig = model.config
-    if config is not None and config != own:
-        raise ModelError(f"config: the model was trained with {own!r}, not {config!r}")
+    own: Features = model.config if model.config is not None else model.feature_set
+    if config is not None:
+        try:
+            model.check_feature_set(config)
+        except HexfeatError as exc:
+            raise ModelError(f"config: {exc}") from None
     return own
+
+
+def _n_features(cfg: Features) -> int:
+    if isinstance(cfg, FeatureConfig):
+        return cfg.n_features
+    if cfg.names is None:
+        raise ConfigError(
+            "config: a FeatureSet without feature names (transform one recording first, "
+            "or give the model's feature set)"
+        )
+    return len(cfg.names)
+
+
+def _names(cfg: Features) -> list[str]:
+    return cfg.feature_names() if isinstance(cfg, FeatureConfig) else list(cfg.names or [])
+
+
+def _window_s(window_s: Any, cfg: Features, model: Any) -> float | None:
+    """The window length of a feature-set job: ``window_s``, else the model's metadata."""
+    if isinstance(cfg, FeatureConfig):
+        if window_s is not None:
+            raise ConfigError("window_s: servo windows are fixed by the FeatureConfig")
+        return None
+    if window_s is None and model is not None:
+        window_s = model.metadata.get("window_s")
+    if window_s is None:
+        raise ConfigError("window_s: a FeatureSet job needs the window length in seconds")
+    try:
+        w = float(window_s)
+    except (TypeError, ValueError):
+        raise ConfigError(f"window_s: expected seconds, got {window_s!r}") from None
+    if not (math.isfinite(w) and w > 0):
+        raise ConfigError(f"window_s: expected a positive finite duration, got {window_s!r}")
+    return w
 
 
 # ------------------------------------------------------------------------ the model
@@ -272,7 +328,7 @@ class LogResult:
 
 @dataclass(frozen=True)
 class _Job:
-    config: FeatureConfig
+    config: Features
     hop: float | None
     on_phase_error: str
     reader: Reader | None
@@ -281,6 +337,15 @@ class _Job:
     predict: bool
     classes: tuple[Any, ...] = ()
     n_decisions: int = 0
+    window_s: float | None = None  # a feature-set job's windows (None: the servo config's)
+
+    @property
+    def span_s(self) -> float:
+        """A window's length in seconds."""
+        if isinstance(self.config, FeatureConfig):
+            return self.config.window_s
+        assert self.window_s is not None
+        return self.window_s
 
 
 def output_folder(out: Any) -> str:
@@ -321,10 +386,21 @@ def _local_path(log: str) -> str:
     return log[len("file://") :] if log.startswith("file://") else log
 
 
-def _read(log: str, job: _Job) -> Recording:
-    def read_local(path: str) -> Recording:
+def _read(log: str, job: _Job) -> Any:
+    def read_local(path: str) -> Any:
         if job.reader is not None:
             return job.reader(path)
+        if isinstance(job.config, FeatureSet):
+            sensors = (job.rosbag_options or {}).get("sensors")
+            if sensors is None or log.lower().endswith(".csv"):
+                raise InputError(
+                    "a feature-set job reads a log with reader= (a function path -> "
+                    "MultiChannelRecording) or a bag/MCAP file with "
+                    "rosbag_options={'sensors': ...}"
+                )
+            from hexfeat.io.rosbag import read_sensors
+
+            return read_sensors(path, sensors)
         if log.lower().endswith(".csv"):
             return read_recording(path)
         if job.rosbag_options is None:
@@ -356,7 +432,7 @@ def _read(log: str, job: _Job) -> Recording:
 
 
 def _empty_frame(job: _Job) -> pd.DataFrame:
-    return _frame(job, "", None, np.empty((0, job.config.n_features)), np.empty(0), "", "")
+    return _frame(job, "", None, np.empty((0, _n_features(job.config))), np.empty(0), "", "")
 
 
 def _frame(
@@ -373,7 +449,7 @@ def _frame(
         "log": pd.array([log] * n, dtype="string"),
         "window": np.arange(n, dtype=np.int64),
         "start_s": np.asarray(starts, dtype=np.float64),
-        "end_s": np.asarray(starts, dtype=np.float64) + job.config.window_s,
+        "end_s": np.asarray(starts, dtype=np.float64) + job.span_s,
         "terrain": pd.array([terrain] * n, dtype="string"),
         "location": pd.array([location] * n, dtype="string"),
     }
@@ -391,29 +467,54 @@ def _frame(
         for k in range(job.n_decisions):
             cols[f"decision_{k}"] = dec[:, k]
     if job.with_features:
-        names = job.config.feature_names()
-        feats = pd.DataFrame(np.asarray(X, dtype=np.float64), columns=names)
+        feats = pd.DataFrame(np.asarray(X, dtype=np.float64), columns=_names(job.config))
         return pd.concat([pd.DataFrame(cols), feats], axis=1)
     return pd.DataFrame(cols)
+
+
+def _features(rec: Any, job: _Job) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """``(X, starts)`` of one log: the servo windows, or a feature set's."""
+    if isinstance(job.config, FeatureConfig):
+        if not isinstance(rec, Recording):
+            raise InputError(f"reader: gave a {type(rec).__name__}, a servo job needs a Recording")
+        return recording_features(
+            rec.t, rec.goal, rec.actual, job.config, job.hop, on_phase_error=job.on_phase_error
+        )
+    if not isinstance(rec, MultiChannelRecording):
+        raise InputError(
+            f"reader: gave a {type(rec).__name__}, a feature-set job needs a MultiChannelRecording"
+        )
+    assert job.window_s is not None
+    seg = cut_windows(rec, job.window_s, job.hop, job.config.rate_hz)
+    if len(seg) == 0:
+        return np.empty((0, _n_features(job.config))), np.empty(0)
+    X, _ = job.config.transform(seg)  # checks the names against the set's
+    return X, seg.start_times
+
+
+def _labels_of(rec: Any) -> tuple[str, str]:
+    if isinstance(rec, Recording):
+        return rec.terrain, rec.location
+    meta = rec.meta
+    return str(meta.get("terrain", "")), str(meta.get("location", meta.get("run", "")))
 
 
 def _one_log(log: str, label: str | None, job: _Job, model: Any) -> LogResult:
     try:
         rec = _read(log, job)
-        X, starts = recording_features(
-            rec.t, rec.goal, rec.actual, job.config, job.hop, on_phase_error=job.on_phase_error
-        )
+        X, starts = _features(rec, job)
     except (HexfeatError, OSError, ImportError, ValueError) as exc:
         reason = f"{type(exc).__name__}: {exc}"
         return LogResult(log, _empty_frame(job), reason)
     if len(starts) == 0:
+        have = rec.duration_s if isinstance(rec, Recording) else float(np.subtract(*rec.span[::-1]))
         reason = (
-            f"no full window: {rec.duration_s:.3g} s of samples, a window needs "
-            f"{job.config.window_s:g} s of walking"
+            f"no full window: {have:.3g} s of samples, a window needs {job.span_s:g} s of walking"
         )
         return LogResult(log, _empty_frame(job), reason)
-    terrain = label if label is not None else rec.terrain
-    return LogResult(log, _frame(job, log, model, X, starts, terrain, rec.location))
+    terrain, location = _labels_of(rec)
+    terrain = label if label is not None else terrain
+    return LogResult(log, _frame(job, log, model, X, starts, terrain, location))
 
 
 def _partition(
@@ -464,6 +565,7 @@ class _Options:
     rosbag_options: Mapping[str, Any] | None
     logs_per_partition: Any
     with_features: bool
+    window_s: Any = None
 
 
 def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) -> _Plan:
@@ -482,15 +584,21 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
             f"rosbag_options: expected a dict of read_log options, got {rosbag_options!r}"
         )
     k = _positive_int("logs_per_partition", o.logs_per_partition)
+    window_s = _window_s(o.window_s, cfg, m)
+    hop = _hop(o.hop)
+    if isinstance(cfg, FeatureSet):
+        _n_features(cfg)  # names known: the frame's columns are fixed before any log
+        if hop is None and m is not None and "hop_s" in m.metadata:
+            hop = _hop(float(m.metadata["hop_s"]))
     classes: tuple[Any, ...] = ()
     n_dec = 0
     if m is not None:
         classes = tuple(np.asarray(m.classes_).tolist())
-        probe = np.asarray(m.decision_function(np.zeros((1, cfg.n_features))))
+        probe = np.asarray(m.decision_function(np.zeros((1, int(m.n_features_in_)))))
         n_dec = int(probe.reshape(1, -1).shape[1])
     job = _Job(
         config=cfg,
-        hop=_hop(o.hop),
+        hop=hop,
         on_phase_error=on_phase_error,
         reader=reader,
         rosbag_options=None if rosbag_options is None else dict(rosbag_options),
@@ -498,6 +606,7 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
         predict=m is not None,
         classes=classes,
         n_decisions=n_dec,
+        window_s=window_s,
     )
     cl = _client(client)
     groups = [paths[i : i + k] for i in range(0, len(paths), k)]
@@ -507,10 +616,11 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
 
 def windows_frame(
     logs: Sequence[str | os.PathLike[str]],
-    config: FeatureConfig | None = None,
+    config: Features | None = None,
     *,
     model: Any = None,
     hop: float | None = None,
+    window_s: float | None = None,
     on_phase_error: str = "skip",
     labels: Sequence[str] | None = None,
     reader: Reader | None = None,
@@ -523,13 +633,21 @@ def windows_frame(
 
     One partition per ``logs_per_partition`` logs, with explicit ``meta``; skipped logs
     give no rows (use :func:`extract` to get their reasons). ``config`` defaults to the
-    model's, else ``FeatureConfig()``; ``model`` turns the features into predictions
-    and decision values (``with_features=True`` keeps the features too). ``client``: a
-    ``distributed.Client`` to broadcast the model with (default: the current client, if
-    any); the frame is computed by whatever scheduler computes it.
+    model's, else ``FeatureConfig()`` (a :class:`~hexfeat.FeatureSet`: windows of
+    ``window_s`` every ``hop`` seconds, see the module docstring); ``model`` turns the
+    features into predictions and decision values (``with_features=True`` keeps the
+    features too). ``client``: a ``distributed.Client`` to broadcast the model with
+    (default: the current client, if any); the frame is computed by whatever scheduler computes it.
     """
     options = _Options(
-        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, with_features
+        hop,
+        on_phase_error,
+        labels,
+        reader,
+        rosbag_options,
+        logs_per_partition,
+        with_features,
+        window_s,
     )
     return _lazy_frame(_plan(logs, config, model, client, options))
 
@@ -543,9 +661,10 @@ def _lazy_frame(plan: _Plan) -> dd.DataFrame:
 
 def training_set(
     logs: Sequence[str | os.PathLike[str]],
-    config: FeatureConfig | None = None,
+    config: Features | None = None,
     *,
     hop: float | None = None,
+    window_s: float | None = None,
     on_phase_error: str = "skip",
     labels: Sequence[str] | None = None,
     reader: Reader | None = None,
@@ -557,13 +676,12 @@ def training_set(
     :class:`hexfeat.TerrainClassifier` (as :func:`hexfeat.windows_dataset`: ``y`` the
     terrain, ``groups`` the location, rows in log order)."""
     options = _Options(
-        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, False
+        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, False, window_s
     )
     frame = _lazy_frame(_plan(logs, config, None, client, options))
     cl = _client(client)
     df: pd.DataFrame = cl.compute(frame).result() if cl is not None else frame.compute()  # type: ignore[no-untyped-call]
-    cfg = _config(config, None)
-    names = cfg.feature_names()
+    names = _names(_config(config, None))
     if len(df) == 0:
         raise InputError(f"logs: no feature window in {len(_log_list(logs))} logs")
     X = np.ascontiguousarray(df[names].to_numpy(dtype=np.float64))
@@ -674,12 +792,13 @@ class ExtractSummary:
 def extract(
     logs: Sequence[str | os.PathLike[str]],
     out: str | os.PathLike[str],
-    config: FeatureConfig | None = None,
+    config: Features | None = None,
     *,
     model: Any = None,
     client: Any = None,
     partition_by: str = "log",
     hop: float | None = None,
+    window_s: float | None = None,
     on_phase_error: str = "skip",
     labels: Sequence[str] | None = None,
     reader: Reader | None = None,
@@ -701,7 +820,14 @@ def extract(
     out_s = output_folder(out)
     t0 = time.perf_counter()
     options = _Options(
-        hop, on_phase_error, labels, reader, rosbag_options, logs_per_partition, with_features
+        hop,
+        on_phase_error,
+        labels,
+        reader,
+        rosbag_options,
+        logs_per_partition,
+        with_features,
+        window_s,
     )
     plan = _plan(logs, config, model, client, options)
     write = delayed(_write, pure=False)  # a side effect: never taken from a cache

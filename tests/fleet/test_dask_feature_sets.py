@@ -1,0 +1,101 @@
+"""hexfeat.fleet.dask with any feature set: BorealTC runs (an IMU at ~100 Hz and wheel
+odometry at ~6.5 Hz) through a feature-set model, row for row equal to ``cut_windows`` +
+``FeatureSet.transform`` + the model in one process."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dask")
+pytest.importorskip("pyarrow")
+
+import hexfeat
+import hexfeat.fleet.dask as hd
+from hexfeat.evaluation.borealtc import (
+    borealtc_windows,
+    export_shipped_model,
+    read_borealtc,
+)
+from hexfeat.features.channels import (
+    MultiChannelRecording,
+    cut_windows,
+    read_sensor_csv,
+)
+
+MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
+
+
+def _reader(imu_path: str) -> MultiChannelRecording:
+    """A log is its ``imu_XX.csv``; the ``pro_XX.csv`` beside it is the wheel odometry."""
+    p = Path(imu_path)
+    pro = p.with_name(p.name.replace("imu_", "pro_"))
+    return MultiChannelRecording(
+        [read_sensor_csv(p, "imu"), read_sensor_csv(pro, "pro")],
+        meta={"terrain": p.parent.name, "location": p.stem.split("_")[1]},
+    )
+
+
+@pytest.fixture(scope="module")
+def shipped() -> tuple[hexfeat.KernelOvoSvm, list[str]]:
+    runs = read_borealtc(MINI)
+    model = export_shipped_model(borealtc_windows(runs))
+    logs = sorted(str(p) for p in MINI.glob("*/imu_*.csv"))
+    return model, logs
+
+
+def test_rows_equal_the_feature_set_and_the_model(
+    shipped: tuple[hexfeat.KernelOvoSvm, list[str]], tmp_path: Path
+) -> None:
+    model, logs = shipped
+    bad = str(tmp_path / "imu_99.csv")
+    Path(bad).write_text("time,wx\n0,1\n", encoding="utf-8")
+    summary = hd.extract(
+        [*logs, bad], tmp_path / "out", model=model, reader=_reader, with_features=True
+    )
+    assert [b for b, _ in summary.skipped] == [bad]
+    df = hd.read_windows(tmp_path / "out")
+    fs = model.feature_set
+    assert fs is not None
+    window_s, hop_s = float(model.metadata["window_s"]), float(model.metadata["hop_s"])
+    for log in logs:
+        rec = _reader(log)
+        seg = cut_windows(rec, window_s, hop_s, fs.rate_hz)
+        X, names = fs.transform(seg)
+        rows = df[df["log"] == log].sort_values("window")
+        assert len(rows) == len(seg) > 0
+        np.testing.assert_array_equal(rows["start_s"].to_numpy(), seg.start_times)
+        np.testing.assert_array_equal(rows[names].to_numpy(), X)
+        np.testing.assert_array_equal(rows["prediction"].to_numpy(dtype=str), model.predict(X))
+        np.testing.assert_array_equal(
+            rows[[f"decision_{k}" for k in range(model.decision_function(X).shape[1])]].to_numpy(),
+            model.decision_function(X),
+        )
+        assert set(rows["terrain"]) == {Path(log).parent.name}
+
+
+def test_a_feature_set_training_set(shipped: tuple[hexfeat.KernelOvoSvm, list[str]]) -> None:
+    model, logs = shipped
+    fs = model.feature_set
+    assert fs is not None
+    X, y, groups = hd.training_set(logs[:4], fs, reader=_reader, window_s=1.7, hop=1.7)
+    ref = [fs.transform(cut_windows(_reader(p), 1.7, 1.7, fs.rate_hz))[0] for p in logs[:4]]
+    np.testing.assert_array_equal(X, np.vstack(ref))
+    assert len(y) == len(groups) == len(X)
+
+
+def test_feature_set_jobs_refuse_what_they_cannot_read(
+    shipped: tuple[hexfeat.KernelOvoSvm, list[str]], tmp_path: Path
+) -> None:
+    model, logs = shipped
+    fs = model.feature_set
+    assert fs is not None
+    with pytest.raises(hexfeat.ConfigError, match="window_s"):
+        hd.windows_frame(logs[:1], fs, reader=_reader)  # no window length
+    with pytest.raises(hexfeat.ConfigError, match="window_s"):
+        hd.windows_frame(logs[:1], hexfeat.FeatureConfig(), window_s=1.7)
+    # a feature-set job with no reader skips a CSV log with its reason
+    summary = hd.extract(logs[:1], tmp_path / "o", model=model)
+    assert summary.skipped and "reader=" in summary.skipped[0][1]
