@@ -4,6 +4,7 @@ odometry at ~6.5 Hz) through a feature-set model, row for row equal to ``cut_win
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -99,3 +100,51 @@ def test_feature_set_jobs_refuse_what_they_cannot_read(
     # a feature-set job with no reader skips a CSV log with its reason
     summary = hd.extract(logs[:1], tmp_path / "o", model=model)
     assert summary.skipped and "reader=" in summary.skipped[0][1]
+
+
+def test_cli_extract_of_bags_through_a_feature_set_model(
+    shipped: tuple[hexfeat.KernelOvoSvm, list[str]],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    pytest.importorskip("rosbags")
+    from test_rosbag_sensors import WHEELS, write_run
+
+    from hexfeat import cli
+    from hexfeat.io.rosbag import read_sensors
+
+    model, _ = shipped
+    mpath = tmp_path / "bor.json"
+    model.save(mpath)
+    runs = read_borealtc(MINI)
+    bags = []
+    for k, run in enumerate(runs[:2]):
+        folder = tmp_path / f"bag{k}"
+        folder.mkdir()
+        path, _ = write_run(folder, "mcap", run.recording)
+        bags.append(str(path))
+    sensors = json.dumps({"imu": "/imu/data", "pro": WHEELS})
+    argv = [
+        "extract",
+        *bags,
+        "--out",
+        str(tmp_path / "out"),
+        "--model",
+        str(mpath),
+        "--sensors",
+        sensors,
+        "--workers",
+        "1",
+        "--threads",
+    ]
+    assert cli.main(argv) == 0, capsys.readouterr().err
+    df = hd.read_windows(tmp_path / "out")
+    for bag in bags:
+        back = read_sensors(bag, {"imu": "/imu/data", "pro": WHEELS})
+        want = model.predict_features(cut_windows(back, 1.7, 1.7, 100.0))
+        got = df[df["log"] == bag].sort_values("window")["prediction"].to_numpy(dtype=str)
+        np.testing.assert_array_equal(got, want)
+        assert len(got) > 3
+    # --sensors and --joints together are refused before any work
+    assert cli.main([*argv, "--joints", "a,b", "--goal-topic", "/g"]) == 1
+    assert "--sensors" in capsys.readouterr().err

@@ -252,7 +252,8 @@ def _add_extract(sub: Any) -> None:
         description="Window features (or, with --model, predictions and decision values) "
         "of many logs on a Dask cluster, written to Parquet: one file per log (or per "
         "label). LOGS: recording files, folders of them, ROS bags/MCAP files (with "
-        "--joints and --goal-topic), fsspec URLs or glob patterns. "
+        "--joints and --goal-topic; or, for a model with a feature set, --sensors), fsspec "
+        "URLs or glob patterns. "
         'Needs pip install "hexfeat[dask]".',
     )
     x.add_argument("logs", nargs="+", metavar="LOGS", help="logs, folders, URLs or patterns")
@@ -281,6 +282,18 @@ def _add_extract(sub: Any) -> None:
     x.add_argument("--goal-topic", default=None, help="bags/MCAP: topic of the goals")
     x.add_argument("--actual-topic", default=None, help="bags/MCAP: topic of the positions")
     x.add_argument("--terrain", default=None, help="bags/MCAP: terrain label of the logs")
+    x.add_argument(
+        "--sensors",
+        default=None,
+        help="with a feature-set --model: bags/MCAP are read sensor by sensor, a JSON file or "
+        'text mapping each sensor to its topic, e.g. {"imu": "/imu/data"}',
+    )
+    x.add_argument(
+        "--window",
+        type=_float_in(0.0, math.inf, lo_open=True),
+        default=None,
+        help="with a feature-set model: window length in seconds (default: the model's)",
+    )
     x.add_argument("--json", action="store_true", help="print the summary as JSON")
     x.set_defaults(func=extract_cmd.run)
 

@@ -1,7 +1,8 @@
 """``hexfeat extract``: window features (or predictions) of many logs to Parquet on Dask.
 
 ``LOGS`` are recording files, folders of them (every ``*.csv`` below), ROS bags or MCAP
-files (with ``--joints`` and ``--goal-topic``), or fsspec URLs and glob patterns
+files (with ``--joints`` and ``--goal-topic``; for a ``--model`` with a feature set, with
+``--sensors`` mapping each sensor to its topic), or fsspec URLs and glob patterns
 (``s3://fleet/2026-12-13/*.csv``). The work runs on the scheduler at ``--scheduler``, or
 on a ``distributed.LocalCluster`` of ``--workers`` processes started here (``--threads``:
 threads of this process instead). Prints the dashboard link, a progress bar on a
@@ -18,6 +19,7 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
+from hexfeat.cli.classify import _sensor_spec
 from hexfeat.errors import InputError
 
 __all__ = ["expand_logs", "run"]
@@ -49,6 +51,13 @@ def expand_logs(items: list[str]) -> list[str]:
 
 
 def _rosbag_options(args: argparse.Namespace) -> dict[str, Any] | None:
+    if getattr(args, "sensors", None) is not None:
+        if args.joints is not None or args.goal_topic is not None:
+            raise InputError(
+                "--sensors: reads sensors for a feature-set model; --joints and --goal-topic "
+                "read servo logs: give one or the other"
+            )
+        return {"sensors": _sensor_spec(args.sensors)}
     if args.joints is None and args.goal_topic is None:
         return None
     if args.joints is None or args.goal_topic is None:
@@ -120,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
             client=client,
             partition_by=args.partition_by,
             hop=args.hop,
+            window_s=getattr(args, "window", None),
             rosbag_options=rosbag,
             logs_per_partition=args.logs_per_partition,
             with_features=args.with_features,
