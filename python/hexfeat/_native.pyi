@@ -6,6 +6,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+MAX_WINDOWS: int
+MAX_BUFFERED_ROWS: int
 
 __all__ = [
     "ContactDetector",
@@ -227,6 +229,7 @@ class StreamingClassifier:
         smoothing: str | None = None,
         smoothing_k: int | None = None,
         keep_features: bool = False,
+        max_rows: int | None = None,
     ) -> StreamingClassifier: ...
     def push(self, t: _F64, goal: _F64, actual: _F64) -> list[_StreamResult]: ...
     def finish(self) -> list[_StreamResult]: ...
@@ -235,6 +238,8 @@ class StreamingClassifier:
     def hop(self) -> float: ...
     @property
     def max_gap(self) -> float: ...
+    @property
+    def max_rows(self) -> int: ...
     @property
     def window_s(self) -> float: ...
     @property

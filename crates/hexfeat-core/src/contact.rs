@@ -18,7 +18,11 @@
 //! The caller ends a descent without contact with [`ContactDetector::end_descent`]
 //! (the leg reached its reach limit): the outcome becomes [`ContactOutcome::NoGround`].
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{check_finite, try_zeroed, Error, Result};
+
+/// Most servos a [`ContactDetector`] watches: far beyond one leg (2 or 3), it keeps
+/// the per-servo buffers of a mistyped count from taking the machine's memory.
+pub const MAX_CONTACT_SERVOS: usize = 100_000;
 
 /// Settings of a [`ContactDetector`].
 #[derive(Debug, Clone, PartialEq)]
@@ -31,7 +35,8 @@ pub struct ContactConfig {
     pub persistence_s: f64,
     /// Samples at the start of a descent averaged into the baseline (0: no baseline).
     pub baseline_samples: usize,
-    /// Number of servos per sample (>= 1), e.g. 2 for a leg's femur and tibia.
+    /// Number of servos per sample (1 ..= [`MAX_CONTACT_SERVOS`]), e.g. 2 for a leg's
+    /// femur and tibia.
     pub n_servos: usize,
 }
 
@@ -55,8 +60,12 @@ impl ContactConfig {
                 "must be finite and >= 0 s",
             ));
         }
-        if self.n_servos == 0 {
-            return Err(Error::config("n_servos", 0, "must be >= 1"));
+        if self.n_servos == 0 || self.n_servos > MAX_CONTACT_SERVOS {
+            return Err(Error::config(
+                "n_servos",
+                self.n_servos,
+                format!("must be between 1 and {MAX_CONTACT_SERVOS}"),
+            ));
         }
         Ok(())
     }
@@ -93,11 +102,15 @@ impl ContactDetector {
     pub fn new(config: ContactConfig) -> Result<Self> {
         config.validate()?;
         let n = config.n_servos;
+        // Within the bound, a machine that cannot hold the buffers gets an error, not
+        // an abort.
+        let baseline_sum = try_zeroed("n_servos", "the baseline sums", n)?;
+        let baseline = try_zeroed("n_servos", "the baseline", n)?;
         Ok(ContactDetector {
             config,
-            baseline_sum: vec![0.0; n],
+            baseline_sum,
             baseline_n: 0,
-            baseline: vec![0.0; n],
+            baseline,
             last_t: None,
             n_pushed: 0,
             run_len: 0,
@@ -301,5 +314,26 @@ mod tests {
             ContactDetector::new(bad),
             Err(Error::Config { .. })
         ));
+    }
+
+    #[test]
+    fn servo_counts_beyond_the_bound_are_config_errors_not_allocations() {
+        let config = |n_servos| ContactConfig {
+            threshold: 1.0,
+            persistence: 1,
+            persistence_s: 0.0,
+            baseline_samples: 0,
+            n_servos,
+        };
+        for n in [0, MAX_CONTACT_SERVOS + 1, 1_000_000_000_000, usize::MAX] {
+            let err = ContactDetector::new(config(n)).unwrap_err();
+            assert!(
+                matches!(&err, Error::Config { field, .. } if field == "n_servos"),
+                "{err}"
+            );
+            assert!(err.to_string().contains("between 1 and 100000"), "{err}");
+        }
+        let d = ContactDetector::new(config(MAX_CONTACT_SERVOS)).unwrap();
+        assert_eq!(d.baseline().len(), MAX_CONTACT_SERVOS);
     }
 }

@@ -25,9 +25,11 @@
 //! Within the bounds, an output the machine cannot hold is [`Error::OutOfMemory`]. Each
 //! stage runs in O(n log n) of its input (large phase bins are sorted, the spacing rule
 //! of the gait minima queries an ordered set). Window grids are built relative to the
-//! window start, so timestamps near the Unix epoch give the same features as timestamps
-//! from zero. Finite input whose result overflows double precision (errors near 1e155
-//! square to infinity) is [`Error::NonFiniteOutput`], naming the output.
+//! window start, on the timestamps' exact offsets to the whole second of the first
+//! sample ([`window::window_origin`]): timestamps near the Unix epoch give the features
+//! of the same times shifted by whole seconds, bit for bit. Finite input whose result
+//! overflows double precision (errors near 1e155 square to infinity) is
+//! [`Error::NonFiniteOutput`], naming the output.
 //!
 //! ```
 //! use hexfeat_core::{FeatureConfig, Label, LinearOvoSvm, ModelFile, ServoLog, WindowExtractor};
@@ -83,7 +85,7 @@ pub mod window;
 
 pub use channel_blocks::{phase_bin_block, spectrum_block};
 pub use config::FeatureConfig;
-pub use contact::{ContactConfig, ContactDetector, ContactOutcome};
+pub use contact::{ContactConfig, ContactDetector, ContactOutcome, MAX_CONTACT_SERVOS};
 pub use error::{Error, Result};
 pub use kinematics::{Hexapod, LegGeometry};
 pub use layout::Layout;

@@ -219,6 +219,20 @@ impl Located {
     /// `x[i] - origin` is exact for `x[i]` within a factor two of `origin`. With
     /// `origin = 0` this is exactly `locate_sorted`.
     pub fn locate_sorted_from(&mut self, x: &[f64], origin: f64, xq: &[f64]) {
+        // (v - origin) - 0.0 is v - origin, bit for bit
+        self.locate_sorted_at(x, origin, 0.0, xq);
+    }
+
+    /// [`Located::locate_sorted`] with `xq` given relative to `t0 + offset`: the
+    /// timestamps are taken as `(x[i] - t0) - offset`, the offsets are
+    /// `xq[k] - ((x[i] - t0) - offset)`.
+    ///
+    /// With `t0` the recording's first timestamp, `x[i] - t0` is exact (Sterbenz: within
+    /// a factor two of `t0`, as Unix times are), and `offset` (a window start relative
+    /// to `t0`, e.g. `m * hop`) is never added to a large `t0`: timestamps near 1.7e9 s
+    /// give the features of the same times shifted to start at 0, bit for bit. With
+    /// `t0 = 0` this is `locate_sorted_from(x, offset, xq)`.
+    pub fn locate_sorted_at(&mut self, x: &[f64], t0: f64, offset: f64, xq: &[f64]) {
         self.interval.clear();
         self.offset.clear();
         let (Some(&first), Some(&last)) = (xq.first(), xq.last()) else {
@@ -226,28 +240,28 @@ impl Located {
             self.hi = 0;
             return;
         };
-        let lo = interval_of(x, origin, first);
-        let last_interval = interval_of(x, origin, last);
+        let lo = interval_at(x, t0, offset, first);
+        let last_interval = interval_at(x, t0, offset, last);
         let mut i = lo;
         for &q in xq {
-            while i < last_interval && x[i + 1] - origin <= q {
+            while i < last_interval && (x[i + 1] - t0) - offset <= q {
                 i += 1;
             }
             self.interval.push(i as u32);
-            self.offset.push(q - (x[i] - origin));
+            self.offset.push(q - ((x[i] - t0) - offset));
         }
         self.lo = lo;
         self.hi = last_interval + 1;
     }
 }
 
-/// Index `i` of the interval `[x[i], x[i+1])` holding `origin + xq` (the last one
-/// holds `x[n-1]`).
+/// Index `i` of the interval `[x[i], x[i+1])` holding `t0 + offset + xq`, the
+/// timestamps taken as `(x[i] - t0) - offset` (the last interval holds `x[n-1]`).
 #[inline]
-fn interval_of(x: &[f64], origin: f64, xq: f64) -> usize {
+pub fn interval_at(x: &[f64], t0: f64, offset: f64, xq: f64) -> usize {
     let n = x.len();
     x[1..n - 1]
-        .partition_point(|&v| v - origin <= xq)
+        .partition_point(|&v| (v - t0) - offset <= xq)
         .min(n - 2)
 }
 

@@ -4,7 +4,9 @@ use rayon::prelude::*;
 
 use crate::error::{try_zeroed, Error, Result};
 use crate::servo_log::ServoLog;
-use crate::window::{window_count, window_starts, WindowExtractor, WindowScratch};
+use crate::window::{
+    window_count, window_offset, window_origin, window_starts, WindowExtractor, WindowScratch,
+};
 
 /// Most values (windows x features) one call returns: 2e9 doubles, 16 GB.
 pub const MAX_OUTPUT_VALUES: usize = 2_000_000_000;
@@ -84,6 +86,7 @@ impl WindowExtractor {
             })?;
         keep.resize(count, true);
         let prepared = self.prepare(log);
+        let (t_ref, frac) = window_origin(first);
         let skip = phase_errors == PhaseErrors::Skip;
         // Only the earliest failing window's error is kept: no per-window result list.
         let first_error = features
@@ -94,7 +97,7 @@ impl WindowExtractor {
                 WindowScratch::default,
                 |scratch, (m, (row, kept))| match self.window_with(
                     log,
-                    starts[m],
+                    (t_ref, window_offset(frac, m, hop)),
                     scratch,
                     row,
                     Some(&prepared),

@@ -7,7 +7,9 @@
 //! Windows start where the offline path starts them: `t_m = t_first + m * hop`, with
 //! `t_first` the latest first timestamp over the servos (the first pushed row), and
 //! window `m` exists once `t_m + W <= t_last` (the earliest newest timestamp over the
-//! servos). The features of a window depend on samples outside it only through the
+//! servos). Like the offline path, the stream computes on the offsets `x - t_first`
+//! and `m * hop` (never on a rounded `t_m`), so Unix timestamps give the features of
+//! the same times shifted to start at 0. The features of a window depend on samples outside it only through the
 //! PCHIP interpolant (the gait phase is found on the interpolated goal of the window's
 //! own grid): on the grid `t_m + k / fs`, `k = 0..N`, the grid point `k` lies in the
 //! interval `[x_i, x_{i+1})` and the cubic of that interval uses the slopes of knots
@@ -25,13 +27,17 @@
 //! The buffer keeps the rows from knot `lo - 1` of the next window on: at most the
 //! samples of one window span `W` plus four, in a ring whose capacity doubles when it
 //! is full and never shrinks (so after the first window it stays put for a steady
-//! sample rate). More than [`MAX_BUFFERED_ROWS`] rows waiting is an error.
+//! sample rate). The rows buffered plus a chunk's rows must not exceed the stream's
+//! row cap ([`MAX_BUFFERED_ROWS`] unless [`StreamingClassifier::set_max_rows`] lowers
+//! it): such a chunk is refused before anything of it is ingested (split it, or, when
+//! a servo's clock lags the others and keeps the windows waiting, fix the clock).
 //!
 //! ## Outcomes
 //!
 //! Refused chunks (an error, nothing of the chunk ingested): wrong shapes, a
 //! non-finite timestamp, a timestamp not later than the previous one unless the whole
-//! row repeats the previous row exactly (a duplicate: dropped and counted). Skipped
+//! row repeats the previous row exactly (a duplicate: dropped and counted), a chunk
+//! that would take the buffer past the row cap. Skipped
 //! windows (a result with a [`SkipReason`]): see its variants.
 
 use std::collections::VecDeque;
@@ -40,11 +46,16 @@ use std::fmt;
 use crate::error::{check_finite, Error, Result};
 use crate::model::classifier::Classifier;
 use crate::servo_log::{chunk_shape, ServoLog};
-use crate::window::{WindowExtractor, WindowScratch};
+use crate::window::{
+    check_stream_hop, window_offset, window_origin, WindowExtractor, WindowScratch,
+};
 
 /// Most rows the buffer holds while waiting for a window (e.g. a servo whose clock
-/// lags the others keeps `t_last` back): 16.7 M rows.
+/// lags the others keeps `t_last` back): 16.7 M rows, the default row cap.
 pub const MAX_BUFFERED_ROWS: usize = 1 << 24;
+
+/// The smallest row cap [`StreamingClassifier::set_max_rows`] takes.
+pub const MIN_ROW_CAP: usize = 4;
 
 /// Smoothing of the class over the last `k` classified windows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -185,15 +196,8 @@ impl Rows {
     }
 
     fn grow(&mut self) -> Result<()> {
-        if self.len >= MAX_BUFFERED_ROWS {
-            return Err(Error::shape(
-                "t",
-                format!(
-                    "at most {MAX_BUFFERED_ROWS} samples waiting for a window (the latest last timestamp over the servos must keep up with the others)"
-                ),
-                format!("{} samples buffered", self.len),
-            ));
-        }
+        // `push` refuses a chunk that would pass the row cap before ingesting it, so the
+        // ring never needs more than the cap.
         let cap = (self.cap * 2).max(16);
         let mut data = Vec::new();
         data.try_reserve_exact(cap * self.width)
@@ -223,11 +227,11 @@ impl Rows {
     }
 }
 
-/// The interval `i` of `[x_i, x_{i+1})` holding `origin + q`, as the window grid
-/// locates it (the last interval also holds `x[n-1]`); `x.len() >= 2`.
-fn interval(x: &[f64], origin: f64, q: f64) -> usize {
-    let n = x.len();
-    x[1..n - 1].partition_point(|&v| v - origin <= q).min(n - 2)
+/// The interval `i` of `[x_i, x_{i+1})` holding grid point `q` of the window starting
+/// `off` seconds after `t0`, as the window grid locates it (the last interval also
+/// holds `x[n-1]`); `x.len() >= 2`.
+fn interval(x: &[f64], t0: f64, off: f64, q: f64) -> usize {
+    crate::pchip::interval_at(x, t0, off, q)
 }
 
 /// Samples pushed as they arrive, classified window by window (see the module docs).
@@ -254,6 +258,7 @@ pub struct StreamingClassifier {
     history: VecDeque<(usize, Vec<f64>)>,
     sum: Vec<f64>,
     duplicates: u64,
+    max_rows: usize,
 }
 
 impl fmt::Debug for StreamingClassifier {
@@ -286,14 +291,8 @@ impl StreamingClassifier {
             smoothing,
             keep_features,
         } = options;
-        if !(hop.is_finite() && hop > 0.0) {
-            return Err(Error::config(
-                "hop",
-                hop,
-                "must be a positive finite duration in seconds",
-            ));
-        }
         let window_s = extractor.config().window_s();
+        check_stream_hop(hop, window_s)?;
         let max_gap = max_gap.unwrap_or(window_s);
         if !(max_gap.is_finite() && max_gap > 0.0) {
             return Err(Error::config(
@@ -347,8 +346,33 @@ impl StreamingClassifier {
             history: VecDeque::new(),
             sum: Vec::new(),
             duplicates: 0,
+            max_rows: MAX_BUFFERED_ROWS,
             extractor,
         })
+    }
+
+    /// The row cap: most rows buffered while waiting for windows.
+    pub fn max_rows(&self) -> usize {
+        self.max_rows
+    }
+
+    /// Set the row cap (`MIN_ROW_CAP ..= MAX_BUFFERED_ROWS`; `Config` error on
+    /// `max_rows` otherwise, or below the rows buffered now). A chunk that would take
+    /// the buffer past it is refused whole.
+    pub fn set_max_rows(&mut self, rows: usize) -> Result<()> {
+        if !(MIN_ROW_CAP..=MAX_BUFFERED_ROWS).contains(&rows) || rows < self.rows.len {
+            return Err(Error::config(
+                "max_rows",
+                rows,
+                format!(
+                    "must be between {} and {MAX_BUFFERED_ROWS} rows (and not below the {} buffered)",
+                    MIN_ROW_CAP.max(self.rows.len),
+                    self.rows.len
+                ),
+            ));
+        }
+        self.max_rows = rows;
+        Ok(())
     }
 
     pub fn model(&self) -> &dyn Classifier {
@@ -443,7 +467,23 @@ impl StreamingClassifier {
             return Ok(Vec::new());
         }
         check_finite("t", t)?;
-        self.check_order(t, goal, actual, tw)?;
+        let n_dup = self.check_order(t, goal, actual, tw)?;
+        // The cap is checked on the whole chunk before any of it is ingested: a chunk
+        // refused half-way would leave some rows and windows behind.
+        let n_new = n - n_dup;
+        if self.rows.len + n_new > self.max_rows {
+            return Err(Error::shape(
+                "t",
+                format!(
+                    "at most {} samples buffered while waiting for windows (the buffered samples plus the chunk's; split the chunk, or check that no servo's clock lags the others)",
+                    self.max_rows
+                ),
+                format!(
+                    "{} buffered and {n_new} new samples; nothing of this chunk was ingested",
+                    self.rows.len
+                ),
+            ));
+        }
         // Ingest.
         if self.per_servo.is_none() {
             self.per_servo = Some(per);
@@ -499,10 +539,12 @@ impl StreamingClassifier {
         })
     }
 
-    /// Every row later than the one before it (or an exact repeat of it).
-    fn check_order(&self, t: &[f64], goal: &[f64], actual: &[f64], tw: usize) -> Result<()> {
+    /// Every row later than the one before it (or an exact repeat of it); the number
+    /// of exact repeats (the rows ingestion drops).
+    fn check_order(&self, t: &[f64], goal: &[f64], actual: &[f64], tw: usize) -> Result<usize> {
         let s = self.n_servos;
         let n = t.len() / tw;
+        let mut n_dup = 0;
         for i in 0..n {
             let cur_t = &t[i * tw..(i + 1) * tw];
             let (prev_t, prev_g, prev_a, from_chunk): (&[f64], &[f64], &[f64], bool) = if i > 0 {
@@ -529,6 +571,7 @@ impl StreamingClassifier {
                 && same_bits(&goal[i * s..(i + 1) * s], prev_g)
                 && same_bits(&actual[i * s..(i + 1) * s], prev_a);
             if duplicate {
+                n_dup += 1;
                 continue;
             }
             let servo = if tw > 1 {
@@ -551,7 +594,7 @@ impl StreamingClassifier {
                 ),
             });
         }
-        Ok(())
+        Ok(n_dup)
     }
 
     fn row_t(&self, row: &[f64], s: usize) -> f64 {
@@ -572,38 +615,50 @@ impl StreamingClassifier {
         t_first + m as f64 * self.hop
     }
 
+    /// Start of window `m` relative to `t_ref` of [`window_origin`]: the grids and the
+    /// window rule work on the timestamps as `x - t_ref` (exact for Unix times), as
+    /// the offline path does.
+    fn offset(&self, frac: f64, m: usize) -> f64 {
+        window_offset(frac, m, self.hop)
+    }
+
     /// Compute every window that is complete (or, `at_end`, that exists).
     fn advance(&mut self, out: &mut Vec<WindowResult>, at_end: bool) -> Result<()> {
         let Some(t_first) = self.t_first else {
             return Ok(());
         };
+        let origin = window_origin(t_first);
+        let (t_ref, frac) = origin;
         loop {
             let len = self.rows.len;
             if len < 2 {
                 return Ok(());
             }
-            let t_m = self.start(t_first, self.next);
+            let off = self.offset(frac, self.next);
             let t_last = self.row_t_min(len - 1);
-            if t_m + self.window_s > t_last {
+            // `window_count`'s rule, on the same offsets
+            if off + self.window_s > t_last - t_ref {
                 return Ok(());
             }
             if !at_end {
                 let row = self.rows.row(len - 2);
-                if !(0..self.n_servos).all(|s| self.row_t(row, s) - t_m > self.q_last) {
+                let late = |s: usize| (self.row_t(row, s) - t_ref) - off > self.q_last;
+                if !(0..self.n_servos).all(late) {
                     return Ok(());
                 }
             }
-            self.window(t_first, t_m, out)?;
-            self.drop_old(t_first);
+            self.window(t_first, origin, out)?;
+            self.drop_old(origin);
         }
     }
 
     /// Drop rows before knot `lo - 1` of the next window.
-    fn drop_old(&mut self, t_first: f64) {
-        let t_next = self.start(t_first, self.next);
+    fn drop_old(&mut self, (t_ref, frac): (f64, f64)) {
+        let off = self.offset(frac, self.next);
         while self.rows.len > 3 {
             let row = self.rows.row(2);
-            if (0..self.n_servos).all(|s| self.row_t(row, s) - t_next <= 0.0) {
+            // the predicate of `interval` at the next window's first grid point
+            if (0..self.n_servos).all(|s| (self.row_t(row, s) - t_ref) - off <= 0.0) {
                 self.rows.pop_front();
             } else {
                 break;
@@ -629,15 +684,16 @@ impl StreamingClassifier {
         }
     }
 
-    /// The reason to skip the window at `t_m`, if any; a gap also gives the time of
-    /// the sample after its end (windows starting before it all span the gap).
-    fn check_window(&self, t_m: f64) -> Option<(SkipReason, Option<f64>)> {
+    /// The reason to skip the window `off` seconds after `t_ref`, if any; a gap also
+    /// gives the time of the sample after its end (windows starting before it all span
+    /// the gap).
+    fn check_window(&self, t_ref: f64, off: f64) -> Option<(SkipReason, Option<f64>)> {
         let log = &self.log;
         let n = log.n_samples();
         let range = |s: usize| {
             let x = log.times(s);
-            let lo = interval(x, t_m, 0.0);
-            let hi = interval(x, t_m, self.q_last);
+            let lo = interval(x, t_ref, off, 0.0);
+            let hi = interval(x, t_ref, off, self.q_last);
             (lo, hi, lo.saturating_sub(1), (hi + 2).min(n - 1))
         };
         for s in 0..self.n_servos {
@@ -673,16 +729,24 @@ impl StreamingClassifier {
         None
     }
 
-    /// Compute window `self.next` (at `t_m`) and advance past it.
-    fn window(&mut self, t_first: f64, t_m: f64, out: &mut Vec<WindowResult>) -> Result<()> {
+    /// Compute window `self.next` (at `t_first + m hop`, computed on the offsets of
+    /// `origin`, [`window_origin`]) and advance past it.
+    fn window(
+        &mut self,
+        t_first: f64,
+        (t_ref, frac): (f64, f64),
+        out: &mut Vec<WindowResult>,
+    ) -> Result<()> {
         let m = self.next;
+        let t_m = self.start(t_first, m);
+        let off = self.offset(frac, m);
         self.fill_log();
-        if let Some((reason, after_gap)) = self.check_window(t_m) {
+        if let Some((reason, after_gap)) = self.check_window(t_ref, off) {
             let mut end = m + 1;
             if let Some(after) = after_gap {
                 // Windows starting before the sample after the gap all span it.
                 // Reported at once: they span the gap whatever samples come later.
-                let skip = |k: usize| self.start(t_first, k) < after;
+                let skip = |k: usize| self.offset(frac, k) < after - t_ref;
                 let mut step = 1;
                 while skip(end + step - 1) {
                     end += step;
@@ -714,7 +778,7 @@ impl StreamingClassifier {
         self.next = m + 1;
         let computed = self
             .extractor
-            .window_into(&self.log, t_m, &mut self.scratch, &mut self.features)
+            .window_into_at(&self.log, t_ref, off, &mut self.scratch, &mut self.features)
             .and_then(|()| self.model.scores(&self.features));
         let outcome = match computed {
             Ok(scores) => {

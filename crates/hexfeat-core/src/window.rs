@@ -63,8 +63,29 @@ pub fn window_grid(t_start: f64, fs: f64, n: usize, out: &mut Vec<f64>) {
     out.extend((0..n).map(|k| t_start + k as f64 / fs));
 }
 
+/// Where the windows of a recording starting at `t_first` are measured from:
+/// `(t_ref, frac)`, `t_ref` the whole seconds of `t_first` (towards zero) and `frac =
+/// t_first - t_ref` (exact: the fraction of a float is a float). Window `m` starts
+/// `window_offset(frac, m, hop)` seconds after `t_ref`, and the grids and the window
+/// rule use the timestamps as `x - t_ref`, which is exact for Unix times (within a
+/// factor two of `t_ref`): `t_first + m * hop`, rounded to the ~2e-7 s resolution of
+/// a time near 1.7e9 s, is never computed. Timestamps shifted by whole seconds give the
+/// same features, bit for bit; for `|t_first| < 1` (`t_ref = 0`) the arithmetic is that
+/// of a window start `t_first + m * hop`.
+pub fn window_origin(t_first: f64) -> (f64, f64) {
+    let t_ref = t_first.trunc();
+    (t_ref, t_first - t_ref)
+}
+
+/// Start of window `m` relative to `t_ref` (see [`window_origin`]).
+#[inline]
+pub fn window_offset(frac: f64, m: usize, hop: f64) -> f64 {
+    frac + m as f64 * hop
+}
+
 /// Number of windows `t_first + m * hop` with `t_m + W <= t_last` (at least one, at
-/// most [`MAX_WINDOWS`]), computed without allocating.
+/// most [`MAX_WINDOWS`]; on the offsets of [`window_origin`]), computed without
+/// allocating.
 pub fn window_count(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Result<usize> {
     if !(hop.is_finite() && hop > 0.0) {
         return Err(Error::config(
@@ -73,7 +94,11 @@ pub fn window_count(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Resul
             "must be a positive finite duration in seconds",
         ));
     }
-    let fits = |m: usize| t_first + m as f64 * hop + window_s <= t_last;
+    // On offsets to the whole second of the first sample, as the windows' grids
+    // (`window_origin`; for `|t_first| < 1` this is `t_m + W <= t_last`).
+    let (t_ref, frac) = window_origin(t_first);
+    let span = t_last - t_ref;
+    let fits = |m: usize| window_offset(frac, m, hop) + window_s <= span;
     if !fits(0) {
         return Err(Error::NoWindow {
             arg: "t".into(),
@@ -101,6 +126,32 @@ pub fn window_count(t_first: f64, t_last: f64, window_s: f64, hop: f64) -> Resul
         count += 1;
     }
     Ok(count)
+}
+
+/// The hop rule of a stream, whose recording has no end yet: the rule of
+/// [`window_count`] over one window length. A hop that is not a positive finite
+/// duration, or that starts [`MAX_WINDOWS`] or more windows within one window length
+/// `window_s` (each window's worth of samples would complete that many windows; a hop
+/// of 1e-300 s never gets past the first sample), is a `Config` error on `hop`.
+pub fn check_stream_hop(hop: f64, window_s: f64) -> Result<()> {
+    if !(hop.is_finite() && hop > 0.0) {
+        return Err(Error::config(
+            "hop",
+            hop,
+            "must be a positive finite duration in seconds",
+        ));
+    }
+    if (window_s / hop).floor() >= MAX_WINDOWS as f64 {
+        return Err(Error::config(
+            "hop",
+            hop,
+            format!(
+                "gives more than {MAX_WINDOWS} windows per window of {window_s} s (at least {} s)",
+                short(window_s / MAX_WINDOWS as f64)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Start times `t_first + m * hop` of all windows with `t_m + W <= t_last`.
@@ -150,23 +201,25 @@ impl WindowExtractor {
         Ok(())
     }
 
-    /// Interpolate every servo on the grid of the window at `t_start`; fills
-    /// `scratch.error` and `scratch.gait_goal`. With `prepared` (the goal and actual
-    /// pieces of every servo over the whole recording, `2 s` and `2 s + 1`) nothing is
-    /// rebuilt per window.
+    /// Interpolate every servo on the grid of the window starting `offset` seconds
+    /// after `t0`; fills `scratch.error` and `scratch.gait_goal`. With `prepared` (the
+    /// goal and actual pieces of every servo over the whole recording, `2 s` and
+    /// `2 s + 1`) nothing is rebuilt per window.
     fn interpolate(
         &self,
         log: &ServoLog,
-        t_start: f64,
+        (t0, offset): (f64, f64),
         scratch: &mut WindowScratch,
         prepared: Option<&[Hermite]>,
     ) -> Result<()> {
         let n = self.n_grid;
-        // The grid `k / fs` relative to the window start, the timestamps shifted by it:
+        // The grid `k / fs` relative to the window start, the timestamps as the exact
+        // offsets `x - t0` to the first sample, then shifted by the window's `offset`:
         // features do not depend on the epoch of the timestamps (Unix time carries only
-        // ~2e-7 s of resolution near 1.7e9 s; see `Located::locate_sorted_from`), and a
-        // window is computed alike whichever slice of the recording holds it.
-        let origin = t_start;
+        // ~2e-7 s of resolution near 1.7e9 s, and `t0 + m * hop` would round to it;
+        // see `Located::locate_sorted_at`), and a window is computed alike whichever
+        // slice of the recording holds it.
+        let rel = |v: f64| (v - t0) - offset;
         window_grid(0.0, self.config.fs, n, &mut scratch.grid);
         let (g0, g1) = (scratch.grid[0], scratch.grid[n - 1]);
         scratch.error.resize(n * log.n_servos(), 0.0);
@@ -174,11 +227,12 @@ impl WindowExtractor {
         for s in 0..log.n_servos() {
             let t = log.times(s);
             let (lo, hi) = (t[0], t[t.len() - 1]);
-            if !(g0 >= lo - origin && g1 <= hi - origin) {
-                let (what, value) = if g0 < lo - origin {
-                    ("first grid point", g0 + origin)
+            if !(g0 >= rel(lo) && g1 <= rel(hi)) {
+                let t_start = t0 + offset;
+                let (what, value) = if g0 < rel(lo) {
+                    ("first grid point", g0 + t_start)
                 } else {
-                    ("last grid point", g1 + origin)
+                    ("last grid point", g1 + t_start)
                 };
                 return Err(Error::OutOfSpan {
                     arg: "t_start".into(),
@@ -191,7 +245,9 @@ impl WindowExtractor {
             }
             // Shared timestamps: locate the grid once for all servos.
             if s == 0 || log.per_servo_times() {
-                scratch.located.locate_sorted_from(t, origin, &scratch.grid);
+                scratch
+                    .located
+                    .locate_sorted_at(t, t0, offset, &scratch.grid);
             }
             let at = &scratch.located;
             let e = &mut scratch.error[s * n..(s + 1) * n];
@@ -298,19 +354,38 @@ impl WindowExtractor {
         scratch: &mut WindowScratch,
         out: &mut [f64],
     ) -> Result<()> {
-        self.window_with(log, t_start, scratch, out, None)
+        self.window_with(log, (t_start, 0.0), scratch, out, None)
     }
 
-    /// [`WindowExtractor::window_into`] with optionally prepared pieces.
+    /// The feature vector of the window starting `offset` seconds after `t0`, written
+    /// to `out`: the grid and the interpolation use the timestamps as `(x - t0) -
+    /// offset`, so the window's start `t0 + offset` is never rounded to the resolution
+    /// of a large `t0`. Equal, bit for bit, to [`WindowExtractor::window_into`] at
+    /// `t_start = offset` for `t0 = 0`. [`WindowExtractor::recording`] and the stream
+    /// compute window `m` with `(t0, offset)` from [`window_origin`] and
+    /// [`window_offset`].
+    pub fn window_into_at(
+        &self,
+        log: &ServoLog,
+        t0: f64,
+        offset: f64,
+        scratch: &mut WindowScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.window_with(log, (t0, offset), scratch, out, None)
+    }
+
+    /// [`WindowExtractor::window_into_at`] with optionally prepared pieces.
     pub(crate) fn window_with(
         &self,
         log: &ServoLog,
-        t_start: f64,
+        (t0, offset): (f64, f64),
         scratch: &mut WindowScratch,
         out: &mut [f64],
         prepared: Option<&[Hermite]>,
     ) -> Result<()> {
-        crate::error::check_finite("t_start", &[t_start])?;
+        crate::error::check_finite("t_start", &[t0, offset])?;
+        let t_start = t0 + offset;
         if out.len() != self.layout.len {
             return Err(Error::shape(
                 "out",
@@ -319,7 +394,7 @@ impl WindowExtractor {
             ));
         }
         self.check_log(log)?;
-        self.interpolate(log, t_start, scratch, prepared)?;
+        self.interpolate(log, (t0, offset), scratch, prepared)?;
         self.bin_samples(scratch)
             .map_err(|e| e.in_window(t_start))?;
         let n = self.n_grid;
@@ -384,7 +459,7 @@ impl WindowExtractor {
         crate::error::check_finite("t_start", &[t_start])?;
         self.check_log(log)?;
         let mut scratch = WindowScratch::default();
-        self.interpolate(log, t_start, &mut scratch, None)?;
+        self.interpolate(log, (t_start, 0.0), &mut scratch, None)?;
         if let Some(k) = scratch.error.iter().position(|v| !v.is_finite()) {
             let n = self.n_grid;
             return Err(Error::NonFiniteOutput {

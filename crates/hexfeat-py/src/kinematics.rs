@@ -9,7 +9,7 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
-use crate::args::{release_gil, slice};
+use crate::args::{real_arg, release_gil, slice};
 use crate::errors::BindResult;
 use crate::leveling::Leveled;
 
@@ -221,8 +221,10 @@ impl PyHexapod {
 pub fn level_body_batch_py<'py>(
     py: Python<'py>,
     feet: PyReadonlyArray3<'py, f64>,
-    height_m: f64,
+    height_m: &Bound<'py, PyAny>,
 ) -> BindResult<Leveled<'py, Ix3, Ix2>> {
+    // As `level_body`: a height that is not a real number is an error naming it.
+    let height_m = real_arg("height_m", height_m)?;
     let s = feet.shape().to_vec();
     if s[2] != 3 {
         return Err(shape(

@@ -49,6 +49,12 @@ mod _native {
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
-        m.add("__version__", env!("CARGO_PKG_VERSION"))
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        // The core's bound on windows, shared by the Python paths' hop rules.
+        m.add("MAX_WINDOWS", hexfeat_core::window::MAX_WINDOWS)?;
+        m.add(
+            "MAX_BUFFERED_ROWS",
+            hexfeat_core::streaming::MAX_BUFFERED_ROWS,
+        )
     }
 }

@@ -88,7 +88,7 @@ fn results<'py>(py: Python<'py>, out: Vec<WindowResult>) -> PyResult<Bound<'py, 
 #[pymethods]
 impl PyStreamingClassifier {
     #[new]
-    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false))]
+    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None))]
     fn new(
         model: &Bound<'_, PyAny>,
         hop: Option<&Bound<'_, PyAny>>,
@@ -96,6 +96,7 @@ impl PyStreamingClassifier {
         smoothing: Option<&str>,
         smoothing_k: Option<&Bound<'_, PyAny>>,
         keep_features: bool,
+        max_rows: Option<&Bound<'_, PyAny>>,
     ) -> BindResult<Self> {
         let (model, config) = core_model(model)?;
         let hop = match hop {
@@ -117,7 +118,8 @@ impl PyStreamingClassifier {
             }
         };
         let extractor = WindowExtractor::new(config)?;
-        let inner = StreamingClassifier::new(
+        let max_rows = max_rows.map(|r| count_arg("max_rows", r)).transpose()?;
+        let mut inner = StreamingClassifier::new(
             model,
             extractor,
             StreamOptions {
@@ -127,6 +129,9 @@ impl PyStreamingClassifier {
                 keep_features,
             },
         )?;
+        if let Some(rows) = max_rows {
+            inner.set_max_rows(rows)?;
+        }
         Ok(PyStreamingClassifier { inner })
     }
 
@@ -173,6 +178,11 @@ impl PyStreamingClassifier {
     #[getter]
     fn max_gap(&self) -> f64 {
         self.inner.max_gap()
+    }
+
+    #[getter]
+    fn max_rows(&self) -> usize {
+        self.inner.max_rows()
     }
 
     #[getter]

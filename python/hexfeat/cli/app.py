@@ -35,6 +35,9 @@ __all__ = ["build_parser", "main"]
 #: Longest recording ``bench`` and ``simulate`` accept, seconds (an hour of walking).
 MAX_SECONDS = 3600.0
 
+#: Most timed calls per stage ``bench --windows`` accepts (minutes of timing at most).
+MAX_BENCH_WINDOWS = 1_000_000
+
 
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line: ``hexfeat <command>: ...``."""
@@ -43,7 +46,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message} (see '{self.prog} --help')\n")
 
 
-def _int_at_least(lo: int) -> Callable[[str], int]:
+def _int_at_least(lo: int, hi: int | None = None) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -51,9 +54,11 @@ def _int_at_least(lo: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if value < lo:
             raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {value}")
+        if hi is not None and value > hi:
+            raise argparse.ArgumentTypeError(f"must be an integer <= {hi}, got {value}")
         return value
 
-    parse.__name__ = f"integer >= {lo}"
+    parse.__name__ = f"integer >= {lo}" if hi is None else f"integer in [{lo}, {hi}]"
     return parse
 
 
@@ -95,7 +100,12 @@ def _add_bench(sub: Any) -> None:
         description="Per-window latency (median, p99) of feature extraction and SVM "
         "prediction on generated servo signals, against the paper's 10 ms budget.",
     )
-    p.add_argument("--windows", type=_int_at_least(1), default=5000, help="timed calls per stage")
+    p.add_argument(
+        "--windows",
+        type=_int_at_least(1, MAX_BENCH_WINDOWS),
+        default=5000,
+        help=f"timed calls per stage (1 to {MAX_BENCH_WINDOWS:,}, default 5000)",
+    )
     p.add_argument(
         "--seconds",
         type=_float_in(10.0, MAX_SECONDS),

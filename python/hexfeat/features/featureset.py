@@ -112,11 +112,16 @@ def _patterns(channels: Any) -> tuple[str, ...]:
     return pats
 
 
-def _int_at_least(arg: str, value: Any, lo: int) -> int:
+#: Most bins of a block (the core's bound on phase and frequency bins): far beyond any
+#: gait or spectrum, it keeps a mistyped count from sizing the feature vector.
+MAX_BINS = 100_000
+
+
+def _int_at_least(arg: str, value: Any, lo: int, hi: int = MAX_BINS) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
-    if int(value) < lo:
-        raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
+    if not lo <= int(value) <= hi:
+        raise ConfigError(f"{arg}: expected an integer from {lo} to {hi}, got {value!r}")
     return int(value)
 
 
@@ -412,13 +417,19 @@ class FeatureSet:
             raise ModelFormatError("feature set: 'extractors' must be a list")
         built: list[Extractor] = []
         for i, e in enumerate(exs):
-            if not isinstance(e, dict) or e.get("kind") not in _KINDS:
+            if not isinstance(e, dict):
                 raise ModelFormatError(
-                    f"feature set: extractors[{i}]: unknown kind (known: {sorted(_KINDS)})"
+                    f"feature set: extractors[{i}]: expected a dict with a 'kind', got {e!r}"
+                )
+            kind = e.get("kind")
+            # a list or dict kind is unhashable: test the type before the lookup
+            if not isinstance(kind, str) or kind not in _KINDS:
+                raise ModelFormatError(
+                    f"feature set: extractors[{i}]: unknown kind {kind!r} (known: {sorted(_KINDS)})"
                 )
             kw = {k: v for k, v in e.items() if k != "kind"}
             try:
-                built.append(_KINDS[e["kind"]](**kw))
+                built.append(_KINDS[kind](**kw))
             except (TypeError, InputError) as exc:
                 raise ModelFormatError(f"feature set: extractors[{i}]: {exc}") from None
         names = d.get("names")

@@ -82,6 +82,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat._arrays import as_f64
 from hexfeat.errors import (
     ColumnError,
     DatasetError,
@@ -139,9 +140,10 @@ class Recording:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.t = np.asarray(self.t, dtype=np.float64)
-        self.goal = np.asarray(self.goal, dtype=np.float64)
-        self.actual = np.asarray(self.actual, dtype=np.float64)
+        # as_f64: text, objects or booleans are a ShapeError naming the field
+        self.t = as_f64("t", self.t)
+        self.goal = as_f64("goal", self.goal)
+        self.actual = as_f64("actual", self.actual)
         if self.goal.ndim != 2 or self.goal.shape != self.actual.shape:
             raise ShapeError(
                 f"goal and actual must both be (n, S); got goal {self.goal.shape}, "

@@ -59,11 +59,20 @@ def _outcome(raw: tuple[str, float | None, float | None]) -> ContactOutcome:
     return ContactOutcome(_STATES[state], t, onset)
 
 
-def _count(name: str, value: Any, minimum: int) -> int:
+#: Most servos one detector watches (the core's bound; a leg has 2 or 3).
+MAX_SERVOS = 100_000
+
+#: Largest count the native side takes (a 64-bit signed integer).
+_MAX_I64 = 2**63 - 1
+
+
+def _count(name: str, value: Any, minimum: int, maximum: int = _MAX_I64) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ConfigError(f"{name}: expected an integer, got {value!r}")
     if value < minimum:
         raise ConfigError(f"{name}: must be >= {minimum} (got {value})")
+    if value > maximum:
+        raise ConfigError(f"{name}: must be at most {maximum} (got {value})")
     return int(value)
 
 
@@ -82,7 +91,8 @@ class ContactDetector:
     ``persistence``: consecutive over samples needed (>= 1); ``persistence_s``: minimum
     duration of that run in seconds (>= 0); ``baseline_samples``: samples at the start
     of each descent averaged into the baseline (0 = none); ``n_servos``: servos per
-    sample (2 for a leg's femur and tibia).
+    sample (2 for a leg's femur and tibia; at most :data:`MAX_SERVOS`). Counts out of
+    range are a :class:`~hexfeat.ConfigError` naming the argument.
     """
 
     def __init__(
@@ -99,7 +109,7 @@ class ContactDetector:
             _count("persistence", persistence, 1),
             _number("persistence_s", persistence_s),
             _count("baseline_samples", baseline_samples, 0),
-            _count("n_servos", n_servos, 1),
+            _count("n_servos", n_servos, 1, MAX_SERVOS),
         )
 
     def __repr__(self) -> str:

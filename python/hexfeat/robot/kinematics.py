@@ -247,7 +247,7 @@ def level_body_batch(feet: Any, height_m: float = 0.1) -> BodyLevelBatch:
     p = as_f64("feet", feet, 3)
     if p.shape[2] != 3:
         raise ShapeError(f"feet: expected shape (n_stances, n_feet, 3), got {p.shape}")
-    if isinstance(height_m, (bool, np.bool_, str, bytes)):
-        raise ShapeError(f"height_m: expected a number, got {height_m!r}")
-    rot, t, leveled, plane = _native.level_body_batch(p, float(height_m))
+    # the native side checks height_m as level_body does (a real number, else a
+    # ShapeError naming it)
+    rot, t, leveled, plane = _native.level_body_batch(p, height_m)
     return BodyLevelBatch(rot, t, leveled, plane)

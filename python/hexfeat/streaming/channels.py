@@ -25,6 +25,16 @@ first windows once every sensor has sent its first sample: ``t0`` is known then)
 recording's end, where the offline path uses PCHIP's end slopes. Samples no window can
 use any more are dropped, so memory stays at about one window per sensor.
 
+**Limits.** A sensor's samples are kept in a buffer that grows by doubling, so a push
+costs its own samples, not the buffer's. While a sensor is silent no window completes
+and the others' samples pile up: each sensor holds at most ``max_rows`` samples
+(default :data:`DEFAULT_MAX_ROWS`), and a chunk that would take its sensor past that is
+refused whole (:class:`~hexfeat.ShapeError` naming the silent sensors; nothing of it is
+kept). A refused chunk, of any kind, leaves the stream as it was. Finite readings whose
+resampled values or features overflow double precision (``1e308``) skip the windows
+that use them with reason ``"overflow"``, as the servo stream does; later windows are
+computed as usual.
+
 This path runs in Python over the feature set's extractors (the period features in
 Rust): a 1.7-s BorealTC window of 10 channels takes about a millisecond.
 """
@@ -38,6 +48,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat import _native
 from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import (
     ConfigError,
@@ -65,6 +76,10 @@ __all__ = ["MultiChannelStreamingClassifier"]
 
 Array = npt.NDArray[np.float64]
 
+#: Samples one sensor may hold while windows wait (a silent sensor keeps them waiting):
+#: 2**22, 70 minutes of a 1 kHz sensor; ``max_rows`` may be up to 2**24.
+DEFAULT_MAX_ROWS = 1 << 22
+
 
 def _metadata_seconds(model: Any, key: str) -> float | None:
     text = model.metadata.get(key)
@@ -76,28 +91,72 @@ def _metadata_seconds(model: Any, key: str) -> float | None:
         raise ModelError(f"model metadata {key!r}: expected seconds, got {text!r}") from None
 
 
-class _SensorBuffer:
-    """One sensor's samples still needed: times ``t`` ``(n,)`` and ``x`` ``(n, C)``."""
+_BufferState = tuple[Array, Array, int, int, "float | None"]
 
-    __slots__ = ("first", "name", "t", "x")
+
+class _SensorBuffer:
+    """One sensor's samples still needed: times ``t`` ``(n,)`` and ``x`` ``(n, C)``,
+    the live rows ``lo:hi`` of arrays that grow by doubling (a push copies its own
+    samples only; dropping old samples moves ``lo``)."""
+
+    __slots__ = ("_t", "_x", "first", "hi", "lo", "name")
 
     def __init__(self, name: str, n_channels: int) -> None:
         self.name = name
-        self.t: Array = np.empty(0)
-        self.x: Array = np.empty((0, n_channels))
+        self._t: Array = np.empty(0)
+        self._x: Array = np.empty((0, n_channels))
+        self.lo = 0
+        self.hi = 0
         self.first: float | None = None
+
+    @property
+    def t(self) -> Array:
+        return self._t[self.lo : self.hi]
+
+    @property
+    def x(self) -> Array:
+        return self._x[self.lo : self.hi]
+
+    @property
+    def size(self) -> int:
+        return self.hi - self.lo
+
+    def append(self, tt: Array, x: Array) -> None:
+        n = tt.size
+        if self.hi + n > self._t.size:
+            # New arrays, never a move inside the old ones: a saved state (see
+            # `state`) keeps seeing its rows.
+            live = self.size
+            cap = max(16, 2 * (live + n))
+            t_new = np.empty(cap)
+            x_new = np.empty((cap, self._x.shape[1]))
+            t_new[:live] = self.t
+            x_new[:live] = self.x
+            self._t, self._x, self.lo, self.hi = t_new, x_new, 0, live
+        self._t[self.hi : self.hi + n] = tt
+        self._x[self.hi : self.hi + n] = x
+        self.hi += n
+        if self.first is None:
+            self.first = float(tt[0])
+
+    def state(self) -> _BufferState:
+        """What :meth:`restore` needs to undo later appends and drops (appends write
+        past ``hi`` only, and growing allocates new arrays)."""
+        return (self._t, self._x, self.lo, self.hi, self.first)
+
+    def restore(self, state: _BufferState) -> None:
+        self._t, self._x, self.lo, self.hi, self.first = state
 
     def after(self, g: float) -> int:
         """Samples later than ``g``."""
-        return int(self.t.size - np.searchsorted(self.t, g, side="right"))
+        return int(self.size - np.searchsorted(self.t, g, side="right"))
 
     def drop_before(self, g: float) -> None:
         """Forget the samples no window from grid time ``g`` on depends on (keep one
         sample before the interval holding ``g``)."""
         j = int(np.searchsorted(self.t, g, side="right")) - 2
         if j > 0:
-            self.t = self.t[j:].copy()
-            self.x = self.x[j:].copy()
+            self.lo += j
 
 
 class MultiChannelStreamingClassifier:
@@ -117,8 +176,15 @@ class MultiChannelStreamingClassifier:
     scores). ``max_gap`` (seconds, default one window): a window over two samples of a
     sensor more than ``max_gap`` apart is skipped with reason ``"gap"`` (the offline path
     interpolates across any gap). A window whose phase bins are empty or whose reference
-    has no minimum is skipped with reason ``"phase"`` (offline, the feature set raises).
+    has no minimum is skipped with reason ``"phase"`` (offline, the feature set raises),
+    one whose resampled values or features overflow with reason ``"overflow"``.
     ``keep_features`` returns each window's feature vector with its result.
+
+    ``hop_s`` must start fewer than ``hexfeat._native.MAX_WINDOWS`` (5e7) windows per
+    window length (the offline hop rule of :func:`hexfeat.recording_features` over one
+    window; a smaller hop is a :class:`~hexfeat.ConfigError`). ``max_rows`` (default
+    :data:`DEFAULT_MAX_ROWS`, at most ``2**24``) caps the samples each sensor holds
+    while windows wait (module docs, "Limits").
     """
 
     def __init__(
@@ -131,6 +197,7 @@ class MultiChannelStreamingClassifier:
         *,
         max_gap: float | None = None,
         keep_features: bool = False,
+        max_rows: int = DEFAULT_MAX_ROWS,
     ) -> None:
         fs = getattr(model, "feature_set", None)
         if not isinstance(fs, FeatureSet):
@@ -182,6 +249,22 @@ class MultiChannelStreamingClassifier:
         self._window_s = positive_number("window_s", w)
         hop = hop_s if hop_s is not None else _metadata_seconds(model, "hop_s")
         self._hop = self._window_s if hop is None else positive_number("hop_s", hop)
+        if self._window_s / self._hop >= _native.MAX_WINDOWS:
+            least = self._window_s / _native.MAX_WINDOWS
+            raise ConfigError(
+                f"hop_s: {self._hop!r} s gives more than {_native.MAX_WINDOWS} windows per "
+                f"window of {self._window_s} s (at least {least:g} s)"
+            )
+        if (
+            isinstance(max_rows, (bool, np.bool_))
+            or not isinstance(max_rows, (int, np.integer))
+            or not 4 <= max_rows <= _native.MAX_BUFFERED_ROWS
+        ):
+            raise ConfigError(
+                f"max_rows: expected an integer from 4 to {_native.MAX_BUFFERED_ROWS} "
+                f"(samples per sensor), got {max_rows!r}"
+            )
+        self._max_rows = int(max_rows)
         self._n = round(self._window_s * self._rate)
         if self._n < 2:
             raise ConfigError(f"window_s: {self._window_s} s is fewer than 2 samples")
@@ -235,9 +318,14 @@ class MultiChannelStreamingClassifier:
         return self._duplicates
 
     @property
+    def max_rows(self) -> int:
+        """Most samples one sensor holds while windows wait."""
+        return self._max_rows
+
+    @property
     def buffered_rows(self) -> dict[str, int]:
         """Samples held now, per sensor."""
-        return {s: int(b.t.size) for s, b in self._buf.items()}
+        return {s: b.size for s, b in self._buf.items()}
 
     @property
     def next_window_start(self) -> float | None:
@@ -253,13 +341,14 @@ class MultiChannelStreamingClassifier:
         (``(n,)`` for a one-channel sensor), channels in the order given at construction.
 
         Returns the results the samples completed, in window order. A chunk with a
-        non-finite value, a wrong shape, or a sample not later than the sensor's last
-        one (other than an exact duplicate of it, which is dropped) raises and changes
-        nothing.
+        non-finite value, a wrong shape, a sample not later than the sensor's last
+        one (other than an exact duplicate of it, which is dropped), or more samples than
+        its sensor may hold (``max_rows``) raises and changes nothing.
         """
         if self._finished:
             raise InputError("push: the stream is finished; call reset() to start again")
-        if sensor not in self._buf:
+        # a name first: a list is unhashable, `in` would raise a TypeError
+        if not isinstance(sensor, str) or sensor not in self._buf:
             raise InputError(f"sensor: unknown sensor {sensor!r} (sensors: {list(self._buf)})")
         buf = self._buf[sensor]
         c = self._sensors[sensor]
@@ -282,29 +371,62 @@ class MultiChannelStreamingClassifier:
         if tt.size == 0:
             return []
         steps_ok = tt.size == 1 or bool((tt[1:] > tt[:-1]).all())
-        if steps_ok and (buf.t.size == 0 or tt[0] > buf.t[-1]):
-            keep = None  # the common case: every sample later than the one before
-        else:
+        n_dup = 0
+        if not (steps_ok and (buf.size == 0 or tt[0] > buf.t[-1])):
+            # not the common case (every sample later than the one before)
             keep = self._check_order(sensor, buf, tt, x)
-            if not keep.any():
-                return []
+            n_dup = int(tt.size - keep.sum())
             tt, x = tt[keep], x[keep]
-        buf.t = np.concatenate([buf.t, tt])
-        buf.x = np.concatenate([buf.x, x])
-        if buf.first is None:
-            buf.first = float(buf.t[0])
-        out = self._advance(at_end=False)
-        if self._t0 is not None:
-            buf.drop_before(self._t0 + self._start(self._m) / self._rate)
+        if buf.size + tt.size > self._max_rows:
+            raise ShapeError(self._full_message(sensor, buf, tt.size))
+        saved = self._state()
+        try:
+            self._duplicates += n_dup
+            if tt.size == 0:
+                return []
+            buf.append(tt, x)
+            out = self._advance(at_end=False)
+            if self._t0 is not None:
+                buf.drop_before(self._t0 + self._start(self._m) / self._rate)
+        except BaseException:
+            self._restore(saved)
+            raise
         return out
+
+    def _full_message(self, sensor: str, buf: _SensorBuffer, n: int) -> str:
+        """Why a chunk of ``n`` samples of ``sensor`` does not fit: the sensors the
+        windows wait for."""
+        if self._t0 is None:
+            waiting = [b.name for b in self._buf.values() if b.first is None]
+            why = f"no sample yet from {waiting}"
+        else:
+            k2 = self._start(self._m)
+            last = self._t0 + (k2 + self._n - 1) / self._rate
+            waiting = [b.name for b in self._buf.values() if b.after(last) < 2]
+            why = f"the window at t = {self._t0 + k2 / self._rate} s waits for {waiting}"
+        return (
+            f"data: sensor {sensor!r} holds {buf.size} samples and this chunk adds {n}, more "
+            f"than max_rows = {self._max_rows} per sensor ({why}); nothing of this chunk "
+            "was kept (push the silent sensors, or reset())"
+        )
+
+    def _state(self) -> tuple[Any, ...]:
+        """Everything a push or finish changes, for :meth:`_restore`."""
+        bufs = {s: b.state() for s, b in self._buf.items()}
+        return (bufs, self._t0, self._m, deque(self._history), self._duplicates)
+
+    def _restore(self, saved: tuple[Any, ...]) -> None:
+        bufs, self._t0, self._m, self._history, self._duplicates = saved
+        for s, b in self._buf.items():
+            b.restore(bufs[s])
 
     def _check_order(
         self, sensor: str, buf: _SensorBuffer, tt: Array, x: Array
     ) -> npt.NDArray[np.bool_]:
         """The rows to keep: raises for a sample not later than the one before it
-        (unless it is an exact duplicate of it, which is dropped and counted)."""
+        (unless it is an exact duplicate of it, which is dropped; the caller counts it)."""
         c = x.shape[1]
-        if buf.t.size:
+        if buf.size:
             prev_t = np.concatenate([buf.t[-1:], tt[:-1]])
             prev_x = np.concatenate([buf.x[-1:], x[:-1]])
         else:
@@ -319,14 +441,20 @@ class MultiChannelStreamingClassifier:
                 f"t[{i}]: samples of sensor {sensor!r} must come in time order, got "
                 f"{tt[i]!r} after {prev_t[i]!r}"
             )
-        self._duplicates += int(dup.sum())
         keep: npt.NDArray[np.bool_] = ~dup
         return keep
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
         the recording; pushing again needs :meth:`reset`."""
-        out = self._advance(at_end=True) if not self._finished else []
+        if self._finished:
+            return []
+        saved = self._state()
+        try:
+            out = self._advance(at_end=True)
+        except BaseException:
+            self._restore(saved)
+            raise
         self._finished = True
         return out
 
@@ -395,20 +523,31 @@ class MultiChannelStreamingClassifier:
             ):
                 stop += 1
             return self._skipped(m, stop - m, first, message)
-        cols = [c for b in self._buf.values() for c in on_grid(b.t, b.x, grid)]
-        seg = Segments(
-            t=grid,
-            x=np.ascontiguousarray(np.column_stack(cols)),
-            channels=self._channels,
-            rate_hz=rate,
-            starts=np.zeros(1, dtype=np.int64),
-            lengths=np.full(1, n, dtype=np.int64),
-        )
         try:
+            cols: list[Array] = []
+            for b in self._buf.values():
+                try:
+                    cols += on_grid(b.t, b.x, grid)
+                except NonFiniteError as exc:
+                    raise NonFiniteError(f"sensor {b.name!r}: {exc}") from None
+            seg = Segments(
+                t=grid,
+                x=np.ascontiguousarray(np.column_stack(cols)),
+                channels=self._channels,
+                rate_hz=rate,
+                starts=np.zeros(1, dtype=np.int64),
+                lengths=np.full(1, n, dtype=np.int64),
+            )
             X, _ = self._fs.transform(seg)
+            scores = self._scores(X)[0]
+            if not np.isfinite(scores).all():
+                raise NonFiniteError(f"model: the window's scores are not finite ({scores})")
         except GaitPhaseError as exc:
             return self._skipped(m, 1, first, str(exc), reason="phase")
-        scores = self._scores(X)[0]
+        except NonFiniteError as exc:
+            # finite readings (1e308) whose interpolant, features or scores overflow:
+            # this window is skipped, later ones are computed (the servo stream's rule)
+            return self._skipped(m, 1, first, str(exc), reason="overflow")
         cls = self._window_class(X, scores)
         return StreamResult(
             index=m,

@@ -98,6 +98,13 @@ class StreamingClassifier:
     (seconds, default one window): a window spanning a longer interval between two
     samples is skipped with reason ``"gap"``. ``keep_features`` returns each window's
     feature vector with its result.
+
+    ``hop`` must start fewer than ``hexfeat._native.MAX_WINDOWS`` (5e7) windows per
+    window length, the offline rule of :func:`hexfeat.recording_features` over one
+    window (a smaller hop is a :class:`~hexfeat.ConfigError` here, not a stream that
+    never returns). ``max_rows`` (default and most ``2**24``) caps the samples
+    buffered while windows wait: a chunk that would take the buffer past it is refused
+    whole (:class:`~hexfeat.ShapeError`, nothing ingested).
     """
 
     __slots__ = ("_classes", "_native")
@@ -110,6 +117,7 @@ class StreamingClassifier:
         *,
         max_gap: float | None = None,
         keep_features: bool = False,
+        max_rows: int | None = None,
     ) -> None:
         native_model = _native_model(model)
         if native_model.config is None and native_model.feature_set is not None:
@@ -120,7 +128,7 @@ class StreamingClassifier:
             )
         mode, k = _smoothing(smoothing)
         self._native = _native.StreamingClassifier(
-            native_model, hop, max_gap, mode, k, bool(keep_features)
+            native_model, hop, max_gap, mode, k, bool(keep_features), max_rows
         )
         self._classes = np.asarray(native_model.classes)
 
@@ -140,6 +148,11 @@ class StreamingClassifier:
     @property
     def max_gap(self) -> float:
         return self._native.max_gap
+
+    @property
+    def max_rows(self) -> int:
+        """The row cap: most samples buffered while windows wait."""
+        return self._native.max_rows
 
     @property
     def buffered_rows(self) -> int:
