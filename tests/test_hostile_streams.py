@@ -340,6 +340,78 @@ def test_a_silent_sensor_bounds_the_others_buffer_and_pushes_do_not_copy_it(mc):
     assert stream.buffered_rows["imu"] == 42_000
 
 
+# -- 5. Unix-epoch timestamps ---------------------------------------------------------
+
+#: A Unix time whose offsets on a 2**-20 s lattice are exact (1.7e9 < 2**31).
+EPOCH = 1.7e9 + 0.123046875
+
+
+def lattice(t: np.ndarray) -> np.ndarray:
+    """``t`` on a 2**-20 s lattice: ``EPOCH + t`` is exact, so ``(EPOCH + t) - EPOCH``
+    gives back ``t`` and the two recordings hold the same float times shifted."""
+    return np.round(np.asarray(t) * 2**20) / 2**20
+
+
+def rel_diff(a: np.ndarray, b: np.ndarray) -> float:
+    """The issue's measure: max |a - b| / max(|b|, 1)."""
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1.0)))
+
+
+@pytest.mark.parametrize("per_servo", [False, True])
+def test_epoch_servo_features_equal_those_of_the_times_shifted_to_zero(servo_model, per_servo):
+    t, goal, actual = synthetic.servo_log(30.0, seed=11, lag_s=0.04, load_ticks=6.0)
+    if per_servo:
+        t = t[:, None] + 0.0013 * np.arange(goal.shape[1])[None, :]
+    t = lattice(t - t.min())
+    assert t.min() == 0.0 and np.array_equal((EPOCH + t) - EPOCH, t)
+    cfg = servo_model.config
+    X0, s0 = hexfeat.recording_features(t, goal, actual, cfg, on_phase_error="skip")
+    X1, s1 = hexfeat.recording_features(EPOCH + t, goal, actual, cfg, on_phase_error="skip")
+    assert X0.shape == X1.shape and len(s0) >= 20
+    np.testing.assert_allclose(s1 - EPOCH, s0, atol=2.4e-7)  # Unix time's resolution
+    # before: up to 4e-5 (the window start t_first + m hop rounded near 1.7e9 s)
+    assert rel_diff(X1, X0) <= 1e-9
+    # shifted by whole seconds the features are the same bits
+    X2, _ = hexfeat.recording_features(
+        t + 1_700_000_000.0, goal, actual, cfg, on_phase_error="skip"
+    )
+    assert np.array_equal(X2, X0)
+    # the stream computes the offline windows at the epoch, bit for bit
+    stream = hexfeat.StreamingClassifier(servo_model, keep_features=True)
+    res = stream.push(EPOCH + t, goal, actual) + stream.finish()
+    F = np.array([r.features for r in res if not r.skipped])
+    assert np.array_equal(F, X1)
+
+
+def test_epoch_multichannel_features_equal_those_of_the_times_shifted_to_zero(mc):
+    rec = mc["rec"]
+    fs = mc["model"].feature_set
+    near = MultiChannelRecording(
+        [Sensor(s.name, lattice(s.t), s.data, s.channels) for s in rec.sensors]
+    )
+    far = MultiChannelRecording(
+        [Sensor(s.name, EPOCH + lattice(s.t), s.data, s.channels) for s in rec.sensors]
+    )
+    for s in far.sensors:
+        assert np.array_equal(
+            s.t - EPOCH, near.sensors[[x.name for x in far.sensors].index(s.name)].t
+        )
+    seg0, seg1 = cut_windows(near, 1.0, 0.5, 50.0), cut_windows(far, 1.0, 0.5, 50.0)
+    assert len(seg0) == len(seg1) >= 20
+    np.testing.assert_array_equal(seg1.starts, seg0.starts)
+    np.testing.assert_allclose(seg1.start_times - EPOCH, seg0.start_times, atol=2.4e-7)
+    X0, _ = fs.transform(seg0)
+    X1, _ = fs.transform(seg1)
+    assert rel_diff(seg1.x, seg0.x) <= 1e-9  # the resampled channels
+    assert rel_diff(X1, X0) <= 1e-9
+    # the stream gives the offline windows of the epoch recording, bit for bit
+    stream = hexfeat.MultiChannelStreamingClassifier(mc["model"], SENSORS, keep_features=True)
+    res = feed(stream, chunks(far, 13)) + stream.finish()
+    assert [r.index for r in res] == list(range(len(seg1)))
+    np.testing.assert_array_equal(np.array([r.features for r in res]), X1)
+    np.testing.assert_array_equal([r.t_start for r in res], seg1.start_times)
+
+
 # -- 6. other raw errors ---------------------------------------------------------------
 
 

@@ -10,6 +10,8 @@ MAX_WINDOWS: int
 MAX_BUFFERED_ROWS: int
 
 __all__ = [
+    "MAX_BUFFERED_ROWS",
+    "MAX_WINDOWS",
     "ContactDetector",
     "FeatureConfig",
     "GaussianNaiveBayes",

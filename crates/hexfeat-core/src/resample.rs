@@ -10,14 +10,20 @@
 //!   (ties to even, as Python's `round`) and exists while it ends inside the grid
 //!   counted by [`grid_count`] ([`window_offsets`]).
 //!
-//! The numbers are those of the Python path operation by operation (`t0 + k / rate`,
-//! the same PCHIP pieces and evaluation), so the two agree bit for bit.
+//! The grid is interpolated on offsets: with `(t_ref, frac)` of
+//! [`crate::window::window_origin`] (`t_ref` the whole seconds of `t0`), every sensor's
+//! times are taken as `t - t_ref` (exact for Unix times) and the grid as `frac + k /
+//! rate`, so `t0 + k / rate` rounded to the ~2e-7 s resolution of a time near 1.7e9 s
+//! is never interpolated at (for `|t0| < 1` this is the grid `t0 + k / rate` on the
+//! times themselves). The numbers are those of the Python path operation by operation
+//! (`hexfeat.features.channels.on_grid`: the same offsets, PCHIP pieces and
+//! evaluation), so the two agree bit for bit.
 
 use rayon::prelude::*;
 
 use crate::error::{check_finite, Error, Result};
 use crate::pchip::{check_increasing, Hermite, Located};
-use crate::window::MAX_WINDOWS;
+use crate::window::{window_origin, MAX_WINDOWS};
 
 /// Most grid values (samples × channels) one resampling may produce (16 GB of `f64`).
 pub const MAX_GRID_VALUES: usize = 2_000_000_000;
@@ -117,10 +123,13 @@ pub fn grid_count(t0: f64, t1: f64, rate: f64) -> Result<usize> {
     Ok(k as usize + 1)
 }
 
-/// Samples of the grid `t0 + k / rate` that are `<= t1`.
+/// Samples of the grid `t0 + k / rate` that are `<= t1`, on the offsets of
+/// [`window_origin`] as the grid is interpolated (`t0 + k / rate <= t1` for `|t0| < 1`).
 pub fn grid_size(t0: f64, t1: f64, rate: f64) -> Result<usize> {
     let mut n = grid_count(t0, t1, rate)?;
-    while n > 0 && t0 + (n - 1) as f64 / rate > t1 {
+    let (t_ref, frac) = window_origin(t0);
+    let span = t1 - t_ref;
+    while n > 0 && frac + (n - 1) as f64 / rate > span {
         n -= 1;
     }
     Ok(n)
@@ -176,8 +185,9 @@ pub fn window_offsets(n_grid: usize, n: usize, hop: f64, rate: f64) -> Result<Ve
     Ok(out)
 }
 
-/// One channel (`column` of a sensor's row-major data) at the located grid points.
-fn channel_on_grid(s: &SensorSamples<'_>, column: usize, at: &Located) -> Vec<f64> {
+/// One channel (`column` of a sensor's row-major data, the sensor's times as `times`)
+/// at the located grid points.
+fn channel_on_grid(s: &SensorSamples<'_>, times: &[f64], column: usize, at: &Located) -> Vec<f64> {
     let y: Vec<f64> = s
         .data
         .iter()
@@ -186,7 +196,7 @@ fn channel_on_grid(s: &SensorSamples<'_>, column: usize, at: &Located) -> Vec<f6
         .copied()
         .collect();
     let mut h = Hermite::default();
-    h.build(s.t, &y, at.lo, at.hi);
+    h.build(times, &y, at.lo, at.hi);
     let mut out = vec![0.0; at.len()];
     h.eval_into(&y, at, &mut out);
     out
@@ -211,12 +221,19 @@ pub fn resample(sensors: &[SensorSamples<'_>], rate: f64) -> Result<Grid> {
         ));
     }
     let t: Vec<f64> = (0..n).map(|k| t0 + k as f64 / rate).collect();
-    // Locate the grid in each sensor's times once; its channels share it.
-    let located: Vec<Located> = sensors
+    // The grid and the times as offsets to the whole second of t0 (module docs).
+    let (t_ref, frac) = window_origin(t0);
+    let rel: Vec<f64> = (0..n).map(|k| frac + k as f64 / rate).collect();
+    let shifted: Vec<Vec<f64>> = sensors
         .par_iter()
-        .map(|s| {
+        .map(|s| s.t.iter().map(|&v| v - t_ref).collect())
+        .collect();
+    // Locate the grid in each sensor's times once; its channels share it.
+    let located: Vec<Located> = shifted
+        .par_iter()
+        .map(|x| {
             let mut at = Located::default();
-            at.locate_sorted(s.t, &t);
+            at.locate_sorted(x, &rel);
             at
         })
         .collect();
@@ -227,7 +244,7 @@ pub fn resample(sensors: &[SensorSamples<'_>], rate: f64) -> Result<Grid> {
         .collect();
     let columns: Vec<Vec<f64>> = jobs
         .par_iter()
-        .map(|&(i, c)| channel_on_grid(&sensors[i], c, &located[i]))
+        .map(|&(i, c)| channel_on_grid(&sensors[i], &shifted[i], c, &located[i]))
         .collect();
     let mut x = vec![0.0; n * n_channels];
     for (j, col) in columns.iter().enumerate() {
@@ -309,5 +326,25 @@ mod tests {
         let late = [5.0, 6.0, 7.0];
         assert!(resample(&[sensor(&t, &d, 1), sensor(&late, &d, 1)], 10.0).is_err());
         assert!(resample(&[sensor(&t, &[1.0, 1e308, -1e308], 1)], 10.0).is_err());
+    }
+
+    #[test]
+    fn unix_epoch_times_resample_as_the_times_shifted_by_whole_seconds() {
+        // times on a 2^-10 s lattice: exact near 1.7e9 s
+        let ta: Vec<f64> = (0..300).map(|k| 0.375 + (k * 10) as f64 / 1024.0).collect();
+        let da: Vec<f64> = (0..300).map(|k| (k as f64 * 0.21).sin()).collect();
+        let tb: Vec<f64> = (0..150).map(|k| 0.5 + (k * 20) as f64 / 1024.0).collect();
+        let db: Vec<f64> = (0..150).map(|k| (k as f64 * 0.13).cos()).collect();
+        let far = |t: &[f64]| -> Vec<f64> { t.iter().map(|v| v + 1.7e9).collect() };
+        let (fa, fb) = (far(&ta), far(&tb));
+        let near = resample(&[sensor(&ta, &da, 1), sensor(&tb, &db, 1)], 50.0).unwrap();
+        let epoch = resample(&[sensor(&fa, &da, 1), sensor(&fb, &db, 1)], 50.0).unwrap();
+        assert!(near.t.len() > 100);
+        assert_eq!(near.t.len(), epoch.t.len());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&near.x), bits(&epoch.x));
+        // the near recording (t0 = 0.5) is the grid t0 + k / rate on its times
+        let col: Vec<f64> = near.x.iter().step_by(2).copied().collect();
+        assert_eq!(bits(&col), bits(&pchip(&ta, &da, &near.t).unwrap()));
     }
 }

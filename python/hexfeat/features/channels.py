@@ -259,13 +259,25 @@ class MultiChannelRecording:
         return [self.label_values[i] if i >= 0 else None for i in idx.tolist()]
 
 
-def on_grid(t: Array, data: Array, grid: Array) -> list[Array]:
-    """Every column of ``data`` (samples at ``t``) interpolated at ``grid`` with
-    :func:`hexfeat.pchip`: the resampling rule of :meth:`MultiChannelRecording.resample`,
-    shared with the streaming classifier (a knot's slope depends only on its
-    neighbours, so the samples around a window give the values of the whole
-    recording, bit for bit)."""
-    return [pchip(t, data[:, j], grid) for j in range(data.shape[1])]
+def grid_origin(t0: float) -> tuple[float, float]:
+    """``(t_ref, frac)``: the whole seconds of the grid's first time ``t0`` (towards
+    zero) and the rest, ``t0 = t_ref + frac`` exactly. The grid is computed as ``frac +
+    k / rate`` on the timestamps' offsets ``t - t_ref``, which are exact for Unix times:
+    ``t0 + k / rate`` rounded to the ~2e-7 s resolution of a time near 1.7e9 s is never
+    interpolated at (the servo path's ``window_origin``). For ``|t0| < 1`` this is the
+    grid ``t0 + k / rate`` on the timestamps themselves, bit for bit."""
+    t_ref = float(math.trunc(t0))
+    return t_ref, t0 - t_ref
+
+
+def on_grid(t: Array, data: Array, grid: Array, t_ref: float = 0.0) -> list[Array]:
+    """Every column of ``data`` (samples at ``t``) interpolated at ``t_ref + grid``
+    with :func:`hexfeat.pchip` on the offsets ``t - t_ref`` (:func:`grid_origin`): the
+    resampling rule of :meth:`MultiChannelRecording.resample`, shared with the
+    streaming classifier (a knot's slope depends only on its neighbours, so the samples
+    around a window give the values of the whole recording, bit for bit)."""
+    x = t - t_ref
+    return [pchip(x, data[:, j], grid) for j in range(data.shape[1])]
 
 
 def window_offset(m: int, hop_s: float, rate_hz: float) -> int:
@@ -287,9 +299,12 @@ def grid_count(t0: float, t1: float, rate_hz: float) -> int:
 
 
 def grid_size(t0: float, t1: float, rate_hz: float) -> int:
-    """Samples of the grid ``t0 + k / rate`` that are ``<= t1``."""
+    """Samples of the grid ``t0 + k / rate`` that are ``<= t1`` (on the offsets of
+    :func:`grid_origin`, as the grid is interpolated)."""
     n = grid_count(t0, t1, rate_hz)
-    while n > 0 and t0 + (n - 1) / rate_hz > t1:
+    t_ref, frac = grid_origin(t0)
+    span = t1 - t_ref
+    while n > 0 and frac + (n - 1) / rate_hz > span:
         n -= 1
     return n
 
@@ -301,7 +316,10 @@ def _segments(
     lengths_n: Sequence[int],
     labels: list[Any] | None,
     extra_dropped: int = 0,
+    starts_k: Sequence[int] | None = None,
 ) -> Segments:
+    """``starts_k``: the segments' first grid samples when the caller knows them (a
+    start time near 1.7e9 s does not give its sample back to within 1e-6 of one)."""
     rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
     t, x = rec.resample(rate)
     keep_s: list[int] = []
@@ -309,7 +327,7 @@ def _segments(
     keep_l: list[Any] = []
     dropped = extra_dropped
     for i, (s, n) in enumerate(zip(starts_s, lengths_n, strict=True)):
-        k = start_sample(s, float(t[0]), rate)
+        k = start_sample(s, float(t[0]), rate) if starts_k is None else int(starts_k[i])
         if k < 0 or k + n > t.size:
             dropped += 1
             continue
@@ -351,9 +369,10 @@ def cut_windows(
     if n < 2:
         raise ConfigError(f"window_s: {w} s is fewer than 2 samples at {rate} Hz")
     n_grid = grid_count(t0, t1, rate)
-    starts = [t0 + int(k) / rate for k in _native.window_offsets(n_grid, n, hop, rate)]
+    starts_k = [int(k) for k in _native.window_offsets(n_grid, n, hop, rate)]
+    starts = [t0 + k / rate for k in starts_k]
     labels = rec.labels_at(starts) if rec.label_times is not None else None
-    return _segments(rec, rate, starts, [n] * len(starts), labels)
+    return _segments(rec, rate, starts, [n] * len(starts), labels, starts_k=starts_k)
 
 
 def cut_periods(
@@ -394,15 +413,20 @@ def cut_periods(
     t_end = max(float(s.t[-1]) for s in rec.sensors)  # the end of the longest sensor
     ends = [*epoch_t[1:], t_end]
     starts: list[float] = []
+    starts_k: list[int] = []
     labels: list[Any] = []
+    t0 = rec.span[0]
     for e0, e1, lab in zip(epoch_t, ends, epoch_l, strict=True):
         j = int(discard)
         # a period [e0 + j p, e0 + (j+1) p) must end by the epoch's end
         while e0 + (j + 1) * p <= e1 + 1e-9:
             starts.append(e0 + j * p)
+            # the sample from the offset to t0 (exact for Unix times), not from the
+            # rounded start time
+            starts_k.append(math.ceil(((e0 - t0) + j * p) * rate - 1e-6))
             labels.append(lab)
             j += 1
-    return _segments(rec, rate, starts, [n] * len(starts), labels)
+    return _segments(rec, rate, starts, [n] * len(starts), labels, starts_k=starts_k)
 
 
 def cut_gait_cycles(
@@ -442,6 +466,7 @@ def cut_gait_cycles(
         [int(lengths[i]) for i in keep],
         None,
         extra_dropped=len(lengths) - len(keep),
+        starts_k=[int(minima[i]) for i in keep],
     )
 
 

@@ -64,9 +64,9 @@ from hexfeat.features.channels import (
     Segments,
     _name,
     grid_count,
+    grid_origin,
     grid_size,
     on_grid,
-    start_sample,
     window_offset,
 )
 from hexfeat.features.featureset import FeatureSet
@@ -147,14 +147,26 @@ class _SensorBuffer:
     def restore(self, state: _BufferState) -> None:
         self._t, self._x, self.lo, self.hi, self.first = state
 
-    def after(self, g: float) -> int:
-        """Samples later than ``g``."""
-        return int(self.size - np.searchsorted(self.t, g, side="right"))
+    def upto(self, t_ref: float, q: float) -> int:
+        """Samples with ``t - t_ref <= q``: the interval rule of the interpolant of the
+        offsets ``t - t_ref`` at grid point ``q`` (:func:`hexfeat.channels.on_grid`),
+        found on ``t`` and settled on the offsets without computing them all."""
+        t = self.t
+        i = int(np.searchsorted(t, t_ref + q, side="right"))
+        while i > 0 and t[i - 1] - t_ref > q:
+            i -= 1
+        while i < t.size and t[i] - t_ref <= q:
+            i += 1
+        return i
 
-    def drop_before(self, g: float) -> None:
-        """Forget the samples no window from grid time ``g`` on depends on (keep one
-        sample before the interval holding ``g``)."""
-        j = int(np.searchsorted(self.t, g, side="right")) - 2
+    def after(self, t_ref: float, q: float) -> int:
+        """Samples later than grid point ``q`` (offset to ``t_ref``)."""
+        return self.size - self.upto(t_ref, q)
+
+    def drop_before(self, t_ref: float, q: float) -> None:
+        """Forget the samples no window from grid point ``q`` (offset to ``t_ref``) on
+        depends on (keep one sample before the interval holding ``q``)."""
+        j = self.upto(t_ref, q) - 2
         if j > 0:
             self.lo += j
 
@@ -387,7 +399,8 @@ class MultiChannelStreamingClassifier:
             buf.append(tt, x)
             out = self._advance(at_end=False)
             if self._t0 is not None:
-                buf.drop_before(self._t0 + self._start(self._m) / self._rate)
+                t_ref, frac = grid_origin(self._t0)
+                buf.drop_before(t_ref, frac + self._start(self._m) / self._rate)
         except BaseException:
             self._restore(saved)
             raise
@@ -401,8 +414,9 @@ class MultiChannelStreamingClassifier:
             why = f"no sample yet from {waiting}"
         else:
             k2 = self._start(self._m)
-            last = self._t0 + (k2 + self._n - 1) / self._rate
-            waiting = [b.name for b in self._buf.values() if b.after(last) < 2]
+            t_ref, frac = grid_origin(self._t0)
+            last = frac + (k2 + self._n - 1) / self._rate
+            waiting = [b.name for b in self._buf.values() if b.after(t_ref, last) < 2]
             why = f"the window at t = {self._t0 + k2 / self._rate} s waits for {waiting}"
         return (
             f"data: sensor {sensor!r} holds {buf.size} samples and this chunk adds {n}, more "
@@ -461,10 +475,8 @@ class MultiChannelStreamingClassifier:
     # -- windows -----------------------------------------------------------------------
 
     def _start(self, m: int) -> int:
-        """Grid sample of window ``m``'s first point (cut_windows, then _segments)."""
-        k = window_offset(m, self._hop, self._rate)
-        assert self._t0 is not None
-        return start_sample(self._t0 + k / self._rate, self._t0, self._rate)
+        """Grid sample of window ``m``'s first point (as cut_windows gives it)."""
+        return window_offset(m, self._hop, self._rate)
 
     def _advance(self, at_end: bool) -> list[StreamResult]:
         bufs = list(self._buf.values())
@@ -473,6 +485,7 @@ class MultiChannelStreamingClassifier:
         if self._t0 is None:
             self._t0 = max(float(b.first) for b in bufs if b.first is not None)
         t0, rate, n = self._t0, self._rate, self._n
+        t_ref, frac = grid_origin(t0)
         limit = None
         if at_end:
             t1 = min(float(b.t[-1]) for b in bufs)
@@ -481,27 +494,30 @@ class MultiChannelStreamingClassifier:
         while True:
             k = window_offset(self._m, self._hop, rate)
             k2 = self._start(self._m)
-            last = t0 + (k2 + n - 1) / rate
+            last = frac + (k2 + n - 1) / rate  # on the offsets of grid_origin
             if limit is not None:
                 if k + n > limit[0]:
                     break
                 if k2 < 0 or k2 + n > limit[1]:
                     self._m += 1  # offline: dropped (outside the grid)
                     continue
-            elif any(b.after(last) < 2 for b in bufs):
+            elif any(b.after(t_ref, last) < 2 for b in bufs):
                 break
             r = self._window(self._m, k2, limit)
             out.append(r)
             self._m += r.n_windows
-            nxt = t0 + self._start(self._m) / rate
+            nxt = frac + self._start(self._m) / rate
             for b in bufs:
-                b.drop_before(nxt)
+                b.drop_before(t_ref, nxt)
         return out
 
     def _window(self, m: int, k2: int, limit: tuple[int, int] | None) -> StreamResult:
         t0, rate, n = self._t0, self._rate, self._n
         assert t0 is not None
-        grid = t0 + np.arange(k2, k2 + n) / rate
+        k = np.arange(k2, k2 + n)
+        t_ref, frac = grid_origin(t0)
+        rel = frac + k / rate  # interpolated on the offsets of grid_origin, as offline
+        grid = t0 + k / rate
         first, last = float(grid[0]), float(grid[-1])
         gap_end, message = -np.inf, ""
         for b in self._buf.values():
@@ -527,7 +543,7 @@ class MultiChannelStreamingClassifier:
             cols: list[Array] = []
             for b in self._buf.values():
                 try:
-                    cols += on_grid(b.t, b.x, grid)
+                    cols += on_grid(b.t, b.x, rel, t_ref)
                 except NonFiniteError as exc:
                     raise NonFiniteError(f"sensor {b.name!r}: {exc}") from None
             seg = Segments(
