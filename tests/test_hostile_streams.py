@@ -278,6 +278,43 @@ def test_refused_chunks_leave_the_stream_as_it_was(mc, monkeypatch):
     np.testing.assert_array_equal(rec.sensors[0].data, mc_recording().sensors[0].data)
 
 
+@pytest.mark.parametrize("smoothing", [None, 3, ("sum", 2)])
+def test_a_failure_after_some_windows_of_a_chunk_undoes_them_all(mc, monkeypatch, smoothing):
+    rec, model = mc["rec"], mc["model"]
+    imu, pro = rec.sensors
+    first = [("pro", pro.t[:100], pro.data[:100]), ("imu", imu.t[:200], imu.data[:200])]
+    rest = [("pro", pro.t[100:], pro.data[100:])]
+    big = ("imu", imu.t[200:], imu.data[200:])  # completes many windows at once
+
+    def make():
+        s = hexfeat.MultiChannelStreamingClassifier(
+            model, SENSORS, smoothing=smoothing, keep_features=True
+        )
+        return s, feed(s, first) + feed(s, rest)
+
+    fresh, want = make()
+    want = summary(want + feed(fresh, [big]) + fresh.finish())
+    stream, got = make()
+    state = (stream.buffered_rows, stream.next_window_start, list(stream._history))
+    real = FeatureSet.transform
+    calls = {"n": 0}
+
+    def third_fails(self, seg):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise RuntimeError("disk on fire")
+        return real(self, seg)
+
+    monkeypatch.setattr(FeatureSet, "transform", third_fails)
+    with pytest.raises(RuntimeError):
+        stream.push(*big)
+    monkeypatch.undo()
+    assert calls["n"] == 3  # two windows were computed, then undone with the chunk
+    assert (stream.buffered_rows, stream.next_window_start, list(stream._history)) == state
+    got = summary(got + feed(stream, [big]) + stream.finish())
+    assert len(got) > 15 and got == want
+
+
 def test_a_chunk_past_the_row_cap_is_refused_whole(mc):
     rec, model = mc["rec"], mc["model"]
     imu, pro = rec.sensors

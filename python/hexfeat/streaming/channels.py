@@ -297,6 +297,9 @@ class MultiChannelStreamingClassifier:
         self._m = 0
         self._finished = False
         self._history: deque[tuple[int, Array]] = deque()
+        # what the current push added to and dropped from the history (for _restore)
+        self._added = 0
+        self._dropped: list[tuple[int, Array]] = []
         self._duplicates = 0
 
     @property
@@ -425,14 +428,20 @@ class MultiChannelStreamingClassifier:
         )
 
     def _state(self) -> tuple[Any, ...]:
-        """Everything a push or finish changes, for :meth:`_restore`."""
+        """Everything a push or finish changes, for :meth:`_restore` (the smoothing
+        history through a journal of the push's changes, not a copy)."""
         bufs = {s: b.state() for s, b in self._buf.items()}
-        return (bufs, self._t0, self._m, deque(self._history), self._duplicates)
+        self._added, self._dropped = 0, []
+        return (bufs, self._t0, self._m, self._duplicates)
 
     def _restore(self, saved: tuple[Any, ...]) -> None:
-        bufs, self._t0, self._m, self._history, self._duplicates = saved
+        bufs, self._t0, self._m, self._duplicates = saved
         for s, b in self._buf.items():
             b.restore(bufs[s])
+        for _ in range(self._added):
+            self._history.pop()
+        self._history.extendleft(reversed(self._dropped))
+        self._added, self._dropped = 0, []
 
     def _check_order(
         self, sensor: str, buf: _SensorBuffer, tt: Array, x: Array
@@ -631,8 +640,9 @@ class MultiChannelStreamingClassifier:
         if self._k is None:
             return cls
         self._history.append((cls, scores))
+        self._added += 1
         while len(self._history) > self._k:
-            self._history.popleft()
+            self._dropped.append(self._history.popleft())
         if self._mode == "sum":
             return self._choose(np.sum([s for _, s in self._history], axis=0))
         counts: dict[int, int] = {}
