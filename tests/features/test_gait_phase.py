@@ -199,6 +199,18 @@ def signals(draw):
     return g, fs, period
 
 
+def test_minus_zero_is_equal_to_zero_in_the_spacing_rule():
+    """Rule 2 visits equal ``g`` earliest first, and ``-0.0 == 0.0``: a rounded signal with
+    a ``-0.0`` minimum two samples after a ``0.0`` one keeps the earlier (found by
+    hypothesis: the core had ordered ``-0.0`` before ``0.0``)."""
+    g = np.array([3.0, 2.0, 1.0, 0.0, 1.0, -0.0, 1.0] + [2.0, 3.0] * 4 + [1.0, -1.0, 1.0, 2.0])
+    check(g, fs=20.0, gait_period=0.9)
+    phi = hexfeat.gait_phase(
+        g, config=hexfeat.FeatureConfig(fs=20.0, gait_period=0.9, n_freq_bins=1)
+    )
+    assert phi[3] == 0.0 and phi[5] != 0.0
+
+
 @given(signals())
 def test_hypothesis_vs_reference(data):
     g, fs, period = data

@@ -27,6 +27,15 @@ pub fn candidate_minima(g: &[f64], out: &mut Vec<usize>) {
 /// Up to this many candidates (a window holds a handful) the kept list is scanned.
 const FEW_CANDIDATES: usize = 32;
 
+/// `g`'s order for the spacing rule: by value, `-0.0` equal to `0.0` (the spec's
+/// "equal `g`: earlier index first" compares values, and the two zeros are equal;
+/// `f64::total_cmp` alone would put `-0.0` first). `g` is finite.
+#[inline]
+fn value_order(a: f64, b: f64) -> std::cmp::Ordering {
+    // adding +0.0 turns -0.0 into +0.0 and leaves every other value as it is
+    (a + 0.0).total_cmp(&(b + 0.0))
+}
+
 /// Keep candidates from the lowest `g` up (ties: earlier first) that are at least
 /// `min_spacing` samples from every kept one; returns the kept indices in time order.
 pub fn spaced_minima(
@@ -35,7 +44,7 @@ pub fn spaced_minima(
     min_spacing: usize,
     kept: &mut Vec<usize>,
 ) {
-    candidates.sort_unstable_by(|&i, &j| g[i].total_cmp(&g[j]).then(i.cmp(&j)));
+    candidates.sort_unstable_by(|&i, &j| value_order(g[i], g[j]).then(i.cmp(&j)));
     kept.clear();
     if candidates.len() <= FEW_CANDIDATES {
         for &c in candidates.iter() {
@@ -201,7 +210,7 @@ mod tests {
             candidate_minima(&g, &mut c);
             let mut brute = Vec::new();
             let mut order = c.clone();
-            order.sort_unstable_by(|&i, &j| g[i].total_cmp(&g[j]).then(i.cmp(&j)));
+            order.sort_unstable_by(|&i, &j| value_order(g[i], g[j]).then(i.cmp(&j)));
             for &i in &order {
                 if brute.iter().all(|&k: &usize| k.abs_diff(i) >= d) {
                     brute.push(i);
@@ -249,5 +258,16 @@ mod tests {
         assert_eq!(phase_bin(22.5, 16), Some(1));
         assert_eq!(phase_bin(359.999, 16), Some(15));
         assert_eq!(phase_bin(f64::NAN, 16), None);
+    }
+
+    #[test]
+    fn minus_zero_ties_with_zero_earlier_first() {
+        // candidates 2 (g = 0.0) and 4 (g = -0.0) are equal values 2 samples apart; with
+        // D = 3 the earlier one is kept (found by hypothesis against the NumPy reference)
+        let g = [1.0, 1.0, 0.0, 1.0, -0.0, 1.0, 1.0];
+        let mut cands = vec![4, 2];
+        let mut kept = Vec::new();
+        spaced_minima(&g, &mut cands, 3, &mut kept);
+        assert_eq!(kept, vec![2]);
     }
 }
