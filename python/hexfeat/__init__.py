@@ -37,6 +37,7 @@ from hexfeat.features.channels import (
     read_sensor_csv,
 )
 from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised
 from hexfeat.features.period import (
     PERIOD_FEATURES,
     period_feature_names,
@@ -76,6 +77,7 @@ __all__ = [
     "ConfigError",
     "ContactDetector",
     "ContactOutcome",
+    "Demeaned",
     "EmptyPhaseBinError",
     "FeatureConfig",
     "FeatureMismatchError",
@@ -84,6 +86,7 @@ __all__ = [
     "GaitModels",
     "GaitPhaseError",
     "GaussianNaiveBayes",
+    "GravityAligned",
     "Hexapod",
     "HexfeatError",
     "InputError",
@@ -102,6 +105,7 @@ __all__ = [
     "Sensor",
     "ShapeError",
     "Spectrum",
+    "SpeedNormalised",
     "StreamResult",
     "StreamingClassifier",
     "TerrainClassifier",

@@ -8,6 +8,8 @@ recordings and the one window rule, and composable feature sets.
   onto one grid and the cuttings (periods, windows, gait cycles);
 - :mod:`~hexfeat.features.featureset`: ``FeatureSet`` of ``PeriodStats``,
   ``PhaseBins``, ``Spectrum`` blocks;
+- :mod:`~hexfeat.features.invariant`: blocks meant to transfer between runs
+  (``GravityAligned``, ``Demeaned``, ``SpeedNormalised``, docs/math.md §5);
 - :mod:`~hexfeat.features.windows`: servo recordings to window rows ``(X, y, groups)``.
 """
 
@@ -21,6 +23,7 @@ from hexfeat.features.channels import (
     read_sensor_csv,
 )
 from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised, gravity_aligned
 from hexfeat.features.period import period_feature_names, period_features, period_features_batch
 from hexfeat.features.servo import (
     FeatureConfig,
@@ -33,20 +36,24 @@ from hexfeat.features.servo import (
 from hexfeat.features.windows import WindowSet, extract_windows, windows_dataset
 
 __all__ = [
+    "Demeaned",
     "FeatureConfig",
     "FeatureSet",
+    "GravityAligned",
     "MultiChannelRecording",
     "PeriodStats",
     "PhaseBins",
     "Segments",
     "Sensor",
     "Spectrum",
+    "SpeedNormalised",
     "WindowSet",
     "cut_gait_cycles",
     "cut_periods",
     "cut_windows",
     "extract_windows",
     "gait_phase",
+    "gravity_aligned",
     "pchip",
     "period_feature_names",
     "period_features",

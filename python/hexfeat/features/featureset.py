@@ -75,6 +75,7 @@ __all__ = [
     "Spectrum",
     "feature_set_json",
     "phase_bin_features",
+    "register_extractor",
     "spectrum_features",
 ]
 
@@ -264,6 +265,14 @@ class Spectrum(Extractor):
 
 
 _KINDS: dict[str, type[Extractor]] = {k.kind: k for k in (PeriodStats, PhaseBins, Spectrum)}
+
+
+def register_extractor(kind: type[Extractor]) -> None:
+    """Make ``kind`` known to :meth:`FeatureSet.from_dict` by its ``kind`` name (the
+    blocks of :mod:`hexfeat.features.invariant` register themselves on import)."""
+    if not (isinstance(kind, type) and issubclass(kind, Extractor)) or not kind.kind:
+        raise InputError(f"kind: expected an Extractor subclass with a kind name, got {kind!r}")
+    _KINDS[kind.kind] = kind
 
 
 def _block_input(x: Any) -> Array:
