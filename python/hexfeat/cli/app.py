@@ -167,10 +167,13 @@ def _add_evaluate_borealtc(sub: Any) -> None:
         "evaluate-borealtc",
         help="5-fold and leave-one-run-out accuracy on a BorealTC folder",
         description="Read a folder in the BorealTC layout (TERRAIN/imu_XX.csv, "
-        "TERRAIN/pro_XX.csv), cut 1.7-s windows, compute the period features and print "
-        "the 5-fold and by-run accuracies, the confusion tables and the feature time.",
+        "TERRAIN/pro_XX.csv), cut 1.7-s windows, compute the features and print "
+        "the 5-fold and by-run accuracies and macro-F1, the confusion tables and the "
+        "feature time; --nested adds nested leave-one-run-out model selection, temporal "
+        "fusion and calibration, --unknown the leave-one-terrain-out novelty test, "
+        "--train/--test trains on one folder and tests on another.",
     )
-    b.add_argument("dataset", help="folder in the BorealTC layout")
+    b.add_argument("dataset", nargs="?", default=None, help="folder in the BorealTC layout")
     b.add_argument("--json", action="store_true", help="print the figures as JSON")
     b.add_argument(
         "--export",
@@ -178,6 +181,40 @@ def _add_evaluate_borealtc(sub: Any) -> None:
         metavar="MODEL",
         help="save the shipped model, fitted on every window, for hexfeat classify",
     )
+    b.add_argument(
+        "--features",
+        default="period",
+        choices=["period", "transfer"],
+        help="period: the 19 period features of every channel (default); transfer: "
+        "those and the gravity-aligned IMU block",
+    )
+    b.add_argument(
+        "--nested",
+        action="store_true",
+        help="nested leave-one-run-out: settings chosen by grouped CV on the training runs, "
+        "Bayes-filter fusion, expected calibration error",
+    )
+    b.add_argument(
+        "--models",
+        default=None,
+        metavar="A,B",
+        help="model families of --nested / --train (gnb, svm_rbf, svm_linear, logreg; "
+        "default gnb,svm_rbf,svm_linear)",
+    )
+    b.add_argument(
+        "--unknown",
+        action="store_true",
+        help="leave-one-terrain-out AUROC of the novelty score and the known windows lost",
+    )
+    b.add_argument(
+        "--reliability",
+        default=None,
+        metavar="PNG",
+        help="with --nested: the reliability diagram of the naive Bayes probabilities "
+        "(needs matplotlib)",
+    )
+    b.add_argument("--train", default=None, metavar="DIR", help="train on this folder ...")
+    b.add_argument("--test", default=None, metavar="DIR", help="... and test on this one")
     b.set_defaults(func=evaluate_borealtc.run)
 
 

@@ -50,10 +50,13 @@ from hexfeat.errors import DatasetError, InputError
 from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
 from hexfeat.features.channels import MultiChannelRecording, Segments, cut_windows, read_sensor_csv
 from hexfeat.features.featureset import FeatureSet, PeriodStats
+from hexfeat.features.invariant import GravityAligned
 from hexfeat.models.exported import KernelOvoSvm
 
 __all__ = [
+    "FEATURE_SETS",
     "HOP_S",
+    "IMU_CHANNELS",
     "MODELS",
     "PUBLISHED",
     "RATE_HZ",
@@ -67,6 +70,7 @@ __all__ = [
     "export_shipped_model",
     "predict_us_per_window",
     "read_borealtc",
+    "transfer_feature_set",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -152,6 +156,25 @@ def read_borealtc(folder: str | Path) -> list[BorealRun]:
 def default_feature_set() -> FeatureSet:
     """Hoffmann's 19 period features of every IMU and wheel channel at 100 Hz."""
     return FeatureSet([PeriodStats(channels=["imu.*", "pro.*"])], rate_hz=RATE_HZ)
+
+
+#: BorealTC's accelerometer then gyroscope channels (for :class:`GravityAligned`).
+IMU_CHANNELS: tuple[str, ...] = ("imu.ax", "imu.ay", "imu.az", "imu.wx", "imu.wy", "imu.wz")
+
+
+def transfer_feature_set() -> FeatureSet:
+    """The period features of every channel and the gravity-aligned IMU block
+    (:class:`~hexfeat.features.invariant.GravityAligned`, 6 channels x 19 features)."""
+    return FeatureSet(
+        [PeriodStats(channels=["imu.*", "pro.*"]), GravityAligned(IMU_CHANNELS)], rate_hz=RATE_HZ
+    )
+
+
+#: The feature sets of ``hexfeat evaluate-borealtc --features``, by name.
+FEATURE_SETS: dict[str, Callable[[], FeatureSet]] = {
+    "period": default_feature_set,
+    "transfer": transfer_feature_set,
+}
 
 
 @dataclass

@@ -95,6 +95,14 @@ class ConfusionTable:
         return np.asarray(np.divide(diag, cols, out=np.zeros_like(diag), where=cols > 0))
 
     @property
+    def macro_f1(self) -> float:
+        """The mean over the classes of ``2 P R / (P + R)`` (0 for a class with ``P + R = 0``),
+        as ``sklearn.metrics.f1_score(average="macro")`` over the classes of the table."""
+        p, r = self.precision, self.recall
+        f1 = np.divide(2 * p * r, p + r, out=np.zeros_like(p), where=(p + r) > 0)
+        return float(f1.mean()) if f1.size else 0.0
+
+    @property
     def accuracy(self) -> float:
         total = int(self.matrix.sum())
         return float(np.trace(self.matrix)) / total if total else 0.0
@@ -125,6 +133,7 @@ class ConfusionTable:
             "precision": [float(v) for v in self.precision],
             "recall": [float(v) for v in self.recall],
             "accuracy": self.accuracy,
+            "macro_f1": self.macro_f1,
         }
 
     @classmethod

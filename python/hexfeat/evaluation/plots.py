@@ -24,6 +24,7 @@ from hexfeat.evaluation.confusion import table_path
 from hexfeat.features.servo import FeatureConfig, gait_phase, window_error
 
 if TYPE_CHECKING:
+    from hexfeat.evaluation.calibration import Reliability
     from hexfeat.evaluation.confusion import ConfusionTable
     from hexfeat.io.recording import Recording
 
@@ -34,6 +35,7 @@ __all__ = [
     "plot_confusions",
     "plot_gait_phase",
     "plot_goal_actual",
+    "plot_reliability",
     "plot_timeline",
 ]
 
@@ -292,6 +294,25 @@ def plot_confusions(
     return [
         plot_confusion(t, table_path(out_dir, name, suffix, "png")) for name, t in tables.items()
     ]
+
+
+def plot_reliability(curves: dict[str, Reliability], path: str | Path, title: str = "") -> Path:
+    """A reliability diagram: per confidence bin, the accuracy against the mean
+    confidence of each curve (the diagonal is calibrated), its ECE in the legend."""
+    fig, ax = plt.subplots(figsize=(4.6, 4.4))
+    ax.plot([0, 1], [0, 1], color="0.6", lw=1, ls="--", label="calibrated")
+    for name, r in curves.items():
+        used = r.count > 0
+        ax.plot(r.confidence[used], r.accuracy[used], marker="o", label=f"{name} (ECE {r.ece:.3f})")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("confidence (largest probability)", fontsize=9)
+    ax.set_ylabel("accuracy", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left")
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def _save(fig: Any, path: str | Path) -> Path:
