@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -47,9 +48,15 @@ def _pct(d: dict[str, Any]) -> str:
     return f"{100 * d['accuracy']:6.1f} % (F1 {100 * d['macro_f1']:5.1f} %)"
 
 
+def _usage_error(message: str) -> int:
+    """A usage error as argparse reports one: one line on stderr, exit status 2."""
+    print(f"hexfeat evaluate-borealtc: error: {message}", file=sys.stderr)
+    return 2
+
+
 def _train_test(args: argparse.Namespace) -> int:
     if args.train is None or args.test is None or args.dataset is not None:
-        raise InputError("--train and --test: give both, and no DATASET beside them")
+        return _usage_error("--train and --test: give both, and no DATASET beside them")
     fs = FEATURE_SETS[args.features]
     train = borealtc_windows(read_borealtc(args.train), fs())
     test = borealtc_windows(read_borealtc(args.test), fs())
@@ -87,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.train is not None or args.test is not None:
         return _train_test(args)
     if args.dataset is None:
-        raise InputError("DATASET: give a folder in the BorealTC layout (or --train and --test)")
+        return _usage_error("DATASET: give a folder in the BorealTC layout (or --train and --test)")
     runs = read_borealtc(args.dataset)
     ws = borealtc_windows(runs, FEATURE_SETS[args.features]())
     results = evaluate_borealtc(ws)
