@@ -4,6 +4,7 @@ rotation invariance of the gravity-aligned channels."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -177,3 +178,39 @@ def test_caller_arrays_are_not_modified() -> None:
     gravity_aligned(a, w)
     np.testing.assert_array_equal(a, a0)
     np.testing.assert_array_equal(w, w0)
+
+
+def test_a_model_with_the_transfer_blocks_streams_as_offline() -> None:
+    from sklearn.naive_bayes import GaussianNB
+
+    import hexfeat
+    from hexfeat.evaluation.borealtc import read_borealtc
+
+    runs = read_borealtc(Path(__file__).parent / "data" / "borealtc-mini")[:4]
+    fs = FeatureSet(
+        [
+            GravityAligned(IMU),
+            Demeaned(["pro.cur*"]),
+            SpeedNormalised(["imu.a*"], speed=["pro.vel*"]),
+        ],
+        rate_hz=100.0,
+    )
+    segs = [cut_windows(r.recording, 1.7, 1.7, 100.0) for r in runs]
+    X, names = fs.transform(segs)
+    y = np.concatenate([[r.terrain] * len(s) for r, s in zip(runs, segs, strict=True)])
+    model = hexfeat.GaussianNaiveBayes.from_sklearn(
+        GaussianNB().fit(X, y),
+        feature_names=names,
+        feature_set=fs,
+        metadata={"window_s": "1.7", "hop_s": "1.7"},
+    )
+    rec = runs[0].recording
+    stream = hexfeat.MultiChannelStreamingClassifier(
+        model, {s.name: list(s.channels) for s in rec.sensors}, keep_features=True
+    )
+    res = []
+    for s in rec.sensors:  # one sensor after the other, in chunks of 37 samples
+        for i in range(0, s.t.size, 37):
+            res += stream.push(s.name, s.t[i : i + 37], s.data[i : i + 37])
+    res += stream.finish()
+    np.testing.assert_array_equal(np.array([r.features for r in res]), X[: len(segs[0])])
