@@ -169,3 +169,15 @@ def test_cli_nested_unknown_and_train_test(capsys: pytest.CaptureFixture[str]) -
     assert "--train and --test" in capsys.readouterr().err
     assert main(["evaluate-borealtc", str(MINI), "--nested", "--models", "cnn"]) == 1
     assert "unknown model family" in capsys.readouterr().err
+
+
+def test_nested_by_run_chooses_the_feature_set_inside() -> None:
+    X, y, g = _blobs()
+    noise = np.random.default_rng(5).normal(size=X.shape)  # a feature set with no signal
+    order = np.concatenate([np.arange(12)] * 12).astype(float)
+    r = nested_by_run({"noise": noise, "signal": X}, y, g, order, "gnb")
+    assert {c["features"] for c in r.chosen.values()} == {"signal"}
+    plain = nested_by_run(X, y, g, order, "gnb")
+    np.testing.assert_array_equal(r.pred, plain.pred)
+    with pytest.raises(ShapeError, match="different row counts"):
+        nested_by_run({"a": X, "b": X[:-1]}, y, g, order, "gnb")

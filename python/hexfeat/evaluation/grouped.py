@@ -168,12 +168,24 @@ def nested_by_run(
 ) -> NestedResult:
     """Nested leave-one-run-out of ``family`` (a key of :data:`FAMILIES`) on features
     ``X`` ``(n, f)``, labels ``y``, runs ``groups`` and time ``order`` within a run.
-    ``calibrate``: also the probabilities of ``CalibratedClassifierCV`` (sigmoid) with
-    the inner grouped folds (``proba_calibrated``)."""
+    ``X`` may also be a dict of candidate feature matrices ``{name: (n, f_name)}`` of
+    the same windows: the inner folds then choose the feature set with the parameters
+    (``chosen[run]["features"]``). ``calibrate``: also the probabilities of
+    ``CalibratedClassifierCV`` (sigmoid) with the inner grouped folds
+    (``proba_calibrated``)."""
     if family not in FAMILIES:
         raise InputError(f"family: unknown model family {family!r} (known: {', '.join(FAMILIES)})")
     fam = FAMILIES[family]
-    Xa = as_f64("X", X, 2)
+    if isinstance(X, dict):
+        if not X:
+            raise InputError("X: no candidate feature set")
+        cands = {str(k): as_f64(f"X[{k!r}]", v, 2) for k, v in X.items()}
+    else:
+        cands = {"X": as_f64("X", X, 2)}
+    sizes = {v.shape[0] for v in cands.values()}
+    if len(sizes) != 1:
+        raise ShapeError(f"X: the candidate feature sets have different row counts {sorted(sizes)}")
+    Xa = next(iter(cands.values()))
     ya = np.asarray(y).astype(np.str_)
     ga = np.asarray(groups).astype(np.str_)
     oa = as_f64("order", order, 1)
@@ -193,29 +205,34 @@ def nested_by_run(
         if calibrate:
             res.proba_calibrated = np.zeros((n, len(classes)))
     for tr, te in LeaveOneGroupOut().split(Xa, ya, ga):
-        Xt, yt, gt, ot = Xa[tr], ya[tr], ga[tr], oa[tr]
+        yt, gt, ot = ya[tr], ga[tr], oa[tr]
         k = min(inner_splits, len(np.unique(gt)))
-        splits = list(GroupKFold(n_splits=k).split(Xt, yt, gt))
-        best: tuple[float, int] = (-1.0, 0)
-        inner_proba: list[Array | None] = []
-        for j, params in enumerate(fam.grid):
-            p_in, pr_in = _inner(fam, params, Xt, yt, splits, classes)
-            inner_proba.append(pr_in)
-            acc = float(np.mean(p_in == yt))
-            if acc > best[0]:
-                best = (acc, j)
-        params = fam.grid[best[1]]
-        est = fam.make(params, Xa.shape[1]).fit(Xt, yt)
+        splits = list(GroupKFold(n_splits=k).split(Xa[tr], yt, gt))
+        best: tuple[float, str, int] = (-1.0, "", 0)
+        inner_proba: dict[tuple[str, int], Array | None] = {}
+        for name, Xc in cands.items():
+            for j, params in enumerate(fam.grid):
+                p_in, pr_in = _inner(fam, params, Xc[tr], yt, splits, classes)
+                inner_proba[(name, j)] = pr_in
+                acc = float(np.mean(p_in == yt))
+                if acc > best[0]:
+                    best = (acc, name, j)
+        Xs = cands[best[1]]
+        Xt = Xs[tr]
+        params = fam.grid[best[2]]
+        est = fam.make(params, Xs.shape[1]).fit(Xt, yt)
         run = str(ga[te][0])
-        res.pred[te] = est.predict(Xa[te])
+        res.pred[te] = est.predict(Xs[te])
         chosen: dict[str, Any] = {"params": params, "inner_accuracy": best[0]}
-        pin = inner_proba[best[1]]
+        if len(cands) > 1:
+            chosen["features"] = best[1]
+        pin = inner_proba[(best[1], best[2])]
         if fam.proba and pin is not None:
             assert res.proba is not None and res.proba_tempered is not None
             assert res.proba_fused is not None and res.pred_fused is not None
             cols = np.searchsorted(classes, est.classes_)
             pt = np.zeros((te.size, len(classes)))
-            pt[:, cols] = est.predict_proba(Xa[te])
+            pt[:, cols] = est.predict_proba(Xs[te])
             res.proba[te] = pt
             yi = np.searchsorted(classes, yt)
             temp = min(TEMPERATURES, key=lambda T: _log_loss(temper(pin, T), yi))
@@ -238,10 +255,10 @@ def nested_by_run(
             )
             if calibrate and res.proba_calibrated is not None:
                 cal = CalibratedClassifierCV(
-                    fam.make(params, Xa.shape[1]), method="sigmoid", cv=splits
+                    fam.make(params, Xs.shape[1]), method="sigmoid", cv=splits
                 ).fit(Xt, yt)
                 pc = np.zeros((te.size, len(classes)))
-                pc[:, np.searchsorted(classes, cal.classes_)] = cal.predict_proba(Xa[te])
+                pc[:, np.searchsorted(classes, cal.classes_)] = cal.predict_proba(Xs[te])
                 res.proba_calibrated[te] = pc
         res.chosen[run] = chosen
     return res
