@@ -181,3 +181,15 @@ def test_nested_by_run_chooses_the_feature_set_inside() -> None:
     np.testing.assert_array_equal(r.pred, plain.pred)
     with pytest.raises(ShapeError, match="different row counts"):
         nested_by_run({"a": X, "b": X[:-1]}, y, g, order, "gnb")
+
+
+def test_reliability_diagram_is_written(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from hexfeat.evaluation.plots import plot_reliability
+
+    rng = np.random.default_rng(0)
+    proba = rng.dirichlet(np.ones(3), size=50)
+    y = rng.choice(["a", "b", "c"], 50)
+    r = reliability(proba, y, ["a", "b", "c"])
+    out = plot_reliability({"random": r}, tmp_path / "rel.png", title="t")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
