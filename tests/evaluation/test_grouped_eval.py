@@ -20,7 +20,7 @@ from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.evaluation.grouped import nested_by_run
 from hexfeat.evaluation.novelty import NoveltyScore, leave_one_terrain_out
 
-MINI = Path(__file__).parent / "data" / "borealtc-mini"
+MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 
 
 def _ref_forward(p: np.ndarray, s: float, temp: float) -> np.ndarray:

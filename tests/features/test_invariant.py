@@ -186,7 +186,7 @@ def test_a_model_with_the_transfer_blocks_streams_as_offline() -> None:
     import hexfeat
     from hexfeat.evaluation.borealtc import read_borealtc
 
-    runs = read_borealtc(Path(__file__).parent / "data" / "borealtc-mini")[:4]
+    runs = read_borealtc(Path(__file__).resolve().parents[1] / "data" / "borealtc-mini")[:4]
     fs = FeatureSet(
         [
             GravityAligned(IMU),
