@@ -176,7 +176,6 @@ def test_the_checker_sees_lazy_root_and_dynamic_imports(tmp_path: Path) -> None:
 # ------------------------------------------------------------------------------ Rust
 
 
-
 def _rust_modules(src: Path) -> dict[str, Path]:
     """Module path (``model::svm``) -> file, for every ``.rs`` under ``src`` but test files."""
     out = {}
@@ -226,9 +225,7 @@ def test_rust_core_and_bindings_have_no_module_cycle() -> None:
         graph = _rust_graph(ROOT / "crates" / crate / "src")
         assert graph, crate
         cycles = _cycles(graph)
-        assert cycles == [], f"{crate}: module cycles: " + "; ".join(
-            " -> ".join(c) for c in cycles
-        )
+        assert cycles == [], f"{crate}: module cycles: " + "; ".join(" -> ".join(c) for c in cycles)
 
 
 def test_the_rust_checker_sees_grouped_uses(tmp_path: Path) -> None:

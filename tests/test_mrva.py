@@ -239,3 +239,125 @@ def test_nothing_the_caller_passed_is_modified():
     assert len(polite.writes) == len(bus.writes)
     for (_, a), (_, b) in zip(polite.writes, bus.writes, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def _centroid_x_of_last_write(bus):
+    return float(HX.fk(bus.writes[-1][1])[:, 0].mean())
+
+
+def test_forward_body_offset_puts_the_body_ahead_of_the_feet():
+    cfg = PentapodConfig(body_offset_m=0.03)
+    bus = FakeBus()
+    ctrl = PentapodController(bus, cfg)
+    ctrl.stand()
+    ctrl.level()
+    # the body stands 3 cm ahead of its feet's centre: the feet's mean x is -3 cm
+    assert _centroid_x_of_last_write(bus) == pytest.approx(-0.03, abs=1e-9)
+    n0 = len(bus.writes)
+    rec = ctrl.step_leg("FL")
+    # the swing lands half a stride ahead of the neutral point of the offset body
+    i = HX.names.index("FL")
+    swing = _feet_of_writes(bus)[n0:, i]
+    top = swing[swing[:, 2] >= -H + cfg.lift_m - 1e-9]
+    assert top[-1, 0] == pytest.approx(ctrl.neutral[i, 0] + cfg.stride_m / 2 - 0.03, abs=1e-9)
+    assert rec.outcome == "contact"
+    assert _centroid_x_of_last_write(bus) == pytest.approx(-0.03, abs=1e-6)
+    # with no offset the feet are centred under the body
+    plain = FakeBus()
+    other = PentapodController(plain, PentapodConfig())
+    other.stand()
+    other.level()
+    assert _centroid_x_of_last_write(plain) == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("deg", [5.0, 10.0])
+def test_automatic_offset_is_h_tan_of_the_climb(deg):
+    # the robot stands on an incline rising ahead; leveling turns the body parallel to
+    # it (nose up by deg), and the static-stability offset is h tan(deg) forward
+    a = math.tan(math.radians(deg))
+    neutral = PentapodController(FakeBus(), CFG).neutral
+    feet = neutral.copy()
+    feet[:, 2] = a * feet[:, 0] - H
+    bus = FakeBus(plane=(a, 0.0, -H), start_feet=feet)
+    cfg = PentapodConfig(auto_offset=True, max_offset_m=0.5)
+    ctrl = PentapodController(bus, cfg)
+    ctrl.hold()
+    ctrl.level()
+    assert attitude(ctrl.body_rotation)[1] == pytest.approx(-math.radians(deg), abs=1e-9)
+    assert ctrl.body_offset() == pytest.approx(H * a, abs=1e-9)
+    assert _centroid_x_of_last_write(bus) == pytest.approx(-H * a, abs=1e-9)
+    # clipped to max_offset_m, and the fixed part adds to it
+    small = PentapodController(
+        FakeBus(plane=(a, 0.0, -H), start_feet=feet),
+        PentapodConfig(auto_offset=True, max_offset_m=0.005),
+    )
+    small.hold()
+    small.level()
+    assert small.body_offset() == pytest.approx(0.005)
+    both = PentapodController(
+        FakeBus(plane=(a, 0.0, -H), start_feet=feet),
+        PentapodConfig(auto_offset=True, body_offset_m=0.005),
+    )
+    both.hold()
+    both.level()
+    assert both.body_offset() == pytest.approx(min(0.06, 0.005 + H * a), abs=1e-9)
+
+
+def test_descent_is_fast_until_close_to_the_expected_ground_then_slow():
+    bus = FakeBus()
+    ctrl = PentapodController(bus, CFG)
+    ctrl.stand()
+    rec = ctrl.step_leg("ML")
+    i = HX.names.index("ML")
+    times = np.array([t for t, _ in bus.writes])
+    z = _feet_of_writes(bus)[:, i, 2]
+    d = z[(times >= rec.t_descend_s - 1e-9) & (times < rec.t_contact_s)]
+    steps = -np.diff(np.r_[-H + CFG.lift_m, d])
+    slow = CFG.descent_speed_m_s * CFG.frame_s
+    high = d > -H + CFG.approach_m - 1e-9
+    # above approach_m over the (flat, at -H) expected ground the foot moves faster than
+    # the slow descent on average; below it, by exactly the slow step per frame
+    assert steps[: high.sum()].mean() > 2 * slow
+    below = steps[~high & (steps > 1e-12)]
+    np.testing.assert_allclose(below, slow, atol=1e-12)
+    # so the descent takes less time than a slow descent over the whole lift
+    assert rec.t_contact_s - rec.t_descend_s < CFG.lift_m / CFG.descent_speed_m_s
+
+
+def test_regular_gait_keeps_fixed_trajectories_whatever_the_ground():
+    from hexfeat.robot.mrva import RegularPentapodController
+
+    bus = FakeBus()
+    ctrl = RegularPentapodController(bus, CFG)
+    ctrl.stand()
+    bus.plane = (0.0, 0.0, -H - 0.02)  # the ground drops 2 cm: the regular gait never knows
+    recs = ctrl.walk(6)
+    assert [r.outcome for r in recs] == ["fixed"] * 6
+    assert all(r.foothold_m[2] == pytest.approx(-H) for r in recs)
+    # no leveling: zero tilt, the stance plane at -H, the body only recentred over the
+    # commanded feet
+    assert all(c.roll == 0.0 and c.pitch == 0.0 for c in ctrl.corrections)
+    last = HX.fk(bus.writes[-1][1])
+    np.testing.assert_allclose(last[:, 2], -H, atol=1e-9)
+    np.testing.assert_allclose(last[:, :2].mean(axis=0), 0.0, atol=1e-9)
+    # the commanded feet follow the hand rule: the stepped foot goes to its neutral
+    # point plus half a stride, then every foot shifts by minus the feet's mean xy
+    ref = HX.fk(HX.ik(ctrl.neutral))
+    for leg in [PENTAPOD_ORDER[k % 6] for k in range(6)]:
+        i = HX.names.index(leg)
+        ref[i, :2] = ctrl.neutral[i, :2] + (CFG.stride_m / 2, 0.0)
+        ref[:, :2] -= ref[:, :2].mean(axis=0)
+    np.testing.assert_allclose(last[:, :2], ref[:, :2], atol=1e-6)
+
+
+def test_offset_and_descent_settings_are_checked():
+    for field, bad in [
+        ("approach_speed_m_s", 0.0),
+        ("approach_m", -0.01),
+        ("body_offset_m", 1.5),
+        ("auto_offset", "yes"),
+        ("max_offset_m", -0.1),
+        ("approach_hold_s", math.nan),
+    ]:
+        with pytest.raises(ConfigError, match=field):
+            PentapodConfig(**{field: bad})

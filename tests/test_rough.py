@@ -16,14 +16,18 @@ from hexfeat.robot.kinematics import Hexapod
 from hexfeat.robot.mrva import ServoBus, StepRecord, neutral_stance
 from hexfeat.sim.robot import build_mjcf
 from hexfeat.sim.rough import (
+    BLOCK_STEP_M,
     OBSTACLE_X_M,
     RoughRun,
     SimBus,
     StartPose,
+    block_heights,
     contact_rates,
     draw_start,
     make_course,
     score_descents,
+    slip_per_step,
+    slip_summary,
     walk_course,
 )
 
@@ -76,7 +80,7 @@ def test_blocks_are_10_cm_squares_of_3_to_15_cm():
     assert len(blocks) == 100
     heights = np.array([2 * b.half[2] for b in blocks])
     assert heights.min() >= 0.03 and heights.max() <= 0.15
-    assert heights.max() - heights.min() > 0.08  # a real spread, not one height
+    assert heights.max() - heights.min() > 0.05  # a real spread, not one height
     for b in blocks:
         assert b.half[:2] == pytest.approx((0.05, 0.05))
     bus = _bus("blocks", seed=3)
@@ -86,6 +90,85 @@ def test_blocks_are_10_cm_squares_of_3_to_15_cm():
     again = make_course("blocks", seed=3)
     other = make_course("blocks", seed=4)
     assert again.boxes == course.boxes and other.boxes != course.boxes
+
+
+def _side_steps(h):
+    """Height differences (m) of every pair of blocks sharing a side, and of the first
+    row with the floor before it."""
+    return np.concatenate(
+        [np.abs(np.diff(h, axis=0)).ravel(), np.abs(np.diff(h, axis=1)).ravel(), h[0]]
+    )
+
+
+@pytest.mark.parametrize("seed", [0, 3, 11])
+def test_paper_rule_blocks_differ_by_at_most_the_legs_reach_from_their_neighbours(seed):
+    course = make_course("blocks", seed)
+    bus = _bus("blocks", seed)
+    # heights as MuJoCo sees them: a ray down the centre of every block
+    h = np.array(
+        [
+            [
+                _ray_height(bus, OBSTACLE_X_M + (i + 0.5) * 0.1, (j + 0.5 - 5) * 0.1)
+                for j in range(10)
+            ]
+            for i in range(10)
+        ]
+    )
+    assert h.min() >= 0.03 - 1e-9 and h.max() <= 0.15 + 1e-9
+    assert _side_steps(h).max() <= BLOCK_STEP_M + 1e-6
+    assert h.max() - h.min() > 0.05  # a real field, not one height
+    assert course.params["neighbour_step_max_m"] == BLOCK_STEP_M == 0.04
+    # the course beyond the paper keeps independent draws: neighbours 12 cm apart happen
+    beyond = block_heights(seed, rule=False)
+    assert _side_steps(beyond).max() > 0.08
+    assert make_course("blocks_beyond", seed).name == "blocks_beyond"
+    np.testing.assert_allclose(
+        sorted(2 * b.half[2] for b in make_course("blocks_beyond", seed).boxes[1:]),
+        np.sort(beyond.ravel()),
+    )
+
+
+def test_slip_per_step_by_hand():
+    force = np.zeros((100, 6))
+    force[:, :] = 5.0
+    force[:, 4] = 0.0  # RL never on the ground: not measured
+    feet = np.zeros((100, 6, 3))
+    # during FL's step (t 0.2 .. 1.0) FR slides 6 mm back and ML 4 mm sideways
+    feet[30:, 1, 0] = -0.006
+    feet[30:, 2, 1] = 0.004
+    rec = StepRecord("FL", 0.2, t_descend_s=0.5, t_level_s=0.8, t_end_s=1.0)
+    run = _fake_run([rec], force)
+    run.log["foot_xyz_m"] = feet
+    (s,) = slip_per_step(run)
+    # measured feet: FR, ML, MR, RR (FL is stepping, RL in the air)
+    assert s["feet"] == 4
+    assert s["slip_x_m"] == pytest.approx(-0.006 / 4)
+    assert s["slip_m"] == pytest.approx((0.006 + 0.004) / 4)
+    summ = slip_summary([s])
+    assert summ["slip_x_mm_mean"] == pytest.approx(-1.5) and summ[
+        "slip_mm_median"
+    ] == pytest.approx(2.5)
+
+
+def test_sim_bus_logs_the_feet_where_mujoco_puts_them():
+    bus = _bus("flat")
+    bus.write(STAND)
+    bus.wait(0.3)
+    feet = bus.log_arrays()["foot_xyz_m"]
+    assert feet.shape == (15, 6, 3)
+    fid = mujoco.mj_name2id(bus.model, mujoco.mjtObj.mjOBJ_GEOM, "MR_foot")
+    np.testing.assert_allclose(feet[-1, 3], bus.data.geom_xpos[fid])
+    # standing: every foot sphere rests on the floor (its centre one radius up)
+    radius = bus.model.geom_size[fid, 0]
+    np.testing.assert_allclose(feet[-1, :, 2], radius, atol=2e-3)
+
+
+def test_regular_pentapod_smoke_walk_on_flat_ground_moves_forward_without_feeling():
+    run = walk_course(make_course("flat"), "regular", StartPose(), seconds=6.0)
+    assert [r.leg for r in run.records[:6]] == ["FL", "RR", "ML", "FR", "RL", "MR"]
+    assert {r.outcome for r in run.records} == {"fixed"}
+    assert run.progress_m > 0.05
+    assert all(c.pitch == 0.0 for r in run.records if (c := r.correction) is not None)
 
 
 def test_the_terrain_demos_model_is_unchanged_without_course_geoms():
@@ -123,6 +206,7 @@ def _fake_run(records, force):
         "yaw": np.zeros(t.size),
         "leg_force_n": force,
         "belly_force_n": np.zeros(t.size),
+        "foot_xyz_m": np.zeros((t.size, 6, 3)),
     }
     return RoughRun("flat", "adaptive", 0, StartPose(), False, 0.0, 0.0, 4, log, records)
 
@@ -182,23 +266,36 @@ def test_adaptive_smoke_walk_on_flat_ground_moves_forward():
 def test_experiment_table_and_json_on_a_tiny_run():
     from hexfeat.sim.rough_experiment import format_table, run_experiment, run_json, table_rows
 
-    runs = run_experiment(1, 0, courses=("flat",), adaptive_s=3.0, tripod_s=1.5, show=False)
+    runs = run_experiment(
+        1, 0, courses=("flat",), adaptive_s=3.0, regular_s=3.0, tripod_s=1.5, show=False
+    )
     assert [(r.course, r.gait, r.start) for r in runs] == [
         ("flat", "tripod", 0),
+        ("flat", "regular", 0),
         ("flat", "adaptive", 0),
     ]
     rows = table_rows(runs)
-    assert [(r["gait"], r["starts"]) for r in rows] == [("tripod", 1), ("adaptive", 1)]
+    assert [(r["gait"], r["starts"]) for r in rows] == [
+        ("tripod", 1),
+        ("regular", 1),
+        ("adaptive", 1),
+    ]
     # the row's figures are the run's own
     assert rows[0]["progress_m_mean"] == runs[0].progress_m
-    assert rows[1]["steps_mean"] == len(runs[1].records)
+    assert rows[2]["steps_mean"] == len(runs[2].records)
+    assert rows[2]["slip_mm_median"] == runs[2].summary()["slip_mm_median"]
+    assert rows[0]["slip_mm_median"] is None  # no pentapod steps to measure
     text = format_table(rows)
-    assert text.count("\n") == 3 and "| flat | adaptive | 0/1 |" in text
-    js = run_json(runs[1])
-    assert js["outcomes"]["contact"] + js["outcomes"]["no_ground"] == len(runs[1].records)
+    assert text.count("\n") == 4 and "| flat | adaptive | 0/1 |" in text
+    js = run_json(runs[2])
+    assert js["outcomes"]["contact"] + js["outcomes"]["no_ground"] == len(runs[2].records)
+    assert len(js["slip_per_step"]) == len(runs[2].records)
+    assert run_json(runs[1])["outcomes"]["fixed"] == len(runs[1].records)
     assert len(js["track"]["t_s"]) == len(js["track"]["pitch_deg"]) > 10
     with pytest.raises(ConfigError, match="starts"):
         run_experiment(0, 0)
+    with pytest.raises(ConfigError, match="gaits"):
+        run_experiment(1, 0, gaits=("wave",))
 
 
 def test_rough_terrain_usage_errors_are_one_line(capsys):

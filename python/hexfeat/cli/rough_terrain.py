@@ -1,7 +1,7 @@
 """``hexfeat rough-terrain``: Mrva 2015's slope/stairs/blocks experiment (needs ``sim``).
 
-Sweeps the contact detector on seed ``S``, then walks the regular tripod gait and the
-adaptive pentapod gait over each course from ``--starts`` random starts of seed
+Sweeps the contact detector on seed ``S``, then walks the open-loop tripod, the regular
+pentapod and the adaptive pentapod gait over each course from ``--starts`` random starts of seed
 ``S + 1`` (:mod:`hexfeat.sim.rough_experiment`); prints the table (or, with ``--json``,
 the JSON) and writes ``rough_terrain.json`` and, with the ``plots`` extra, the figures
 ``rough_<course>.png`` and ``rough_gait.png`` to ``--out``.
@@ -10,6 +10,7 @@ the JSON) and writes ``rough_terrain.json`` and, with the ``plots`` extra, the f
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -24,8 +25,15 @@ def run(args: argparse.Namespace) -> int:
     """``hexfeat rough-terrain [--out DIR] [--starts N] [--seed S] [--json]``."""
     require("mujoco")
     from hexfeat.robot.mrva import PentapodConfig
-    from hexfeat.sim.rough import COURSES, contact_rates, make_course, score_descents
+    from hexfeat.sim.rough import (
+        COURSES,
+        EXTRA_COURSES,
+        contact_rates,
+        make_course,
+        score_descents,
+    )
     from hexfeat.sim.rough_experiment import (
+        COURSE_OFFSET_M,
         format_table,
         run_experiment,
         run_json,
@@ -42,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = PentapodConfig(
         threshold_ticks=chosen["threshold_ticks"], persistence=chosen["persistence"]
     )
+    courses = COURSES + EXTRA_COURSES
     runs = run_experiment(args.starts, seed + 1, config=cfg)
     scored = [s for r in runs if r.gait == "adaptive" for s in score_descents(r)]
     rates = contact_rates(scored)
@@ -54,9 +63,11 @@ def run(args: argparse.Namespace) -> int:
         "wall_s": wall,
         "detector_sweep": sweep,
         "detector": {**chosen, "baseline_samples": cfg.baseline_samples, "lagged_goal": True},
+        "config": dataclasses.asdict(cfg),
+        "body_offset_m": {c: COURSE_OFFSET_M.get(c, 0.0) for c in courses},
         "contact_rates": rates,
         "table": rows,
-        "courses": {c: make_course(c, seed + 1).to_meta() for c in COURSES},
+        "courses": {c: make_course(c, seed + 1).to_meta() for c in courses},
         "runs": [run_json(r) for r in runs],
     }
     (out / "rough_terrain.json").write_text(json.dumps(report, indent=1))
@@ -65,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         from hexfeat.sim.rough_plots import plot_course, plot_gait_sequence
 
         paths = []
-        for c in COURSES:
+        for c in courses:
             course = make_course(c, seed + 1)
             rs = [r for r in runs if r.course == c]
             goal = course.goal_x_m

@@ -19,7 +19,7 @@ from hexfeat.robot.kinematics import (
     level_body_batch,
 )
 from hexfeat.robot.leveling import BodyLevel, level_body
-from hexfeat.robot.mrva import PentapodConfig, PentapodController
+from hexfeat.robot.mrva import PentapodConfig, PentapodController, RegularPentapodController
 
 __all__ = [
     "BodyLevel",
@@ -30,6 +30,7 @@ __all__ = [
     "LegGeometry",
     "PentapodConfig",
     "PentapodController",
+    "RegularPentapodController",
     "leg_fk",
     "leg_ik",
     "level_body",

@@ -51,6 +51,7 @@ __all__ = [
     "Correction",
     "PentapodConfig",
     "PentapodController",
+    "RegularPentapodController",
     "ServoBus",
     "StepRecord",
     "attitude",
@@ -67,7 +68,7 @@ PHASES: tuple[str, ...] = ("lift", "swing", "descend", "level")
 #: AX-12A position scale: 1023 ticks over 300 degrees (the detector works in ticks).
 TICKS_PER_RAD = 1023.0 / math.radians(300.0)
 
-Outcome = Literal["contact", "no_ground"]
+Outcome = Literal["contact", "no_ground", "fixed"]
 
 
 class BusReading(NamedTuple):
@@ -120,8 +121,25 @@ class PentapodConfig:
     has died out before the detector takes its baseline; ``lagged_goal``: the detector
     compares each reading with the goal sent one frame before it (the servo's tracking
     delay), not the latest goal;
-    ``descent_speed_m_s``: descent speed; the detector settings are those of
-    :class:`~hexfeat.ContactDetector` on the stepping leg's femur and tibia.
+    ``descent_speed_m_s``: the speed of the descent's last ``approach_m`` above the
+    expected ground (the mean height of the grounded feet, measured at the lift, in the
+    body frame)
+    and below it; above that the foot descends at ``approach_speed_m_s``, the detector
+    watching all the way (a ground higher than expected is still felt);
+    the detector settings are those of :class:`~hexfeat.ContactDetector` on the
+    stepping leg's femur and tibia.
+
+    **Forward body offset** (Mrva 2015: "we moved slightly the body position forward in
+    the case of inclined plane and stairs"): after each leveling the body stands
+    ``body_offset_m`` ahead of the feet's centre along its own x. The reason is static
+    stability: with the body parallel to an incline of angle θ, the centre of mass,
+    ``body_height_m`` above the footholds' plane, projects along gravity ``h tan θ``
+    downhill of the point above the feet's centre, towards the rear edge of the support
+    polygon; moving the body uphill by that much puts it back over the centre. With
+    ``auto_offset`` the offset is ``body_offset_m + body_height_m * tan(climb)``, the
+    climb being the body's pitch up (:attr:`PentapodController.body_rotation`, composed
+    from the leveling commands: the servos' own estimate, no inertial sensor), the sum
+    clipped to ``±max_offset_m``.
     """
 
     body_height_m: float = 0.11
@@ -140,6 +158,13 @@ class PentapodConfig:
     persistence: int = 3
     baseline_samples: int = 0
     lagged_goal: bool = True
+    approach_speed_m_s: float = 0.30
+    approach_m: float = 0.015
+    approach_threshold_ticks: float = 40.0
+    approach_hold_s: float = 0.04
+    body_offset_m: float = 0.0
+    auto_offset: bool = False
+    max_offset_m: float = 0.06
 
     def __post_init__(self) -> None:
         for name in (
@@ -154,12 +179,16 @@ class PentapodConfig:
             "settle_s",
             "descent_speed_m_s",
             "threshold_ticks",
+            "approach_speed_m_s",
+            "approach_threshold_ticks",
+            "approach_hold_s",
+            "max_offset_m",
         ):
             v = _real(name, getattr(self, name))
             if not v > 0 or not math.isfinite(v):
                 raise ConfigError(f"{name}: expected a finite number > 0, got {v!r}")
             object.__setattr__(self, name, v)
-        for name in ("stride_m", "press_m"):
+        for name in ("stride_m", "press_m", "approach_m"):
             v = _real(name, getattr(self, name))
             if not 0 <= v < 1:
                 raise ConfigError(f"{name}: expected a number in [0, 1) m, got {v!r}")
@@ -169,10 +198,15 @@ class PentapodConfig:
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise ConfigError(f"{name}: expected an integer >= {lo}, got {v!r}")
             object.__setattr__(self, name, int(v))
-        if isinstance(self.lagged_goal, (bool, np.bool_)):
-            object.__setattr__(self, "lagged_goal", bool(self.lagged_goal))
-        else:
-            raise ConfigError(f"lagged_goal: expected True or False, got {self.lagged_goal!r}")
+        v = _real("body_offset_m", self.body_offset_m)
+        if not abs(v) < 1:
+            raise ConfigError(f"body_offset_m: expected a number in (-1, 1) m, got {v!r}")
+        object.__setattr__(self, "body_offset_m", v)
+        for name in ("lagged_goal", "auto_offset"):
+            flag = getattr(self, name)
+            if not isinstance(flag, (bool, np.bool_)):
+                raise ConfigError(f"{name}: expected True or False, got {flag!r}")
+            object.__setattr__(self, name, bool(flag))
 
 
 def _real(name: str, v: Any) -> float:
@@ -247,6 +281,7 @@ class _State:
     targets: Array
     goals: Array
     grounded: list[bool] = field(default_factory=lambda: [True] * 6)
+    offset_m: float = 0.0
 
 
 def neutral_stance(config: PentapodConfig | None = None, hexapod: Hexapod | None = None) -> Array:
@@ -271,7 +306,8 @@ class PentapodController:
     ``hexapod`` defaults to the PhantomX Mark II; ``detector`` builds the contact
     detector of a descent (default: from the config's threshold and persistence).
     :attr:`steps` collects a :class:`StepRecord` per step; :attr:`corrections` the
-    leveling commands.
+    leveling commands; :attr:`body_rotation` the body's attitude relative to the
+    ground it stood up on, composed from those commands (3, 3).
     """
 
     def __init__(
@@ -308,6 +344,7 @@ class PentapodController:
         self.neutral = neutral_stance(self.config, self.hexapod)
         self.steps: list[StepRecord] = []
         self.corrections: list[Correction] = []
+        self.body_rotation: Array = np.eye(3)
         self._state: _State | None = None
 
     def standing_angles(self) -> Array:
@@ -387,44 +424,73 @@ class PentapodController:
         cfg = self.config
         i = self.hexapod.leg_index(leg)
         name = self.hexapod.names[i]
-        rec = StepRecord(name, t_lift_s=float(self.bus.read().t_s))
+        t_lift, feet = self.measured_feet()
+        rec = StepRecord(name, t_lift_s=t_lift)
+        # the measured stance plane (the stance legs' sag under load included): the mean
+        # height of the grounded feet, in the body frame the leveling made level with them
+        expected_z = float(np.mean(feet[[k for k in range(6) if st.grounded[k]] or [i], 2]))
         top = -cfg.body_height_m + cfg.lift_m
         t = st.targets.copy()
         t[i, 2] = top
         rec.ik_clamped += self._move(t, cfg.lift_s)
         rec.t_swing_s = float(self.bus.read().t_s)
         t = st.targets.copy()
-        t[i, 0] = self.neutral[i, 0] + cfg.stride_m / 2.0
+        t[i, 0] = self.neutral[i, 0] + cfg.stride_m / 2.0 - st.offset_m
         t[i, 1] = self.neutral[i, 1]
         rec.ik_clamped += self._move(t, cfg.swing_s)
         rec.ik_clamped += self._move(t, cfg.settle_s)
         rec.t_descend_s = float(self.bus.read().t_s)
-        self._descend(i, rec)
-        st.grounded[i] = rec.outcome == "contact"
+        self._descend(i, rec, expected_z)
+        st.grounded[i] = rec.outcome != "no_ground"
         rec.t_level_s = float(self.bus.read().t_s)
         rec.correction = self.level()
         rec.t_end_s = float(self.bus.read().t_s)
         self.steps.append(rec)
         return rec
 
-    def _descend(self, i: int, rec: StepRecord) -> None:
+    def _descent_plan(self, z0: float, expected_z: float) -> list[tuple[float, bool]]:
+        """The descent's foot heights (body z, m) frame by frame, each flagged True in
+        the fast part: a cosine-eased move at ``approach_speed_m_s`` on average to
+        ``approach_m`` above the expected ground, held there for ``approach_hold_s``
+        (none of this if the foot is already below that height), then
+        ``descent_speed_m_s`` down to the reach limit."""
+        cfg = self.config
+        bottom = -cfg.body_height_m - cfg.max_depth_m
+        slow_from = max(bottom, expected_z + cfg.approach_m)
+        plan: list[tuple[float, bool]] = []
+        z = z0
+        if z0 > slow_from + 1e-9:
+            n = max(1, math.ceil((z0 - slow_from) / (cfg.approach_speed_m_s * cfg.frame_s)))
+            for k in range(1, n + 1):
+                s = 0.5 - 0.5 * math.cos(math.pi * k / n)
+                plan.append((z0 + (slow_from - z0) * s, True))
+            z = slow_from
+            # the servo lags an accelerating goal by more than a frame; holding lets it
+            # catch up, so the slow part starts from rest, where the one-frame lag holds
+            hold = math.ceil(cfg.approach_hold_s / cfg.frame_s - 1e-9)
+            plan.extend([(z, True)] * hold)
+        dz = cfg.descent_speed_m_s * cfg.frame_s
+        while z > bottom + 1e-12:
+            z = max(bottom, z - dz)
+            plan.append((z, False))
+        return plan
+
+    def _descend(self, i: int, rec: StepRecord, expected_z: float) -> None:
         st = self._require()
         cfg = self.config
+        fast = ContactDetector(
+            cfg.approach_threshold_ticks, cfg.persistence, baseline_samples=0, n_servos=2
+        )
         det = self._detector()
         det.reset()
-        bottom = -cfg.body_height_m - cfg.max_depth_m
-        dz = cfg.descent_speed_m_s * cfg.frame_s
         t = st.targets.copy()
-        z = float(t[i, 2])
-        lowest = z
-        while True:
-            z_next = max(bottom, z - dz)
-            t[i, 2] = z_next
+        lowest = float(t[i, 2])
+        for z, is_fast in self._descent_plan(lowest, expected_z):
+            t[i, 2] = z
             try:
                 self.hexapod.leg_ik(i, t[i])
             except HexfeatError:  # the leg cannot reach lower: its reach limit
                 break
-            z = z_next
             lowest = z
             before = st.goals[i, 1:3].copy()
             rec.ik_clamped += self._send(t)
@@ -435,7 +501,9 @@ class PentapodController:
             # with the goal of the frame before, so the free leg's error stays flat
             goal = (before if cfg.lagged_goal else st.goals[i, 1:3]) * TICKS_PER_RAD
             actual = q[i, 1:3] * TICKS_PER_RAD
-            out = det.push(float(reading.t_s), goal, actual)
+            # the fast part has its own, coarser detector (the lag of a fast, eased move
+            # is larger); the fine one starts where the slow part starts
+            out = (fast if is_fast else det).push(float(reading.t_s), goal, actual)
             if out.contact:
                 foot = self.hexapod.leg_fk(i, q[i])
                 rec.outcome = "contact"
@@ -445,8 +513,6 @@ class PentapodController:
                 hold = st.targets.copy()
                 hold[i] = foot - np.array([0.0, 0.0, cfg.press_m])
                 rec.ik_clamped += self._send(hold)
-                break
-            if z <= bottom:
                 break
         rec.lowest_target_z_m = lowest
         if rec.outcome != "contact":
@@ -472,6 +538,9 @@ class PentapodController:
         rot, shift = lv.rotation, lv.translation
         new = st.targets @ rot - shift  # rows: R^T p - t
         new[use] = lv.feet
+        self.body_rotation = self.body_rotation @ rot
+        st.offset_m = self.body_offset()
+        new[:, 0] -= st.offset_m
         roll, pitch = attitude(rot)
         a, b, c = (float(v) for v in lv.plane)
         corr = Correction(
@@ -484,6 +553,16 @@ class PentapodController:
         self.corrections.append(corr)
         self._move(new, cfg.level_s)
         return corr
+
+    def body_offset(self) -> float:
+        """The forward body offset (m) for the current :attr:`body_rotation`
+        (:class:`PentapodConfig`'s offset settings)."""
+        cfg = self.config
+        d = cfg.body_offset_m
+        if cfg.auto_offset:
+            climb = -attitude(self.body_rotation)[1]
+            d += cfg.body_height_m * math.tan(climb)
+        return max(-cfg.max_offset_m, min(cfg.max_offset_m, d))
 
     def walk(
         self,
@@ -507,3 +586,42 @@ class PentapodController:
             if until is not None and until():
                 break
         return out
+
+
+class RegularPentapodController(PentapodController):
+    """The regular gait of the comparison: the same pentapod leg order, phases, stride
+    and forward body offset as :class:`PentapodController` on fixed trajectories.
+
+    Each foot descends at ``approach_speed_m_s`` to the stance plane, ``body_height_m``
+    below the body, whatever the ground does (outcome ``"fixed"``; no contact detection),
+    and after each step the body is recentred over the *commanded* feet (no plane fit,
+    no leveling: it never tilts relative to its feet). On flat ground it moves exactly
+    as the adaptive gait does.
+    """
+
+    def _descend(self, i: int, rec: StepRecord, expected_z: float) -> None:
+        st = self._require()
+        cfg = self.config
+        t = st.targets.copy()
+        t[i, 2] = -cfg.body_height_m
+        drop = float(st.targets[i, 2]) + cfg.body_height_m
+        rec.ik_clamped += self._move(t, max(cfg.frame_s, abs(drop) / cfg.approach_speed_m_s))
+        rec.outcome = "fixed"
+        rec.lowest_target_z_m = -cfg.body_height_m
+        rec.foothold_m = (float(t[i, 0]), float(t[i, 1]), float(t[i, 2]))
+
+    def level(self) -> Correction:
+        """Recentre the body over the commanded feet, plus the forward offset, over
+        ``level_s``; the stance plane stays where it is. Returns the (zero-tilt) command."""
+        st = self._require()
+        cfg = self.config
+        new = st.targets.copy()
+        centre = new[:, :2].mean(axis=0)
+        new[:, :2] -= centre
+        st.offset_m = self.body_offset()
+        new[:, 0] -= st.offset_m
+        new[:, 2] = -cfg.body_height_m
+        corr = Correction(0.0, 0.0, 0.0, (0.0, 0.0, -cfg.body_height_m), self.hexapod.names)
+        self.corrections.append(corr)
+        self._move(new, cfg.level_s)
+        return corr

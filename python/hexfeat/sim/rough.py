@@ -8,8 +8,15 @@ at ``obstacle_x_m``:
 - ``slope10``, ``slope20``: an inclined plane of 10° / 20° rising along x for 0.9 m
   of its surface, then a level top;
 - ``stairs``: steps 4 cm high and 12 cm deep, eight of them;
-- ``blocks``: a field of 10 × 10 cm blocks, 1.0 m long and 1.0 m wide, each of a
-  height drawn uniformly from 3–15 cm (``seed``);
+- ``blocks``: a field of 10 × 10 cm blocks, 1.0 m long and 1.0 m wide, heights in
+  3–15 cm drawn by the paper's rule that "the tallest blocks cannot be just next to the
+  lowest ones": each block's height is uniform over the heights within
+  :data:`BLOCK_STEP_M` (4 cm, what the legs reach above and below the stance plane) of
+  its already drawn side neighbours (the block before it in x, the one beside it in y;
+  the floor before the first row), so no two blocks sharing a side differ by more
+  (``seed``);
+- ``blocks_beyond`` (beyond the paper): the same field with every height drawn
+  independently from 3–15 cm, so side neighbours differ by up to 12 cm;
 - ``flat``: the floor alone (the smoke test's course).
 
 The obstacle starts 0.25 m ahead of the body centre (just ahead of the front feet);
@@ -42,6 +49,7 @@ from hexfeat.robot.mrva import (
     BusReading,
     PentapodConfig,
     PentapodController,
+    RegularPentapodController,
     StepRecord,
     neutral_stance,
 )
@@ -51,22 +59,34 @@ from hexfeat.sim.robot import JOINTS, LEGS, build_mjcf, servo_direction
 
 __all__ = [
     "COURSES",
+    "EXTRA_COURSES",
+    "GAITS",
     "Box",
     "Course",
     "RoughRun",
     "SimBus",
     "StartPose",
+    "block_heights",
     "contact_rates",
     "draw_start",
     "make_course",
     "score_descents",
+    "slip_per_step",
+    "slip_summary",
     "walk_course",
 ]
 
 Array = npt.NDArray[np.float64]
 
-#: The courses of the experiment (``flat`` is the smoke test's).
+#: The paper's courses (``flat`` is the smoke test's).
 COURSES: tuple[str, ...] = ("slope10", "slope20", "stairs", "blocks")
+#: Courses beyond the paper's.
+EXTRA_COURSES: tuple[str, ...] = ("blocks_beyond",)
+#: The gaits: the adaptive pentapod, the regular pentapod (same leg order, fixed
+#: trajectories) and the open-loop tripod.
+GAITS: tuple[str, ...] = ("adaptive", "regular", "tripod")
+#: Largest height difference of side neighbours in the paper-rule block field (m).
+BLOCK_STEP_M = 0.04
 OBSTACLE_X_M = 0.25
 ACROSS_M = 0.25
 FRICTION = 0.8
@@ -167,10 +187,32 @@ def _stairs(rise_m: float = 0.04, tread_m: float = 0.12, n: int = 8) -> Course:
     return Course("stairs", tuple(boxes), params={"rise_m": rise_m, "tread_m": tread_m, "steps": n})
 
 
-def _blocks(seed: int, lo: float = 0.03, hi: float = 0.15, size: float = 0.10) -> Course:
+def block_heights(
+    seed: int, *, rule: bool = True, lo: float = 0.03, hi: float = 0.15, n: int = 10
+) -> Array:
+    """(n, n) block heights (m), index [i, j] = [x row, y column]: by the paper's rule
+    (module docs; side neighbours and the floor before row 0 within :data:`BLOCK_STEP_M`)
+    or, with ``rule=False``, each uniform in ``[lo, hi]``."""
     rng = np.random.default_rng([seed, 0xB10C])
-    nx, ny = 10, 10
-    heights = rng.uniform(lo, hi, (nx, ny))
+    if not rule:
+        return rng.uniform(lo, hi, (n, n))
+    h = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            a, b = lo, hi
+            before = h[i - 1, j] if i > 0 else 0.0  # the floor before the first row
+            a, b = max(a, before - BLOCK_STEP_M), min(b, before + BLOCK_STEP_M)
+            if j > 0:
+                a, b = max(a, h[i, j - 1] - BLOCK_STEP_M), min(b, h[i, j - 1] + BLOCK_STEP_M)
+            # never empty: both neighbours are within the step of the block diagonal to
+            # this one (or of the floor), so within two steps of each other
+            h[i, j] = rng.uniform(a, b)
+    return h
+
+
+def _blocks(seed: int, *, rule: bool, size: float = 0.10) -> Course:
+    heights = block_heights(seed, rule=rule)
+    nx, ny = heights.shape
     boxes = [_floor()]
     for i in range(nx):
         for j in range(ny):
@@ -179,9 +221,15 @@ def _blocks(seed: int, lo: float = 0.03, hi: float = 0.15, size: float = 0.10) -
             cy = (j + 0.5 - ny / 2) * size
             boxes.append(Box(f"block{i}_{j}", (cx, cy, h / 2), (size / 2, size / 2, h / 2)))
     return Course(
-        "blocks",
+        "blocks" if rule else "blocks_beyond",
         tuple(boxes),
-        params={"seed": seed, "size_m": size, "height_range_m": [lo, hi], "grid": [nx, ny]},
+        params={
+            "seed": seed,
+            "size_m": size,
+            "height_range_m": [0.03, 0.15],
+            "grid": [nx, ny],
+            "neighbour_step_max_m": BLOCK_STEP_M if rule else None,
+        },
     )
 
 
@@ -193,10 +241,11 @@ def make_course(name: str, seed: int = 0) -> Course:
         return _slope(float(name[5:]))
     if name == "stairs":
         return _stairs()
-    if name == "blocks":
-        return _blocks(seed)
+    if name in ("blocks", "blocks_beyond"):
+        return _blocks(seed, rule=name == "blocks")
     raise ConfigError(
-        f"course: unknown course {name!r}; the courses are flat, {', '.join(COURSES)}"
+        f"course: unknown course {name!r}; the courses are flat, "
+        f"{', '.join(COURSES + EXTRA_COURSES)}"
     )
 
 
@@ -231,7 +280,9 @@ class SimBus:
     The log (:meth:`log_arrays`) has, per frame: ``t_s``, ``body_xyz_m`` (k, 3),
     ``roll``/``pitch``/``yaw`` (rad, Z-Y-X; positive pitch = nose down),
     ``leg_force_n`` (k, 6) each leg's normal contact force with the course (foot and
-    tibia, legs in FL, FR, ML, MR, RL, RR order) and ``belly_force_n`` (k,) the body's.
+    tibia, legs in FL, FR, ML, MR, RL, RR order), ``belly_force_n`` (k,) the body's
+    and ``foot_xyz_m`` (k, 6, 3) the foot spheres' centres (world frame, same leg order),
+    from which :func:`slip_per_step` measures how far standing feet slide.
     """
 
     def __init__(
@@ -270,6 +321,9 @@ class SimBus:
         for k, b in enumerate(tibia):
             self._geom_leg[m.geom_bodyid == b] = k
         self._belly = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "body")
+        self._feet = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{leg.name}_foot") for leg in LEGS]
+        )
         q0 = np.asarray(initial_angles, dtype=np.float64).reshape(18)
         d = self.data
         d.qpos[0:3] = (start.x_m, start.y_m, body_z_m)
@@ -280,6 +334,7 @@ class SimBus:
         mujoco.mj_forward(m, d)
         self._log: list[tuple[float, ...]] = []
         self._forces: list[Array] = []
+        self._foot_xyz: list[Array] = []
         self._wrench = np.zeros(6)
 
     @property
@@ -333,6 +388,7 @@ class SimBus:
         p = d.qpos
         self._log.append((self.t_s, float(p[0]), float(p[1]), float(p[2]), roll, pitch, yaw))
         self._forces.append(forces)
+        self._foot_xyz.append(d.geom_xpos[self._feet].copy())
 
     def log_arrays(self) -> dict[str, Array]:
         """The per-frame log (class docs)."""
@@ -346,6 +402,7 @@ class SimBus:
             "yaw": a[:, 6],
             "leg_force_n": f[:, :6],
             "belly_force_n": f[:, 6],
+            "foot_xyz_m": np.array(self._foot_xyz, dtype=np.float64).reshape(-1, 6, 3),
         }
 
 
@@ -384,6 +441,7 @@ class RoughRun:
             "belly_contact_share": float(np.mean(self.log["belly_force_n"] > 0.5))
             if roll.size
             else 0.0,
+            **slip_summary(slip_per_step(self)),
         }
 
 
@@ -400,18 +458,19 @@ def walk_course(
     config: PentapodConfig | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> RoughRun:
-    """Walk ``gait`` (``"adaptive"`` or ``"tripod"``) over ``course`` from ``start`` for
-    at most ``seconds`` after a 0.5-s settle, stopping once across (then 0.5 s more).
+    """Walk ``gait`` (one of :data:`GAITS`) over ``course`` from ``start`` for at most
+    ``seconds`` after a 0.5-s settle, stopping once across (then 0.5 s more).
 
     The tripod gait is :class:`hexfeat.sim.gait.TripodGait` open loop, as the terrain
     demo walks it (ramped in over one cycle, no steering); the adaptive gait is
-    :class:`hexfeat.robot.mrva.PentapodController` with ``config``.
+    :class:`hexfeat.robot.mrva.PentapodController` with ``config``, the regular one
+    :class:`hexfeat.robot.mrva.RegularPentapodController` with the same ``config``.
     """
-    if gait not in ("adaptive", "tripod"):
-        raise ConfigError(f"gait: expected 'adaptive' or 'tripod', got {gait!r}")
+    if gait not in GAITS:
+        raise ConfigError(f"gait: expected one of {', '.join(GAITS)}, got {gait!r}")
     cfg = config or PentapodConfig()
     frame = cfg.frame_s
-    if gait == "adaptive":
+    if gait != "tripod":
         q0 = Hexapod().ik(neutral_stance(cfg)).reshape(18)
         body_z = cfg.body_height_m + 0.006
     else:
@@ -436,8 +495,9 @@ def walk_course(
         return done or bus.t_s >= end_t
 
     records: list[StepRecord] = []
-    if gait == "adaptive":
-        ctrl = PentapodController(bus, cfg)
+    if gait != "tripod":
+        cls = PentapodController if gait == "adaptive" else RegularPentapodController
+        ctrl = cls(bus, cfg)
         ctrl.stand(0.2)
         records = ctrl.walk(1_000_000, until=across)
         steps = len(records)
@@ -467,6 +527,55 @@ def walk_course(
 
 #: A leg is truly on the ground when its contact force exceeds this (N).
 TRUE_CONTACT_N = 1.0
+
+
+def slip_per_step(run: RoughRun, force_n: float = TRUE_CONTACT_N) -> list[dict[str, Any]]:
+    """How far the standing feet slid during each leg step of a pentapod walk.
+
+    Per step (from its lift to its end), for each other leg whose foot is truly on the
+    ground (contact force above ``force_n``) at the first and the last frame of the
+    step: its foot's world displacement (m). ``slip_x_m`` is their mean along x (the
+    course's forward direction; negative = backwards, downhill on the slopes),
+    ``slip_m`` the mean horizontal distance, ``feet`` how many feet were measured.
+    """
+    t = run.log["t_s"]
+    feet = run.log["foot_xyz_m"]
+    force = run.log["leg_force_n"]
+    names = [leg.name for leg in LEGS]
+    out = []
+    for rec in run.records:
+        a = int(np.searchsorted(t, rec.t_lift_s))
+        b = int(np.searchsorted(t, rec.t_end_s)) - 1
+        if not 0 <= a < b < t.size:
+            continue
+        stepping = names.index(rec.leg)
+        legs = [
+            k for k in range(6) if k != stepping and force[a, k] > force_n and force[b, k] > force_n
+        ]
+        d = feet[b, legs, :2] - feet[a, legs, :2]
+        out.append(
+            {
+                "leg": rec.leg,
+                "t_lift_s": rec.t_lift_s,
+                "feet": len(legs),
+                "slip_x_m": float(d[:, 0].mean()) if legs else math.nan,
+                "slip_m": float(np.linalg.norm(d, axis=1).mean()) if legs else math.nan,
+            }
+        )
+    return out
+
+
+def slip_summary(slips: list[dict[str, Any]]) -> dict[str, Any]:
+    """Median and mean per-step slip (mm) of :func:`slip_per_step` (None without steps)."""
+    x = np.array([s["slip_x_m"] for s in slips if s["feet"]], dtype=np.float64)
+    m = np.array([s["slip_m"] for s in slips if s["feet"]], dtype=np.float64)
+    if not x.size:
+        return {"slip_x_mm_mean": None, "slip_mm_median": None, "slip_mm_p90": None}
+    return {
+        "slip_x_mm_mean": float(1000 * x.mean()),
+        "slip_mm_median": float(1000 * np.median(m)),
+        "slip_mm_p90": float(1000 * np.quantile(m, 0.9)),
+    }
 
 
 def score_descents(run: RoughRun, force_n: float = TRUE_CONTACT_N) -> list[dict[str, Any]]:

@@ -6,11 +6,15 @@ and the contact detector's false- and missed-contact rates against MuJoCo's cont
    :data:`SWEEP_PERSISTENCE`; the setting with the fewest false, missed and late
    (more than :data:`LATE_S` after the true contact) detections, then the smaller median
    timing error, then the higher threshold, is chosen.
-2. **Experiment** (seed ``S + 1``): the regular tripod gait and the adaptive gait (with
-   the chosen detector) walk each course of :data:`~hexfeat.sim.rough.COURSES` (blocks
-   of seed ``S + 1``) from ``starts`` random starts (:func:`~hexfeat.sim.rough.draw_start`).
-   The contact rates of the adaptive gait's descents there are the reported ones: a
-   seed the setting was not chosen on.
+2. **Experiment** (seed ``S + 1``): the open-loop tripod, the regular pentapod (same
+   leg order, fixed trajectories) and the adaptive gait (with the chosen detector) walk
+   each course of :data:`~hexfeat.sim.rough.COURSES` and
+   :data:`~hexfeat.sim.rough.EXTRA_COURSES` (blocks of seed ``S + 1``) from ``starts``
+   random starts (:func:`~hexfeat.sim.rough.draw_start`). As in the paper, the body is
+   moved forward on the inclines and the stairs: both pentapod gaits stand
+   :data:`PAPER_OFFSET_M` ahead of their feet there (:data:`COURSE_OFFSET_M`), and not
+   on the blocks. The contact rates of the adaptive gait's descents there are the
+   reported ones: a seed the setting was not chosen on.
 """
 
 from __future__ import annotations
@@ -26,17 +30,23 @@ from hexfeat.errors import ConfigError
 from hexfeat.robot.mrva import PentapodConfig
 from hexfeat.sim.rough import (
     COURSES,
+    EXTRA_COURSES,
+    GAITS,
     RoughRun,
     contact_rates,
     draw_start,
     make_course,
     score_descents,
+    slip_per_step,
     walk_course,
 )
 
 __all__ = [
     "ADAPTIVE_SECONDS",
+    "COURSE_OFFSET_M",
     "LATE_S",
+    "PAPER_OFFSET_M",
+    "REGULAR_SECONDS",
     "SWEEP_PERSISTENCE",
     "SWEEP_THRESHOLDS",
     "TRIPOD_SECONDS",
@@ -46,11 +56,21 @@ __all__ = [
     "table_rows",
 ]
 
-#: Longest walk of each gait (s of simulation after the settle); the adaptive gait
-#: makes 0.2–0.5 cm/s (it crossed the 10° slope in about 116 s), the tripod 25 cm/s on
-#: flat ground, 2–4 s for a course when it gets across.
-ADAPTIVE_SECONDS = 180.0
+#: Longest walk of each gait (s of simulation after the settle); the pentapod gaits
+#: make about 1.5 cm/s (adaptive) and 3 cm/s (regular) on flat ground, the tripod
+#: 25 cm/s, 2–4 s for a course when it gets across.
+ADAPTIVE_SECONDS = 120.0
+REGULAR_SECONDS = 60.0
 TRIPOD_SECONDS = 20.0
+#: The forward body offset (m) on the inclines and stairs (Mrva 2015's "moved slightly
+#: the body position forward"); chosen on development runs (docs/rough-terrain.md).
+PAPER_OFFSET_M = 0.04
+#: The offset per course: the paper's on the slopes and stairs, none on the blocks.
+COURSE_OFFSET_M: dict[str, float] = {
+    "slope10": PAPER_OFFSET_M,
+    "slope20": PAPER_OFFSET_M,
+    "stairs": PAPER_OFFSET_M,
+}
 SWEEP_SECONDS = 40.0
 SWEEP_THRESHOLDS: tuple[float, ...] = (3.0, 4.0, 5.0, 6.0)
 SWEEP_PERSISTENCE: tuple[int, ...] = (2, 3)
@@ -95,16 +115,27 @@ def run_experiment(
     seed: int,
     *,
     config: PentapodConfig | None = None,
-    courses: tuple[str, ...] = COURSES,
+    courses: tuple[str, ...] = COURSES + EXTRA_COURSES,
+    gaits: tuple[str, ...] = ("tripod", "regular", "adaptive"),
     adaptive_s: float = ADAPTIVE_SECONDS,
+    regular_s: float = REGULAR_SECONDS,
     tripod_s: float = TRIPOD_SECONDS,
+    offsets: dict[str, float] | None = None,
     show: bool | None = None,
     on_run: Callable[[RoughRun], None] | None = None,
 ) -> list[RoughRun]:
-    """Both gaits over ``courses`` from ``starts`` starts of ``seed`` (module docs, step 2)."""
+    """The ``gaits`` over ``courses`` from ``starts`` starts of ``seed`` (module docs,
+    step 2); ``offsets`` (default :data:`COURSE_OFFSET_M`) sets the pentapod gaits'
+    ``body_offset_m`` per course (0 where absent)."""
     if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
         raise ConfigError(f"starts: expected an integer >= 1, got {starts!r}")
-    jobs = [(c, g, k) for c in courses for g in ("tripod", "adaptive") for k in range(starts)]
+    bad = [g for g in gaits if g not in GAITS]
+    if bad or not gaits:
+        raise ConfigError(f"gaits: expected some of {', '.join(GAITS)}, got {list(gaits)!r}")
+    offsets = COURSE_OFFSET_M if offsets is None else offsets
+    base = config or PentapodConfig()
+    seconds = {"adaptive": adaptive_s, "regular": regular_s, "tripod": tripod_s}
+    jobs = [(c, g, k) for c in courses for g in gaits for k in range(starts)]
     out = []
     for name, gait, k in _bar(jobs, total=len(jobs), desc="rough terrain", enabled=show):
         course = make_course(name, seed)
@@ -112,9 +143,9 @@ def run_experiment(
             course,
             gait,
             draw_start(seed, k),
-            seconds=adaptive_s if gait == "adaptive" else tripod_s,
+            seconds=seconds[gait],
             seed=seed * 1000 + k,
-            config=config,
+            config=replace(base, body_offset_m=float(offsets.get(name, 0.0))),
         )
         run = replace(run, start=k)
         out.append(run)
@@ -151,17 +182,26 @@ def table_rows(runs: list[RoughRun]) -> list[dict[str, Any]]:
                 "max_abs_roll_deg": float(max(s["max_abs_roll_deg"] for s in sums)),
                 "max_abs_pitch_deg": float(max(s["max_abs_pitch_deg"] for s in sums)),
                 "belly_contact_share": float(np.mean([s["belly_contact_share"] for s in sums])),
+                "slip_x_mm_mean": _mean([s["slip_x_mm_mean"] for s in sums]),
+                "slip_mm_median": _mean([s["slip_mm_median"] for s in sums]),
             }
         )
     return rows
 
 
+def _mean(values: list[float | None]) -> float | None:
+    v = [x for x in values if x is not None]
+    return float(np.mean(v)) if v else None
+
+
 def format_table(rows: list[dict[str, Any]]) -> str:
-    """The rows of :func:`table_rows` as a Markdown table."""
+    """The rows of :func:`table_rows` as a Markdown table (slip: per pentapod step, the
+    standing feet's mean x slide, averaged over the starts, and the median distance)."""
     head = (
         "| course | gait | crossed | progress m (mean, min–max) | time to cross s (median) "
-        "| steps (mean) | max abs roll ° | max abs pitch ° | belly on ground |\n"
-        "|---|---|---|---|---|---|---|---|---|"
+        "| steps (mean) | max abs roll ° | max abs pitch ° | belly on ground "
+        "| slip x mm/step | slip mm/step (median) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|"
     )
     lines = [head]
     for r in rows:
@@ -171,9 +211,14 @@ def format_table(rows: list[dict[str, Any]]) -> str:
             f"| {r['progress_m_mean']:.2f} ({r['progress_m_min']:.2f}–{r['progress_m_max']:.2f}) "
             f"| {'—' if t is None else f'{t:.1f}'} | {r['steps_mean']:.0f} "
             f"| {r['max_abs_roll_deg']:.1f} | {r['max_abs_pitch_deg']:.1f} "
-            f"| {100 * r['belly_contact_share']:.0f} % |"
+            f"| {100 * r['belly_contact_share']:.0f} % "
+            f"| {_mm(r['slip_x_mm_mean'])} | {_mm(r['slip_mm_median'])} |"
         )
     return "\n".join(lines)
+
+
+def _mm(v: float | None) -> str:
+    return "—" if v is None else f"{v:.1f}"
 
 
 def run_json(run: RoughRun, every_s: float = 0.2) -> dict[str, Any]:
@@ -192,6 +237,11 @@ def run_json(run: RoughRun, every_s: float = 0.2) -> dict[str, Any]:
     }
     if run.records:
         out["outcomes"] = {
-            o: sum(1 for r in run.records if r.outcome == o) for o in ("contact", "no_ground")
+            o: sum(1 for r in run.records if r.outcome == o)
+            for o in ("contact", "no_ground", "fixed")
         }
+        out["slip_per_step"] = [
+            {k: (round(v, 5) if isinstance(v, float) else v) for k, v in s.items()}
+            for s in slip_per_step(run)
+        ]
     return out
