@@ -28,7 +28,7 @@ from hexfeat.cli.demo import cache_dir
 
 __all__ = ["SIM_RUNS", "STUDY_SEED", "run"]
 
-STUDY_VERSION = "study-v2"
+STUDY_VERSION = "study-v3"
 #: Runs per ground (40 s each, 20 epochs): about 50 periods per gait and ground.
 SIM_RUNS = 25
 STUDY_SEED = 2014

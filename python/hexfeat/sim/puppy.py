@@ -3,8 +3,9 @@
 The robot (figures chosen to match Puppy's size, coordinates x forward, y left, z up):
 
 - a 20 x 10 x 3 cm body of 0.80 kg with an onboard accelerometer and gyroscope;
-- four legs, hips at x = +-7.5 cm, y = +-5 cm; each leg a 5 cm thigh driven by a hip
-  servo about the y axis and a 6 cm shank on a **passive compliant knee**: a hinge with
+- four legs, hips at x = +-7.5 cm, y = +-5 cm; each leg about 6 cm long, as the
+  paper's ("1 cm high ridges vs. 6 cm leg"): a 3 cm thigh driven by a hip servo about
+  the y axis and a 3 cm shank on a **passive compliant knee**: a hinge with
   a spring across it (``stiffness`` :data:`KNEE_STIFFNESS_NM_RAD`, rest angle
   ``springref`` +-0.35 rad: front knees bent backwards, hind knees forwards, as a
   dog's elbows and hocks) and an angle sensor; a spherical foot with a pressure sensor
@@ -31,18 +32,24 @@ seed; the ground's label never enters the simulation (:func:`simulate_puppy` tak
 only :class:`GroundParams`' physical fields), so a ground reaches the data only
 through the physics.
 
-Grounds (:data:`GROUNDS`): plastic foil (friction 0.39), cardboard (0.64 to 1.10),
-Styrofoam (0.74 to 1.06) and rubber (0.76 to 0.91), the paper's ranges; each run
-draws its own friction within its ground's range. Cardboard and rubber are
-**ridged**: 1-cm ridges (half-round: capsules of 5 mm radius across the floor, the
-first at a phase drawn per run) against the 6-cm shank, 3 cm apart on corrugated
-cardboard and 6 cm apart on the rubber mat; foil and Styrofoam are flat. Styrofoam and
-rubber give under the feet (a soft contact, MuJoCo ``solref`` time constant 20 ms),
-foil and cardboard hardly (5 ms). Ridge spacing and softness are this simulation's
-assumptions (the paper gives no figures for them): with one ridge pattern and one
-softness for all, cardboard and rubber, whose friction ranges overlap, differ in
-nothing but a friction draw.
-The floor is **open** (10 x 10 m, ridges over all of it): no walls and no wall
+Grounds (:data:`GROUNDS`): plastic foil (friction 0.39), cardboard (0.64 / 1.10),
+Styrofoam (0.74 / 1.06) and rubber (0.76 / 0.91). The paper's two values per ground
+are those of the foot skin's two directions (its footnote), so they are modelled as
+**direction-dependent friction fixed per ground**, not as a range: every foot–ground
+contact is a MuJoCo contact ``<pair>`` with the anisotropic friction
+``(low, high)``; on the floor MuJoCo's contact frame puts the first tangent along the
+world y axis (along the ridges: the low value) and the second along x (across them:
+the high value), checked in tests/test_puppy.py. (The skin's directions turn with the
+foot on the real robot; here they are fixed in the world, the robot's heading drawn
+per run.) Cardboard and rubber are **ridged**: ridges 1 cm high and 1 cm wide
+(capsules of 5 mm radius lying on the floor, the first at a phase drawn per run)
+against the 6-cm leg, 3 cm apart on corrugated cardboard and 6 cm apart on the rubber
+mat; foil and Styrofoam are flat. Styrofoam and rubber give under the feet (a soft
+contact, MuJoCo ``solref`` time constant 20 ms), foil and cardboard hardly (5 ms).
+Ridge spacing and softness are this simulation's assumptions (the paper gives no
+figures for them). What differs between runs of a ground: the ridges' phase, the
+start heading, the gait schedule, the random commands and the sensor noise.
+The floor is **open** (10 x 10 m; ridges over the central 5 x 10 m): no walls and no wall
 avoidance; a run is short enough (:data:`RUN_SECONDS`) that the robot, starting at
 the centre with a random heading, cannot leave it (its fastest gaits cover a few cm/s).
 """
@@ -101,8 +108,8 @@ BODY_SIZE_M = (0.20, 0.10, 0.03)
 BODY_MASS_KG = 0.80
 HIP_X_M = 0.075
 HIP_Y_M = 0.05
-THIGH_M = 0.05
-SHANK_M = 0.06
+THIGH_M = 0.03
+SHANK_M = 0.03
 FOOT_RADIUS_M = 0.008
 THIGH_MASS_KG = 0.04
 SHANK_MASS_KG = 0.02
@@ -112,6 +119,8 @@ KNEE_REST_RAD = 0.35
 RIDGE_HEIGHT_M = 0.01
 RIDGE_WIDTH_M = 0.01
 FLOOR_HALF_M = 5.0
+#: Ridges cover |x| <= this (m): the fastest gaits cover a few cm/s, a run 40 s.
+RIDGE_HALF_M = 2.5
 
 KNEE_NOISE_RAD = 0.002
 KNEE_LSB_RAD = 2.0 * math.pi / 4096
@@ -170,8 +179,9 @@ GAITS: dict[str, GaitParams] = {
 #: Every control of a run: the nine gaits, then ``random``.
 GAIT_NAMES: tuple[str, ...] = (*GAITS, "random")
 
-#: Grounds: friction range (a run draws uniformly within it), ridge spacing (m, 0:
-#: flat) and contact time constant (s: larger is softer).
+#: Grounds: friction (low, high) of the foot skin's two directions (fixed per ground;
+#: low along world y, high along x), ridge spacing (m, 0: flat) and contact time
+#: constant (s: larger is softer).
 GROUNDS: dict[str, tuple[tuple[float, float], float, float]] = {
     "foil": ((0.39, 0.39), 0.0, 0.005),
     "cardboard": ((0.64, 1.10), 0.03, 0.005),
@@ -183,15 +193,24 @@ GROUNDS: dict[str, tuple[tuple[float, float], float, float]] = {
 @dataclass(frozen=True)
 class GroundParams:
     """One run's ground: ``label`` (only for bookkeeping: the simulation never reads
-    it), sliding ``friction``, ``ridge_spacing_m`` (0: flat), the ridges'
-    ``ridge_phase_m`` (offset of the first ridge from the floor's centre, m) and the
-    contact's ``softness_s`` (MuJoCo ``solref`` time constant, s)."""
+    it), sliding ``friction`` (along world y; along x too unless ``friction_high``
+    is given), ``ridge_spacing_m`` (0: flat), the ridges' ``ridge_phase_m`` (offset of
+    the first ridge from the floor's centre, m), the contact's ``softness_s`` (MuJoCo
+    ``solref`` time constant, s) and ``friction_high`` the sliding friction along
+    world x (None: the same as ``friction``)."""
 
     label: str
     friction: float
     ridge_spacing_m: float = 0.0
     ridge_phase_m: float = 0.0
     softness_s: float = 0.005
+    friction_high: float | None = None
+
+    @property
+    def friction_xy(self) -> tuple[float, float]:
+        """Sliding friction ``(along y, along x)`` (MuJoCo's two tangent directions)."""
+        hi = self.friction if self.friction_high is None else self.friction_high
+        return (float(self.friction), float(hi))
 
     @property
     def ridged(self) -> bool:
@@ -222,16 +241,15 @@ def _check_seconds(seconds: Any) -> float:
 
 
 def draw_ground(label: str, run: int, seed: int) -> GroundParams:
-    """Run ``run``'s ground ``label`` (one of :data:`GROUNDS`): friction drawn within the
-    ground's range and, for a ridged ground, the ridges' phase."""
+    """Run ``run``'s ground ``label`` (one of :data:`GROUNDS`): its fixed
+    direction-dependent friction and, for a ridged ground, the ridges' phase (drawn)."""
     if label not in GROUNDS:
         raise InputError(f"ground: expected one of {list(GROUNDS)}, got {label!r}")
     _check_int("run", run)
     (lo, hi), spacing, soft = GROUNDS[label]
     rng = _rng(seed, list(GROUNDS).index(label), run, 0)
-    friction = float(rng.uniform(lo, hi)) if hi > lo else lo
     phase = float(rng.uniform(0.0, spacing)) if spacing > 0 else 0.0
-    return GroundParams(label, friction, spacing, phase, soft)
+    return GroundParams(label, lo, spacing, phase, soft, friction_high=hi)
 
 
 def draw_schedule(seconds: float, seed: int, gaits: Sequence[str] = GAIT_NAMES) -> list[str]:
@@ -305,13 +323,24 @@ def puppy_mjcf(ground: GroundParams) -> str:
     ridges = []
     spacing = float(phys["ridge_spacing_m"])
     if spacing > 0.0:
-        n = int(FLOOR_HALF_M / spacing)
+        n = int(RIDGE_HALF_M / spacing)
+        r = RIDGE_HEIGHT_M / 2  # a cylinder lying on the floor: 1 cm high, 1 cm wide
         for k in range(-n, n):
             xk = phys["ridge_phase_m"] + k * spacing
             ridges.append(
-                f'<geom type="capsule" class="ground" size="{RIDGE_HEIGHT_M / 2}" '
-                f'fromto="{_f(xk, -FLOOR_HALF_M, 0, xk, FLOOR_HALF_M, 0)}"/>'
+                f'<geom name="ridge{len(ridges)}" type="capsule" class="ground" size="{r}" '
+                f'fromto="{_f(xk, -FLOOR_HALF_M, r, xk, FLOOR_HALF_M, r)}"/>'
             )
+    lo, hi = ground.friction_xy
+    # the feet touch the ground only through these pairs (the feet's contype does not
+    # meet the ground's conaffinity): the pairs carry the anisotropic friction
+    pairs = "".join(
+        f'<pair geom1="foot_{leg}" geom2="{g}" condim="3" '
+        f'friction="{_f(lo, hi, 0.005, 0.0001, 0.0001)}" '
+        f'solref="{_f(phys["softness_s"], 1.0)}"/>'
+        for leg in LEGS
+        for g in ["floor", *(f"ridge{k}" for k in range(len(ridges)))]
+    )
     actuators = "".join(
         f'<position name="hip_{leg}" joint="hip_{leg}" kp="{servo.KP_NM_PER_RAD:.6g}" '
         f'kv="{servo.KV_NMS_PER_RAD:.6g}" forcelimited="true" '
@@ -334,7 +363,7 @@ def puppy_mjcf(ground: GroundParams) -> str:
       frictionloss="{servo.FRICTIONLOSS_NM}" damping="0.01"/></default>
     <default class="limb"><geom contype="0" conaffinity="0"/></default>
     <default class="foot"><geom contype="1" conaffinity="0" condim="3"/></default>
-    <default class="ground"><geom contype="0" conaffinity="1" condim="3" priority="1"
+    <default class="ground"><geom contype="0" conaffinity="2" condim="3" priority="1"
       friction="{_f(fr, 0.005, 0.0001)}" solref="{_f(phys["softness_s"], 1.0)}"/></default>
   </default>
   <worldbody>
@@ -343,11 +372,12 @@ def puppy_mjcf(ground: GroundParams) -> str:
     <body name="body" pos="0 0 0.2">
       <freejoint name="root"/>
       <geom name="body" type="box" size="{_f(bx / 2, by / 2, bz / 2)}" mass="{BODY_MASS_KG}"
-            contype="1" conaffinity="0" pos="0 0 0.01"/>
+            contype="2" conaffinity="0" pos="0 0 0.01"/>
       <site name="imu" pos="0 0 0.01"/>
       {"".join(legs)}
     </body>
   </worldbody>
+  <contact>{pairs}</contact>
   <actuator>{actuators}</actuator>
   <sensor>{sensors}</sensor>
 </mujoco>
