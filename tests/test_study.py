@@ -26,6 +26,7 @@ from hexfeat.evaluation.study import (
     forward_selection,
     modality_of,
     pca_components,
+    selection_table,
     with_gait,
 )
 
@@ -248,3 +249,39 @@ def test_study_features_of_a_small_dataset(tmp_path: Path) -> None:
     # row 0 is the 19 features of every channel over samples 50..99 (t = 1 s to 2 s)
     x = np.column_stack([s.data[50:100] for s in rec.sensors])
     np.testing.assert_allclose(X[0], period_features(x, 50.0), rtol=1e-12)
+
+
+def test_selection_table_is_the_papers_protocol_on_small_data() -> None:
+    X, y, gaits = _flipped(n=240)
+    rng = np.random.default_rng(5)
+    X = np.hstack([X[:, :1], rng.normal(size=(X.shape[0], 2))])  # a: informative, b: noise
+    names = ["a.x.mean", "b.x.mean", "b.y.mean"]
+    t = selection_table(X, y, gaits, names, max_features=2, runs=2, folds=3, seed=0)
+    assert t.rows == ["pooled", "per-gait", "bound", "walk"]
+    assert t.columns == ["all", "a", "b"]
+    assert t.n_samples == {"pooled": 240, "per-gait": 240, "bound": 120, "walk": 120}
+    # per gait the selection finds a and beats the pooled classifier
+    assert t.nb["per-gait"]["a"] > t.nb["pooled"]["a"] + 0.2
+    assert t.n_features["walk"]["a"] == 1.0 and 1.0 <= t.n_features["walk"]["all"] <= 2.0
+    # the per-gait row is the gait rows weighted by their samples
+    assert t.nb["per-gait"]["all"] == pytest.approx(
+        (t.nb["bound"]["all"] + t.nb["walk"]["all"]) / 2
+    )
+    # a one-feature cell is scikit-learn's CV accuracy of the scaler + GaussianNB fitted
+    # inside each fold, averaged over the runs' shuffles
+    m = np.array(gaits) == "walk"
+    ref = np.mean(
+        [
+            cross_val_score(
+                make_pipeline(StandardScaler(), GaussianNB()),
+                X[m][:, [0]],
+                y[m],
+                cv=StratifiedKFold(3, shuffle=True, random_state=r),
+            ).mean()
+            for r in range(2)
+        ]
+    )
+    assert t.nb["walk"]["a"] == pytest.approx(float(ref), abs=1e-9)
+    assert "forward selection of <= 2" in t.to_text() and t.to_json()["max_features"] == 2
+    with pytest.raises(InputError, match="gaits"):
+        selection_table(X, y, gaits[:-1], names)

@@ -161,7 +161,7 @@ def _save(fig: Any, path: Path) -> Path:
 def run(args: argparse.Namespace) -> int:
     """``hexfeat study``: simulate (cached), extract, tables, selection, PCA, figures."""
     require("mujoco")
-    from hexfeat.evaluation.study import accuracy_table, forward_selection
+    from hexfeat.evaluation.study import accuracy_table, forward_selection, selection_table
     from hexfeat.sim.puppy import GAITS
 
     t0 = time.perf_counter()
@@ -202,6 +202,20 @@ def run(args: argparse.Namespace) -> int:
     )
     bar.update(float(len(rows)))
     _say(table.to_text(), quiet)
+    # the paper's protocol: accuracies after forward selection (naive Bayes scoring
+    # itself; the SVM's selection is too slow here, see docs/study.md)
+    protocol = selection_table(
+        X,
+        grounds,
+        gaits,
+        names,
+        pooled_gaits=list(GAITS),
+        max_features=SELECT_MAX,
+        runs=cv_runs,
+        folds=10,
+        seed=seed,
+    )
+    _say(protocol.to_text(), quiet)
     g = np.asarray(gaits)
     coord = g != "random"
     sel = forward_selection(
@@ -230,6 +244,7 @@ def run(args: argparse.Namespace) -> int:
         "n_periods": len(grounds),
         "n_features": int(X.shape[1]),
         "table": table.to_json(),
+        "protocol_table": protocol.to_json(),
         "selection_pooled": sel.to_json(),
         "selection_per_gait": {k: v.to_json() for k, v in per_gait_sel.items()},
         "pca_components_90": pca,
@@ -238,7 +253,9 @@ def run(args: argparse.Namespace) -> int:
     figs = try_figures("study", lambda: _figures(X, grounds, gaits, table, sel, out, seed))
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     (out / "study.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
-    (out / "study_table.txt").write_text(table.to_text(), encoding="utf-8")
+    (out / "study_table.txt").write_text(
+        table.to_text() + "\n" + protocol.to_text(), encoding="utf-8"
+    )
     if quiet:
         print(json.dumps(summary, indent=1))
     else:

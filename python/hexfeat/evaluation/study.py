@@ -49,6 +49,7 @@ __all__ = [
     "GaitModels",
     "ModalityTable",
     "SelectionResult",
+    "SelectionTable",
     "accuracy_table",
     "export_estimator",
     "forward_selection",
@@ -56,6 +57,7 @@ __all__ = [
     "naive_bayes",
     "pca_components",
     "rbf_svm",
+    "selection_table",
     "with_gait",
 ]
 
@@ -399,7 +401,11 @@ def _select_nb(
     classes = np.unique(y)
     parts = []
     for tr, te in folds:
-        terms, lp = _nb_loglik_terms(X[tr], y[tr], X[te], classes)
+        # z-scored with the training fold's own mean and deviation (the scaler of
+        # naive_bayes(), fitted inside the fold: nothing of the test fold leaks in)
+        mu, sd = X[tr].mean(axis=0), X[tr].std(axis=0)
+        sd = np.where(sd > 0, sd, 1.0)
+        terms, lp = _nb_loglik_terms((X[tr] - mu) / sd, y[tr], (X[te] - mu) / sd, classes)
         parts.append((terms, lp, np.searchsorted(classes, y[te])))
     n = X.shape[0]
     chosen: list[int] = []
@@ -479,9 +485,10 @@ def forward_selection(
     classifier scored (default ``None``: Gaussian naive Bayes, the fast path: its
     log-likelihood is a sum over features, so every candidate of a step is scored at
     once from per-feature terms, exactly the GaussianNB of the chosen subset up to
-    the variance floor, which is taken over all features). Any other estimator is
-    refitted for every candidate and fold (slow: use small data). The features are
-    z-scored with the whole set's mean and standard deviation first.
+    the variance floor, which is taken over all features), the features z-scored
+    with each training fold's mean and deviation. Any other estimator is refitted for
+    every candidate and fold (slow: use small data) on the raw features, so it should
+    carry its own scaler (:func:`rbf_svm` does), fitted inside each training fold.
     """
     Xa = np.asarray(X, dtype=np.float64)
     ya = np.asarray(y)
@@ -495,19 +502,131 @@ def forward_selection(
     for arg, v, lo in (("max_features", max_features, 1), ("runs", runs, 1), ("folds", folds, 2)):
         if isinstance(v, bool) or not isinstance(v, int) or v < lo:
             raise InputError(f"{arg}: expected an integer >= {lo}, got {v!r}")
-    sd = Xa.std(axis=0)
-    Xs = (Xa - Xa.mean(axis=0)) / np.where(sd > 0, sd, 1.0)
     chosen: list[list[int]] = []
     scores: list[list[float]] = []
     for r in range(runs):
         cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed + r)
         if estimator is None:
-            c, s = _select_nb(Xs, ya, list(cv.split(Xs, ya)), max_features, tol)
+            c, s = _select_nb(Xa, ya, list(cv.split(Xa, ya)), max_features, tol)
         else:
-            c, s = _select_generic(estimator, Xs, ya, cv, max_features, tol)
+            c, s = _select_generic(estimator, Xa, ya, cv, max_features, tol)
         chosen.append(c)
         scores.append(s)
     return SelectionResult(nm, chosen, scores, modality)
+
+
+@dataclass
+class SelectionTable:
+    """The paper's protocol for Tables 2–3: per row and column, the naive Bayes
+    accuracy forward selection reaches (at most ``max_features`` features chosen by
+    the naive Bayes being scored; the mean over ``runs`` runs of ``folds``-fold CV of
+    each run's best accuracy), ``n_features`` the mean number chosen."""
+
+    rows: list[str]
+    columns: list[str]
+    nb: dict[str, dict[str, float]]
+    n_features: dict[str, dict[str, float]]
+    n_samples: dict[str, int]
+    runs: int
+    folds: int
+    max_features: int
+
+    def to_text(self) -> str:
+        """The table as text: accuracy % (mean features chosen)."""
+        w = max(len(r) for r in self.rows) + 2
+        head = "".ljust(w) + "".join(c.rjust(14) for c in self.columns) + "      n"
+        lines = [
+            f"accuracy %, naive Bayes after forward selection of <= {self.max_features} "
+            f"features (mean chosen), {self.runs} x {self.folds}-fold CV",
+            head,
+        ]
+        for r in self.rows:
+            cells = "".join(
+                f"{100 * self.nb[r][c]:.1f} ({self.n_features[r][c]:.1f})".rjust(14)
+                for c in self.columns
+            )
+            lines.append(r.ljust(w) + cells + f"{self.n_samples[r]:7d}")
+        return "\n".join(lines) + "\n"
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-safe dict."""
+        return {
+            "rows": self.rows,
+            "columns": self.columns,
+            "naive_bayes": self.nb,
+            "n_features": self.n_features,
+            "n_samples": self.n_samples,
+            "runs": self.runs,
+            "folds": self.folds,
+            "max_features": self.max_features,
+        }
+
+
+def selection_table(
+    X: Any,
+    y: Any,
+    gaits: Sequence[Any],
+    names: Sequence[str],
+    *,
+    pooled_gaits: Sequence[Any] | None = None,
+    max_features: int = 10,
+    runs: int = 10,
+    folds: int = 10,
+    seed: int = 0,
+    modality: Callable[[str], str] = modality_of,
+) -> SelectionTable:
+    """The paper's protocol (:class:`SelectionTable`) with naive Bayes, rows as
+    :func:`accuracy_table`'s: ``pooled`` (the ``pooled_gaits``' samples together),
+    ``per-gait`` (one selection and classifier per gait: the gait rows' accuracies
+    weighted by their samples, over the pooled gaits), then each gait alone."""
+    Xa = np.asarray(X, dtype=np.float64)
+    ya = np.asarray(y)
+    nm = [str(n) for n in names]
+    garr = np.asarray([str(v) for v in gaits])
+    if Xa.ndim != 2 or Xa.shape != (ya.shape[0], len(nm)) or garr.shape[0] != ya.shape[0]:
+        raise InputError(
+            f"X, y, gaits, names: expected X (n, {len(nm)}), y and gaits of n, got X "
+            f"{Xa.shape}, y {ya.shape}, {garr.shape[0]} gaits"
+        )
+    mods = list(dict.fromkeys(modality(n) for n in nm))
+    columns = ["all", *mods]
+    colidx = {"all": np.arange(len(nm))}
+    colidx.update({m: np.array([i for i, n in enumerate(nm) if modality(n) == m]) for m in mods})
+    pool = (
+        list(dict.fromkeys(garr.tolist()))
+        if pooled_gaits is None
+        else [str(p) for p in pooled_gaits]
+    )
+    gait_rows = list(dict.fromkeys(garr.tolist()))
+    rows = ["pooled", "per-gait", *gait_rows]
+    acc: dict[str, dict[str, float]] = {}
+    nf: dict[str, dict[str, float]] = {}
+    n_samples: dict[str, int] = {}
+    for r in ["pooled", *gait_rows]:
+        m = np.isin(garr, pool) if r == "pooled" else garr == r
+        n_samples[r] = int(m.sum())
+        acc[r], nf[r] = {}, {}
+        for c in columns:
+            sel = forward_selection(
+                Xa[np.ix_(m, colidx[c])],
+                ya[m],
+                [nm[j] for j in colidx[c]],
+                max_features=max_features,
+                runs=runs,
+                folds=folds,
+                seed=seed,
+                modality=modality,
+            )
+            acc[r][c] = float(np.mean([sc[-1] if sc else 0.0 for sc in sel.scores]))
+            nf[r][c] = float(np.mean([len(ch) for ch in sel.chosen]))
+    used = [g for g in gait_rows if g in pool]
+    n_samples["per-gait"] = sum(n_samples[g] for g in used)
+    acc["per-gait"], nf["per-gait"] = {}, {}
+    for c in columns:
+        w = np.array([n_samples[g] for g in used], dtype=np.float64)
+        acc["per-gait"][c] = float(np.average([acc[g][c] for g in used], weights=w))
+        nf["per-gait"][c] = float(np.average([nf[g][c] for g in used], weights=w))
+    return SelectionTable(rows, columns, acc, nf, n_samples, runs, folds, max_features)
 
 
 # -- PCA -----------------------------------------------------------------------------

@@ -24,7 +24,7 @@ from hexfeat.sim.rough import RoughRun
 
 __all__ = ["plot_course", "plot_gait_sequence"]
 
-_GAIT_COLORS = {"tripod": "tab:red", "adaptive": "tab:blue"}
+_GAIT_COLORS = {"tripod": "tab:red", "regular": "tab:orange", "adaptive": "tab:blue"}
 _PHASE_COLORS = {"lift": "tab:orange", "swing": "gold", "descend": "tab:green", "level": "0.6"}
 _PAPER_NAMES = {"FL": "LF", "RR": "RR", "ML": "LM", "FR": "RF", "RL": "LR", "MR": "RM"}
 
