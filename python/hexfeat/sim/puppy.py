@@ -320,7 +320,7 @@ def puppy_mjcf(ground: GroundParams) -> str:
             "</body></body>"
         )
         del i
-    ridges = []
+    ridges: list[str] = []
     spacing = float(phys["ridge_spacing_m"])
     if spacing > 0.0:
         n = int(RIDGE_HALF_M / spacing)
