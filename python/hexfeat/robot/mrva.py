@@ -147,7 +147,7 @@ class PentapodConfig:
     stride_m: float = 0.08
     lift_m: float = 0.045
     max_depth_m: float = 0.04
-    press_m: float = 0.004
+    press_m: float = 0.0
     frame_s: float = 0.02
     lift_s: float = 0.06
     swing_s: float = 0.08
