@@ -144,14 +144,14 @@ class PentapodConfig:
 
     body_height_m: float = 0.11
     reach_m: float = 0.10
-    stride_m: float = 0.08
+    stride_m: float = 0.09
     lift_m: float = 0.045
     max_depth_m: float = 0.04
     press_m: float = 0.0
     frame_s: float = 0.02
     lift_s: float = 0.06
     swing_s: float = 0.08
-    level_s: float = 0.10
+    level_s: float = 0.08
     settle_s: float = 0.04
     descent_speed_m_s: float = 0.10
     threshold_ticks: float = 4.0
