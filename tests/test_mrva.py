@@ -117,7 +117,7 @@ def test_descends_until_the_fake_reports_contact():
     assert rec.outcome == "contact"
     # the foothold is the measured (blocked) foot: within one frame's descent of the ground
     step = CFG.descent_speed_m_s * CFG.frame_s
-    assert ground <= rec.foothold_m[2] <= ground + step + 1e-9
+    assert ground - 1e-9 <= rec.foothold_m[2] <= ground + step + 1e-9
     # the descent went on below the ground only until the error exceeded the threshold
     # for `persistence` samples: an error of threshold ticks is threshold/195.4 rad of
     # femur or tibia, a few mm of foot travel, so a few frames at most
