@@ -51,7 +51,7 @@ def plot_course(runs: list[RoughRun], path: str | Path, goal_x_m: float | None =
     axes[2].set_xlabel("time (s)")
     axes[0].legend(loc="upper left", fontsize=8)
     name = runs[0].course if runs else ""
-    axes[0].set_title(f"{name}: regular tripod vs adaptive pentapod gait")
+    axes[0].set_title(f"{name}: open-loop tripod, regular and adaptive pentapod gaits")
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
