@@ -306,3 +306,18 @@ def test_rough_terrain_usage_errors_are_one_line(capsys):
     assert err.startswith("hexfeat rough-terrain:") and "--starts" in err
     assert err.count("\n") == 1
     assert main(["rough-terrain", "--seed", "-1"]) == 2
+
+
+def test_a_walk_stops_when_the_robot_leaves_the_course_or_mujoco_flags_instability():
+    # started beside the 2-m-wide course, the robot drops below the floor's top
+    run = walk_course(make_course("flat"), "tripod", StartPose(y_m=1.3), seconds=3.0)
+    assert run.fell and not run.crossed and not run.unstable
+    assert run.time_s < 1.0 and run.summary()["fell"]
+    # MuJoCo's own warning for bad velocities is what marks a walk unstable
+    bus = _bus("flat")
+    bus.write(STAND)
+    bus.wait(0.1)
+    assert not bus.unstable()
+    bus.data.qvel[:] = 1e20
+    bus.wait(0.02)
+    assert bus.unstable()

@@ -342,6 +342,17 @@ class SimBus:
         """Simulation time (s)."""
         return float(self.data.time)
 
+    def unstable(self) -> bool:
+        """Whether MuJoCo has flagged bad positions, velocities or accelerations (it
+        then resets the state)."""
+        w = self.data.warning
+        bad = (
+            mujoco.mjtWarning.mjWARN_BADQPOS,
+            mujoco.mjtWarning.mjWARN_BADQVEL,
+            mujoco.mjtWarning.mjWARN_BADQACC,
+        )
+        return any(int(w[k].number) > 0 for k in bad)
+
     @property
     def body_x_m(self) -> float:
         """The body centre's x (m)."""
@@ -411,7 +422,11 @@ class RoughRun:
     """One walk: which course, gait and start; ``crossed``, ``progress_m`` (body x
     gained), ``time_s`` (to the crossing, else the whole walk), ``steps`` (leg steps
     of the adaptive gait; tripod steps, i.e. half cycles, of the regular one), the
-    bus log and, for the adaptive gait, the step records."""
+    bus log and, for the pentapod gaits, the step records; ``unstable``: MuJoCo flagged
+    the simulation unstable (bad positions, velocities or accelerations) and the walk
+    was stopped there, its
+    progress taken at the last frame before; ``fell``: the body centre dropped below
+    the floor's top (the robot left the 2-m-wide course), the walk stopped the same way."""
 
     course: str
     gait: str
@@ -423,6 +438,8 @@ class RoughRun:
     steps: int
     log: dict[str, Array]
     records: list[StepRecord] = field(default_factory=list)
+    unstable: bool = False
+    fell: bool = False
 
     def summary(self) -> dict[str, Any]:
         """The walk's figures as a JSON-ready dict (no per-frame log)."""
@@ -433,6 +450,8 @@ class RoughRun:
             "start": self.start,
             "pose": self.pose.to_meta(),
             "crossed": self.crossed,
+            "unstable": self.unstable,
+            "fell": self.fell,
             "progress_m": self.progress_m,
             "time_s": self.time_s,
             "steps": self.steps,
@@ -484,9 +503,18 @@ def walk_course(
     t0 = bus.t_s
     end_t = t0 + seconds
     crossed_at: float | None = None
+    last_x = x0
+    unstable = fell = False
 
     def across() -> bool:
-        nonlocal crossed_at
+        nonlocal crossed_at, last_x, unstable, fell
+        if bus.unstable():
+            unstable = True
+            return True
+        if float(bus.data.qpos[2]) < 0.0:
+            fell = True
+            return True
+        last_x = bus.body_x_m
         if crossed_at is None and bus.body_x_m >= course.goal_x_m:
             crossed_at = bus.t_s
         done = crossed_at is not None and bus.t_s >= crossed_at + 0.5
@@ -517,11 +545,13 @@ def walk_course(
         start=-1,
         pose=start,
         crossed=crossed_at is not None,
-        progress_m=bus.body_x_m - x0,
+        progress_m=last_x - x0,
         time_s=(crossed_at if crossed_at is not None else bus.t_s) - t0,
         steps=steps,
         log=bus.log_arrays(),
         records=records,
+        unstable=unstable,
+        fell=fell,
     )
 
 

@@ -172,6 +172,8 @@ def table_rows(runs: list[RoughRun]) -> list[dict[str, Any]]:
                 "gait": gait,
                 "starts": len(rs),
                 "crossed": len(crossed),
+                "unstable": sum(1 for r in rs if r.unstable),
+                "fell": sum(1 for r in rs if r.fell),
                 "progress_m_mean": float(prog.mean()),
                 "progress_m_min": float(prog.min()),
                 "progress_m_max": float(prog.max()),
@@ -207,7 +209,9 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         t = r["time_to_cross_s_median"]
         lines.append(
-            f"| {r['course']} | {r['gait']} | {r['crossed']}/{r['starts']} "
+            f"| {r['course']} | {r['gait']} | {r['crossed']}/{r['starts']}"
+            f"{f' ({n} unstable)' if (n := r.get('unstable', 0)) else ''}"
+            f"{f' ({n} fell off)' if (n := r.get('fell', 0)) else ''} "
             f"| {r['progress_m_mean']:.2f} ({r['progress_m_min']:.2f}–{r['progress_m_max']:.2f}) "
             f"| {'—' if t is None else f'{t:.1f}'} | {r['steps_mean']:.0f} "
             f"| {r['max_abs_roll_deg']:.1f} | {r['max_abs_pitch_deg']:.1f} "
