@@ -57,7 +57,7 @@ __all__ = [
 ]
 
 #: Longest walk of each gait (s of simulation after the settle); the pentapod gaits
-#: make about 1.5 cm/s (adaptive) and 3 cm/s (regular) on flat ground, the tripod
+#: make about 1.9 cm/s (adaptive) and 2.7 cm/s (regular) on flat ground, the tripod
 #: 25 cm/s, 2–4 s for a course when it gets across.
 ADAPTIVE_SECONDS = 120.0
 REGULAR_SECONDS = 60.0
