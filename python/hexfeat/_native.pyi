@@ -6,8 +6,12 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+MAX_WINDOWS: int
+MAX_BUFFERED_ROWS: int
 
 __all__ = [
+    "MAX_BUFFERED_ROWS",
+    "MAX_WINDOWS",
     "ContactDetector",
     "FeatureConfig",
     "GaussianNaiveBayes",
@@ -27,9 +31,11 @@ __all__ = [
     "period_features_batch",
     "phase_bin_block",
     "recording_features",
+    "resample_sensors",
     "spectrum_block",
     "window_error",
     "window_features",
+    "window_offsets",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -225,6 +231,7 @@ class StreamingClassifier:
         smoothing: str | None = None,
         smoothing_k: int | None = None,
         keep_features: bool = False,
+        max_rows: int | None = None,
     ) -> StreamingClassifier: ...
     def push(self, t: _F64, goal: _F64, actual: _F64) -> list[_StreamResult]: ...
     def finish(self) -> list[_StreamResult]: ...
@@ -233,6 +240,8 @@ class StreamingClassifier:
     def hop(self) -> float: ...
     @property
     def max_gap(self) -> float: ...
+    @property
+    def max_rows(self) -> int: ...
     @property
     def window_s(self) -> float: ...
     @property
@@ -329,3 +338,5 @@ def model_from_json(
 ) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes: ...
 def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
 def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
+def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...
+def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...

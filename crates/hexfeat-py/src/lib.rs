@@ -22,7 +22,9 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _native {
     #[pymodule_export]
-    use super::channel_blocks::{phase_bin_block_py, spectrum_block_py};
+    use super::channel_blocks::{
+        phase_bin_block_py, resample_sensors_py, spectrum_block_py, window_offsets_py,
+    };
     #[pymodule_export]
     use super::contact::PyContactDetector;
     #[pymodule_export]
@@ -47,6 +49,12 @@ mod _native {
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
-        m.add("__version__", env!("CARGO_PKG_VERSION"))
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        // The core's bound on windows, shared by the Python paths' hop rules.
+        m.add("MAX_WINDOWS", hexfeat_core::window::MAX_WINDOWS)?;
+        m.add(
+            "MAX_BUFFERED_ROWS",
+            hexfeat_core::streaming::MAX_BUFFERED_ROWS,
+        )
     }
 }

@@ -35,6 +35,9 @@ __all__ = ["build_parser", "main"]
 #: Longest recording ``bench`` and ``simulate`` accept, seconds (an hour of walking).
 MAX_SECONDS = 3600.0
 
+#: Most timed calls per stage ``bench --windows`` accepts (minutes of timing at most).
+MAX_BENCH_WINDOWS = 1_000_000
+
 
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line: ``hexfeat <command>: ...``."""
@@ -43,7 +46,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message} (see '{self.prog} --help')\n")
 
 
-def _int_at_least(lo: int) -> Callable[[str], int]:
+def _int_at_least(lo: int, hi: int | None = None) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -51,9 +54,11 @@ def _int_at_least(lo: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if value < lo:
             raise argparse.ArgumentTypeError(f"must be an integer >= {lo}, got {value}")
+        if hi is not None and value > hi:
+            raise argparse.ArgumentTypeError(f"must be an integer <= {hi}, got {value}")
         return value
 
-    parse.__name__ = f"integer >= {lo}"
+    parse.__name__ = f"integer >= {lo}" if hi is None else f"integer in [{lo}, {hi}]"
     return parse
 
 
@@ -95,7 +100,12 @@ def _add_bench(sub: Any) -> None:
         description="Per-window latency (median, p99) of feature extraction and SVM "
         "prediction on generated servo signals, against the paper's 10 ms budget.",
     )
-    p.add_argument("--windows", type=_int_at_least(1), default=5000, help="timed calls per stage")
+    p.add_argument(
+        "--windows",
+        type=_int_at_least(1, MAX_BENCH_WINDOWS),
+        default=5000,
+        help=f"timed calls per stage (1 to {MAX_BENCH_WINDOWS:,}, default 5000)",
+    )
     p.add_argument(
         "--seconds",
         type=_float_in(10.0, MAX_SECONDS),
@@ -159,6 +169,13 @@ def _add_evaluate(sub: Any) -> None:
         default=1.0,
         help="SVM regularisation, > 0 (default 1)",
     )
+    e.add_argument(
+        "--export",
+        default=None,
+        metavar="MODEL",
+        help="save the classifier fitted on every window (merged labels with --merge) "
+        "as a model file for hexfeat classify",
+    )
     e.set_defaults(func=evaluate.run)
 
 
@@ -189,7 +206,13 @@ def _add_demo(sub: Any) -> None:
         "course of unseen terrain and print the tables and where the plots are.",
     )
     d.add_argument("--cache", default=None, help=argparse.SUPPRESS)
-    d.add_argument("--out", default=None, help=argparse.SUPPRESS)
+    d.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="folder for the tables, figures and model (default: beside the cache, "
+        "$HEXFEAT_CACHE or ~/.cache/hexfeat)",
+    )
     d.set_defaults(func=demo.run)
 
 
@@ -239,7 +262,8 @@ def _add_extract(sub: Any) -> None:
         description="Window features (or, with --model, predictions and decision values) "
         "of many logs on a Dask cluster, written to Parquet: one file per log (or per "
         "label). LOGS: recording files, folders of them, ROS bags/MCAP files (with "
-        "--joints and --goal-topic), fsspec URLs or glob patterns. "
+        "--joints and --goal-topic; or, for a model with a feature set, --sensors), fsspec "
+        "URLs or glob patterns. "
         'Needs pip install "hexfeat[dask]".',
     )
     x.add_argument("logs", nargs="+", metavar="LOGS", help="logs, folders, URLs or patterns")
@@ -268,6 +292,18 @@ def _add_extract(sub: Any) -> None:
     x.add_argument("--goal-topic", default=None, help="bags/MCAP: topic of the goals")
     x.add_argument("--actual-topic", default=None, help="bags/MCAP: topic of the positions")
     x.add_argument("--terrain", default=None, help="bags/MCAP: terrain label of the logs")
+    x.add_argument(
+        "--sensors",
+        default=None,
+        help="with a feature-set --model: bags/MCAP are read sensor by sensor, a JSON file or "
+        'text mapping each sensor to its topic, e.g. {"imu": "/imu/data"}',
+    )
+    x.add_argument(
+        "--window",
+        type=_float_in(0.0, math.inf, lo_open=True),
+        default=None,
+        help="with a feature-set model: window length in seconds (default: the model's)",
+    )
     x.add_argument("--json", action="store_true", help="print the summary as JSON")
     x.set_defaults(func=extract_cmd.run)
 

@@ -1,7 +1,8 @@
 """``hexfeat extract``: window features (or predictions) of many logs to Parquet on Dask.
 
 ``LOGS`` are recording files, folders of them (every ``*.csv`` below), ROS bags or MCAP
-files (with ``--joints`` and ``--goal-topic``), or fsspec URLs and glob patterns
+files (with ``--joints`` and ``--goal-topic``; for a ``--model`` with a feature set, with
+``--sensors`` mapping each sensor to its topic), or fsspec URLs and glob patterns
 (``s3://fleet/2026-12-13/*.csv``). The work runs on the scheduler at ``--scheduler``, or
 on a ``distributed.LocalCluster`` of ``--workers`` processes started here (``--threads``:
 threads of this process instead). Prints the dashboard link, a progress bar on a
@@ -18,6 +19,7 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
+from hexfeat.cli.classify import _sensor_spec
 from hexfeat.errors import InputError
 
 __all__ = ["expand_logs", "run"]
@@ -49,6 +51,13 @@ def expand_logs(items: list[str]) -> list[str]:
 
 
 def _rosbag_options(args: argparse.Namespace) -> dict[str, Any] | None:
+    if getattr(args, "sensors", None) is not None:
+        if args.joints is not None or args.goal_topic is not None:
+            raise InputError(
+                "--sensors: reads sensors for a feature-set model; --joints and --goal-topic "
+                "read servo logs: give one or the other"
+            )
+        return {"sensors": _sensor_spec(args.sensors)}
     if args.joints is None and args.goal_topic is None:
         return None
     if args.joints is None or args.goal_topic is None:
@@ -64,6 +73,20 @@ def _rosbag_options(args: argparse.Namespace) -> dict[str, Any] | None:
     return opts
 
 
+def _check_scheduler(address: str) -> None:
+    """Refuse an address that is none before a ``Client`` is made of it (a client that
+    fails to start leaves a traceback at exit and a few seconds of waiting)."""
+    from distributed.comm.addressing import get_address_host_port
+
+    try:
+        get_address_host_port(address)
+    except ValueError as exc:
+        raise InputError(
+            f"--scheduler: {exc} (expected the address of a running Dask scheduler, "
+            "e.g. tcp://10.0.0.5:8786)"
+        ) from exc
+
+
 def run(args: argparse.Namespace) -> int:
     try:
         from distributed import Client, LocalCluster
@@ -74,6 +97,9 @@ def run(args: argparse.Namespace) -> int:
         return 1
     logs = expand_logs(list(args.logs))
     rosbag = _rosbag_options(args)
+    hd.output_folder(args.out)  # refused now, not by every task after the cluster started
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
     with ExitStack() as stack:
         if args.scheduler is not None:
             client = stack.enter_context(
@@ -103,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
             client=client,
             partition_by=args.partition_by,
             hop=args.hop,
+            window_s=getattr(args, "window", None),
             rosbag_options=rosbag,
             logs_per_partition=args.logs_per_partition,
             with_features=args.with_features,

@@ -112,11 +112,16 @@ def _patterns(channels: Any) -> tuple[str, ...]:
     return pats
 
 
-def _int_at_least(arg: str, value: Any, lo: int) -> int:
+#: Most bins of a block (the core's bound on phase and frequency bins): far beyond any
+#: gait or spectrum, it keeps a mistyped count from sizing the feature vector.
+MAX_BINS = 100_000
+
+
+def _int_at_least(arg: str, value: Any, lo: int, hi: int = MAX_BINS) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
-    if int(value) < lo:
-        raise ConfigError(f"{arg}: expected an integer >= {lo}, got {value!r}")
+    if not lo <= int(value) <= hi:
+        raise ConfigError(f"{arg}: expected an integer from {lo} to {hi}, got {value!r}")
     return int(value)
 
 
@@ -322,6 +327,18 @@ class FeatureSet:
         self.extractors = exs
         self.rate_hz = None if rate_hz is None else positive_number("rate_hz", rate_hz)
         self.names: list[str] | None = None if names is None else [str(n) for n in names]
+        # names and each extractor's channels per recording layout, made once: a dataset
+        # of many recordings has one or a few layouts
+        self._layouts: dict[tuple[Any, ...], tuple[list[str], list[list[str]]]] = {}
+
+    def _layout(self, channels: Sequence[str]) -> tuple[list[str], list[list[str]]]:
+        key = (tuple(channels), *(id(e) for e in self.extractors))
+        hit = self._layouts.get(key)
+        if hit is None:
+            chans = list(channels)
+            hit = (self.feature_names(chans), [resolve(e.channels, chans) for e in self.extractors])
+            self._layouts[key] = hit
+        return hit
 
     def feature_names(self, channels: Sequence[str]) -> list[str]:
         """The names the set gives for a recording with ``channels``."""
@@ -354,11 +371,12 @@ class FeatureSet:
                     f"segments[{k}]: sampled at {seg.rate_hz} Hz, the feature set expects "
                     f"{self.rate_hz} Hz (cut with rate_hz={self.rate_hz})"
                 )
-            names = self.feature_names(seg.channels)
-            if self.names is not None:
+            names, resolved = self._layout(seg.channels)
+            if self.names is None:
+                self.names = list(names)
+            else:
                 self.check_names(names)
-            self.names = names
-            parts = [e.transform(seg, resolve(e.channels, seg.channels)) for e in self.extractors]
+            parts = [e.transform(seg, ch) for e, ch in zip(self.extractors, resolved, strict=True)]
             blocks.append(np.hstack(parts) if len(seg) else np.empty((0, len(names))))
         assert self.names is not None
         return np.vstack(blocks), list(self.names)
@@ -399,13 +417,19 @@ class FeatureSet:
             raise ModelFormatError("feature set: 'extractors' must be a list")
         built: list[Extractor] = []
         for i, e in enumerate(exs):
-            if not isinstance(e, dict) or e.get("kind") not in _KINDS:
+            if not isinstance(e, dict):
                 raise ModelFormatError(
-                    f"feature set: extractors[{i}]: unknown kind (known: {sorted(_KINDS)})"
+                    f"feature set: extractors[{i}]: expected a dict with a 'kind', got {e!r}"
+                )
+            kind = e.get("kind")
+            # a list or dict kind is unhashable: test the type before the lookup
+            if not isinstance(kind, str) or kind not in _KINDS:
+                raise ModelFormatError(
+                    f"feature set: extractors[{i}]: unknown kind {kind!r} (known: {sorted(_KINDS)})"
                 )
             kw = {k: v for k, v in e.items() if k != "kind"}
             try:
-                built.append(_KINDS[e["kind"]](**kw))
+                built.append(_KINDS[kind](**kw))
             except (TypeError, InputError) as exc:
                 raise ModelFormatError(f"feature set: extractors[{i}]: {exc}") from None
         names = d.get("names")

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat._arrays import as_f64
-from hexfeat.errors import FeatureMismatchError, InputError
+from hexfeat.errors import FeatureMismatchError, InputError, ModelFormatError
 from hexfeat.features.channels import Segments
 from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig
@@ -39,6 +39,8 @@ def model_path(path: Any) -> str:
     p = os.fspath(path)
     if not isinstance(p, str):
         raise InputError(f"path: expected a str or os.PathLike[str] path, got {p!r}")
+    if os.path.isdir(p):
+        raise ModelFormatError(f"model file {p}: a directory, not a model file")
     return p
 
 

@@ -39,7 +39,7 @@ are those of the foot skin's two directions (its footnote), so they are modelled
 contact is a MuJoCo contact ``<pair>`` with the anisotropic friction
 ``(low, high)``; on the floor MuJoCo's contact frame puts the first tangent along the
 world y axis (along the ridges: the low value) and the second along x (across them:
-the high value), checked in tests/test_puppy.py. (The skin's directions turn with the
+the high value), checked in tests/sim/test_puppy.py. (The skin's directions turn with the
 foot on the real robot; here they are fixed in the world, the robot's heading drawn
 per run.) Cardboard and rubber are **ridged**: ridges 1 cm high and 1 cm wide
 (capsules of 5 mm radius lying on the floor, the first at a phase drawn per run)
@@ -163,7 +163,7 @@ def _g(amp: Sequence[float], off: Sequence[float], lag: Sequence[float]) -> Gait
 #: trot back the same diagonal legs' sequence run the other way round (FL, HR, FR,
 #: HL), pace moves the lateral pairs in phase. The directions (bound, walk, crawl
 #: forward, trot back backward, turns and sided bounds to their side) were checked on
-#: the flat grounds (tests/test_puppy.py); on the ridged grounds the feet, which never
+#: the flat grounds (tests/sim/test_puppy.py); on the ridged grounds the feet, which never
 #: leave the ground far, often catch on the ridges and the straight gaits barely move.
 GAITS: dict[str, GaitParams] = {
     "bound": _g((0.35, 0.35, 0.35, 0.35), (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.25, 0.25)),
