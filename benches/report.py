@@ -19,6 +19,7 @@ import json
 import os
 import platform
 import resource
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -272,7 +273,7 @@ def page(body: str, about: str, pytest_args: list[str]) -> str:
     (no earlier figures: a page of one run can be compared only with itself)."""
     cmd = "python benches/report.py --page docs/results.md"
     if pytest_args:
-        cmd += " -- " + " ".join(pytest_args)
+        cmd += " -- " + shlex.join(pytest_args)
     return "\n".join(
         [
             "# Results: one benchmark run",
