@@ -27,6 +27,20 @@ fn short_str(s: String) -> String {
     }
 }
 
+/// The kind of a [`Error::Refused`] argument: what was wrong with it (the bindings
+/// raise the matching exception class).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// An unknown name or a value of the wrong kind.
+    Input,
+    /// A wrong shape, or more samples than a buffer may hold.
+    Shape,
+    /// A NaN or an infinity.
+    NonFinite,
+    /// A timestamp out of time order.
+    Timestamp,
+}
+
 /// Everything that can go wrong in hexfeat-core.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
@@ -113,6 +127,14 @@ pub enum Error {
     /// The feet's xy positions lie on a line (relative to their spread): no plane.
     #[error("{arg}: the xy positions of the feet are collinear{detail}; the plane through them is not determined")]
     CollinearFeet { arg: String, detail: String },
+    /// An argument refused with a message of its own (a stream's chunk: its shape,
+    /// values or time order), naming the argument and, for an array, the element.
+    #[error("{arg}: {reason}")]
+    Refused {
+        kind: Refusal,
+        arg: String,
+        reason: String,
+    },
     /// An output of legitimate size could not be allocated on this machine.
     #[error("{arg}: cannot allocate {what} ({bytes} bytes): out of memory")]
     OutOfMemory {
@@ -135,6 +157,18 @@ impl Error {
         Error::Config {
             field: field.to_owned(),
             value: short_str(value.to_string()),
+            reason: reason.into(),
+        }
+    }
+
+    pub(crate) fn refused(
+        kind: Refusal,
+        arg: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> Self {
+        Error::Refused {
+            kind,
+            arg: arg.into(),
             reason: reason.into(),
         }
     }

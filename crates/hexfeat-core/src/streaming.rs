@@ -78,6 +78,14 @@ pub enum SkipReason {
     Stalled { servo: usize },
     /// Finite readings whose features or scores overflow double precision.
     Overflow(String),
+    /// Two consecutive samples of the multi-channel stream's `sensor` that the window
+    /// depends on are more than `max_gap` apart (see [`SkipReason::Gap`]).
+    SensorGap {
+        sensor: String,
+        from: f64,
+        to: f64,
+        max_gap: f64,
+    },
 }
 
 impl SkipReason {
@@ -85,7 +93,7 @@ impl SkipReason {
     pub fn kind(&self) -> &'static str {
         match self {
             SkipReason::Phase(_) => "phase",
-            SkipReason::Gap { .. } => "gap",
+            SkipReason::Gap { .. } | SkipReason::SensorGap { .. } => "gap",
             SkipReason::NonFinite { .. } => "non_finite",
             SkipReason::Stalled { .. } => "stalled",
             SkipReason::Overflow(_) => "overflow",
@@ -105,6 +113,16 @@ impl fmt::Display for SkipReason {
             SkipReason::NonFinite { servo, t } => {
                 write!(f, "servo {servo} has a non-finite reading at t = {t} s")
             }
+            SkipReason::SensorGap {
+                sensor,
+                from,
+                to,
+                max_gap,
+            } => write!(
+                f,
+                "sensor '{sensor}': {:.3} s between two samples (max_gap {max_gap:?} s, from t = {from} s to t = {to} s)",
+                to - from
+            ),
             SkipReason::Stalled { servo } => write!(
                 f,
                 "the actual position of servo {servo} does not change over the window"
@@ -151,6 +169,71 @@ pub struct StreamOptions {
     pub smoothing: Option<Smoothing>,
     /// Return each window's feature vector with its result.
     pub keep_features: bool,
+}
+
+/// The smoothing of a stream's classes over its last classified windows (shared by
+/// the servo and the multi-channel streams).
+#[derive(Debug, Default)]
+pub(crate) struct Smoother {
+    history: VecDeque<(usize, Vec<f64>)>,
+    sum: Vec<f64>,
+}
+
+impl Smoother {
+    pub(crate) fn clear(&mut self) {
+        self.history.clear();
+    }
+
+    /// The class after smoothing, with this window's `class` and `scores` added to the
+    /// history (`choose`: the model's class of a row of scores).
+    pub(crate) fn smooth(
+        &mut self,
+        smoothing: Option<Smoothing>,
+        class: usize,
+        scores: &[f64],
+        choose: impl Fn(&[f64]) -> usize,
+    ) -> usize {
+        let k = match smoothing {
+            None => return class,
+            Some(Smoothing::Majority(k) | Smoothing::SumScores(k)) => k,
+        };
+        let mut slot = if self.history.len() >= k {
+            self.history.pop_front().map(|(_, v)| v).unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        slot.clear();
+        slot.extend_from_slice(scores);
+        self.history.push_back((class, slot));
+        match smoothing {
+            Some(Smoothing::SumScores(_)) => {
+                self.sum.clear();
+                self.sum.resize(scores.len(), 0.0);
+                for (_, v) in &self.history {
+                    for (a, b) in self.sum.iter_mut().zip(v) {
+                        *a += b;
+                    }
+                }
+                choose(&self.sum)
+            }
+            _ => {
+                let count = |c: usize| self.history.iter().filter(|(h, _)| *h == c).count();
+                let best = self
+                    .history
+                    .iter()
+                    .map(|(c, _)| count(*c))
+                    .max()
+                    .unwrap_or(0);
+                // Newest first: the tied class chosen most recently.
+                self.history
+                    .iter()
+                    .rev()
+                    .map(|(c, _)| *c)
+                    .find(|&c| count(c) == best)
+                    .unwrap_or(class)
+            }
+        }
+    }
 }
 
 /// Rows `[t (1 or S), goal (S), actual (S)]` in a ring.
@@ -251,8 +334,7 @@ pub struct StreamingClassifier {
     log: ServoLog,
     scratch: WindowScratch,
     features: Vec<f64>,
-    history: VecDeque<(usize, Vec<f64>)>,
-    sum: Vec<f64>,
+    smoother: Smoother,
     duplicates: u64,
 }
 
@@ -344,8 +426,7 @@ impl StreamingClassifier {
             log: ServoLog::empty(n_servos, false),
             scratch: WindowScratch::default(),
             features: vec![0.0; n_features],
-            history: VecDeque::new(),
-            sum: Vec::new(),
+            smoother: Smoother::default(),
             duplicates: 0,
             extractor,
         })
@@ -399,7 +480,7 @@ impl StreamingClassifier {
         self.t_first = None;
         self.next = 0;
         self.finished = false;
-        self.history.clear();
+        self.smoother.clear();
         self.duplicates = 0;
     }
 
@@ -751,48 +832,13 @@ impl StreamingClassifier {
 
     /// The class after smoothing, with this window's result added to the history.
     fn smooth(&mut self, class: usize, scores: &[f64]) -> usize {
-        let k = match self.smoothing {
-            None => return class,
-            Some(Smoothing::Majority(k) | Smoothing::SumScores(k)) => k,
-        };
-        let mut slot = if self.history.len() >= k {
-            self.history.pop_front().map(|(_, v)| v).unwrap_or_default()
-        } else {
-            Vec::new()
-        };
-        slot.clear();
-        slot.extend_from_slice(scores);
-        self.history.push_back((class, slot));
-        match self.smoothing {
-            Some(Smoothing::SumScores(_)) => {
-                self.sum.clear();
-                self.sum.resize(scores.len(), 0.0);
-                for (_, v) in &self.history {
-                    for (a, b) in self.sum.iter_mut().zip(v) {
-                        *a += b;
-                    }
-                }
-                self.model.choose(&self.sum)
-            }
-            _ => {
-                let count = |c: usize| self.history.iter().filter(|(h, _)| *h == c).count();
-                let best = self
-                    .history
-                    .iter()
-                    .map(|(c, _)| count(*c))
-                    .max()
-                    .unwrap_or(0);
-                // Newest first: the tied class chosen most recently.
-                self.history
-                    .iter()
-                    .rev()
-                    .map(|(c, _)| *c)
-                    .find(|&c| count(c) == best)
-                    .unwrap_or(class)
-            }
-        }
+        let model = self.model.as_ref();
+        self.smoother
+            .smooth(self.smoothing, class, scores, |s| model.choose(s))
     }
 }
+
+pub mod channels;
 
 #[cfg(test)]
 mod tests;

@@ -3,6 +3,7 @@
 //! The hierarchy is defined in Python (`python/hexfeat/errors.py`) because its classes
 //! inherit from both `HexfeatError` and `ValueError`; the bindings import it.
 
+use hexfeat_core::error::Refusal;
 use hexfeat_core::Error as CoreError;
 use pyo3::prelude::*;
 
@@ -62,6 +63,12 @@ impl From<BindError> for PyErr {
                     CoreError::NonFiniteOutput { .. } => NonFiniteError::new_err(msg),
                     // Collinear feet have the right shape: their values are what is wrong.
                     CoreError::CollinearFeet { .. } => InputError::new_err(msg),
+                    CoreError::Refused { kind, .. } => match kind {
+                        Refusal::Input => InputError::new_err(msg),
+                        Refusal::Shape => ShapeError::new_err(msg),
+                        Refusal::NonFinite => NonFiniteError::new_err(msg),
+                        Refusal::Timestamp => TimestampError::new_err(msg),
+                    },
                     CoreError::OutOfMemory { .. } => pyo3::exceptions::PyMemoryError::new_err(msg),
                 }
             }

@@ -70,6 +70,13 @@ impl Classifier for GaussianNaiveBayes {
     fn choose(&self, scores: &[f64]) -> usize {
         first_max(scores)
     }
+    fn class_of(&self, x: &[f64], _scores: &[f64]) -> Result<usize> {
+        let classes = GaussianNaiveBayes::predict_indices(self, x)?;
+        classes
+            .first()
+            .copied()
+            .ok_or_else(|| Error::model("X", "no row to predict"))
+    }
     fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
         GaussianNaiveBayes::predict_indices(self, x)
     }
@@ -90,6 +97,9 @@ impl Classifier for AnyModel {
     }
     fn choose(&self, scores: &[f64]) -> usize {
         self.classifier().choose(scores)
+    }
+    fn class_of(&self, x: &[f64], scores: &[f64]) -> Result<usize> {
+        self.classifier().class_of(x, scores)
     }
     fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
         self.classifier().predict_indices(x)

@@ -103,6 +103,15 @@ pub trait Classifier: Send + Sync {
     /// The class index (into [`Classifier::classes`]) chosen by one row of scores.
     fn choose(&self, scores: &[f64]) -> usize;
 
+    /// The class of one row `x` whose scores are `scores`: [`Classifier::choose`]
+    /// for a model whose prediction is a function of its scores (the SVMs); a model
+    /// whose prediction is not (naive Bayes: the first maximum of the joint log
+    /// likelihood, which the probabilities may tie) predicts `x` itself.
+    fn class_of(&self, x: &[f64], scores: &[f64]) -> Result<usize> {
+        let _ = x;
+        Ok(self.choose(scores))
+    }
+
     /// Predicted class indices of row-major `x`.
     fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
         let s = self.scores(x)?;

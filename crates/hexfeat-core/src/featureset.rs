@@ -1,0 +1,376 @@
+//! A multi-channel feature set with its channels resolved: the blocks of
+//! `hexfeat.features.featureset.FeatureSet` over channel indices, and the feature
+//! vector of one window (`FeatureSet.transform` of one segment), bit for bit.
+//!
+//! Python resolves the channel patterns against the recording's channels and hands the
+//! indices here; the blocks are laid out one after another in the set's order:
+//!
+//! - [`Block::PeriodStats`]: Hoffmann's 19 period features per channel
+//!   ([`crate::period`]), channel after channel;
+//! - [`Block::PhaseBins`]: the gait phase of the window from the `reference` channel
+//!   ([`crate::phase::gait_phase_into`] with `D = max(1, round(0.5 P fs))` and the
+//!   nominal period `P fs`, as `FeatureConfig(fs, gait_period=P)` gives them), then the
+//!   phase-bin statistics of the channels ([`crate::channel_blocks::phase_bin_block`]);
+//! - [`Block::Spectrum`]: the frequency block of the channels
+//!   ([`crate::channel_blocks::spectrum_block`]).
+
+use crate::channel_blocks::{phase_bin_block, spectrum_block};
+use crate::error::{Error, Result};
+use crate::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATURES};
+use crate::phase::{gait_phase_into, PhaseScratch};
+use crate::phase_stats::N_PHASE_STATS;
+use crate::spectrum::N_SHAPE_STATS;
+
+/// Most bins of a block (the core's bound on phase and frequency bins).
+pub const MAX_BINS: usize = 100_000;
+
+/// One extractor of a feature set, over resolved channel indices.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Block {
+    PeriodStats {
+        channels: Vec<usize>,
+    },
+    PhaseBins {
+        channels: Vec<usize>,
+        reference: usize,
+        n_bins: usize,
+        gait_period_s: f64,
+    },
+    Spectrum {
+        channels: Vec<usize>,
+        n_bins: usize,
+    },
+}
+
+impl Block {
+    fn channels(&self) -> &[usize] {
+        match self {
+            Block::PeriodStats { channels }
+            | Block::PhaseBins { channels, .. }
+            | Block::Spectrum { channels, .. } => channels,
+        }
+    }
+
+    /// Features of this block.
+    pub fn n_features(&self) -> usize {
+        let c = self.channels().len();
+        match self {
+            Block::PeriodStats { .. } => c * N_PERIOD_FEATURES,
+            Block::PhaseBins { n_bins, .. } => c * n_bins * N_PHASE_STATS,
+            Block::Spectrum { n_bins, .. } => c * (n_bins + N_SHAPE_STATS + 1),
+        }
+    }
+}
+
+/// The blocks of a feature set over a recording of `n_channels` channels sampled at
+/// `rate_hz` on the common grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureSetSpec {
+    blocks: Vec<Block>,
+    n_channels: usize,
+    rate_hz: f64,
+    n_features: usize,
+}
+
+/// Reusable buffers of [`FeatureSetSpec::window_into`].
+#[derive(Debug, Default)]
+pub struct FeatureScratch {
+    period: Option<PeriodScratch>,
+    phase: PhaseScratch,
+    phi: Vec<f64>,
+    column: Vec<f64>,
+    picked: Vec<f64>,
+}
+
+impl FeatureSetSpec {
+    /// A checked set: at least one block, every block over one or more channels below
+    /// `n_channels` (the reference too), bins from 1 to [`MAX_BINS`], a positive finite
+    /// gait period and rate.
+    pub fn new(blocks: Vec<Block>, n_channels: usize, rate_hz: f64) -> Result<Self> {
+        if blocks.is_empty() {
+            return Err(Error::shape("blocks", "one or more blocks", "none"));
+        }
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return Err(Error::config(
+                "rate_hz",
+                rate_hz,
+                "must be a positive finite rate in Hz",
+            ));
+        }
+        for (i, b) in blocks.iter().enumerate() {
+            let arg = format!("blocks[{i}].channels");
+            if b.channels().is_empty() {
+                return Err(Error::shape(&arg, "one or more channels", "none"));
+            }
+            if let Some(&c) = b.channels().iter().find(|&&c| c >= n_channels) {
+                return Err(Error::shape(
+                    &arg,
+                    format!("channel indices below {n_channels}"),
+                    format!("index {c}"),
+                ));
+            }
+            match b {
+                Block::PeriodStats { .. } => {}
+                Block::PhaseBins {
+                    reference,
+                    n_bins,
+                    gait_period_s,
+                    ..
+                } => {
+                    if *reference >= n_channels {
+                        return Err(Error::shape(
+                            &format!("blocks[{i}].reference"),
+                            format!("a channel index below {n_channels}"),
+                            format!("index {reference}"),
+                        ));
+                    }
+                    check_bins(i, *n_bins)?;
+                    if !(gait_period_s.is_finite() && *gait_period_s > 0.0) {
+                        return Err(Error::config(
+                            &format!("blocks[{i}].gait_period_s"),
+                            gait_period_s,
+                            "must be a positive finite duration in seconds",
+                        ));
+                    }
+                }
+                Block::Spectrum { n_bins, .. } => check_bins(i, *n_bins)?,
+            }
+        }
+        let n_features = blocks.iter().map(Block::n_features).sum();
+        Ok(FeatureSetSpec {
+            blocks,
+            n_channels,
+            rate_hz,
+            n_features,
+        })
+    }
+
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
+
+    pub fn n_channels(&self) -> usize {
+        self.n_channels
+    }
+
+    pub fn rate_hz(&self) -> f64 {
+        self.rate_hz
+    }
+
+    /// Length of the feature vector.
+    pub fn n_features(&self) -> usize {
+        self.n_features
+    }
+
+    /// Whether windows of `n` grid samples can be computed: the period features need 6
+    /// samples, a spectrum of `K` bins `2 (K - 1)`.
+    pub fn check_window(&self, n: usize) -> Result<()> {
+        for b in &self.blocks {
+            match b {
+                Block::PeriodStats { .. } if n < MIN_PERIOD_SAMPLES => {
+                    return Err(Error::config(
+                        "window_s",
+                        n,
+                        format!(
+                            "the period features need windows of at least {MIN_PERIOD_SAMPLES} grid samples"
+                        ),
+                    ));
+                }
+                Block::Spectrum { n_bins, .. } if *n_bins > n / 2 + 1 => {
+                    return Err(Error::config(
+                        "n_bins",
+                        n_bins,
+                        format!(
+                            "{n_bins} frequency bins need at least {} samples, got {n}",
+                            2 * (n_bins - 1)
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The feature vector of one window `x` (row-major, `n × n_channels`) into `out`
+    /// (`n_features` values). Errors: a wrong shape, non-finite samples, a reference
+    /// without a gait cycle (`NoGaitCycle`), an empty phase bin (`EmptyPhaseBin`), or
+    /// features that overflow (`NonFinite` naming the feature).
+    pub fn window_into(
+        &self,
+        x: &[f64],
+        scratch: &mut FeatureScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let c = self.n_channels;
+        if x.is_empty() || !x.len().is_multiple_of(c) {
+            return Err(Error::shape(
+                "x",
+                format!("a row-major (n, {c}) window"),
+                format!("{} values", x.len()),
+            ));
+        }
+        if out.len() != self.n_features {
+            return Err(Error::shape(
+                "out",
+                format!("{} values", self.n_features),
+                out.len().to_string(),
+            ));
+        }
+        let n = x.len() / c;
+        let fs = self.rate_hz;
+        let mut at = 0;
+        for b in &self.blocks {
+            let width = b.n_features();
+            let dst = &mut out[at..at + width];
+            at += width;
+            pick(x, c, b.channels(), &mut scratch.picked);
+            let k = b.channels().len();
+            match b {
+                Block::PeriodStats { .. } => {
+                    let period = scratch.period.get_or_insert_with(PeriodScratch::new);
+                    period.period(&scratch.picked, k, fs, dst)?;
+                }
+                Block::PhaseBins {
+                    reference,
+                    n_bins,
+                    gait_period_s,
+                    ..
+                } => {
+                    scratch.column.clear();
+                    scratch
+                        .column
+                        .extend(x.iter().skip(*reference).step_by(c).copied());
+                    crate::error::check_finite("g", &scratch.column)?;
+                    let min_spacing = ((0.5 * gait_period_s * fs).round() as usize).max(1);
+                    scratch.phi.clear();
+                    scratch.phi.resize(n, 0.0);
+                    gait_phase_into(
+                        &scratch.column,
+                        min_spacing,
+                        gait_period_s * fs,
+                        &mut scratch.phase,
+                        &mut scratch.phi,
+                    )?;
+                    let v = phase_bin_block(&scratch.picked, k, &scratch.phi, *n_bins)?;
+                    dst.copy_from_slice(&v);
+                }
+                Block::Spectrum { n_bins, .. } => {
+                    if *n_bins > n / 2 + 1 {
+                        self.check_window(n)?;
+                    }
+                    let v = spectrum_block(&scratch.picked, k, fs, *n_bins)?;
+                    dst.copy_from_slice(&v);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`FeatureSetSpec::window_into`] into a new vector.
+    pub fn window(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.n_features];
+        self.window_into(x, &mut FeatureScratch::default(), &mut out)?;
+        Ok(out)
+    }
+}
+
+fn check_bins(i: usize, n_bins: usize) -> Result<()> {
+    if n_bins == 0 || n_bins > MAX_BINS {
+        return Err(Error::config(
+            &format!("blocks[{i}].n_bins"),
+            n_bins,
+            format!("must be between 1 and {MAX_BINS}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The columns `channels` of row-major `x` (`n_channels` wide) into `out`, row-major.
+fn pick(x: &[f64], n_channels: usize, channels: &[usize], out: &mut Vec<f64>) {
+    out.clear();
+    for row in x.chunks_exact(n_channels) {
+        out.extend(channels.iter().map(|&j| row[j]));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::period::period_features;
+
+    fn signal(n: usize, c: usize) -> Vec<f64> {
+        (0..n * c)
+            .map(|i| {
+                let (r, j) = ((i / c) as f64, (i % c) as f64);
+                (0.31 * r + j).sin() * (1.0 + j) + 0.01 * r
+            })
+            .collect()
+    }
+
+    #[test]
+    fn blocks_are_their_kernels_one_after_another() {
+        let (n, c) = (100, 4);
+        let x = signal(n, c);
+        let spec = FeatureSetSpec::new(
+            vec![
+                Block::PeriodStats {
+                    channels: vec![2, 0],
+                },
+                Block::PhaseBins {
+                    channels: vec![1],
+                    reference: 3,
+                    n_bins: 4,
+                    gait_period_s: 0.2,
+                },
+                Block::Spectrum {
+                    channels: vec![0, 3],
+                    n_bins: 5,
+                },
+            ],
+            c,
+            50.0,
+        )
+        .unwrap();
+        assert_eq!(spec.n_features(), 2 * 19 + 4 * 5 + 2 * 10);
+        let got = spec.window(&x).unwrap();
+        let mut sub = Vec::new();
+        pick(&x, c, &[2, 0], &mut sub);
+        assert_eq!(got[..38], period_features(&sub, 2, 50.0).unwrap()[..]);
+        pick(&x, c, &[0, 3], &mut sub);
+        assert_eq!(
+            got[58..],
+            spectrum_block(&sub, 2, 50.0, 5).unwrap()[..],
+            "spectrum"
+        );
+    }
+
+    #[test]
+    fn bad_sets_and_windows_are_errors() {
+        let pb = |reference| Block::PhaseBins {
+            channels: vec![0],
+            reference,
+            n_bins: 2,
+            gait_period_s: 0.5,
+        };
+        assert!(FeatureSetSpec::new(vec![], 2, 10.0).is_err());
+        assert!(FeatureSetSpec::new(vec![pb(2)], 2, 10.0).is_err());
+        assert!(FeatureSetSpec::new(vec![pb(1)], 2, 0.0).is_err());
+        let spec = FeatureSetSpec::new(vec![pb(1)], 2, 10.0).unwrap();
+        // a flat reference has no minimum
+        let flat = vec![1.0; 40];
+        assert!(matches!(spec.window(&flat), Err(Error::NoGaitCycle { .. })));
+        assert!(spec.window(&flat[..3]).is_err());
+        let s = FeatureSetSpec::new(
+            vec![Block::Spectrum {
+                channels: vec![0],
+                n_bins: 9,
+            }],
+            1,
+            10.0,
+        )
+        .unwrap();
+        assert!(s.check_window(10).is_err());
+        assert!(matches!(s.window(&[0.0; 10]), Err(Error::Config { .. })));
+    }
+}

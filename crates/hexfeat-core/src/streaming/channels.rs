@@ -1,0 +1,907 @@
+//! The multi-channel stream: samples of several sensors pushed as they arrive (any
+//! chunk size, sensors in any order), a result for every window of the common grid,
+//! equal bit for bit to the offline path (`cut_windows` + the feature set + the model,
+//! `hexfeat.features.channels` and [`crate::resample`]).
+//!
+//! ## The rule of exact equality
+//!
+//! The grid is `t0 + k / rate`, `t0` the latest first timestamp over the sensors
+//! (known once every sensor has sent a sample); it is interpolated as `frac + k / rate`
+//! on the offsets `t - t_ref` of [`grid_origin`]. Window `m` is the `n = round(W rate)`
+//! grid samples from [`ChannelStream::start`]. A PCHIP value on interval `[x_i,
+//! x_{i+1})` depends on the knots `i - 1 ..= i + 2`, so a window is computed once every
+//! sensor has **two samples later than its last grid point**; [`ChannelStream::finish`]
+//! computes the windows up to the end of the recording (the earliest last sample over
+//! the sensors), where the offline path uses PCHIP's end slopes.
+//!
+//! ## Memory
+//!
+//! Each sensor keeps its samples from one before the interval holding the next
+//! window's first grid point on: about one window per sensor. While a sensor is silent
+//! (or has not started) no window completes and the others' samples wait: each sensor
+//! holds at most `max_rows` samples ([`DEFAULT_MAX_ROWS`]), and a chunk that would take
+//! its sensor past that is refused whole, naming the sensors the windows wait for.
+//!
+//! ## Outcomes
+//!
+//! Refused chunks (an error, the stream unchanged): an unknown sensor, a wrong shape,
+//! a non-finite value, a sample not later than its sensor's last one (other than an
+//! exact duplicate of it, dropped and counted), more samples than `max_rows`. Skipped
+//! windows: `gap` (two samples of a sensor the window depends on more than `max_gap`
+//! apart; one result for every window over the gap), `phase` (an empty phase bin, or a
+//! reference without a minimum), `overflow` (finite samples whose interpolant,
+//! features or scores are not finite); later windows are computed as usual.
+
+use std::fmt;
+
+use crate::error::{Error, Refusal, Result};
+use crate::featureset::{FeatureScratch, FeatureSetSpec};
+use crate::model::classifier::Classifier;
+use crate::pchip::{Hermite, Located};
+use crate::resample::{grid_count, window_offset};
+use crate::streaming::{Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS};
+use crate::window::MAX_WINDOWS;
+
+/// Samples one sensor may hold while windows wait: 2^22, 70 minutes of a 1 kHz sensor.
+pub const DEFAULT_MAX_ROWS: usize = 1 << 22;
+
+/// `(t_ref, frac)`: the origin the grid is interpolated from, `t0 = t_ref + frac`; the
+/// grid `t0 + k / rate` is computed as `frac + k / rate` on the offsets `t - t_ref`.
+/// Here `t_ref = 0`: the grid on the timestamps themselves, as the offline resampling
+/// computes it.
+#[inline]
+pub fn grid_origin(t0: f64) -> (f64, f64) {
+    (0.0, t0)
+}
+
+/// One sensor of a stream: its name and channel names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSpec {
+    pub name: String,
+    pub channels: Vec<String>,
+}
+
+/// Settings of a multi-channel stream besides the model and the feature set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelStreamOptions {
+    /// Window length, seconds.
+    pub window_s: f64,
+    /// Seconds between window starts.
+    pub hop: f64,
+    /// Longest interval between two samples of a sensor a window may span (None: one
+    /// window).
+    pub max_gap: Option<f64>,
+    pub smoothing: Option<Smoothing>,
+    /// Return each window's feature vector with its result.
+    pub keep_features: bool,
+    /// Most samples one sensor holds while windows wait (4 ..= [`MAX_BUFFERED_ROWS`]).
+    pub max_rows: usize,
+}
+
+/// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`).
+#[derive(Debug, Default, Clone)]
+struct Buffer {
+    c: usize,
+    t: Vec<f64>,
+    x: Vec<f64>,
+    first: Option<f64>,
+}
+
+impl Buffer {
+    fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Samples with `t - t_ref <= q` (the interval rule of the interpolant on the
+    /// offsets at grid point `q`).
+    fn upto(&self, t_ref: f64, q: f64) -> usize {
+        self.t.partition_point(|&v| v - t_ref <= q)
+    }
+
+    fn after(&self, t_ref: f64, q: f64) -> usize {
+        self.len() - self.upto(t_ref, q)
+    }
+
+    /// Forget the samples no window from grid point `q` on depends on (keep one sample
+    /// before the interval holding `q`).
+    fn drop_before(&mut self, t_ref: f64, q: f64) {
+        let j = self.upto(t_ref, q).saturating_sub(2);
+        if j > 0 {
+            self.t.drain(..j);
+            self.x.drain(..j * self.c);
+        }
+    }
+}
+
+/// Buffers of one window's computation.
+#[derive(Debug, Default)]
+struct WindowScratch {
+    rel: Vec<f64>,
+    offsets: Vec<f64>,
+    column: Vec<f64>,
+    values: Vec<f64>,
+    located: Located,
+    hermite: Hermite,
+    window: Vec<f64>,
+    features: Vec<f64>,
+    feature: FeatureScratch,
+}
+
+/// A Python float as `repr` shows it (`nan`, `inf`, `1.0`).
+fn py_float(v: f64) -> String {
+    if v.is_nan() {
+        "nan".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// A shape as NumPy shows it: `(2, 6)`, `(3,)`.
+fn py_shape(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Samples of several sensors pushed as they arrive, classified window by window with
+/// any feature-set model (see the module docs).
+pub struct ChannelStream {
+    model: Box<dyn Classifier>,
+    spec: FeatureSetSpec,
+    sensors: Vec<SensorSpec>,
+    rate: f64,
+    window_s: f64,
+    hop: f64,
+    n: usize,
+    max_gap: f64,
+    max_rows: usize,
+    smoothing: Option<Smoothing>,
+    keep_features: bool,
+    buffers: Vec<Buffer>,
+    t0: Option<f64>,
+    next: usize,
+    finished: bool,
+    duplicates: u64,
+    smoother: Smoother,
+    scratch: WindowScratch,
+}
+
+impl fmt::Debug for ChannelStream {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ChannelStream")
+            .field("sensors", &self.sensors)
+            .field("rate", &self.rate)
+            .field("window_s", &self.window_s)
+            .field("hop", &self.hop)
+            .field("max_gap", &self.max_gap)
+            .field("smoothing", &self.smoothing)
+            .finish_non_exhaustive()
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::config(
+            field,
+            v,
+            "must be a positive finite duration in seconds",
+        ))
+    }
+}
+
+impl ChannelStream {
+    /// A stream classifying the windows of `spec` over `sensors` (their channels in
+    /// order are the spec's channels) with `model`, whose feature width must be the
+    /// spec's. The grid rate is the spec's.
+    pub fn new(
+        model: Box<dyn Classifier>,
+        spec: FeatureSetSpec,
+        sensors: Vec<SensorSpec>,
+        options: ChannelStreamOptions,
+    ) -> Result<Self> {
+        let ChannelStreamOptions {
+            window_s,
+            hop,
+            max_gap,
+            smoothing,
+            keep_features,
+            max_rows,
+        } = options;
+        let window_s = positive("window_s", window_s)?;
+        let hop = positive("hop_s", hop)?;
+        if window_s / hop >= MAX_WINDOWS as f64 {
+            return Err(Error::config(
+                "hop_s",
+                hop,
+                format!(
+                    "gives more than {MAX_WINDOWS} windows per window of {window_s} s (at least {} s)",
+                    window_s / MAX_WINDOWS as f64
+                ),
+            ));
+        }
+        let max_gap = positive("max_gap", max_gap.unwrap_or(window_s))?;
+        if let Some(Smoothing::Majority(k) | Smoothing::SumScores(k)) = smoothing {
+            if k == 0 {
+                return Err(Error::config(
+                    "smoothing",
+                    k,
+                    "must smooth over at least 1 window",
+                ));
+            }
+        }
+        if !(4..=MAX_BUFFERED_ROWS).contains(&max_rows) {
+            return Err(Error::config(
+                "max_rows",
+                max_rows,
+                format!("expected an integer from 4 to {MAX_BUFFERED_ROWS} (samples per sensor)"),
+            ));
+        }
+        if sensors.is_empty() {
+            return Err(Error::refused(
+                Refusal::Input,
+                "sensors",
+                "expected one or more sensors",
+            ));
+        }
+        for (i, s) in sensors.iter().enumerate() {
+            if s.channels.is_empty() {
+                return Err(Error::refused(
+                    Refusal::Shape,
+                    format!("sensors[{i}]"),
+                    format!("sensor {:?} has no channel", s.name),
+                ));
+            }
+            if sensors[..i].iter().any(|o| o.name == s.name) {
+                return Err(Error::refused(
+                    Refusal::Input,
+                    "sensors",
+                    format!("duplicate sensor name {:?}", s.name),
+                ));
+            }
+        }
+        let n_channels: usize = sensors.iter().map(|s| s.channels.len()).sum();
+        if n_channels != spec.n_channels() {
+            return Err(Error::shape(
+                "sensors",
+                format!("the {} channels of the feature set", spec.n_channels()),
+                format!("{n_channels} channels"),
+            ));
+        }
+        if model.n_features() != spec.n_features() {
+            return Err(Error::model(
+                "model",
+                format!(
+                    "takes {} features, but its feature set gives {}",
+                    model.n_features(),
+                    spec.n_features()
+                ),
+            ));
+        }
+        let rate = spec.rate_hz();
+        let n_f = (window_s * rate).round_ties_even();
+        if n_f.is_nan() || n_f < 2.0 {
+            return Err(Error::config(
+                "window_s",
+                window_s,
+                format!("is fewer than 2 samples at {rate} Hz"),
+            ));
+        }
+        if n_f > crate::config::MAX_GRID as f64 {
+            return Err(Error::config(
+                "window_s",
+                window_s,
+                format!(
+                    "gives more than {} grid samples at {rate} Hz",
+                    crate::config::MAX_GRID
+                ),
+            ));
+        }
+        let n = n_f as usize;
+        spec.check_window(n)?;
+        let buffers = sensors
+            .iter()
+            .map(|s| Buffer {
+                c: s.channels.len(),
+                ..Buffer::default()
+            })
+            .collect();
+        let n_features = spec.n_features();
+        Ok(ChannelStream {
+            model,
+            spec,
+            sensors,
+            rate,
+            window_s,
+            hop,
+            n,
+            max_gap,
+            max_rows,
+            smoothing,
+            keep_features,
+            buffers,
+            t0: None,
+            next: 0,
+            finished: false,
+            duplicates: 0,
+            smoother: Smoother::default(),
+            scratch: WindowScratch {
+                features: vec![0.0; n_features],
+                ..WindowScratch::default()
+            },
+        })
+    }
+
+    pub fn model(&self) -> &dyn Classifier {
+        self.model.as_ref()
+    }
+
+    pub fn spec(&self) -> &FeatureSetSpec {
+        &self.spec
+    }
+
+    pub fn sensors(&self) -> &[SensorSpec] {
+        &self.sensors
+    }
+
+    pub fn rate_hz(&self) -> f64 {
+        self.rate
+    }
+
+    pub fn window_s(&self) -> f64 {
+        self.window_s
+    }
+
+    pub fn hop(&self) -> f64 {
+        self.hop
+    }
+
+    pub fn max_gap(&self) -> f64 {
+        self.max_gap
+    }
+
+    pub fn max_rows(&self) -> usize {
+        self.max_rows
+    }
+
+    pub fn smoothing(&self) -> Option<Smoothing> {
+        self.smoothing
+    }
+
+    /// Grid samples per window.
+    pub fn window_samples(&self) -> usize {
+        self.n
+    }
+
+    /// Exact duplicate rows dropped since the last reset.
+    pub fn duplicates(&self) -> u64 {
+        self.duplicates
+    }
+
+    /// Samples held now, per sensor (in the sensors' order).
+    pub fn buffered_rows(&self) -> Vec<usize> {
+        self.buffers.iter().map(Buffer::len).collect()
+    }
+
+    /// Start time of the next window (None until every sensor has sent a sample).
+    pub fn next_window_start(&self) -> Option<f64> {
+        self.t0
+            .map(|t0| t0 + self.start(t0, self.next) as f64 / self.rate)
+    }
+
+    /// The index of the sensor called `name`.
+    pub fn sensor_index(&self, name: &str) -> Result<usize> {
+        self.sensors
+            .iter()
+            .position(|s| s.name == name)
+            .ok_or_else(|| {
+                let names: Vec<String> = self
+                    .sensors
+                    .iter()
+                    .map(|s| format!("'{}'", s.name))
+                    .collect();
+                Error::refused(
+                    Refusal::Input,
+                    "sensor",
+                    format!("unknown sensor '{name}' (sensors: [{}])", names.join(", ")),
+                )
+            })
+    }
+
+    /// Forget every sample and result.
+    pub fn reset(&mut self) {
+        for b in &mut self.buffers {
+            b.t.clear();
+            b.x.clear();
+            b.first = None;
+        }
+        self.t0 = None;
+        self.next = 0;
+        self.finished = false;
+        self.smoother.clear();
+        self.duplicates = 0;
+    }
+
+    /// Grid sample of window `m`'s first point: the sample of the window's start time
+    /// `t0 + round(m hop rate) / rate` as the offline cutting finds it (a start within
+    /// 1e-6 of a sample is that sample).
+    pub fn start(&self, t0: f64, m: usize) -> i64 {
+        let k = window_offset(m, self.hop, self.rate);
+        let s = t0 + k as f64 / self.rate;
+        ((s - t0) * self.rate - 1e-6).ceil() as i64
+    }
+
+    /// Push the samples of sensor `sensor` (an index, [`ChannelStream::sensor_index`]):
+    /// times `t` `(n,)` and row-major `data` of shape `data_shape` — `(n, C)`, or
+    /// `(n,)` for a one-channel sensor (one row when `C > 1`). Returns the results the
+    /// samples completed, in window order. A refused chunk changes nothing.
+    pub fn push(
+        &mut self,
+        sensor: usize,
+        t: &[f64],
+        data: &[f64],
+        data_shape: &[usize],
+    ) -> Result<Vec<WindowResult>> {
+        if self.finished {
+            return Err(Error::refused(
+                Refusal::Input,
+                "push",
+                "the stream is finished; call reset() to start again",
+            ));
+        }
+        let Some(spec) = self.sensors.get(sensor) else {
+            return Err(Error::refused(
+                Refusal::Input,
+                "sensor",
+                format!("no sensor {sensor} (the stream has {})", self.sensors.len()),
+            ));
+        };
+        let c = spec.channels.len();
+        let n = t.len();
+        let rows = match *data_shape {
+            [len] if c == 1 => Some(len),
+            [len] if len == c => Some(1),
+            [r, w] if w == c => Some(r),
+            _ => None,
+        };
+        if rows != Some(n) || data.len() != n * c {
+            return Err(Error::refused(
+                Refusal::Shape,
+                "data",
+                format!(
+                    "expected shape ({n}, {c}) for sensor '{}' ({n} times, {c} channels), got {}",
+                    spec.name,
+                    py_shape(data_shape)
+                ),
+            ));
+        }
+        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+            return Err(Error::refused(
+                Refusal::NonFinite,
+                format!("t[{i}]"),
+                format!("timestamp is {}", py_float(t[i])),
+            ));
+        }
+        if let Some(p) = data.iter().position(|v| !v.is_finite()) {
+            let (r, j) = (p / c, p % c);
+            return Err(Error::refused(
+                Refusal::NonFinite,
+                format!("data[{r}, {j}]"),
+                format!(
+                    "{}.{} is {}",
+                    spec.name,
+                    spec.channels[j],
+                    py_float(data[p])
+                ),
+            ));
+        }
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let keep = self.check_order(sensor, t, data)?;
+        let n_keep = keep
+            .as_ref()
+            .map_or(n, |k| k.iter().filter(|&&b| b).count());
+        let buf_len = self.buffers[sensor].len();
+        if buf_len + n_keep > self.max_rows {
+            return Err(Error::refused(
+                Refusal::Shape,
+                "data",
+                self.full_message(sensor, n_keep),
+            ));
+        }
+        self.duplicates += (n - n_keep) as u64;
+        if n_keep == 0 {
+            return Ok(Vec::new());
+        }
+        {
+            let buf = &mut self.buffers[sensor];
+            match &keep {
+                None => {
+                    buf.t.extend_from_slice(t);
+                    buf.x.extend_from_slice(data);
+                }
+                Some(keep) => {
+                    for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
+                        buf.t.push(t[i]);
+                        buf.x.extend_from_slice(&data[i * c..(i + 1) * c]);
+                    }
+                }
+            }
+            if buf.first.is_none() {
+                buf.first = buf.t.first().copied();
+            }
+        }
+        let mut out = Vec::new();
+        self.advance(&mut out, false)?;
+        if let Some(t0) = self.t0 {
+            let (t_ref, frac) = grid_origin(t0);
+            let q = frac + self.start(t0, self.next) as f64 / self.rate;
+            self.buffers[sensor].drop_before(t_ref, q);
+        }
+        Ok(out)
+    }
+
+    /// None when every sample is later than the one before it (the common case), else
+    /// the rows to keep: an exact duplicate of the row before is dropped, any other
+    /// sample not later than the one before is refused.
+    fn check_order(&self, sensor: usize, t: &[f64], data: &[f64]) -> Result<Option<Vec<bool>>> {
+        let buf = &self.buffers[sensor];
+        let c = buf.c;
+        let last_t = buf.t.last().copied();
+        let steps_ok = t.windows(2).all(|w| w[1] > w[0]);
+        if steps_ok && last_t.is_none_or(|l| t[0] > l) {
+            return Ok(None);
+        }
+        let mut keep = vec![true; t.len()];
+        for i in 0..t.len() {
+            let (prev_t, prev_x) = if i > 0 {
+                (t[i - 1], &data[(i - 1) * c..i * c])
+            } else if let Some(l) = last_t {
+                (l, &buf.x[buf.x.len() - c..])
+            } else {
+                continue;
+            };
+            if t[i] > prev_t {
+                continue;
+            }
+            let row = &data[i * c..(i + 1) * c];
+            if t[i] == prev_t && row.iter().zip(prev_x).all(|(a, b)| a == b) {
+                keep[i] = false;
+                continue;
+            }
+            return Err(Error::refused(
+                Refusal::Timestamp,
+                format!("t[{i}]"),
+                format!(
+                    "samples of sensor '{}' must come in time order, got {} after {}; nothing of this chunk was kept",
+                    self.sensors[sensor].name,
+                    py_float(t[i]),
+                    py_float(prev_t)
+                ),
+            ));
+        }
+        Ok(Some(keep))
+    }
+
+    /// Why a chunk of `n` samples of `sensor` does not fit: the sensors the windows
+    /// wait for.
+    fn full_message(&self, sensor: usize, n: usize) -> String {
+        let names = |pred: &dyn Fn(&Buffer) -> bool| -> String {
+            let v: Vec<String> = self
+                .buffers
+                .iter()
+                .zip(&self.sensors)
+                .filter(|(b, _)| pred(b))
+                .map(|(_, s)| format!("'{}'", s.name))
+                .collect();
+            format!("[{}]", v.join(", "))
+        };
+        let why = match self.t0 {
+            None => format!("no sample yet from {}", names(&|b| b.first.is_none())),
+            Some(t0) => {
+                let (t_ref, frac) = grid_origin(t0);
+                let k2 = self.start(t0, self.next);
+                let last = frac + (k2 + self.n as i64 - 1) as f64 / self.rate;
+                format!(
+                    "the window at t = {} s waits for {}",
+                    t0 + k2 as f64 / self.rate,
+                    names(&|b| b.after(t_ref, last) < 2)
+                )
+            }
+        };
+        format!(
+            "sensor '{}' holds {} samples and this chunk adds {n}, more than max_rows = {} per sensor ({why}); nothing of this chunk was kept (push the silent sensors, or reset())",
+            self.sensors[sensor].name,
+            self.buffers[sensor].len(),
+            self.max_rows
+        )
+    }
+
+    /// End of the recording: the windows still waiting, computed as the offline path
+    /// computes them on the recording that ends with the last pushed samples. Pushing
+    /// again needs a [`ChannelStream::reset`].
+    pub fn finish(&mut self) -> Result<Vec<WindowResult>> {
+        let mut out = Vec::new();
+        if !self.finished {
+            self.advance(&mut out, true)?;
+            self.finished = true;
+        }
+        Ok(out)
+    }
+
+    /// `(grid_count, grid_size)` of the grid from `t0` to `t1` (on the offsets of
+    /// [`grid_origin`]).
+    fn limit(&self, t0: f64, t1: f64) -> Result<(usize, usize)> {
+        if t1 <= t0 {
+            return Ok((0, 0));
+        }
+        let count = grid_count(t0, t1, self.rate)?;
+        let (t_ref, frac) = grid_origin(t0);
+        let span = t1 - t_ref;
+        let mut size = count;
+        while size > 0 && frac + (size - 1) as f64 / self.rate > span {
+            size -= 1;
+        }
+        Ok((count, size))
+    }
+
+    /// Compute every window that is complete (or, `at_end`, that exists).
+    fn advance(&mut self, out: &mut Vec<WindowResult>, at_end: bool) -> Result<()> {
+        if self.buffers.iter().any(|b| b.first.is_none()) {
+            return Ok(());
+        }
+        let t0 = match self.t0 {
+            Some(t0) => t0,
+            None => {
+                let t0 = self
+                    .buffers
+                    .iter()
+                    .filter_map(|b| b.first)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                self.t0 = Some(t0);
+                t0
+            }
+        };
+        let (t_ref, frac) = grid_origin(t0);
+        let rate = self.rate;
+        let n = self.n;
+        let limit = if at_end {
+            let t1 = self
+                .buffers
+                .iter()
+                .filter_map(|b| b.t.last().copied())
+                .fold(f64::INFINITY, f64::min);
+            Some(self.limit(t0, t1)?)
+        } else {
+            None
+        };
+        loop {
+            let k = window_offset(self.next, self.hop, rate);
+            let k2 = self.start(t0, self.next);
+            let last = frac + (k2 + n as i64 - 1) as f64 / rate;
+            if let Some((count, size)) = limit {
+                if k + n > count {
+                    break;
+                }
+                if k2 < 0 || k2 as usize + n > size {
+                    self.next += 1; // offline: dropped (outside the grid)
+                    continue;
+                }
+            } else if self.buffers.iter().any(|b| b.after(t_ref, last) < 2) {
+                break;
+            }
+            let r = self.window(t0, k2.max(0) as usize, limit)?;
+            self.next += r.n_windows;
+            let q = frac + self.start(t0, self.next) as f64 / rate;
+            for b in &mut self.buffers {
+                b.drop_before(t_ref, q);
+            }
+            out.push(r);
+        }
+        Ok(())
+    }
+
+    /// The first window from `m + 1` on that starts at or after `gap_end` (or, at the
+    /// end, that does not exist): the windows before it all hold the gap.
+    fn gap_stop(&self, t0: f64, m: usize, gap_end: f64, limit: Option<(usize, usize)>) -> usize {
+        let holds = |s: usize| {
+            t0 + self.start(t0, s) as f64 / self.rate < gap_end
+                && limit.is_none_or(|(count, _)| {
+                    window_offset(s, self.hop, self.rate) + self.n <= count
+                })
+        };
+        // holds() is monotone in s: gallop, then bisect.
+        let mut lo = m + 1;
+        if !holds(lo) {
+            return lo;
+        }
+        let mut step = 1usize;
+        let mut hi = lo + step;
+        while holds(hi) {
+            lo = hi;
+            step = step.saturating_mul(2);
+            hi = lo.saturating_add(step);
+        }
+        // holds(lo), !holds(hi)
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if holds(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
+    }
+
+    fn skipped(
+        &self,
+        t0: f64,
+        m: usize,
+        count: usize,
+        t_start: f64,
+        reason: SkipReason,
+    ) -> WindowResult {
+        let t_last = t0 + self.start(t0, m + count - 1) as f64 / self.rate;
+        WindowResult {
+            index: m,
+            n_windows: count,
+            t_start,
+            t_end: t_last + self.window_s,
+            outcome: Outcome::Skipped(reason),
+            features: None,
+        }
+    }
+
+    /// The reason to skip window `m` for a gap, with the time of the sample after the
+    /// gap (the latest such over the sensors).
+    fn gap(&self, first: f64, last: f64) -> Option<(SkipReason, f64)> {
+        let mut found: Option<(SkipReason, f64)> = None;
+        for (b, s) in self.buffers.iter().zip(&self.sensors) {
+            let lo = b.upto(0.0, first).saturating_sub(1);
+            let hi = (b.upto(0.0, last) + 1).min(b.len());
+            if hi < lo + 2 {
+                continue;
+            }
+            let wide = (lo..hi - 1)
+                .rev()
+                .find(|&i| b.t[i + 1] - b.t[i] > self.max_gap);
+            if let Some(i) = wide {
+                let end = b.t[i + 1];
+                if found.as_ref().is_none_or(|(_, e)| end > *e) {
+                    found = Some((
+                        SkipReason::SensorGap {
+                            sensor: s.name.clone(),
+                            from: b.t[i],
+                            to: end,
+                            max_gap: self.max_gap,
+                        },
+                        end,
+                    ));
+                }
+            }
+        }
+        found
+    }
+
+    /// Every channel on the window's grid into `scratch.window` (row-major, `n × C`);
+    /// false when a value is not finite (an overflow of the interpolant).
+    fn resample_window(&mut self, t0: f64, k2: usize) -> bool {
+        let (t_ref, frac) = grid_origin(t0);
+        let n = self.n;
+        let n_channels = self.spec.n_channels();
+        let rate = self.rate;
+        let sc = &mut self.scratch;
+        sc.rel.clear();
+        sc.rel.extend((k2..k2 + n).map(|k| frac + k as f64 / rate));
+        sc.window.clear();
+        sc.window.resize(n * n_channels, 0.0);
+        let mut col0 = 0;
+        for b in &self.buffers {
+            sc.offsets.clear();
+            sc.offsets.extend(b.t.iter().map(|&v| v - t_ref));
+            sc.located.locate_sorted(&sc.offsets, &sc.rel);
+            let (lo, hi) = (sc.located.lo, sc.located.hi);
+            for j in 0..b.c {
+                sc.column.clear();
+                sc.column.extend(b.x.iter().skip(j).step_by(b.c).copied());
+                sc.hermite.build(&sc.offsets, &sc.column, lo, hi);
+                sc.values.clear();
+                sc.values.resize(n, 0.0);
+                sc.hermite
+                    .eval_into(&sc.column, &sc.located, &mut sc.values);
+                for (row, &v) in sc.values.iter().enumerate() {
+                    sc.window[row * n_channels + col0 + j] = v;
+                }
+            }
+            col0 += b.c;
+        }
+        sc.window.iter().all(|v| v.is_finite())
+    }
+
+    /// Window `self.next`, first grid sample `k2`: its result (for a gap, one result
+    /// for all the windows over it).
+    fn window(
+        &mut self,
+        t0: f64,
+        k2: usize,
+        limit: Option<(usize, usize)>,
+    ) -> Result<WindowResult> {
+        let m = self.next;
+        let rate = self.rate;
+        let first = t0 + k2 as f64 / rate;
+        let last = t0 + (k2 + self.n - 1) as f64 / rate;
+        if let Some((reason, gap_end)) = self.gap(first, last) {
+            let stop = self.gap_stop(t0, m, gap_end, limit);
+            return Ok(self.skipped(t0, m, stop - m, first, reason));
+        }
+        if !self.resample_window(t0, k2) {
+            let reason = SkipReason::Overflow(format!(
+                "the window starting at t = {first} s: the interpolated samples are not finite (the slopes of the data overflow double precision)"
+            ));
+            return Ok(self.skipped(t0, m, 1, first, reason));
+        }
+        let sc = &mut self.scratch;
+        let computed = self
+            .spec
+            .window_into(&sc.window, &mut sc.feature, &mut sc.features)
+            .and_then(|()| self.model.scores(&sc.features))
+            .and_then(|scores| match scores.iter().find(|v| !v.is_finite()) {
+                None => Ok(scores),
+                Some(&v) => Err(Error::NonFiniteOutput {
+                    arg: "model".into(),
+                    what: "a score of the window".into(),
+                    value: v,
+                    cause: "the features overflow the model's arithmetic".into(),
+                }),
+            });
+        let scores = match computed {
+            Ok(scores) => scores,
+            Err(e @ (Error::NoGaitCycle { .. } | Error::EmptyPhaseBin { .. })) => {
+                let reason = SkipReason::Phase(e.in_window(first).to_string());
+                return Ok(self.skipped(t0, m, 1, first, reason));
+            }
+            Err(
+                e @ (Error::NonFinite { .. } | Error::NonFiniteOutput { .. } | Error::Model { .. }),
+            ) => {
+                let reason =
+                    SkipReason::Overflow(format!("the window starting at t = {first} s: {e}"));
+                return Ok(self.skipped(t0, m, 1, first, reason));
+            }
+            Err(e) => return Err(e),
+        };
+        let class = self.model.class_of(&sc.features, &scores)?;
+        let model = self.model.as_ref();
+        let smoothed = self
+            .smoother
+            .smooth(self.smoothing, class, &scores, |s| model.choose(s));
+        let features = self.keep_features.then(|| self.scratch.features.clone());
+        Ok(WindowResult {
+            index: m,
+            n_windows: 1,
+            t_start: first,
+            t_end: first + self.window_s,
+            outcome: Outcome::Classified {
+                class,
+                scores,
+                smoothed,
+            },
+            features,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

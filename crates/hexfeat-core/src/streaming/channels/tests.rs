@@ -1,0 +1,338 @@
+//! The multi-channel stream against the offline path (resample, the window rule, the
+//! feature set, the model) on two sensors at different rates, in random chunkings.
+
+use super::*;
+use crate::featureset::Block;
+use crate::model::classifier::Label;
+use crate::model::svm::LinearOvoSvm;
+use crate::resample::{resample, window_offsets, SensorSamples};
+
+struct Rec {
+    t: Vec<Vec<f64>>,
+    x: Vec<Vec<f64>>,
+    c: Vec<usize>,
+}
+
+/// Sensor 0: 3 channels at 50 Hz from t = 0.013; sensor 1: 2 channels at ~17 Hz
+/// (jittered) from t = 0.
+fn recording(seconds: f64) -> Rec {
+    let mut t = vec![Vec::new(), Vec::new()];
+    let mut x = vec![Vec::new(), Vec::new()];
+    let mut k = 0;
+    while 0.013 + k as f64 * 0.02 <= seconds {
+        let tk = 0.013 + k as f64 * 0.02;
+        t[0].push(tk);
+        for j in 0..3 {
+            x[0].push(
+                ((13.0 + 3.0 * j as f64) * tk + j as f64).sin() * (1.0 + j as f64)
+                    + 0.1 * (17.0 * tk).cos(),
+            );
+        }
+        k += 1;
+    }
+    let mut k = 0;
+    while k as f64 * 0.06 <= seconds + 0.1 {
+        let tk = k as f64 * 0.06 + 0.004 * ((k * 7919) % 5) as f64;
+        t[1].push(tk);
+        x[1].push((3.0 * tk).cos());
+        x[1].push(tk * 0.5 + (11.0 * tk).sin());
+        k += 1;
+    }
+    Rec {
+        t,
+        x,
+        c: vec![3, 2],
+    }
+}
+
+fn spec() -> FeatureSetSpec {
+    FeatureSetSpec::new(
+        vec![
+            Block::PeriodStats {
+                channels: vec![0, 3],
+            },
+            Block::PhaseBins {
+                channels: vec![1, 4],
+                reference: 0,
+                n_bins: 4,
+                gait_period_s: 0.5,
+            },
+            Block::Spectrum {
+                channels: vec![2],
+                n_bins: 6,
+            },
+        ],
+        5,
+        50.0,
+    )
+    .unwrap()
+}
+
+fn model(n_features: usize) -> LinearOvoSvm {
+    let classes: Vec<Label> = (0..3).map(Label::Int).collect();
+    let coef: Vec<f64> = (0..3 * n_features)
+        .map(|i| ((i * 37) % 11) as f64 / 11.0 - 0.5)
+        .collect();
+    LinearOvoSvm::new(classes, n_features, coef, vec![0.1, -0.2, 0.05], None).unwrap()
+}
+
+fn options(hop: f64) -> ChannelStreamOptions {
+    ChannelStreamOptions {
+        window_s: 1.0,
+        hop,
+        max_gap: None,
+        smoothing: None,
+        keep_features: true,
+        max_rows: DEFAULT_MAX_ROWS,
+    }
+}
+
+fn stream(hop: f64) -> ChannelStream {
+    let s = spec();
+    let m = model(s.n_features());
+    let sensors = vec![
+        SensorSpec {
+            name: "a".into(),
+            channels: vec!["x".into(), "y".into(), "z".into()],
+        },
+        SensorSpec {
+            name: "b".into(),
+            channels: vec!["p".into(), "q".into()],
+        },
+    ];
+    ChannelStream::new(Box::new(m), s, sensors, options(hop)).unwrap()
+}
+
+/// The offline windows: start times and features.
+fn offline(rec: &Rec, hop: f64) -> (Vec<f64>, Vec<Option<Vec<f64>>>) {
+    let sensors: Vec<SensorSamples<'_>> = (0..2)
+        .map(|i| SensorSamples {
+            t: &rec.t[i],
+            data: &rec.x[i],
+            n_channels: rec.c[i],
+        })
+        .collect();
+    let g = resample(&sensors, 50.0).unwrap();
+    let t0 = g.t[0];
+    let t1 = rec
+        .t
+        .iter()
+        .map(|t| *t.last().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    let n = 50;
+    let count = grid_count(t0, t1, 50.0).unwrap();
+    let s = spec();
+    let mut starts = Vec::new();
+    let mut feats = Vec::new();
+    for k in window_offsets(count, n, hop, 50.0).unwrap() {
+        let st = t0 + k as f64 / 50.0;
+        let k2 = ((st - t0) * 50.0 - 1e-6).ceil() as usize;
+        if k2 + n > g.t.len() {
+            continue;
+        }
+        starts.push(g.t[k2]);
+        feats.push(s.window(&g.x[k2 * 5..(k2 + n) * 5]).ok());
+    }
+    (starts, feats)
+}
+
+/// Messages of 1..=most rows per sensor, interleaved by the time of their last row.
+fn messages(rec: &Rec, seed: u64, most: usize) -> Vec<(usize, Vec<f64>, Vec<f64>)> {
+    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+    let mut next = |m: usize| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        1 + ((state >> 33) as usize) % m
+    };
+    let mut out = Vec::new();
+    for s in 0..2 {
+        let mut i = 0;
+        while i < rec.t[s].len() {
+            let j = (i + next(most)).min(rec.t[s].len());
+            out.push((
+                s,
+                rec.t[s][i..j].to_vec(),
+                rec.x[s][i * rec.c[s]..j * rec.c[s]].to_vec(),
+            ));
+            i = j;
+        }
+    }
+    out.sort_by(|a, b| a.1.last().unwrap().total_cmp(b.1.last().unwrap()));
+    out
+}
+
+fn run(
+    st: &mut ChannelStream,
+    rec: &Rec,
+    msgs: &[(usize, Vec<f64>, Vec<f64>)],
+) -> Vec<WindowResult> {
+    let mut res = Vec::new();
+    for (s, t, x) in msgs {
+        res.extend(st.push(*s, t, x, &[t.len(), rec.c[*s]]).unwrap());
+    }
+    res.extend(st.finish().unwrap());
+    res
+}
+
+#[test]
+fn windows_equal_the_offline_path_in_any_chunking() {
+    let rec = recording(6.0);
+    for hop in [1.0, 0.45] {
+        let (starts, feats) = offline(&rec, hop);
+        let feats: Vec<Vec<f64>> = feats.into_iter().map(Option::unwrap).collect();
+        assert!(starts.len() >= 5);
+        let m = model(spec().n_features());
+        for (seed, most) in [(1, 1), (2, 3), (3, 17), (4, 400)] {
+            let mut st = stream(hop);
+            let res = run(&mut st, &rec, &messages(&rec, seed, most));
+            assert_eq!(res.len(), starts.len(), "hop {hop} most {most}");
+            for (i, r) in res.iter().enumerate() {
+                assert_eq!(r.index, i);
+                assert_eq!(r.t_start.to_bits(), starts[i].to_bits());
+                let f = r.features.as_ref().unwrap();
+                assert!(f
+                    .iter()
+                    .zip(&feats[i])
+                    .all(|(a, b)| a.to_bits() == b.to_bits()));
+                let Outcome::Classified { class, scores, .. } = &r.outcome else {
+                    panic!("window {i} skipped: {:?}", r.outcome);
+                };
+                assert_eq!(scores, &m.decision_function(&feats[i]).unwrap());
+                assert_eq!(*class, m.predict_indices(&feats[i]).unwrap()[0]);
+            }
+            // memory: about one window per sensor
+            assert!(st.buffered_rows()[0] <= 60, "{:?}", st.buffered_rows());
+        }
+    }
+}
+
+#[test]
+fn refused_chunks_change_nothing() {
+    let rec = recording(3.0);
+    let mut st = stream(1.0);
+    let t = &rec.t[0][..10];
+    let x = &rec.x[0][..30];
+    assert!(st.push(0, t, x, &[10, 3]).unwrap().is_empty());
+    let bad_shape = st.push(0, &rec.t[0][10..12], &rec.x[0][30..34], &[2, 2]);
+    assert!(matches!(
+        bad_shape,
+        Err(Error::Refused {
+            kind: Refusal::Shape,
+            ..
+        })
+    ));
+    let mut nan = rec.x[0][30..36].to_vec();
+    nan[4] = f64::NAN;
+    let e = st.push(0, &rec.t[0][10..12], &nan, &[2, 3]).unwrap_err();
+    assert_eq!(e.to_string(), "data[1, 1]: a.y is nan");
+    let e = st
+        .push(0, &rec.t[0][5..7], &rec.x[0][15..21], &[2, 3])
+        .unwrap_err();
+    assert!(e
+        .to_string()
+        .starts_with("t[0]: samples of sensor 'a' must come in time order"));
+    assert_eq!(st.buffered_rows(), vec![10, 0]);
+    // an exact duplicate of the last row is dropped and counted
+    st.push(0, &rec.t[0][9..11], &rec.x[0][27..33], &[2, 3])
+        .unwrap();
+    assert_eq!((st.duplicates(), st.buffered_rows()[0]), (1, 11));
+    assert!(st
+        .sensor_index("lidar")
+        .unwrap_err()
+        .to_string()
+        .contains("unknown sensor 'lidar'"));
+    // a silent sensor: the other's buffer is bounded
+    let mut small = ChannelStream::new(
+        Box::new(model(spec().n_features())),
+        spec(),
+        stream(1.0).sensors().to_vec(),
+        ChannelStreamOptions {
+            max_rows: 20,
+            ..options(1.0)
+        },
+    )
+    .unwrap();
+    small.push(0, t, x, &[10, 3]).unwrap();
+    let e = small
+        .push(0, &rec.t[0][10..21], &rec.x[0][30..63], &[11, 3])
+        .unwrap_err();
+    assert!(e.to_string().contains("no sample yet from ['b']"), "{e}");
+    assert_eq!(small.buffered_rows(), vec![10, 0]);
+    st.finish().unwrap();
+    assert!(st
+        .push(0, &rec.t[0][11..12], &rec.x[0][33..36], &[1, 3])
+        .is_err());
+    st.reset();
+    assert_eq!(st.buffered_rows(), vec![0, 0]);
+}
+
+#[test]
+fn a_gap_skips_the_windows_over_it() {
+    let mut rec = recording(8.0);
+    // 1.6 s without samples of sensor 0
+    let keep: Vec<usize> = (0..rec.t[0].len())
+        .filter(|&i| !(rec.t[0][i] > 3.0 && rec.t[0][i] < 4.6))
+        .collect();
+    rec.x[0] = keep
+        .iter()
+        .flat_map(|&i| rec.x[0][i * 3..i * 3 + 3].to_vec())
+        .collect();
+    rec.t[0] = keep.iter().map(|&i| rec.t[0][i]).collect();
+    let (starts, feats) = offline(&rec, 0.5);
+    let mut st = ChannelStream::new(
+        Box::new(model(spec().n_features())),
+        spec(),
+        stream(0.5).sensors().to_vec(),
+        ChannelStreamOptions {
+            max_gap: Some(0.5),
+            ..options(0.5)
+        },
+    )
+    .unwrap();
+    let res = run(&mut st, &rec, &messages(&rec, 5, 7));
+    let gaps: Vec<&WindowResult> = res
+        .iter()
+        .filter(|r| matches!(r.outcome, Outcome::Skipped(_)))
+        .collect();
+    assert_eq!(gaps.len(), 1);
+    let g = gaps[0];
+    let Outcome::Skipped(reason) = &g.outcome else {
+        unreachable!()
+    };
+    assert_eq!(reason.kind(), "gap");
+    let over: Vec<usize> = (0..starts.len())
+        .filter(|&i| starts[i] < 4.6 && starts[i] + 1.0 > 3.0)
+        .collect();
+    assert_eq!(
+        (g.index..g.index + g.n_windows).collect::<Vec<_>>(),
+        over[..g.n_windows]
+    );
+    for r in &res {
+        if let Some(f) = &r.features {
+            assert_eq!(Some(f), feats[r.index].as_ref());
+        }
+    }
+    assert_eq!(res.iter().map(|r| r.n_windows).sum::<usize>(), starts.len());
+}
+
+#[test]
+fn a_huge_value_skips_its_windows_and_the_stream_goes_on() {
+    let mut rec = recording(6.0);
+    for v in rec.x[0][3 * 120..3 * 122].iter_mut() {
+        *v = 1e308;
+    }
+    rec.x[0][3 * 121] = -1e308;
+    let mut st = stream(1.0);
+    let res = run(&mut st, &rec, &messages(&rec, 9, 5));
+    let kinds: Vec<&str> = res
+        .iter()
+        .map(|r| match &r.outcome {
+            Outcome::Skipped(s) => s.kind(),
+            Outcome::Classified { .. } => "ok",
+        })
+        .collect();
+    let at = kinds.iter().position(|&k| k == "overflow");
+    assert!(at.is_some(), "{kinds:?}");
+    assert!(kinds[at.unwrap_or(0)..].contains(&"ok"), "{kinds:?}");
+}
