@@ -6,6 +6,7 @@
 
 mod args;
 mod channel_blocks;
+mod channel_stream;
 mod contact;
 mod errors;
 mod features;
@@ -25,6 +26,8 @@ mod _native {
     use super::channel_blocks::{
         phase_bin_block_py, resample_sensors_py, spectrum_block_py, window_offsets_py,
     };
+    #[pymodule_export]
+    use super::channel_stream::{PyChannelStream, PyFeatureSetSpec};
     #[pymodule_export]
     use super::contact::PyContactDetector;
     #[pymodule_export]

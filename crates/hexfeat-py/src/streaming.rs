@@ -77,7 +77,10 @@ fn result_tuple<'py>(py: Python<'py>, r: WindowResult) -> PyResult<Bound<'py, Py
     }
 }
 
-fn results<'py>(py: Python<'py>, out: Vec<WindowResult>) -> PyResult<Bound<'py, PyList>> {
+pub(crate) fn results<'py>(
+    py: Python<'py>,
+    out: Vec<WindowResult>,
+) -> PyResult<Bound<'py, PyList>> {
     let items = out
         .into_iter()
         .map(|r| result_tuple(py, r))

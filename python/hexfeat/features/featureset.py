@@ -156,6 +156,11 @@ class Extractor:
         """``(len(seg), n_features)`` for the resolved channels ``chans``."""
         raise NotImplementedError
 
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        """This block for the core (``hexfeat_core::Block``) over the channel indices
+        ``idx`` of a recording with ``channels``."""
+        raise NotImplementedError
+
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Extractor) and self.to_dict() == other.to_dict()
 
@@ -179,6 +184,9 @@ class PeriodStats(Extractor):
         idx = [seg.channels.index(c) for c in chans]
         x = np.ascontiguousarray(seg.x[:, idx])
         return period_features_batch(x, seg.rate_hz, seg.starts, seg.lengths)
+
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        return ("PeriodStats", idx)
 
 
 class PhaseBins(Extractor):
@@ -232,6 +240,14 @@ class PhaseBins(Extractor):
                 raise EmptyPhaseBinError(f"segment {i} (start {seg.t[s]:.3f} s): {exc}") from None
         return out
 
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        if self.reference not in channels:
+            raise InputError(
+                f"reference: unknown channel {self.reference!r} (channels: {list(channels)})"
+            )
+        ref = list(channels).index(self.reference)
+        return ("PhaseBins", idx, ref, self.n_bins, self.gait_period_s)
+
 
 class Spectrum(Extractor):
     """Best et al.'s frequency block of each channel (docs/math.md §1): ``n_bins``
@@ -259,6 +275,9 @@ class Spectrum(Extractor):
         for i, (s, n) in enumerate(zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)):
             out[i] = spectrum_features(seg.x[s : s + n, idx], seg.rate_hz, self.n_bins)
         return out
+
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        return ("Spectrum", idx, self.n_bins)
 
 
 _KINDS: dict[str, type[Extractor]] = {k.kind: k for k in (PeriodStats, PhaseBins, Spectrum)}
@@ -375,6 +394,21 @@ class FeatureSet:
             blocks.append(np.hstack(parts) if len(seg) else np.empty((0, len(names))))
         assert self.names is not None
         return np.vstack(blocks), list(self.names)
+
+    def native_spec(self, channels: Sequence[str]) -> Any:
+        """This set over a recording with ``channels`` (full names, in order) for the
+        core: a ``hexfeat._native.FeatureSetSpec`` of the blocks over resolved channel
+        indices, whose ``window(x)`` gives the features of one window ``x`` ``(n, C)``
+        on the grid, bit for bit those of :meth:`transform`. Needs ``rate_hz``."""
+        if self.rate_hz is None:
+            raise ConfigError("rate_hz: the feature set has no rate, so the core cannot know the grid")
+        chans = list(channels)
+        _, resolved = self._layout(chans)
+        blocks = [
+            e.native_block([chans.index(c) for c in ch], chans)
+            for e, ch in zip(self.extractors, resolved, strict=True)
+        ]
+        return _native.FeatureSetSpec(blocks, len(chans), self.rate_hz)
 
     def check_names(self, names: Sequence[str]) -> None:
         """Raise :class:`~hexfeat.ModelError` naming the first difference between

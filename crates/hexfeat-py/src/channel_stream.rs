@@ -1,0 +1,252 @@
+//! Bindings of the feature set over resolved channels and of the multi-channel stream
+//! (`hexfeat.MultiChannelStreamingClassifier` wraps it).
+
+use hexfeat_core::streaming::channels::{
+    ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
+};
+use hexfeat_core::{Block, FeatureScratch, FeatureSetSpec, SavedModel, Smoothing};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
+
+use crate::args::{release_gil, slice};
+use crate::errors::{BindError, BindResult, ModelError};
+use crate::streaming::results;
+
+/// One block from its tuple: `("PeriodStats", channels)`, `("PhaseBins", channels,
+/// reference, n_bins, gait_period_s)` or `("Spectrum", channels, n_bins)`.
+fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
+    let bad = || {
+        BindError::Core(hexfeat_core::Error::Config {
+            field: format!("blocks[{i}]"),
+            value: crate::args::repr(b),
+            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s) or ('Spectrum', channels, n_bins)".into(),
+        })
+    };
+    let kind: String = b.get_item(0).and_then(|k| k.extract()).map_err(|_| bad())?;
+    let channels: Vec<usize> = b.get_item(1).and_then(|c| c.extract()).map_err(|_| bad())?;
+    let block = match (kind.as_str(), b.len()) {
+        ("PeriodStats", 2) => Block::PeriodStats { channels },
+        ("PhaseBins", 5) => {
+            let reference: usize = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
+            let n_bins: usize = b.get_item(3).and_then(|v| v.extract()).map_err(|_| bad())?;
+            let gait_period_s: f64 = b.get_item(4).and_then(|v| v.extract()).map_err(|_| bad())?;
+            Block::PhaseBins {
+                channels,
+                reference,
+                n_bins,
+                gait_period_s,
+            }
+        }
+        ("Spectrum", 3) => {
+            let n_bins: usize = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
+            Block::Spectrum { channels, n_bins }
+        }
+        _ => return Err(bad()),
+    };
+    Ok(block)
+}
+
+/// A feature set over resolved channel indices (`FeatureSet.native_spec` builds it).
+#[pyclass(name = "FeatureSetSpec", module = "hexfeat._native", frozen)]
+pub struct PyFeatureSetSpec {
+    pub(crate) spec: FeatureSetSpec,
+}
+
+#[pymethods]
+impl PyFeatureSetSpec {
+    #[new]
+    fn new(blocks: Vec<Bound<'_, PyTuple>>, n_channels: usize, rate_hz: f64) -> BindResult<Self> {
+        let blocks = blocks
+            .iter()
+            .enumerate()
+            .map(|(i, b)| block(i, b))
+            .collect::<BindResult<Vec<_>>>()?;
+        Ok(PyFeatureSetSpec {
+            spec: FeatureSetSpec::new(blocks, n_channels, rate_hz)?,
+        })
+    }
+
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.spec.n_features()
+    }
+
+    #[getter]
+    fn n_channels(&self) -> usize {
+        self.spec.n_channels()
+    }
+
+    #[getter]
+    fn rate_hz(&self) -> f64 {
+        self.spec.rate_hz()
+    }
+
+    /// The feature vector of one window `x` (`(n, n_channels)`, float64, C order).
+    fn window<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> BindResult<Bound<'py, PyArray1<f64>>> {
+        if x.shape()[1] != self.spec.n_channels() {
+            return Err(crate::errors::shape_error(
+                "x",
+                format!(
+                    "expected {} channels, got shape ({}, {})",
+                    self.spec.n_channels(),
+                    x.shape()[0],
+                    x.shape()[1]
+                ),
+            ));
+        }
+        let flat = slice("x", &x)?;
+        let spec = &self.spec;
+        let mut out = vec![0.0; spec.n_features()];
+        release_gil(py, flat.len(), || {
+            spec.window_into(flat, &mut FeatureScratch::default(), &mut out)
+        })?;
+        Ok(out.into_pyarray(py))
+    }
+}
+
+/// The multi-channel stream over a native model (private; wrapped by
+/// `hexfeat.MultiChannelStreamingClassifier`).
+#[pyclass(name = "ChannelStream", module = "hexfeat._native")]
+pub struct PyChannelStream {
+    inner: ChannelStream,
+}
+
+#[pymethods]
+impl PyChannelStream {
+    #[new]
+    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=DEFAULT_MAX_ROWS))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        model: &Bound<'_, PyAny>,
+        spec: &PyFeatureSetSpec,
+        sensors: Vec<(String, Vec<String>)>,
+        window_s: f64,
+        hop: f64,
+        max_gap: Option<f64>,
+        smoothing: Option<&str>,
+        smoothing_k: Option<usize>,
+        keep_features: bool,
+        max_rows: usize,
+    ) -> BindResult<Self> {
+        let text: String = model
+            .call_method0("to_json")
+            .and_then(|t| t.extract())
+            .map_err(|_| {
+                BindError::Py(ModelError::new_err(format!(
+                    "model: expected a native hexfeat model, got {}",
+                    crate::args::repr(model)
+                )))
+            })?;
+        let file = SavedModel::from_json(&text, "<model>")?;
+        let smoothing = match (smoothing, smoothing_k) {
+            (None, _) => None,
+            (Some("majority"), Some(k)) => Some(Smoothing::Majority(k)),
+            (Some("sum"), Some(k)) => Some(Smoothing::SumScores(k)),
+            (Some(other), _) => {
+                return Err(BindError::Core(hexfeat_core::Error::Config {
+                    field: "smoothing".into(),
+                    value: format!("{other:?}"),
+                    reason: "expected 'majority' or 'sum' with a window count".into(),
+                }))
+            }
+        };
+        let sensors = sensors
+            .into_iter()
+            .map(|(name, channels)| SensorSpec { name, channels })
+            .collect();
+        let inner = ChannelStream::new(
+            Box::new(file.model),
+            spec.spec.clone(),
+            sensors,
+            ChannelStreamOptions {
+                window_s,
+                hop,
+                max_gap,
+                smoothing,
+                keep_features,
+                max_rows,
+            },
+        )?;
+        Ok(PyChannelStream { inner })
+    }
+
+    /// Push samples of one sensor; returns the results they completed as tuples.
+    fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        sensor: &str,
+        t: PyReadonlyArrayDyn<'py, f64>,
+        data: PyReadonlyArrayDyn<'py, f64>,
+    ) -> BindResult<Bound<'py, PyList>> {
+        let s = self.inner.sensor_index(sensor)?;
+        if t.ndim() != 1 {
+            return Err(crate::errors::shape_error(
+                "t",
+                format!("expected a 1-D array, got {} dimensions", t.ndim()),
+            ));
+        }
+        let (ts, ds) = (slice("t", &t)?, slice("data", &data)?);
+        let shape = data.shape();
+        let inner = &mut self.inner;
+        // Always without the GIL, as the servo stream: a push that completes a window
+        // costs tens of microseconds, the release well under one.
+        let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape))?;
+        Ok(results(py, out)?)
+    }
+
+    /// The windows still waiting, as the offline path computes them at the end.
+    fn finish<'py>(&mut self, py: Python<'py>) -> BindResult<Bound<'py, PyList>> {
+        let inner = &mut self.inner;
+        let out = release_gil(py, usize::MAX, || inner.finish())?;
+        Ok(results(py, out)?)
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    #[getter]
+    fn window_s(&self) -> f64 {
+        self.inner.window_s()
+    }
+
+    #[getter]
+    fn hop(&self) -> f64 {
+        self.inner.hop()
+    }
+
+    #[getter]
+    fn max_gap(&self) -> f64 {
+        self.inner.max_gap()
+    }
+
+    #[getter]
+    fn rate_hz(&self) -> f64 {
+        self.inner.rate_hz()
+    }
+
+    #[getter]
+    fn max_rows(&self) -> usize {
+        self.inner.max_rows()
+    }
+
+    #[getter]
+    fn duplicates(&self) -> u64 {
+        self.inner.duplicates()
+    }
+
+    #[getter]
+    fn buffered_rows(&self) -> Vec<usize> {
+        self.inner.buffered_rows()
+    }
+
+    #[getter]
+    fn next_window_start(&self) -> Option<f64> {
+        self.inner.next_window_start()
+    }
+}
