@@ -6,10 +6,16 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+MAX_WINDOWS: int
+MAX_BUFFERED_ROWS: int
 
 __all__ = [
+    "MAX_BUFFERED_ROWS",
+    "MAX_WINDOWS",
+    "ChannelStream",
     "ContactDetector",
     "FeatureConfig",
+    "FeatureSetSpec",
     "GaussianNaiveBayes",
     "Hexapod",
     "KernelOvoSvm",
@@ -243,6 +249,58 @@ class StreamingClassifier:
     def capacity_rows(self) -> int: ...
     @property
     def duplicates(self) -> int: ...
+    @property
+    def next_window_start(self) -> float | None: ...
+
+# --- feature sets over resolved channels, the multi-channel stream (channel_stream.rs) ---
+
+# ("PeriodStats", channels) | ("PhaseBins", channels, reference, n_bins, gait_period_s)
+# | ("Spectrum", channels, n_bins)
+_Block = tuple[Any, ...]
+
+@final
+class FeatureSetSpec:
+    def __new__(cls, blocks: list[_Block], n_channels: int, rate_hz: float) -> FeatureSetSpec: ...
+    @property
+    def n_features(self) -> int: ...
+    @property
+    def n_channels(self) -> int: ...
+    @property
+    def rate_hz(self) -> float: ...
+    def window(self, x: _F64) -> _F64: ...
+
+@final
+class ChannelStream:
+    def __new__(
+        cls,
+        model: LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes,
+        spec: FeatureSetSpec,
+        sensors: list[tuple[str, list[str]]],
+        window_s: float,
+        hop: float,
+        max_gap: float | None = None,
+        smoothing: str | None = None,
+        smoothing_k: int | None = None,
+        keep_features: bool = False,
+        max_rows: int | None = None,
+    ) -> ChannelStream: ...
+    def push(self, sensor: str, t: _F64, data: _F64) -> list[_StreamResult]: ...
+    def finish(self) -> list[_StreamResult]: ...
+    def reset(self) -> None: ...
+    @property
+    def window_s(self) -> float: ...
+    @property
+    def hop(self) -> float: ...
+    @property
+    def max_gap(self) -> float: ...
+    @property
+    def rate_hz(self) -> float: ...
+    @property
+    def max_rows(self) -> int: ...
+    @property
+    def duplicates(self) -> int: ...
+    @property
+    def buffered_rows(self) -> list[int]: ...
     @property
     def next_window_start(self) -> float | None: ...
 

@@ -119,7 +119,7 @@ pub struct PyChannelStream {
 #[pymethods]
 impl PyChannelStream {
     #[new]
-    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=DEFAULT_MAX_ROWS))]
+    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -131,7 +131,7 @@ impl PyChannelStream {
         smoothing: Option<&str>,
         smoothing_k: Option<usize>,
         keep_features: bool,
-        max_rows: usize,
+        max_rows: Option<usize>,
     ) -> BindResult<Self> {
         let text: String = model
             .call_method0("to_json")
@@ -169,7 +169,7 @@ impl PyChannelStream {
                 max_gap,
                 smoothing,
                 keep_features,
-                max_rows,
+                max_rows: max_rows.unwrap_or(DEFAULT_MAX_ROWS),
             },
         )?;
         Ok(PyChannelStream { inner })

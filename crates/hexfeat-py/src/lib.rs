@@ -52,6 +52,11 @@ mod _native {
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("MAX_WINDOWS", hexfeat_core::window::MAX_WINDOWS)?;
+        m.add(
+            "MAX_BUFFERED_ROWS",
+            hexfeat_core::streaming::MAX_BUFFERED_ROWS,
+        )?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))
     }
 }

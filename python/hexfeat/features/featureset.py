@@ -401,7 +401,9 @@ class FeatureSet:
         indices, whose ``window(x)`` gives the features of one window ``x`` ``(n, C)``
         on the grid, bit for bit those of :meth:`transform`. Needs ``rate_hz``."""
         if self.rate_hz is None:
-            raise ConfigError("rate_hz: the feature set has no rate, so the core cannot know the grid")
+            raise ConfigError(
+                "rate_hz: the feature set has no rate, so the core cannot know the grid"
+            )
         chans = list(channels)
         _, resolved = self._layout(chans)
         blocks = [

@@ -25,45 +25,48 @@ first windows once every sensor has sent its first sample: ``t0`` is known then)
 recording's end, where the offline path uses PCHIP's end slopes. Samples no window can
 use any more are dropped, so memory stays at about one window per sensor.
 
-This path runs in Python over the feature set's extractors (the period features in
-Rust): a 1.7-s BorealTC window of 10 channels takes about a millisecond.
+The stream runs in the core (``hexfeat_core::streaming::channels``): the sensors'
+buffers, the window rule, PCHIP onto the window's grid, the feature set's blocks over
+resolved channel indices (:meth:`hexfeat.FeatureSet.native_spec`) and the model; this
+class checks the model and the sensors against the feature set and turns the results
+into :class:`~hexfeat.StreamResult`.
+
+**Limits.** While a sensor is silent no window completes and the others' samples wait:
+each sensor holds at most ``max_rows`` samples (default :data:`DEFAULT_MAX_ROWS`), and a
+chunk that would take its sensor past that is refused whole
+(:class:`~hexfeat.ShapeError` naming the sensors the windows wait for). Finite readings
+whose resampled values, features or scores overflow double precision skip their window
+with reason ``"overflow"``; later windows are computed as usual.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat import _native
 from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import (
     ConfigError,
     FeatureMismatchError,
-    GaitPhaseError,
     InputError,
     ModelError,
-    NonFiniteError,
     ShapeError,
-    TimestampError,
 )
-from hexfeat.features.channels import (
-    Segments,
-    _name,
-    grid_count,
-    grid_size,
-    on_grid,
-    start_sample,
-    window_offset,
-)
+from hexfeat.features.channels import _name
 from hexfeat.features.featureset import FeatureSet
-from hexfeat.streaming.servo import StreamResult, _smoothing
+from hexfeat.streaming.servo import StreamResult, _native_model, _result, _smoothing
 
-__all__ = ["MultiChannelStreamingClassifier"]
+__all__ = ["DEFAULT_MAX_ROWS", "MultiChannelStreamingClassifier"]
 
 Array = npt.NDArray[np.float64]
+
+#: Samples one sensor may hold while windows wait (a silent sensor keeps them waiting):
+#: 2**22, 70 minutes of a 1 kHz sensor.
+DEFAULT_MAX_ROWS = 1 << 22
 
 
 def _metadata_seconds(model: Any, key: str) -> float | None:
@@ -74,30 +77,6 @@ def _metadata_seconds(model: Any, key: str) -> float | None:
         return positive_number(f"model metadata {key!r}", float(text))
     except ValueError:
         raise ModelError(f"model metadata {key!r}: expected seconds, got {text!r}") from None
-
-
-class _SensorBuffer:
-    """One sensor's samples still needed: times ``t`` ``(n,)`` and ``x`` ``(n, C)``."""
-
-    __slots__ = ("first", "name", "t", "x")
-
-    def __init__(self, name: str, n_channels: int) -> None:
-        self.name = name
-        self.t: Array = np.empty(0)
-        self.x: Array = np.empty((0, n_channels))
-        self.first: float | None = None
-
-    def after(self, g: float) -> int:
-        """Samples later than ``g``."""
-        return int(self.t.size - np.searchsorted(self.t, g, side="right"))
-
-    def drop_before(self, g: float) -> None:
-        """Forget the samples no window from grid time ``g`` on depends on (keep one
-        sample before the interval holding ``g``)."""
-        j = int(np.searchsorted(self.t, g, side="right")) - 2
-        if j > 0:
-            self.t = self.t[j:].copy()
-            self.x = self.x[j:].copy()
 
 
 class MultiChannelStreamingClassifier:
@@ -119,6 +98,9 @@ class MultiChannelStreamingClassifier:
     interpolates across any gap). A window whose phase bins are empty or whose reference
     has no minimum is skipped with reason ``"phase"`` (offline, the feature set raises).
     ``keep_features`` returns each window's feature vector with its result.
+    ``max_rows`` (default :data:`DEFAULT_MAX_ROWS`, at most ``2**24``) caps the samples
+    each sensor holds while windows wait (module docs, "Limits"). ``hop_s`` must start
+    fewer than ``hexfeat._native.MAX_WINDOWS`` windows per window length.
     """
 
     def __init__(
@@ -131,6 +113,7 @@ class MultiChannelStreamingClassifier:
         *,
         max_gap: float | None = None,
         keep_features: bool = False,
+        max_rows: int = DEFAULT_MAX_ROWS,
     ) -> None:
         fs = getattr(model, "feature_set", None)
         if not isinstance(fs, FeatureSet):
@@ -143,15 +126,12 @@ class MultiChannelStreamingClassifier:
             raise ConfigError(
                 "model: its feature set has no rate_hz, so the stream cannot know the grid"
             )
-        self._model = model
-        self._fs = fs
         self._rate = float(fs.rate_hz)
         if not isinstance(sensors, Mapping) or not sensors:
             raise InputError(
                 "sensors: expected a mapping of sensor name to channel names, e.g. "
                 f"{{'imu': ['wx', 'wy']}}, got {sensors!r}"
             )
-        self._sensors: dict[str, int] = {}
         self._channels_of: dict[str, list[str]] = {}
         channels: list[str] = []
         for s, chans in sensors.items():
@@ -161,7 +141,6 @@ class MultiChannelStreamingClassifier:
             names = [_name(f"sensors[{s!r}][{i}]", c) for i, c in enumerate(chans)]
             if len(set(names)) != len(names):
                 raise InputError(f"sensors[{s!r}]: duplicate channel name")
-            self._sensors[s] = len(names)
             self._channels_of[s] = names
             channels.extend(f"{s}.{c}" for c in names)
         self._channels = channels
@@ -182,27 +161,46 @@ class MultiChannelStreamingClassifier:
         self._window_s = positive_number("window_s", w)
         hop = hop_s if hop_s is not None else _metadata_seconds(model, "hop_s")
         self._hop = self._window_s if hop is None else positive_number("hop_s", hop)
-        self._n = round(self._window_s * self._rate)
-        if self._n < 2:
+        if self._window_s / self._hop >= _native.MAX_WINDOWS:
+            least = self._window_s / _native.MAX_WINDOWS
+            raise ConfigError(
+                f"hop_s: {self._hop!r} s gives more than {_native.MAX_WINDOWS} windows per "
+                f"window of {self._window_s} s (at least {least:g} s)"
+            )
+        if round(self._window_s * self._rate) < 2:
             raise ConfigError(f"window_s: {self._window_s} s is fewer than 2 samples")
         self._max_gap = self._window_s if max_gap is None else positive_number("max_gap", max_gap)
-        self._mode, self._k = _smoothing(smoothing)
-        if self._k is not None and self._k < 1:
-            raise ConfigError(f"smoothing: must smooth over at least 1 window, got {self._k}")
-        self._keep = bool(keep_features)
+        mode, k = _smoothing(smoothing)
+        if k is not None and k < 1:
+            raise ConfigError(f"smoothing: must smooth over at least 1 window, got {k}")
+        if (
+            isinstance(max_rows, (bool, np.bool_))
+            or not isinstance(max_rows, (int, np.integer))
+            or not 4 <= max_rows <= _native.MAX_BUFFERED_ROWS
+        ):
+            raise ConfigError(
+                f"max_rows: expected an integer from 4 to {_native.MAX_BUFFERED_ROWS} "
+                f"(samples per sensor), got {max_rows!r}"
+            )
         self._classes = np.asarray(model.classes_)
-        self.reset()
+        self._native = _native.ChannelStream(
+            _native_model(model),
+            fs.native_spec(channels),
+            [(name, list(chans)) for name, chans in self._channels_of.items()],
+            self._window_s,
+            self._hop,
+            self._max_gap,
+            mode,
+            k,
+            bool(keep_features),
+            int(max_rows),
+        )
 
     # -- state -------------------------------------------------------------------------
 
     def reset(self) -> None:
         """Forget every sample and result."""
-        self._buf = {s: _SensorBuffer(s, c) for s, c in self._sensors.items()}
-        self._t0: float | None = None
-        self._m = 0
-        self._finished = False
-        self._history: deque[tuple[int, Array]] = deque()
-        self._duplicates = 0
+        self._native.reset()
 
     @property
     def classes_(self) -> npt.NDArray[Any]:
@@ -230,21 +228,25 @@ class MultiChannelStreamingClassifier:
         return self._max_gap
 
     @property
+    def max_rows(self) -> int:
+        """Most samples one sensor holds while windows wait."""
+        return int(self._native.max_rows)
+
+    @property
     def duplicates(self) -> int:
         """Exact duplicate rows dropped since the last reset."""
-        return self._duplicates
+        return int(self._native.duplicates)
 
     @property
     def buffered_rows(self) -> dict[str, int]:
         """Samples held now, per sensor."""
-        return {s: int(b.t.size) for s, b in self._buf.items()}
+        return dict(zip(self._channels_of, self._native.buffered_rows, strict=True))
 
     @property
     def next_window_start(self) -> float | None:
         """Start time of the next window (``None`` until every sensor has sent a sample)."""
-        if self._t0 is None:
-            return None
-        return self._t0 + self._start(self._m) / self._rate
+        start: float | None = self._native.next_window_start
+        return start
 
     # -- input -------------------------------------------------------------------------
 
@@ -253,241 +255,26 @@ class MultiChannelStreamingClassifier:
         (``(n,)`` for a one-channel sensor), channels in the order given at construction.
 
         Returns the results the samples completed, in window order. A chunk with a
-        non-finite value, a wrong shape, or a sample not later than the sensor's last
-        one (other than an exact duplicate of it, which is dropped) raises and changes
-        nothing.
+        non-finite value, a wrong shape, a sample not later than the sensor's last one
+        (other than an exact duplicate of it, which is dropped), or more samples than
+        its sensor may hold (``max_rows``) raises and changes nothing.
         """
-        if self._finished:
-            raise InputError("push: the stream is finished; call reset() to start again")
-        if sensor not in self._buf:
-            raise InputError(f"sensor: unknown sensor {sensor!r} (sensors: {list(self._buf)})")
-        buf = self._buf[sensor]
-        c = self._sensors[sensor]
-        tt = as_f64("t", t, 1)
-        x = as_f64("data", data, (1, 2))
-        if x.ndim == 1:
-            x = x.reshape(-1, 1) if c == 1 else x.reshape(1, -1)
-        if x.shape != (tt.size, c):
-            raise ShapeError(
-                f"data: expected shape ({tt.size}, {c}) for sensor {sensor!r} "
-                f"({tt.size} times, {c} channels), got {np.shape(data)}"
+        if not isinstance(sensor, str):
+            raise InputError(
+                f"sensor: unknown sensor {sensor!r} (sensors: {list(self._channels_of)})"
             )
-        if not np.isfinite(tt).all():
-            i = int(np.flatnonzero(~np.isfinite(tt))[0])
-            raise NonFiniteError(f"t[{i}]: timestamp is {tt[i]}")
-        if not np.isfinite(x).all():
-            r, j = (int(v) for v in np.argwhere(~np.isfinite(x))[0])
-            name = self._channels_of[sensor][j]
-            raise NonFiniteError(f"data[{r}, {j}]: {sensor}.{name} is {x[r, j]}")
-        if tt.size == 0:
-            return []
-        steps_ok = tt.size == 1 or bool((tt[1:] > tt[:-1]).all())
-        if steps_ok and (buf.t.size == 0 or tt[0] > buf.t[-1]):
-            keep = None  # the common case: every sample later than the one before
-        else:
-            keep = self._check_order(sensor, buf, tt, x)
-            if not keep.any():
-                return []
-            tt, x = tt[keep], x[keep]
-        buf.t = np.concatenate([buf.t, tt])
-        buf.x = np.concatenate([buf.x, x])
-        if buf.first is None:
-            buf.first = float(buf.t[0])
-        out = self._advance(at_end=False)
-        if self._t0 is not None:
-            buf.drop_before(self._t0 + self._start(self._m) / self._rate)
-        return out
-
-    def _check_order(
-        self, sensor: str, buf: _SensorBuffer, tt: Array, x: Array
-    ) -> npt.NDArray[np.bool_]:
-        """The rows to keep: raises for a sample not later than the one before it
-        (unless it is an exact duplicate of it, which is dropped and counted)."""
-        c = x.shape[1]
-        if buf.t.size:
-            prev_t = np.concatenate([buf.t[-1:], tt[:-1]])
-            prev_x = np.concatenate([buf.x[-1:], x[:-1]])
-        else:
-            prev_t = np.concatenate([[-np.inf], tt[:-1]])
-            prev_x = np.concatenate([np.full((1, c), np.nan), x[:-1]])
-        same = tt == prev_t
-        dup = same & np.all(x == prev_x, axis=1)
-        late = np.flatnonzero((tt < prev_t) | (same & ~dup))
-        if late.size:
-            i = int(late[0])
-            raise TimestampError(
-                f"t[{i}]: samples of sensor {sensor!r} must come in time order, got "
-                f"{tt[i]!r} after {prev_t[i]!r}"
-            )
-        self._duplicates += int(dup.sum())
-        keep: npt.NDArray[np.bool_] = ~dup
-        return keep
+        raw = self._native.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
+        classes = self._classes
+        return [_result(classes, r) for r in raw]
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
         the recording; pushing again needs :meth:`reset`."""
-        out = self._advance(at_end=True) if not self._finished else []
-        self._finished = True
-        return out
-
-    # -- windows -----------------------------------------------------------------------
-
-    def _start(self, m: int) -> int:
-        """Grid sample of window ``m``'s first point (cut_windows, then _segments)."""
-        k = window_offset(m, self._hop, self._rate)
-        assert self._t0 is not None
-        return start_sample(self._t0 + k / self._rate, self._t0, self._rate)
-
-    def _advance(self, at_end: bool) -> list[StreamResult]:
-        bufs = list(self._buf.values())
-        if any(b.first is None for b in bufs):
-            return []
-        if self._t0 is None:
-            self._t0 = max(float(b.first) for b in bufs if b.first is not None)
-        t0, rate, n = self._t0, self._rate, self._n
-        limit = None
-        if at_end:
-            t1 = min(float(b.t[-1]) for b in bufs)
-            limit = (grid_count(t0, t1, rate), grid_size(t0, t1, rate)) if t1 > t0 else (0, 0)
-        out: list[StreamResult] = []
-        while True:
-            k = window_offset(self._m, self._hop, rate)
-            k2 = self._start(self._m)
-            last = t0 + (k2 + n - 1) / rate
-            if limit is not None:
-                if k + n > limit[0]:
-                    break
-                if k2 < 0 or k2 + n > limit[1]:
-                    self._m += 1  # offline: dropped (outside the grid)
-                    continue
-            elif any(b.after(last) < 2 for b in bufs):
-                break
-            r = self._window(self._m, k2, limit)
-            out.append(r)
-            self._m += r.n_windows
-            nxt = t0 + self._start(self._m) / rate
-            for b in bufs:
-                b.drop_before(nxt)
-        return out
-
-    def _window(self, m: int, k2: int, limit: tuple[int, int] | None) -> StreamResult:
-        t0, rate, n = self._t0, self._rate, self._n
-        assert t0 is not None
-        grid = t0 + np.arange(k2, k2 + n) / rate
-        first, last = float(grid[0]), float(grid[-1])
-        gap_end, message = -np.inf, ""
-        for b in self._buf.values():
-            lo = max(int(np.searchsorted(b.t, first, side="right")) - 1, 0)
-            hi = min(int(np.searchsorted(b.t, last, side="right")) + 1, b.t.size)
-            gaps = np.diff(b.t[lo:hi])
-            wide = np.flatnonzero(gaps > self._max_gap)
-            if wide.size and float(b.t[lo + wide[-1] + 1]) > gap_end:
-                gap_end = float(b.t[lo + wide[-1] + 1])
-                message = (
-                    f"sensor {b.name!r}: {float(gaps[wide[-1]]):.3f} s between two samples "
-                    f"(max_gap {self._max_gap} s)"
-                )
-        if message:
-            # every window with a grid point before the gap's end holds the gap
-            stop = m + 1
-            while t0 + self._start(stop) / rate < gap_end and (
-                limit is None or window_offset(stop, self._hop, rate) + n <= limit[0]
-            ):
-                stop += 1
-            return self._skipped(m, stop - m, first, message)
-        cols = [c for b in self._buf.values() for c in on_grid(b.t, b.x, grid)]
-        seg = Segments(
-            t=grid,
-            x=np.ascontiguousarray(np.column_stack(cols)),
-            channels=self._channels,
-            rate_hz=rate,
-            starts=np.zeros(1, dtype=np.int64),
-            lengths=np.full(1, n, dtype=np.int64),
-        )
-        try:
-            X, _ = self._fs.transform(seg)
-        except GaitPhaseError as exc:
-            return self._skipped(m, 1, first, str(exc), reason="phase")
-        scores = self._scores(X)[0]
-        cls = self._window_class(X, scores)
-        return StreamResult(
-            index=m,
-            n_windows=1,
-            t_start=first,
-            t_end=first + self._window_s,
-            label=self._classes[self._smooth(cls, scores)],
-            window_label=self._classes[cls],
-            decision=scores,
-            reason=None,
-            message=None,
-            features=X[0] if self._keep else None,
-        )
-
-    def _skipped(
-        self, m: int, count: int, t_start: float, message: str, reason: str = "gap"
-    ) -> StreamResult:
-        """Windows ``m .. m + count`` skipped (one result for a gap's windows)."""
-        assert self._t0 is not None
-        t_last = self._t0 + self._start(m + count - 1) / self._rate
-        return StreamResult(
-            index=m,
-            n_windows=count,
-            t_start=t_start,
-            t_end=t_last + self._window_s,
-            label=None,
-            window_label=None,
-            decision=None,
-            reason=reason,
-            message=message,
-        )
-
-    # -- model -------------------------------------------------------------------------
-
-    def _scores(self, X: Array) -> Array:
-        """The model's scores: decision values of an SVM, probabilities of naive Bayes
-        (as the servo stream)."""
-        if hasattr(self._model, "decision_function"):
-            return np.asarray(self._model.decision_function(X), dtype=np.float64).reshape(1, -1)
-        return np.asarray(self._model.predict_proba(X), dtype=np.float64).reshape(1, -1)
-
-    def _window_class(self, X: Array, scores: Array) -> int:
-        """The window's own class: for an SVM the vote on its decision values, which is
-        what ``predict`` computes from the same decisions (no second pass over the
-        support vectors); for naive Bayes ``predict`` itself (the first maximum of the
-        joint log likelihood, which the probabilities may tie)."""
-        if hasattr(self._model, "decision_function"):
-            return self._choose(scores)
-        return int(np.flatnonzero(self._classes == self._model.predict(X)[0])[0])
-
-    def _choose(self, scores: Array) -> int:
-        """The class of summed scores: the one-vs-one vote (ties to the lowest index;
-        two classes: class 1 when the decision is >= 0) or the first largest probability."""
-        if not hasattr(self._model, "decision_function"):
-            return int(np.argmax(scores))
-        n = self._classes.size
-        if n == 2:
-            return int(scores[0] >= 0.0)
-        votes = np.zeros(n, dtype=np.int64)
-        for (i, j), d in zip(self._model.pairs, scores.tolist(), strict=True):
-            votes[i if d > 0.0 else j] += 1
-        return int(np.argmax(votes))
-
-    def _smooth(self, cls: int, scores: Array) -> int:
-        if self._k is None:
-            return cls
-        self._history.append((cls, scores))
-        while len(self._history) > self._k:
-            self._history.popleft()
-        if self._mode == "sum":
-            return self._choose(np.sum([s for _, s in self._history], axis=0))
-        counts: dict[int, int] = {}
-        for c, _ in self._history:
-            counts[c] = counts.get(c, 0) + 1
-        best = max(counts.values())
-        return next(c for c, _ in reversed(self._history) if counts[c] == best)
+        classes = self._classes
+        return [_result(classes, r) for r in self._native.finish()]
 
     def __repr__(self) -> str:
         return (
-            f"MultiChannelStreamingClassifier(sensors={list(self._sensors)}, "
+            f"MultiChannelStreamingClassifier(sensors={list(self._channels_of)}, "
             f"window_s={self._window_s}, hop={self._hop}, rate_hz={self._rate})"
         )

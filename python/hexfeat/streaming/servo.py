@@ -87,6 +87,29 @@ def _smoothing(smoothing: Any) -> tuple[str | None, int | None]:
     )
 
 
+def _result(classes: npt.NDArray[Any], r: tuple[Any, ...]) -> StreamResult:
+    """A native result tuple ``(index, n_windows, t_start, t_end, class, smoothed,
+    scores, reason, message, features)`` as a :class:`StreamResult`."""
+    index, n_windows, t_start, t_end, cls, smoothed, scores, reason, message, feats = r
+    # The frozen dataclass's __init__ sets each field through object.__setattr__
+    # (about 3 µs for ten fields, a tenth of a streaming step); filling the
+    # instance's __dict__ at once gives the same object.
+    result: StreamResult = object.__new__(StreamResult)
+    result.__dict__.update(
+        index=index,
+        n_windows=n_windows,
+        t_start=t_start,
+        t_end=t_end,
+        label=None if smoothed is None else classes[smoothed],
+        window_label=None if cls is None else classes[cls],
+        decision=scores,
+        reason=reason,
+        message=message,
+        features=feats,
+    )
+    return result
+
+
 class StreamingClassifier:
     """Classify servo samples as they arrive, window by window.
 
@@ -182,25 +205,7 @@ class StreamingClassifier:
         self._native.reset()
 
     def _result(self, r: tuple[Any, ...]) -> StreamResult:
-        index, n_windows, t_start, t_end, cls, smoothed, scores, reason, message, feats = r
-        classes = self._classes
-        # The frozen dataclass's __init__ sets each field through object.__setattr__
-        # (about 3 µs for ten fields, a tenth of a streaming step); filling the
-        # instance's __dict__ at once gives the same object.
-        result: StreamResult = object.__new__(StreamResult)
-        result.__dict__.update(
-            index=index,
-            n_windows=n_windows,
-            t_start=t_start,
-            t_end=t_end,
-            label=None if smoothed is None else classes[smoothed],
-            window_label=None if cls is None else classes[cls],
-            decision=scores,
-            reason=reason,
-            message=message,
-            features=feats,
-        )
-        return result
+        return _result(self._classes, r)
 
     def __repr__(self) -> str:
         return (
