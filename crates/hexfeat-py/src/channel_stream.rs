@@ -4,14 +4,16 @@
 use hexfeat_core::streaming::channels::{
     ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
 };
-use hexfeat_core::{Block, FeatureScratch, FeatureSetSpec, SavedModel, Smoothing};
+use hexfeat_core::{AnyModel, Block, FeatureScratch, FeatureSetSpec, Smoothing};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 
 use crate::args::{release_gil, slice};
 use crate::errors::{BindError, BindResult, ModelError};
+use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
 use crate::streaming::results;
+use crate::svm::PyLinearOvoSvm;
 
 /// One block from its tuple: `("PeriodStats", channels)`, `("PhaseBins", channels,
 /// reference, n_bins, gait_period_s)` or `("Spectrum", channels, n_bins)`.
@@ -45,6 +47,23 @@ fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
         _ => return Err(bad()),
     };
     Ok(block)
+}
+
+/// The core model of a native model object, cloned (no trip through its file).
+fn core_model(model: &Bound<'_, PyAny>) -> BindResult<AnyModel> {
+    if let Ok(m) = model.cast::<PyKernelOvoSvm>() {
+        return Ok(AnyModel::Kernel(m.get().svm.clone()));
+    }
+    if let Ok(m) = model.cast::<PyGaussianNaiveBayes>() {
+        return Ok(AnyModel::NaiveBayes(m.get().nb.clone()));
+    }
+    if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
+        return Ok(AnyModel::Linear(m.get().model.svm.clone()));
+    }
+    Err(BindError::Py(ModelError::new_err(format!(
+        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",
+        crate::args::repr(model)
+    ))))
 }
 
 /// A feature set over resolved channel indices (`FeatureSet.native_spec` builds it).
@@ -133,16 +152,7 @@ impl PyChannelStream {
         keep_features: bool,
         max_rows: Option<usize>,
     ) -> BindResult<Self> {
-        let text: String = model
-            .call_method0("to_json")
-            .and_then(|t| t.extract())
-            .map_err(|_| {
-                BindError::Py(ModelError::new_err(format!(
-                    "model: expected a native hexfeat model, got {}",
-                    crate::args::repr(model)
-                )))
-            })?;
-        let file = SavedModel::from_json(&text, "<model>")?;
+        let model = core_model(model)?;
         let smoothing = match (smoothing, smoothing_k) {
             (None, _) => None,
             (Some("majority"), Some(k)) => Some(Smoothing::Majority(k)),
@@ -160,7 +170,7 @@ impl PyChannelStream {
             .map(|(name, channels)| SensorSpec { name, channels })
             .collect();
         let inner = ChannelStream::new(
-            Box::new(file.model),
+            Box::new(model),
             spec.spec.clone(),
             sensors,
             ChannelStreamOptions {

@@ -85,7 +85,7 @@ fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
 #[pyclass(frozen, name = "KernelOvoSvm", module = "hexfeat._native")]
 pub struct PyKernelOvoSvm {
     saved: SavedModel,
-    svm: KernelOvoSvm,
+    pub(crate) svm: KernelOvoSvm,
 }
 
 impl PyKernelOvoSvm {
@@ -298,7 +298,7 @@ model_pymethods! {
 #[pyclass(frozen, name = "GaussianNaiveBayes", module = "hexfeat._native")]
 pub struct PyGaussianNaiveBayes {
     saved: SavedModel,
-    nb: GaussianNaiveBayes,
+    pub(crate) nb: GaussianNaiveBayes,
 }
 
 impl PyGaussianNaiveBayes {

@@ -19,7 +19,7 @@ use crate::model_common::labels_from_py;
 /// `hexfeat.LinearOvoSvm` wraps it).
 #[pyclass(frozen, name = "LinearOvoSvm", module = "hexfeat._native")]
 pub struct PyLinearOvoSvm {
-    model: ModelFile,
+    pub(crate) model: ModelFile,
 }
 
 crate::model_common::model_pymethods! {
