@@ -9,10 +9,13 @@ interleaved by time, then finished; timed per emitted window (features + predict
 - ``baseline``: the same spec in NumPy/SciPy: each sensor's messages appended to a
   buffer, and once a window's samples are there, ``scipy.interpolate.PchipInterpolator``
   onto the window's grid, the NumPy reference of the 19 period features
-  (``ref_period``) and the scikit-learn pipeline's ``predict``.
+  (``ref_period``) and the scikit-learn pipeline's ``predict``;
+- ``offline`` (context): the same windows offline, ``cut_windows`` + the model's
+  ``FeatureSet`` + ``decision_function`` and ``predict`` on the whole run (the period
+  features of all windows in parallel).
 
-No target: the issue's budget is the servo stream's; this is the cost of the generic path
-(one window every 1.7 s).
+The stream runs in the core (``hexfeat_core::streaming::channels``); issue 17's budget is
+1.2x the offline cost of the same window (one window every 1.7 s).
 """
 
 from __future__ import annotations
@@ -123,4 +126,27 @@ def test_channel_stream_baseline(benchmark, setup):
         label="SciPy PCHIP + ref_period + scikit-learn",
     )
     out = benchmark.pedantic(lambda: _baseline(est, rec, msgs, n), rounds=3, iterations=1)
+    assert len(out) == n
+
+
+@pytest.mark.benchmark(group="channel stream")
+def test_channel_stream_offline(benchmark, setup):
+    model, _, rec, _, n = setup
+
+    def offline() -> list:
+        seg = cut_windows(rec, 1.7, 1.7, 100.0)
+        X = model.features(seg)
+        model.decision_function(X)
+        return list(model.predict(X))
+
+    assert offline() == [r.label for r in _hexfeat(model, rec, setup[3])]
+    tag(
+        benchmark,
+        CASE,
+        "offline",
+        items=n,
+        unit="window",
+        label="cut_windows + FeatureSet.transform + decision_function + predict",
+    )
+    out = benchmark(offline)
     assert len(out) == n
