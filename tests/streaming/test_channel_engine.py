@@ -121,3 +121,20 @@ def test_a_refused_chunk_changes_nothing(quad):
     assert stream.buffered_rows["imu"] == 0 and stream.next_window_start is None
     # after the refusals, the whole run streams as offline
     assert_equal_offline(model, replay(stream, rec, [13]), seg)
+
+
+def test_one_class_streams_any_model(quad):
+    """hexfeat.StreamingClassifier takes a feature-set model with its sensors (the
+    instance is a MultiChannelStreamingClassifier) and gives the same results."""
+    rec, model, seg = quad
+    one = hexfeat.StreamingClassifier(model, sensors=sensors_of(rec), keep_features=True)
+    assert isinstance(one, hexfeat.MultiChannelStreamingClassifier)
+    assert isinstance(one, hexfeat.StreamingClassifier)
+    assert one.window_s == 1.0 and one.hop == 0.25
+    assert_equal_offline(model, replay(one, rec, [9, 2, 31]), seg)
+    positional = hexfeat.StreamingClassifier(model, sensors_of(rec), 1.0, 0.5)
+    assert type(positional) is hexfeat.MultiChannelStreamingClassifier and positional.hop == 0.5
+    assert set(one.capacity_rows) == {"imu", "knee", "pressure"}
+    # without its sensors, a feature-set model is refused with the form it needs
+    with pytest.raises(hexfeat.ModelError, match=r"StreamingClassifier\(model, sensors=\.\.\.\)"):
+        hexfeat.StreamingClassifier(model)

@@ -256,6 +256,11 @@ impl PyChannelStream {
     }
 
     #[getter]
+    fn capacity_rows(&self) -> Vec<usize> {
+        self.inner.capacity_rows()
+    }
+
+    #[getter]
     fn next_window_start(&self) -> Option<f64> {
         self.inner.next_window_start()
     }

@@ -58,7 +58,13 @@ from hexfeat.errors import (
 )
 from hexfeat.features.channels import _name
 from hexfeat.features.featureset import FeatureSet
-from hexfeat.streaming.servo import StreamResult, _native_model, _result, _smoothing
+from hexfeat.streaming.servo import (
+    StreamingClassifier,
+    StreamResult,
+    _native_model,
+    _result,
+    _smoothing,
+)
 
 __all__ = ["DEFAULT_MAX_ROWS", "MultiChannelStreamingClassifier"]
 
@@ -79,8 +85,11 @@ def _metadata_seconds(model: Any, key: str) -> float | None:
         raise ModelError(f"model metadata {key!r}: expected seconds, got {text!r}") from None
 
 
-class MultiChannelStreamingClassifier:
+class MultiChannelStreamingClassifier(StreamingClassifier, feature_sets=True):
     """Classify the windows of a multi-channel recording as its samples arrive.
+
+    What :class:`hexfeat.StreamingClassifier` is for a feature-set model:
+    ``hexfeat.StreamingClassifier(model, sensors=...)`` builds one of these.
 
     ``model``: an exported hexfeat model carrying a :class:`~hexfeat.FeatureSet`
     (``feature_set=`` at export). ``sensors``: the sensor names and their channel names,
@@ -183,7 +192,7 @@ class MultiChannelStreamingClassifier:
                 f"(samples per sensor), got {max_rows!r}"
             )
         self._classes = np.asarray(model.classes_)
-        self._native = _native.ChannelStream(
+        self._engine = _native.ChannelStream(
             _native_model(model),
             fs.native_spec(channels),
             [(name, list(chans)) for name, chans in self._channels_of.items()],
@@ -200,7 +209,7 @@ class MultiChannelStreamingClassifier:
 
     def reset(self) -> None:
         """Forget every sample and result."""
-        self._native.reset()
+        self._engine.reset()
 
     @property
     def classes_(self) -> npt.NDArray[Any]:
@@ -230,27 +239,32 @@ class MultiChannelStreamingClassifier:
     @property
     def max_rows(self) -> int:
         """Most samples one sensor holds while windows wait."""
-        return int(self._native.max_rows)
+        return int(self._engine.max_rows)
 
     @property
     def duplicates(self) -> int:
         """Exact duplicate rows dropped since the last reset."""
-        return int(self._native.duplicates)
+        return int(self._engine.duplicates)
 
     @property
-    def buffered_rows(self) -> dict[str, int]:
+    def buffered_rows(self) -> dict[str, int]:  # type: ignore[override]
         """Samples held now, per sensor."""
-        return dict(zip(self._channels_of, self._native.buffered_rows, strict=True))
+        return dict(zip(self._channels_of, self._engine.buffered_rows, strict=True))
+
+    @property
+    def capacity_rows(self) -> dict[str, int]:  # type: ignore[override]
+        """Samples each sensor's buffer holds without growing."""
+        return dict(zip(self._channels_of, self._engine.capacity_rows, strict=True))
 
     @property
     def next_window_start(self) -> float | None:
         """Start time of the next window (``None`` until every sensor has sent a sample)."""
-        start: float | None = self._native.next_window_start
+        start: float | None = self._engine.next_window_start
         return start
 
     # -- input -------------------------------------------------------------------------
 
-    def push(self, sensor: str, t: Any, data: Any) -> list[StreamResult]:
+    def push(self, sensor: str, t: Any, data: Any) -> list[StreamResult]:  # type: ignore[override]
         """Push ``n`` samples of one sensor: ``t`` ``(n,)`` seconds, ``data`` ``(n, C)``
         (``(n,)`` for a one-channel sensor), channels in the order given at construction.
 
@@ -263,7 +277,7 @@ class MultiChannelStreamingClassifier:
             raise InputError(
                 f"sensor: unknown sensor {sensor!r} (sensors: {list(self._channels_of)})"
             )
-        raw = self._native.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
+        raw = self._engine.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
         classes = self._classes
         return [_result(classes, r) for r in raw]
 
@@ -271,7 +285,7 @@ class MultiChannelStreamingClassifier:
         """The windows still waiting, computed as the offline path does at the end of
         the recording; pushing again needs :meth:`reset`."""
         classes = self._classes
-        return [_result(classes, r) for r in self._native.finish()]
+        return [_result(classes, r) for r in self._engine.finish()]
 
     def __repr__(self) -> str:
         return (

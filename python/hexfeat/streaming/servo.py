@@ -13,8 +13,9 @@ outcomes are in ``docs/streaming.md``)::
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -111,7 +112,12 @@ def _result(classes: npt.NDArray[Any], r: tuple[Any, ...]) -> StreamResult:
 
 
 class StreamingClassifier:
-    """Classify servo samples as they arrive, window by window.
+    """Classify samples as they arrive, window by window, with any exported model.
+
+    ``StreamingClassifier(model, sensors={...}, ...)`` streams a feature-set model: the
+    instance is then a :class:`~hexfeat.MultiChannelStreamingClassifier` (that
+    subclass's constructor and ``push(sensor, t, data)``; the old name stays as the
+    explicit form). Without ``sensors`` it streams servo samples:
 
     ``model`` is an exported hexfeat model with a feature config (its windows and
     features). ``hop`` (seconds between window starts) defaults to the config's gait
@@ -124,6 +130,23 @@ class StreamingClassifier:
     """
 
     __slots__ = ("_classes", "_native")
+
+    #: The subclass that streams feature-set models (``feature_sets=True`` in its class
+    #: statement: :class:`hexfeat.MultiChannelStreamingClassifier`, which builds on
+    #: this module).
+    _feature_sets: ClassVar[type[StreamingClassifier] | None] = None
+
+    def __init_subclass__(cls, *, feature_sets: bool = False, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if feature_sets:
+            StreamingClassifier._feature_sets = cls
+
+    def __new__(cls, model: Any, *args: Any, **kwargs: Any) -> StreamingClassifier:
+        multi = StreamingClassifier._feature_sets
+        with_sensors = "sensors" in kwargs or bool(args and isinstance(args[0], Mapping))
+        if cls is StreamingClassifier and multi is not None and with_sensors:
+            return super().__new__(multi)
+        return super().__new__(cls)
 
     def __init__(
         self,
@@ -138,8 +161,9 @@ class StreamingClassifier:
         if native_model.config is None and native_model.feature_set is not None:
             raise ModelError(
                 "model: it carries a FeatureSet (multi-channel features), not the servo "
-                "window features this stream computes; stream it with "
-                "hexfeat.MultiChannelStreamingClassifier(model, sensors=...)"
+                "window features; stream it with its sensors: "
+                "hexfeat.StreamingClassifier(model, sensors=...) "
+                "(a hexfeat.MultiChannelStreamingClassifier)"
             )
         mode, k = _smoothing(smoothing)
         self._native = _native.StreamingClassifier(

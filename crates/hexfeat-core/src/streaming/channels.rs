@@ -394,6 +394,11 @@ impl ChannelStream {
         self.buffers.iter().map(Buffer::len).collect()
     }
 
+    /// Samples each sensor's buffer holds without growing.
+    pub fn capacity_rows(&self) -> Vec<usize> {
+        self.buffers.iter().map(|b| b.t.capacity()).collect()
+    }
+
     /// Start time of the next window (None until every sensor has sent a sample).
     pub fn next_window_start(&self) -> Option<f64> {
         self.t0
