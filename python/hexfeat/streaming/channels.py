@@ -176,12 +176,6 @@ class MultiChannelStreamingClassifier(StreamingClassifier, feature_sets=True):
                 f"hop_s: {self._hop!r} s gives more than {_native.MAX_WINDOWS} windows per "
                 f"window of {self._window_s} s (at least {least:g} s)"
             )
-        if round(self._window_s * self._rate) < 2:
-            raise ConfigError(f"window_s: {self._window_s} s is fewer than 2 samples")
-        self._max_gap = self._window_s if max_gap is None else positive_number("max_gap", max_gap)
-        mode, k = _smoothing(smoothing)
-        if k is not None and k < 1:
-            raise ConfigError(f"smoothing: must smooth over at least 1 window, got {k}")
         if (
             isinstance(max_rows, (bool, np.bool_))
             or not isinstance(max_rows, (int, np.integer))
@@ -191,6 +185,12 @@ class MultiChannelStreamingClassifier(StreamingClassifier, feature_sets=True):
                 f"max_rows: expected an integer from 4 to {_native.MAX_BUFFERED_ROWS} "
                 f"(samples per sensor), got {max_rows!r}"
             )
+        if round(self._window_s * self._rate) < 2:
+            raise ConfigError(f"window_s: {self._window_s} s is fewer than 2 samples")
+        self._max_gap = self._window_s if max_gap is None else positive_number("max_gap", max_gap)
+        mode, k = _smoothing(smoothing)
+        if k is not None and k < 1:
+            raise ConfigError(f"smoothing: must smooth over at least 1 window, got {k}")
         self._classes = np.asarray(model.classes_)
         self._engine = _native.ChannelStream(
             _native_model(model),

@@ -40,18 +40,18 @@ use crate::model::classifier::Classifier;
 use crate::pchip::{Hermite, Located};
 use crate::resample::{grid_count, window_offset};
 use crate::streaming::{Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS};
-use crate::window::MAX_WINDOWS;
+use crate::window::{window_origin, MAX_WINDOWS};
 
 /// Samples one sensor may hold while windows wait: 2^22, 70 minutes of a 1 kHz sensor.
 pub const DEFAULT_MAX_ROWS: usize = 1 << 22;
 
-/// `(t_ref, frac)`: the origin the grid is interpolated from, `t0 = t_ref + frac`; the
-/// grid `t0 + k / rate` is computed as `frac + k / rate` on the offsets `t - t_ref`.
-/// Here `t_ref = 0`: the grid on the timestamps themselves, as the offline resampling
-/// computes it.
+/// `(t_ref, frac)`: the origin the grid is interpolated from, `t0 = t_ref + frac` with
+/// `t_ref` the whole seconds of `t0`; the grid `t0 + k / rate` is computed as `frac + k
+/// / rate` on the offsets `t - t_ref`, as the offline resampling computes it
+/// ([`crate::resample`], [`crate::window::window_origin`]): exact for Unix times.
 #[inline]
 pub fn grid_origin(t0: f64) -> (f64, f64) {
-    (0.0, t0)
+    window_origin(t0)
 }
 
 /// One sensor of a stream: its name and channel names.
@@ -76,6 +76,17 @@ pub struct ChannelStreamOptions {
     pub keep_features: bool,
     /// Most samples one sensor holds while windows wait (4 ..= [`MAX_BUFFERED_ROWS`]).
     pub max_rows: usize,
+}
+
+/// The state a push or finish may change (see [`ChannelStream::restore`]).
+#[derive(Debug, Clone, Copy)]
+struct Saved {
+    sensor: usize,
+    rows: usize,
+    first: Option<f64>,
+    t0: Option<f64>,
+    next: usize,
+    duplicates: u64,
 }
 
 /// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`).
@@ -438,13 +449,10 @@ impl ChannelStream {
         self.duplicates = 0;
     }
 
-    /// Grid sample of window `m`'s first point: the sample of the window's start time
-    /// `t0 + round(m hop rate) / rate` as the offline cutting finds it (a start within
-    /// 1e-6 of a sample is that sample).
-    pub fn start(&self, t0: f64, m: usize) -> i64 {
-        let k = window_offset(m, self.hop, self.rate);
-        let s = t0 + k as f64 / self.rate;
-        ((s - t0) * self.rate - 1e-6).ceil() as i64
+    /// Grid sample of window `m`'s first point, `round(m hop rate)` (the window rule of
+    /// [`crate::resample::window_offsets`], as `cut_windows` gives it).
+    pub fn start(&self, _t0: f64, m: usize) -> i64 {
+        window_offset(m, self.hop, self.rate) as i64
     }
 
     /// Push the samples of sensor `sensor` (an index, [`ChannelStream::sensor_index`]):
@@ -526,6 +534,10 @@ impl ChannelStream {
                 self.full_message(sensor, n_keep),
             ));
         }
+        // A push is a transaction: what it changes is saved (the rows it appends are
+        // cut off again, samples are only dropped once its windows are computed), and
+        // an error while its windows are computed restores it.
+        let saved = self.save(sensor);
         self.duplicates += (n - n_keep) as u64;
         if n_keep == 0 {
             return Ok(Vec::new());
@@ -549,13 +561,52 @@ impl ChannelStream {
             }
         }
         let mut out = Vec::new();
-        self.advance(&mut out, false)?;
+        let mut history = None;
+        if let Err(e) = self.advance(&mut out, false, &mut history) {
+            self.restore(saved, history);
+            return Err(e);
+        }
+        self.trim();
+        Ok(out)
+    }
+
+    /// What a push or finish may change, to undo it ([`ChannelStream::restore`]).
+    fn save(&self, sensor: usize) -> Saved {
+        let b = &self.buffers[sensor];
+        Saved {
+            sensor,
+            rows: b.len(),
+            first: b.first,
+            t0: self.t0,
+            next: self.next,
+            duplicates: self.duplicates,
+        }
+    }
+
+    /// Undo a push or finish: cut the rows it appended, restore the window count, the
+    /// start, the duplicate count and (when windows were classified) the smoothing.
+    fn restore(&mut self, saved: Saved, history: Option<Smoother>) {
+        let b = &mut self.buffers[saved.sensor];
+        b.t.truncate(saved.rows);
+        b.x.truncate(saved.rows * b.c);
+        b.first = saved.first;
+        self.t0 = saved.t0;
+        self.next = saved.next;
+        self.duplicates = saved.duplicates;
+        if let Some(h) = history {
+            self.smoother = h;
+        }
+    }
+
+    /// Drop every sensor's samples no window from the next on depends on.
+    fn trim(&mut self) {
         if let Some(t0) = self.t0 {
             let (t_ref, frac) = grid_origin(t0);
             let q = frac + self.start(t0, self.next) as f64 / self.rate;
-            self.buffers[sensor].drop_before(t_ref, q);
+            for b in &mut self.buffers {
+                b.drop_before(t_ref, q);
+            }
         }
-        Ok(out)
     }
 
     /// None when every sample is later than the one before it (the common case), else
@@ -640,7 +691,13 @@ impl ChannelStream {
     pub fn finish(&mut self) -> Result<Vec<WindowResult>> {
         let mut out = Vec::new();
         if !self.finished {
-            self.advance(&mut out, true)?;
+            let saved = self.save(0);
+            let mut history = None;
+            if let Err(e) = self.advance(&mut out, true, &mut history) {
+                self.restore(saved, history);
+                return Err(e);
+            }
+            self.trim();
             self.finished = true;
         }
         Ok(out)
@@ -663,7 +720,14 @@ impl ChannelStream {
     }
 
     /// Compute every window that is complete (or, `at_end`, that exists).
-    fn advance(&mut self, out: &mut Vec<WindowResult>, at_end: bool) -> Result<()> {
+    /// `history` receives the smoothing history before the first window computed, to
+    /// undo the call; samples are not dropped here ([`ChannelStream::trim`]).
+    fn advance(
+        &mut self,
+        out: &mut Vec<WindowResult>,
+        at_end: bool,
+        history: &mut Option<Smoother>,
+    ) -> Result<()> {
         if self.buffers.iter().any(|b| b.first.is_none()) {
             return Ok(());
         }
@@ -707,12 +771,11 @@ impl ChannelStream {
             } else if self.buffers.iter().any(|b| b.after(t_ref, last) < 2) {
                 break;
             }
+            if history.is_none() && self.smoothing.is_some() {
+                *history = Some(self.smoother.clone());
+            }
             let r = self.window(t0, k2.max(0) as usize, limit)?;
             self.next += r.n_windows;
-            let q = frac + self.start(t0, self.next) as f64 / rate;
-            for b in &mut self.buffers {
-                b.drop_before(t_ref, q);
-            }
             out.push(r);
         }
         Ok(())
@@ -802,8 +865,9 @@ impl ChannelStream {
     }
 
     /// Every channel on the window's grid into `scratch.window` (row-major, `n × C`);
-    /// false when a value is not finite (an overflow of the interpolant).
-    fn resample_window(&mut self, t0: f64, k2: usize) -> bool {
+    /// the sensor with a value that is not finite (an overflow of the interpolant), if
+    /// any.
+    fn resample_window(&mut self, t0: f64, k2: usize) -> Option<usize> {
         let (t_ref, frac) = grid_origin(t0);
         let n = self.n;
         let n_channels = self.spec.n_channels();
@@ -833,7 +897,12 @@ impl ChannelStream {
             }
             col0 += b.c;
         }
-        sc.window.iter().all(|v| v.is_finite())
+        let bad = sc.window.iter().position(|v| !v.is_finite())? % n_channels;
+        let mut col = 0;
+        self.buffers.iter().position(|b| {
+            col += b.c;
+            bad < col
+        })
     }
 
     /// Window `self.next`, first grid sample `k2`: its result (for a gap, one result
@@ -852,9 +921,10 @@ impl ChannelStream {
             let stop = self.gap_stop(t0, m, gap_end, limit);
             return Ok(self.skipped(t0, m, stop - m, first, reason));
         }
-        if !self.resample_window(t0, k2) {
+        if let Some(s) = self.resample_window(t0, k2) {
             let reason = SkipReason::Overflow(format!(
-                "the window starting at t = {first} s: the interpolated samples are not finite (the slopes of the data overflow double precision)"
+                "sensor '{}': the window starting at t = {first} s: the interpolated samples are not finite (the slopes of the data overflow double precision)",
+                self.sensors[s].name
             ));
             return Ok(self.skipped(t0, m, 1, first, reason));
         }

@@ -125,8 +125,7 @@ fn offline(rec: &Rec, hop: f64) -> (Vec<f64>, Vec<Option<Vec<f64>>>) {
     let mut starts = Vec::new();
     let mut feats = Vec::new();
     for k in window_offsets(count, n, hop, 50.0).unwrap() {
-        let st = t0 + k as f64 / 50.0;
-        let k2 = ((st - t0) * 50.0 - 1e-6).ceil() as usize;
+        let k2 = k;
         if k2 + n > g.t.len() {
             continue;
         }
@@ -335,4 +334,137 @@ fn a_huge_value_skips_its_windows_and_the_stream_goes_on() {
     let at = kinds.iter().position(|&k| k == "overflow");
     assert!(at.is_some(), "{kinds:?}");
     assert!(kinds[at.unwrap_or(0)..].contains(&"ok"), "{kinds:?}");
+}
+
+#[test]
+fn unix_times_stream_as_the_times_shifted_by_whole_seconds() {
+    // times on a 2^-10 s lattice: exact near 1.7e9 s
+    let mut rec = recording(5.0);
+    for t in rec.t.iter_mut() {
+        for v in t.iter_mut() {
+            *v = (*v * 1024.0).round() / 1024.0;
+        }
+    }
+    let near = run(&mut stream(0.5), &rec, &messages(&rec, 3, 9));
+    for t in rec.t.iter_mut() {
+        for v in t.iter_mut() {
+            *v += 1.7e9;
+        }
+    }
+    let (starts, feats) = offline(&rec, 0.5);
+    let far = run(&mut stream(0.5), &rec, &messages(&rec, 4, 5));
+    assert_eq!(near.len(), far.len());
+    assert_eq!(far.len(), starts.len());
+    for (i, (a, b)) in near.iter().zip(&far).enumerate() {
+        assert_eq!(a.features, b.features, "window {i}");
+        assert_eq!(b.features.as_ref(), feats[i].as_ref());
+        assert_eq!(b.t_start.to_bits(), starts[i].to_bits());
+    }
+}
+
+/// The linear model, failing (an I/O error, not a skip reason) on one call of `scores`.
+struct Failing {
+    inner: LinearOvoSvm,
+    calls: std::sync::atomic::AtomicUsize,
+    fail_at: usize,
+}
+
+impl Classifier for Failing {
+    fn classes(&self) -> &[Label] {
+        self.inner.classes()
+    }
+    fn n_features(&self) -> usize {
+        self.inner.n_features()
+    }
+    fn n_scores(&self) -> usize {
+        self.inner.n_pairs()
+    }
+    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let n = self.calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        if n == self.fail_at {
+            return Err(Error::Io {
+                path: "model".into(),
+                reason: "disk on fire".into(),
+            });
+        }
+        self.inner.decision_function(x)
+    }
+    fn choose(&self, scores: &[f64]) -> usize {
+        self.inner.vote(scores)
+    }
+}
+
+#[test]
+fn a_failure_after_some_windows_of_a_chunk_undoes_the_whole_chunk() {
+    let rec = recording(6.0);
+    for smoothing in [
+        None,
+        Some(Smoothing::Majority(3)),
+        Some(Smoothing::SumScores(2)),
+    ] {
+        let make = |fail_at| {
+            let m = Failing {
+                inner: model(spec().n_features()),
+                calls: 0.into(),
+                fail_at,
+            };
+            ChannelStream::new(
+                Box::new(m),
+                spec(),
+                stream(0.5).sensors().to_vec(),
+                ChannelStreamOptions {
+                    smoothing,
+                    ..options(0.5)
+                },
+            )
+            .unwrap()
+        };
+        let n0 = rec.t[0].len() / 4;
+        let n1 = rec.t[1].len() / 4;
+        let first = |st: &mut ChannelStream| {
+            let mut r = st
+                .push(1, &rec.t[1][..n1], &rec.x[1][..n1 * 2], &[n1, 2])
+                .unwrap();
+            r.extend(
+                st.push(0, &rec.t[0][..n0], &rec.x[0][..n0 * 3], &[n0, 3])
+                    .unwrap(),
+            );
+            r.extend(
+                st.push(
+                    1,
+                    &rec.t[1][n1..],
+                    &rec.x[1][n1 * 2..],
+                    &[rec.t[1].len() - n1, 2],
+                )
+                .unwrap(),
+            );
+            r
+        };
+        let big = |st: &mut ChannelStream| {
+            st.push(
+                0,
+                &rec.t[0][n0..],
+                &rec.x[0][n0 * 3..],
+                &[rec.t[0].len() - n0, 3],
+            )
+        };
+        let mut fresh = make(usize::MAX);
+        let mut want = first(&mut fresh);
+        let done = want.len();
+        want.extend(big(&mut fresh).unwrap());
+        want.extend(fresh.finish().unwrap());
+        assert!(want.len() > done + 4);
+        // the third window of the big chunk fails: the chunk is undone as a whole
+        let mut st = make(done + 3);
+        let mut got = first(&mut st);
+        let before = (st.buffered_rows(), st.next_window_start(), st.duplicates());
+        assert!(matches!(big(&mut st), Err(Error::Io { .. })));
+        assert_eq!(
+            (st.buffered_rows(), st.next_window_start(), st.duplicates()),
+            before
+        );
+        got.extend(big(&mut st).unwrap());
+        got.extend(st.finish().unwrap());
+        assert_eq!(got, want, "smoothing {smoothing:?}");
+    }
 }
