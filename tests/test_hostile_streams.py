@@ -240,7 +240,7 @@ def test_refused_chunks_leave_the_stream_as_it_was(mc, monkeypatch):
     stream = hexfeat.MultiChannelStreamingClassifier(model, SENSORS, keep_features=True)
     got = feed(stream, head)
     before = (stream.buffered_rows, stream.next_window_start, stream.duplicates)
-    last = float(stream._buf["imu"].t[-1])
+    last = max(float(t[-1]) for name, t, _ in head if name == "imu")
     later = last + 0.01 + np.arange(3) / 100
     refused = [
         ("imu", later, np.array([[0.0, 1.0], [np.nan, 0.0], [0.0, 0.0]])),  # non-finite
@@ -252,67 +252,20 @@ def test_refused_chunks_leave_the_stream_as_it_was(mc, monkeypatch):
         with pytest.raises(HexfeatError):
             stream.push(name, t, d)
         assert (stream.buffered_rows, stream.next_window_start, stream.duplicates) == before
-    # a failure while the chunk's windows are computed: everything is undone
-    calls = {"n": 0}
-
-    def failing(self, seg):
-        calls["n"] += 1
-        raise RuntimeError("disk on fire")
-
-    monkeypatch.setattr(FeatureSet, "transform", failing)
-    j = 0
-    while True:  # the pushes before the first window are accepted and return nothing
-        state = (stream.buffered_rows, stream.next_window_start, stream._m)
-        name, t, d = tail[j]
-        try:
-            assert stream.push(name, t, d) == []
-        except RuntimeError:
-            break
-        j += 1
-    assert calls["n"] == 1
-    assert (stream.buffered_rows, stream.next_window_start, stream._m) == state
-    monkeypatch.undo()
-    got += feed(stream, tail[j:]) + stream.finish()
+    # a failure while the chunk's windows are computed undoes the chunk too: the
+    # windows are computed in the core, which tests it with a model failing after some
+    # windows of a chunk (hexfeat-core streaming::channels::tests,
+    # a_failure_after_some_windows_of_a_chunk_undoes_the_whole_chunk)
+    got += feed(stream, tail) + stream.finish()
     assert summary(got) == want
     # the recording's arrays are untouched
     np.testing.assert_array_equal(rec.sensors[0].data, mc_recording().sensors[0].data)
 
 
-@pytest.mark.parametrize("smoothing", [None, 3, ("sum", 2)])
-def test_a_failure_after_some_windows_of_a_chunk_undoes_them_all(mc, monkeypatch, smoothing):
-    rec, model = mc["rec"], mc["model"]
-    imu, pro = rec.sensors
-    first = [("pro", pro.t[:100], pro.data[:100]), ("imu", imu.t[:200], imu.data[:200])]
-    rest = [("pro", pro.t[100:], pro.data[100:])]
-    big = ("imu", imu.t[200:], imu.data[200:])  # completes many windows at once
-
-    def make():
-        s = hexfeat.MultiChannelStreamingClassifier(
-            model, SENSORS, smoothing=smoothing, keep_features=True
-        )
-        return s, feed(s, first) + feed(s, rest)
-
-    fresh, want = make()
-    want = summary(want + feed(fresh, [big]) + fresh.finish())
-    stream, got = make()
-    state = (stream.buffered_rows, stream.next_window_start, list(stream._history))
-    real = FeatureSet.transform
-    calls = {"n": 0}
-
-    def third_fails(self, seg):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise RuntimeError("disk on fire")
-        return real(self, seg)
-
-    monkeypatch.setattr(FeatureSet, "transform", third_fails)
-    with pytest.raises(RuntimeError):
-        stream.push(*big)
-    monkeypatch.undo()
-    assert calls["n"] == 3  # two windows were computed, then undone with the chunk
-    assert (stream.buffered_rows, stream.next_window_start, list(stream._history)) == state
-    got = summary(got + feed(stream, [big]) + stream.finish())
-    assert len(got) > 15 and got == want
+# A failure after some windows of a chunk (with and without smoothing) undoes the whole
+# chunk: the windows are computed in the core, which tests it with a failing model
+# (hexfeat-core, streaming::channels::tests,
+# a_failure_after_some_windows_of_a_chunk_undoes_the_whole_chunk).
 
 
 def test_a_chunk_past_the_row_cap_is_refused_whole(mc):
@@ -362,12 +315,11 @@ def test_a_silent_sensor_bounds_the_others_buffer_and_pushes_do_not_copy_it(mc):
     assert hexfeat.MultiChannelStreamingClassifier(model, SENSORS).max_rows == DEFAULT_MAX_ROWS
     stream.push("pro", np.array([0.0, 0.02]), np.zeros((2, 1)))
     stream.push("imu", np.arange(40_000) / 1000, np.zeros((40_000, 2)))
-    buf = stream._buf["imu"]
-    arrays, reallocations = buf._t, 0
+    capacity, reallocations = stream.capacity_rows["imu"], 0
     for i in range(2000):
         stream.push("imu", np.array([40.0 + i / 1000]), np.zeros((1, 2)))
-        if buf._t is not arrays:
-            arrays, reallocations = buf._t, reallocations + 1
+        if stream.capacity_rows["imu"] != capacity:
+            capacity, reallocations = stream.capacity_rows["imu"], reallocations + 1
     # pushes append in place: the buffer is reallocated only when it doubles
     assert reallocations <= 1
     assert stream.buffered_rows["imu"] == 42_000
