@@ -180,7 +180,10 @@ def test_caller_arrays_are_not_modified() -> None:
     np.testing.assert_array_equal(w, w0)
 
 
-def test_a_model_with_the_transfer_blocks_streams_as_offline() -> None:
+def test_a_model_with_the_transfer_blocks_is_refused_by_the_stream_clearly() -> None:
+    """The transfer blocks are computed offline only: the streaming engine runs in the
+    core, which has PeriodStats, PhaseBins and Spectrum; a model using another block
+    is a ModelError naming the block at construction, not a failure mid-stream."""
     from sklearn.naive_bayes import GaussianNB
 
     import hexfeat
@@ -205,12 +208,11 @@ def test_a_model_with_the_transfer_blocks_streams_as_offline() -> None:
         metadata={"window_s": "1.7", "hop_s": "1.7"},
     )
     rec = runs[0].recording
-    stream = hexfeat.MultiChannelStreamingClassifier(
-        model, {s.name: list(s.channels) for s in rec.sensors}, keep_features=True
+    with pytest.raises(hexfeat.ModelError, match="GravityAligned"):
+        hexfeat.MultiChannelStreamingClassifier(
+            model, {s.name: list(s.channels) for s in rec.sensors}
+        )
+    # offline, the model takes the features of its own set
+    np.testing.assert_array_equal(
+        model.predict_features(segs[:1]), model.predict(X[: len(segs[0])])
     )
-    res = []
-    for s in rec.sensors:  # one sensor after the other, in chunks of 37 samples
-        for i in range(0, s.t.size, 37):
-            res += stream.push(s.name, s.t[i : i + 37], s.data[i : i + 37])
-    res += stream.finish()
-    np.testing.assert_array_equal(np.array([r.features for r in res]), X[: len(segs[0])])

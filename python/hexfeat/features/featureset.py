@@ -164,8 +164,15 @@ class Extractor:
 
     def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
         """This block for the core (``hexfeat_core::Block``) over the channel indices
-        ``idx`` of a recording with ``channels``."""
-        raise NotImplementedError
+        ``idx`` of a recording with ``channels``. A block the core does not have yet is
+        a :class:`~hexfeat.ModelError`: its features are computed offline
+        (:meth:`FeatureSet.transform`), but a model using it cannot stream."""
+        raise ModelError(
+            f"feature set: the block {self.kind!r} is not in the core's streaming engine "
+            "yet (hexfeat_core::featureset has PeriodStats, PhaseBins and Spectrum); its "
+            "features are computed offline by FeatureSet.transform, but a model using it "
+            "cannot stream"
+        )
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Extractor) and self.to_dict() == other.to_dict()

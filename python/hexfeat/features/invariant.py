@@ -2,8 +2,9 @@
 de-meaned signals, vibration per unit of speed (docs/math.md §5).
 
 Every block here is computed from the samples of one window only (no statistic of the
-whole run), so a model carrying them streams with the same features as offline
-(:class:`hexfeat.MultiChannelStreamingClassifier`).
+whole run), so a stream could give the same features as offline; the streaming engine
+runs in the core, which does not have these blocks yet, so a model using them is refused
+by :class:`hexfeat.MultiChannelStreamingClassifier` with a clear error (offline only).
 
 - :class:`GravityAligned`: from an accelerometer ``a`` (3 channels) and optionally a
   gyroscope ``ω`` (3 channels), the window's gravity direction ``ĝ = ā / |ā|`` and the
