@@ -28,7 +28,7 @@ from hexfeat.cli.demo import cache_dir
 
 __all__ = ["SIM_RUNS", "STUDY_SEED", "run"]
 
-STUDY_VERSION = "study-v2"
+STUDY_VERSION = "study-v3"
 #: Runs per ground (40 s each, 20 epochs): about 50 periods per gait and ground.
 SIM_RUNS = 25
 STUDY_SEED = 2014
@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if getattr(args, "out", None) else root / STUDY_VERSION / "results"
     output_folder("--out", out)
     require("mujoco")
-    from hexfeat.evaluation.study import accuracy_table, forward_selection
+    from hexfeat.evaluation.study import accuracy_table, forward_selection, selection_table
     from hexfeat.sim.puppy import GAITS
 
     seed = int(getattr(args, "seed", STUDY_SEED))
@@ -205,6 +205,20 @@ def run(args: argparse.Namespace) -> int:
     )
     bar.update(float(len(rows)))
     _say(table.to_text(), quiet)
+    # the paper's protocol: accuracies after forward selection (naive Bayes scoring
+    # itself; the SVM's selection is too slow here, see docs/study.md)
+    protocol = selection_table(
+        X,
+        grounds,
+        gaits,
+        names,
+        pooled_gaits=list(GAITS),
+        max_features=SELECT_MAX,
+        runs=cv_runs,
+        folds=10,
+        seed=seed,
+    )
+    _say(protocol.to_text(), quiet)
     g = np.asarray(gaits)
     coord = g != "random"
     sel = forward_selection(
@@ -233,6 +247,7 @@ def run(args: argparse.Namespace) -> int:
         "n_periods": len(grounds),
         "n_features": int(X.shape[1]),
         "table": table.to_json(),
+        "protocol_table": protocol.to_json(),
         "selection_pooled": sel.to_json(),
         "selection_per_gait": {k: v.to_json() for k, v in per_gait_sel.items()},
         "pca_components_90": pca,
@@ -241,7 +256,9 @@ def run(args: argparse.Namespace) -> int:
     figs = try_figures("study", lambda: _figures(X, grounds, gaits, table, sel, out, seed))
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     (out / "study.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
-    (out / "study_table.txt").write_text(table.to_text(), encoding="utf-8")
+    (out / "study_table.txt").write_text(
+        table.to_text() + "\n" + protocol.to_text(), encoding="utf-8"
+    )
     if quiet:
         print(json.dumps(summary, indent=1))
     else:
