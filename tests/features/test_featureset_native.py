@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import hexfeat
 from hexfeat.evaluation.borealtc import borealtc_windows, export_shipped_model, read_borealtc
 from hexfeat.features.channels import MultiChannelRecording, Segments, Sensor, cut_windows
-from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.features.featureset import Extractor, FeatureSet, PeriodStats, PhaseBins, Spectrum
 
 BOREAL = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 
@@ -132,3 +132,32 @@ def test_sensors_at_other_rates():
         rate_hz=50.0,
     )
     assert windows_equal(fs, cut_windows(rec, 1.0, 0.3, 50.0)) > 10
+
+
+class Boom(Extractor):
+    """An extractor the core does not have: the first sample of each channel, or an
+    error chosen by the first sample."""
+
+    kind = "Boom"
+
+    def names(self, chans: list[str]) -> list[str]:
+        return [f"{c}.first" for c in chans]
+
+    def transform(self, seg: Segments, chans: list[str]) -> np.ndarray:
+        if seg.x[0, 0] > 100:
+            raise RuntimeError("disk on fire")
+        if seg.x[0, 0] < -100:
+            raise hexfeat.GaitPhaseError("no cycle here")
+        idx = [seg.channels.index(c) for c in chans]
+        return np.stack([seg.x[s, idx] for s in seg.starts.tolist()])
+
+
+def test_an_extractor_the_core_does_not_have_runs_through_its_transform():
+    fs = FeatureSet([PeriodStats(channels=["a.x"]), Boom(channels=["a.*"])], rate_hz=10.0)
+    x = np.cumsum(np.random.default_rng(3).normal(size=(90, 2)), axis=0)
+    assert windows_equal(fs, segments(x, ["a.x", "a.y"], 10.0, 30, 10)) == 7
+    spec = fs.native_spec(["a.x", "a.y"])
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        spec.window(np.full((30, 2), 1000.0))
+    with pytest.raises(hexfeat.GaitPhaseError, match="no cycle here"):
+        spec.window(np.full((30, 2), -1000.0))

@@ -12,7 +12,9 @@
 //!   nominal period `P fs`, as `FeatureConfig(fs, gait_period=P)` gives them), then the
 //!   phase-bin statistics of the channels ([`crate::channel_blocks::phase_bin_block`]);
 //! - [`Block::Spectrum`]: the frequency block of the channels
-//!   ([`crate::channel_blocks::spectrum_block`]).
+//!   ([`crate::channel_blocks::spectrum_block`]);
+//! - [`Block::External`]: a block computed outside the core ([`ExternalBlock`]: the
+//!   bindings call a Python extractor the core does not have), given the whole window.
 
 use crate::channel_blocks::{phase_bin_block, spectrum_block};
 use crate::error::{Error, Result};
@@ -24,8 +26,17 @@ use crate::spectrum::N_SHAPE_STATS;
 /// Most bins of a block (the core's bound on phase and frequency bins).
 pub const MAX_BINS: usize = 100_000;
 
+/// A block computed outside the core, e.g. by a Python extractor: `width` features of
+/// one window. Errors: `NoGaitCycle` / `EmptyPhaseBin` skip the window for its phase,
+/// `NonFiniteOutput` for an overflow; any other error is the caller's.
+pub trait ExternalBlock: Send + Sync + std::fmt::Debug {
+    /// The features of the window `x` (row-major, `n × n_channels`: every channel of
+    /// the set) into `out`.
+    fn features(&self, x: &[f64], n_channels: usize, out: &mut [f64]) -> Result<()>;
+}
+
 /// One extractor of a feature set, over resolved channel indices.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum Block {
     PeriodStats {
         channels: Vec<usize>,
@@ -40,6 +51,10 @@ pub enum Block {
         channels: Vec<usize>,
         n_bins: usize,
     },
+    External {
+        width: usize,
+        block: std::sync::Arc<dyn ExternalBlock>,
+    },
 }
 
 impl Block {
@@ -48,6 +63,7 @@ impl Block {
             Block::PeriodStats { channels }
             | Block::PhaseBins { channels, .. }
             | Block::Spectrum { channels, .. } => channels,
+            Block::External { .. } => &[],
         }
     }
 
@@ -58,13 +74,14 @@ impl Block {
             Block::PeriodStats { .. } => c * N_PERIOD_FEATURES,
             Block::PhaseBins { n_bins, .. } => c * n_bins * N_PHASE_STATS,
             Block::Spectrum { n_bins, .. } => c * (n_bins + N_SHAPE_STATS + 1),
+            Block::External { width, .. } => *width,
         }
     }
 }
 
 /// The blocks of a feature set over a recording of `n_channels` channels sampled at
 /// `rate_hz` on the common grid.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct FeatureSetSpec {
     blocks: Vec<Block>,
     n_channels: usize,
@@ -99,6 +116,16 @@ impl FeatureSetSpec {
         }
         for (i, b) in blocks.iter().enumerate() {
             let arg = format!("blocks[{i}].channels");
+            if let Block::External { width, .. } = b {
+                if *width == 0 || *width > crate::config::MAX_FEATURES {
+                    return Err(Error::config(
+                        &format!("blocks[{i}].width"),
+                        width,
+                        format!("must be between 1 and {}", crate::config::MAX_FEATURES),
+                    ));
+                }
+                continue;
+            }
             if b.channels().is_empty() {
                 return Err(Error::shape(&arg, "one or more channels", "none"));
             }
@@ -110,7 +137,7 @@ impl FeatureSetSpec {
                 ));
             }
             match b {
-                Block::PeriodStats { .. } => {}
+                Block::PeriodStats { .. } | Block::External { .. } => {}
                 Block::PhaseBins {
                     reference,
                     n_bins,
@@ -224,6 +251,10 @@ impl FeatureSetSpec {
             let width = b.n_features();
             let dst = &mut out[at..at + width];
             at += width;
+            if let Block::External { block, .. } = b {
+                block.features(x, c, dst)?;
+                continue;
+            }
             pick(x, c, b.channels(), &mut scratch.picked);
             let k = b.channels().len();
             match b {
@@ -255,6 +286,7 @@ impl FeatureSetSpec {
                     let v = phase_bin_block(&scratch.picked, k, &scratch.phi, *n_bins)?;
                     dst.copy_from_slice(&v);
                 }
+                Block::External { .. } => {}
                 Block::Spectrum { n_bins, .. } => {
                     if *n_bins > n / 2 + 1 {
                         self.check_window(n)?;

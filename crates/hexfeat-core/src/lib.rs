@@ -88,7 +88,7 @@ pub use channel_blocks::{phase_bin_block, spectrum_block};
 pub use config::FeatureConfig;
 pub use contact::{ContactConfig, ContactDetector, ContactOutcome, MAX_CONTACT_SERVOS};
 pub use error::{Error, Result};
-pub use featureset::{Block, FeatureScratch, FeatureSetSpec};
+pub use featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
 pub use kinematics::{Hexapod, LegGeometry};
 pub use layout::Layout;
 pub use leveling::{level_body, BodyLevel};

@@ -4,20 +4,99 @@
 use hexfeat_core::streaming::channels::{
     ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
 };
-use hexfeat_core::{AnyModel, Block, FeatureScratch, FeatureSetSpec, Smoothing};
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use hexfeat_core::error::Refusal;
+use hexfeat_core::{AnyModel, Block, ExternalBlock, FeatureScratch, FeatureSetSpec, Smoothing};
+use numpy::{
+    IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 
 use crate::args::{release_gil, slice};
-use crate::errors::{BindError, BindResult, ModelError};
+use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFiniteError};
 use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
 use crate::streaming::results;
 use crate::svm::PyLinearOvoSvm;
 
+thread_local! {
+    /// The Python exception of an external block, raised again once the core returns
+    /// (the block runs on the caller's thread, with the GIL taken back for the call).
+    static PY_ERROR: RefCell<Option<PyErr>> = const { RefCell::new(None) };
+}
+
+/// A core error as the binding raises it: the Python exception of an external block
+/// when one caused it.
+fn raised(e: hexfeat_core::Error) -> BindError {
+    match PY_ERROR.with(|slot| slot.borrow_mut().take()) {
+        Some(err) => BindError::Py(err),
+        None => BindError::Core(e),
+    }
+}
+
+/// A Python extractor the core does not have: `f(x)` with the window `x` `(n, C)` (every
+/// channel of the set) gives its `(width,)` features (`FeatureSet.native_spec` builds
+/// it from the extractor's `transform`).
+#[derive(Debug)]
+struct PyBlock {
+    f: Py<PyAny>,
+}
+
+impl ExternalBlock for PyBlock {
+    fn features(&self, x: &[f64], n_channels: usize, out: &mut [f64]) -> hexfeat_core::Result<()> {
+        Python::attach(|py| {
+            let n = x.len() / n_channels.max(1);
+            let called = PyArray1::from_slice(py, x)
+                .reshape([n, n_channels])
+                .and_then(|a| self.f.call1(py, (a,)))
+                .and_then(|v| {
+                    let a: PyReadonlyArray1<'_, f64> = v.extract(py)?;
+                    match a.as_slice() {
+                        Ok(v) if v.len() == out.len() => {
+                            out.copy_from_slice(v);
+                            Ok(())
+                        }
+                        _ => Err(ModelError::new_err(format!(
+                            "feature set: an extractor gave {} features for a window, its names say {}",
+                            a.len(),
+                            out.len()
+                        ))),
+                    }
+                });
+            let Err(err) = called else {
+                return Ok(());
+            };
+            let msg = err.value(py).to_string();
+            if err.is_instance_of::<GaitPhaseError>(py) {
+                return Err(hexfeat_core::Error::NoGaitCycle {
+                    arg: "feature set".into(),
+                    at: format!(" ({msg})"),
+                });
+            }
+            if err.is_instance_of::<NonFiniteError>(py) {
+                return Err(hexfeat_core::Error::NonFiniteOutput {
+                    arg: "feature set".into(),
+                    what: msg,
+                    value: f64::NAN,
+                    cause: "an extractor's features overflow".into(),
+                });
+            }
+            PY_ERROR.with(|slot| *slot.borrow_mut() = Some(err));
+            Err(hexfeat_core::Error::Refused {
+                kind: Refusal::Input,
+                arg: "feature set".into(),
+                reason: msg,
+            })
+        })
+    }
+}
+
 /// One block from its tuple: `("PeriodStats", channels)`, `("PhaseBins", channels,
 /// reference, n_bins, gait_period_s)` or `("Spectrum", channels, n_bins)`.
-fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
+fn core_block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
     let bad = || {
         BindError::Core(hexfeat_core::Error::Config {
             field: format!("blocks[{i}]"),
@@ -45,6 +124,27 @@ fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
             Block::Spectrum { channels, n_bins }
         }
         _ => return Err(bad()),
+    };
+    Ok(block)
+}
+
+/// `("External", f, width)`, or one of the core's blocks ([`core_block`]).
+fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
+    let kind: Option<String> = b.get_item(0).and_then(|k| k.extract()).ok();
+    if kind.as_deref() != Some("External") || b.len() != 3 {
+        return core_block(i, b);
+    }
+    let f = b.get_item(1)?;
+    let width: usize = b.get_item(2)?.extract()?;
+    if !f.is_callable() {
+        return Err(crate::errors::shape_error(
+            &format!("blocks[{i}]"),
+            "an external block needs a callable",
+        ));
+    }
+    let block = Block::External {
+        width,
+        block: Arc::new(PyBlock { f: f.unbind() }),
     };
     Ok(block)
 }
@@ -123,7 +223,8 @@ impl PyFeatureSetSpec {
         let mut out = vec![0.0; spec.n_features()];
         release_gil(py, flat.len(), || {
             spec.window_into(flat, &mut FeatureScratch::default(), &mut out)
-        })?;
+        })
+        .map_err(raised)?;
         Ok(out.into_pyarray(py))
     }
 }
@@ -205,14 +306,14 @@ impl PyChannelStream {
         let inner = &mut self.inner;
         // Always without the GIL, as the servo stream: a push that completes a window
         // costs tens of microseconds, the release well under one.
-        let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape))?;
+        let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape)).map_err(raised)?;
         Ok(results(py, out)?)
     }
 
     /// The windows still waiting, as the offline path computes them at the end.
     fn finish<'py>(&mut self, py: Python<'py>) -> BindResult<Bound<'py, PyList>> {
         let inner = &mut self.inner;
-        let out = release_gil(py, usize::MAX, || inner.finish())?;
+        let out = release_gil(py, usize::MAX, || inner.finish()).map_err(raised)?;
         Ok(results(py, out)?)
     }
 

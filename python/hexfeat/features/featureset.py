@@ -44,7 +44,7 @@ from __future__ import annotations
 import fnmatch
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -162,10 +162,12 @@ class Extractor:
         """``(len(seg), n_features)`` for the resolved channels ``chans``."""
         raise NotImplementedError
 
-    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...] | None:
         """This block for the core (``hexfeat_core::Block``) over the channel indices
-        ``idx`` of a recording with ``channels``."""
-        raise NotImplementedError
+        ``idx`` of a recording with ``channels``; ``None`` for an extractor the core does
+        not have (:meth:`FeatureSet.native_spec` then hands the core this extractor's
+        :meth:`transform` of one window)."""
+        return None
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Extractor) and self.to_dict() == other.to_dict()
@@ -420,11 +422,14 @@ class FeatureSet:
             )
         chans = list(channels)
         _, resolved = self._layout(chans)
-        blocks = [
-            e.native_block([chans.index(c) for c in ch], chans)
-            for e, ch in zip(self.extractors, resolved, strict=True)
-        ]
-        return _native.FeatureSetSpec(blocks, len(chans), self.rate_hz)
+        rate = self.rate_hz
+        blocks: list[tuple[Any, ...]] = []
+        for e, ch in zip(self.extractors, resolved, strict=True):
+            block = e.native_block([chans.index(c) for c in ch], chans)
+            if block is None:
+                block = ("External", _one_window(e, ch, chans, rate), len(e.names(ch)))
+            blocks.append(block)
+        return _native.FeatureSetSpec(blocks, len(chans), rate)
 
     def check_names(self, names: Sequence[str]) -> None:
         """Raise :class:`~hexfeat.ModelError` naming the first difference between
@@ -494,6 +499,27 @@ class FeatureSet:
 
     def __repr__(self) -> str:
         return f"FeatureSet({self.extractors!r}, rate_hz={self.rate_hz!r})"
+
+
+def _one_window(
+    e: Extractor, chans: list[str], channels: list[str], rate: float
+) -> Callable[[Array], Array]:
+    """``e``'s features of one window ``x`` ``(n, C)`` over ``channels`` (its
+    :meth:`Extractor.transform` of a one-window :class:`Segments`), for the core."""
+
+    def features(x: Array) -> Array:
+        n = x.shape[0]
+        seg = Segments(
+            t=np.arange(n) / rate,
+            x=x,
+            channels=channels,
+            rate_hz=rate,
+            starts=np.zeros(1, dtype=np.int64),
+            lengths=np.full(1, n, dtype=np.int64),
+        )
+        return np.ascontiguousarray(e.transform(seg, chans)[0], dtype=np.float64)
+
+    return features
 
 
 def feature_set_json(feature_set: FeatureSet | None) -> str | None:
