@@ -3,7 +3,9 @@ de-meaned signals, vibration per unit of speed (docs/math.md §5).
 
 Every block here is computed from the samples of one window only (no statistic of the
 whole run), so a model carrying them streams with the same features as offline
-(:class:`hexfeat.MultiChannelStreamingClassifier`).
+(:class:`hexfeat.MultiChannelStreamingClassifier`): the core does not have these blocks,
+so its engine hands each window to their :meth:`transform` (an external block of
+:meth:`hexfeat.FeatureSet.native_spec`).
 
 - :class:`GravityAligned`: from an accelerometer ``a`` (3 channels) and optionally a
   gyroscope ``ω`` (3 channels), the window's gravity direction ``ĝ = ā / |ā|`` and the
