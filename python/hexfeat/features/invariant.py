@@ -2,9 +2,10 @@
 de-meaned signals, vibration per unit of speed (docs/math.md §5).
 
 Every block here is computed from the samples of one window only (no statistic of the
-whole run), so a stream could give the same features as offline; the streaming engine
-runs in the core, which does not have these blocks yet, so a model using them is refused
-by :class:`hexfeat.MultiChannelStreamingClassifier` with a clear error (offline only).
+whole run), so a model carrying them streams with the same features as offline
+(:class:`hexfeat.MultiChannelStreamingClassifier`): the core does not have these blocks,
+so its engine hands each window to their :meth:`transform` (an external block of
+:meth:`hexfeat.FeatureSet.native_spec`).
 
 - :class:`GravityAligned`: from an accelerometer ``a`` (3 channels) and optionally a
   gyroscope ``ω`` (3 channels), the window's gravity direction ``ĝ = ā / |ā|`` and the
