@@ -63,36 +63,32 @@
 //! # Ok::<(), hexfeat_core::Error>(())
 //! ```
 
-pub mod channel_blocks;
-pub mod config;
-pub mod contact;
 pub mod error;
-pub mod featureset;
-pub mod kinematics;
-pub mod layout;
-pub mod leveling;
-pub mod leveling_batch;
+pub mod features;
 pub mod model;
-pub mod pchip;
-pub mod period;
-pub mod phase;
-pub mod phase_stats;
-pub mod recording;
-pub mod resample;
-pub mod servo_log;
-pub mod spectrum;
+pub mod robot;
 pub mod streaming;
-pub mod window;
 
-pub use channel_blocks::{phase_bin_block, spectrum_block};
-pub use config::FeatureConfig;
-pub use contact::{ContactConfig, ContactDetector, ContactOutcome, MAX_CONTACT_SERVOS};
+// The stage modules under their earlier paths (`hexfeat_core::pchip`, ...), for users of
+// the crate; inside it, paths name the folders.
+pub use features::{
+    channel_blocks, config, featureset, layout, pchip, period, phase, phase_stats, recording,
+    resample, servo_log, spectrum, window,
+};
+pub use robot::{contact, kinematics, leveling, leveling_batch};
+
 pub use error::{Error, Result};
-pub use featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
-pub use kinematics::{Hexapod, LegGeometry};
-pub use layout::Layout;
-pub use leveling::{level_body, BodyLevel};
-pub use leveling_batch::{level_body_batch, BodyLevelBatch};
+pub use features::channel_blocks::{phase_bin_block, spectrum_block};
+pub use features::config::FeatureConfig;
+pub use features::featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
+pub use features::layout::Layout;
+pub use features::period::{
+    channel_period_features, period_feature_names, period_features, period_features_batch,
+    PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
+};
+pub use features::recording::{PhaseErrors, RecordingFeatures};
+pub use features::servo_log::ServoLog;
+pub use features::window::{WindowExtractor, WindowScratch};
 pub use model::any_model::{AnyModel, SavedModel};
 pub use model::classifier::Classifier;
 pub use model::classifier::{Label, Scaler};
@@ -100,13 +96,10 @@ pub use model::kernel_svm::{Kernel, KernelOvoSvm};
 pub use model::model_file::ModelFile;
 pub use model::naive_bayes::GaussianNaiveBayes;
 pub use model::svm::LinearOvoSvm;
-pub use period::{
-    channel_period_features, period_feature_names, period_features, period_features_batch,
-    PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
-};
-pub use recording::{PhaseErrors, RecordingFeatures};
-pub use servo_log::ServoLog;
+pub use robot::contact::{ContactConfig, ContactDetector, ContactOutcome, MAX_CONTACT_SERVOS};
+pub use robot::kinematics::{Hexapod, LegGeometry};
+pub use robot::leveling::{level_body, BodyLevel};
+pub use robot::leveling_batch::{level_body_batch, BodyLevelBatch};
 pub use streaming::{
     Outcome, SkipReason, Smoothing, StreamOptions, StreamingClassifier, WindowResult,
 };
-pub use window::{WindowExtractor, WindowScratch};

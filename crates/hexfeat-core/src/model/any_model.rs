@@ -12,8 +12,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::FeatureConfig;
 use crate::error::{Error, Result};
+use crate::features::config::FeatureConfig;
 use crate::model::classifier::{Classifier, Label, Scaler};
 use crate::model::kernel_svm::{Kernel, KernelOvoSvm};
 use crate::model::model_file::{

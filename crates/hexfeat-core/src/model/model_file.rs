@@ -45,9 +45,9 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::config::FeatureConfig;
 use crate::error::{Error, Result};
-use crate::layout::Layout;
+use crate::features::config::FeatureConfig;
+use crate::features::layout::Layout;
 use crate::model::classifier::{Label, Scaler};
 use crate::model::svm::LinearOvoSvm;
 

@@ -1,7 +1,7 @@
 //! The multi-channel stream: samples of several sensors pushed as they arrive (any
 //! chunk size, sensors in any order), a result for every window of the common grid,
 //! equal bit for bit to the offline path (`cut_windows` + the feature set + the model,
-//! `hexfeat.features.channels` and [`crate::resample`]).
+//! `hexfeat.features.channels` and [`crate::features::resample`]).
 //!
 //! ## The rule of exact equality
 //!
@@ -35,12 +35,12 @@
 use std::fmt;
 
 use crate::error::{Error, Refusal, Result};
-use crate::featureset::{FeatureScratch, FeatureSetSpec};
+use crate::features::featureset::{FeatureScratch, FeatureSetSpec};
+use crate::features::pchip::{Hermite, Located};
+use crate::features::resample::{grid_count, window_offset};
+use crate::features::window::{window_origin, MAX_WINDOWS};
 use crate::model::classifier::Classifier;
-use crate::pchip::{Hermite, Located};
-use crate::resample::{grid_count, window_offset};
 use crate::streaming::{Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS};
-use crate::window::{window_origin, MAX_WINDOWS};
 
 /// Samples one sensor may hold while windows wait: 2^22, 70 minutes of a 1 kHz sensor.
 pub const DEFAULT_MAX_ROWS: usize = 1 << 22;
@@ -48,7 +48,7 @@ pub const DEFAULT_MAX_ROWS: usize = 1 << 22;
 /// `(t_ref, frac)`: the origin the grid is interpolated from, `t0 = t_ref + frac` with
 /// `t_ref` the whole seconds of `t0`; the grid `t0 + k / rate` is computed as `frac + k
 /// / rate` on the offsets `t - t_ref`, as the offline resampling computes it
-/// ([`crate::resample`], [`crate::window::window_origin`]): exact for Unix times.
+/// ([`crate::features::resample`], [`crate::features::window::window_origin`]): exact for Unix times.
 #[inline]
 pub fn grid_origin(t0: f64) -> (f64, f64) {
     window_origin(t0)
@@ -309,13 +309,13 @@ impl ChannelStream {
                 format!("is fewer than 2 samples at {rate} Hz"),
             ));
         }
-        if n_f > crate::config::MAX_GRID as f64 {
+        if n_f > crate::features::config::MAX_GRID as f64 {
             return Err(Error::config(
                 "window_s",
                 window_s,
                 format!(
                     "gives more than {} grid samples at {rate} Hz",
-                    crate::config::MAX_GRID
+                    crate::features::config::MAX_GRID
                 ),
             ));
         }
@@ -450,7 +450,7 @@ impl ChannelStream {
     }
 
     /// Grid sample of window `m`'s first point, `round(m hop rate)` (the window rule of
-    /// [`crate::resample::window_offsets`], as `cut_windows` gives it).
+    /// [`crate::features::resample::window_offsets`], as `cut_windows` gives it).
     pub fn start(&self, _t0: f64, m: usize) -> i64 {
         window_offset(m, self.hop, self.rate) as i64
     }

@@ -1,9 +1,9 @@
 //! Tests of the streaming classifier (its own file to keep `streaming.rs` short).
 
 use super::*;
-use crate::config::FeatureConfig;
+use crate::features::config::FeatureConfig;
+use crate::features::recording::PhaseErrors;
 use crate::model::svm::{Label, LinearOvoSvm};
-use crate::recording::PhaseErrors;
 
 const S: usize = 6;
 

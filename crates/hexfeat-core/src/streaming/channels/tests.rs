@@ -2,10 +2,10 @@
 //! feature set, the model) on two sensors at different rates, in random chunkings.
 
 use super::*;
-use crate::featureset::Block;
+use crate::features::featureset::Block;
+use crate::features::resample::{resample, window_offsets, SensorSamples};
 use crate::model::classifier::Label;
 use crate::model::svm::LinearOvoSvm;
-use crate::resample::{resample, window_offsets, SensorSamples};
 
 struct Rec {
     t: Vec<Vec<f64>>,

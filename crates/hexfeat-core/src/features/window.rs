@@ -1,13 +1,13 @@
 //! The 660-feature window: grid, interpolation, error, phase bins, statistics, spectrum.
 
-use crate::config::FeatureConfig;
 use crate::error::{short, Error, Result};
-use crate::layout::Layout;
-use crate::pchip::{Hermite, Located};
-use crate::phase::{gait_phase_into, phase_bin, PhaseScratch};
-use crate::phase_stats::{bin_statistics, N_PHASE_STATS};
-use crate::servo_log::ServoLog;
-use crate::spectrum::{Spectrum, SpectrumScratch, N_SHAPE_STATS};
+use crate::features::config::FeatureConfig;
+use crate::features::layout::Layout;
+use crate::features::pchip::{Hermite, Located};
+use crate::features::phase::{gait_phase_into, phase_bin, PhaseScratch};
+use crate::features::phase_stats::{bin_statistics, N_PHASE_STATS};
+use crate::features::servo_log::ServoLog;
+use crate::features::spectrum::{Spectrum, SpectrumScratch, N_SHAPE_STATS};
 
 /// Most windows one call may produce; beyond it the hop is surely a mistake.
 pub const MAX_WINDOWS: usize = 50_000_000;

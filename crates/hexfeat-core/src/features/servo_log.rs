@@ -1,7 +1,7 @@
 //! A validated servo recording: timestamps, goal and actual positions.
 
 use crate::error::{check_finite, Error, Result};
-use crate::pchip::check_increasing;
+use crate::features::pchip::check_increasing;
 
 /// Timestamps and positions of `S` servos over `n` samples, stored column by column.
 ///

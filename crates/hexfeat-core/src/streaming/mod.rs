@@ -44,11 +44,11 @@ use std::collections::VecDeque;
 use std::fmt;
 
 use crate::error::{check_finite, Error, Result};
-use crate::model::classifier::Classifier;
-use crate::servo_log::{chunk_shape, ServoLog};
-use crate::window::{
+use crate::features::servo_log::{chunk_shape, ServoLog};
+use crate::features::window::{
     check_stream_hop, window_offset, window_origin, WindowExtractor, WindowScratch,
 };
+use crate::model::classifier::Classifier;
 
 /// Most rows the buffer holds while waiting for a window (e.g. a servo whose clock
 /// lags the others keeps `t_last` back): 16.7 M rows, the default row cap.
@@ -314,7 +314,7 @@ impl Rows {
 /// `off` seconds after `t0`, as the window grid locates it (the last interval also
 /// holds `x[n-1]`); `x.len() >= 2`.
 fn interval(x: &[f64], t0: f64, off: f64, q: f64) -> usize {
-    crate::pchip::interval_at(x, t0, off, q)
+    crate::features::pchip::interval_at(x, t0, off, q)
 }
 
 /// Samples pushed as they arrive, classified window by window (see the module docs).

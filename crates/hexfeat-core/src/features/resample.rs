@@ -4,14 +4,14 @@
 //! - The **span** every sensor covers is `[t0, t1]`: `t0` the latest first timestamp,
 //!   `t1` the earliest last one. There is no extrapolation.
 //! - The **grid** is `t0 + k / rate` for `k = 0 ..` while `<= t1` ([`grid_size`]).
-//! - Every channel is interpolated onto it by PCHIP ([`crate::pchip`]); a sensor's
+//! - Every channel is interpolated onto it by PCHIP ([`crate::features::pchip`]); a sensor's
 //!   timestamps are located on the grid once and shared by its channels.
 //! - **Window** `m` of `n` grid samples starts on grid sample `round(m * hop * rate)`
 //!   (ties to even, as Python's `round`) and exists while it ends inside the grid
 //!   counted by [`grid_count`] ([`window_offsets`]).
 //!
 //! The grid is interpolated on offsets: with `(t_ref, frac)` of
-//! [`crate::window::window_origin`] (`t_ref` the whole seconds of `t0`), every sensor's
+//! [`crate::features::window::window_origin`] (`t_ref` the whole seconds of `t0`), every sensor's
 //! times are taken as `t - t_ref` (exact for Unix times) and the grid as `frac + k /
 //! rate`, so `t0 + k / rate` rounded to the ~2e-7 s resolution of a time near 1.7e9 s
 //! is never interpolated at (for `|t0| < 1` this is the grid `t0 + k / rate` on the
@@ -22,8 +22,8 @@
 use rayon::prelude::*;
 
 use crate::error::{check_finite, Error, Result};
-use crate::pchip::{check_increasing, Hermite, Located};
-use crate::window::{window_origin, MAX_WINDOWS};
+use crate::features::pchip::{check_increasing, Hermite, Located};
+use crate::features::window::{window_origin, MAX_WINDOWS};
 
 /// Most grid values (samples × channels) one resampling may produce (16 GB of `f64`).
 pub const MAX_GRID_VALUES: usize = 2_000_000_000;
@@ -267,7 +267,7 @@ pub fn resample(sensors: &[SensorSamples<'_>], rate: f64) -> Result<Grid> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pchip::pchip;
+    use crate::features::pchip::pchip;
 
     fn sensor<'a>(t: &'a [f64], data: &'a [f64], c: usize) -> SensorSamples<'a> {
         SensorSamples {

@@ -3,8 +3,8 @@
 use rayon::prelude::*;
 
 use crate::error::{try_zeroed, Error, Result};
-use crate::servo_log::ServoLog;
-use crate::window::{
+use crate::features::servo_log::ServoLog;
+use crate::features::window::{
     window_count, window_offset, window_origin, window_starts, WindowExtractor, WindowScratch,
 };
 

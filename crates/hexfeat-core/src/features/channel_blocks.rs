@@ -14,8 +14,8 @@
 use std::cell::RefCell;
 
 use crate::error::{check_finite, Error, Result};
-use crate::phase_stats::{bin_statistics, N_PHASE_STATS as N_BIN_STATS};
-use crate::spectrum::{Spectrum, SpectrumScratch, N_SHAPE_STATS};
+use crate::features::phase_stats::{bin_statistics, N_PHASE_STATS as N_BIN_STATS};
+use crate::features::spectrum::{Spectrum, SpectrumScratch, N_SHAPE_STATS};
 
 /// Rows of a row-major `(rows, n_channels)` array `x`.
 fn rows(x: &[f64], n_channels: usize) -> Result<usize> {

@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 
 use crate::error::{check_finite, Error, Result};
-use crate::leveling::level_into;
+use crate::robot::leveling::level_into;
 
 /// Stances per rayon task: one leveling takes well under a microsecond.
 const MIN_STANCES_PER_TASK: usize = 128;
@@ -116,7 +116,7 @@ fn in_stance(e: Error, s: usize) -> Error {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::leveling::level_body;
+    use crate::robot::leveling::level_body;
 
     const XY: [(f64, f64); 6] = [
         (0.2, 0.15),

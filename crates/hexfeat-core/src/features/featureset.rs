@@ -6,22 +6,22 @@
 //! indices here; the blocks are laid out one after another in the set's order:
 //!
 //! - [`Block::PeriodStats`]: Hoffmann's 19 period features per channel
-//!   ([`crate::period`]), channel after channel;
+//!   ([`crate::features::period`]), channel after channel;
 //! - [`Block::PhaseBins`]: the gait phase of the window from the `reference` channel
-//!   ([`crate::phase::gait_phase_into`] with `D = max(1, round(0.5 P fs))` and the
+//!   ([`crate::features::phase::gait_phase_into`] with `D = max(1, round(0.5 P fs))` and the
 //!   nominal period `P fs`, as `FeatureConfig(fs, gait_period=P)` gives them), then the
-//!   phase-bin statistics of the channels ([`crate::channel_blocks::phase_bin_block`]);
+//!   phase-bin statistics of the channels ([`crate::features::channel_blocks::phase_bin_block`]);
 //! - [`Block::Spectrum`]: the frequency block of the channels
-//!   ([`crate::channel_blocks::spectrum_block`]);
+//!   ([`crate::features::channel_blocks::spectrum_block`]);
 //! - [`Block::External`]: a block computed outside the core ([`ExternalBlock`]: the
 //!   bindings call a Python extractor the core does not have), given the whole window.
 
-use crate::channel_blocks::{phase_bin_block, spectrum_block};
 use crate::error::{Error, Result};
-use crate::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATURES};
-use crate::phase::{gait_phase_into, PhaseScratch};
-use crate::phase_stats::N_PHASE_STATS;
-use crate::spectrum::N_SHAPE_STATS;
+use crate::features::channel_blocks::{phase_bin_block, spectrum_block};
+use crate::features::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATURES};
+use crate::features::phase::{gait_phase_into, PhaseScratch};
+use crate::features::phase_stats::N_PHASE_STATS;
+use crate::features::spectrum::N_SHAPE_STATS;
 
 /// Most bins of a block (the core's bound on phase and frequency bins).
 pub const MAX_BINS: usize = 100_000;
@@ -117,11 +117,14 @@ impl FeatureSetSpec {
         for (i, b) in blocks.iter().enumerate() {
             let arg = format!("blocks[{i}].channels");
             if let Block::External { width, .. } = b {
-                if *width == 0 || *width > crate::config::MAX_FEATURES {
+                if *width == 0 || *width > crate::features::config::MAX_FEATURES {
                     return Err(Error::config(
                         &format!("blocks[{i}].width"),
                         width,
-                        format!("must be between 1 and {}", crate::config::MAX_FEATURES),
+                        format!(
+                            "must be between 1 and {}",
+                            crate::features::config::MAX_FEATURES
+                        ),
                     ));
                 }
                 continue;
@@ -329,7 +332,7 @@ fn pick(x: &[f64], n_channels: usize, channels: &[usize], out: &mut Vec<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::period::period_features;
+    use crate::features::period::period_features;
 
     fn signal(n: usize, c: usize) -> Vec<f64> {
         (0..n * c)

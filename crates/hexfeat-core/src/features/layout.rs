@@ -3,9 +3,9 @@
 //! Outermost first: the phase block (servo, bin, statistic), the amplitudes (servo,
 //! bin), the spectral shape (servo, statistic), the energy (servo).
 
-use crate::config::FeatureConfig;
-use crate::phase_stats::{N_PHASE_STATS, PHASE_STAT_NAMES};
-use crate::spectrum::{N_SHAPE_STATS, SHAPE_STAT_NAMES};
+use crate::features::config::FeatureConfig;
+use crate::features::phase_stats::{N_PHASE_STATS, PHASE_STAT_NAMES};
+use crate::features::spectrum::{N_SHAPE_STATS, SHAPE_STAT_NAMES};
 
 /// Offsets of the four blocks of a feature vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
