@@ -37,7 +37,7 @@ PKG = _package_dir()
 #: The package's layers, bottom up. A module may import its own layer and those below;
 #: the package root (``hexfeat/__init__.py``) may import anything.
 LAYERS: list[set[str]] = [
-    {"hexfeat._native", "hexfeat.errors", "hexfeat._arrays", "hexfeat._progress"},
+    {"hexfeat._native", "hexfeat.errors", "hexfeat._arrays", "hexfeat._progress", "hexfeat._paths"},
     {"hexfeat.synthetic", "hexfeat.features"},
     {"hexfeat.io"},
     {"hexfeat.models"},

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import importlib
-import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from hexfeat.errors import InputError
+from hexfeat._paths import check_output_folder
 from hexfeat.evaluation.confusion import ConfusionTable
 
 __all__ = [
@@ -52,15 +51,7 @@ def output_folder(option: str, path: Path) -> Path:
     """``path``, a folder a command will write to, checked before any work: an existing
     file, or a path under a file, or a folder it cannot write to is an
     :class:`~hexfeat.InputError` naming ``option``."""
-    for q in (path, *path.parents):
-        if not q.exists():
-            continue
-        if not q.is_dir():
-            what = "is a file" if q == path else f"is under {str(q)!r}, a file"
-            raise InputError(f"{option}: {str(path)!r} {what}, not a folder")
-        if not os.access(q, os.W_OK | os.X_OK):
-            raise InputError(f"{option}: cannot write under {str(q)!r} (permission denied)")
-        break
+    check_output_folder(option, path, str(path))
     return path
 
 

@@ -101,6 +101,7 @@ from dask import dataframe as dd
 from dask.base import compute as dask_compute
 from dask.delayed import delayed
 
+from hexfeat._paths import check_output_folder
 from hexfeat.errors import ConfigError, HexfeatError, InputError, ModelError
 from hexfeat.features.channels import MultiChannelRecording, cut_windows
 from hexfeat.features.featureset import FeatureSet
@@ -365,16 +366,7 @@ def output_folder(out: Any) -> str:
         if fs.isfile(root):
             raise InputError(f"out: {out_s!r} is a file, not a folder for the Parquet files")
         return out_s
-    p = Path(_local_path(out_s))
-    for q in (p, *p.parents):
-        if not q.exists():
-            continue
-        if not q.is_dir():
-            what = "is a file" if q == p else f"is under {str(q)!r}, a file"
-            raise InputError(f"out: {out_s!r} {what}, not a folder for the Parquet files")
-        if not os.access(q, os.W_OK | os.X_OK):
-            raise InputError(f"out: cannot write under {str(q)!r} (permission denied)")
-        break
+    check_output_folder("out", Path(_local_path(out_s)), out_s, " for the Parquet files")
     return out_s
 
 
