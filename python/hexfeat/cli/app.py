@@ -286,8 +286,29 @@ def _add_study(sub: Any) -> None:
     s.add_argument(
         "--runs", type=_int_at_least(1), default=10, help="runs of 10-fold CV (default 10)"
     )
+    s.add_argument(
+        "--setup",
+        choices=["real", "sim"],
+        default="real",
+        help="the paper's real Puppy (knee, pressure, acc; walled arena; Table 2; default) "
+        "or its simulated Puppy (five modalities, nine gaits; Table 3)",
+    )
+    s.add_argument(
+        "--sim-runs",
+        type=_int_at_least(1),
+        default=None,
+        help="runs per ground (default: the setup's, 500 epochs per ground; the paper's "
+        "simulated ~18 000 periods are --setup sim --sim-runs 225)",
+    )
+    s.add_argument(
+        "--svm-selection",
+        choices=["off", "pooled", "table"],
+        default="off",
+        help="forward selection scored by the SVM (precomputed kernels, 2 processes): "
+        "'pooled' the pooled all-sensor selection only, 'table' the whole selection "
+        "table (long); default off",
+    )
     s.add_argument("--json", action="store_true", help="print the results as JSON")
-    s.add_argument("--sim-runs", type=_int_at_least(1), default=None, help=argparse.SUPPRESS)
     s.add_argument("--cache", default=None, help=argparse.SUPPRESS)
     s.set_defaults(func=study_cmd.run)
 

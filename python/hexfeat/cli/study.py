@@ -16,6 +16,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +29,7 @@ from hexfeat.cli.demo import cache_dir
 
 __all__ = ["SIM_RUNS", "STUDY_SEED", "run"]
 
-STUDY_VERSION = "study-v3"
+STUDY_VERSION = "study-v4"
 #: Runs per ground (40 s each, 20 epochs): about 50 periods per gait and ground.
 SIM_RUNS = 25
 STUDY_SEED = 2014
@@ -39,28 +40,32 @@ def _say(msg: str, quiet: bool) -> None:
     print(msg, file=sys.stderr if quiet else sys.stdout)
 
 
-def _dataset(root: Path, seed: int, sim_runs: int) -> Path:
-    from hexfeat.sim.puppy import simulate_puppy_dataset
+def _dataset(root: Path, seed: int, sim_runs: int, setup: str) -> Path:
+    from hexfeat.sim.puppy import SETUPS, simulate_puppy_dataset
 
-    ds = root / STUDY_VERSION / f"seed{seed}-runs{sim_runs}"
+    ds = root / STUDY_VERSION / f"{setup}-seed{seed}-runs{sim_runs}"
     done = ds / ".complete"
     if done.is_file():
         print(f"using the cached Puppy dataset in {ds}", file=sys.stderr)
         return ds
-    simulate_puppy_dataset(ds, sim_runs, seed=seed)
+    simulate_puppy_dataset(ds, sim_runs, seed=seed, seconds=SETUPS[setup].seconds, setup=setup)
     done.write_text("ok\n", encoding="utf-8")
     return ds
 
 
-def features(ds: Path) -> tuple[npt.NDArray[np.float64], list[str], list[str], list[str]]:
-    """``(X, names, grounds, gaits)`` of every kept period of the dataset ``ds``."""
+def features(
+    ds: Path, modalities: Sequence[str] | None = None
+) -> tuple[npt.NDArray[np.float64], list[str], list[str], list[str]]:
+    """``(X, names, grounds, gaits)`` of every kept period of the dataset ``ds``, the
+    channels of ``modalities`` (sensor names; default all)."""
     from hexfeat.features.channels import cut_periods
     from hexfeat.features.featureset import FeatureSet, PeriodStats
     from hexfeat.sim.puppy import SAMPLE_RATE_HZ, read_puppy_dataset
 
     recs = read_puppy_dataset(ds)
     segs = [cut_periods(r, period_s=1.0, rate_hz=SAMPLE_RATE_HZ) for r in recs]
-    fs = FeatureSet([PeriodStats(["*"])], rate_hz=SAMPLE_RATE_HZ)
+    chans = ["*"] if modalities is None else [f"{m}.*" for m in modalities]
+    fs = FeatureSet([PeriodStats(chans)], rate_hz=SAMPLE_RATE_HZ)
     X, names = fs.transform(segs)
     grounds = [
         str(r.meta["ground"]) for r, s in zip(recs, segs, strict=True) for _ in range(len(s))
@@ -168,16 +173,17 @@ def run(args: argparse.Namespace) -> int:
     output_folder("--out", out)
     require("mujoco")
     from hexfeat.evaluation.study import accuracy_table, forward_selection, selection_table
-    from hexfeat.sim.puppy import GAITS
+    from hexfeat.sim.puppy import GAITS, SETUPS
 
     seed = int(getattr(args, "seed", STUDY_SEED))
     cv_runs = int(getattr(args, "runs", 10))
     quiet = bool(getattr(args, "json", False))
-    sim_runs = int(getattr(args, "sim_runs", None) or SIM_RUNS)
-    ds = _dataset(root, seed, sim_runs)
+    setup = SETUPS[str(getattr(args, "setup", None) or "real")]
+    sim_runs = int(getattr(args, "sim_runs", None) or setup.runs)
+    ds = _dataset(root, seed, sim_runs, setup.name)
     t_sim = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
-    X, names, grounds, gaits = features(ds)
+    X, names, grounds, gaits = features(ds, setup.modalities)
     _say(
         f"\n{len(grounds)} periods of 1 s, {X.shape[1]} features "
         f"({X.shape[1] // 19} channels x 19), grounds {sorted(set(grounds))}\n",

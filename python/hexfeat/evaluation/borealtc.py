@@ -39,11 +39,11 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from sklearn.base import BaseEstimator, clone
-from sklearn.model_selection import LeaveOneGroupOut, StratifiedKFold
+from sklearn.base import BaseEstimator
 
 from hexfeat.errors import DatasetError, InputError
 from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
+from hexfeat.evaluation.folds import cross_validate_predictions
 from hexfeat.features.channels import MultiChannelRecording, Segments, cut_windows, read_sensor_csv
 from hexfeat.features.featureset import FeatureSet, PeriodStats
 from hexfeat.features.invariant import GravityAligned
@@ -232,12 +232,10 @@ def borealtc_windows(
 
 
 def _predict(
-    est: BaseEstimator, X: Array, y: npt.NDArray[np.str_], splits: Any
+    est: BaseEstimator, X: Array, y: npt.NDArray[np.str_], **scheme: Any
 ) -> npt.NDArray[np.str_]:
-    pred = np.empty(len(y), dtype=object)
-    for train, test in splits:
-        pred[test] = clone(est).fit(X[train], y[train]).predict(X[test])
-    return np.asarray(pred.tolist()).astype(np.str_)
+    cv = cross_validate_predictions(est, X, y, **scheme)
+    return cv.predictions().astype(np.str_)
 
 
 def evaluate_borealtc(
@@ -268,10 +266,8 @@ def evaluate_borealtc(
     out: dict[str, dict[str, ConfusionTable]] = {}
     for m in names:
         est = MODELS[m](n_feat)
-        kf = StratifiedKFold(n_splits=k, shuffle=True, random_state=seed)
-        p_k = _predict(est, windows.X, y, kf.split(windows.X, y))
-        logo = LeaveOneGroupOut().split(windows.X, y, windows.groups)
-        p_g = _predict(est, windows.X, y, logo)
+        p_k = _predict(est, windows.X, y, scheme="stratified", k=k, seed=seed)
+        p_g = _predict(est, windows.X, y, scheme="logo", groups=windows.groups)
         out[m] = {
             "kfold": confusion_table(y, p_k, title=f"{m}: stratified {k}-fold over windows"),
             "by_run": confusion_table(y, p_g, title=f"{m}: leave-one-run-out"),

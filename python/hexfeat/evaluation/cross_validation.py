@@ -28,9 +28,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator, clone
-from sklearn.model_selection import LeaveOneGroupOut, StratifiedKFold
 
-from hexfeat._progress import progress
 from hexfeat.errors import InputError
 from hexfeat.evaluation.confusion import (
     CLASS_ORDER,
@@ -40,6 +38,7 @@ from hexfeat.evaluation.confusion import (
     merge_labels,
     save_tables,
 )
+from hexfeat.evaluation.folds import cross_validate_predictions
 from hexfeat.features.servo import FeatureConfig
 from hexfeat.features.windows import WindowSet, extract_windows
 from hexfeat.models.estimators import TerrainClassifier
@@ -87,9 +86,8 @@ def check_labels(labels: npt.ArrayLike, merges: Sequence[str] = ()) -> npt.NDArr
     return y
 
 
-def _splitter(
-    windows: WindowSet, y: npt.NDArray[np.str_], scheme: str, k: int, seed: int
-) -> tuple[Any, str]:
+def _check_scheme(windows: WindowSet, y: npt.NDArray[np.str_], scheme: str, k: int) -> str:
+    """The title of ``scheme`` after checking that it can run on the windows."""
     if scheme == "kfold":
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 2:
             raise InputError(f"k: the number of folds must be an integer >= 2, got {k!r}")
@@ -98,15 +96,12 @@ def _splitter(
             raise InputError(
                 f"k: stratified {k}-fold needs at least {k} windows per class, have {counts.min()}"
             )
-        cv = StratifiedKFold(n_splits=int(k), shuffle=True, random_state=seed)
-        return cv.split(windows.X, y), f"stratified {k}-fold cross-validation"
+        return f"stratified {k}-fold cross-validation"
     if scheme == "lolo":
         n_loc = len(np.unique(windows.groups))
         if n_loc < 2:
             raise InputError(f"groups: leave-one-location-out needs two or more, have {n_loc}")
-        return LeaveOneGroupOut().split(windows.X, y, windows.groups), (
-            "leave-one-location-out cross-validation"
-        )
+        return "leave-one-location-out cross-validation"
     raise InputError(f"scheme: expected 'kfold' or 'lolo', got {scheme!r}")
 
 
@@ -133,14 +128,21 @@ def cross_validate(
     """
     y = check_labels(windows.y, merges)
     est = clone(estimator) if estimator is not None else _default_estimator(C, config)
-    splits, title = _splitter(windows, y, scheme, k, seed)
+    title = _check_scheme(windows, y, scheme, k)
     if merges:
         title += " (merged: " + ", ".join(merges) + ")"
-    pred = np.empty(len(y), dtype=object)
-    for train, test in progress(list(splits), desc=title, enabled=show_progress):
-        model = clone(est).fit(windows.X[train], y[train])
-        pred[test] = model.predict(windows.X[test])
-    pred_s = np.asarray(pred.tolist()).astype(np.str_)
+    cv = cross_validate_predictions(
+        est,
+        windows.X,
+        y,
+        scheme="stratified" if scheme == "kfold" else "logo",
+        groups=windows.groups,
+        k=k,
+        seed=seed,
+        desc=title,
+        show_progress=show_progress,
+    )
+    pred_s = cv.predictions().astype(np.str_)
     return pred_s, confusion_table(y, pred_s, title=title)
 
 

@@ -26,7 +26,6 @@ import numpy.typing as npt
 from sklearn.base import BaseEstimator, clone
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.linear_model import LogisticRegression
-from sklearn.model_selection import GroupKFold, LeaveOneGroupOut
 from sklearn.naive_bayes import GaussianNB
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -34,6 +33,7 @@ from sklearn.svm import SVC
 
 from hexfeat._arrays import as_f64
 from hexfeat.errors import InputError, ShapeError
+from hexfeat.evaluation.folds import cross_validate_predictions, cv_splits
 from hexfeat.evaluation.fusion import PROB_FLOOR, bayes_filter
 
 __all__ = [
@@ -146,15 +146,11 @@ def _inner(
     splits: list[tuple[Any, Any]],
     classes: npt.NDArray[np.str_],
 ) -> tuple[npt.NDArray[np.str_], Array | None]:
-    pred = np.empty(len(y), dtype=classes.dtype)
-    proba = np.zeros((len(y), len(classes))) if fam.proba else None
-    for tr, te in splits:
-        est = fam.make(params, X.shape[1]).fit(X[tr], y[tr])
-        pred[te] = est.predict(X[te])
-        if proba is not None:
-            cols = np.searchsorted(classes, est.classes_)
-            proba[np.ix_(te, cols)] = est.predict_proba(X[te])
-    return pred, proba
+    cv = cross_validate_predictions(
+        fam.make(params, X.shape[1]), X, y, splits=splits, proba=fam.proba, classes=classes
+    )
+    pred = cv.predictions().astype(classes.dtype)
+    return pred, cv.probabilities() if fam.proba else None
 
 
 def nested_by_run(
@@ -204,10 +200,10 @@ def nested_by_run(
         res.pred_fused = np.empty(n, dtype=classes.dtype)
         if calibrate:
             res.proba_calibrated = np.zeros((n, len(classes)))
-    for tr, te in LeaveOneGroupOut().split(Xa, ya, ga):
+    for tr, te in cv_splits(ya, scheme="logo", groups=ga):
         yt, gt, ot = ya[tr], ga[tr], oa[tr]
         k = min(inner_splits, len(np.unique(gt)))
-        splits = list(GroupKFold(n_splits=k).split(Xa[tr], yt, gt))
+        splits = cv_splits(yt, scheme="group", groups=gt, k=k)
         best: tuple[float, str, int] = (-1.0, "", 0)
         inner_proba: dict[tuple[str, int], Array | None] = {}
         for name, Xc in cands.items():

@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +28,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
-from sklearn.model_selection import RepeatedStratifiedKFold, StratifiedKFold, cross_val_score
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils.metaestimators import available_if
@@ -37,6 +35,15 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from hexfeat.errors import HexfeatError, InputError, ModelFormatError
+from hexfeat.evaluation.folds import cross_validate_predictions
+from hexfeat.evaluation.selection import (
+    SelectionResult,
+    SelectionTable,
+    forward_selection,
+    modality_of,
+    selection_table,
+    table_layout,
+)
 from hexfeat.models.exported import (
     export_sklearn,
     model_from_json,
@@ -79,11 +86,6 @@ def naive_bayes() -> Pipeline:
     features (``scale=True``)."""
     est: Pipeline = paper_naive_bayes(scale=True)
     return est
-
-
-def modality_of(name: str) -> str:
-    """``"knee"`` of ``"knee.FL.kurtosis"``: a feature name up to its first dot."""
-    return name.split(".", 1)[0]
 
 
 def with_gait(X: Any, gaits: Sequence[Any]) -> tuple[Array, list[Any]]:
@@ -446,290 +448,6 @@ def _jsonable(v: Any) -> Any:
     return v
 
 
-# -- forward selection ---------------------------------------------------------------
-
-
-@dataclass
-class SelectionResult:
-    """Forward selection over ``runs`` runs: ``chosen[r]`` the feature indices run ``r``
-    chose in order, ``scores[r]`` the CV accuracy after each choice; ``names``."""
-
-    names: list[str]
-    chosen: list[list[int]]
-    scores: list[list[float]]
-    modality: Callable[[str], str] = modality_of
-
-    def feature_counts(self) -> Counter[str]:
-        """How many runs chose each feature."""
-        return Counter(self.names[j] for run in self.chosen for j in run)
-
-    def modality_counts(self) -> Counter[str]:
-        """How often each modality was chosen, over all runs and steps."""
-        return Counter(self.modality(self.names[j]) for run in self.chosen for j in run)
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-safe dict of the runs and the counts."""
-        return {
-            "chosen": [[self.names[j] for j in run] for run in self.chosen],
-            "scores": self.scores,
-            "feature_counts": dict(self.feature_counts().most_common()),
-            "modality_counts": dict(self.modality_counts().most_common()),
-        }
-
-
-def _nb_loglik_terms(
-    Xtr: Array, ytr: npt.NDArray[Any], Xte: Array, classes: npt.NDArray[Any]
-) -> tuple[Array, Array]:
-    """Per-feature Gaussian log-likelihood terms ``(n_test, n_classes, n_features)`` and
-    log priors ``(n_classes,)``, as GaussianNB computes them (variance floor
-    ``1e-9 * max variance`` over all features)."""
-    eps = 1e-9 * float(np.var(Xtr, axis=0).max())
-    mu = np.stack([Xtr[ytr == c].mean(axis=0) for c in classes])
-    var = np.stack([Xtr[ytr == c].var(axis=0) for c in classes]) + eps
-    prior = np.array([np.mean(ytr == c) for c in classes])
-    d = Xte[:, None, :] - mu[None, :, :]
-    terms = -0.5 * np.log(2.0 * math.pi * var)[None] - 0.5 * d * d / var[None]
-    return terms, np.log(prior)
-
-
-def _select_nb(
-    X: Array,
-    y: npt.NDArray[Any],
-    folds: list[tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]],
-    max_features: int,
-    tol: float,
-) -> tuple[list[int], list[float]]:
-    classes = np.unique(y)
-    parts = []
-    for tr, te in folds:
-        # z-scored with the training fold's own mean and deviation (the scaler of
-        # naive_bayes(), fitted inside the fold: nothing of the test fold leaks in)
-        mu, sd = X[tr].mean(axis=0), X[tr].std(axis=0)
-        sd = np.where(sd > 0, sd, 1.0)
-        terms, lp = _nb_loglik_terms((X[tr] - mu) / sd, y[tr], (X[te] - mu) / sd, classes)
-        parts.append((terms, lp, np.searchsorted(classes, y[te])))
-    n = X.shape[0]
-    chosen: list[int] = []
-    scores: list[float] = []
-    acc_sum = [np.zeros((te_terms.shape[0], classes.size)) + lp for te_terms, lp, _ in parts]
-    best_prev = -math.inf
-    while len(chosen) < min(max_features, X.shape[1]):
-        hits = np.zeros(X.shape[1])
-        for (terms, _, yt), base in zip(parts, acc_sum, strict=True):
-            total = base[:, :, None] + terms  # (n_test, classes, features)
-            hits += (np.argmax(total, axis=1) == yt[:, None]).sum(axis=0)
-        hits[chosen] = -1.0
-        j = int(np.argmax(hits))  # ties: the lowest index
-        score = float(hits[j]) / n
-        if score <= best_prev + tol:
-            break
-        chosen.append(j)
-        scores.append(score)
-        best_prev = score
-        for k, (terms, _, _) in enumerate(parts):
-            acc_sum[k] = acc_sum[k] + terms[:, :, j]
-    return chosen, scores
-
-
-def _select_generic(
-    est: Any,
-    X: Array,
-    y: npt.NDArray[Any],
-    cv: StratifiedKFold,
-    max_features: int,
-    tol: float,
-) -> tuple[list[int], list[float]]:
-    chosen: list[int] = []
-    scores: list[float] = []
-    best_prev = -math.inf
-    n = X.shape[0]
-    folds = list(cv.split(X, y))
-    while len(chosen) < min(max_features, X.shape[1]):
-        best_j, best = -1, -math.inf
-        for j in range(X.shape[1]):
-            if j in chosen:
-                continue
-            cols = [*chosen, j]
-            hits = 0.0
-            for tr, te in folds:
-                m = clone(est).fit(X[np.ix_(tr, cols)], y[tr])
-                hits += float(np.sum(m.predict(X[np.ix_(te, cols)]) == y[te]))
-            if hits / n > best:
-                best_j, best = j, hits / n
-        if best <= best_prev + tol:
-            break
-        chosen.append(best_j)
-        scores.append(best)
-        best_prev = best
-    return chosen, scores
-
-
-def forward_selection(
-    X: Any,
-    y: Any,
-    names: Sequence[str],
-    *,
-    estimator: Any = None,
-    max_features: int = 10,
-    runs: int = 10,
-    folds: int = 10,
-    tol: float = 0.0,
-    seed: int = 0,
-    modality: Callable[[str], str] = modality_of,
-) -> SelectionResult:
-    """Greedy forward selection of up to ``max_features`` features, repeated ``runs``
-    times, each run scored by ``folds``-fold stratified CV with its own shuffle.
-
-    At each step the feature whose addition gives the highest CV accuracy (the share
-    of all samples predicted right over the folds; ties to the lower index) is added,
-    as long as it improves the accuracy by more than ``tol``. ``estimator``: the
-    classifier scored (default ``None``: Gaussian naive Bayes, the fast path: its
-    log-likelihood is a sum over features, so every candidate of a step is scored at
-    once from per-feature terms, exactly the GaussianNB of the chosen subset up to
-    the variance floor, which is taken over all features), the features z-scored
-    with each training fold's mean and deviation. Any other estimator is refitted for
-    every candidate and fold (slow: use small data) on the raw features, so it should
-    carry its own scaler (:func:`rbf_svm` does), fitted inside each training fold.
-    """
-    Xa = np.asarray(X, dtype=np.float64)
-    ya = np.asarray(y)
-    nm = [str(n) for n in names]
-    if Xa.ndim != 2 or Xa.shape[1] != len(nm) or Xa.shape[0] != ya.shape[0]:
-        raise InputError(
-            f"X, y, names: expected X (n, {len(nm)}) and y (n,), got {Xa.shape} and {ya.shape}"
-        )
-    if not np.isfinite(Xa).all():
-        raise InputError("X: contains NaN or infinity")
-    for arg, v, lo in (("max_features", max_features, 1), ("runs", runs, 1), ("folds", folds, 2)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise InputError(f"{arg}: expected an integer >= {lo}, got {v!r}")
-    chosen: list[list[int]] = []
-    scores: list[list[float]] = []
-    for r in range(runs):
-        cv = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed + r)
-        if estimator is None:
-            c, s = _select_nb(Xa, ya, list(cv.split(Xa, ya)), max_features, tol)
-        else:
-            c, s = _select_generic(estimator, Xa, ya, cv, max_features, tol)
-        chosen.append(c)
-        scores.append(s)
-    return SelectionResult(nm, chosen, scores, modality)
-
-
-@dataclass
-class SelectionTable:
-    """The paper's protocol for Tables 2–3: per row and column, the naive Bayes
-    accuracy forward selection reaches (at most ``max_features`` features chosen by
-    the naive Bayes being scored; the mean over ``runs`` runs of ``folds``-fold CV of
-    each run's best accuracy), ``n_features`` the mean number chosen."""
-
-    rows: list[str]
-    columns: list[str]
-    nb: dict[str, dict[str, float]]
-    n_features: dict[str, dict[str, float]]
-    n_samples: dict[str, int]
-    runs: int
-    folds: int
-    max_features: int
-
-    def to_text(self) -> str:
-        """The table as text: accuracy % (mean features chosen)."""
-        w = max(len(r) for r in self.rows) + 2
-        head = "".ljust(w) + "".join(c.rjust(14) for c in self.columns) + "      n"
-        lines = [
-            f"accuracy %, naive Bayes after forward selection of <= {self.max_features} "
-            f"features (mean chosen), {self.runs} x {self.folds}-fold CV",
-            head,
-        ]
-        for r in self.rows:
-            cells = "".join(
-                f"{100 * self.nb[r][c]:.1f} ({self.n_features[r][c]:.1f})".rjust(14)
-                for c in self.columns
-            )
-            lines.append(r.ljust(w) + cells + f"{self.n_samples[r]:7d}")
-        return "\n".join(lines) + "\n"
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-safe dict."""
-        return {
-            "rows": self.rows,
-            "columns": self.columns,
-            "naive_bayes": self.nb,
-            "n_features": self.n_features,
-            "n_samples": self.n_samples,
-            "runs": self.runs,
-            "folds": self.folds,
-            "max_features": self.max_features,
-        }
-
-
-def selection_table(
-    X: Any,
-    y: Any,
-    gaits: Sequence[Any],
-    names: Sequence[str],
-    *,
-    pooled_gaits: Sequence[Any] | None = None,
-    max_features: int = 10,
-    runs: int = 10,
-    folds: int = 10,
-    seed: int = 0,
-    modality: Callable[[str], str] = modality_of,
-) -> SelectionTable:
-    """The paper's protocol (:class:`SelectionTable`) with naive Bayes, rows as
-    :func:`accuracy_table`'s: ``pooled`` (the ``pooled_gaits``' samples together),
-    ``per-gait`` (one selection and classifier per gait: the gait rows' accuracies
-    weighted by their samples, over the pooled gaits), then each gait alone."""
-    Xa = np.asarray(X, dtype=np.float64)
-    ya = np.asarray(y)
-    nm = [str(n) for n in names]
-    garr = np.asarray([str(v) for v in gaits])
-    if Xa.ndim != 2 or Xa.shape != (ya.shape[0], len(nm)) or garr.shape[0] != ya.shape[0]:
-        raise InputError(
-            f"X, y, gaits, names: expected X (n, {len(nm)}), y and gaits of n, got X "
-            f"{Xa.shape}, y {ya.shape}, {garr.shape[0]} gaits"
-        )
-    mods = list(dict.fromkeys(modality(n) for n in nm))
-    columns = ["all", *mods]
-    colidx = {"all": np.arange(len(nm))}
-    colidx.update({m: np.array([i for i, n in enumerate(nm) if modality(n) == m]) for m in mods})
-    pool = (
-        list(dict.fromkeys(garr.tolist()))
-        if pooled_gaits is None
-        else [str(p) for p in pooled_gaits]
-    )
-    gait_rows = list(dict.fromkeys(garr.tolist()))
-    rows = ["pooled", "per-gait", *gait_rows]
-    acc: dict[str, dict[str, float]] = {}
-    nf: dict[str, dict[str, float]] = {}
-    n_samples: dict[str, int] = {}
-    for r in ["pooled", *gait_rows]:
-        m = np.isin(garr, pool) if r == "pooled" else garr == r
-        n_samples[r] = int(m.sum())
-        acc[r], nf[r] = {}, {}
-        for c in columns:
-            sel = forward_selection(
-                Xa[np.ix_(m, colidx[c])],
-                ya[m],
-                [nm[j] for j in colidx[c]],
-                max_features=max_features,
-                runs=runs,
-                folds=folds,
-                seed=seed,
-                modality=modality,
-            )
-            acc[r][c] = float(np.mean([sc[-1] if sc else 0.0 for sc in sel.scores]))
-            nf[r][c] = float(np.mean([len(ch) for ch in sel.chosen]))
-    used = [g for g in gait_rows if g in pool]
-    n_samples["per-gait"] = sum(n_samples[g] for g in used)
-    acc["per-gait"], nf["per-gait"] = {}, {}
-    for c in columns:
-        w = np.array([n_samples[g] for g in used], dtype=np.float64)
-        acc["per-gait"][c] = float(np.average([acc[g][c] for g in used], weights=w))
-        nf["per-gait"][c] = float(np.average([nf[g][c] for g in used], weights=w))
-    return SelectionTable(rows, columns, acc, nf, n_samples, runs, folds, max_features)
-
-
 # -- PCA -----------------------------------------------------------------------------
 
 
@@ -796,8 +514,10 @@ class ModalityTable:
 def _cv_mean(
     est: Any, X: Array, y: npt.NDArray[Any], runs: int, folds: int, seed: int, jobs: int
 ) -> float:
-    cv = RepeatedStratifiedKFold(n_splits=folds, n_repeats=runs, random_state=seed)
-    return float(np.mean(cross_val_score(est, X, y, cv=cv, n_jobs=jobs)))
+    cv = cross_validate_predictions(
+        est, X, y, scheme="stratified", k=folds, repeats=runs, seed=seed, n_jobs=jobs
+    )
+    return cv.mean_fold_accuracy()
 
 
 def accuracy_table(
@@ -815,7 +535,8 @@ def accuracy_table(
     progress: Callable[[str], None] | None = None,
 ) -> ModalityTable:
     """Table 2/3 of Hoffmann et al. 2014: mean accuracy of ``runs`` runs of
-    ``folds``-fold stratified CV, the SVM (:func:`rbf_svm`) and naive Bayes
+    ``folds``-fold stratified CV (:func:`hexfeat.evaluation.folds.cross_validate_predictions`,
+    the mean of the folds' accuracies), the SVM (:func:`rbf_svm`) and naive Bayes
     (:func:`naive_bayes`), with all features and with each modality's alone.
 
     Rows: ``pooled`` (one classifier for the samples of all ``pooled_gaits``, default
@@ -823,46 +544,23 @@ def accuracy_table(
     samples: one classifier per gait), then each gait alone (trained and tested on
     that gait's samples). ``progress`` is called with each row's name as it starts.
     """
-    Xa = np.asarray(X, dtype=np.float64)
-    ya = np.asarray(y)
-    g = list(gaits)
-    nm = [str(n) for n in names]
-    if Xa.ndim != 2 or Xa.shape != (ya.shape[0], len(nm)) or len(g) != ya.shape[0]:
-        raise InputError(
-            f"X, y, gaits, names: expected X (n, {len(nm)}), y and gaits of n, got X "
-            f"{Xa.shape}, y {ya.shape}, {len(g)} gaits"
-        )
-    mods = list(dict.fromkeys(modality(n) for n in nm))
-    columns = ["all", *mods]
-    colidx = {"all": np.arange(len(nm))}
-    colidx.update({m: np.array([i for i, n in enumerate(nm) if modality(n) == m]) for m in mods})
-    pool = list(dict.fromkeys(g)) if pooled_gaits is None else list(pooled_gaits)
-    garr = np.asarray([str(v) for v in g])
-    in_pool = np.isin(garr, [str(p) for p in pool])
-    rows = ["pooled", "per-gait", *[str(v) for v in dict.fromkeys(g)]]
-    svm: dict[str, dict[str, float]] = {}
-    nb: dict[str, dict[str, float]] = {}
-    n_samples: dict[str, int] = {}
+    lay = table_layout(X, y, gaits, names, pooled_gaits, modality)
+    svm: dict[str, dict[str, float]] = {r: {} for r in lay.rows}
+    nb: dict[str, dict[str, float]] = {r: {} for r in lay.rows}
     jobs = 1 if n_jobs is None else n_jobs
-    for r in rows:
-        if progress is not None:
+    started: set[str] = set()
+    for r, c, Xc, yc in lay.cells():
+        if progress is not None and r not in started:
             progress(r)
-        if r in ("pooled", "per-gait"):
-            m = in_pool
+        started.add(r)
+        if r == "per-gait":
+            Xg, _ = with_gait(Xc, list(lay.gaits[lay.mask(r)]))
+            s_est: Any = GaitConditionedClassifier(rbf_svm())
+            n_est: Any = GaitConditionedClassifier(naive_bayes())
+            svm[r][c] = _cv_mean(s_est, Xg, yc, runs, folds, seed, jobs)
+            nb[r][c] = _cv_mean(n_est, Xg, yc, runs, folds, seed, jobs)
         else:
-            m = garr == r
-        n_samples[r] = int(m.sum())
-        svm[r], nb[r] = {}, {}
-        for c in columns:
-            Xc = Xa[np.ix_(m, colidx[c])]
-            yc = ya[m]
-            if r == "per-gait":
-                Xg, _ = with_gait(Xc, list(garr[m]))
-                s_est: Any = GaitConditionedClassifier(rbf_svm())
-                n_est: Any = GaitConditionedClassifier(naive_bayes())
-                svm[r][c] = _cv_mean(s_est, Xg, yc, runs, folds, seed, jobs)
-                nb[r][c] = _cv_mean(n_est, Xg, yc, runs, folds, seed, jobs)
-            else:
-                svm[r][c] = _cv_mean(rbf_svm(), Xc, yc, runs, folds, seed, jobs)
-                nb[r][c] = _cv_mean(naive_bayes(), Xc, yc, runs, folds, seed, jobs)
-    return ModalityTable(rows, columns, svm, nb, n_samples, runs, folds)
+            svm[r][c] = _cv_mean(rbf_svm(), Xc, yc, runs, folds, seed, jobs)
+            nb[r][c] = _cv_mean(naive_bayes(), Xc, yc, runs, folds, seed, jobs)
+    n_samples = {r: lay.n_samples(r) for r in lay.rows}
+    return ModalityTable(lay.rows, lay.columns, svm, nb, n_samples, runs, folds)

@@ -49,9 +49,21 @@ contact, MuJoCo ``solref`` time constant 20 ms), foil and cardboard hardly (5 ms
 Ridge spacing and softness are this simulation's assumptions (the paper gives no
 figures for them). What differs between runs of a ground: the ridges' phase, the
 start heading, the gait schedule, the random commands and the sensor noise.
-The floor is **open** (10 x 10 m; ridges over the central 5 x 10 m): no walls and no wall
-avoidance; a run is short enough (:data:`RUN_SECONDS`) that the robot, starting at
-the centre with a random heading, cannot leave it (its fastest gaits cover a few cm/s).
+The floor is 10 x 10 m (ridges over the central 5 x 10 m). By default it is **open**: no
+walls; a run is short enough (:data:`RUN_SECONDS`) that the robot, starting at the centre
+with a random heading, cannot leave it (its fastest gaits cover a few cm/s). With
+``arena_m=(2.0, 1.0)`` (the real setup's walled 2 x 1 m arena, :data:`SETUPS`) four walls
+enclose the robot, and at every epoch's start a robot whose heading points at a wall
+closer than :data:`WALL_TRIGGER_M` (from the body's centre, along the heading) trots back
+for that epoch instead of its scheduled gait, as the paper's real robot did near the
+walls; the gaits actually run are the run's ``schedule``.
+
+Two setups (:data:`SETUPS`, Hoffmann et al.'s two): ``real`` (the real Puppy's sensors,
+knee, pressure and accelerometer; the nine gaits and random commands; the walled arena
+with trot-back; Table 2) and ``sim`` (the simulated Puppy: all five modalities, the
+nine gaits only, the open floor; Table 3). The paper's *simulated* grounds and their
+friction values are not in this repository, so both setups use the grounds above (the
+real grounds' friction values); see docs/study.md.
 """
 
 from __future__ import annotations
@@ -80,9 +92,13 @@ __all__ = [
     "LEGS",
     "MODALITIES",
     "RUN_SECONDS",
+    "SETUPS",
+    "WALL_TRIGGER_M",
     "GaitParams",
     "GroundParams",
     "PuppyRun",
+    "PuppySetup",
+    "distance_to_wall",
     "draw_ground",
     "draw_schedule",
     "hip_targets",
@@ -121,6 +137,13 @@ RIDGE_WIDTH_M = 0.01
 FLOOR_HALF_M = 5.0
 #: Ridges cover |x| <= this (m): the fastest gaits cover a few cm/s, a run 40 s.
 RIDGE_HALF_M = 2.5
+
+#: Walls of the arena: height and thickness (m).
+WALL_HEIGHT_M = 0.10
+WALL_THICK_M = 0.02
+#: A robot heading at a wall closer than this (body centre to wall, along the heading,
+#: m) at an epoch's start trots back for that epoch (its 20-cm body leaves 10 cm).
+WALL_TRIGGER_M = 0.25
 
 KNEE_NOISE_RAD = 0.002
 KNEE_LSB_RAD = 2.0 * math.pi / 4096
@@ -188,6 +211,55 @@ GROUNDS: dict[str, tuple[tuple[float, float], float, float]] = {
     "styrofoam": ((0.74, 1.06), 0.0, 0.02),
     "rubber": ((0.76, 0.91), 0.06, 0.02),
 }
+
+
+@dataclass(frozen=True)
+class PuppySetup:
+    """One of the paper's two setups: the ``modalities`` used for features, the
+    ``controls`` a schedule draws from, the walled ``arena_m`` (x, y size, m; ``None``:
+    the open floor) and what it is compared with (``table``)."""
+
+    name: str
+    modalities: tuple[str, ...]
+    controls: tuple[str, ...]
+    arena_m: tuple[float, float] | None
+    table: str
+    #: runs per ground and seconds per run of the study's dataset
+    runs: int = 25
+    seconds: float = RUN_SECONDS
+
+
+#: The paper's two setups. ``real``: the real Puppy's sensors (knee angles, foot
+#: pressure, accelerometer), nine gaits and random commands in a walled 2 x 1 m arena,
+#: trotting back near a wall (Table 2). ``sim``: the simulated Puppy's five modalities,
+#: the nine gaits only, the open floor (Table 3). The real setup's runs are 200 s (5 per
+#: ground) so that the robot reaches the walls (a 40-s run stays within 0.3 m of the
+#: centre); both give 500 epochs per ground.
+SETUPS: dict[str, PuppySetup] = {
+    "real": PuppySetup(
+        "real", ("knee", "pressure", "acc"), GAIT_NAMES, (2.0, 1.0), "Table 2", 5, 200.0
+    ),
+    "sim": PuppySetup("sim", tuple(MODALITIES), tuple(GAITS), None, "Table 3", 25, RUN_SECONDS),
+}
+
+
+def distance_to_wall(xy: Sequence[float], yaw_rad: float, arena_m: tuple[float, float]) -> float:
+    """Distance (m) from ``xy`` along the heading ``yaw_rad`` to the walls of an arena
+    of size ``arena_m`` centred on the origin (``inf`` when the heading is parallel to
+    both pairs of walls, which cannot happen for a real heading)."""
+    x, y = float(xy[0]), float(xy[1])
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    hx, hy = arena_m[0] / 2.0, arena_m[1] / 2.0
+    d = math.inf
+    if c > 1e-12:
+        d = min(d, (hx - x) / c)
+    elif c < -1e-12:
+        d = min(d, (-hx - x) / c)
+    if s > 1e-12:
+        d = min(d, (hy - y) / s)
+    elif s < -1e-12:
+        d = min(d, (-hy - y) / s)
+    return max(d, 0.0)
 
 
 @dataclass(frozen=True)
@@ -295,8 +367,26 @@ def _f(*v: float) -> str:
     return " ".join(f"{x:.6g}" for x in v)
 
 
-def puppy_mjcf(ground: GroundParams) -> str:
-    """The MJCF of the robot on ``ground`` (only its physical fields are used)."""
+def _walls(arena_m: tuple[float, float] | None) -> str:
+    if arena_m is None:
+        return ""
+    hx, hy = arena_m[0] / 2.0, arena_m[1] / 2.0
+    t, h = WALL_THICK_M / 2.0, WALL_HEIGHT_M / 2.0
+    boxes = [
+        ("wall_xp", (hx + t, 0.0), (t, hy + 2 * t)),
+        ("wall_xm", (-hx - t, 0.0), (t, hy + 2 * t)),
+        ("wall_yp", (0.0, hy + t), (hx + 2 * t, t)),
+        ("wall_ym", (0.0, -hy - t), (hx + 2 * t, t)),
+    ]
+    return "".join(
+        f'<geom name="{n}" type="box" class="wall" pos="{_f(px, py, h)}" size="{_f(sx, sy, h)}"/>'
+        for n, (px, py), (sx, sy) in boxes
+    )
+
+
+def puppy_mjcf(ground: GroundParams, arena_m: tuple[float, float] | None = None) -> str:
+    """The MJCF of the robot on ``ground`` (only its physical fields are used), in a
+    walled arena of size ``arena_m`` (x, y, m; centred on the origin) if given."""
     phys = ground.physics()
     legs = []
     for i, leg in enumerate(LEGS):
@@ -365,10 +455,13 @@ def puppy_mjcf(ground: GroundParams) -> str:
     <default class="foot"><geom contype="1" conaffinity="0" condim="3"/></default>
     <default class="ground"><geom contype="0" conaffinity="2" condim="3" priority="1"
       friction="{_f(fr, 0.005, 0.0001)}" solref="{_f(phys["softness_s"], 1.0)}"/></default>
+    <default class="wall"><geom contype="0" conaffinity="3" condim="3"
+      rgba="0.6 0.6 0.6 1"/></default>
   </default>
   <worldbody>
     <geom name="floor" type="plane" class="ground" size="{_f(FLOOR_HALF_M, FLOOR_HALF_M, 0.1)}"/>
     {"".join(ridges)}
+    {_walls(arena_m)}
     <body name="body" pos="0 0 0.2">
       <freejoint name="root"/>
       <geom name="body" type="box" size="{_f(bx / 2, by / 2, bz / 2)}" mass="{BODY_MASS_KG}"
@@ -426,12 +519,19 @@ def simulate_puppy(
     *,
     seed: int = 0,
     heading_rad: float = 0.0,
+    arena_m: tuple[float, float] | None = None,
+    wall_trigger_m: float = WALL_TRIGGER_M,
 ) -> PuppyRun:
     """Run the gaits of ``schedule`` (one per 2-s epoch) on ``ground``.
 
     ``seed`` draws the sensor noise and the random commands; ``heading_rad`` is the
     start heading (the ridges run along y). Only ``ground``'s physical fields reach
-    the model; its label is copied to the result untouched.
+    the model; its label is copied to the result untouched. ``arena_m``: walls around
+    an arena of that size (x, y, m; centred on the start); then an epoch that starts
+    with the body heading at a wall closer than ``wall_trigger_m``
+    (:func:`distance_to_wall`) runs ``trot_back`` instead of its scheduled gait. The
+    result's ``schedule`` holds the gaits run; ``meta["trot_back_triggers"]`` counts
+    the replaced epochs.
     """
     import mujoco
 
@@ -439,7 +539,17 @@ def simulate_puppy(
     bad = [g for g in sched if g not in GAIT_NAMES]
     if bad or not sched:
         raise InputError(f"schedule: expected gait names from {list(GAIT_NAMES)}, got {sched!r}")
-    model = mujoco.MjModel.from_xml_string(puppy_mjcf(ground))
+    if arena_m is not None:
+        ok = len(arena_m) == 2 and all(
+            isinstance(v, (int, float)) and math.isfinite(v) and v > 0.3 for v in arena_m
+        )
+        if not ok:
+            raise InputError(f"arena_m: expected two finite sizes > 0.3 m, got {arena_m!r}")
+        arena_m = (float(arena_m[0]), float(arena_m[1]))
+    if not isinstance(wall_trigger_m, (int, float)) or not wall_trigger_m >= 0:
+        raise InputError(f"wall_trigger_m: expected a distance >= 0 m, got {wall_trigger_m!r}")
+    triggers = 0
+    model = mujoco.MjModel.from_xml_string(puppy_mjcf(ground, arena_m))
     data = mujoco.MjData(model)
     rng = _rng(seed, 1)
     # one sample more than the epochs' length, so the last period ends inside the data
@@ -463,7 +573,13 @@ def simulate_puppy(
         if k < 0:
             goal = np.zeros(4)
         else:
-            gait = sched[min(int(k / (EPOCH_S * SAMPLE_RATE_HZ)), len(sched) - 1)]
+            epoch = min(int(k / (EPOCH_S * SAMPLE_RATE_HZ)), len(sched) - 1)
+            if arena_m is not None and k == round(epoch * EPOCH_S * SAMPLE_RATE_HZ):
+                ahead = distance_to_wall(data.qpos[0:2], _yaw(data.qpos[3:7]), arena_m)
+                if ahead < wall_trigger_m and sched[epoch] != "trot_back":
+                    sched[epoch] = "trot_back"
+                    triggers += 1
+            gait = sched[epoch]
             t_cmd = k / SAMPLE_RATE_HZ
             if gait == "random":
                 goal = rand_cmd[k]
@@ -500,7 +616,16 @@ def simulate_puppy(
         body_xy_m=xy,
         yaw_rad=np.unwrap(yaw),
         ground=ground,
-        meta={"seed": int(seed), "heading_rad": float(heading_rad), **ground.physics()},
+        meta={
+            "seed": int(seed),
+            "heading_rad": float(heading_rad),
+            **ground.physics(),
+            **(
+                {}
+                if arena_m is None
+                else {"arena_m": list(arena_m), "trot_back_triggers": triggers}
+            ),
+        },
     )
 
 
@@ -508,17 +633,38 @@ def _sensor_names() -> list[str]:
     return [f"{m}_{leg}" for m in ("hip", "knee", "pressure") for leg in LEGS] + ["acc", "gyro"]
 
 
-def simulate_puppy_run(ground: str, run: int, seed: int, seconds: float = RUN_SECONDS) -> PuppyRun:
-    """Run ``run`` of ground ``ground``: its own friction draw and ridge phase
-    (:func:`draw_ground`), start heading, gait schedule and noise, all from
-    (``seed``, ground, ``run``)."""
+def _setup(setup: str | None) -> PuppySetup | None:
+    if setup is None:
+        return None
+    if setup not in SETUPS:
+        raise InputError(f"setup: expected one of {list(SETUPS)}, got {setup!r}")
+    return SETUPS[setup]
+
+
+def simulate_puppy_run(
+    ground: str, run: int, seed: int, seconds: float = RUN_SECONDS, setup: str | None = None
+) -> PuppyRun:
+    """Run ``run`` of ground ``ground``: its ridge phase (:func:`draw_ground`), start
+    heading, gait schedule and noise, all from (``seed``, ground, ``run``). ``setup``
+    (a key of :data:`SETUPS`; ``None``: every control on the open floor) gives the
+    controls drawn and the arena."""
+    st = _setup(setup)
     params = draw_ground(ground, run, seed)
     key = (seed, list(GROUNDS).index(ground), run)
     rng = _rng(*key, 2)
     heading = float(rng.uniform(-math.pi, math.pi))
-    schedule = draw_schedule(seconds, int(rng.integers(2**62)))
-    res = simulate_puppy(params, schedule, seed=int(rng.integers(2**62)), heading_rad=heading)
+    controls = GAIT_NAMES if st is None else st.controls
+    schedule = draw_schedule(seconds, int(rng.integers(2**62)), controls)
+    res = simulate_puppy(
+        params,
+        schedule,
+        seed=int(rng.integers(2**62)),
+        heading_rad=heading,
+        arena_m=None if st is None else st.arena_m,
+    )
     res.meta["run"] = run
+    if st is not None:
+        res.meta["setup"] = st.name
     return res
 
 
@@ -564,9 +710,9 @@ def read_puppy_dataset(directory: str | Path) -> list[MultiChannelRecording]:
     return recs
 
 
-def _task(task: tuple[str, int, int, float, str]) -> str:
-    ground, run, seed, seconds, out = task
-    res = simulate_puppy_run(ground, run, seed, seconds)
+def _task(task: tuple[str, int, int, float, str, str | None]) -> str:
+    ground, run, seed, seconds, out, setup = task
+    res = simulate_puppy_run(ground, run, seed, seconds, setup)
     return str(write_puppy_run(res, Path(out) / ground / f"run{run:03d}"))
 
 
@@ -578,10 +724,13 @@ def simulate_puppy_dataset(
     seconds: float = RUN_SECONDS,
     grounds: Sequence[str] | None = None,
     workers: int | None = None,
+    setup: str | None = None,
 ) -> list[Path]:
     """Simulate ``runs`` runs of ``seconds`` on every ground into ``out`` (in parallel
     over ``workers`` processes, default one per CPU, with a progress bar on a
-    terminal, as :func:`hexfeat.sim.simulate_dataset`); returns the run folders."""
+    terminal, as :func:`hexfeat.sim.simulate_dataset`), in ``setup`` (a key of
+    :data:`SETUPS`, see :func:`simulate_puppy_run`); returns the run folders."""
+    _setup(setup)
     from tqdm import tqdm  # type: ignore[import-untyped]
 
     from hexfeat.sim.dataset import _ignore_sigint
@@ -594,7 +743,7 @@ def simulate_puppy_dataset(
     _check_seconds(seconds)
     if workers is not None:
         _check_int("workers", workers, 1)
-    tasks = [(g, r, seed, float(seconds), str(out)) for r in range(runs) for g in gs]
+    tasks = [(g, r, seed, float(seconds), str(out), setup) for r in range(runs) for g in gs]
     n_workers = workers if workers is not None else max(1, min(len(tasks), os.cpu_count() or 1))
     done: list[Path] = []
     desc = f"simulating {len(tasks)} Puppy runs of {seconds:g} s"
