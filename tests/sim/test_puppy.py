@@ -226,3 +226,97 @@ def test_feet_meet_the_ground_with_its_two_direction_friction(name: str) -> None
             np.testing.assert_allclose(np.abs(frame[2]), (1, 0, 0), atol=1e-9)
             seen += 1
     assert d.ncon >= 3 and (seen >= 1 or g.ridged)
+
+
+# -- the paper's two setups ----------------------------------------------------------
+
+
+def test_arena_walls_stand_where_the_setup_says_by_mujoco_ray_casts() -> None:
+    import mujoco
+
+    arena = P.SETUPS["real"].arena_m
+    assert arena == (2.0, 1.0)
+    m = mujoco.MjModel.from_xml_string(P.puppy_mjcf(FOIL, arena))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "body")
+    geom = np.zeros(1, dtype=np.int32)
+
+    def ray(p: tuple[float, float, float], v: tuple[float, float, float]) -> tuple[float, str]:
+        dist = mujoco.mj_ray(m, d, np.array(p), np.array(v), None, 1, body, geom)
+        return dist, str(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(geom[0])))
+
+    # from beside the robot, 5 cm up: the walls' inner faces at x = +-1 m, y = +-0.5 m
+    assert ray((0.0, 0.3, 0.05), (1.0, 0.0, 0.0)) == (pytest.approx(1.0, abs=1e-9), "wall_xp")
+    assert ray((0.0, 0.3, 0.05), (-1.0, 0.0, 0.0)) == (pytest.approx(1.0, abs=1e-9), "wall_xm")
+    assert ray((0.5, 0.0, 0.05), (0.0, 1.0, 0.0)) == (pytest.approx(0.5, abs=1e-9), "wall_yp")
+    assert ray((0.5, 0.0, 0.05), (0.0, -1.0, 0.0)) == (pytest.approx(0.5, abs=1e-9), "wall_ym")
+    # 10 cm high
+    dist, name = ray((1.01, 0.0, 1.0), (0.0, 0.0, -1.0))
+    assert name == "wall_xp" and dist == pytest.approx(1.0 - P.WALL_HEIGHT_M, abs=1e-9)
+    # the open floor has none
+    m0 = mujoco.MjModel.from_xml_string(P.puppy_mjcf(FOIL))
+    names = {mujoco.mj_id2name(m0, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(m0.ngeom)}
+    assert not any(str(n).startswith("wall") for n in names)
+
+
+def test_distance_to_wall_by_hand() -> None:
+    arena = (2.0, 1.0)
+    assert P.distance_to_wall((0.0, 0.0), 0.0, arena) == pytest.approx(1.0)
+    assert P.distance_to_wall((0.0, 0.0), math.pi / 2, arena) == pytest.approx(0.5)
+    assert P.distance_to_wall((0.5, 0.0), math.pi, arena) == pytest.approx(1.5)
+    # 45 degrees from the centre: the y wall at 0.5 / sin(45)
+    assert P.distance_to_wall((0.0, 0.0), math.pi / 4, arena) == pytest.approx(0.5 * math.sqrt(2))
+
+
+def test_a_robot_heading_at_a_near_wall_trots_back() -> None:
+    # a 45-cm arena: the wall ahead of the start (heading 0) is 22.5 cm from the body's centre
+    arena = (0.45, 0.45)
+    r = P.simulate_puppy(FOIL, ["walk", "crawl"], seed=2, heading_rad=0.0, arena_m=arena)
+    assert r.schedule[0] == "trot_back" and r.meta["trot_back_triggers"] >= 1
+    tick = 1.0 / P.servo.TICKS_PER_RAD
+    want = P.hip_targets(P.GAITS["trot_back"], r.t[:100])
+    np.testing.assert_allclose(r.hip_goal[:100], want, atol=tick)
+    # the recording's labels are the gaits run
+    assert r.to_recording().label_values[0] == "trot_back"
+    # without the trigger distance it walks as scheduled, into the wall
+    r0 = P.simulate_puppy(
+        FOIL, ["walk", "crawl"], seed=2, heading_rad=0.0, arena_m=arena, wall_trigger_m=0.0
+    )
+    assert r0.schedule == ["walk", "crawl"] and r0.meta["trot_back_triggers"] == 0
+    # the walls hold the robot in
+    assert np.all(np.abs(r.body_xy_m) < 0.225) and np.all(np.abs(r0.body_xy_m) < 0.225)
+    with pytest.raises(InputError, match="arena_m"):
+        P.simulate_puppy(FOIL, ["walk"], arena_m=(0.1, 1.0))
+
+
+def test_setups_sensors_controls_and_grounds() -> None:
+    real, sim = P.SETUPS["real"], P.SETUPS["sim"]
+    assert real.modalities == ("knee", "pressure", "acc")
+    assert sim.modalities == tuple(P.MODALITIES)
+    assert "random" in real.controls and set(sim.controls) == set(P.GAITS)
+    assert (real.table, sim.table) == ("Table 2", "Table 3")
+    # 500 epochs per ground in both
+    assert real.runs * real.seconds == sim.runs * sim.seconds == 1000.0
+    r = P.simulate_puppy_run("cardboard", 0, 11, seconds=8.0, setup="sim")
+    assert "random" not in r.schedule and r.meta["setup"] == "sim" and "arena_m" not in r.meta
+    q = P.simulate_puppy_run("rubber", 0, 11, seconds=4.0, setup="real")
+    assert q.meta["arena_m"] == [2.0, 1.0]
+    # both setups run on the grounds' fixed two-direction friction
+    assert q.ground.friction_xy == P.GROUNDS["rubber"][0]
+    with pytest.raises(InputError, match="setup"):
+        P.simulate_puppy_run("rubber", 0, 11, seconds=4.0, setup="lab")
+
+
+def test_study_features_keep_the_setups_modalities(tmp_path: object) -> None:
+    from pathlib import Path
+
+    from hexfeat.cli.study import features
+
+    out = Path(str(tmp_path))
+    P.write_puppy_run(
+        P.simulate_puppy_run("foil", 0, 3, seconds=6.0, setup="real"), out / "foil/run000"
+    )
+    X, names, grounds, gaits = features(out, P.SETUPS["real"].modalities)
+    assert X.shape[1] == 11 * 19 and {n.split(".")[0] for n in names} == {"knee", "pressure", "acc"}
+    assert grounds == ["foil"] * len(gaits) and len(gaits) == 3

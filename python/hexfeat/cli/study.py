@@ -163,6 +163,48 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
+#: The SVM-scored selection's protocol (``--svm-selection``): 10-fold CV, this many
+#: runs, and at each step the SVM scores naive Bayes' best ``SVM_SHORTLIST`` candidates
+#: (one pooled candidate and fold costs about 0.3 s on the shared two-core machine:
+#: every candidate of 209 in every step would take about 1.7 h per pooled run).
+SVM_RUNS = 1
+SVM_SHORTLIST = 20
+
+
+def _svm_selection(
+    args: argparse.Namespace,
+    X: npt.NDArray[np.float64],
+    grounds: list[str],
+    gaits: list[str],
+    names: list[str],
+    seed: int,
+    pooled: list[str],
+) -> Any:
+    """The selection table scored by the paper's SVM, or ``None`` when not asked."""
+    mode = str(getattr(args, "svm_selection", None) or "off")
+    if mode == "off":
+        return None
+    from hexfeat.evaluation.selection import selection_table
+
+    g = list(dict.fromkeys(gaits))
+    return selection_table(
+        X,
+        grounds,
+        gaits,
+        names,
+        pooled_gaits=pooled,
+        max_features=SELECT_MAX,
+        runs=SVM_RUNS,
+        folds=10,
+        seed=seed,
+        estimator="svm",
+        shortlist=SVM_SHORTLIST,
+        n_jobs=2,
+        rows=["pooled", "per-gait", *g],
+        columns=None if mode == "table" else ["all"],
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     """``hexfeat study``: simulate (cached), extract, tables, selection, PCA, figures."""
     t0 = time.perf_counter()
@@ -225,6 +267,13 @@ def run(args: argparse.Namespace) -> int:
         seed=seed,
     )
     _say(protocol.to_text(), quiet)
+    t_svm = time.perf_counter()
+    svm_sel = _svm_selection(args, X, grounds, gaits, names, seed, list(GAITS))
+    t_svm = time.perf_counter() - t_svm
+    if svm_sel is not None:
+        _say(svm_sel.to_text(), quiet)
+        for r, cs in svm_sel.selections.items():
+            _say(f"  SVM selection {r}: {dict(cs['all'].modality_counts().most_common())}", quiet)
     g = np.asarray(gaits)
     coord = g != "random"
     sel = forward_selection(
@@ -253,17 +302,25 @@ def run(args: argparse.Namespace) -> int:
         "n_periods": len(grounds),
         "n_features": int(X.shape[1]),
         "table": table.to_json(),
+        "setup": setup.name,
+        "compare_with": setup.table,
         "protocol_table": protocol.to_json(),
+        "svm_selection_table": None if svm_sel is None else svm_sel.to_json(),
         "selection_pooled": sel.to_json(),
         "selection_per_gait": {k: v.to_json() for k, v in per_gait_sel.items()},
         "pca_components_90": pca,
         "simulation_s": round(t_sim, 1),
+        "svm_selection_s": round(t_svm, 1),
     }
     figs = try_figures("study", lambda: _figures(X, grounds, gaits, table, sel, out, seed))
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     (out / "study.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     (out / "study_table.txt").write_text(
-        table.to_text() + "\n" + protocol.to_text(), encoding="utf-8"
+        table.to_text()
+        + "\n"
+        + protocol.to_text()
+        + ("" if svm_sel is None else "\n" + svm_sel.to_text()),
+        encoding="utf-8",
     )
     if quiet:
         print(json.dumps(summary, indent=1))

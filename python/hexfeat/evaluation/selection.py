@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -431,6 +431,8 @@ class SelectionTable:
     max_features: int
     scorer: str = "naive Bayes"
     shortlist: int | None = None
+    #: each cell's selection runs: ``selections[row][column]``
+    selections: dict[str, dict[str, SelectionResult]] = field(default_factory=dict)
 
     def to_text(self) -> str:
         """The table as text: accuracy % (mean features chosen)."""
@@ -467,6 +469,10 @@ class SelectionTable:
         }
         if self.scorer == "naive Bayes":
             out["naive_bayes"] = self.nb
+        out["modality_counts"] = {
+            r: {c: dict(v.modality_counts().most_common()) for c, v in cs.items()}
+            for r, cs in self.selections.items()
+        }
         return out
 
 
@@ -507,6 +513,7 @@ def selection_table(
     acc: dict[str, dict[str, float]] = {r: {} for r in fit_rows}
     nf: dict[str, dict[str, float]] = {r: {} for r in fit_rows}
     n_samples = {r: lay.n_samples(r) for r in fit_rows}
+    sels: dict[str, dict[str, SelectionResult]] = {r: {} for r in fit_rows}
     for r, c, Xc, yc in lay.cells(fit_rows):
         if c not in cols:
             continue
@@ -525,6 +532,7 @@ def selection_table(
         )
         acc[r][c] = float(np.mean([sc[-1] if sc else 0.0 for sc in sel.scores]))
         nf[r][c] = float(np.mean([len(ch) for ch in sel.chosen]))
+        sels[r][c] = sel
     if "per-gait" in want_rows:
         n_samples["per-gait"] = sum(n_samples[g] for g in used)
         acc["per-gait"], nf["per-gait"] = {}, {}
@@ -545,4 +553,5 @@ def selection_table(
         max_features,
         scorer,
         shortlist if estimator == "svm" else None,
+        sels,
     )
