@@ -1,13 +1,15 @@
 """``hexfeat study``: Hoffmann et al. 2014's quadruped study on the simulated Puppy.
 
-Simulates (cached) :data:`SIM_RUNS` runs of 40 s on each of the four grounds, the gait
-changing at random every 2 s (:mod:`hexfeat.sim.puppy`); keeps the second 1-s period of
-every epoch (:func:`hexfeat.features.channels.cut_periods`); computes the 19 period features of
-each of the 18 channels (hip and knee encoders, foot pressure, accelerometer,
-gyroscope); then prints and saves the accuracy table by gait and modality (the paper's
-Table 2/3), forward selection (Figs. 3-4), PCA (the components for 90 % of the variance,
-pooled and per gait) and the 2-D projections (Fig. 2). Needs the ``sim`` extra; without
-matplotlib the figures are skipped with a warning.
+``--setup real`` (default; Table 2) or ``sim`` (Table 3), :data:`hexfeat.sim.puppy.SETUPS`:
+simulates (cached) the setup's runs on each of the four grounds, the gait changing at
+random every 2 s (:mod:`hexfeat.sim.puppy`); keeps the second 1-s period of every epoch
+(:func:`hexfeat.features.channels.cut_periods`); computes the 19 period features of each
+channel of the setup's sensors; then prints and saves the accuracy table by gait and
+modality (all features, 10 x 10-fold CV), the paper's protocol table (naive Bayes after
+forward selection of at most 10 features), with ``--svm-selection`` the SVM-scored
+selection (Figs. 3-4; :data:`SVM_RUNS`, :data:`SVM_SHORTLIST`), PCA (the components for
+90 % of the variance, pooled and per gait) and the 2-D projections (Fig. 2). Needs the
+``sim`` extra; without matplotlib the figures are skipped with a warning.
 """
 
 from __future__ import annotations
@@ -27,11 +29,9 @@ from hexfeat._progress import Progress
 from hexfeat.cli._common import output_folder, require, try_figures
 from hexfeat.cli.demo import cache_dir
 
-__all__ = ["SIM_RUNS", "STUDY_SEED", "run"]
+__all__ = ["STUDY_SEED", "SVM_RUNS", "SVM_SHORTLIST", "run"]
 
 STUDY_VERSION = "study-v4"
-#: Runs per ground (40 s each, 20 epochs): about 50 periods per gait and ground.
-SIM_RUNS = 25
 STUDY_SEED = 2014
 SELECT_MAX = 10
 

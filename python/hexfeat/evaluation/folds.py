@@ -238,7 +238,7 @@ def cross_validate_predictions(
     cls = np.unique(ya) if classes is None else np.asarray(classes)
     jobs = _int_at_least("n_jobs", n_jobs, 1)
     if jobs > 1 and len(folds) > 1:
-        from joblib import Parallel, delayed
+        from joblib import Parallel, delayed  # type: ignore[import-untyped]
 
         out = Parallel(n_jobs=jobs)(
             delayed(_fit_predict)(estimator, X, ya, tr, te, cls, proba) for tr, te in folds

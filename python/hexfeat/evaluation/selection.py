@@ -290,7 +290,7 @@ def _select_svm(
             # the best by naive Bayes, ties to the lower index, scored in index order
             free = sorted(np.argsort(-h, kind="stable")[:shortlist].tolist())
         if n_jobs > 1:
-            from joblib import Parallel, delayed
+            from joblib import Parallel, delayed  # type: ignore[import-untyped]
 
             per_fold = Parallel(n_jobs=n_jobs)(
                 delayed(_svm_fold_hits)(Z, y, tr, te, chosen, free, C)
@@ -329,7 +329,7 @@ def _select_generic(
         for j in range(X.shape[1]):
             if j in chosen:
                 continue
-            cols = [*chosen, j]
+            cols = np.array([*chosen, j], dtype=np.intp)
             hits = 0.0
             for tr, te in folds:
                 m = clone(est).fit(X[np.ix_(tr, cols)], y[tr])
