@@ -8,6 +8,8 @@ use std::cell::RefCell;
 use std::sync::Arc;
 
 use hexfeat_core::error::Refusal;
+use hexfeat_core::model::extras::ModelExtras;
+use hexfeat_core::streaming::fusion::PostStage;
 use hexfeat_core::{AnyModel, Block, ExternalBlock, FeatureScratch, FeatureSetSpec, Smoothing};
 use numpy::{
     IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn,
@@ -18,8 +20,9 @@ use pyo3::types::{PyList, PyTuple};
 
 use crate::args::{release_gil, slice};
 use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFiniteError};
+use crate::logistic::PyLogisticRegression;
 use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
-use crate::streaming::results;
+use crate::streaming::{post_stage, staged};
 use crate::svm::PyLinearOvoSvm;
 
 thread_local! {
@@ -150,15 +153,22 @@ fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
 }
 
 /// The core model of a native model object, cloned (no trip through its file).
-fn core_model(model: &Bound<'_, PyAny>) -> BindResult<AnyModel> {
+fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, ModelExtras)> {
     if let Ok(m) = model.cast::<PyKernelOvoSvm>() {
-        return Ok(AnyModel::Kernel(m.get().svm.clone()));
+        let m = m.get();
+        return Ok((AnyModel::Kernel(m.svm.clone()), m.saved.extras.clone()));
     }
     if let Ok(m) = model.cast::<PyGaussianNaiveBayes>() {
-        return Ok(AnyModel::NaiveBayes(m.get().nb.clone()));
+        let m = m.get();
+        return Ok((AnyModel::NaiveBayes(m.nb.clone()), m.saved.extras.clone()));
+    }
+    if let Ok(m) = model.cast::<PyLogisticRegression>() {
+        let m = m.get();
+        return Ok((AnyModel::Logistic(m.lr.clone()), m.saved().extras.clone()));
     }
     if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
-        return Ok(AnyModel::Linear(m.get().model.svm.clone()));
+        let m = m.get();
+        return Ok((AnyModel::Linear(m.model.svm.clone()), m.model.extras.clone()));
     }
     Err(BindError::Py(ModelError::new_err(format!(
         "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",
@@ -234,12 +244,13 @@ impl PyFeatureSetSpec {
 #[pyclass(name = "ChannelStream", module = "hexfeat._native")]
 pub struct PyChannelStream {
     inner: ChannelStream,
+    stage: Option<PostStage>,
 }
 
 #[pymethods]
 impl PyChannelStream {
     #[new]
-    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None))]
+    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -252,8 +263,11 @@ impl PyChannelStream {
         smoothing_k: Option<usize>,
         keep_features: bool,
         max_rows: Option<usize>,
+        unknown: Option<bool>,
+        fusion: Option<(f64, f64)>,
     ) -> BindResult<Self> {
-        let model = core_model(model)?;
+        let (model, extras) = core_model(model)?;
+        let (stage, keep_features) = post_stage(&model, extras, unknown, fusion, keep_features)?;
         let smoothing = match (smoothing, smoothing_k) {
             (None, _) => None,
             (Some("majority"), Some(k)) => Some(Smoothing::Majority(k)),
@@ -283,7 +297,7 @@ impl PyChannelStream {
                 max_rows: max_rows.unwrap_or(DEFAULT_MAX_ROWS),
             },
         )?;
-        Ok(PyChannelStream { inner })
+        Ok(PyChannelStream { inner, stage })
     }
 
     /// Push samples of one sensor; returns the results they completed as tuples.
@@ -307,18 +321,21 @@ impl PyChannelStream {
         // Always without the GIL, as the servo stream: a push that completes a window
         // costs tens of microseconds, the release well under one.
         let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape)).map_err(raised)?;
-        Ok(results(py, out)?)
+        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
     }
 
     /// The windows still waiting, as the offline path computes them at the end.
     fn finish<'py>(&mut self, py: Python<'py>) -> BindResult<Bound<'py, PyList>> {
         let inner = &mut self.inner;
         let out = release_gil(py, usize::MAX, || inner.finish()).map_err(raised)?;
-        Ok(results(py, out)?)
+        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
     }
 
     fn reset(&mut self) {
         self.inner.reset();
+        if let Some(s) = &mut self.stage {
+            s.reset();
+        }
     }
 
     #[getter]

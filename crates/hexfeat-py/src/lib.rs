@@ -12,6 +12,7 @@ mod errors;
 mod features;
 mod kinematics;
 mod leveling;
+mod logistic;
 mod model_common;
 mod models;
 mod period;
@@ -40,7 +41,12 @@ mod _native {
     #[pymodule_export]
     use super::leveling::level_body_py;
     #[pymodule_export]
-    use super::models::{load_model_py, model_from_json_py, PyGaussianNaiveBayes, PyKernelOvoSvm};
+    use super::logistic::PyLogisticRegression;
+    #[pymodule_export]
+    use super::models::{
+        load_model_py, model_from_json_py, model_with_extras_py, PyGaussianNaiveBayes,
+        PyKernelOvoSvm,
+    };
     #[pymodule_export]
     use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
     #[pymodule_export]

@@ -95,6 +95,62 @@ macro_rules! model_pymethods {
                 Ok(self.$desc.to_json()?)
             }
 
+            /// Whether the model gives probabilities: its own or its calibration map's.
+            #[getter]
+            fn has_proba(&self) -> bool {
+                use ::hexfeat_core::Classifier;
+                self.$desc.extras.calibration.is_some() || self.$($model).+.scores_are_proba()
+            }
+
+            /// Whether the model file carries a calibration map.
+            #[getter]
+            fn has_calibration(&self) -> bool {
+                self.$desc.extras.calibration.is_some()
+            }
+
+            /// The novelty threshold (None without a novelty score).
+            #[getter]
+            fn novelty_threshold(&self) -> Option<f64> {
+                self.$desc.extras.novelty.as_ref().map(|n| n.threshold())
+            }
+
+            /// Class probabilities `(n, n_classes)` of `X`: the calibration map's when
+            /// the file carries one, else the model's own.
+            fn calibrated_proba<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+                x: ::numpy::PyReadonlyArray2<'py, f64>,
+            ) -> $crate::errors::BindResult<::pyo3::Bound<'py, ::numpy::PyArray2<f64>>> {
+                use ::numpy::PyUntypedArrayMethods;
+                let model = &self.$($model).+;
+                model.check_width(x.shape()[1])?;
+                let rows = x.shape()[0];
+                let xs = $crate::args::slice("X", &x)?;
+                let extras = &self.$desc.extras;
+                let p = $crate::args::release_gil(py, rows.saturating_mul(model.n_features()), || {
+                    ::hexfeat_core::model::extras::predict_proba(model, extras, xs)
+                })?;
+                $crate::model_common::matrix(py, "X", rows, model.classes().len(), p)
+            }
+
+            /// Novelty scores `(n,)` of `X` (larger is stranger).
+            fn novelty_score<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+                x: ::numpy::PyReadonlyArray2<'py, f64>,
+            ) -> $crate::errors::BindResult<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
+                use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
+                let model = &self.$($model).+;
+                model.check_width(x.shape()[1])?;
+                let rows = x.shape()[0];
+                let xs = $crate::args::slice("X", &x)?;
+                let extras = &self.$desc.extras;
+                let s = $crate::args::release_gil(py, rows.saturating_mul(model.n_features()), || {
+                    ::hexfeat_core::model::extras::novelty_score(extras, xs)
+                })?;
+                Ok(s.into_pyarray(py))
+            }
+
             $(
             /// Parse a model file's text; `path` labels error messages.
             #[staticmethod]
@@ -120,6 +176,20 @@ macro_rules! model_pymethods {
     };
 }
 pub(crate) use model_pymethods;
+
+/// A row-major `(rows, cols)` matrix as a NumPy array.
+pub(crate) fn matrix<'py>(
+    py: Python<'py>,
+    arg: &str,
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+) -> BindResult<Bound<'py, numpy::PyArray2<f64>>> {
+    use numpy::IntoPyArray;
+    let a = numpy::ndarray::Array2::from_shape_vec((rows, cols), v)
+        .map_err(|e| crate::errors::shape_error(arg, e))?;
+    Ok(a.into_pyarray(py))
+}
 
 /// Labels as Python ints and strs.
 pub(crate) fn labels_to_py<'py>(

@@ -17,10 +17,11 @@ use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindError, BindResult, ModelError};
 use crate::features::PyFeatureConfig;
 use crate::model_common::{feature_set_from, labels_from_py, model_pymethods, read_saved};
+use crate::logistic::PyLogisticRegression;
 use crate::svm::PyLinearOvoSvm;
 
 /// The optional scaler from its two arrays (both or neither).
-fn scaler_from(
+pub(crate) fn scaler_from(
     mean: Option<PyReadonlyArray1<'_, f64>>,
     scale: Option<PyReadonlyArray1<'_, f64>>,
 ) -> BindResult<Option<Scaler>> {
@@ -38,7 +39,7 @@ fn scaler_from(
 }
 
 /// The model with its description, names defaulting to the config's or `x0..`.
-fn describe(
+pub(crate) fn describe(
     model: AnyModel,
     config: Option<&PyFeatureConfig>,
     feature_names: Option<Vec<String>>,
@@ -73,7 +74,7 @@ fn matrix<'py>(
     Ok(a.into_pyarray(py))
 }
 
-fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
+pub(crate) fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
     BindError::Py(crate::errors::ModelFormatError::new_err(format!(
         "model file {path}: format is {:?}, expected {want:?} (hexfeat.load_model reads any model file)",
         got.model.format()
@@ -84,7 +85,7 @@ fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
 /// `hexfeat.KernelOvoSvm` wraps it).
 #[pyclass(frozen, name = "KernelOvoSvm", module = "hexfeat._native")]
 pub struct PyKernelOvoSvm {
-    saved: SavedModel,
+    pub(crate) saved: SavedModel,
     pub(crate) svm: KernelOvoSvm,
 }
 
@@ -297,7 +298,7 @@ model_pymethods! {
 /// (private; `hexfeat.GaussianNaiveBayes` wraps it).
 #[pyclass(frozen, name = "GaussianNaiveBayes", module = "hexfeat._native")]
 pub struct PyGaussianNaiveBayes {
-    saved: SavedModel,
+    pub(crate) saved: SavedModel,
     pub(crate) nb: GaussianNaiveBayes,
 }
 
@@ -470,12 +471,33 @@ fn into_py_model(py: Python<'_>, saved: SavedModel, path: &str) -> BindResult<Py
         AnyModel::NaiveBayes(_) => {
             Py::new(py, PyGaussianNaiveBayes::from_saved(saved, path)?)?.into_any()
         }
+        AnyModel::Logistic(_) => {
+            Py::new(py, PyLogisticRegression::from_saved(saved, path)?)?.into_any()
+        }
         AnyModel::Linear(svm) => {
             let file = ModelFile::new(svm, saved.config, saved.feature_names, saved.metadata)?
-                .with_feature_set(saved.feature_set)?;
+                .with_feature_set(saved.feature_set)?
+                .with_extras(saved.extras)?;
             Py::new(py, PyLinearOvoSvm::from_model(file))?.into_any()
         }
     })
+}
+
+/// The model of file text `text` carrying the calibration map and novelty score of the
+/// JSON objects `calibration` and `novelty` (`docs/model-format.md`; None: none).
+#[pyfunction(name = "model_with_extras")]
+#[pyo3(signature = (text, calibration=None, novelty=None))]
+pub fn model_with_extras_py(
+    py: Python<'_>,
+    text: &str,
+    calibration: Option<&str>,
+    novelty: Option<&str>,
+) -> BindResult<Py<PyAny>> {
+    use hexfeat_core::model::extras::ModelExtras;
+    let saved = SavedModel::from_json(text, "<model>")?;
+    let extras = ModelExtras::from_json(calibration, novelty, &saved.model)?;
+    let saved = saved.with_extras(extras)?;
+    into_py_model(py, saved, "<model>")
 }
 
 /// Read a model file of any format (at most `max_bytes` bytes, None: 256 MiB): a

@@ -1,5 +1,7 @@
 //! Bindings of the streaming classifier (`hexfeat.StreamingClassifier` wraps it).
 
+use hexfeat_core::model::extras::ModelExtras;
+use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
 use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -13,7 +15,9 @@ use crate::errors::{nonfinite_at, BindError, BindResult, ModelError};
 ///
 /// Every exported model has a model file (`to_json`), which names its kind; this is
 /// the one place that turns a Python model into a core [`Classifier`].
-pub fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(Box<dyn Classifier>, FeatureConfig)> {
+pub fn core_model(
+    model: &Bound<'_, PyAny>,
+) -> BindResult<(Box<dyn Classifier>, FeatureConfig, ModelExtras)> {
     let text: String = model
         .call_method0("to_json")
         .and_then(|t| t.extract())
@@ -29,7 +33,33 @@ pub fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(Box<dyn Classifier>, 
             "model: has no feature config (it was not trained on hexfeat window features), so the stream cannot know its windows",
         )));
     };
-    Ok((Box::new(file.model), config))
+    Ok((Box::new(file.model), config, file.extras))
+}
+
+/// The post-processing stage of a stream over `model` with `extras` (probabilities,
+/// the unknown rule, the Bayes filter), and whether the engine must keep features.
+pub(crate) fn post_stage(
+    model: &dyn Classifier,
+    extras: ModelExtras,
+    unknown: Option<bool>,
+    fusion: Option<(f64, f64)>,
+    keep_features: bool,
+) -> BindResult<(Option<PostStage>, bool)> {
+    let unknown = unknown.unwrap_or(extras.novelty.is_some());
+    let stage = PostStage::new(model, extras, unknown, fusion, keep_features)?;
+    let keep = keep_features || stage.as_ref().is_some_and(PostStage::needs_features);
+    Ok((stage, keep))
+}
+
+/// The results of a push or finish after the stage, as tuples.
+pub(crate) fn staged<'py>(
+    py: Python<'py>,
+    model: &dyn Classifier,
+    stage: Option<&mut PostStage>,
+    mut out: Vec<WindowResult>,
+) -> PyResult<Bound<'py, PyList>> {
+    let posts = stage.map(|s| s.apply(model, &mut out));
+    results_with(py, out, posts)
 }
 
 /// A streaming classifier over a native model (private; `hexfeat.StreamingClassifier`
@@ -37,12 +67,30 @@ pub fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(Box<dyn Classifier>, 
 #[pyclass(name = "StreamingClassifier", module = "hexfeat._native")]
 pub struct PyStreamingClassifier {
     inner: StreamingClassifier,
+    stage: Option<PostStage>,
 }
 
 /// One result as a tuple: `(index, n_windows, t_start, t_end, class, smoothed,
-/// scores, reason, message, features)`.
-fn result_tuple<'py>(py: Python<'py>, r: WindowResult) -> PyResult<Bound<'py, PyTuple>> {
+/// scores, reason, message, features, post)`, `post` None or `(proba, novelty,
+/// unknown, fused class)`.
+fn result_tuple<'py>(
+    py: Python<'py>,
+    r: WindowResult,
+    post: Option<Post>,
+) -> PyResult<Bound<'py, PyTuple>> {
     let features = r.features.map(|f| f.into_pyarray(py));
+    let post = match post {
+        Some(p) => Some(
+            (
+                (!p.proba.is_empty()).then(|| p.proba.into_pyarray(py)),
+                p.novelty,
+                p.unknown,
+                p.fused,
+            )
+                .into_pyobject(py)?,
+        ),
+        None => None,
+    };
     match r.outcome {
         Outcome::Classified {
             class,
@@ -59,6 +107,7 @@ fn result_tuple<'py>(py: Python<'py>, r: WindowResult) -> PyResult<Bound<'py, Py
             None::<&str>,
             None::<String>,
             features,
+            post,
         )
             .into_pyobject(py),
         Outcome::Skipped(reason) => (
@@ -72,18 +121,24 @@ fn result_tuple<'py>(py: Python<'py>, r: WindowResult) -> PyResult<Bound<'py, Py
             Some(reason.kind()),
             Some(reason.to_string()),
             features,
+            None::<Bound<'py, PyTuple>>,
         )
             .into_pyobject(py),
     }
 }
 
-pub(crate) fn results<'py>(
+fn results_with<'py>(
     py: Python<'py>,
     out: Vec<WindowResult>,
+    posts: Option<Vec<Option<Post>>>,
 ) -> PyResult<Bound<'py, PyList>> {
+    let mut posts = posts.map(Vec::into_iter);
     let items = out
         .into_iter()
-        .map(|r| result_tuple(py, r))
+        .map(|r| {
+            let post = posts.as_mut().and_then(Iterator::next).flatten();
+            result_tuple(py, r, post)
+        })
         .collect::<PyResult<Vec<_>>>()?;
     PyList::new(py, items)
 }
@@ -91,7 +146,8 @@ pub(crate) fn results<'py>(
 #[pymethods]
 impl PyStreamingClassifier {
     #[new]
-    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None))]
+    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
         hop: Option<&Bound<'_, PyAny>>,
@@ -100,8 +156,12 @@ impl PyStreamingClassifier {
         smoothing_k: Option<&Bound<'_, PyAny>>,
         keep_features: bool,
         max_rows: Option<&Bound<'_, PyAny>>,
+        unknown: Option<bool>,
+        fusion: Option<(f64, f64)>,
     ) -> BindResult<Self> {
-        let (model, config) = core_model(model)?;
+        let (model, config, extras) = core_model(model)?;
+        let (stage, keep_features) =
+            post_stage(model.as_ref(), extras, unknown, fusion, keep_features)?;
         let hop = match hop {
             Some(h) => real_arg("hop", h)?,
             None => config.gait_period,
@@ -135,7 +195,7 @@ impl PyStreamingClassifier {
         if let Some(rows) = max_rows {
             inner.set_max_rows(rows)?;
         }
-        Ok(PyStreamingClassifier { inner })
+        Ok(PyStreamingClassifier { inner, stage })
     }
 
     /// Push a chunk; returns the results it completed as tuples.
@@ -159,18 +219,27 @@ impl PyStreamingClassifier {
             inner.push(ts, t_shape, gs, g_shape, as_, a_shape)
         })
         .map_err(|e| nonfinite_at(e, &[("t", t_shape), ("goal", g_shape), ("actual", a_shape)]))?;
-        Ok(results(py, out)?)
+        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
     }
 
     /// The windows still waiting, as the offline path computes them at the end of a
     /// recording.
     fn finish<'py>(&mut self, py: Python<'py>) -> BindResult<Bound<'py, PyList>> {
         let out = self.inner.finish()?;
-        Ok(results(py, out)?)
+        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
     }
 
     fn reset(&mut self) {
         self.inner.reset();
+        if let Some(s) = &mut self.stage {
+            s.reset();
+        }
+    }
+
+    /// Whether the stream fuses windows with the Bayes filter.
+    #[getter]
+    fn fuses(&self) -> bool {
+        self.stage.as_ref().is_some_and(PostStage::fuses)
     }
 
     #[getter]

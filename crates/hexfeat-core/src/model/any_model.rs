@@ -1,10 +1,12 @@
 //! Any exported classifier, and the file of any of them.
 //!
-//! [`AnyModel`] is the linear SVM, the kernel SVM or the Gaussian naive Bayes behind
-//! one [`Classifier`]; [`SavedModel`] is one of them with the description of its
-//! features (config, names, feature set, metadata), read from and written to the model
-//! file of its format (`docs/model-format.md`): `"hexfeat-linear-ovo-svm"` exactly as
-//! [`ModelFile`] writes it, `"hexfeat-kernel-ovo-svm"`, `"hexfeat-gaussian-nb"`.
+//! [`AnyModel`] is the linear SVM, the kernel SVM, the Gaussian naive Bayes or the
+//! logistic regression behind one [`Classifier`]; [`SavedModel`] is one of them with the
+//! description of its features (config, names, feature set, metadata) and its extras
+//! (calibration, novelty score), read from and written to the model file of its format
+//! (`docs/model-format.md`): `"hexfeat-linear-ovo-svm"` exactly as [`ModelFile`] writes
+//! it, `"hexfeat-kernel-ovo-svm"`, `"hexfeat-gaussian-nb"`,
+//! `"hexfeat-logistic-regression"`.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -15,11 +17,13 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::features::config::FeatureConfig;
 use crate::model::classifier::{Classifier, Label, Scaler};
+use crate::model::extras::{CalibrationPayload, ModelExtras, NoveltyPayload};
 use crate::model::kernel_svm::{Kernel, KernelOvoSvm};
+use crate::model::logistic::LogisticRegression;
 use crate::model::model_file::{
     check_description, file_format, format_error, load_file, read_bytes, read_document,
     write_document, write_file, ModelFile, DEFAULT_MAX_BYTES, FORMAT, KERNEL_FORMAT,
-    NAIVE_BAYES_FORMAT,
+    LOGISTIC_FORMAT, NAIVE_BAYES_FORMAT,
 };
 use crate::model::naive_bayes::{first_max, GaussianNaiveBayes};
 use crate::model::svm::LinearOvoSvm;
@@ -30,6 +34,7 @@ pub enum AnyModel {
     Linear(LinearOvoSvm),
     Kernel(KernelOvoSvm),
     NaiveBayes(GaussianNaiveBayes),
+    Logistic(LogisticRegression),
 }
 
 impl AnyModel {
@@ -39,6 +44,7 @@ impl AnyModel {
             AnyModel::Linear(_) => FORMAT,
             AnyModel::Kernel(_) => KERNEL_FORMAT,
             AnyModel::NaiveBayes(_) => NAIVE_BAYES_FORMAT,
+            AnyModel::Logistic(_) => LOGISTIC_FORMAT,
         }
     }
 
@@ -47,6 +53,7 @@ impl AnyModel {
             AnyModel::Linear(m) => m,
             AnyModel::Kernel(m) => m,
             AnyModel::NaiveBayes(m) => m,
+            AnyModel::Logistic(m) => m,
         }
     }
 }
@@ -70,6 +77,9 @@ impl Classifier for GaussianNaiveBayes {
     fn choose(&self, scores: &[f64]) -> usize {
         first_max(scores)
     }
+    fn scores_are_proba(&self) -> bool {
+        true
+    }
     fn class_of(&self, x: &[f64], _scores: &[f64]) -> Result<usize> {
         let classes = GaussianNaiveBayes::predict_indices(self, x)?;
         classes
@@ -79,6 +89,40 @@ impl Classifier for GaussianNaiveBayes {
     }
     fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
         GaussianNaiveBayes::predict_indices(self, x)
+    }
+}
+
+/// Scores of the logistic regression are its probabilities (`predict_proba`); its
+/// prediction is scikit-learn's, from the decisions (the maximum probability is the same
+/// class except where rounding ties two of them).
+impl Classifier for LogisticRegression {
+    fn classes(&self) -> &[Label] {
+        LogisticRegression::classes(self)
+    }
+    fn n_features(&self) -> usize {
+        LogisticRegression::n_features(self)
+    }
+    fn n_scores(&self) -> usize {
+        self.classes().len()
+    }
+    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.predict_proba(x)
+    }
+    fn choose(&self, scores: &[f64]) -> usize {
+        first_max(scores)
+    }
+    fn scores_are_proba(&self) -> bool {
+        true
+    }
+    fn class_of(&self, x: &[f64], _scores: &[f64]) -> Result<usize> {
+        let classes = LogisticRegression::predict_indices(self, x)?;
+        classes
+            .first()
+            .copied()
+            .ok_or_else(|| Error::model("X", "no row to predict"))
+    }
+    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+        LogisticRegression::predict_indices(self, x)
     }
 }
 
@@ -97,6 +141,9 @@ impl Classifier for AnyModel {
     }
     fn choose(&self, scores: &[f64]) -> usize {
         self.classifier().choose(scores)
+    }
+    fn scores_are_proba(&self) -> bool {
+        self.classifier().scores_are_proba()
     }
     fn class_of(&self, x: &[f64], scores: &[f64]) -> Result<usize> {
         self.classifier().class_of(x, scores)
@@ -120,6 +167,10 @@ struct KernelPayload {
     support_vectors: Vec<Vec<f64>>,
     dual_coef: Vec<Vec<f64>>,
     intercept: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationPayload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    novelty: Option<NoveltyPayload>,
     metadata: BTreeMap<String, String>,
 }
 
@@ -135,6 +186,28 @@ struct NaiveBayesPayload {
     theta: Vec<Vec<f64>>,
     var: Vec<Vec<f64>>,
     class_prior: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationPayload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    novelty: Option<NoveltyPayload>,
+    metadata: BTreeMap<String, String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LogisticPayload {
+    classes: Vec<Label>,
+    config: Option<FeatureConfig>,
+    feature_names: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    feature_set: Option<serde_json::Value>,
+    scaler: Option<Scaler>,
+    coef: Vec<Vec<f64>>,
+    intercept: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationPayload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    novelty: Option<NoveltyPayload>,
     metadata: BTreeMap<String, String>,
 }
 
@@ -173,6 +246,8 @@ pub struct SavedModel {
     /// The JSON description of the feature set the model expects, if any (opaque here;
     /// the Python layer reads `FeatureSet.to_dict()` from it).
     pub feature_set: Option<serde_json::Value>,
+    /// The calibration map and novelty score, if any (checked against `model`).
+    pub extras: ModelExtras,
     pub metadata: BTreeMap<String, String>,
 }
 
@@ -183,6 +258,7 @@ impl From<ModelFile> for SavedModel {
             config: m.config,
             feature_names: m.feature_names,
             feature_set: m.feature_set,
+            extras: m.extras,
             metadata: m.metadata,
         }
     }
@@ -208,13 +284,33 @@ impl SavedModel {
             config,
             feature_names,
             feature_set,
+            extras: ModelExtras::default(),
             metadata,
         })
+    }
+
+    /// The same model carrying `extras`, checked against the predictor.
+    pub fn with_extras(mut self, extras: ModelExtras) -> Result<Self> {
+        extras.check(&self.model)?;
+        self.extras = extras;
+        Ok(self)
+    }
+
+    /// Probabilities `(n_rows, C)` of row-major `x`
+    /// ([`crate::model::extras::predict_proba`]).
+    pub fn predict_proba(&self, x: &[f64]) -> Result<Vec<f64>> {
+        crate::model::extras::predict_proba(&self.model, &self.extras, x)
+    }
+
+    /// Novelty scores `(n_rows,)` of row-major `x`.
+    pub fn novelty_score(&self, x: &[f64]) -> Result<Vec<f64>> {
+        crate::model::extras::novelty_score(&self.extras, x)
     }
 
     /// The file's text (pretty-printed JSON).
     pub fn to_json(&self) -> Result<String> {
         let d = self;
+        let (calibration, novelty) = d.extras.payloads();
         match &self.model {
             AnyModel::Linear(svm) => ModelFile::new(
                 svm.clone(),
@@ -223,6 +319,7 @@ impl SavedModel {
                 d.metadata.clone(),
             )?
             .with_feature_set(d.feature_set.clone())?
+            .with_extras(d.extras.clone())?
             .to_json(),
             AnyModel::Kernel(m) => {
                 let f = m.n_features();
@@ -237,6 +334,8 @@ impl SavedModel {
                     support_vectors: rows(m.support_vectors(), f),
                     dual_coef: rows(m.dual_coef(), m.n_sv()),
                     intercept: m.intercept().to_vec(),
+                    calibration,
+                    novelty,
                     metadata: d.metadata.clone(),
                 };
                 write_document(KERNEL_FORMAT, &payload)
@@ -252,9 +351,26 @@ impl SavedModel {
                     theta: rows(m.theta(), f),
                     var: rows(m.var(), f),
                     class_prior: m.class_prior().to_vec(),
+                    calibration,
+                    novelty,
                     metadata: d.metadata.clone(),
                 };
                 write_document(NAIVE_BAYES_FORMAT, &payload)
+            }
+            AnyModel::Logistic(m) => {
+                let payload = LogisticPayload {
+                    classes: m.classes().to_vec(),
+                    config: d.config.clone(),
+                    feature_names: d.feature_names.clone(),
+                    feature_set: d.feature_set.clone(),
+                    scaler: m.scaler().cloned(),
+                    coef: rows(m.coef(), m.n_features()),
+                    intercept: m.intercept().to_vec(),
+                    calibration,
+                    novelty,
+                    metadata: d.metadata.clone(),
+                };
+                write_document(LOGISTIC_FORMAT, &payload)
             }
         }
     }
@@ -285,6 +401,7 @@ impl SavedModel {
                     m.scaler,
                 )
                 .map_err(bad)?;
+                let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &svm);
                 SavedModel::new(
                     AnyModel::Kernel(svm),
                     m.config,
@@ -292,6 +409,7 @@ impl SavedModel {
                     m.feature_set,
                     m.metadata,
                 )
+                .and_then(|s| s.with_extras(extras?))
                 .map_err(bad)
             }
             NAIVE_BAYES_FORMAT => {
@@ -301,6 +419,7 @@ impl SavedModel {
                 let var = join("var", m.var, f, path)?;
                 let nb = GaussianNaiveBayes::new(m.classes, f, theta, var, m.class_prior, m.scaler)
                     .map_err(bad)?;
+                let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &nb);
                 SavedModel::new(
                     AnyModel::NaiveBayes(nb),
                     m.config,
@@ -308,6 +427,24 @@ impl SavedModel {
                     m.feature_set,
                     m.metadata,
                 )
+                .and_then(|s| s.with_extras(extras?))
+                .map_err(bad)
+            }
+            LOGISTIC_FORMAT => {
+                let m: LogisticPayload = read_document(bytes, path)?;
+                let f = m.feature_names.len();
+                let coef = join("coef", m.coef, f, path)?;
+                let lr = LogisticRegression::new(m.classes, f, coef, m.intercept, m.scaler)
+                    .map_err(bad)?;
+                let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &lr);
+                SavedModel::new(
+                    AnyModel::Logistic(lr),
+                    m.config,
+                    m.feature_names,
+                    m.feature_set,
+                    m.metadata,
+                )
+                .and_then(|s| s.with_extras(extras?))
                 .map_err(bad)
             }
             _ => Ok(ModelFile::from_checked_slice(bytes, path)?.into()),

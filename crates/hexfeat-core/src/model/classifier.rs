@@ -103,6 +103,11 @@ pub trait Classifier: Send + Sync {
     /// The class index (into [`Classifier::classes`]) chosen by one row of scores.
     fn choose(&self, scores: &[f64]) -> usize;
 
+    /// Whether the scores are class probabilities (`predict_proba`), one per class.
+    fn scores_are_proba(&self) -> bool {
+        false
+    }
+
     /// The class of one row `x` whose scores are `scores`: [`Classifier::choose`]
     /// for a model whose prediction is a function of its scores (the SVMs); a model
     /// whose prediction is not (naive Bayes: the first maximum of the joint log

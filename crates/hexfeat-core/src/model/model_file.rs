@@ -49,6 +49,7 @@ use crate::error::{Error, Result};
 use crate::features::config::FeatureConfig;
 use crate::features::layout::Layout;
 use crate::model::classifier::{Label, Scaler};
+use crate::model::extras::{CalibrationPayload, ModelExtras, NoveltyPayload};
 use crate::model::svm::LinearOvoSvm;
 
 /// The `format` string of a linear SVM model file.
@@ -57,8 +58,10 @@ pub const FORMAT: &str = "hexfeat-linear-ovo-svm";
 pub const KERNEL_FORMAT: &str = "hexfeat-kernel-ovo-svm";
 /// The `format` string of a Gaussian naive Bayes model file.
 pub const NAIVE_BAYES_FORMAT: &str = "hexfeat-gaussian-nb";
+/// The `format` string of a logistic regression model file.
+pub const LOGISTIC_FORMAT: &str = "hexfeat-logistic-regression";
 /// Every format this build reads.
-pub const FORMATS: [&str; 3] = [FORMAT, KERNEL_FORMAT, NAIVE_BAYES_FORMAT];
+pub const FORMATS: [&str; 4] = [FORMAT, KERNEL_FORMAT, NAIVE_BAYES_FORMAT, LOGISTIC_FORMAT];
 /// The file version this build writes and reads (for every format).
 pub const VERSION: u64 = 1;
 /// The largest file [`ModelFile::load`] reads: 256 MiB, hundreds of times a realistic
@@ -81,6 +84,10 @@ struct Payload {
     pairs: Vec<[usize; 2]>,
     coef: Vec<Vec<f64>>,
     intercept: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationPayload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    novelty: Option<NoveltyPayload>,
     metadata: BTreeMap<String, String>,
 }
 
@@ -111,6 +118,8 @@ pub struct ModelFile {
     /// The description of the feature set the model expects (a JSON object the
     /// Python layer interprets, e.g. `FeatureSet.to_dict()`), if any.
     pub feature_set: Option<serde_json::Value>,
+    /// The calibration map and novelty score the file carries, if any.
+    pub extras: ModelExtras,
     pub metadata: BTreeMap<String, String>,
 }
 
@@ -367,8 +376,16 @@ impl ModelFile {
             config,
             feature_names,
             feature_set: None,
+            extras: ModelExtras::default(),
             metadata,
         })
+    }
+
+    /// The same model carrying `extras`, checked against the predictor.
+    pub fn with_extras(mut self, extras: ModelExtras) -> Result<Self> {
+        extras.check(&self.svm)?;
+        self.extras = extras;
+        Ok(self)
     }
 
     /// The same model describing its feature set (a JSON object), or none.
@@ -385,6 +402,7 @@ impl ModelFile {
 
     fn payload(&self) -> Payload {
         let f = self.svm.n_features();
+        let (calibration, novelty) = self.extras.payloads();
         Payload {
             classes: self.svm.classes().to_vec(),
             config: self.config.clone(),
@@ -399,6 +417,8 @@ impl ModelFile {
                 .map(<[f64]>::to_vec)
                 .collect(),
             intercept: self.svm.intercept().to_vec(),
+            calibration,
+            novelty,
             metadata: self.metadata.clone(),
         }
     }
@@ -446,8 +466,11 @@ impl ModelFile {
                 "pairs are not the lexicographic one-vs-one pairs of the classes".into(),
             ));
         }
+        let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &svm)
+            .map_err(|e| bad(e.to_string()))?;
         ModelFile::new(svm, m.config, m.feature_names, m.metadata)
             .and_then(|mf| mf.with_feature_set(m.feature_set))
+            .and_then(|mf| mf.with_extras(extras))
             .map_err(|e| bad(e.to_string()))
     }
 

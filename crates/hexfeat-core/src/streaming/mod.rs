@@ -903,6 +903,7 @@ impl StreamingClassifier {
 }
 
 pub mod channels;
+pub mod fusion;
 
 #[cfg(test)]
 mod tests;

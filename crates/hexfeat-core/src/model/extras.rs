@@ -1,0 +1,416 @@
+//! What a model file may carry besides its predictor: a **calibration** map of the
+//! model's scores to class probabilities and a **novelty** score with its threshold
+//! ("unknown terrain"), both fitted in Python on training data only
+//! (`hexfeat.evaluation.calibration`, `hexfeat.evaluation.novelty`) and applied here.
+//!
+//! - [`Calibration`]: a logistic regression on the model's scores (the one-vs-one
+//!   decisions of an SVM, the probabilities of a probabilistic model), fitted on
+//!   out-of-run scores by grouped cross-validation: `p = softmax(A s + b)` (for two
+//!   classes `p_1 = 1 / (1 + exp(-(a . s + b)))`), as [`LogisticRegression`];
+//! - [`Novelty`]: the `"loglik"` score of `hexfeat.evaluation.novelty.NoveltyScore`:
+//!   the row z-scored with the training mean and standard deviation, a Gaussian naive
+//!   Bayes over the known classes (`var_smoothing=1e-3`), the score `-max_c jll_c(z)`;
+//!   a row whose score is above `threshold` is "unknown".
+//!
+//! [`predict_proba`] is the one rule for the probabilities of any model with its
+//! extras: the calibration map when there is one, else the model's own probabilities
+//! where it has them (naive Bayes, logistic regression), else an error naming
+//! `calibration`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::model::classifier::{Classifier, Label, Scaler};
+use crate::model::logistic::LogisticRegression;
+use crate::model::naive_bayes::GaussianNaiveBayes;
+
+/// A calibration map of a model's scores (see the module).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    map: LogisticRegression,
+}
+
+/// The novelty score of a model's rows (see the module).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Novelty {
+    nb: GaussianNaiveBayes,
+    threshold: f64,
+}
+
+/// The extras of a model file: none, either or both.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelExtras {
+    pub calibration: Option<Calibration>,
+    pub novelty: Option<Novelty>,
+}
+
+/// `calibration` in a model file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationPayload {
+    pub method: String,
+    pub coef: Vec<Vec<f64>>,
+    pub intercept: Vec<f64>,
+}
+
+/// `novelty` in a model file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoveltyPayload {
+    pub method: String,
+    pub mean: Vec<f64>,
+    pub scale: Vec<f64>,
+    pub theta: Vec<Vec<f64>>,
+    pub var: Vec<Vec<f64>>,
+    pub class_prior: Vec<f64>,
+    pub threshold: f64,
+}
+
+/// Prefix `field` onto a model error's field ("calibration.coef: ...").
+fn within(field: &'static str) -> impl Fn(Error) -> Error {
+    move |e| match e {
+        Error::Model { arg, reason } => Error::Model {
+            arg: format!("{field}.{arg}"),
+            reason,
+        },
+        other => other,
+    }
+}
+
+fn joined(field: &str, rows: &[Vec<f64>], width: usize) -> Result<Vec<f64>> {
+    if let Some(i) = rows.iter().position(|r| r.len() != width) {
+        return Err(Error::model(
+            field,
+            format!(
+                "row {i} has {} values, expected {width}",
+                rows[i].len()
+            ),
+        ));
+    }
+    Ok(rows.concat())
+}
+
+fn split(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
+    flat.chunks_exact(width.max(1))
+        .map(<[f64]>::to_vec)
+        .collect()
+}
+
+impl Calibration {
+    /// A map of `n_scores` scores onto the probabilities of `classes`: `coef` row-major
+    /// `(R, n_scores)`, `intercept` `(R,)`, `R = 1` for two classes, else `C`.
+    pub fn new(
+        classes: Vec<Label>,
+        n_scores: usize,
+        coef: Vec<f64>,
+        intercept: Vec<f64>,
+    ) -> Result<Self> {
+        let map = LogisticRegression::new(classes, n_scores, coef, intercept, None)
+            .map_err(within("calibration"))?;
+        Ok(Calibration { map })
+    }
+
+    /// Probabilities of one row of `scores` into `p` (one per class).
+    pub fn proba_row(&self, scores: &[f64], d: &mut [f64], p: &mut [f64]) -> Result<()> {
+        let coef = self.map.coef();
+        let f = self.map.n_features();
+        for ((dk, w), b) in d.iter_mut().zip(coef.chunks_exact(f)).zip(self.map.intercept()) {
+            *dk = w.iter().zip(scores).map(|(a, s)| a * s).sum::<f64>() + b;
+        }
+        if let Some(i) = d.iter().position(|v| !v.is_finite()) {
+            return Err(Error::model(
+                "X",
+                format!("the calibrated decision {i} is not finite: the scores are too large"),
+            ));
+        }
+        self.map.proba_of(d, p);
+        Ok(())
+    }
+
+    /// Probabilities `(n_rows, C)` of row-major `scores` `(n_rows, n_scores)`.
+    pub fn proba(&self, scores: &[f64]) -> Result<Vec<f64>> {
+        let s = self.map.n_features();
+        let c = self.map.classes().len();
+        let mut d = vec![0.0; self.map.n_decisions()];
+        let mut out = vec![0.0; scores.len() / s * c];
+        for (row, p) in scores.chunks_exact(s).zip(out.chunks_exact_mut(c)) {
+            self.proba_row(row, &mut d, p)?;
+        }
+        Ok(out)
+    }
+
+    /// Decisions per row of the map (scratch size of [`Calibration::proba_row`]).
+    pub fn n_decisions(&self) -> usize {
+        self.map.n_decisions()
+    }
+
+    pub fn n_scores(&self) -> usize {
+        self.map.n_features()
+    }
+
+    fn payload(&self) -> CalibrationPayload {
+        CalibrationPayload {
+            method: "logistic".into(),
+            coef: split(self.map.coef(), self.map.n_features()),
+            intercept: self.map.intercept().to_vec(),
+        }
+    }
+
+    fn from_payload(p: CalibrationPayload, model: &dyn Classifier) -> Result<Self> {
+        if p.method != "logistic" {
+            return Err(Error::model(
+                "calibration.method",
+                format!("{:?} is not a calibration this hexfeat knows (\"logistic\")", p.method),
+            ));
+        }
+        let s = model.n_scores();
+        let coef = joined("calibration.coef", &p.coef, s)?;
+        Calibration::new(model.classes().to_vec(), s, coef, p.intercept)
+    }
+}
+
+impl Novelty {
+    /// The score of rows of `n_features`: the training `mean`/`scale` (`(F,)`), the
+    /// per-class `theta`/`var` row-major `(K, F)` and `class_prior` `(K,)` of the naive
+    /// Bayes on the z-scored rows, and the `threshold` above which a row is unknown.
+    pub fn new(
+        n_features: usize,
+        mean: Vec<f64>,
+        scale: Vec<f64>,
+        theta: Vec<f64>,
+        var: Vec<f64>,
+        class_prior: Vec<f64>,
+        threshold: f64,
+    ) -> Result<Self> {
+        if !threshold.is_finite() {
+            return Err(Error::model(
+                "novelty.threshold",
+                format!("must be a finite number, got {threshold}"),
+            ));
+        }
+        let k = class_prior.len();
+        let classes = (0..k as i64).map(Label::Int).collect();
+        let nb = GaussianNaiveBayes::new(
+            classes,
+            n_features,
+            theta,
+            var,
+            class_prior,
+            Some(Scaler { mean, scale }),
+        )
+        .map_err(within("novelty"))?;
+        Ok(Novelty { nb, threshold })
+    }
+
+    pub fn threshold(&self) -> f64 {
+        self.threshold
+    }
+
+    pub fn n_features(&self) -> usize {
+        self.nb.n_features()
+    }
+
+    /// Scores `(n_rows,)` of row-major `x` (larger is stranger). Errors name `X`.
+    pub fn score(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let jll = self.nb.joint_log_likelihood(x)?;
+        Ok(jll
+            .chunks_exact(self.nb.classes().len())
+            .map(|row| -row.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)))
+            .collect())
+    }
+
+    /// Whether a row of score `score` is unknown.
+    pub fn is_unknown(&self, score: f64) -> bool {
+        score > self.threshold
+    }
+
+    fn payload(&self) -> NoveltyPayload {
+        let f = self.nb.n_features();
+        let s = self.nb.scaler();
+        NoveltyPayload {
+            method: "loglik".into(),
+            mean: s.map(|s| s.mean.clone()).unwrap_or_default(),
+            scale: s.map(|s| s.scale.clone()).unwrap_or_default(),
+            theta: split(self.nb.theta(), f),
+            var: split(self.nb.var(), f),
+            class_prior: self.nb.class_prior().to_vec(),
+            threshold: self.threshold,
+        }
+    }
+
+    fn from_payload(p: NoveltyPayload, model: &dyn Classifier) -> Result<Self> {
+        if p.method != "loglik" {
+            return Err(Error::model(
+                "novelty.method",
+                format!("{:?} is not a novelty score this hexfeat knows (\"loglik\")", p.method),
+            ));
+        }
+        let f = model.n_features();
+        let theta = joined("novelty.theta", &p.theta, f)?;
+        let var = joined("novelty.var", &p.var, f)?;
+        Novelty::new(f, p.mean, p.scale, theta, var, p.class_prior, p.threshold)
+    }
+}
+
+impl ModelExtras {
+    /// The payloads of a file.
+    pub fn payloads(&self) -> (Option<CalibrationPayload>, Option<NoveltyPayload>) {
+        (
+            self.calibration.as_ref().map(Calibration::payload),
+            self.novelty.as_ref().map(Novelty::payload),
+        )
+    }
+
+    /// The extras of a file's payloads, checked against `model`.
+    pub fn from_payloads(
+        calibration: Option<CalibrationPayload>,
+        novelty: Option<NoveltyPayload>,
+        model: &dyn Classifier,
+    ) -> Result<Self> {
+        let extras = ModelExtras {
+            calibration: calibration
+                .map(|p| Calibration::from_payload(p, model))
+                .transpose()?,
+            novelty: novelty.map(|p| Novelty::from_payload(p, model)).transpose()?,
+        };
+        Ok(extras)
+    }
+
+    /// The extras of the JSON texts of a file's `calibration` and `novelty` objects,
+    /// checked against `model`; errors name the field.
+    pub fn from_json(
+        calibration: Option<&str>,
+        novelty: Option<&str>,
+        model: &dyn Classifier,
+    ) -> Result<Self> {
+        fn parse<T: serde::de::DeserializeOwned>(field: &str, t: Option<&str>) -> Result<Option<T>> {
+            t.map(|t| {
+                serde_json::from_str(t)
+                    .map_err(|e| Error::model(field, format!("not a valid {field} object: {e}")))
+            })
+            .transpose()
+        }
+        let extras = Self::from_payloads(
+            parse("calibration", calibration)?,
+            parse("novelty", novelty)?,
+            model,
+        )?;
+        extras.check(model)?;
+        Ok(extras)
+    }
+
+    /// Check that the extras fit `model` (its classes and scores, its width).
+    pub fn check(&self, model: &dyn Classifier) -> Result<()> {
+        if let Some(c) = &self.calibration {
+            if c.n_scores() != model.n_scores() || c.map.classes() != model.classes() {
+                return Err(Error::model(
+                    "calibration",
+                    format!(
+                        "maps {} scores onto {} classes; the model has {} scores and {} classes",
+                        c.n_scores(),
+                        c.map.classes().len(),
+                        model.n_scores(),
+                        model.classes().len()
+                    ),
+                ));
+            }
+        }
+        if let Some(n) = &self.novelty {
+            if n.n_features() != model.n_features() {
+                return Err(Error::model(
+                    "novelty",
+                    format!(
+                        "scores rows of {} features; the model has {}",
+                        n.n_features(),
+                        model.n_features()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Probabilities `(n_rows, C)` of one row of scores of `model` into `p`; `d` scratch
+/// of [`Calibration::n_decisions`] values.
+pub fn proba_from_scores(
+    model: &dyn Classifier,
+    extras: &ModelExtras,
+    scores: &[f64],
+    d: &mut Vec<f64>,
+    p: &mut [f64],
+) -> Result<()> {
+    match &extras.calibration {
+        Some(c) => {
+            d.resize(c.n_decisions(), 0.0);
+            c.proba_row(scores, d, p)
+        }
+        None if model.scores_are_proba() => {
+            p.copy_from_slice(scores);
+            Ok(())
+        }
+        None => Err(no_calibration()),
+    }
+}
+
+fn no_calibration() -> Error {
+    Error::model(
+        "calibration",
+        "this model has no probabilities of its own (an SVM's scores are decision values) and carries no calibration map: fit one with hexfeat.calibrate(...)",
+    )
+}
+
+/// Probabilities `(n_rows, C)` of row-major `x` (see the module).
+pub fn predict_proba(model: &dyn Classifier, extras: &ModelExtras, x: &[f64]) -> Result<Vec<f64>> {
+    if extras.calibration.is_none() && !model.scores_are_proba() {
+        return Err(no_calibration());
+    }
+    let scores = model.scores(x)?;
+    match &extras.calibration {
+        Some(c) => c.proba(&scores),
+        None => Ok(scores),
+    }
+}
+
+/// Novelty scores `(n_rows,)` of row-major `x`; an error naming `novelty` without one.
+pub fn novelty_score(extras: &ModelExtras, x: &[f64]) -> Result<Vec<f64>> {
+    match &extras.novelty {
+        Some(n) => n.score(x),
+        None => Err(Error::model(
+            "novelty",
+            "this model carries no novelty score: fit one with hexfeat.with_novelty(...)",
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn novelty_by_hand() {
+        let n = Novelty::new(
+            1,
+            vec![1.0],
+            vec![2.0],
+            vec![-1.0, 1.0],
+            vec![1.0, 0.25],
+            vec![0.5, 0.5],
+            3.0,
+        )
+        .unwrap();
+        let x = 3.0; // z = 1
+        let pi2 = 2.0 * std::f64::consts::PI;
+        let j0 = 0.5f64.ln() - 0.5 * pi2.ln() - 0.5 * 4.0;
+        let j1 = 0.5f64.ln() - 0.5 * (pi2 * 0.25).ln();
+        let s = n.score(&[x]).unwrap()[0];
+        assert!((s + j0.max(j1)).abs() < 1e-14, "{s}");
+        assert!(!n.is_unknown(s));
+        let e = Novelty::new(1, vec![0.0], vec![1.0], vec![0.0, 1.0], vec![1.0, -1.0], vec![0.5, 0.5], 0.0)
+            .unwrap_err();
+        assert!(e.to_string().starts_with("novelty.var: "), "{e}");
+        let e = Novelty::new(1, vec![0.0], vec![1.0], vec![0.0, 1.0], vec![1.0, 1.0], vec![0.5, 0.5], f64::NAN)
+            .unwrap_err();
+        assert!(e.to_string().starts_with("novelty.threshold: "), "{e}");
+    }
+}
