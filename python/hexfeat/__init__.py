@@ -55,7 +55,8 @@ from hexfeat.features.servo import (
 from hexfeat.features.windows import windows_dataset
 from hexfeat.io.recording import Recording, read_recording, write_recording
 from hexfeat.models.estimators import TerrainClassifier, train
-from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, load_model
+from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, LogisticClassifier, load_model
+from hexfeat.models.extras import calibrate, with_novelty
 from hexfeat.models.linear import LinearOvoSvm
 from hexfeat.robot.contact import ContactDetector, ContactOutcome
 from hexfeat.robot.kinematics import (
@@ -93,6 +94,7 @@ __all__ = [
     "KernelOvoSvm",
     "LegGeometry",
     "LinearOvoSvm",
+    "LogisticClassifier",
     "ModelError",
     "ModelFormatError",
     "MultiChannelRecording",
@@ -112,6 +114,7 @@ __all__ = [
     "TimestampError",
     "WindowError",
     "__version__",
+    "calibrate",
     "cut_gait_cycles",
     "cut_periods",
     "cut_windows",
@@ -133,5 +136,6 @@ __all__ = [
     "window_error",
     "window_features",
     "windows_dataset",
+    "with_novelty",
     "write_recording",
 ]

@@ -168,7 +168,10 @@ fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, ModelExtras)> {
     }
     if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
         let m = m.get();
-        return Ok((AnyModel::Linear(m.model.svm.clone()), m.model.extras.clone()));
+        return Ok((
+            AnyModel::Linear(m.model.svm.clone()),
+            m.model.extras.clone(),
+        ));
     }
     Err(BindError::Py(ModelError::new_err(format!(
         "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",

@@ -3,7 +3,9 @@
 use std::collections::BTreeMap;
 
 use hexfeat_core::{AnyModel, LogisticRegression, SavedModel};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};

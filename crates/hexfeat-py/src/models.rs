@@ -16,8 +16,8 @@ use pyo3::prelude::*;
 use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindError, BindResult, ModelError};
 use crate::features::PyFeatureConfig;
-use crate::model_common::{feature_set_from, labels_from_py, model_pymethods, read_saved};
 use crate::logistic::PyLogisticRegression;
+use crate::model_common::{feature_set_from, labels_from_py, model_pymethods, read_saved};
 use crate::svm::PyLinearOvoSvm;
 
 /// The optional scaler from its two arrays (both or neither).

@@ -13,12 +13,18 @@ over-confident classifier)::
 
 The windows of each run are filtered in time order, each run from a uniform prior. The
 filter is causal (``post_t`` uses windows up to ``t`` only), so the same rule runs in a
-stream.
+stream: ``hexfeat_core::streaming::fusion`` (``StreamingClassifier(fusion=...)``) gives
+these posteriors bit for bit, as both compute in the same order with the same
+operations on doubles: ``prior_k = (1 - s) * post_k + s / K``, ``w_k = prior_k *
+pow(max(p_k, 1e-12), 1 / T)`` (the C library's ``pow``), the normaliser summed left to
+right from 0, ``post_k = w_k / sum``; when the sum underflows to 0, ``post = prior``.
 """
 
 from __future__ import annotations
 
 from typing import Any
+
+import math
 
 import numpy as np
 import numpy.typing as npt
@@ -67,15 +73,20 @@ def bayes_filter(
     if not 0.0 <= s <= 1.0:
         raise ConfigError(f"switch_prob: expected a number in [0, 1], got {switch_prob!r}")
     inv_t = 1.0 / positive_number("temperature", temperature)
-    lik = np.maximum(p, PROB_FLOOR) ** inv_t
+    # Python floats and math.pow (the C library's pow), in the stream's order: NumPy's
+    # vectorised power and pairwise sums may round differently from the core.
+    lik = [[math.pow(max(v, PROB_FLOOR), inv_t) for v in row] for row in p.tolist()]
     out = np.empty_like(p)
     for run in dict.fromkeys(g.tolist()):
         idx = np.flatnonzero(g == run)
         idx = idx[np.argsort(o[idx], kind="stable")]
-        post = np.full(k, 1.0 / k)
+        post = [1.0 / k] * k
         for i in idx.tolist():
-            prior = (1.0 - s) * post + s / k
-            post = prior * lik[i]
-            post /= post.sum()
+            prior = [(1.0 - s) * q + s / k for q in post]
+            w = [a * b for a, b in zip(prior, lik[i], strict=True)]
+            total = 0.0
+            for v in w:
+                total += v
+            post = [v / total for v in w] if total > 0.0 else prior
             out[i] = post
     return out

@@ -4,6 +4,9 @@
 - :mod:`~hexfeat.models.exported`: ``KernelOvoSvm``, ``GaussianNaiveBayes``,
   ``load_model`` (any model file) and the papers' unfitted estimators ``paper_svm``,
   ``paper_naive_bayes``;
+- :mod:`~hexfeat.models.exported` also: ``LogisticClassifier``;
+- :mod:`~hexfeat.models.extras`: ``calibrate`` and ``with_novelty`` (probabilities
+  and "unknown terrain" for any model, carried in its file);
 - :mod:`~hexfeat.models.estimators`: ``TerrainClassifier`` and ``train`` (servo windows
   to an exported model).
 """
@@ -12,6 +15,7 @@ from hexfeat.models.estimators import TerrainClassifier, train
 from hexfeat.models.exported import (
     GaussianNaiveBayes,
     KernelOvoSvm,
+    LogisticClassifier,
     export_sklearn,
     linear_svm,
     load_model,
@@ -19,13 +23,16 @@ from hexfeat.models.exported import (
     paper_naive_bayes,
     paper_svm,
 )
+from hexfeat.models.extras import calibrate, with_novelty
 from hexfeat.models.linear import LinearOvoSvm
 
 __all__ = [
     "GaussianNaiveBayes",
     "KernelOvoSvm",
     "LinearOvoSvm",
+    "LogisticClassifier",
     "TerrainClassifier",
+    "calibrate",
     "export_sklearn",
     "linear_svm",
     "load_model",
@@ -33,4 +40,5 @@ __all__ = [
     "paper_naive_bayes",
     "paper_svm",
     "train",
+    "with_novelty",
 ]

@@ -1,12 +1,14 @@
 """The one face of every exported classifier.
 
 :class:`ExportedModel` is the base of :class:`~hexfeat.LinearOvoSvm`,
-:class:`~hexfeat.KernelOvoSvm` and :class:`~hexfeat.GaussianNaiveBayes`: a Python object
+:class:`~hexfeat.KernelOvoSvm`, :class:`~hexfeat.GaussianNaiveBayes` and
+:class:`~hexfeat.LogisticClassifier`: a Python object
 over a native (Rust) model, with what they all offer stated once — the labels
 (``classes_``), the width (``n_features_in_``), the scaler, the description of the
 features (the servo ``config`` or a :class:`~hexfeat.FeatureSet`, ``feature_names``,
-``metadata``) and the checks that refuse features of another set, ``predict``, and the
-model file (``to_json``/``from_json``/``save``/``load``, ``docs/model-format.md``). A
+``metadata``) and the checks that refuse features of another set, ``predict``,
+``predict_proba`` and the novelty score (with the file's calibration map and novelty
+score, ``with_extras``), and the model file (``to_json``/``from_json``/``save``/``load``, ``docs/model-format.md``). A
 subclass adds its estimator's own attributes and scores (``decision_function``,
 ``predict_proba``) and names its native type.
 """
@@ -22,8 +24,9 @@ from typing import Any, TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat import _native
 from hexfeat._arrays import as_f64
-from hexfeat.errors import FeatureMismatchError, InputError, ModelFormatError
+from hexfeat.errors import FeatureMismatchError, InputError, ModelError, ModelFormatError
 from hexfeat.features.channels import Segments
 from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig
@@ -97,6 +100,73 @@ class ExportedModel:
             return self._classes[i : i + 1]
         out: npt.NDArray[Any] = self._classes.take(self._native.predict_indices(x))
         return out
+
+    @property
+    def has_proba(self) -> bool:
+        """Whether :meth:`predict_proba` is defined: the model's own probabilities
+        (naive Bayes, logistic regression) or a calibration map in its file."""
+        return bool(self._native.has_proba)
+
+    @property
+    def has_calibration(self) -> bool:
+        """Whether the model file carries a calibration map of the scores."""
+        return bool(self._native.has_calibration)
+
+    @property
+    def novelty_threshold(self) -> float | None:
+        """The novelty score above which a window is unknown (None without a score)."""
+        t: float | None = self._native.novelty_threshold
+        return t
+
+    def predict_proba(self, X: Any) -> npt.NDArray[np.float64]:
+        """Class probabilities ``(n, n_classes)`` (columns in ``classes_`` order), in
+        Rust: the calibration map of the scores when the model file carries one
+        (:func:`hexfeat.calibrate`), else the model's own (``GaussianNB`` and
+        ``LogisticRegression``'s ``predict_proba``). An SVM without a calibration map
+        raises :class:`~hexfeat.ModelError`. A 1-D ``X`` is one row."""
+        p: npt.NDArray[np.float64] = self._native.calibrated_proba(self._rows(X))
+        return p
+
+    def novelty_score(self, X: Any) -> npt.NDArray[np.float64]:
+        """The novelty score ``(n,)`` of ``X`` in Rust (larger is stranger; above
+        :attr:`novelty_threshold` is unknown). Needs a model carrying a score
+        (:func:`hexfeat.with_novelty`)."""
+        s: npt.NDArray[np.float64] = self._native.novelty_score(self._rows(X))
+        return s
+
+    def predict_or_unknown(self, X: Any, unknown: Any = "unknown") -> npt.NDArray[Any]:
+        """Labels of ``X`` as :meth:`predict`, with ``unknown`` (default ``"unknown"``)
+        where the novelty score is above the threshold (an object array)."""
+        labels = np.asarray(self.predict(X), dtype=object)
+        out: npt.NDArray[Any] = np.where(self.novelty_score(X) > self._threshold(), unknown, labels)
+        return out
+
+    def _threshold(self) -> float:
+        t = self.novelty_threshold
+        if t is None:
+            raise ModelError(
+                "novelty: this model carries no novelty score (hexfeat.with_novelty(...))"
+            )
+        return t
+
+    def with_extras(
+        self: _M,
+        calibration: dict[str, Any] | None = None,
+        novelty: dict[str, Any] | None = None,
+    ) -> _M:
+        """The same model carrying a calibration map and/or a novelty score (the
+        ``calibration`` and ``novelty`` objects of ``docs/model-format.md``); what the
+        model already carries is kept unless replaced. Checked in Rust
+        (:class:`~hexfeat.ModelError` naming the field)."""
+        own = json.loads(self.to_json())["model"]
+        cal = calibration if calibration is not None else own.get("calibration")
+        nov = novelty if novelty is not None else own.get("novelty")
+        native = _native.model_with_extras(
+            self.to_json(),
+            None if cal is None else json.dumps(cal),
+            None if nov is None else json.dumps(nov),
+        )
+        return type(self)(native)
 
     def to_json(self) -> str:
         """The model file's text (``docs/model-format.md``)."""

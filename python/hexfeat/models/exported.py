@@ -36,8 +36,10 @@ from hexfeat.models.base import ExportedModel, model_path
 from hexfeat.models.linear import LinearOvoSvm, check_labels
 
 __all__ = [
+    "AnyExported",
     "GaussianNaiveBayes",
     "KernelOvoSvm",
+    "LogisticClassifier",
     "export_sklearn",
     "linear_svm",
     "load_model",
@@ -364,11 +366,6 @@ class GaussianNaiveBayes(ExportedModel):
         p: npt.NDArray[np.float64] = self._native.class_prior
         return p
 
-    def predict_proba(self, X: Any) -> npt.NDArray[np.float64]:
-        """Class probabilities ``(n, n_classes)``; a 1-D ``X`` is one row."""
-        p: npt.NDArray[np.float64] = self._native.predict_proba(self._rows(X))
-        return p
-
     def predict_log_proba(self, X: Any) -> npt.NDArray[np.float64]:
         """Log class probabilities ``(n, n_classes)``."""
         p: npt.NDArray[np.float64] = self._native.predict_log_proba(self._rows(X))
@@ -380,10 +377,74 @@ class GaussianNaiveBayes(ExportedModel):
         return p
 
 
+class LogisticClassifier(ExportedModel):
+    """A logistic regression predicting in Rust as ``sklearn.linear_model.LogisticRegression``
+    (multinomial for three or more classes, as scikit-learn >= 1.5): ``predict``,
+    ``decision_function`` and ``predict_proba`` equal scikit-learn's."""
+
+    __slots__ = ()
+    _native_type = _native.LogisticRegression
+
+    @classmethod
+    def from_sklearn(
+        cls,
+        lr: Any,
+        scaler: Any = None,
+        feature_names: Sequence[str] | None = None,
+        feature_set: FeatureSet | FeatureConfig | None = None,
+        *,
+        metadata: Mapping[str, str] | None = None,
+    ) -> LogisticClassifier:
+        """Export a fitted ``LogisticRegression`` (or ``Pipeline(StandardScaler(),
+        LogisticRegression)``) and an optional fitted ``StandardScaler``; arguments as
+        :meth:`KernelOvoSvm.from_sklearn`."""
+        from sklearn.linear_model import LogisticRegression
+
+        est, scaler = _split_pipeline("lr", lr, scaler)
+        if not isinstance(est, LogisticRegression):
+            raise ModelError(
+                f"lr: expected a fitted sklearn.linear_model.LogisticRegression, got "
+                f"{type(est).__name__}"
+            )
+        if not hasattr(est, "coef_"):
+            raise ModelError("lr: the LogisticRegression is not fitted (call fit first)")
+        coef = _dense("lr.coef_", est.coef_, 2)
+        intercept = as_f64("lr.intercept_", np.broadcast_to(est.intercept_, coef.shape[:1]), 1)
+        classes, parts = _export_parts(
+            est,
+            scaler,
+            coef.shape[1],
+            feature_names,
+            feature_set,
+            f"sklearn LogisticRegression(C={est.C!r})",
+            metadata,
+        )
+        return cls(_native.LogisticRegression(classes, coef, intercept, **parts))
+
+    @property
+    def coef_(self) -> npt.NDArray[np.float64]:
+        c: npt.NDArray[np.float64] = self._native.coef
+        return c
+
+    @property
+    def intercept_(self) -> npt.NDArray[np.float64]:
+        b: npt.NDArray[np.float64] = self._native.intercept
+        return b
+
+    def decision_function(self, X: Any) -> npt.NDArray[np.float64]:
+        """Decision values ``(n, n_classes)`` (``(n,)`` for two classes, as
+        scikit-learn); a 1-D ``X`` is one row."""
+        d: npt.NDArray[np.float64] = self._native.decision_function(self._rows(X))
+        return d[:, 0] if len(self._classes) == 2 else d
+
+
+AnyExported = LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticClassifier
+
 _WRAPPERS: dict[type, type] = {
     _native.LinearOvoSvm: LinearOvoSvm,
     _native.KernelOvoSvm: KernelOvoSvm,
     _native.GaussianNaiveBayes: GaussianNaiveBayes,
+    _native.LogisticRegression: LogisticClassifier,
 }
 
 
@@ -393,18 +454,24 @@ def export_sklearn(
     feature_set: FeatureSet | FeatureConfig | None = None,
     *,
     metadata: Mapping[str, str] | None = None,
-) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes:
+) -> AnyExported:
     """The one export: a fitted scikit-learn estimator as hexfeat's Rust predictor.
 
     ``SVC(kernel="linear")`` becomes a :class:`~hexfeat.LinearOvoSvm`, any other
-    ``SVC`` a :class:`KernelOvoSvm`, ``GaussianNB`` a :class:`GaussianNaiveBayes`; each
+    ``SVC`` a :class:`KernelOvoSvm`, ``GaussianNB`` a :class:`GaussianNaiveBayes`,
+    ``LogisticRegression`` a :class:`LogisticClassifier`; each
     alone or after a ``StandardScaler`` in a ``Pipeline``. ``feature_set``: the
     :class:`~hexfeat.FeatureSet` or servo :class:`~hexfeat.FeatureConfig` the features
     come from. Anything else is a :class:`~hexfeat.ModelError`."""
+    from sklearn.linear_model import LogisticRegression
     from sklearn.naive_bayes import GaussianNB
     from sklearn.svm import SVC
 
     final, scaler = _split_pipeline("estimator", estimator, None)
+    if isinstance(final, LogisticRegression):
+        return LogisticClassifier.from_sklearn(
+            final, scaler, feature_names, feature_set, metadata=metadata
+        )
     if isinstance(final, SVC) and final.kernel == "linear":
         return LinearOvoSvm.from_sklearn(
             final,
@@ -425,26 +492,23 @@ def export_sklearn(
     kernel = f"(kernel={final.kernel!r})" if isinstance(final, SVC) else ""
     raise ModelError(
         f"estimator: {type(final).__name__}{kernel} has no Rust predictor in hexfeat "
-        "(exportable: SVC, GaussianNB, alone or after a StandardScaler)"
+        "(exportable: SVC, GaussianNB, LogisticRegression, alone or after a StandardScaler)"
     )
 
 
-def _wrap(native: Any) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes:
-    out: LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes = _WRAPPERS[type(native)](native)
+def _wrap(native: Any) -> AnyExported:
+    out: AnyExported = _WRAPPERS[type(native)](native)
     return out
 
 
-def load_model(
-    path: str | os.PathLike[str], max_bytes: int | None = None
-) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes:
+def load_model(path: str | os.PathLike[str], max_bytes: int | None = None) -> AnyExported:
     """Read a model file of any format: a :class:`~hexfeat.LinearOvoSvm`,
-    :class:`KernelOvoSvm` or :class:`GaussianNaiveBayes`, whichever the file holds
+    :class:`KernelOvoSvm`, :class:`GaussianNaiveBayes` or :class:`LogisticClassifier`,
+    whichever the file holds (with its calibration map and novelty score, if any)
     (checks as :meth:`KernelOvoSvm.load`)."""
     return _wrap(_native.load_model(model_path(path), max_bytes))
 
 
-def model_from_json(
-    text: str, path: str = "<string>"
-) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes:
+def model_from_json(text: str, path: str = "<string>") -> AnyExported:
     """Parse a model file's text of any format (``path`` labels error messages)."""
     return _wrap(_native.model_from_json(text, path))

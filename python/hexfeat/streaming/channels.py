@@ -61,6 +61,7 @@ from hexfeat.features.featureset import FeatureSet
 from hexfeat.streaming.servo import (
     StreamingClassifier,
     StreamResult,
+    _fusion,
     _native_model,
     _result,
     _smoothing,
@@ -107,6 +108,8 @@ class MultiChannelStreamingClassifier(StreamingClassifier, feature_sets=True):
     interpolates across any gap). A window whose phase bins are empty or whose reference
     has no minimum is skipped with reason ``"phase"`` (offline, the feature set raises).
     ``keep_features`` returns each window's feature vector with its result.
+    ``unknown`` and ``fusion`` as :class:`~hexfeat.StreamingClassifier` (the unknown
+    rule and the Bayes filter, after the engine, on the same windows as offline).
     ``max_rows`` (default :data:`DEFAULT_MAX_ROWS`, at most ``2**24``) caps the samples
     each sensor holds while windows wait (module docs, "Limits"). ``hop_s`` must start
     fewer than ``hexfeat._native.MAX_WINDOWS`` windows per window length.
@@ -123,6 +126,8 @@ class MultiChannelStreamingClassifier(StreamingClassifier, feature_sets=True):
         max_gap: float | None = None,
         keep_features: bool = False,
         max_rows: int = DEFAULT_MAX_ROWS,
+        unknown: bool | None = None,
+        fusion: Any = None,
     ) -> None:
         fs = getattr(model, "feature_set", None)
         if not isinstance(fs, FeatureSet):
@@ -203,6 +208,8 @@ class MultiChannelStreamingClassifier(StreamingClassifier, feature_sets=True):
             k,
             bool(keep_features),
             int(max_rows),
+            None if unknown is None else bool(unknown),
+            _fusion(fusion, smoothing),
         )
 
     # -- state -------------------------------------------------------------------------

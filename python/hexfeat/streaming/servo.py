@@ -24,7 +24,10 @@ from hexfeat import _native
 from hexfeat._arrays import as_f64
 from hexfeat.errors import ConfigError, ModelError
 
-__all__ = ["StreamResult", "StreamingClassifier"]
+__all__ = ["UNKNOWN", "StreamResult", "StreamingClassifier"]
+
+#: The label of a window whose novelty score is above the model's threshold.
+UNKNOWN = "unknown"
 
 Array = npt.NDArray[np.float64]
 
@@ -39,6 +42,13 @@ class StreamResult:
     seconds. A skipped window has ``skipped=True``, ``label=None``, and ``reason``
     (``"phase"``, ``"gap"``, ``"non_finite"``, ``"stalled"``, ``"overflow"``) with a
     ``message``. ``features`` is the feature vector when the stream keeps features.
+
+    ``proba`` is the window's class probabilities when the model has them (its own or
+    its file's calibration map; after the Bayes filter when the stream fuses, and then
+    ``label`` is the fused posterior's class). ``novelty`` is the window's novelty
+    score when the model carries one; ``unknown`` is true when it is above the model's
+    threshold, and ``label`` is then :data:`UNKNOWN` (``window_label`` keeps the
+    model's own guess).
     """
 
     index: int
@@ -51,6 +61,9 @@ class StreamResult:
     reason: str | None
     message: str | None
     features: Array | None = None
+    proba: Array | None = None
+    novelty: float | None = None
+    unknown: bool = False
 
     @property
     def skipped(self) -> bool:
@@ -90,8 +103,14 @@ def _smoothing(smoothing: Any) -> tuple[str | None, int | None]:
 
 def _result(classes: npt.NDArray[Any], r: tuple[Any, ...]) -> StreamResult:
     """A native result tuple ``(index, n_windows, t_start, t_end, class, smoothed,
-    scores, reason, message, features)`` as a :class:`StreamResult`."""
-    index, n_windows, t_start, t_end, cls, smoothed, scores, reason, message, feats = r
+    scores, reason, message, features, post)`` as a :class:`StreamResult`, ``post``
+    None or ``(proba, novelty, unknown, fused class)``."""
+    index, n_windows, t_start, t_end, cls, smoothed, scores, reason, message, feats, post = r
+    proba, novelty, unknown = None, None, False
+    if post is not None:
+        proba, novelty, unknown, fused = post
+        if fused is not None:
+            smoothed = fused
     # The frozen dataclass's __init__ sets each field through object.__setattr__
     # (about 3 µs for ten fields, a tenth of a streaming step); filling the
     # instance's __dict__ at once gives the same object.
@@ -101,14 +120,40 @@ def _result(classes: npt.NDArray[Any], r: tuple[Any, ...]) -> StreamResult:
         n_windows=n_windows,
         t_start=t_start,
         t_end=t_end,
-        label=None if smoothed is None else classes[smoothed],
+        label=UNKNOWN if unknown else (None if smoothed is None else classes[smoothed]),
         window_label=None if cls is None else classes[cls],
         decision=scores,
         reason=reason,
         message=message,
         features=feats,
+        proba=proba,
+        novelty=novelty,
+        unknown=unknown,
     )
     return result
+
+
+def _fusion(fusion: Any, smoothing: Any) -> tuple[float, float] | None:
+    """``fusion`` as ``(switch_prob, temperature)``: None, a switch probability, or a
+    pair (checked in the core)."""
+    if fusion is None:
+        return None
+    if smoothing is not None:
+        raise ConfigError(
+            "fusion: the Bayes filter replaces smoothing; pass smoothing=None with fusion"
+        )
+    if isinstance(fusion, (int, float, np.floating)) and not isinstance(fusion, bool):
+        return float(fusion), 1.0
+    if (
+        isinstance(fusion, tuple)
+        and len(fusion) == 2
+        and all(isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) for v in fusion)
+    ):
+        return float(fusion[0]), float(fusion[1])
+    raise ConfigError(
+        "fusion: expected None, a switch probability s in [0, 1] or (s, temperature), "
+        f"got {fusion!r}"
+    )
 
 
 class StreamingClassifier:
@@ -127,6 +172,14 @@ class StreamingClassifier:
     (seconds, default one window): a window spanning a longer interval between two
     samples is skipped with reason ``"gap"``. ``keep_features`` returns each window's
     feature vector with its result.
+
+    ``fusion``: ``None``, a switch probability ``s`` or ``(s, temperature)``: the
+    windows' probabilities fused by the Bayes filter (``docs/math.md`` §6, bit for bit
+    :func:`hexfeat.evaluation.fusion.bayes_filter` on the same windows); needs a model
+    with probabilities (its own or a calibration map, :func:`hexfeat.calibrate`), and
+    replaces ``smoothing``. ``unknown`` (default: whenever the model carries a novelty
+    score, :func:`hexfeat.with_novelty`): report windows whose novelty score is above
+    the threshold as :data:`UNKNOWN`.
 
     ``hop`` must start fewer than ``hexfeat._native.MAX_WINDOWS`` (5e7) windows per
     window length, the offline rule of :func:`hexfeat.recording_features` over one
@@ -164,6 +217,8 @@ class StreamingClassifier:
         max_gap: float | None = None,
         keep_features: bool = False,
         max_rows: int | None = None,
+        unknown: bool | None = None,
+        fusion: Any = None,
     ) -> None:
         native_model = _native_model(model)
         if native_model.config is None and native_model.feature_set is not None:
@@ -175,7 +230,15 @@ class StreamingClassifier:
             )
         mode, k = _smoothing(smoothing)
         self._native = _native.StreamingClassifier(
-            native_model, hop, max_gap, mode, k, bool(keep_features), max_rows
+            native_model,
+            hop,
+            max_gap,
+            mode,
+            k,
+            bool(keep_features),
+            max_rows,
+            None if unknown is None else bool(unknown),
+            _fusion(fusion, smoothing),
         )
         self._classes = np.asarray(native_model.classes)
 

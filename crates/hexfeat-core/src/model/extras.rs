@@ -81,10 +81,7 @@ fn joined(field: &str, rows: &[Vec<f64>], width: usize) -> Result<Vec<f64>> {
     if let Some(i) = rows.iter().position(|r| r.len() != width) {
         return Err(Error::model(
             field,
-            format!(
-                "row {i} has {} values, expected {width}",
-                rows[i].len()
-            ),
+            format!("row {i} has {} values, expected {width}", rows[i].len()),
         ));
     }
     Ok(rows.concat())
@@ -114,7 +111,11 @@ impl Calibration {
     pub fn proba_row(&self, scores: &[f64], d: &mut [f64], p: &mut [f64]) -> Result<()> {
         let coef = self.map.coef();
         let f = self.map.n_features();
-        for ((dk, w), b) in d.iter_mut().zip(coef.chunks_exact(f)).zip(self.map.intercept()) {
+        for ((dk, w), b) in d
+            .iter_mut()
+            .zip(coef.chunks_exact(f))
+            .zip(self.map.intercept())
+        {
             *dk = w.iter().zip(scores).map(|(a, s)| a * s).sum::<f64>() + b;
         }
         if let Some(i) = d.iter().position(|v| !v.is_finite()) {
@@ -160,7 +161,10 @@ impl Calibration {
         if p.method != "logistic" {
             return Err(Error::model(
                 "calibration.method",
-                format!("{:?} is not a calibration this hexfeat knows (\"logistic\")", p.method),
+                format!(
+                    "{:?} is not a calibration this hexfeat knows (\"logistic\")",
+                    p.method
+                ),
             ));
         }
         let s = model.n_scores();
@@ -242,7 +246,10 @@ impl Novelty {
         if p.method != "loglik" {
             return Err(Error::model(
                 "novelty.method",
-                format!("{:?} is not a novelty score this hexfeat knows (\"loglik\")", p.method),
+                format!(
+                    "{:?} is not a novelty score this hexfeat knows (\"loglik\")",
+                    p.method
+                ),
             ));
         }
         let f = model.n_features();
@@ -271,7 +278,9 @@ impl ModelExtras {
             calibration: calibration
                 .map(|p| Calibration::from_payload(p, model))
                 .transpose()?,
-            novelty: novelty.map(|p| Novelty::from_payload(p, model)).transpose()?,
+            novelty: novelty
+                .map(|p| Novelty::from_payload(p, model))
+                .transpose()?,
         };
         Ok(extras)
     }
@@ -283,7 +292,10 @@ impl ModelExtras {
         novelty: Option<&str>,
         model: &dyn Classifier,
     ) -> Result<Self> {
-        fn parse<T: serde::de::DeserializeOwned>(field: &str, t: Option<&str>) -> Result<Option<T>> {
+        fn parse<T: serde::de::DeserializeOwned>(
+            field: &str,
+            t: Option<&str>,
+        ) -> Result<Option<T>> {
             t.map(|t| {
                 serde_json::from_str(t)
                     .map_err(|e| Error::model(field, format!("not a valid {field} object: {e}")))
@@ -406,11 +418,27 @@ mod tests {
         let s = n.score(&[x]).unwrap()[0];
         assert!((s + j0.max(j1)).abs() < 1e-14, "{s}");
         assert!(!n.is_unknown(s));
-        let e = Novelty::new(1, vec![0.0], vec![1.0], vec![0.0, 1.0], vec![1.0, -1.0], vec![0.5, 0.5], 0.0)
-            .unwrap_err();
+        let e = Novelty::new(
+            1,
+            vec![0.0],
+            vec![1.0],
+            vec![0.0, 1.0],
+            vec![1.0, -1.0],
+            vec![0.5, 0.5],
+            0.0,
+        )
+        .unwrap_err();
         assert!(e.to_string().starts_with("novelty.var: "), "{e}");
-        let e = Novelty::new(1, vec![0.0], vec![1.0], vec![0.0, 1.0], vec![1.0, 1.0], vec![0.5, 0.5], f64::NAN)
-            .unwrap_err();
+        let e = Novelty::new(
+            1,
+            vec![0.0],
+            vec![1.0],
+            vec![0.0, 1.0],
+            vec![1.0, 1.0],
+            vec![0.5, 0.5],
+            f64::NAN,
+        )
+        .unwrap_err();
         assert!(e.to_string().starts_with("novelty.threshold: "), "{e}");
     }
 }

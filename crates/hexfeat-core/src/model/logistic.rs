@@ -78,7 +78,10 @@ impl LogisticRegression {
         if intercept.len() != r {
             return Err(Error::model(
                 "intercept",
-                format!("expected {r} values for {c} classes, got {}", intercept.len()),
+                format!(
+                    "expected {r} values for {c} classes, got {}",
+                    intercept.len()
+                ),
             ));
         }
         finite_field("coef", &coef)?;

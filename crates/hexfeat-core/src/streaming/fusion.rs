@@ -52,7 +52,10 @@ impl BayesFilter {
             ));
         }
         if n_classes == 0 {
-            return Err(Error::model("classes", "the filter needs one or more classes"));
+            return Err(Error::model(
+                "classes",
+                "the filter needs one or more classes",
+            ));
         }
         Ok(BayesFilter {
             switch_prob,
@@ -182,7 +185,11 @@ impl PostStage {
     /// in window order. A window whose calibrated probabilities or novelty score
     /// overflow becomes a skip (`overflow`). The features are dropped afterwards when
     /// only the stage wanted them.
-    pub fn apply(&mut self, model: &dyn Classifier, results: &mut [WindowResult]) -> Vec<Option<Post>> {
+    pub fn apply(
+        &mut self,
+        model: &dyn Classifier,
+        results: &mut [WindowResult],
+    ) -> Vec<Option<Post>> {
         let mut out = Vec::with_capacity(results.len());
         for r in results.iter_mut() {
             let post = match &r.outcome {
