@@ -104,6 +104,14 @@ class _Model:
     def predict_indices(self, x: _F64) -> npt.NDArray[np.uintp]: ...
     def predict_index(self, x: _F64) -> int: ...
     def to_json(self) -> str: ...
+    @property
+    def has_proba(self) -> bool: ...
+    @property
+    def has_calibration(self) -> bool: ...
+    @property
+    def novelty_threshold(self) -> float | None: ...
+    def calibrated_proba(self, x: _F64) -> _F64: ...
+    def novelty_score(self, x: _F64) -> _F64: ...
 
 @final
 class LinearOvoSvm(_Model):
@@ -219,21 +227,35 @@ class ContactDetector:
     def reset(self) -> None: ...
 
 # (index, n_windows, t_start, t_end, class, smoothed, scores, reason, message, features)
+# (proba, novelty, unknown, fused class) of the post-processing stage
+_Post = tuple[_F64 | None, float | None, bool, int | None]
 _StreamResult = tuple[
-    int, int, float, float, int | None, int | None, _F64 | None, str | None, str | None, _F64 | None
+    int,
+    int,
+    float,
+    float,
+    int | None,
+    int | None,
+    _F64 | None,
+    str | None,
+    str | None,
+    _F64 | None,
+    _Post | None,
 ]
 
 @final
 class StreamingClassifier:
     def __new__(
         cls,
-        model: LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes,
+        model: _AnyModel,
         hop: float | None = None,
         max_gap: float | None = None,
         smoothing: str | None = None,
         smoothing_k: int | None = None,
         keep_features: bool = False,
         max_rows: int | None = None,
+        unknown: bool | None = None,
+        fusion: tuple[float, float] | None = None,
     ) -> StreamingClassifier: ...
     def push(self, t: _F64, goal: _F64, actual: _F64) -> list[_StreamResult]: ...
     def finish(self) -> list[_StreamResult]: ...
@@ -254,6 +276,8 @@ class StreamingClassifier:
     def duplicates(self) -> int: ...
     @property
     def next_window_start(self) -> float | None: ...
+    @property
+    def fuses(self) -> bool: ...
 
 # --- feature sets over resolved channels, the multi-channel stream (channel_stream.rs) ---
 
@@ -276,7 +300,7 @@ class FeatureSetSpec:
 class ChannelStream:
     def __new__(
         cls,
-        model: LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes,
+        model: _AnyModel,
         spec: FeatureSetSpec,
         sensors: list[tuple[str, list[str]]],
         window_s: float,
@@ -286,6 +310,8 @@ class ChannelStream:
         smoothing_k: int | None = None,
         keep_features: bool = False,
         max_rows: int | None = None,
+        unknown: bool | None = None,
+        fusion: tuple[float, float] | None = None,
     ) -> ChannelStream: ...
     def push(self, sensor: str, t: _F64, data: _F64) -> list[_StreamResult]: ...
     def finish(self) -> list[_StreamResult]: ...
@@ -386,12 +412,38 @@ class GaussianNaiveBayes(_Model):
     @staticmethod
     def load(path: str, max_bytes: int | None = None) -> GaussianNaiveBayes: ...
 
-def load_model(
-    path: str, max_bytes: int | None = None
-) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes: ...
-def model_from_json(
-    text: str, path: str = "<string>"
-) -> LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes: ...
+@final
+class LogisticRegression(_Model):
+    def __new__(
+        cls,
+        classes: list[int] | list[str],
+        coef: _F64,
+        intercept: _F64,
+        scaler_mean: _F64 | None = None,
+        scaler_scale: _F64 | None = None,
+        config: FeatureConfig | None = None,
+        feature_names: list[str] | None = None,
+        feature_set: str | None = None,
+        metadata: dict[str, str] | None = None,
+    ) -> LogisticRegression: ...
+    @property
+    def coef(self) -> _F64: ...
+    @property
+    def intercept(self) -> _F64: ...
+    def decision_function(self, x: _F64) -> _F64: ...
+    def predict_proba(self, x: _F64) -> _F64: ...
+    @staticmethod
+    def from_json(text: str, path: str = "<string>") -> LogisticRegression: ...
+    @staticmethod
+    def load(path: str, max_bytes: int | None = None) -> LogisticRegression: ...
+
+_AnyModel = LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticRegression
+
+def load_model(path: str, max_bytes: int | None = None) -> _AnyModel: ...
+def model_from_json(text: str, path: str = "<string>") -> _AnyModel: ...
+def model_with_extras(
+    text: str, calibration: str | None = None, novelty: str | None = None
+) -> _AnyModel: ...
 def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
 def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
 def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...

@@ -21,14 +21,12 @@ from sklearn.model_selection import GroupKFold
 from sklearn.naive_bayes import GaussianNB
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
 
 import hexfeat
 from hexfeat.errors import ModelError, ModelFormatError
 from hexfeat.models.exported import export_sklearn, linear_svm, paper_svm
 from hexfeat.models.novelty import NoveltyScore, grouped_threshold
-
-from tests.models.test_model_file import fnv1a64, compact
+from tests.models.test_model_file import compact, fnv1a64
 
 
 def data(n_classes: int, seed: int = 0):
@@ -36,7 +34,7 @@ def data(n_classes: int, seed: int = 0):
     n = 240
     y = np.array(list("abcdefg"[:n_classes]))[rng.integers(0, n_classes, n)]
     X = rng.normal(size=(n, 7)) * np.array([1, 5, 0.1, 2, 1, 1, 30.0]) + 3.0
-    X += (np.searchsorted(np.unique(y), y)[:, None] * np.array([1, 2, 0, 0.1, 0, 0.5, 9]))
+    X += np.searchsorted(np.unique(y), y)[:, None] * np.array([1, 2, 0, 0.1, 0, 0.5, 9])
     groups = np.repeat(np.arange(8), n // 8)
     return X, y, groups
 
@@ -130,10 +128,16 @@ def tiny():
     """A two-feature logistic regression with a calibration map and a novelty score
     of numbers that Python and Rust write alike."""
     native = hexfeat._native.LogisticRegression(
-        ["a", "b", "c"], np.array([[1.0, 0.5], [0.25, -1.0], [2.0, 0.0]]), np.array([0.5, 0.0, -1.5])
+        ["a", "b", "c"],
+        np.array([[1.0, 0.5], [0.25, -1.0], [2.0, 0.0]]),
+        np.array([0.5, 0.0, -1.5]),
     )
     m = hexfeat.LogisticClassifier(native)
-    cal = {"method": "logistic", "coef": [[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.5, 0.5, 2.0]], "intercept": [0.0, 0.5, -0.5]}
+    cal = {
+        "method": "logistic",
+        "coef": [[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.5, 0.5, 2.0]],
+        "intercept": [0.0, 0.5, -0.5],
+    }
     nov = {
         "method": "loglik",
         "mean": [1.0, 2.0],
@@ -154,7 +158,11 @@ def test_tiny_extras_by_hand():
     e = np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.5, 0.5, 2.0]]) @ own + [0.0, 0.5, -0.5]
     np.testing.assert_allclose(m.predict_proba(x)[0], np.exp(e) / np.exp(e).sum(), rtol=1e-14)
     z = (x[0] - [1.0, 2.0]) / [0.5, 2.0]
-    th, var, pr = np.array([[0.0, 1.0], [1.0, 0.0]]), np.array([[1.0, 0.5], [2.0, 1.0]]), [0.25, 0.75]
+    th, var, pr = (
+        np.array([[0.0, 1.0], [1.0, 0.0]]),
+        np.array([[1.0, 0.5], [2.0, 1.0]]),
+        [0.25, 0.75],
+    )
     jll = np.log(pr) - 0.5 * np.log(2 * np.pi * var).sum(1) - 0.5 * ((z - th) ** 2 / var).sum(1)
     np.testing.assert_allclose(m.novelty_score(x), [-jll.max()], rtol=1e-14)
 

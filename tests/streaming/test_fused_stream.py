@@ -9,6 +9,7 @@ the novelty score also against a NumPy formula of the Gaussian log likelihood.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from sklearn.preprocessing import StandardScaler
 import hexfeat
 from hexfeat import synthetic
 from hexfeat.errors import ConfigError, ModelError
-from hexfeat.evaluation.borealtc import borealtc_windows, export_shipped_model, read_borealtc
+from hexfeat.evaluation.borealtc import borealtc_windows, read_borealtc
 from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.features.channels import cut_windows
 from hexfeat.models.exported import paper_svm
@@ -55,7 +56,9 @@ def replay(stream, t, goal, actual, sizes):
     return out + stream.finish()
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(
     sizes=st.lists(st.integers(1, 90), min_size=1, max_size=6),
     switch=st.sampled_from([0.0, 0.05, 0.3, 1.0]),
@@ -136,7 +139,9 @@ def boreal():
     return runs, svm, w
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(seed=st.integers(0, 2**16), most=st.sampled_from([1, 7, 60, 400]))
 def test_multichannel_stream_fuses_as_offline(boreal, seed, most):
     runs, model, w = boreal
@@ -150,7 +155,9 @@ def test_multichannel_stream_fuses_as_offline(boreal, seed, most):
         i = 0
         while i < s.t.size:
             k = int(rng.integers(1, most + 1))
-            msgs.append((float(s.t[min(i + k, s.t.size) - 1]), s.name, s.t[i : i + k], s.data[i : i + k]))
+            msgs.append(
+                (float(s.t[min(i + k, s.t.size) - 1]), s.name, s.t[i : i + k], s.data[i : i + k])
+            )
             i += k
     msgs.sort(key=lambda m: m[0])
     for _, name, t, d in msgs:
@@ -164,3 +171,44 @@ def test_multichannel_stream_fuses_as_offline(boreal, seed, most):
     fused = bayes_filter(P, np.zeros(len(X)), np.arange(len(X)), 0.05, 1.5)
     assert np.array_equal(bits(np.array([r.proba for r in got])), bits(fused))
     assert np.array_equal(bits([r.novelty for r in got]), bits(model.novelty_score(X)))
+
+
+def test_classify_command_reports_unknown_and_fuses(boreal, tmp_path, capsys):
+    """A run whose IMU reads 50x the training scale is unknown in `hexfeat classify`,
+    window by window as the model's offline novelty score says; --fuse fuses."""
+    import pandas as pd
+
+    from hexfeat import cli
+
+    _, model, _ = boreal
+    path = tmp_path / "bor.json"
+    model.save(path)
+    imu = pd.read_csv(BOREAL / "SNOW" / "imu_04.csv")
+    cols = [c for c in imu.columns if c.lower() not in ("time", "t", "timestamp", "ros_time")]
+    imu[cols[-3:]] = imu[cols[-3:]] * 50.0
+    imu.to_csv(tmp_path / "imu_04.csv", index=False)
+    logs = [f"imu={tmp_path / 'imu_04.csv'}", "pro=" + str(BOREAL / "SNOW" / "pro_04.csv")]
+    out = tmp_path / "r.json"
+    assert cli.main(["classify", str(path), *logs, "--out", str(out), "--quiet"]) == 0
+    assert "unknown terrain" in capsys.readouterr().out
+    got = json.loads(out.read_text())["windows"]
+    assert all(r["unknown"] and r["label"] == "unknown" for r in got if not r["skipped"])
+    assert (
+        cli.main(
+            [
+                "classify",
+                str(path),
+                *logs,
+                "--out",
+                str(out),
+                "--quiet",
+                "--no-unknown",
+                "--fuse",
+                "0.1",
+            ]
+        )
+        == 0
+    )
+    got = json.loads(out.read_text())["windows"]
+    assert not any(r["unknown"] for r in got)
+    assert all(abs(sum(r["proba"]) - 1.0) < 1e-12 for r in got if not r["skipped"])

@@ -375,6 +375,19 @@ def _add_classify(sub: Any) -> None:
     c.add_argument(
         "--smooth-by", choices=["majority", "sum"], default="majority", help="smoothing rule"
     )
+    c.add_argument(
+        "--fuse",
+        type=_float_in(0.0, 1.0),
+        default=None,
+        metavar="S",
+        help="fuse consecutive windows with the Bayes filter, switch probability S (needs a "
+        "model with probabilities; replaces --smooth)",
+    )
+    c.add_argument(
+        "--no-unknown",
+        action="store_true",
+        help="report the model's label even where its novelty score says unknown",
+    )
     c.add_argument("--joints", default=None, help="bag/MCAP: joint names in servo order, a,b,c")
     c.add_argument("--goal-topic", default=None, help="bag/MCAP: the topic of the goals")
     c.add_argument(

@@ -35,7 +35,7 @@ from hexfeat.features.channels import Sensor, read_sensor_csv
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model
 from hexfeat.streaming.channels import MultiChannelStreamingClassifier
-from hexfeat.streaming.servo import StreamingClassifier, StreamResult
+from hexfeat.streaming.servo import UNKNOWN, StreamingClassifier, StreamResult
 
 __all__ = ["label_colors", "read_any_log", "run", "timeline_spans"]
 
@@ -148,19 +148,27 @@ def _read_sensors(logs: list[str], args: argparse.Namespace) -> list[Sensor]:
     return sensors
 
 
+def _plain(v: Any) -> Any:
+    """A NumPy scalar label as a Python value (the unknown label is already one)."""
+    return v.item() if hasattr(v, "item") else v
+
+
 def _row(r: StreamResult, latency_s: float) -> dict[str, Any]:
     return {
         "index": r.index,
         "n_windows": r.n_windows,
         "t_start": r.t_start,
         "t_end": r.t_end,
-        "label": None if r.label is None else r.label.item(),
-        "window_label": None if r.window_label is None else r.window_label.item(),
+        "label": None if r.label is None else _plain(r.label),
+        "window_label": None if r.window_label is None else _plain(r.window_label),
+        "unknown": r.unknown,
+        "novelty": r.novelty,
         "skipped": r.skipped,
         "reason": r.reason,
         "message": r.message,
         "latency_us": 1e6 * latency_s,
         "decision": None if r.decision is None else r.decision.tolist(),
+        "proba": None if r.proba is None else r.proba.tolist(),
     }
 
 
@@ -171,7 +179,7 @@ def _write_out(path: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) 
     if path.suffix.lower() != ".csv":
         raise InputError(f"--out: expected a .csv or .json file name, got {str(path)!r}")
     n_scores = max((len(r["decision"]) for r in rows if r["decision"]), default=0)
-    fields = [k for k in rows[0] if k != "decision"] if rows else []
+    fields = [k for k in rows[0] if k not in ("decision", "proba")] if rows else []
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(fields + [f"decision_{k}" for k in range(n_scores)])
@@ -236,6 +244,8 @@ def _plot(path: Path, rows: list[dict[str, Any]], classes: list[Any], title: str
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if any(r.get("unknown") for r in rows):
+        classes = [*classes, UNKNOWN]
     fig, ax = plt.subplots(figsize=(10, 0.5 * len(classes) + 2.0))
     ys = {str(c): k for k, c in enumerate(classes)}
     colors = label_colors(classes)
@@ -267,11 +277,21 @@ def run(args: argparse.Namespace) -> int:
     if args.smooth:
         smoothing = (args.smooth_by, args.smooth)
     logs = list(args.log)
+    fuse = getattr(args, "fuse", None)
+    if fuse is not None:
+        smoothing = None
+    extra: dict[str, Any] = {"fusion": fuse}
+    if getattr(args, "no_unknown", False):
+        extra["unknown"] = False
     stream: StreamingClassifier | MultiChannelStreamingClassifier
     if model.feature_set is not None:
         sensors = _read_sensors(logs, args)
         stream = MultiChannelStreamingClassifier(
-            model, {s.name: list(s.channels) for s in sensors}, hop_s=args.hop, smoothing=smoothing
+            model,
+            {s.name: list(s.channels) for s in sensors},
+            hop_s=args.hop,
+            smoothing=smoothing,
+            **extra,
         )
         pushes = _sensor_pushes(stream, sensors, args.chunk)
         samples = sum(int(s.t.size) for s in sensors)
@@ -282,7 +302,7 @@ def run(args: argparse.Namespace) -> int:
                 f"LOG: a servo-feature model classifies one log, got {len(logs)}: {logs}"
             )
         rec = read_any_log(Path(logs[0]), args)
-        stream = StreamingClassifier(model, hop=args.hop, smoothing=smoothing)
+        stream = StreamingClassifier(model, hop=args.hop, smoothing=smoothing, **extra)
         pushes = _servo_pushes(stream, rec, args.chunk)
         samples = int(rec.goal.shape[0])
         capacity = stream.capacity_rows
@@ -302,6 +322,7 @@ def run(args: argparse.Namespace) -> int:
         "window_s": stream.window_s,
         "windows_classified": len(lat_us),
         "windows_skipped": skipped,
+        "windows_unknown": sum(1 for r in rows if r["unknown"]),
         "latency_us_median": float(np.median(lat_us)) if len(lat_us) else None,
         "latency_us_p99": float(np.percentile(lat_us, 99)) if len(lat_us) else None,
         "latency_us_max": float(lat_us.max()) if len(lat_us) else None,
@@ -330,6 +351,11 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         print(f"no window classified from {samples} samples")
+    if summary["windows_unknown"]:
+        print(
+            f"unknown terrain (novelty score above the model's threshold): "
+            f"{summary['windows_unknown']} windows"
+        )
     if skipped:
         print("skipped windows: " + ", ".join(f"{k} {v}" for k, v in sorted(skipped.items())))
     print(f"CPU time {cpu:.3f} s, wall time {wall:.3f} s{' (realtime)' if args.realtime else ''}")

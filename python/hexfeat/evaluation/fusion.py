@@ -22,9 +22,8 @@ right from 0, ``post_k = w_k / sum``; when the sum underflows to 0, ``post = pri
 
 from __future__ import annotations
 
-from typing import Any
-
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt

@@ -8,9 +8,9 @@ over a native (Rust) model, with what they all offer stated once — the labels
 features (the servo ``config`` or a :class:`~hexfeat.FeatureSet`, ``feature_names``,
 ``metadata``) and the checks that refuse features of another set, ``predict``,
 ``predict_proba`` and the novelty score (with the file's calibration map and novelty
-score, ``with_extras``), and the model file (``to_json``/``from_json``/``save``/``load``, ``docs/model-format.md``). A
-subclass adds its estimator's own attributes and scores (``decision_function``,
-``predict_proba``) and names its native type.
+score, ``with_extras``), and the model file (``to_json``/``from_json``/``save``/``load``,
+``docs/model-format.md``). A subclass adds its estimator's own attributes and scores
+(``decision_function``, ``predict_log_proba``) and names its native type.
 """
 
 from __future__ import annotations

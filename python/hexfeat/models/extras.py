@@ -147,9 +147,7 @@ def with_novelty(
     of out-of-run scores: about ``1 - quantile`` of a new run's known windows lost)."""
     Xa, ya, ga = _checked(X, y, groups)
     if Xa.shape[1] != model.n_features_in_:
-        raise ShapeError(
-            f"X: the model has {model.n_features_in_} features, X has {Xa.shape[1]}"
-        )
+        raise ShapeError(f"X: the model has {model.n_features_in_} features, X has {Xa.shape[1]}")
     score = NoveltyScore("loglik").fit(Xa, ya)
     threshold = grouped_threshold(Xa, ya, ga, quantile, n_splits, "loglik")
     return model.with_extras(novelty=novelty_payload(score, threshold))

@@ -147,7 +147,9 @@ def _fusion(fusion: Any, smoothing: Any) -> tuple[float, float] | None:
     if (
         isinstance(fusion, tuple)
         and len(fusion) == 2
-        and all(isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) for v in fusion)
+        and all(
+            isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) for v in fusion
+        )
     ):
         return float(fusion[0]), float(fusion[1])
     raise ConfigError(
