@@ -106,7 +106,9 @@ def test_reader_errors_name_the_file(tmp_path: Path) -> None:
 def test_cli_prints_accuracies_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["evaluate-borealtc", str(MINI), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert d["runs"] == 10 and d["n_features"] == 190 and d["window_s"] == 1.7
+    # the default features are the shipped model's, transfer: 190 period + the IMU block
+    assert d["runs"] == 10 and d["n_features"] == 304 and d["window_s"] == 1.7
+    assert d["shipped_model"] == "gnb"
     for m in MODELS:
         assert 0.0 <= d["models"][m]["kfold_accuracy"] <= 1.0
         assert 0.0 <= d["models"][m]["by_run_accuracy"] <= 1.0
@@ -114,7 +116,7 @@ def test_cli_prints_accuracies_and_json(capsys: pytest.CaptureFixture[str]) -> N
     assert main(["evaluate-borealtc", str(MINI)]) == 0
     out = capsys.readouterr().out
     assert "leave-one-run-out" in out and "µs per window" in out and "by run" in out
-    assert "KernelOvoSvm" in out
+    assert "GaussianNaiveBayes" in out
 
 
 def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -200,10 +200,10 @@ def _add_evaluate_borealtc(sub: Any) -> None:
     )
     b.add_argument(
         "--features",
-        default="period",
+        default="transfer",
         choices=["period", "transfer"],
-        help="period: the 19 period features of every channel (default); transfer: "
-        "those and the gravity-aligned IMU block",
+        help="period: the 19 period features of every channel; transfer (default, the "
+        "shipped model's): those and the gravity-aligned IMU block",
     )
     b.add_argument(
         "--nested",

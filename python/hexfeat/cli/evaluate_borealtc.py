@@ -27,6 +27,7 @@ from hexfeat.evaluation.borealtc import (
     read_borealtc,
 )
 from hexfeat.evaluation.calibration import reliability
+from hexfeat.models.extras import with_novelty
 from hexfeat.evaluation.honest import (
     DEFAULT_FAMILIES,
     fused_reliability,
@@ -102,7 +103,8 @@ def run(args: argparse.Namespace) -> int:
     shipped = export_shipped_model(ws)
     predict_us = predict_us_per_window(shipped, ws.X)
     if args.export is not None:
-        shipped.save(args.export)
+        # the file also carries the novelty score, its threshold from the training runs
+        with_novelty(shipped, ws.X, ws.y, ws.groups).save(args.export)
     nested: dict[str, Any] | None = None
     if args.nested or args.reliability is not None:
         nested, raw = nested_report(ws, _families(args))
@@ -198,7 +200,7 @@ def run(args: argparse.Namespace) -> int:
         print_table(table)
     print(
         f"feature time {ws.feature_us_per_window:.0f} µs per window; the shipped model "
-        f"in Rust (KernelOvoSvm) predicts in {predict_us:.0f} µs per window"
+        f"in Rust ({type(shipped).__name__}) predicts in {predict_us:.0f} µs per window"
     )
     if args.export is not None:
         print(

@@ -19,9 +19,11 @@ The protocol here:
   kurtosis) and add order statistics, derivative, envelope and spectral-peak features;
 - models (the paper's settings and a linear one), each on z-scored features except the
   naive Bayes: ``GaussianNB()``, ``SVC(kernel="rbf", C=1, gamma=1/n_features)``,
-  ``SVC(kernel="linear", C=1)``. The one shipped is the RBF SVM, chosen before looking
-  at any score: it is the published baseline's model, and a smooth kernel over 190
-  standardised features needs no tuning that ten runs could not support;
+  ``SVC(kernel="linear", C=1)``. The one shipped (:data:`SHIPPED_MODEL`) is the
+  Gaussian naive Bayes on the ``transfer`` features (:data:`SHIPPED_FEATURES`), chosen
+  by the grouped figures on borealtc-dev only (leave-one-run-out 66.2 % against 48.9 %
+  for the RBF SVM on ``period``, the model shipped before, with 5-fold level at 79.3 %;
+  docs/any-sensor.md); it also gives probabilities in Rust;
 - evaluation: **stratified 5-fold over windows** (shuffled, seed 0; the published
   protocol, which lets windows of one run fall in training and test alike) and
   **leave-one-run-out** (groups ``TERRAIN/XX``), which asks whether a terrain is
@@ -47,7 +49,8 @@ from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
 from hexfeat.features.channels import MultiChannelRecording, Segments, cut_windows, read_sensor_csv
 from hexfeat.features.featureset import FeatureSet, PeriodStats
 from hexfeat.features.invariant import GravityAligned
-from hexfeat.models.exported import KernelOvoSvm, linear_svm, paper_naive_bayes, paper_svm
+from hexfeat.models.exported import AnyExported, linear_svm, paper_naive_bayes, paper_svm
+from hexfeat.models.exported import export_sklearn as _export_sklearn
 
 __all__ = [
     "FEATURE_SETS",
@@ -56,6 +59,7 @@ __all__ = [
     "MODELS",
     "PUBLISHED",
     "RATE_HZ",
+    "SHIPPED_FEATURES",
     "SHIPPED_MODEL",
     "WINDOW_S",
     "BorealRun",
@@ -102,8 +106,10 @@ MODELS: dict[str, Callable[[int], BaseEstimator]] = {
     "svm_linear": _linear,
 }
 
-#: The model one would ship (chosen a priori, see the module docstring).
-SHIPPED_MODEL = "svm_rbf"
+#: The model shipped (chosen by leave-one-run-out on borealtc-dev, module docstring).
+SHIPPED_MODEL = "gnb"
+#: The feature set of the shipped model (a key of :data:`FEATURE_SETS`).
+SHIPPED_FEATURES = "transfer"
 
 _RUN = re.compile(r"^(imu|pro)_(\d+)\.csv$")
 
@@ -279,15 +285,16 @@ def evaluate_borealtc(
     return out
 
 
-def export_shipped_model(windows: BorealWindows) -> KernelOvoSvm:
-    """The shipped model (:data:`SHIPPED_MODEL`, the RBF SVM pipeline) fitted on every
-    window and exported to Rust with the windows' feature set, so that it refuses
-    features of another set and can compute its own (:meth:`KernelOvoSvm.predict_features`),
+def export_shipped_model(windows: BorealWindows) -> AnyExported:
+    """The shipped model (:data:`SHIPPED_MODEL`, Gaussian naive Bayes) fitted on every
+    window and exported to Rust with the windows' feature set (for the shipped one, of
+    :data:`SHIPPED_FEATURES`), so that it refuses features of another set and can
+    compute its own (``predict_features``),
     with the windows in its metadata (``window_s``, ``hop_s``) for
     :class:`hexfeat.MultiChannelStreamingClassifier`."""
     est = MODELS[SHIPPED_MODEL](windows.X.shape[1]).fit(windows.X, windows.y)
     fs = FeatureSet.from_dict(windows.feature_set) if windows.feature_set else None
-    return KernelOvoSvm.from_sklearn(
+    return _export_sklearn(
         est,
         feature_names=windows.names,
         feature_set=fs,
@@ -299,7 +306,7 @@ def export_shipped_model(windows: BorealWindows) -> KernelOvoSvm:
     )
 
 
-def predict_us_per_window(model: KernelOvoSvm, X: Array, repeats: int = 3) -> float:
+def predict_us_per_window(model: AnyExported, X: Array, repeats: int = 3) -> float:
     """The Rust prediction time per window (µs): the best of ``repeats`` passes over the
     rows of ``X``, one window per call, as a robot classifies them."""
     rows = [np.ascontiguousarray(r) for r in np.asarray(X, dtype=np.float64)]
