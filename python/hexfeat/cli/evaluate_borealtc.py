@@ -27,7 +27,6 @@ from hexfeat.evaluation.borealtc import (
     read_borealtc,
 )
 from hexfeat.evaluation.calibration import reliability
-from hexfeat.models.extras import with_novelty
 from hexfeat.evaluation.honest import (
     DEFAULT_FAMILIES,
     fused_reliability,
@@ -35,6 +34,7 @@ from hexfeat.evaluation.honest import (
     train_test_report,
     unknown_report,
 )
+from hexfeat.models.extras import with_novelty
 
 __all__ = ["run"]
 
