@@ -238,7 +238,7 @@ mod tests {
             None,
         )
         .unwrap();
-        let d = 1.0 * 0.3 - 2.0 * 0.4 + 0.5;
+        let d: f64 = 1.0 * 0.3 - 2.0 * 0.4 + 0.5;
         let p = two.predict_proba(&[0.3, 0.4]).unwrap();
         assert!((p[1] - 1.0 / (1.0 + (-d).exp())).abs() < 1e-16);
         assert!((p[0] + p[1] - 1.0).abs() < 1e-16);
