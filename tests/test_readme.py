@@ -65,7 +65,11 @@ def test_the_quick_start_runs_from_files(
     # the saved models load and are the ones the blocks trained
     model = hexfeat.load_model(tmp_path / "borealtc.json")
     w = ns["w"]
-    np.testing.assert_array_equal(model.predict(w.X), ns["svc"].predict(w.X))  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(model.predict(w.X), ns["nb"].predict(w.X))  # type: ignore[attr-defined]
+    np.testing.assert_allclose(  # type: ignore[attr-defined]
+        model.predict_proba(w.X), ns["nb"].predict_proba(w.X), rtol=0, atol=1e-12
+    )
+    assert model.novelty_threshold is not None
     servo = hexfeat.load_model(tmp_path / "terrain.json")
     assert servo.config.n_features == 660
     # the stream printed one line per window of the recording, as the offline path
