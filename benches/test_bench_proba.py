@@ -10,7 +10,7 @@ to Rust with a calibration map (SVMs) and the ``loglik`` novelty score
 Bayes, logistic regression. Cases:
 
 - ``predict``: ``model.predict`` of one window (a robot's call) and of all windows;
-- ``proba+novelty``: ``model.predict_proba`` and ``model.novelty_score`` of the same;
+- ``proba+novelty``: ``model.proba_and_novelty`` of the same (one call into Rust);
 - ``sklearn``: scikit-learn's ``predict_proba`` (naive Bayes, logistic regression) of
   the same rows, the reference implementation;
 - the multi-channel stream of run ASPHALT/06 in 10-row messages, plain vs fused
@@ -93,7 +93,7 @@ def test_one_window_proba_novelty(benchmark, setup, kind):
     m = models[kind]
     x = np.ascontiguousarray(w.X[0])
     tag(benchmark, f"one window, {kind}", "hexfeat", label="proba+novelty", target="<= 2x predict")
-    benchmark(lambda: (m.predict_proba(x), m.novelty_score(x)))
+    benchmark(m.proba_and_novelty, x)
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -118,7 +118,7 @@ def test_batch_proba_novelty(benchmark, setup, kind):
         label="proba+novelty",
         target="<= 2x predict",
     )
-    benchmark(lambda: (m.predict_proba(w.X), m.novelty_score(w.X)))
+    benchmark(m.proba_and_novelty, w.X)
 
 
 @pytest.mark.parametrize("kind", ["gnb", "logreg"])

@@ -115,6 +115,10 @@ def test_novelty_in_rust_equals_the_python_score(tmp_path):
         ref = NoveltyScore("loglik").fit(X, y)
         np.testing.assert_allclose(m.novelty_score(X), ref.score(X), rtol=1e-12)
         assert m.novelty_threshold == grouped_threshold(X, y, groups)
+        if m.has_proba:
+            p, s = m.proba_and_novelty(X)
+            assert np.array_equal(s, m.novelty_score(X))
+            assert np.array_equal(p, m.predict_proba(X))
         far = X[:5] + 1e3
         labels = m.predict_or_unknown(np.vstack([X[:5], far]))
         assert labels[5:].tolist() == ["unknown"] * 5

@@ -133,6 +133,32 @@ macro_rules! model_pymethods {
                 $crate::model_common::matrix(py, "X", rows, model.classes().len(), p)
             }
 
+            /// `(predict_proba, novelty_score)` of `X` in one call (the novelty score
+            /// None when the model carries none): what a robot asks of each window.
+            #[allow(clippy::type_complexity)]
+            fn proba_and_novelty<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+                x: ::numpy::PyReadonlyArray2<'py, f64>,
+            ) -> $crate::errors::BindResult<(
+                ::pyo3::Bound<'py, ::numpy::PyArray2<f64>>,
+                Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>>,
+            )> {
+                use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
+                let model = &self.$($model).+;
+                model.check_width(x.shape()[1])?;
+                let rows = x.shape()[0];
+                let xs = $crate::args::slice("X", &x)?;
+                let extras = &self.$desc.extras;
+                let (p, s) = $crate::args::release_gil(py, rows.saturating_mul(model.n_features()), || {
+                    let p = ::hexfeat_core::model::extras::predict_proba(model, extras, xs)?;
+                    let s = extras.novelty.as_ref().map(|n| n.score(xs)).transpose()?;
+                    Ok::<_, ::hexfeat_core::Error>((p, s))
+                })?;
+                let p = $crate::model_common::matrix(py, "X", rows, model.classes().len(), p)?;
+                Ok((p, s.map(|s| s.into_pyarray(py))))
+            }
+
             /// Novelty scores `(n,)` of `X` (larger is stranger).
             fn novelty_score<'py>(
                 &self,

@@ -134,6 +134,14 @@ class ExportedModel:
         s: npt.NDArray[np.float64] = self._native.novelty_score(self._rows(X))
         return s
 
+    def proba_and_novelty(self, X: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """``(predict_proba(X), novelty_score(X))`` in one call into Rust (what a robot
+        asks of each window; cheaper than the two calls)."""
+        p, s = self._native.proba_and_novelty(self._rows(X))
+        if s is None:
+            self._threshold()  # raises, naming the missing novelty score
+        return p, s
+
     def predict_or_unknown(self, X: Any, unknown: Any = "unknown") -> npt.NDArray[Any]:
         """Labels of ``X`` as :meth:`predict`, with ``unknown`` (default ``"unknown"``)
         where the novelty score is above the threshold (an object array)."""
