@@ -89,13 +89,13 @@ FAMILIES: dict[str, Family] = {
     "logreg": Family(_logreg, _grid(C=[0.01, 0.1, 1.0]), proba=True),
 }
 
-#: Whether a family's fitted model exports to a Rust predictor today (logistic
-#: regression is an evaluated option only).
+#: Whether a family's fitted model exports to a Rust predictor (every one does:
+#: logistic regression as :class:`hexfeat.LogisticClassifier`).
 RUST_PREDICTOR: dict[str, bool] = {
     "gnb": True,
     "svm_rbf": True,
     "svm_linear": True,
-    "logreg": False,
+    "logreg": True,
 }
 
 #: Candidate temperatures (temperature scaling and the filter's likelihood).

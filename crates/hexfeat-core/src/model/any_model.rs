@@ -577,6 +577,37 @@ mod tests {
     }
 
     #[test]
+    fn extras_round_trip_and_hostile_extras_name_the_field() {
+        let cal = r#"{"method": "logistic", "coef": [[1.5, -0.5, 0.0], [0.25, 2.0, 0.0], [0.0, 1.0, 0.5]], "intercept": [0.1, 0.2, 0.3]}"#;
+        let nov = r#"{"method": "loglik", "mean": [1.0, 2.0], "scale": [0.5, 3.0], "theta": [[0.0, 1.0], [1.0, 0.0]], "var": [[1.0, 2.0], [0.5, 1.0]], "class_prior": [0.4, 0.6], "threshold": 3.25}"#;
+        let m = kernel();
+        let extras = ModelExtras::from_json(Some(cal), Some(nov), &m.model).unwrap();
+        let m = m.with_extras(extras).unwrap();
+        let text = m.to_json().unwrap();
+        let back = SavedModel::from_json(&text, "mem").unwrap();
+        assert_eq!(back, m);
+        let x = [0.5, 1.5, -1.0, 2.0];
+        let p = back.predict_proba(&x).unwrap();
+        assert!(p
+            .chunks(3)
+            .all(|r| (r.iter().sum::<f64>() - 1.0).abs() < 1e-15));
+        assert_eq!(back.novelty_score(&x).unwrap().len(), 2);
+        // a calibration of the wrong width, a negative variance: errors naming the field
+        let wide = cal.replace("[1.5, -0.5, 0.0]", "[1.5, -0.5, 0.0, 1.0]");
+        let e = ModelExtras::from_json(Some(&wide), None, &m.model).unwrap_err();
+        assert!(e.to_string().starts_with("calibration.coef"), "{e}");
+        let neg = nov.replace("[0.5, 1.0]", "[0.5, -1.0]");
+        let e = ModelExtras::from_json(None, Some(&neg), &m.model).unwrap_err();
+        assert!(e.to_string().starts_with("novelty.var"), "{e}");
+        // no calibration: an SVM has no probabilities; naive Bayes has its own
+        assert!(kernel().predict_proba(&x).is_err());
+        assert_eq!(
+            bayes().predict_proba(&x).unwrap(),
+            bayes().model.scores(&x).unwrap()
+        );
+    }
+
+    #[test]
     fn any_model_predicts_through_the_trait() {
         let m = bayes().model;
         let x = [0.0, 0.0, 5.0, 5.0];
