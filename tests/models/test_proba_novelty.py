@@ -86,7 +86,7 @@ def reference_calibration(estimator, X, y, groups, k=5):
 @pytest.mark.parametrize("make", [paper_svm, linear_svm])
 def test_a_calibrated_svm_equals_the_sklearn_pipeline(n_classes, make, tmp_path):
     X, y, groups = data(n_classes, seed=1)
-    m = hexfeat.calibrate(make(), X, y, groups)
+    m = hexfeat.calibrate(make(), X, y, groups, method="logistic")
     assert m.has_calibration and m.has_proba
     ref = reference_calibration(make(), X, y, groups)
     p = m.predict_proba(X)
@@ -96,6 +96,44 @@ def test_a_calibrated_svm_equals_the_sklearn_pipeline(n_classes, make, tmp_path)
     back = hexfeat.load_model(tmp_path / "svm.json")
     assert np.array_equal(back.predict_proba(X), p)
     assert (back.predict(X) == m.predict(X)).all()  # the label stays the vote
+
+
+@pytest.mark.parametrize("n_classes", [2, 4])
+def test_the_temperature_map_is_a_log_loss_minimum_of_sklearn_scores(n_classes):
+    """The default map of an SVM: softmax of the per-class sums of the one-vs-one
+    decisions over one temperature, the minimum of the out-of-run log-loss."""
+    X, y, groups = data(n_classes, seed=3)
+    m = hexfeat.calibrate(paper_svm(), X, y, groups)
+    coef = np.array(json.loads(m.to_json())["model"]["calibration"]["coef"])
+    pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
+    M = np.zeros((n_classes, len(pairs)))
+    for p, (i, j) in enumerate(pairs):
+        M[i, p], M[j, p] = 1.0, -1.0
+    if n_classes == 2:
+        M = np.array([[-1.0], [1.0]])
+        t = 2.0 / coef[0, 0]
+    else:
+        t = 1.0 / coef[0, 0]  # M[0, 0] = 1
+        np.testing.assert_allclose(coef, M / t, rtol=1e-12)
+
+    def proba(D, temp):
+        U = D @ M.T / temp
+        E = np.exp(U - U.max(axis=1, keepdims=True))
+        return E / E.sum(axis=1, keepdims=True)
+
+    full = clone(paper_svm()).set_params(svc__decision_function_shape="ovo").fit(X, y)
+    D = full.decision_function(X).reshape(len(X), -1)
+    np.testing.assert_allclose(m.predict_proba(X), proba(D, t), rtol=0, atol=1e-9)
+    S = np.empty_like(D)
+    for tr, te in GroupKFold(n_splits=5).split(X, y, groups):
+        f = clone(paper_svm()).set_params(svc__decision_function_shape="ovo").fit(X[tr], y[tr])
+        S[te] = f.decision_function(X[te]).reshape(len(te), -1)
+    idx = np.searchsorted(np.unique(y), y)
+
+    def loss(temp):
+        return -np.log(proba(S, temp)[np.arange(len(y)), idx]).mean()
+
+    assert loss(t) <= min(loss(t * 1.05), loss(t / 1.05)) + 1e-9
 
 
 def test_an_svm_without_calibration_has_no_proba():

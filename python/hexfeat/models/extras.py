@@ -2,13 +2,14 @@
 
 :func:`calibrate` fits a scikit-learn estimator and a **calibration map** of its
 scores (the one-vs-one decisions of an SVM, the probabilities of a probabilistic
-model): a multinomial logistic regression fitted on *out-of-run* scores, each window
-scored by a model fitted without its run (``GroupKFold``), so that the map learns how
-confident the model is on a run it has not seen. :func:`with_novelty` adds the
-``"loglik"`` novelty score (:class:`~hexfeat.models.novelty.NoveltyScore`) and its
-grouped threshold. Both travel in the model file (``docs/model-format.md``) and run in
-Rust: ``model.predict_proba``, ``model.novelty_score``, the streams' ``unknown``
-results::
+model), fitted on *out-of-run* scores, each window scored by a model fitted without its
+run (``GroupKFold``), so that the map learns how confident the model is on a run it has
+not seen: by default one temperature over the per-class sums of the decisions, or a
+multinomial logistic regression of the scores (:func:`fit_calibration`).
+:func:`with_novelty` adds the ``"loglik"`` novelty score
+(:class:`~hexfeat.models.novelty.NoveltyScore`) and its grouped threshold. Both travel
+in the model file (``docs/model-format.md``) and run in Rust: ``model.predict_proba``,
+``model.novelty_score``, the streams' ``unknown`` results::
 
     model = hexfeat.calibrate(paper_svm(), X, y, groups, feature_set=fs)
     model = hexfeat.with_novelty(model, X, y, groups)
@@ -24,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat._arrays import as_f64
-from hexfeat.errors import InputError, ShapeError
+from hexfeat.errors import ConfigError, InputError, ShapeError
 from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig
 from hexfeat.models.base import ExportedModel
@@ -36,7 +37,7 @@ from hexfeat.models.exported import (
 )
 from hexfeat.models.novelty import NoveltyScore, grouped_threshold, novelty_payload
 
-__all__ = ["calibrate", "fit_calibration", "model_scores", "with_novelty"]
+__all__ = ["CALIBRATIONS", "calibrate", "fit_calibration", "model_scores", "with_novelty"]
 
 Array = npt.NDArray[np.float64]
 
@@ -69,17 +70,71 @@ def _names(X: Array) -> list[str]:
     return [f"x{i}" for i in range(X.shape[1])]
 
 
+#: The calibration maps :func:`fit_calibration` fits.
+CALIBRATIONS = ("temperature", "logistic")
+
+
+def _class_sums(n_classes: int, n_scores: int, proba: bool) -> Array:
+    """``M`` ``(C, n_scores)``: the per-class score ``u = M d`` of a row of one-vs-one
+    decisions ``d``: ``u_k`` sums the decisions of the pairs in favour of ``k``
+    (``d_p`` for ``p = (k, j)``, ``-d_p`` for ``p = (i, k)``; two classes: ``u = (-d, d)``)."""
+    if n_classes == 2:
+        return np.array([[-1.0], [1.0]])
+    M = np.zeros((n_classes, n_scores))
+    pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
+    for p, (i, j) in enumerate(pairs):
+        M[i, p] += 1.0
+        M[j, p] -= 1.0
+    return M
+
+
+def _temperature(S: Array, y_idx: npt.NDArray[np.int64], M: Array) -> float:
+    """The ``T`` minimising the log-loss of ``softmax(M s / T)`` on ``S`` (bounded
+    search over ``log T`` in [-4, 4])."""
+    from scipy.optimize import minimize_scalar
+    from scipy.special import log_softmax
+
+    U = S @ M.T
+
+    def loss(log_t: float) -> float:
+        lp = log_softmax(U / np.exp(log_t), axis=1)
+        return float(-lp[np.arange(len(y_idx)), y_idx].mean())
+
+    r = minimize_scalar(loss, bounds=(-4.0, 4.0), method="bounded")
+    return float(np.exp(r.x))
+
+
 def fit_calibration(
-    estimator: Any, X: Any, y: Any, groups: Any, *, n_splits: int = 5, C: float = 1.0
+    estimator: Any,
+    X: Any,
+    y: Any,
+    groups: Any,
+    *,
+    method: str | None = None,
+    n_splits: int = 5,
+    C: float = 1.0,
 ) -> dict[str, Any]:
     """The ``calibration`` object of a model file for ``estimator`` (unfitted; cloned
-    per fold): a ``LogisticRegression(C=C)`` fitted on the out-of-run scores of
-    ``X`` (``GroupKFold`` over ``groups`` with ``min(n_splits, n_groups)`` folds).
-    Every fold's training runs must hold every class."""
+    per fold), fitted on the out-of-run scores of ``X`` (``GroupKFold`` over ``groups``
+    with ``min(n_splits, n_groups)`` folds; every fold's training runs must hold every
+    class):
+
+    - ``"temperature"`` (the default for an SVM): ``p = softmax(M d / T)``, ``M d`` the
+      per-class sums of the one-vs-one decisions in favour of each class and one
+      temperature ``T`` minimising the out-of-run log-loss: monotone in each class's
+      evidence, so it cannot learn that one terrain's runs "look like" another's from a
+      handful of runs;
+    - ``"logistic"`` (the default for a model with probabilities of its own): a
+      ``LogisticRegression(C=C)`` on the scores (any linear map; for an SVM on
+      BorealTC-dev it overfits the run-level confusions, docs/any-sensor.md).
+
+    Both are stored as the logistic map of ``docs/model-format.md``."""
     from sklearn.base import clone
     from sklearn.linear_model import LogisticRegression
     from sklearn.model_selection import GroupKFold
 
+    if method is not None and method not in CALIBRATIONS:
+        raise ConfigError(f"method: expected one of {CALIBRATIONS}, got {method!r}")
     Xa, ya, ga = _checked(X, y, groups)
     classes = np.unique(ya)
     k = min(n_splits, len(np.unique(ga)))
@@ -93,11 +148,30 @@ def fit_calibration(
                 "at least two groups to calibrate by grouped CV"
             )
         fold = export_sklearn(clone(estimator).fit(Xa[tr], ya[tr]), _names(Xa))
+        proba = isinstance(fold, (GaussianNaiveBayes, LogisticClassifier))
         s = model_scores(fold, Xa[te])
         if scores is None:
             scores = np.empty((len(Xa), s.shape[1]))
         scores[te] = s
     assert scores is not None
+    if method is None:
+        method = "logistic" if proba else "temperature"
+    if method == "temperature":
+        if proba:  # the evidence is log p, not linear in the scores
+            raise ConfigError(
+                "method: 'temperature' calibrates decision scores (an SVM); a model with "
+                "probabilities of its own takes method='logistic'"
+            )
+        M = _class_sums(len(classes), scores.shape[1], proba)
+        t = _temperature(scores, np.searchsorted(classes, ya), M)
+        A = M / t
+        if len(classes) == 2:  # sigmoid(a d): softmax((-d, d) / T) is sigmoid(2 d / T)
+            A = A[1:] - A[:1]
+        return {
+            "method": "logistic",
+            "coef": A.tolist(),
+            "intercept": [0.0] * A.shape[0],
+        }
     lr = LogisticRegression(C=C, max_iter=5000).fit(scores, ya)
     return {
         "method": "logistic",
@@ -112,6 +186,7 @@ def calibrate(
     y: Any,
     groups: Any,
     *,
+    method: str | None = None,
     n_splits: int = 5,
     C: float = 1.0,
     feature_names: Sequence[str] | None = None,
@@ -124,7 +199,7 @@ def calibrate(
     from sklearn.base import clone
 
     Xa, ya, ga = _checked(X, y, groups)
-    cal = fit_calibration(estimator, Xa, ya, ga, n_splits=n_splits, C=C)
+    cal = fit_calibration(estimator, Xa, ya, ga, method=method, n_splits=n_splits, C=C)
     if feature_names is None and feature_set is None:
         feature_names = _names(Xa)
     model = export_sklearn(
