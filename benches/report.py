@@ -5,11 +5,14 @@
     python benches/report.py --from-json out.json   # only format an earlier run
     python benches/report.py --wait-load 1.5    # first wait until the machine is quiet
     python benches/report.py --page docs/results.md  # write the generated results page
+    python benches/report.py --no-floor         # without the criterion floor table
 
 The suite is ``pytest benches --benchmark-only --benchmark-json=FILE``. For every case the
 table gives the medians of hexfeat and of its NumPy/SciPy baseline, the ratio
 baseline/hexfeat, the target and whether hexfeat meets it; scikit-learn's own prediction
 is listed for context under the SVM cases. The machine is described below the table.
+After the suite, the criterion stage and rate benchmarks run (``benches/floor.py``) and
+the floor table follows: each stage's arithmetic floor on this CPU beside its time.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ import time
 from importlib import metadata
 from pathlib import Path
 from typing import Any
+
+import floor  # benches/floor.py, beside this script
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -237,6 +242,11 @@ def main(argv: list[str] | None = None) -> int:
         help="also write the results page (docs/results.md): this run alone, dated, with "
         "the machine and versions in its header",
     )
+    p.add_argument(
+        "--no-floor",
+        action="store_true",
+        help="skip the criterion stage benchmarks and the floor table",
+    )
     p.add_argument("pytest_args", nargs="*", help="extra arguments for pytest (after --)")
     args = p.parse_args(argv)
 
@@ -256,8 +266,17 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"benchmark run failed (pytest exit code {rc})", file=sys.stderr)
                 return rc
             data = json.loads(path.read_text())
+    floor_section = ""
+    if not args.no_floor:
+        # Run in the same session as the suite (same machine, same load); formatting an
+        # earlier JSON uses the criterion results already saved.
+        if args.from_json is None and floor.run_criterion() != 0:
+            print("criterion stage benchmarks failed", file=sys.stderr)
+        floor_section = floor.section(floor.read_criterion(floor.target_dir() / "criterion"))
     sys.stderr.flush()
     body = table(data["benchmarks"])
+    if floor_section:
+        body += "\n\n" + floor_section
     about = machine(load)
     print(body)
     print()

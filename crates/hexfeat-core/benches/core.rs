@@ -177,14 +177,21 @@ fn stages(c: &mut Criterion) {
         })
     });
     let (mut hg, mut ha) = (Hermite::default(), Hermite::default());
-    let mut next = starts.iter().cycle();
+    // The intervals of every window located beforehand: the building alone is timed.
+    let spans: Vec<(usize, usize)> = starts
+        .iter()
+        .map(|&t0| {
+            at.locate_sorted_from(log.times(0), t0, &grid);
+            (at.lo, at.hi)
+        })
+        .collect();
+    let mut next = spans.iter().cycle();
     c.bench_function("stage: build the pieces (6 servos x goal, actual)", |b| {
         b.iter(|| {
-            let t0 = *next.next().expect("cycle");
-            at.locate_sorted_from(log.times(0), t0, &grid);
+            let &(lo, hi) = next.next().expect("cycle");
             for s in 0..n_servos {
-                hg.build(log.times(s), log.goal(s), at.lo, at.hi);
-                ha.build(log.times(s), log.actual(s), at.lo, at.hi);
+                hg.build(log.times(s), log.goal(s), black_box(lo), hi);
+                ha.build(log.times(s), log.actual(s), lo, hi);
             }
         })
     });
@@ -281,5 +288,154 @@ fn stages(c: &mut Criterion) {
     });
 }
 
-criterion_group!(core, benches, stages);
+/// The prediction stages of one vector: the ten decisions (the scaler is folded into
+/// the weights when the model is built, so scaling costs nothing per vector) and the vote.
+fn predict_stages(c: &mut Criterion) {
+    let m = model(5, 660);
+    let x1: Vec<f64> = (0..660).map(|i| i as f64 / 100.0).collect();
+    c.bench_function("stage: decisions (10 pairs x 660)", |b| {
+        b.iter(|| m.decision_function(black_box(&x1)).expect("decisions"))
+    });
+    let d = m.decision_function(&x1).expect("decisions");
+    c.bench_function("stage: votes (10 pairs, 5 classes)", |b| {
+        b.iter(|| m.vote(black_box(&d)))
+    });
+}
+
+/// What this CPU does per nanosecond, the rates the floor table divides by: 256-bit
+/// vectors (AVX2 through `pulp`, as the core's own kernels) on arrays that sit in L1,
+/// with enough independent accumulators that throughput, not latency, bounds them.
+fn floor_rates(c: &mut Criterion) {
+    const L: usize = 1024;
+    let a: Vec<f64> = (0..L).map(|i| 1.0 + (i % 17) as f64 * 0.01).collect();
+    let bv: Vec<f64> = (0..L).map(|i| 1.5 + (i % 13) as f64 * 0.02).collect();
+    let mut out = vec![0.0; L];
+    let l2: Vec<f64> = (0..8192).map(|i| (i % 977) as f64).collect();
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        use pulp::x86::V3;
+        use pulp::Simd;
+        // One load feeds eight independent multiply-add chains: the FP pipes, not the
+        // loads, bound it (8 x 4 lanes x 2 = 64 flops per loaded vector).
+        c.bench_function(
+            "floor: add+mul (8192 mul + 8192 add, registers, AVX2)",
+            |b| {
+                b.iter(|| {
+                    simd.vectorize(
+                        #[inline(always)]
+                        || {
+                            let (va, _) = V3::as_simd_f64s(black_box(&a));
+                            let k: [_; 8] =
+                                std::array::from_fn(|l| simd.splat_f64s(1.0 + l as f64 * 1e-3));
+                            let mut acc = [simd.splat_f64s(0.0); 8];
+                            for x in va {
+                                for l in 0..8 {
+                                    acc[l] = simd.add_f64s(acc[l], simd.mul_f64s(*x, k[l]));
+                                }
+                            }
+                            let s = simd.add_f64s(
+                                simd.add_f64s(
+                                    simd.add_f64s(acc[0], acc[1]),
+                                    simd.add_f64s(acc[2], acc[3]),
+                                ),
+                                simd.add_f64s(
+                                    simd.add_f64s(acc[4], acc[5]),
+                                    simd.add_f64s(acc[6], acc[7]),
+                                ),
+                            );
+                            simd.reduce_sum_f64s(s)
+                        },
+                    )
+                })
+            },
+        );
+        c.bench_function("floor: division (1024, L1, AVX2)", |b| {
+            b.iter(|| {
+                simd.vectorize(
+                    #[inline(always)]
+                    || {
+                        let (va, _) = V3::as_simd_f64s(black_box(&a));
+                        let (vb, _) = V3::as_simd_f64s(black_box(&bv));
+                        let (vo, _) = V3::as_mut_simd_f64s(&mut out);
+                        for ((o, x), y) in vo.iter_mut().zip(va).zip(vb) {
+                            *o = simd.div_f64s(*x, *y);
+                        }
+                    },
+                )
+            })
+        });
+        // Eight loaded vectors through the 19 comparators of Batcher's network of 8
+        // in registers (a sorting network's work): 1024 / 32 x 19 x 2 = 1216 vector min/max.
+        c.bench_function(
+            "floor: compare-exchange (1216 x 4 min/max, registers, AVX2)",
+            |b| {
+                b.iter(|| {
+                    simd.vectorize(
+                        #[inline(always)]
+                        || {
+                            let (va, _) = V3::as_simd_f64s(black_box(&a));
+                            let mut acc = simd.splat_f64s(0.0);
+                            const NET: [(usize, usize); 19] = [
+                                (0, 1),
+                                (2, 3),
+                                (4, 5),
+                                (6, 7),
+                                (0, 2),
+                                (1, 3),
+                                (4, 6),
+                                (5, 7),
+                                (1, 2),
+                                (5, 6),
+                                (0, 4),
+                                (1, 5),
+                                (2, 6),
+                                (3, 7),
+                                (2, 4),
+                                (3, 5),
+                                (1, 2),
+                                (3, 4),
+                                (5, 6),
+                            ];
+                            for x in va.chunks_exact(8) {
+                                let mut v: [_; 8] = std::array::from_fn(|l| x[l]);
+                                for &(i, j) in &NET {
+                                    let (lo, hi) =
+                                        (simd.min_f64s(v[i], v[j]), simd.max_f64s(v[i], v[j]));
+                                    v[i] = lo;
+                                    v[j] = hi;
+                                }
+                                acc = simd.add_f64s(acc, simd.add_f64s(v[3], v[4]));
+                            }
+                            simd.reduce_sum_f64s(acc)
+                        },
+                    )
+                })
+            },
+        );
+        c.bench_function("floor: read 64 KiB (L2, AVX2)", |b| {
+            b.iter(|| {
+                simd.vectorize(
+                    #[inline(always)]
+                    || {
+                        let (v, _) = V3::as_simd_f64s(black_box(&l2));
+                        let mut acc = [simd.splat_f64s(0.0); 4];
+                        for x in v.chunks_exact(4) {
+                            for l in 0..4 {
+                                acc[l] = simd.add_f64s(acc[l], x[l]);
+                            }
+                        }
+                        simd.reduce_sum_f64s(
+                            simd.add_f64s(
+                                simd.add_f64s(acc[0], acc[1]),
+                                simd.add_f64s(acc[2], acc[3]),
+                            ),
+                        )
+                    },
+                )
+            })
+        });
+    }
+}
+
+criterion_group!(core, benches, stages, predict_stages, floor_rates);
 criterion_main!(core);
