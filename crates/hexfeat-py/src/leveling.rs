@@ -1,7 +1,7 @@
 //! Binding of body leveling (docs/math.md §4).
 
-use numpy::ndarray::{Array2, Ix1, Ix2};
-use numpy::{IntoPyArray, PyArray, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::ndarray::{ArrayView2, Ix1, Ix2};
+use numpy::{PyArray, PyArray1, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray};
 use pyo3::prelude::*;
 
 use crate::args::{real_arg, slice};
@@ -34,19 +34,19 @@ pub fn level_body_py<'py>(
         ));
     }
     let flat = slice("feet", &feet)?;
-    let rows: Vec<[f64; 3]> = flat.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect();
-    let r = hexfeat_core::level_body(&rows, height_m)
+    // The rows in place (the shape is (n, 3), so there is no remainder); the results
+    // copied once into arrays NumPy owns.
+    let (rows, _) = flat.as_chunks::<3>();
+    let r = hexfeat_core::level_body(rows, height_m)
         .map_err(|e| nonfinite_at(e, &[("feet", feet.shape())]))?;
-    let rot = Array2::from_shape_fn((3, 3), |(i, j)| r.rotation[(i, j)]);
-    let out = Array2::from_shape_fn((rows.len(), 3), |(i, j)| r.feet[i][j]);
+    let rot: [f64; 9] = std::array::from_fn(|k| r.rotation[(k / 3, k % 3)]);
+    let rot = ArrayView2::from_shape((3, 3), &rot[..]).map_err(|e| shape_error("feet", e))?;
+    let out = ArrayView2::from_shape((rows.len(), 3), r.feet.as_flattened())
+        .map_err(|e| shape_error("feet", e))?;
     Ok((
-        rot.into_pyarray(py),
-        r.translation
-            .iter()
-            .copied()
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-        out.into_pyarray(py),
-        r.plane.to_vec().into_pyarray(py),
+        rot.to_pyarray(py),
+        PyArray1::from_slice(py, r.translation.as_slice()),
+        out.to_pyarray(py),
+        PyArray1::from_slice(py, &r.plane),
     ))
 }

@@ -4,6 +4,7 @@
 
 use hexfeat_core::model::model_file::DEFAULT_MAX_BYTES;
 use hexfeat_core::{Label, SavedModel};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 
@@ -120,6 +121,18 @@ macro_rules! model_pymethods {
     };
 }
 pub(crate) use model_pymethods;
+
+/// The fast path of one-vector prediction: `x` borrowed, not copied, when it is a
+/// C-contiguous float64 1-D array of `width` values; `None` for anything else (also a
+/// wrong width), which the general path then converts and checks with its errors.
+pub(crate) fn one_vector<'py>(
+    x: &Bound<'py, PyAny>,
+    width: usize,
+) -> Option<PyReadonlyArray1<'py, f64>> {
+    let a = x.cast::<PyArray1<f64>>().ok()?;
+    let r = a.try_readonly().ok()?;
+    (r.as_slice().ok()?.len() == width).then_some(r)
+}
 
 /// Labels as Python ints and strs.
 pub(crate) fn labels_to_py<'py>(

@@ -291,6 +291,16 @@ model_pymethods! {
         let i = self.svm.predict_indices(xs)?;
         i.first().copied().ok_or_else(|| shape_error("X", "no row"))
     }
+
+    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
+    /// width (borrowed, no copy), else None (the caller takes the general path).
+    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
+        let Some(r) = crate::model_common::one_vector(x, self.svm.n_features()) else {
+            return Ok(None);
+        };
+        let i = self.svm.predict_indices(slice("X", &r)?)?;
+        Ok(i.first().copied())
+    }
 }
 
 /// A Gaussian naive Bayes model (`GaussianNB`) with its scaler and feature description
@@ -460,6 +470,16 @@ model_pymethods! {
         self.nb.check_width(xs.len())?;
         let i = self.nb.predict_indices(xs)?;
         i.first().copied().ok_or_else(|| shape_error("X", "no row"))
+    }
+
+    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
+    /// width (borrowed, no copy), else None (the caller takes the general path).
+    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
+        let Some(r) = crate::model_common::one_vector(x, self.nb.n_features()) else {
+            return Ok(None);
+        };
+        let i = self.nb.predict_indices(slice("X", &r)?)?;
+        Ok(i.first().copied())
     }
 }
 

@@ -127,6 +127,16 @@ crate::model_common::model_pymethods! {
         Ok(self.model.svm.predict_indices(xs)?[0])
     }
 
+    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
+    /// width (borrowed, no copy), else None (the caller takes the general path).
+    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
+        let svm = &self.model.svm;
+        let Some(r) = crate::model_common::one_vector(x, svm.n_features()) else {
+            return Ok(None);
+        };
+        Ok(Some(svm.predict_one(slice("X", &r)?)?))
+    }
+
     /// Parse a model file's text; `path` labels error messages.
     #[staticmethod]
     #[pyo3(signature = (text, path="<string>"))]

@@ -91,6 +91,13 @@ class ExportedModel:
 
     def predict(self, X: Any) -> npt.NDArray[Any]:
         """Predicted labels of ``X`` (``(n, n_features)``; a 1-D ``X`` is one row)."""
+        if type(X) is np.ndarray:
+            # The fast path: a C-contiguous float64 vector of the model's width is read
+            # in place (None for anything else, which the general path converts and
+            # checks, with its errors).
+            j: int | None = self._native.predict_one(X)
+            if j is not None:
+                return self._classes[j : j + 1]
         x = as_f64("X", X, (1, 2))
         if x.ndim == 1:
             i = self._native.predict_index(x)

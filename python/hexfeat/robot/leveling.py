@@ -13,11 +13,12 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat import _native
-from hexfeat._arrays import as_f64
+from hexfeat._arrays import F64, as_f64
 
 __all__ = ["BodyLevel", "level_body"]
 
 Array = npt.NDArray[np.float64]
+_make = tuple.__new__
 
 
 class BodyLevel(NamedTuple):
@@ -40,5 +41,15 @@ def level_body(feet: Any, height_m: float = 0.1) -> BodyLevel:
     ``height_m`` that is not a real number; :class:`~hexfeat.InputError` for collinear
     feet; :class:`~hexfeat.NonFiniteError` for NaN/inf (located as ``feet[i, j]``).
     """
-    rot, t, leveled, plane = _native.level_body(as_f64("feet", feet, 2), height_m)
-    return BodyLevel(rot, t, leveled, plane)
+    # The native call checks a C-contiguous float64 (n, 3) array as it is (as_f64 passes
+    # one through); the result is made a BodyLevel by tuple.__new__ (what
+    # NamedTuple._make does, without its Python frame).
+    if not (
+        type(feet) is np.ndarray
+        and feet.dtype is F64
+        and feet.ndim == 2
+        and feet.flags.c_contiguous
+    ):
+        feet = as_f64("feet", feet, 2)
+    level: BodyLevel = _make(BodyLevel, _native.level_body(feet, height_m))
+    return level

@@ -391,6 +391,23 @@ impl LinearOvoSvm {
             .collect())
     }
 
+    /// The class index of one feature vector `x` (exactly `n_features` values):
+    /// [`LinearOvoSvm::predict_indices`] of one row, the same decisions and checks,
+    /// without allocating (up to 64 pairs, i.e. 12 classes).
+    pub fn predict_one(&self, x: &[f64]) -> Result<usize> {
+        self.check_width(x.len())?;
+        let mut few = [0.0f64; 64];
+        let Some(out) = few.get_mut(..self.n_pairs()) else {
+            return Ok(self.vote(&self.decision_function(x)?));
+        };
+        self.decide_one(x, out);
+        if !out.iter().all(|d| d.is_finite()) {
+            check_finite("X", x)?;
+            self.redo_overflowed(x, out)?;
+        }
+        Ok(self.vote(out))
+    }
+
     /// Predicted labels of row-major `x`.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<Label>> {
         Ok(self
