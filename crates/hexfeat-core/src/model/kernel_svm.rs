@@ -28,8 +28,12 @@ use crate::model::validate::{
     check_classes, check_intercept, check_rows, check_scaler, check_width, finite_field,
 };
 
-/// Rows per parallel task of batch prediction.
-const CHUNK_ROWS: usize = 64;
+/// Rows per parallel task of batch prediction (their kernel rows stay in L2).
+const CHUNK_ROWS: usize = 16;
+
+/// Support vectors per tile of [`rbf_rows`]: ~100 kB at 190 features, in L2 while
+/// every row of a block passes over them.
+const SV_TILE: usize = 64;
 
 /// The kernel of an `SVC`, with scikit-learn's parameters (`gamma` is the fitted
 /// `_gamma`, a number, also for `gamma="scale"` or `"auto"`).
@@ -151,6 +155,132 @@ fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
         s += d * d;
     }
     s
+}
+
+/// RBF kernel values `k[r * n_sv + s] = exp(-gamma |z_r - sv_s|^2)` of the rows `z`
+/// (row-major, `f` features) against every support vector `sv` (row-major).
+///
+/// Each squared distance is [`sq_dist`]'s, bit for bit: the same four partial sums of
+/// the differences (the lanes of one 256-bit vector on AVX2 CPUs, through `pulp`,
+/// chosen at run time), folded the same way, without fused multiply-adds, then the
+/// same remainder. What changes is the order of the work: the support vectors in
+/// tiles of [`SV_TILE`], two rows by four support vectors at once in registers, so a
+/// loaded feature serves four (or two) distances.
+fn rbf_rows(gamma: f64, z: &[f64], sv: &[f64], f: usize, k: &mut [f64]) {
+    let n_sv = sv.len() / f;
+    let rows = z.len() / f;
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        simd.vectorize(
+            #[inline(always)]
+            || avx2::sq_dists(simd, z, sv, f, k),
+        );
+        for kv in k.iter_mut() {
+            *kv = (-gamma * *kv).exp();
+        }
+        return;
+    }
+    for t0 in (0..n_sv).step_by(SV_TILE) {
+        let t1 = (t0 + SV_TILE).min(n_sv);
+        for r in 0..rows {
+            let zr = &z[r * f..(r + 1) * f];
+            for s in t0..t1 {
+                k[r * n_sv + s] = sq_dist(zr, &sv[s * f..(s + 1) * f]);
+            }
+        }
+    }
+    for kv in k.iter_mut() {
+        *kv = (-gamma * *kv).exp();
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::SV_TILE;
+    use pulp::x86::V3;
+    use pulp::{f64x4, Simd};
+
+    /// [`super::sq_dist`]'s fold of one accumulator and its scalar remainder.
+    #[inline(always)]
+    fn finish(acc: f64x4, a: &[f64], b: &[f64], whole: usize) -> f64 {
+        let l: [f64; 4] = pulp::cast(acc);
+        let mut s = (l[0] + l[1]) + (l[2] + l[3]);
+        for (x, y) in a[whole..].iter().zip(&b[whole..]) {
+            let d = x - y;
+            s += d * d;
+        }
+        s
+    }
+
+    /// Squared distances of `R` rows against `S` support vectors, one accumulator each.
+    #[inline(always)]
+    fn tile<const R: usize, const S: usize>(
+        simd: V3,
+        zr: [&[f64]; R],
+        svs: [&[f64]; S],
+        whole: usize,
+        out: &mut [[f64; S]; R],
+    ) {
+        let zero = simd.splat_f64s(0.0);
+        let mut acc = [[zero; S]; R];
+        let zv: [&[f64x4]; R] = std::array::from_fn(|r| V3::as_simd_f64s(&zr[r][..whole]).0);
+        let sv: [&[f64x4]; S] = std::array::from_fn(|s| V3::as_simd_f64s(&svs[s][..whole]).0);
+        for c in 0..whole / 4 {
+            let xs: [f64x4; R] = std::array::from_fn(|r| zv[r][c]);
+            for s in 0..S {
+                let y = sv[s][c];
+                for r in 0..R {
+                    let d = simd.sub_f64s(xs[r], y);
+                    acc[r][s] = simd.add_f64s(acc[r][s], simd.mul_f64s(d, d));
+                }
+            }
+        }
+        for r in 0..R {
+            for s in 0..S {
+                out[r][s] = finish(acc[r][s], zr[r], svs[s], whole);
+            }
+        }
+    }
+
+    /// Squared distances (not yet the kernel) into `k`, rows by support-vector tiles.
+    #[inline(always)]
+    pub(super) fn sq_dists(simd: V3, z: &[f64], sv: &[f64], f: usize, k: &mut [f64]) {
+        let n_sv = sv.len() / f;
+        let rows = z.len() / f;
+        let whole = f - f % 4;
+        let zrow = |r: usize| &z[r * f..(r + 1) * f];
+        let svrow = |s: usize| &sv[s * f..(s + 1) * f];
+        for t0 in (0..n_sv).step_by(SV_TILE) {
+            let t1 = (t0 + SV_TILE).min(n_sv);
+            let mut r = 0;
+            while r < rows {
+                let two = r + 1 < rows;
+                let mut s = t0;
+                while s + 4 <= t1 {
+                    let svs = [svrow(s), svrow(s + 1), svrow(s + 2), svrow(s + 3)];
+                    if two {
+                        let mut o = [[0.0; 4]; 2];
+                        tile::<2, 4>(simd, [zrow(r), zrow(r + 1)], svs, whole, &mut o);
+                        k[r * n_sv + s..r * n_sv + s + 4].copy_from_slice(&o[0]);
+                        k[(r + 1) * n_sv + s..(r + 1) * n_sv + s + 4].copy_from_slice(&o[1]);
+                    } else {
+                        let mut o = [[0.0; 4]; 1];
+                        tile::<1, 4>(simd, [zrow(r)], svs, whole, &mut o);
+                        k[r * n_sv + s..r * n_sv + s + 4].copy_from_slice(&o[0]);
+                    }
+                    s += 4;
+                }
+                for s in s..t1 {
+                    for rr in r..(r + if two { 2 } else { 1 }) {
+                        let mut o = [[0.0; 1]; 1];
+                        tile::<1, 1>(simd, [zrow(rr)], [svrow(s)], whole, &mut o);
+                        k[rr * n_sv + s] = o[0][0];
+                    }
+                }
+                r += if two { 2 } else { 1 };
+            }
+        }
+    }
 }
 
 /// A fitted kernel one-vs-one SVM (`SVC`), ready to predict.
@@ -305,23 +435,46 @@ impl KernelOvoSvm {
     /// Decisions of one row into `out`, with scratch `z` (`n_features`) and `k` (`n_sv`).
     fn decide_one(&self, x: &[f64], z: &mut [f64], k: &mut [f64], out: &mut [f64]) {
         z_score(self.scaler.as_ref(), x, z);
-        for (kv, s) in k
-            .iter_mut()
-            .zip(self.support_vectors.chunks_exact(self.n_features))
-        {
-            *kv = self.kernel.eval(z, s);
+        if let Kernel::Rbf { gamma } = self.kernel {
+            rbf_rows(gamma, z, &self.support_vectors, self.n_features, k);
+        } else {
+            for (kv, s) in k
+                .iter_mut()
+                .zip(self.support_vectors.chunks_exact(self.n_features))
+            {
+                *kv = self.kernel.eval(z, s);
+            }
         }
         self.pair_sums(k, out);
     }
 
-    /// Decisions of a block of rows, row by row (a matrix product `Z S^T` with
-    /// faer measured slower here than the direct differences, on this machine).
+    /// Decisions of a block of rows. The RBF kernel rows of the whole block come from
+    /// [`rbf_rows`] (support vectors in tiles that stay in cache while every row of
+    /// the block passes, two rows by four support vectors in registers); the other
+    /// kernels row by row.
     fn decide_block(&self, x: &[f64], out: &mut [f64]) {
         let f = self.n_features;
-        let mut z = vec![0.0; f];
-        let mut k = vec![0.0; self.n_sv()];
-        for (orow, xrow) in out.chunks_exact_mut(self.n_pairs()).zip(x.chunks_exact(f)) {
-            self.decide_one(xrow, &mut z, &mut k, orow);
+        let n_sv = self.n_sv();
+        let rows = x.len() / f;
+        let Kernel::Rbf { gamma } = self.kernel else {
+            let mut z = vec![0.0; f];
+            let mut k = vec![0.0; n_sv];
+            for (orow, xrow) in out.chunks_exact_mut(self.n_pairs()).zip(x.chunks_exact(f)) {
+                self.decide_one(xrow, &mut z, &mut k, orow);
+            }
+            return;
+        };
+        let mut z = vec![0.0; rows * f];
+        for (zr, xr) in z.chunks_exact_mut(f).zip(x.chunks_exact(f)) {
+            z_score(self.scaler.as_ref(), xr, zr);
+        }
+        let mut k = vec![0.0; rows * n_sv];
+        rbf_rows(gamma, &z, &self.support_vectors, f, &mut k);
+        for (orow, krow) in out
+            .chunks_exact_mut(self.n_pairs())
+            .zip(k.chunks_exact(n_sv))
+        {
+            self.pair_sums(krow, orow);
         }
     }
 
@@ -468,6 +621,36 @@ mod tests {
                 .map(|&d| usize::from(d >= 0.0))
                 .collect::<Vec<_>>()
         );
+    }
+
+    #[test]
+    fn tiled_rbf_rows_are_the_plain_kernel_bit_for_bit() {
+        // Widths around the lane count, support vectors beyond one tile and not a
+        // multiple of four, odd row counts: every kernel value is `Kernel::eval`'s.
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let kernel = Kernel::Rbf { gamma: 0.37 };
+        for (f, n_sv, rows) in [(1, 3, 1), (4, 5, 2), (7, 67, 3), (13, 130, 5), (190, 70, 4)] {
+            let sv: Vec<f64> = (0..n_sv * f).map(|_| rand()).collect();
+            let z: Vec<f64> = (0..rows * f).map(|_| rand()).collect();
+            let mut k = vec![0.0; rows * n_sv];
+            rbf_rows(0.37, &z, &sv, f, &mut k);
+            for r in 0..rows {
+                for s in 0..n_sv {
+                    let want = kernel.eval(&z[r * f..(r + 1) * f], &sv[s * f..(s + 1) * f]);
+                    assert_eq!(
+                        k[r * n_sv + s].to_bits(),
+                        want.to_bits(),
+                        "{f} {n_sv} {r} {s}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
