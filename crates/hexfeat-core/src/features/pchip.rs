@@ -163,6 +163,11 @@ impl Hermite {
     /// Two signals on the same located points in one pass: `goal_out[k]` is the goal
     /// interpolant `goal` (pieces of `goal_y`) and `diff_out[k]` the `actual` one minus
     /// it, each value exactly as [`Hermite::eval_into`] gives it.
+    ///
+    /// On AVX2 CPUs (through `pulp`, chosen at run time) the points of one interval go
+    /// four to a 256-bit vector with the interval's pieces broadcast: every lane does
+    /// [`Hermite::eval_at`]'s operations in its order (no fused multiply-add), so the
+    /// values are the plain code's bit for bit.
     pub fn eval_diff_into(
         actual: (&Hermite, &[f64]),
         goal: (&Hermite, &[f64]),
@@ -170,6 +175,13 @@ impl Hermite {
         goal_out: &mut [f64],
         diff_out: &mut [f64],
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            return simd.vectorize(
+                #[inline(always)]
+                || avx2::eval_diff(simd, actual, goal, at, goal_out, diff_out),
+            );
+        }
         let ((ha, ya), (hg, yg)) = (actual, goal);
         for (((e, g), &i), &s) in diff_out
             .iter_mut()
@@ -180,6 +192,61 @@ impl Hermite {
             let i = i as usize;
             *g = hg.eval_at(yg, i, s);
             *e = ha.eval_at(ya, i, s) - *g;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{Hermite, Located};
+    use pulp::x86::V3;
+    use pulp::{f64x4, Simd};
+
+    /// One signal's interpolant at four offsets `s` of interval `i`, lane by lane
+    /// [`Hermite::eval_at`]: `y + d z`, `z *= s`, `+ c1 z`, `z *= s`, `+ c0 z`.
+    #[inline(always)]
+    fn eval4(simd: V3, h: &Hermite, y: &[f64], i: usize, s: f64x4) -> f64x4 {
+        let [d, c1, c0] = h.pieces[i - h.lo];
+        let mut z = s;
+        let mut res = simd.add_f64s(simd.splat_f64s(y[i]), simd.mul_f64s(simd.splat_f64s(d), z));
+        z = simd.mul_f64s(z, s);
+        res = simd.add_f64s(res, simd.mul_f64s(simd.splat_f64s(c1), z));
+        z = simd.mul_f64s(z, s);
+        simd.add_f64s(res, simd.mul_f64s(simd.splat_f64s(c0), z))
+    }
+
+    /// [`Hermite::eval_diff_into`] by runs of points in one interval, four at a time
+    /// (a run's last few padded with its last offset, the extra lanes not stored).
+    #[inline(always)]
+    pub(super) fn eval_diff(
+        simd: V3,
+        (ha, ya): (&Hermite, &[f64]),
+        (hg, yg): (&Hermite, &[f64]),
+        at: &Located,
+        goal_out: &mut [f64],
+        diff_out: &mut [f64],
+    ) {
+        let n = at.interval.len().min(goal_out.len()).min(diff_out.len());
+        let mut k = 0;
+        while k < n {
+            let iv = at.interval[k];
+            let mut end = k + 1;
+            while end < n && at.interval[end] == iv {
+                end += 1;
+            }
+            let i = iv as usize;
+            while k < end {
+                let m = (end - k).min(4);
+                let mut s = [at.offset[end - 1]; 4];
+                s[..m].copy_from_slice(&at.offset[k..k + m]);
+                let s: f64x4 = pulp::cast(s);
+                let g = eval4(simd, hg, yg, i, s);
+                let e = simd.sub_f64s(eval4(simd, ha, ya, i, s), g);
+                let (g, e): ([f64; 4], [f64; 4]) = (pulp::cast(g), pulp::cast(e));
+                goal_out[k..k + m].copy_from_slice(&g[..m]);
+                diff_out[k..k + m].copy_from_slice(&e[..m]);
+                k += m;
+            }
         }
     }
 }
@@ -424,6 +491,44 @@ mod tests {
             pchip(&[0.0, 1.0], &[0.0, 1.0], &[1.5]),
             Err(Error::OutOfSpan { .. })
         ));
+    }
+
+    #[test]
+    fn paired_evaluation_is_the_plain_evaluation_bit_for_bit() {
+        // Knots at uneven times, grids of 1 to 9 points per interval (runs longer and
+        // shorter than a vector): goal and difference are eval_into's, bit for bit.
+        let x: Vec<f64> = (0..40)
+            .map(|k| k as f64 * 0.05 + 0.013 * ((k * 7) % 5) as f64)
+            .collect();
+        let ya: Vec<f64> = x.iter().map(|t| (5.0 * t).sin() * 100.0 + 512.0).collect();
+        let yg: Vec<f64> = x
+            .iter()
+            .map(|t| (5.0 * t - 0.2).cos() * 90.0 + 510.0)
+            .collect();
+        for step in [0.049, 0.0101, 0.0057, 0.03, 0.2] {
+            let q: Vec<f64> = (0..)
+                .map(|k| x[1] + k as f64 * step)
+                .take_while(|&v| v <= x[38])
+                .collect();
+            let mut at = Located::default();
+            at.locate_sorted(&x, &q);
+            let (mut ha, mut hg) = (Hermite::default(), Hermite::default());
+            ha.build(&x, &ya, at.lo, at.hi);
+            hg.build(&x, &yg, at.lo, at.hi);
+            let (mut a, mut g) = (vec![0.0; q.len()], vec![0.0; q.len()]);
+            ha.eval_into(&ya, &at, &mut a);
+            hg.eval_into(&yg, &at, &mut g);
+            let (mut g2, mut e2) = (vec![0.0; q.len()], vec![0.0; q.len()]);
+            Hermite::eval_diff_into((&ha, &ya), (&hg, &yg), &at, &mut g2, &mut e2);
+            for k in 0..q.len() {
+                assert_eq!(g2[k].to_bits(), g[k].to_bits(), "step {step} point {k}");
+                assert_eq!(
+                    e2[k].to_bits(),
+                    (a[k] - g[k]).to_bits(),
+                    "step {step} point {k}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -22,9 +22,9 @@ fn stable_rank(values: &[f64], i: usize) -> usize {
 /// Min, max and median of up to [`RANK_MAX`] finite values (a default bin holds ~17),
 /// exactly as read off a stable sort, without sorting: the extremes in one pass (the
 /// first minimum and the last maximum in time order, as a stable sort places ties),
-/// the middle value(s) by counting ranks without branches (the comparisons vectorize),
-/// stopping once found. An insertion sort spends its time in loop exits that the
-/// branch predictor cannot learn on noisy data.
+/// the middle value(s) from rank counts ([`middle_by_counts`]). Where a middle value is
+/// zero, whose sign the stable sort's tie order decides, the stable ranks decide it
+/// ([`stable_middle`]).
 fn small_order_stats(values: &[f64]) -> (f64, f64, f64) {
     let n = values.len();
     let (mut min, mut max) = (values[0], values[0]);
@@ -37,6 +37,17 @@ fn small_order_stats(values: &[f64]) -> (f64, f64, f64) {
         }
     }
     let (want_lo, want_hi) = ((n - 1) / 2, n / 2);
+    let (mut lo, mut hi) = middle_by_counts(values, want_lo, want_hi);
+    if lo == 0.0 || hi == 0.0 {
+        (lo, hi) = stable_middle(values, want_lo, want_hi);
+    }
+    let median = if n % 2 == 1 { lo } else { (lo + hi) / 2.0 };
+    (min, max, median)
+}
+
+/// The values at ranks `want_lo` and `want_hi` of a stable sort, by stable ranks
+/// counted without branches (the comparisons vectorize), stopping once found.
+fn stable_middle(values: &[f64], want_lo: usize, want_hi: usize) -> (f64, f64) {
     let (mut lo, mut hi) = (None, None);
     for (i, &v) in values.iter().enumerate() {
         let r = stable_rank(values, i);
@@ -51,9 +62,103 @@ fn small_order_stats(values: &[f64]) -> (f64, f64, f64) {
         }
     }
     // Finite values have distinct ranks 0..n, so both are found.
-    let (lo, hi) = (lo.unwrap_or(f64::NAN), hi.unwrap_or(f64::NAN));
-    let median = if n % 2 == 1 { lo } else { (lo + hi) / 2.0 };
-    (min, max, median)
+    (lo.unwrap_or(f64::NAN), hi.unwrap_or(f64::NAN))
+}
+
+/// Values at ranks `want_lo` and `want_hi` of the sorted `values` (at most
+/// [`RANK_MAX`], finite) from two counts per value, `lt[i] = #{j: v[j] < v[i]}` and
+/// `le[i] = #{j: v[j] <= v[i]}`: value `i` fills ranks `lt[i]..le[i]`. Every value
+/// filling a rank is equal to the sorted value there, so the result is the stable
+/// sort's bit for bit unless it is a zero (`-0.0 == 0.0`; the caller settles those).
+/// The counts run over all values at once, four candidates to a 256-bit vector
+/// (AVX2 through `pulp`, chosen at run time, in safe code; integer counts, so every
+/// CPU counts alike), with no branch on the data.
+fn middle_by_counts(values: &[f64], want_lo: usize, want_hi: usize) -> (f64, f64) {
+    let n = values.len();
+    let mut cand = [f64::NAN; RANK_MAX];
+    cand[..n].copy_from_slice(values);
+    let (mut lt, mut le) = ([0u64; RANK_MAX], [0u64; RANK_MAX]);
+    counts(values, &cand, n.div_ceil(4), &mut lt, &mut le);
+    let (mut lo, mut hi) = (f64::NAN, f64::NAN);
+    for i in (0..n).rev() {
+        let (a, b) = (lt[i] as usize, le[i] as usize);
+        if a <= want_lo && want_lo < b {
+            lo = values[i];
+        }
+        if a <= want_hi && want_hi < b {
+            hi = values[i];
+        }
+    }
+    (lo, hi)
+}
+
+/// `lt` and `le` of [`middle_by_counts`] for the first `4 * groups` candidates (the
+/// padding is NaN, which compares false and counts nothing).
+fn counts(
+    values: &[f64],
+    cand: &[f64; RANK_MAX],
+    groups: usize,
+    lt: &mut [u64; RANK_MAX],
+    le: &mut [u64; RANK_MAX],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return simd.vectorize(
+            #[inline(always)]
+            || match groups {
+                0 | 1 => avx2::counts::<1>(simd, values, cand, lt, le),
+                2 => avx2::counts::<2>(simd, values, cand, lt, le),
+                3 => avx2::counts::<3>(simd, values, cand, lt, le),
+                4 => avx2::counts::<4>(simd, values, cand, lt, le),
+                5 => avx2::counts::<5>(simd, values, cand, lt, le),
+                6 => avx2::counts::<6>(simd, values, cand, lt, le),
+                7 => avx2::counts::<7>(simd, values, cand, lt, le),
+                _ => avx2::counts::<8>(simd, values, cand, lt, le),
+            },
+        );
+    }
+    let m = 4 * groups;
+    for &x in values {
+        for i in 0..m {
+            lt[i] += u64::from(x < cand[i]);
+            le[i] += u64::from(x <= cand[i]);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::RANK_MAX;
+    use pulp::x86::V3;
+    use pulp::Simd;
+
+    /// The counts of `G` groups of four candidates, all in registers: per value one
+    /// broadcast, then per group two compares and two subtractions of the masks (a
+    /// true compare is all ones, -1).
+    #[inline(always)]
+    pub(super) fn counts<const G: usize>(
+        simd: V3,
+        values: &[f64],
+        cand: &[f64; RANK_MAX],
+        lt: &mut [u64; RANK_MAX],
+        le: &mut [u64; RANK_MAX],
+    ) {
+        let (c, _) = V3::as_simd_f64s(&cand[..]);
+        let zero = simd.splat_u64s(0);
+        let (mut vlt, mut vle) = ([zero; G], [zero; G]);
+        for &x in values {
+            let b = simd.splat_f64s(x);
+            for g in 0..G {
+                vlt[g] = simd.sub_u64s(vlt[g], pulp::cast(simd.less_than_f64s(b, c[g])));
+                vle[g] = simd.sub_u64s(vle[g], pulp::cast(simd.less_than_or_equal_f64s(b, c[g])));
+            }
+        }
+        for g in 0..G {
+            let (a, b): ([u64; 4], [u64; 4]) = (pulp::cast(vlt[g]), pulp::cast(vle[g]));
+            lt[4 * g..4 * g + 4].copy_from_slice(&a);
+            le[4 * g..4 * g + 4].copy_from_slice(&b);
+        }
+    }
 }
 
 /// Min, max, mean, median and sample standard deviation (`n - 1`; 0 for one value).
@@ -136,6 +241,40 @@ mod tests {
         let (lo, hi, med) = small_order_stats(&a);
         assert_eq!((lo, hi), (b[0], b[RANK_MAX - 1]));
         assert_eq!(med, (b[RANK_MAX / 2 - 1] + b[RANK_MAX / 2]) / 2.0);
+    }
+
+    #[test]
+    fn counted_middles_are_the_stable_ranks_on_every_size() {
+        // Values with many ties (no zeros) and without: the counted ranks give the
+        // values of the stable ranks, bit for bit, for every bin size of the rank path.
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for n in 1..=RANK_MAX {
+            for round in 0..50 {
+                let v: Vec<f64> = (0..n)
+                    .map(|_| {
+                        let r = next();
+                        if round % 2 == 0 {
+                            ((r % 9) as f64 - 4.5) * 0.5
+                        } else {
+                            (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                        }
+                    })
+                    .collect();
+                let (lo, hi) = ((n - 1) / 2, n / 2);
+                let bits = |p: (f64, f64)| (p.0.to_bits(), p.1.to_bits());
+                assert_eq!(
+                    bits(middle_by_counts(&v, lo, hi)),
+                    bits(stable_middle(&v, lo, hi)),
+                    "n = {n}, {v:?}"
+                );
+            }
+        }
     }
 
     #[test]
