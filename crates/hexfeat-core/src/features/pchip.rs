@@ -63,23 +63,44 @@ impl Hermite {
     /// the interpolant through all of `(x, y)`.
     ///
     /// `x` must be strictly increasing with `x.len() == y.len() >= 2` (validated by the
-    /// callers).
+    /// callers). On AVX2 CPUs (through `pulp`, chosen at run time) the same loops are
+    /// compiled for 256-bit vectors: element-wise, each value with the plain code's
+    /// operations in its order (Rust never fuses a multiply and an add), so bit for bit.
     pub fn build(&mut self, x: &[f64], y: &[f64], lo: usize, hi: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            return simd.vectorize(
+                #[inline(always)]
+                || self.build_plain(x, y, lo, hi),
+            );
+        }
+        self.build_plain(x, y, lo, hi);
+    }
+
+    /// [`Hermite::build`]'s loops, written element-wise over slices so they vectorize.
+    #[inline(always)]
+    fn build_plain(&mut self, x: &[f64], y: &[f64], lo: usize, hi: usize) {
         let n = x.len();
         self.lo = lo;
         // Secants of the intervals touching knots lo..=hi: lo-1 ..= hi (within 0..n-1).
         let a = lo.saturating_sub(1);
         let b = hi.min(n - 2);
         self.m_off = a;
-        self.h.clear();
-        self.h.extend(x[a..=b + 1].windows(2).map(|w| w[1] - w[0]));
-        self.m.clear();
-        self.m.extend(
-            y[a..=b + 1]
-                .windows(2)
-                .zip(&self.h)
-                .map(|(w, h)| (w[1] - w[0]) / h),
-        );
+        let count = b + 1 - a;
+        self.h.resize(count, 0.0);
+        self.m.resize(count, 0.0);
+        for ((h, x0), x1) in self.h.iter_mut().zip(&x[a..=b]).zip(&x[a + 1..=b + 1]) {
+            *h = x1 - x0;
+        }
+        for (((m, y0), y1), h) in self
+            .m
+            .iter_mut()
+            .zip(&y[a..=b])
+            .zip(&y[a + 1..=b + 1])
+            .zip(&self.h)
+        {
+            *m = (y1 - y0) / h;
+        }
         // Slopes of knots lo..=hi.
         self.d.clear();
         if n == 2 {
@@ -99,19 +120,21 @@ impl Hermite {
                 // knot k uses intervals k-1 and k: secant indices k-1-a and k-a.
                 let j0 = first_interior - 1 - a;
                 let j1 = last_interior - a;
+                let at = self.d.len();
+                self.d.resize(at + j1 - j0, 0.0);
                 let (h, m) = (&self.h[j0..=j1], &self.m[j0..=j1]);
-                self.d.extend(h.windows(2).zip(m.windows(2)).map(|(h, m)| {
-                    let (h0, h1, m0, m1) = (h[0], h[1], m[0], m[1]);
+                for ((d, (h0, h1)), (m0, m1)) in self.d[at..]
+                    .iter_mut()
+                    .zip(h.iter().zip(&h[1..]))
+                    .zip(m.iter().zip(&m[1..]))
+                {
+                    let (h0, h1, m0, m1) = (*h0, *h1, *m0, *m1);
                     let w1 = 2.0 * h1 + h0;
                     let w2 = h1 + 2.0 * h0;
                     let whmean = (w1 / m0 + w2 / m1) / (w1 + w2);
                     let same_sign = (m0 > 0.0 && m1 > 0.0) || (m0 < 0.0 && m1 < 0.0);
-                    if same_sign {
-                        1.0 / whmean
-                    } else {
-                        0.0
-                    }
-                }));
+                    *d = if same_sign { 1.0 / whmean } else { 0.0 };
+                }
             }
             if hi == n - 1 {
                 let h0 = x[n - 1] - x[n - 2];
@@ -126,12 +149,12 @@ impl Hermite {
         let len = hi - lo;
         let (h, m) = (&self.h[j..j + len], &self.m[j..j + len]);
         let (d0, d1) = (&self.d[..len], &self.d[1..=len]);
-        self.pieces.clear();
-        for k in 0..len {
-            let t = (d0[k] + d1[k] - 2.0 * m[k]) / h[k];
-            let c0 = t / h[k];
-            let c1 = (m[k] - d0[k]) / h[k] - t;
-            self.pieces.push([d0[k], c1, c0]);
+        self.pieces.resize(len, [0.0; 3]);
+        for ((((p, h), m), d0), d1) in self.pieces.iter_mut().zip(h).zip(m).zip(d0).zip(d1) {
+            let t = (d0 + d1 - 2.0 * m) / h;
+            let c0 = t / h;
+            let c1 = (m - d0) / h - t;
+            *p = [*d0, c1, c0];
         }
     }
 
