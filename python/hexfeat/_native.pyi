@@ -38,6 +38,8 @@ __all__ = [
     "window_error",
     "window_features",
     "window_offsets",
+    "rule_windows",
+    "feature_set_windows",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -396,3 +398,14 @@ def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
 def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
 def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...
 def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...
+def rule_windows(
+    times: list[_F64], data: list[_F64], window_s: float, hop_s: float, rate_hz: float
+) -> tuple[_F64, _F64]: ...
+def feature_set_windows(
+    spec: FeatureSetSpec,
+    times: list[_F64],
+    data: list[_F64],
+    window_s: float,
+    hop_s: float,
+    skip_phase_errors: bool = False,
+) -> tuple[_F64, _F64]: ...

@@ -73,7 +73,7 @@ pub mod streaming;
 // the crate; inside it, paths name the folders.
 pub use features::{
     channel_blocks, config, featureset, layout, pchip, period, phase, phase_stats, recording,
-    resample, servo_log, spectrum, window,
+    resample, servo_log, spectrum, window, window_rule,
 };
 pub use robot::{contact, kinematics, leveling, leveling_batch};
 

@@ -18,6 +18,7 @@ use pyo3::types::{PyList, PyTuple};
 
 use crate::args::{release_gil, slice};
 use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFiniteError};
+use crate::features::PyFeatureConfig;
 use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
 use crate::streaming::results;
 use crate::svm::PyLinearOvoSvm;
@@ -30,7 +31,7 @@ thread_local! {
 
 /// A core error as the binding raises it: the Python exception of an external block
 /// when one caused it.
-fn raised(e: hexfeat_core::Error) -> BindError {
+pub(crate) fn raised(e: hexfeat_core::Error) -> BindError {
     match PY_ERROR.with(|slot| slot.borrow_mut().take()) {
         Some(err) => BindError::Py(err),
         None => BindError::Core(e),
@@ -95,13 +96,14 @@ impl ExternalBlock for PyBlock {
 }
 
 /// One block from its tuple: `("PeriodStats", channels)`, `("PhaseBins", channels,
-/// reference, n_bins, gait_period_s)` or `("Spectrum", channels, n_bins)`.
+/// reference, n_bins, gait_period_s)`, `("Spectrum", channels, n_bins)` or
+/// `("ServoError", goal, actual, config)`.
 fn core_block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
     let bad = || {
         BindError::Core(hexfeat_core::Error::Config {
             field: format!("blocks[{i}]"),
             value: crate::args::repr(b),
-            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s) or ('Spectrum', channels, n_bins)".into(),
+            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s), ('Spectrum', channels, n_bins) or ('ServoError', goal, actual, config)".into(),
         })
     };
     let kind: String = b.get_item(0).and_then(|k| k.extract()).map_err(|_| bad())?;
@@ -122,6 +124,16 @@ fn core_block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
         ("Spectrum", 3) => {
             let n_bins: usize = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
             Block::Spectrum { channels, n_bins }
+        }
+        ("ServoError", 4) => {
+            let actual: Vec<usize> = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
+            let config = b.get_item(3).map_err(|_| bad())?;
+            let config = config.cast::<PyFeatureConfig>().map_err(|_| bad())?;
+            Block::ServoError {
+                goal: channels,
+                actual,
+                extractor: Arc::clone(&config.get().extractor),
+            }
         }
         _ => return Err(bad()),
     };

@@ -17,6 +17,7 @@ mod models;
 mod period;
 mod streaming;
 mod svm;
+mod window_rule;
 
 use pyo3::prelude::*;
 
@@ -47,6 +48,8 @@ mod _native {
     use super::streaming::PyStreamingClassifier;
     #[pymodule_export]
     use super::svm::PyLinearOvoSvm;
+    #[pymodule_export]
+    use super::window_rule::{feature_set_windows_py, rule_windows_py};
 
     use pyo3::prelude::*;
 

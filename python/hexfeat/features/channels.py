@@ -62,6 +62,7 @@ __all__ = [
     "cut_windows",
     "cycle_starts",
     "read_sensor_csv",
+    "servo_recording",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -353,17 +354,29 @@ def cut_windows(
     window_s: float,
     hop_s: float | None = None,
     rate_hz: float | None = None,
+    grid: str = "common",
 ) -> Segments:
     """Fixed windows of ``round(window_s * rate)`` grid samples every ``hop_s`` (default
     ``window_s``: non-overlapping).
 
-    Window ``m`` starts on grid sample ``round(m * hop_s * rate)``, i.e. at about
-    ``t0 + m * hop_s``, and exists while it ends inside the grid. Windows carry the label
-    in force at their start when the recording has labels.
+    ``grid="common"``: window ``m`` starts on sample ``round(m * hop_s * rate)`` of the
+    common grid ``t0 + k / rate``, i.e. at about ``t0 + m * hop_s``, and exists while it
+    ends inside the grid. ``grid="window"``: the window rule (docs/architecture.md,
+    Best's servo rule): window ``m`` starts at ``t_m = t0 + m * hop_s``, exists while
+    ``t_m + window_s <= t1``, and every channel is interpolated at its own grid ``t_m +
+    k / rate`` (slopes once per recording); the segments are the windows stacked
+    (``x`` holds ``window_s / hop_s`` times the grid when windows overlap). On it the
+    :class:`~hexfeat.features.featureset.ServoError` block is ``recording_features``
+    bit for bit. Windows carry the label in force at their start when the recording has
+    labels.
     """
     w = positive_number("window_s", window_s)
     hop = w if hop_s is None else positive_number("hop_s", hop_s)
     rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
+    if grid not in ("common", "window"):
+        raise ConfigError(f"grid: expected 'common' or 'window', got {grid!r}")
+    if grid == "window":
+        return _rule_windows(rec, w, hop, rate)
     t0, t1 = rec.span
     n = round(w * rate)
     if n < 2:
@@ -373,6 +386,62 @@ def cut_windows(
     starts = [t0 + k / rate for k in starts_k]
     labels = rec.labels_at(starts) if rec.label_times is not None else None
     return _segments(rec, rate, starts, [n] * len(starts), labels, starts_k=starts_k)
+
+
+def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float) -> Segments:
+    """:func:`cut_windows` with ``grid="window"``."""
+    rec.span  # noqa: B018  (the WindowError of no common span)
+    x, starts = _native.rule_windows(
+        [s.t for s in rec.sensors], [s.data for s in rec.sensors], w, hop, rate
+    )
+    m = starts.size
+    n = x.shape[0] // m
+    t = (starts[:, None] + np.arange(n)[None, :] / rate).reshape(-1)
+    labels = rec.labels_at(starts) if rec.label_times is not None else None
+    return Segments(
+        t=t,
+        x=x,
+        channels=rec.channels,
+        rate_hz=rate,
+        starts=np.arange(m, dtype=np.int64) * n,
+        lengths=np.full(m, n, dtype=np.int64),
+        labels=labels,
+        meta={**rec.meta, "grid": "window"},
+    )
+
+
+def servo_recording(
+    t: Any,
+    goal: Any,
+    actual: Any,
+    servos: Sequence[str] | None = None,
+    meta: dict[str, Any] | None = None,
+) -> MultiChannelRecording:
+    """A servo log as a recording of named channels. Shared timestamps ``t`` ``(n,)``:
+    sensors ``goal`` and ``actual``, one channel per servo (``goal.s0``, ``actual.s0``,
+    ...); per-servo timestamps ``t`` ``(n, S)``: one sensor per servo with channels
+    ``goal`` and ``actual`` (``s0.goal``, ``s0.actual``). ``servos``: the servo names
+    (default ``s0``, ``s1``, ...). :class:`~hexfeat.features.featureset.ServoError`'s
+    default patterns (``goal.*``, ``actual.*``) match the first layout; pass
+    ``goal=["*.goal"], actual=["*.actual"]`` for the second."""
+    g = as_f64("goal", goal, 2)
+    a = as_f64("actual", actual, 2)
+    if g.shape != a.shape:
+        raise ShapeError(f"actual: expected the shape of goal {g.shape}, got {a.shape}")
+    tt = as_f64("t", t, (1, 2))
+    if tt.shape not in ((g.shape[0],), g.shape):
+        raise ShapeError(f"t: expected ({g.shape[0]},) or {g.shape}, got {tt.shape}")
+    names = [f"s{i}" for i in range(g.shape[1])] if servos is None else list(servos)
+    if len(names) != g.shape[1]:
+        raise ShapeError(f"servos: expected {g.shape[1]} names, got {len(names)}")
+    if tt.ndim == 1:
+        sensors = [Sensor("goal", tt, g, names), Sensor("actual", tt, a, names)]
+    else:
+        sensors = [
+            Sensor(s, tt[:, i], np.column_stack([g[:, i], a[:, i]]), ("goal", "actual"))
+            for i, s in enumerate(names)
+        ]
+    return MultiChannelRecording(sensors, meta=meta)
 
 
 def cut_periods(

@@ -60,7 +60,7 @@ from hexfeat.errors import (
     ModelFormatError,
     ShapeError,
 )
-from hexfeat.features.channels import Segments
+from hexfeat.features.channels import MultiChannelRecording, Segments
 from hexfeat.features.period import PERIOD_FEATURES, period_features_batch
 from hexfeat.features.servo import FeatureConfig, gait_phase
 
@@ -70,6 +70,7 @@ __all__ = [
     "FeatureSet",
     "PeriodStats",
     "PhaseBins",
+    "ServoError",
     "Spectrum",
     "feature_set_json",
     "phase_bin_features",
@@ -288,7 +289,110 @@ class Spectrum(Extractor):
         return ("Spectrum", idx, self.n_bins)
 
 
-_KINDS: dict[str, type[Extractor]] = {k.kind: k for k in (PeriodStats, PhaseBins, Spectrum)}
+class ServoError(Extractor):
+    """Best et al.'s servo-error features (docs/math.md §1, 660 for six servos) over the
+    ``goal`` and ``actual`` channels, one pair per servo in order: ``e = actual - goal``
+    on the window's grid, the gait phase from the goal of servo ``phase_servo``, the
+    phase-bin statistics and the windowed spectrum of each servo's error, laid out as
+    ``window_features``. The config is ``FeatureConfig(n_servos, fs=rate, gait_period,
+    cycles_per_window, n_phase_bins, n_freq_bins, phase_servo)``: the windows must be
+    ``cycles_per_window * gait_period`` long at the set's rate. On windows cut by the
+    window rule (:func:`~hexfeat.features.channels.cut_windows` with ``grid="window"``,
+    or :meth:`FeatureSet.transform_recording`) of
+    :func:`~hexfeat.features.channels.servo_recording` it equals
+    :func:`hexfeat.recording_features` bit for bit. Names ``servo_error.s0.phase00.min``
+    (the servo path's names after ``servo_error.``). In Rust."""
+
+    kind = "ServoError"
+
+    def __init__(
+        self,
+        goal: Sequence[str] = ("goal.*",),
+        actual: Sequence[str] = ("actual.*",),
+        gait_period: float = 0.9,
+        cycles_per_window: int = 3,
+        n_phase_bins: int = 16,
+        n_freq_bins: int = 25,
+        phase_servo: int = 0,
+    ) -> None:
+        self.goal = _patterns(goal)
+        self.actual = _patterns(actual)
+        super().__init__((*self.goal, *self.actual))
+        self.gait_period = positive_number("gait_period", gait_period)
+        self.cycles_per_window = _int_at_least("cycles_per_window", cycles_per_window, 1)
+        self.n_phase_bins = _int_at_least("n_phase_bins", n_phase_bins, 1)
+        self.n_freq_bins = _int_at_least("n_freq_bins", n_freq_bins, 1)
+        self.phase_servo = _int_at_least("phase_servo", phase_servo, 0)
+
+    @property
+    def window_s(self) -> float:
+        """The window length the block needs, ``cycles_per_window * gait_period``."""
+        return self.cycles_per_window * self.gait_period
+
+    def params(self) -> dict[str, Any]:
+        return {
+            "goal": list(self.goal),
+            "actual": list(self.actual),
+            "gait_period": self.gait_period,
+            "cycles_per_window": self.cycles_per_window,
+            "n_phase_bins": self.n_phase_bins,
+            "n_freq_bins": self.n_freq_bins,
+            "phase_servo": self.phase_servo,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, **self.params()}
+
+    def servos(self, chans: Sequence[str]) -> tuple[list[str], list[str]]:
+        """The goal and actual channels among ``chans``, one pair per servo."""
+        g = resolve(self.goal, chans)
+        a = resolve(self.actual, chans)
+        if len(g) != len(a) or set(g) & set(a):
+            raise InputError(
+                f"goal, actual: expected as many actual as goal channels and none in both, "
+                f"got goal {g} and actual {a}"
+            )
+        return g, a
+
+    def config(self, n_servos: int, rate_hz: float) -> FeatureConfig:
+        """The servo path's config of this block for ``n_servos`` at ``rate_hz``."""
+        return FeatureConfig(
+            n_servos=n_servos,
+            fs=rate_hz,
+            gait_period=self.gait_period,
+            cycles_per_window=self.cycles_per_window,
+            n_phase_bins=self.n_phase_bins,
+            n_freq_bins=self.n_freq_bins,
+            phase_servo=self.phase_servo,
+        )
+
+    def names(self, chans: list[str]) -> list[str]:
+        g, _ = self.servos(chans)
+        # the layout's names depend only on the counts; fs does not change them
+        return [f"servo_error.{n}" for n in self.config(len(g), 100.0).feature_names()]
+
+    def transform(self, seg: Segments, chans: list[str]) -> Array:
+        spec = _native.FeatureSetSpec(
+            [self.block_at(seg.channels, seg.rate_hz)], len(seg.channels), seg.rate_hz
+        )
+        out = np.empty((len(seg), spec.n_features))
+        for i, (s, n) in enumerate(zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)):
+            out[i] = spec.window(np.ascontiguousarray(seg.x[s : s + n]))
+        return out
+
+    def block_at(self, channels: Sequence[str], rate_hz: float) -> tuple[Any, ...]:
+        """This block for the core over a recording with ``channels`` on a grid at
+        ``rate_hz`` (the config's ``fs``): ``native_block`` with the rate, which
+        :meth:`FeatureSet.native_spec` passes."""
+        chans = list(channels)
+        g, a = self.servos(chans)
+        cfg = self.config(len(g), rate_hz)
+        return ("ServoError", [chans.index(c) for c in g], [chans.index(c) for c in a], cfg)
+
+
+_KINDS: dict[str, type[Extractor]] = {
+    k.kind: k for k in (PeriodStats, PhaseBins, Spectrum, ServoError)
+}
 
 
 def register_extractor(kind: type[Extractor]) -> None:
@@ -411,6 +515,51 @@ class FeatureSet:
         assert self.names is not None
         return np.vstack(blocks), list(self.names)
 
+    def transform_recording(
+        self,
+        recording: MultiChannelRecording,
+        window_s: float | None = None,
+        hop_s: float | None = None,
+        *,
+        on_phase_error: str = "raise",
+    ) -> tuple[Array, Array]:
+        """``(X, starts)``: the features of every window of ``recording`` by the window
+        rule (docs/architecture.md; :func:`~hexfeat.features.channels.cut_windows` with
+        ``grid="window"``), computed in the core in parallel without stacking the
+        windows (an external block runs window by window on this thread): bit for bit
+        :meth:`transform` of those segments. ``window_s`` defaults to a
+        :class:`ServoError` block's window, ``hop_s`` to ``window_s``;
+        ``on_phase_error="skip"`` leaves out windows whose gait phase cannot be found,
+        as :func:`hexfeat.recording_features`. Needs ``rate_hz``."""
+        if not isinstance(recording, MultiChannelRecording):
+            raise InputError(
+                f"recording: expected a hexfeat.MultiChannelRecording, got {recording!r}"
+            )
+        if on_phase_error not in ("raise", "skip"):
+            raise ConfigError(f"on_phase_error: expected 'raise' or 'skip', got {on_phase_error!r}")
+        if window_s is None:
+            servo = [e for e in self.extractors if isinstance(e, ServoError)]
+            if not servo:
+                raise ConfigError("window_s: needed for a feature set without a ServoError block")
+            window_s = servo[0].window_s
+        w = positive_number("window_s", window_s)
+        hop = w if hop_s is None else positive_number("hop_s", hop_s)
+        spec = self.native_spec(recording.channels)
+        names, _ = self._layout(recording.channels)
+        if self.names is None:
+            self.names = list(names)
+        else:
+            self.check_names(names)
+        recording.span  # noqa: B018  (the WindowError of no common span)
+        return _native.feature_set_windows(
+            spec,
+            [s.t for s in recording.sensors],
+            [s.data for s in recording.sensors],
+            w,
+            hop,
+            on_phase_error == "skip",
+        )
+
     def native_spec(self, channels: Sequence[str]) -> Any:
         """This set over a recording with ``channels`` (full names, in order) for the
         core: a ``hexfeat._native.FeatureSetSpec`` of the blocks over resolved channel
@@ -425,6 +574,9 @@ class FeatureSet:
         rate = self.rate_hz
         blocks: list[tuple[Any, ...]] = []
         for e, ch in zip(self.extractors, resolved, strict=True):
+            if isinstance(e, ServoError):
+                blocks.append(e.block_at(chans, rate))
+                continue
             block = e.native_block([chans.index(c) for c in ch], chans)
             if block is None:
                 block = ("External", _one_window(e, ch, chans, rate), len(e.names(ch)))

@@ -13,6 +13,12 @@
 //!   phase-bin statistics of the channels ([`crate::features::channel_blocks::phase_bin_block`]);
 //! - [`Block::Spectrum`]: the frequency block of the channels
 //!   ([`crate::features::channel_blocks::spectrum_block`]);
+//! - [`Block::ServoError`]: Best et al.'s 660 servo-error features (docs/math.md §1)
+//!   over `goal` and `actual` channels, one pair per servo: `e = actual - goal` on the
+//!   window's grid, the gait phase from the reference servo's goal, then the servo
+//!   path's stages ([`WindowExtractor::features_from_error`]); on windows cut by the
+//!   window rule ([`crate::features::window_rule`]) bit for bit `window_features` /
+//!   `recording_features`;
 //! - [`Block::External`]: a block computed outside the core ([`ExternalBlock`]: the
 //!   bindings call a Python extractor the core does not have), given the whole window.
 
@@ -22,6 +28,8 @@ use crate::features::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATUR
 use crate::features::phase::{gait_phase_into, PhaseScratch};
 use crate::features::phase_stats::N_PHASE_STATS;
 use crate::features::spectrum::N_SHAPE_STATS;
+use crate::features::window::{WindowExtractor, WindowScratch};
+use std::sync::Arc;
 
 /// Most bins of a block (the core's bound on phase and frequency bins).
 pub const MAX_BINS: usize = 100_000;
@@ -51,6 +59,14 @@ pub enum Block {
         channels: Vec<usize>,
         n_bins: usize,
     },
+    /// The servo-error block: `goal[s]` and `actual[s]` the channels of servo `s`
+    /// (`config.n_servos` of each), the extractor's config giving the bins, the
+    /// reference servo and the grid (`fs` the set's rate, `N = round(W fs)` samples).
+    ServoError {
+        goal: Vec<usize>,
+        actual: Vec<usize>,
+        extractor: Arc<WindowExtractor>,
+    },
     External {
         width: usize,
         block: std::sync::Arc<dyn ExternalBlock>,
@@ -63,6 +79,7 @@ impl Block {
             Block::PeriodStats { channels }
             | Block::PhaseBins { channels, .. }
             | Block::Spectrum { channels, .. } => channels,
+            Block::ServoError { goal, .. } => goal,
             Block::External { .. } => &[],
         }
     }
@@ -74,6 +91,7 @@ impl Block {
             Block::PeriodStats { .. } => c * N_PERIOD_FEATURES,
             Block::PhaseBins { n_bins, .. } => c * n_bins * N_PHASE_STATS,
             Block::Spectrum { n_bins, .. } => c * (n_bins + N_SHAPE_STATS + 1),
+            Block::ServoError { extractor, .. } => extractor.n_features(),
             Block::External { width, .. } => *width,
         }
     }
@@ -97,6 +115,8 @@ pub struct FeatureScratch {
     phi: Vec<f64>,
     column: Vec<f64>,
     picked: Vec<f64>,
+    servo: WindowScratch,
+    error: Vec<f64>,
 }
 
 impl FeatureSetSpec {
@@ -141,6 +161,11 @@ impl FeatureSetSpec {
             }
             match b {
                 Block::PeriodStats { .. } | Block::External { .. } => {}
+                Block::ServoError {
+                    goal,
+                    actual,
+                    extractor,
+                } => check_servo_block(i, (goal, actual), extractor, n_channels, rate_hz)?,
                 Block::PhaseBins {
                     reference,
                     n_bins,
@@ -206,6 +231,17 @@ impl FeatureSetSpec {
                         ),
                     ));
                 }
+                Block::ServoError { extractor, .. } if extractor.config().n_grid() != n => {
+                    return Err(Error::config(
+                        "window_s",
+                        n,
+                        format!(
+                            "the servo-error block needs windows of N = round(W fs) = {} grid samples (W = {} s, the config's cycles_per_window * gait_period)",
+                            extractor.config().n_grid(),
+                            extractor.config().window_s()
+                        ),
+                    ));
+                }
                 Block::Spectrum { n_bins, .. } if *n_bins > n / 2 + 1 => {
                     return Err(Error::config(
                         "n_bins",
@@ -229,6 +265,18 @@ impl FeatureSetSpec {
     pub fn window_into(
         &self,
         x: &[f64],
+        scratch: &mut FeatureScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.window_into_at(x, f64::NAN, scratch, out)
+    }
+
+    /// [`FeatureSetSpec::window_into`] of the window starting at `t_start` seconds (it
+    /// only names the window in a phase error of the servo-error block).
+    pub fn window_into_at(
+        &self,
+        x: &[f64],
+        t_start: f64,
         scratch: &mut FeatureScratch,
         out: &mut [f64],
     ) -> Result<()> {
@@ -256,6 +304,18 @@ impl FeatureSetSpec {
             at += width;
             if let Block::External { block, .. } = b {
                 block.features(x, c, dst)?;
+                continue;
+            }
+            if let Block::ServoError {
+                goal,
+                actual,
+                extractor,
+            } = b
+            {
+                if extractor.config().n_grid() != n {
+                    self.check_window(n)?;
+                }
+                servo_error(x, c, (goal, actual), extractor, t_start, scratch, dst)?;
                 continue;
             }
             pick(x, c, b.channels(), &mut scratch.picked);
@@ -289,7 +349,7 @@ impl FeatureSetSpec {
                     let v = phase_bin_block(&scratch.picked, k, &scratch.phi, *n_bins)?;
                     dst.copy_from_slice(&v);
                 }
-                Block::External { .. } => {}
+                Block::External { .. } | Block::ServoError { .. } => {}
                 Block::Spectrum { n_bins, .. } => {
                     if *n_bins > n / 2 + 1 {
                         self.check_window(n)?;
@@ -308,6 +368,75 @@ impl FeatureSetSpec {
         self.window_into(x, &mut FeatureScratch::default(), &mut out)?;
         Ok(out)
     }
+}
+
+/// The servo-error block of window `x` (`c` channels) into `dst`: the error `actual -
+/// goal` column by column and the reference servo's goal, then the servo path's stages.
+fn servo_error(
+    x: &[f64],
+    c: usize,
+    (goal, actual): (&[usize], &[usize]),
+    extractor: &WindowExtractor,
+    t_start: f64,
+    scratch: &mut FeatureScratch,
+    dst: &mut [f64],
+) -> Result<()> {
+    let n = x.len() / c;
+    scratch.error.clear();
+    for (&g, &a) in goal.iter().zip(actual) {
+        scratch
+            .error
+            .extend(x.chunks_exact(c).map(|row| row[a] - row[g]));
+    }
+    let reference = goal[extractor.config().phase_servo];
+    scratch.column.clear();
+    scratch
+        .column
+        .extend(x.iter().skip(reference).step_by(c).copied());
+    debug_assert_eq!(scratch.column.len(), n);
+    extractor.features_from_error(
+        &scratch.error,
+        &scratch.column,
+        t_start,
+        &mut scratch.servo,
+        dst,
+    )
+}
+
+/// A servo-error block fits: as many `actual` as `goal` channels (checked with the
+/// others), `config.n_servos` of each, below `n_channels`, at the set's rate.
+fn check_servo_block(
+    i: usize,
+    (goal, actual): (&[usize], &[usize]),
+    extractor: &WindowExtractor,
+    n_channels: usize,
+    rate_hz: f64,
+) -> Result<()> {
+    let config = extractor.config();
+    for (what, chans) in [("goal", goal), ("actual", actual)] {
+        if chans.len() != config.n_servos {
+            return Err(Error::shape(
+                &format!("blocks[{i}].{what}"),
+                format!("{} channels (the config's n_servos)", config.n_servos),
+                format!("{}", chans.len()),
+            ));
+        }
+    }
+    if let Some(&c) = actual.iter().find(|&&c| c >= n_channels) {
+        return Err(Error::shape(
+            &format!("blocks[{i}].actual"),
+            format!("channel indices below {n_channels}"),
+            format!("index {c}"),
+        ));
+    }
+    if config.fs != rate_hz {
+        return Err(Error::config(
+            &format!("blocks[{i}].config.fs"),
+            config.fs,
+            format!("must be the feature set's rate, {rate_hz} Hz"),
+        ));
+    }
+    Ok(())
 }
 
 fn check_bins(i: usize, n_bins: usize) -> Result<()> {

@@ -16,3 +16,4 @@ pub mod resample;
 pub mod servo_log;
 pub mod spectrum;
 pub mod window;
+pub mod window_rule;

@@ -395,12 +395,63 @@ impl WindowExtractor {
         }
         self.check_log(log)?;
         self.interpolate(log, (t0, offset), scratch, prepared)?;
+        self.features_after_interpolation(t_start, scratch, out)
+    }
+
+    /// The features of a window whose servo error is already on its grid: `error`
+    /// column-major (`N` values per servo, `e = actual - goal`) and `gait_goal` the
+    /// reference servo's goal on the grid, as [`WindowExtractor::window_into_at`]
+    /// interpolates them; the stages after the interpolation (phase, bins, statistics,
+    /// spectrum, the overflow check), bit for bit. `t_start` only names the window in
+    /// an error. The entry of the feature-set block `ServoError`
+    /// ([`crate::features::featureset::Block::ServoError`]).
+    pub fn features_from_error(
+        &self,
+        error: &[f64],
+        gait_goal: &[f64],
+        t_start: f64,
+        scratch: &mut WindowScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let n = self.n_grid;
+        if error.len() != n * self.config.n_servos || gait_goal.len() != n {
+            return Err(Error::shape(
+                "error",
+                format!(
+                    "{} grid values per servo for {} servos",
+                    n, self.config.n_servos
+                ),
+                format!("{} values, {} of the goal", error.len(), gait_goal.len()),
+            ));
+        }
+        if out.len() != self.layout.len {
+            return Err(Error::shape(
+                "out",
+                format!("{} features", self.layout.len),
+                format!("{}", out.len()),
+            ));
+        }
+        scratch.error.clear();
+        scratch.error.extend_from_slice(error);
+        scratch.gait_goal.clear();
+        scratch.gait_goal.extend_from_slice(gait_goal);
+        self.features_after_interpolation(t_start, scratch, out)
+    }
+
+    /// The stages of a window after the interpolation filled `scratch.error` and
+    /// `scratch.gait_goal`.
+    fn features_after_interpolation(
+        &self,
+        t_start: f64,
+        scratch: &mut WindowScratch,
+        out: &mut [f64],
+    ) -> Result<()> {
         self.bin_samples(scratch)
             .map_err(|e| e.in_window(t_start))?;
         let n = self.n_grid;
         let layout = &self.layout;
         let n_bins = self.config.n_phase_bins;
-        for s in 0..log.n_servos() {
+        for s in 0..self.config.n_servos {
             let e = &scratch.error[s * n..(s + 1) * n];
             for b in 0..n_bins {
                 let idx = &scratch.order[scratch.bin_start[b]..scratch.bin_start[b + 1]];
