@@ -22,6 +22,7 @@ __all__ = [
     "LinearOvoSvm",
     "StreamingClassifier",
     "__version__",
+    "feature_set_windows",
     "gait_phase",
     "level_body",
     "level_body_batch",
@@ -34,12 +35,11 @@ __all__ = [
     "phase_bin_block",
     "recording_features",
     "resample_sensors",
+    "rule_windows",
     "spectrum_block",
     "window_error",
     "window_features",
     "window_offsets",
-    "rule_windows",
-    "feature_set_windows",
 ]
 
 _F64 = npt.NDArray[np.float64]
