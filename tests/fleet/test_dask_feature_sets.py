@@ -148,3 +148,31 @@ def test_cli_extract_of_bags_through_a_feature_set_model(
     # --sensors and --joints together are refused before any work
     assert cli.main([*argv, "--joints", "a,b", "--goal-topic", "/g"]) == 1
     assert "--sensors" in capsys.readouterr().err
+
+
+def test_a_servo_error_feature_set_over_servo_csvs_is_the_servo_job(tmp_path: Path) -> None:
+    """A feature set of one ServoError block reads servo recording CSVs (a servo log as
+    goal/actual channels) and gives the servo job's rows, bit for bit."""
+    from hexfeat.features.channels import servo_recording
+    from hexfeat.features.featureset import FeatureSet, ServoError
+    from hexfeat.io import Recording, write_recording
+    from hexfeat.synthetic import servo_log
+
+    logs = []
+    for i in range(2):
+        t, g, a = servo_log(20.0, rate_hz=50.0, seed=10 + i)
+        rec = Recording(t, g, a, terrain=f"T{i}", location=f"L{i}")
+        logs.append(str(write_recording(rec, tmp_path / f"log{i}.csv")))
+    cfg = hexfeat.FeatureConfig()
+    fs = FeatureSet([ServoError()], rate_hz=cfg.fs)
+    first = hexfeat.read_recording(logs[0])
+    fs.transform_recording(servo_recording(first.t, first.goal, first.actual), hop_s=0.45)
+    hd.extract(logs, tmp_path / "servo", cfg, hop=0.45, with_features=True)
+    hd.extract(logs, tmp_path / "set", fs, hop=0.45, with_features=True)
+    a = hd.read_windows(tmp_path / "servo").sort_values(["log", "window"])
+    b = hd.read_windows(tmp_path / "set").sort_values(["log", "window"])
+    assert len(a) == len(b) > 0
+    np.testing.assert_array_equal(a["start_s"].to_numpy(), b["start_s"].to_numpy())
+    assert fs.names is not None
+    np.testing.assert_array_equal(a[cfg.feature_names()].to_numpy(), b[fs.names].to_numpy())
+    assert list(b["terrain"].unique()) == ["T0", "T1"]

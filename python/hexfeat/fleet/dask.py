@@ -103,8 +103,8 @@ from dask.delayed import delayed
 
 from hexfeat._paths import check_output_folder
 from hexfeat.errors import ConfigError, HexfeatError, InputError, ModelError
-from hexfeat.features.channels import MultiChannelRecording, cut_windows
-from hexfeat.features.featureset import FeatureSet
+from hexfeat.features.channels import MultiChannelRecording, cut_windows, servo_recording
+from hexfeat.features.featureset import FeatureSet, ServoError
 from hexfeat.features.servo import FeatureConfig, recording_features
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model as _load_model
@@ -248,6 +248,9 @@ def _window_s(window_s: Any, cfg: Features, model: Any) -> float | None:
         return None
     if window_s is None and model is not None:
         window_s = model.metadata.get("window_s")
+    servo = [e for e in cfg.extractors if isinstance(e, ServoError)]
+    if window_s is None and servo:
+        window_s = servo[0].window_s
     if window_s is None:
         raise ConfigError("window_s: a FeatureSet job needs the window length in seconds")
     try:
@@ -382,7 +385,8 @@ def _read(log: str, job: _Job) -> Any:
     def read_local(path: str) -> Any:
         if job.reader is not None:
             return job.reader(path)
-        if isinstance(job.config, FeatureSet):
+        servo_csv = log.lower().endswith(".csv") and _has_servo_block(job.config)
+        if isinstance(job.config, FeatureSet) and not servo_csv:
             sensors = (job.rosbag_options or {}).get("sensors")
             if sensors is None or log.lower().endswith(".csv"):
                 raise InputError(
@@ -472,16 +476,33 @@ def _features(rec: Any, job: _Job) -> tuple[npt.NDArray[np.float64], npt.NDArray
         return recording_features(
             rec.t, rec.goal, rec.actual, job.config, job.hop, on_phase_error=job.on_phase_error
         )
+    if isinstance(rec, Recording):
+        # a servo log as a recording of goal/actual channels (for a ServoError set)
+        rec = servo_recording(rec.t, rec.goal, rec.actual, meta=_servo_meta(rec))
     if not isinstance(rec, MultiChannelRecording):
         raise InputError(
             f"reader: gave a {type(rec).__name__}, a feature-set job needs a MultiChannelRecording"
         )
     assert job.window_s is not None
+    if any(isinstance(e, ServoError) for e in job.config.extractors):
+        # the servo-error block is defined on the window rule's grids
+        return job.config.transform_recording(
+            rec, job.window_s, job.hop, on_phase_error=job.on_phase_error
+        )
     seg = cut_windows(rec, job.window_s, job.hop, job.config.rate_hz)
     if len(seg) == 0:
         return np.empty((0, _n_features(job.config))), np.empty(0)
     X, _ = job.config.transform(seg)  # checks the names against the set's
     return X, seg.start_times
+
+
+def _has_servo_block(cfg: Features) -> bool:
+    """A feature set with a servo-error block (its job reads servo recording CSVs)."""
+    return isinstance(cfg, FeatureSet) and any(isinstance(e, ServoError) for e in cfg.extractors)
+
+
+def _servo_meta(rec: Recording) -> dict[str, Any]:
+    return {**rec.meta, "terrain": rec.terrain, "location": rec.location}
 
 
 def _labels_of(rec: Any) -> tuple[str, str]:

@@ -232,6 +232,20 @@ impl ChannelStream {
         } = options;
         let window_s = positive("window_s", window_s)?;
         let hop = positive("hop_s", hop)?;
+        // This engine cuts the common grid; the servo-error block is defined on the
+        // window rule's grids (`features::window_rule`), which it does not stream yet
+        // (docs/architecture.md "One engine: what remains").
+        if spec
+            .blocks()
+            .iter()
+            .any(|b| matches!(b, crate::features::featureset::Block::ServoError { .. }))
+        {
+            return Err(Error::config(
+                "spec",
+                "ServoError",
+                "the multi-channel stream cuts the common grid, and the servo-error block is computed on the window rule's grids: stream a servo model with hexfeat.StreamingClassifier(model), or compute the set offline with FeatureSet.transform_recording",
+            ));
+        }
         if window_s / hop >= MAX_WINDOWS as f64 {
             return Err(Error::config(
                 "hop_s",
