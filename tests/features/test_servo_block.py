@@ -117,6 +117,7 @@ def test_composed_set_is_the_blocks_side_by_side():
     parts = [FeatureSet([b], rate_hz=20.0).transform(seg)[0] for b in blocks]
     assert np.array_equal(Z, np.hstack(parts))
     assert np.array_equal(fs.transform(seg)[0], Z)
+    assert np.array_equal(starts, seg.start_times)
     cfg = hexfeat.FeatureConfig(fs=20.0, n_phase_bins=8, n_freq_bins=10)
     X, _ = hexfeat.recording_features(t, g, a, cfg, hop=0.9)
     w = parts[0].shape[1]
