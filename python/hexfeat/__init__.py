@@ -35,8 +35,15 @@ from hexfeat.features.channels import (
     cut_periods,
     cut_windows,
     read_sensor_csv,
+    servo_recording,
 )
-from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.features.featureset import (
+    FeatureSet,
+    PeriodStats,
+    PhaseBins,
+    ServoError,
+    Spectrum,
+)
 from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised
 from hexfeat.features.period import (
     PERIOD_FEATURES,
@@ -103,6 +110,7 @@ __all__ = [
     "Recording",
     "Segments",
     "Sensor",
+    "ServoError",
     "ShapeError",
     "Spectrum",
     "SpeedNormalised",
@@ -129,6 +137,7 @@ __all__ = [
     "read_recording",
     "read_sensor_csv",
     "recording_features",
+    "servo_recording",
     "train",
     "window_error",
     "window_features",

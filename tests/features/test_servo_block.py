@@ -14,6 +14,7 @@ import hexfeat
 from hexfeat.errors import ConfigError, InputError
 from hexfeat.features.channels import cut_windows, servo_recording
 from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, ServoError, Spectrum
+from hexfeat.models import model_from_json
 from hexfeat.synthetic import servo_log
 
 
@@ -163,3 +164,27 @@ def test_bad_servo_blocks_are_clear_errors():
         cut_windows(rec, 2.7, grid="nope")
     with pytest.raises(ConfigError, match="window_s"):
         FeatureSet([PeriodStats(["goal.*"])], rate_hz=20.0).transform_recording(rec)
+
+
+def test_a_servo_error_model_exports_and_the_multichannel_stream_refuses_it():
+    from sklearn.naive_bayes import GaussianNB
+
+    t, g, a = _log(seed=6)
+    rec = servo_recording(t, g, a)
+    fs = FeatureSet([ServoError(), PeriodStats(["actual.s0"])], rate_hz=100.0)
+    X, _ = fs.transform_recording(rec, hop_s=0.9)
+    y = np.arange(len(X)) % 2
+    assert fs.names is not None
+    model = hexfeat.GaussianNaiveBayes.from_sklearn(
+        GaussianNB().fit(X, y),
+        feature_names=fs.names,
+        feature_set=fs,
+        metadata={"window_s": "2.7", "hop_s": "0.9"},
+    )
+    again = model_from_json(model.to_json())
+    assert again.feature_set == fs
+    np.testing.assert_array_equal(again.predict(X), model.predict(X))
+    with pytest.raises(ConfigError, match="ServoError"):
+        hexfeat.StreamingClassifier(
+            model, sensors={"goal": rec.sensors[0].channels, "actual": rec.sensors[1].channels}
+        )

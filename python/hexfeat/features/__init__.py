@@ -21,8 +21,15 @@ from hexfeat.features.channels import (
     cut_periods,
     cut_windows,
     read_sensor_csv,
+    servo_recording,
 )
-from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.features.featureset import (
+    FeatureSet,
+    PeriodStats,
+    PhaseBins,
+    ServoError,
+    Spectrum,
+)
 from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised, gravity_aligned
 from hexfeat.features.period import period_feature_names, period_features, period_features_batch
 from hexfeat.features.servo import (
@@ -45,6 +52,7 @@ __all__ = [
     "PhaseBins",
     "Segments",
     "Sensor",
+    "ServoError",
     "Spectrum",
     "SpeedNormalised",
     "WindowSet",
@@ -60,6 +68,7 @@ __all__ = [
     "period_features_batch",
     "read_sensor_csv",
     "recording_features",
+    "servo_recording",
     "window_error",
     "window_features",
     "windows_dataset",
