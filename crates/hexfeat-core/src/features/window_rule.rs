@@ -472,6 +472,78 @@ mod tests {
     }
 
     #[test]
+    fn a_window_from_the_samples_around_it_is_the_window_of_the_recording() {
+        // What a stream relies on: a window depends on its samples only through the
+        // knots lo - 1 ..= hi + 2 of each sensor (PCHIP's slopes are local), so the
+        // samples a buffer holds around the window give the recording's window.
+        let ta: Vec<f64> = (0..400)
+            .map(|k| 0.31 + k as f64 * 0.01 + 1e-4 * (k % 7) as f64)
+            .collect();
+        let da: Vec<f64> = (0..800)
+            .map(|k| ((k / 2) as f64 * 0.05).sin() * (1 + k % 2) as f64)
+            .collect();
+        let tb: Vec<f64> = (0..30).map(|k| k as f64 * 0.15).collect();
+        let db: Vec<f64> = (0..30).map(|k| (k as f64 * 0.4).cos()).collect();
+        let full = [
+            SensorSamples {
+                t: &ta,
+                data: &da,
+                n_channels: 2,
+            },
+            SensorSamples {
+                t: &tb,
+                data: &db,
+                n_channels: 1,
+            },
+        ];
+        let rule = WindowRule::new(0.5, 0.37, 40.0).unwrap();
+        let prepared = PreparedSensors::new(&full).unwrap();
+        let (first, last) = prepared.span();
+        let (t_ref, frac) = window_origin(first);
+        let count = rule.count(first, last).unwrap();
+        assert!(count > 5);
+        let mut scratch = RuleScratch::default();
+        let (n, c) = (rule.n, 3);
+        for m in 1..count - 1 {
+            let offset = window_offset(frac, m, rule.hop_s);
+            let mut want = vec![0.0; n * c];
+            prepared
+                .window_into(&rule, (t_ref, offset), &mut scratch, &mut want)
+                .unwrap();
+            let (g0, g1) = (
+                t_ref + offset,
+                t_ref + offset + (n - 1) as f64 / rule.rate_hz,
+            );
+            let around = |t: &[f64]| {
+                let lo = t.partition_point(|&v| v <= g0).saturating_sub(2);
+                let hi = (t.partition_point(|&v| v <= g1) + 2).min(t.len());
+                (lo, hi)
+            };
+            let (a0, a1) = around(&ta);
+            let (b0, b1) = around(&tb);
+            let part = [
+                SensorSamples {
+                    t: &ta[a0..a1],
+                    data: &da[2 * a0..2 * a1],
+                    n_channels: 2,
+                },
+                SensorSamples {
+                    t: &tb[b0..b1],
+                    data: &db[b0..b1],
+                    n_channels: 1,
+                },
+            ];
+            let mut got = vec![0.0; n * c];
+            PreparedSensors::new(&part)
+                .unwrap()
+                .window_into(&rule, (t_ref, offset), &mut scratch, &mut got)
+                .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "window {m}");
+        }
+    }
+
+    #[test]
     fn bad_rules_are_errors() {
         assert!(WindowRule::new(0.0, 1.0, 10.0).is_err());
         assert!(WindowRule::new(1.0, f64::NAN, 10.0).is_err());
