@@ -188,3 +188,23 @@ def test_a_servo_error_model_exports_and_the_multichannel_stream_refuses_it():
         hexfeat.StreamingClassifier(
             model, sensors={"goal": rec.sensors[0].channels, "actual": rec.sensors[1].channels}
         )
+
+
+def test_the_rule_batch_is_transform_of_the_rule_windows_with_external_blocks():
+    """transform_recording (the core's batch, an external block called window by window)
+    equals transform of cut_windows(grid="window"), and differs from the common grid by
+    float rounding only (the BorealTC windows: hop * rate = 170 samples)."""
+    from pathlib import Path
+
+    from hexfeat.evaluation.borealtc import read_borealtc, transfer_feature_set
+
+    mini = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
+    rec = read_borealtc(mini)[0].recording
+    fs = transfer_feature_set()
+    Z, starts = fs.transform_recording(rec, 1.7, 1.7)
+    seg = cut_windows(rec, 1.7, 1.7, 100.0, grid="window")
+    assert np.array_equal(fs.transform(seg)[0], Z)
+    assert np.array_equal(seg.start_times, starts)
+    common, _ = fs.transform(cut_windows(rec, 1.7, 1.7, 100.0))
+    assert common.shape == Z.shape
+    np.testing.assert_allclose(Z, common, rtol=1e-8, atol=1e-10)
