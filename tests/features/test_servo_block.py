@@ -208,3 +208,15 @@ def test_the_rule_batch_is_transform_of_the_rule_windows_with_external_blocks():
     common, _ = fs.transform(cut_windows(rec, 1.7, 1.7, 100.0))
     assert common.shape == Z.shape
     np.testing.assert_allclose(Z, common, rtol=1e-8, atol=1e-10)
+
+
+def test_a_recording_shorter_than_one_window():
+    t, g, a = _log(seconds=2.0)
+    rec = servo_recording(t, g, a)
+    seg = cut_windows(rec, 2.7, 0.9, 20.0, grid="window")
+    assert len(seg) == 0 and seg.x.shape == (0, 12)
+    assert len(cut_windows(rec, 2.7, 0.9, 20.0)) == 0  # as the common grid
+    with pytest.raises(hexfeat.WindowError):  # as recording_features
+        FeatureSet([ServoError()], rate_hz=20.0).transform_recording(rec)
+    with pytest.raises(hexfeat.WindowError):
+        hexfeat.recording_features(t, g, a, hexfeat.FeatureConfig(fs=20.0))

@@ -391,11 +391,15 @@ def cut_windows(
 def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float) -> Segments:
     """:func:`cut_windows` with ``grid="window"``."""
     rec.span  # noqa: B018  (the WindowError of no common span)
-    x, starts = _native.rule_windows(
-        [s.t for s in rec.sensors], [s.data for s in rec.sensors], w, hop, rate
-    )
+    n = round(w * rate)
+    try:
+        x, starts = _native.rule_windows(
+            [s.t for s in rec.sensors], [s.data for s in rec.sensors], w, hop, rate
+        )
+    except WindowError:
+        # shorter than one window: no segment, as on the common grid
+        x, starts = np.empty((0, len(rec.channels))), np.empty(0)
     m = starts.size
-    n = x.shape[0] // m
     t = (starts[:, None] + np.arange(n)[None, :] / rate).reshape(-1)
     labels = rec.labels_at(starts) if rec.label_times is not None else None
     return Segments(
@@ -406,7 +410,7 @@ def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float)
         starts=np.arange(m, dtype=np.int64) * n,
         lengths=np.full(m, n, dtype=np.int64),
         labels=labels,
-        meta={**rec.meta, "grid": "window"},
+        meta=dict(rec.meta),
     )
 
 
