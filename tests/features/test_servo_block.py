@@ -166,7 +166,7 @@ def test_bad_servo_blocks_are_clear_errors():
         FeatureSet([PeriodStats(["goal.*"])], rate_hz=20.0).transform_recording(rec)
 
 
-def test_a_servo_error_model_exports_and_the_multichannel_stream_refuses_it():
+def test_a_servo_error_model_exports():
     from sklearn.naive_bayes import GaussianNB
 
     t, g, a = _log(seed=6)
@@ -184,10 +184,6 @@ def test_a_servo_error_model_exports_and_the_multichannel_stream_refuses_it():
     again = model_from_json(model.to_json())
     assert again.feature_set == fs
     np.testing.assert_array_equal(again.predict(X), model.predict(X))
-    with pytest.raises(ConfigError, match="ServoError"):
-        hexfeat.StreamingClassifier(
-            model, sensors={"goal": rec.sensors[0].channels, "actual": rec.sensors[1].channels}
-        )
 
 
 def test_the_rule_batch_is_transform_of_the_rule_windows_with_external_blocks():

@@ -23,7 +23,11 @@ computed once every sensor has two samples after the window's last grid point (a
 first windows once every sensor has sent its first sample: ``t0`` is known then).
 :meth:`~MultiChannelStreamingClassifier.finish` computes the windows up to the
 recording's end, where the offline path uses PCHIP's end slopes. Samples no window can
-use any more are dropped, so memory stays at about one window per sensor.
+use any more are dropped, so memory stays at about one window per sensor. A feature set
+with a :class:`~hexfeat.features.featureset.ServoError` block is cut by the window rule
+(window ``m`` at ``t0 + m hop`` on its own grid, docs/architecture.md), as
+:meth:`hexfeat.FeatureSet.transform_recording`: a servo log streams through this class as
+sensors ``goal`` and ``actual``.
 
 The stream runs in the core (``hexfeat_core::streaming::channels``): the sensors'
 buffers, the window rule, PCHIP onto the window's grid, the feature set's blocks over

@@ -14,6 +14,13 @@
 //! computes the windows up to the end of the recording (the earliest last sample over
 //! the sensors), where the offline path uses PCHIP's end slopes.
 //!
+//! A feature set with a servo-error block is cut by the window rule instead
+//! ([`crate::features::window_rule`], docs/architecture.md): window `m` starts at `t0 +
+//! m·hop`, exists once `t_m + W <= t_last` (every sensor has a sample that late) and is
+//! computed on its own grid `t_m + k / rate` once every sensor has two samples later
+//! than its last grid point; equal bit for bit to `FeatureSet.transform_recording`, and
+//! so a servo log streams through this engine as sensors `goal` and `actual`.
+//!
 //! ## Memory
 //!
 //! Each sensor keeps its samples from one before the interval holding the next
@@ -38,7 +45,9 @@ use crate::error::{Error, Refusal, Result};
 use crate::features::featureset::{FeatureScratch, FeatureSetSpec};
 use crate::features::pchip::{Hermite, Located};
 use crate::features::resample::{grid_count, window_offset};
-use crate::features::window::{window_origin, MAX_WINDOWS};
+use crate::features::window::{
+    window_count, window_grid, window_offset as rule_offset, window_origin, MAX_WINDOWS,
+};
 use crate::model::classifier::Classifier;
 use crate::streaming::{Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS};
 
@@ -185,6 +194,9 @@ pub struct ChannelStream {
     duplicates: u64,
     smoother: Smoother,
     scratch: WindowScratch,
+    /// Cut by the window rule (`features::window_rule`: window `m` at `t0 + m·hop`,
+    /// each on its own grid), for a set with a servo-error block; else the common grid.
+    rule: bool,
 }
 
 impl fmt::Debug for ChannelStream {
@@ -232,20 +244,6 @@ impl ChannelStream {
         } = options;
         let window_s = positive("window_s", window_s)?;
         let hop = positive("hop_s", hop)?;
-        // This engine cuts the common grid; the servo-error block is defined on the
-        // window rule's grids (`features::window_rule`), which it does not stream yet
-        // (docs/architecture.md "One engine: what remains").
-        if spec
-            .blocks()
-            .iter()
-            .any(|b| matches!(b, crate::features::featureset::Block::ServoError { .. }))
-        {
-            return Err(Error::config(
-                "spec",
-                "ServoError",
-                "the multi-channel stream cuts the common grid, and the servo-error block is computed on the window rule's grids: stream a servo model with hexfeat.StreamingClassifier(model), or compute the set offline with FeatureSet.transform_recording",
-            ));
-        }
         if window_s / hop >= MAX_WINDOWS as f64 {
             return Err(Error::config(
                 "hop_s",
@@ -343,7 +341,12 @@ impl ChannelStream {
             })
             .collect();
         let n_features = spec.n_features();
+        let rule = spec
+            .blocks()
+            .iter()
+            .any(|b| matches!(b, crate::features::featureset::Block::ServoError { .. }));
         Ok(ChannelStream {
+            rule,
             model,
             spec,
             sensors,
@@ -426,8 +429,31 @@ impl ChannelStream {
 
     /// Start time of the next window (None until every sensor has sent a sample).
     pub fn next_window_start(&self) -> Option<f64> {
-        self.t0
-            .map(|t0| t0 + self.start(t0, self.next) as f64 / self.rate)
+        self.t0.map(|t0| self.start_time(t0, self.next))
+    }
+
+    /// Whether the stream cuts by the window rule (a set with a servo-error block).
+    pub fn window_rule(&self) -> bool {
+        self.rule
+    }
+
+    /// Start time of window `m`: `t0 + m·hop` (the rule) or its grid sample's time.
+    fn start_time(&self, t0: f64, m: usize) -> f64 {
+        if self.rule {
+            t0 + m as f64 * self.hop
+        } else {
+            t0 + self.start(t0, m) as f64 / self.rate
+        }
+    }
+
+    /// Window `m`'s first grid point on the offsets `t - t_ref` ([`grid_origin`]).
+    fn first_q(&self, t0: f64, m: usize) -> f64 {
+        let (_, frac) = grid_origin(t0);
+        if self.rule {
+            rule_offset(frac, m, self.hop)
+        } else {
+            frac + self.start(t0, m) as f64 / self.rate
+        }
     }
 
     /// The index of the sensor called `name`.
@@ -615,8 +641,8 @@ impl ChannelStream {
     /// Drop every sensor's samples no window from the next on depends on.
     fn trim(&mut self) {
         if let Some(t0) = self.t0 {
-            let (t_ref, frac) = grid_origin(t0);
-            let q = frac + self.start(t0, self.next) as f64 / self.rate;
+            let (t_ref, _) = grid_origin(t0);
+            let q = self.first_q(t0, self.next);
             for b in &mut self.buffers {
                 b.drop_before(t_ref, q);
             }
@@ -681,12 +707,11 @@ impl ChannelStream {
         let why = match self.t0 {
             None => format!("no sample yet from {}", names(&|b| b.first.is_none())),
             Some(t0) => {
-                let (t_ref, frac) = grid_origin(t0);
-                let k2 = self.start(t0, self.next);
-                let last = frac + (k2 + self.n as i64 - 1) as f64 / self.rate;
+                let (t_ref, _) = grid_origin(t0);
+                let last = self.first_q(t0, self.next) + (self.n - 1) as f64 / self.rate;
                 format!(
                     "the window at t = {} s waits for {}",
-                    t0 + k2 as f64 / self.rate,
+                    self.start_time(t0, self.next),
                     names(&|b| b.after(t_ref, last) < 2)
                 )
             }
@@ -757,6 +782,9 @@ impl ChannelStream {
                 t0
             }
         };
+        if self.rule {
+            return self.advance_rule(t0, out, at_end, history);
+        }
         let (t_ref, frac) = grid_origin(t0);
         let rate = self.rate;
         let n = self.n;
@@ -795,13 +823,75 @@ impl ChannelStream {
         Ok(())
     }
 
+    /// [`ChannelStream::advance`] by the window rule: window `m` exists once `t_m + W
+    /// <= t_last` (on the offsets of [`grid_origin`], as `window_count`) and is
+    /// complete once every sensor has two samples after its last grid point; at the
+    /// end, the windows `window_count` gives over the samples pushed.
+    fn advance_rule(
+        &mut self,
+        t0: f64,
+        out: &mut Vec<WindowResult>,
+        at_end: bool,
+        history: &mut Option<Smoother>,
+    ) -> Result<()> {
+        let (t_ref, frac) = grid_origin(t0);
+        let t1 = self
+            .buffers
+            .iter()
+            .filter_map(|b| b.t.last().copied())
+            .fold(f64::INFINITY, f64::min);
+        let limit = if at_end {
+            let count = match window_count(t0, t1, self.window_s, self.hop) {
+                Ok(c) => c,
+                Err(Error::NoWindow { .. }) => 0,
+                Err(e) => return Err(e),
+            };
+            Some((count, count))
+        } else {
+            None
+        };
+        let span = (self.n - 1) as f64 / self.rate;
+        loop {
+            let m = self.next;
+            let off = rule_offset(frac, m, self.hop);
+            if let Some((count, _)) = limit {
+                if m >= count {
+                    break;
+                }
+            } else {
+                if !(off + self.window_s <= t1 - t_ref) {
+                    break;
+                }
+                // two samples after the last grid point, by the locator's own test
+                let waiting = self
+                    .buffers
+                    .iter()
+                    .any(|b| b.len() - b.t.partition_point(|&v| (v - t_ref) - off <= span) < 2);
+                if waiting {
+                    break;
+                }
+            }
+            if history.is_none() && self.smoothing.is_some() {
+                *history = Some(self.smoother.clone());
+            }
+            let r = self.window(t0, usize::MAX, limit)?;
+            self.next += r.n_windows;
+            out.push(r);
+        }
+        Ok(())
+    }
+
     /// The first window from `m + 1` on that starts at or after `gap_end` (or, at the
     /// end, that does not exist): the windows before it all hold the gap.
     fn gap_stop(&self, t0: f64, m: usize, gap_end: f64, limit: Option<(usize, usize)>) -> usize {
         let holds = |s: usize| {
-            t0 + self.start(t0, s) as f64 / self.rate < gap_end
+            self.start_time(t0, s) < gap_end
                 && limit.is_none_or(|(count, _)| {
-                    window_offset(s, self.hop, self.rate) + self.n <= count
+                    if self.rule {
+                        s < count
+                    } else {
+                        window_offset(s, self.hop, self.rate) + self.n <= count
+                    }
                 })
         };
         // holds() is monotone in s: gallop, then bisect.
@@ -836,7 +926,7 @@ impl ChannelStream {
         t_start: f64,
         reason: SkipReason,
     ) -> WindowResult {
-        let t_last = t0 + self.start(t0, m + count - 1) as f64 / self.rate;
+        let t_last = self.start_time(t0, m + count - 1);
         WindowResult {
             index: m,
             n_windows: count,
@@ -882,6 +972,9 @@ impl ChannelStream {
     /// the sensor with a value that is not finite (an overflow of the interpolant), if
     /// any.
     fn resample_window(&mut self, t0: f64, k2: usize) -> Option<usize> {
+        if self.rule {
+            return self.rule_window(t0);
+        }
         let (t_ref, frac) = grid_origin(t0);
         let n = self.n;
         let n_channels = self.spec.n_channels();
@@ -919,8 +1012,46 @@ impl ChannelStream {
         })
     }
 
-    /// Window `self.next`, first grid sample `k2`: its result (for a gap, one result
-    /// for all the windows over it).
+    /// [`ChannelStream::resample_window`] by the window rule: window `self.next` on its
+    /// grid `k / rate` from its offset, each channel's pieces on the raw times (the
+    /// arithmetic of `features::window_rule::PreparedSensors::window_into`).
+    fn rule_window(&mut self, t0: f64) -> Option<usize> {
+        let (t_ref, _) = grid_origin(t0);
+        let off = self.first_q(t0, self.next);
+        let n = self.n;
+        let n_channels = self.spec.n_channels();
+        let sc = &mut self.scratch;
+        window_grid(0.0, self.rate, n, &mut sc.rel);
+        sc.window.clear();
+        sc.window.resize(n * n_channels, 0.0);
+        let mut col0 = 0;
+        for b in &self.buffers {
+            sc.located.locate_sorted_at(&b.t, t_ref, off, &sc.rel);
+            let (lo, hi) = (sc.located.lo, sc.located.hi);
+            for j in 0..b.c {
+                sc.column.clear();
+                sc.column.extend(b.x.iter().skip(j).step_by(b.c).copied());
+                sc.hermite.build(&b.t, &sc.column, lo, hi);
+                sc.values.clear();
+                sc.values.resize(n, 0.0);
+                sc.hermite
+                    .eval_into(&sc.column, &sc.located, &mut sc.values);
+                for (row, &v) in sc.values.iter().enumerate() {
+                    sc.window[row * n_channels + col0 + j] = v;
+                }
+            }
+            col0 += b.c;
+        }
+        let bad = sc.window.iter().position(|v| !v.is_finite())? % n_channels;
+        let mut col = 0;
+        self.buffers.iter().position(|b| {
+            col += b.c;
+            bad < col
+        })
+    }
+
+    /// Window `self.next`, first grid sample `k2` (unused by the rule): its result (for
+    /// a gap, one result for all the windows over it).
     fn window(
         &mut self,
         t0: f64,
@@ -929,8 +1060,12 @@ impl ChannelStream {
     ) -> Result<WindowResult> {
         let m = self.next;
         let rate = self.rate;
-        let first = t0 + k2 as f64 / rate;
-        let last = t0 + (k2 + self.n - 1) as f64 / rate;
+        let (first, last) = if self.rule {
+            let first = self.start_time(t0, m);
+            (first, first + (self.n - 1) as f64 / rate)
+        } else {
+            (t0 + k2 as f64 / rate, t0 + (k2 + self.n - 1) as f64 / rate)
+        };
         if let Some((reason, gap_end)) = self.gap(first, last) {
             let stop = self.gap_stop(t0, m, gap_end, limit);
             return Ok(self.skipped(t0, m, stop - m, first, reason));
@@ -945,7 +1080,7 @@ impl ChannelStream {
         let sc = &mut self.scratch;
         let computed = self
             .spec
-            .window_into(&sc.window, &mut sc.feature, &mut sc.features)
+            .window_into_at(&sc.window, first, &mut sc.feature, &mut sc.features)
             .and_then(|()| self.model.scores(&sc.features))
             .and_then(|scores| match scores.iter().find(|v| !v.is_finite()) {
                 None => Ok(scores),
