@@ -11,8 +11,9 @@ use pyo3::prelude::*;
 use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindResult};
 use crate::features::PyFeatureConfig;
-use crate::model_common::{labels_from_py, matrix, model_pymethods};
-use crate::models::{describe, scaler_from, wrong_kind};
+use crate::model_common::{
+    describe, labels_from_py, matrix, model_pymethods, scaler_from, wrong_kind,
+};
 
 /// A logistic regression (`LogisticRegression`) with its scaler and feature description
 /// (private; `hexfeat.LogisticClassifier` wraps it).
@@ -139,5 +140,15 @@ model_pymethods! {
         self.lr.check_width(xs.len())?;
         let i = self.lr.predict_indices(xs)?;
         i.first().copied().ok_or_else(|| shape_error("X", "no row"))
+    }
+
+    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
+    /// width (borrowed, no copy), else None (the caller takes the general path).
+    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
+        let Some(r) = crate::model_common::one_vector(x, self.lr.n_features()) else {
+            return Ok(None);
+        };
+        let i = self.lr.predict_indices(slice("X", &r)?)?;
+        Ok(i.first().copied())
     }
 }
