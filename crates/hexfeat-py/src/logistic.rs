@@ -11,8 +11,9 @@ use pyo3::prelude::*;
 use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindResult};
 use crate::features::PyFeatureConfig;
-use crate::model_common::{labels_from_py, matrix, model_pymethods};
-use crate::models::{describe, scaler_from, wrong_kind};
+use crate::model_common::{
+    describe, labels_from_py, matrix, model_pymethods, scaler_from, wrong_kind,
+};
 
 /// A logistic regression (`LogisticRegression`) with its scaler and feature description
 /// (private; `hexfeat.LogisticClassifier` wraps it).

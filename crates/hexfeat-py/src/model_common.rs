@@ -2,13 +2,17 @@
 //! ([`model_pymethods!`]), labels to and from Python, the feature-set description, and
 //! reading a model file of any format.
 
+use std::collections::BTreeMap;
+
 use hexfeat_core::model::model_file::DEFAULT_MAX_BYTES;
-use hexfeat_core::{Label, SavedModel};
+use hexfeat_core::{AnyModel, FeatureConfig, Label, SavedModel, Scaler};
+use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 
-use crate::args::{count_arg, is_integer, release_gil, repr};
-use crate::errors::{os_error, BindError, BindResult, ModelError};
+use crate::args::{count_arg, is_integer, release_gil, repr, slice};
+use crate::errors::{os_error, shape_error, BindError, BindResult, ModelError};
+use crate::features::PyFeatureConfig;
 
 /// The `#[pymethods]` of a native model class: what every model class offers (its
 /// `classes`, `n_features`, scaler, description — `config`, `feature_names`,
@@ -289,4 +293,54 @@ pub(crate) fn read_saved(
     Ok(release_gil(py, usize::MAX, || {
         SavedModel::read(file, path, max_bytes)
     })?)
+}
+
+/// The optional scaler from its two arrays (both or neither).
+pub(crate) fn scaler_from(
+    mean: Option<PyReadonlyArray1<'_, f64>>,
+    scale: Option<PyReadonlyArray1<'_, f64>>,
+) -> BindResult<Option<Scaler>> {
+    match (mean, scale) {
+        (Some(m), Some(s)) => Ok(Some(Scaler {
+            mean: slice("scaler_mean", &m)?.to_vec(),
+            scale: slice("scaler_scale", &s)?.to_vec(),
+        })),
+        (None, None) => Ok(None),
+        _ => Err(shape_error(
+            "scaler_mean",
+            "scaler_mean and scaler_scale come together",
+        )),
+    }
+}
+
+/// The model with its description, names defaulting to the config's or `x0..`.
+pub(crate) fn describe(
+    model: AnyModel,
+    config: Option<&PyFeatureConfig>,
+    feature_names: Option<Vec<String>>,
+    feature_set: Option<&str>,
+    metadata: Option<BTreeMap<String, String>>,
+) -> BindResult<SavedModel> {
+    use hexfeat_core::Classifier;
+    let n = model.n_features();
+    let config: Option<FeatureConfig> = config.map(|c| c.config().clone());
+    let names = match (feature_names, &config) {
+        (Some(names), _) => names,
+        (None, Some(c)) => hexfeat_core::Layout::new(c).names(),
+        (None, None) => (0..n).map(|i| format!("x{i}")).collect(),
+    };
+    Ok(SavedModel::new(
+        model,
+        config,
+        names,
+        feature_set_from(feature_set)?,
+        metadata.unwrap_or_default(),
+    )?)
+}
+
+pub(crate) fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
+    BindError::Py(crate::errors::ModelFormatError::new_err(format!(
+        "model file {path}: format is {:?}, expected {want:?} (hexfeat.load_model reads any model file)",
+        got.model.format()
+    )))
 }

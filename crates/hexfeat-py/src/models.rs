@@ -3,10 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use hexfeat_core::{
-    AnyModel, FeatureConfig, GaussianNaiveBayes, Kernel, KernelOvoSvm, ModelFile, SavedModel,
-    Scaler,
-};
+use hexfeat_core::{AnyModel, GaussianNaiveBayes, Kernel, KernelOvoSvm, ModelFile, SavedModel};
 use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -17,51 +14,10 @@ use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindError, BindResult, ModelError};
 use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
-use crate::model_common::{feature_set_from, labels_from_py, model_pymethods, read_saved};
+use crate::model_common::{
+    describe, labels_from_py, model_pymethods, read_saved, scaler_from, wrong_kind,
+};
 use crate::svm::PyLinearOvoSvm;
-
-/// The optional scaler from its two arrays (both or neither).
-pub(crate) fn scaler_from(
-    mean: Option<PyReadonlyArray1<'_, f64>>,
-    scale: Option<PyReadonlyArray1<'_, f64>>,
-) -> BindResult<Option<Scaler>> {
-    match (mean, scale) {
-        (Some(m), Some(s)) => Ok(Some(Scaler {
-            mean: slice("scaler_mean", &m)?.to_vec(),
-            scale: slice("scaler_scale", &s)?.to_vec(),
-        })),
-        (None, None) => Ok(None),
-        _ => Err(shape_error(
-            "scaler_mean",
-            "scaler_mean and scaler_scale come together",
-        )),
-    }
-}
-
-/// The model with its description, names defaulting to the config's or `x0..`.
-pub(crate) fn describe(
-    model: AnyModel,
-    config: Option<&PyFeatureConfig>,
-    feature_names: Option<Vec<String>>,
-    feature_set: Option<&str>,
-    metadata: Option<BTreeMap<String, String>>,
-) -> BindResult<SavedModel> {
-    use hexfeat_core::Classifier;
-    let n = model.n_features();
-    let config: Option<FeatureConfig> = config.map(|c| c.config().clone());
-    let names = match (feature_names, &config) {
-        (Some(names), _) => names,
-        (None, Some(c)) => hexfeat_core::Layout::new(c).names(),
-        (None, None) => (0..n).map(|i| format!("x{i}")).collect(),
-    };
-    Ok(SavedModel::new(
-        model,
-        config,
-        names,
-        feature_set_from(feature_set)?,
-        metadata.unwrap_or_default(),
-    )?)
-}
 
 fn matrix<'py>(
     py: Python<'py>,
@@ -72,13 +28,6 @@ fn matrix<'py>(
 ) -> BindResult<Bound<'py, PyArray2<f64>>> {
     let a = Array2::from_shape_vec((rows, cols), v).map_err(|e| shape_error(arg, e))?;
     Ok(a.into_pyarray(py))
-}
-
-pub(crate) fn wrong_kind(path: &str, want: &str, got: &SavedModel) -> BindError {
-    BindError::Py(crate::errors::ModelFormatError::new_err(format!(
-        "model file {path}: format is {:?}, expected {want:?} (hexfeat.load_model reads any model file)",
-        got.model.format()
-    )))
 }
 
 /// A kernel one-vs-one SVM (`SVC`) with its scaler and feature description (private;
