@@ -15,12 +15,12 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from sklearn.model_selection import GroupKFold
 
 from hexfeat.errors import InputError
 from hexfeat.evaluation.borealtc import BorealWindows
 from hexfeat.evaluation.calibration import Reliability, expected_calibration_error, reliability
 from hexfeat.evaluation.confusion import confusion_table
+from hexfeat.evaluation.folds import cv_splits
 from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.evaluation.grouped import (
     FAMILIES,
@@ -121,7 +121,7 @@ def train_test_report(
     k = min(5, len(np.unique(train.groups)))
     if k < 2:
         raise InputError("train: choosing settings by grouped CV needs two or more runs")
-    splits = list(GroupKFold(n_splits=k).split(train.X, train.y, train.groups))
+    splits = cv_splits(train.y, scheme="group", groups=train.groups, k=k)
     out: dict[str, Any] = {}
     for f in fams:
         fam = FAMILIES[f]
