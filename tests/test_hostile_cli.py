@@ -198,3 +198,28 @@ def test_demo_and_study_refuse_a_cache_variable_that_is_a_file(
     monkeypatch.setenv("HEXFEAT_CACHE", str(f))
     line = _one_line(capsys, [command], command)
     assert "cache folder" in line and str(f) in line
+
+
+@pytest.mark.parametrize(
+    ("setup", "runs"),
+    [([], 5), (["--setup", "sim"], 25), (["--setup", "sim", "--sim-runs", "3"], 3)],
+)
+def test_study_simulates_the_setup_asked(tmp_path, capsys, monkeypatch, setup, runs):
+    pytest.importorskip("mujoco")
+    from hexfeat.cli import study
+
+    seen: list[tuple[Any, ...]] = []
+
+    def recorded(root: Any, seed: int, sim_runs: int, name: str) -> Any:
+        seen.append((seed, sim_runs, name))
+        raise SystemExit(0)
+
+    monkeypatch.setattr(study, "_dataset", recorded)
+    from hexfeat.cli.app import main
+
+    with pytest.raises(SystemExit):
+        main(["study", "--cache", str(tmp_path), "--seed", "8", *setup])
+    assert seen == [(8, runs, "sim" if setup else "real")]
+    # an unknown setup is a usage error
+    assert main(["study", "--setup", "lab"]) == 2
+    assert "--setup" in capsys.readouterr().err
