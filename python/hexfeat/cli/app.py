@@ -305,8 +305,8 @@ def _add_study(sub: Any) -> None:
         choices=["off", "pooled", "table"],
         default="off",
         help="forward selection scored by the SVM (precomputed kernels, 2 processes): "
-        "'pooled' the pooled all-sensor selection only, 'table' the whole selection "
-        "table (long); default off",
+        "'pooled' the pooled and every gait's all-sensor selection, 'table' every "
+        "modality column too (one 'pooled' time per column); default off",
     )
     s.add_argument("--json", action="store_true", help="print the results as JSON")
     s.add_argument("--cache", default=None, help=argparse.SUPPRESS)
