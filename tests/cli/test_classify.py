@@ -208,3 +208,36 @@ def test_plot_spans_do_not_overlap() -> None:
     spans = timeline_spans(rows)
     assert [(x0, x1) for _, x0, x1 in spans] == [(0.0, 0.9), (0.9, 1.8), (1.8, 4.5)]
     assert [r["label"] for r, _, _ in spans] == ["a", None, "b"]
+
+
+def test_a_servo_error_feature_set_model_classifies_a_servo_csv(tmp_path, capsys, walk):
+    """A model over FeatureSet([ServoError(), ...]) classifies a servo recording CSV
+    (its goal/actual channels, streamed by the window rule): the labels of
+    transform_recording + predict on the log as read_recording reads it."""
+    from sklearn.naive_bayes import GaussianNB
+
+    from hexfeat.features.featureset import FeatureSet, PeriodStats, ServoError
+
+    t, goal, actual = walk
+    path = write_walk_csv(tmp_path, t, goal, actual)
+    back = read_recording(path)
+    rec = hexfeat.servo_recording(back.t, back.goal, back.actual)
+    fs = FeatureSet([ServoError(), PeriodStats(["actual.s0"])], rate_hz=100.0)
+    X, _ = fs.transform_recording(rec, hop_s=0.9, on_phase_error="skip")
+    assert fs.names is not None
+    model = hexfeat.GaussianNaiveBayes.from_sklearn(
+        GaussianNB().fit(X, np.arange(len(X)) % 3),
+        feature_names=fs.names,
+        feature_set=fs,
+        metadata={"window_s": "2.7", "hop_s": "0.9"},
+    )
+    mpath = tmp_path / "servo_set.json"
+    model.save(mpath)
+    out = tmp_path / "servo_set.out.json"
+    status, _out, err = run(
+        capsys, ["classify", str(mpath), str(path), "--quiet", "--out", str(out)]
+    )
+    assert status == 0, err
+    windows = json.loads(out.read_text())["windows"]
+    got = [w["label"] for w in windows if not w["skipped"]]
+    assert got == [v.item() for v in model.predict(X)]

@@ -11,7 +11,9 @@ sensor CSV ``time,ch1,...``, :func:`hexfeat.features.channels.read_sensor_csv`),
 of the recording the model was trained on, or LOG is one bag/MCAP file with
 ``--sensors`` mapping each sensor to its topic (:func:`hexfeat.io.rosbag.read_sensors`);
 every sensor's rows are pushed ``--chunk`` at a time, interleaved by time, into a
-:class:`hexfeat.MultiChannelStreamingClassifier`.
+:class:`hexfeat.MultiChannelStreamingClassifier`. A feature set with a
+:class:`~hexfeat.features.featureset.ServoError` block also takes one servo recording CSV
+as LOG (its ``goal`` and ``actual`` channels, :func:`hexfeat.servo_recording`).
 
 Pushes go as fast as possible or, with ``--realtime``, at the recorded speed; each
 window's latency is the wall time of the push that completed it.
@@ -31,7 +33,8 @@ from typing import Any
 import numpy as np
 
 from hexfeat.errors import InputError
-from hexfeat.features.channels import Sensor, read_sensor_csv
+from hexfeat.features.channels import Sensor, read_sensor_csv, servo_recording
+from hexfeat.features.featureset import ServoError
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model
 from hexfeat.streaming.channels import MultiChannelStreamingClassifier
@@ -123,7 +126,12 @@ def _sensor_spec(text: str) -> Any:
         ) from None
 
 
-def _read_sensors(logs: list[str], args: argparse.Namespace) -> list[Sensor]:
+def _read_sensors(logs: list[str], args: argparse.Namespace, servo: bool) -> list[Sensor]:
+    if servo and len(logs) == 1 and logs[0].lower().endswith(".csv"):
+        # a servo recording CSV for a feature set with a ServoError block: its goal and
+        # actual channels (per-servo timestamps: one sensor per servo)
+        rec = read_recording(Path(logs[0]))
+        return list(servo_recording(rec.t, rec.goal, rec.actual).sensors)
     if len(logs) == 1 and "=" not in logs[0]:
         if args.sensors is None:
             raise InputError(
@@ -269,7 +277,8 @@ def run(args: argparse.Namespace) -> int:
     logs = list(args.log)
     stream: StreamingClassifier | MultiChannelStreamingClassifier
     if model.feature_set is not None:
-        sensors = _read_sensors(logs, args)
+        servo = any(isinstance(e, ServoError) for e in model.feature_set.extractors)
+        sensors = _read_sensors(logs, args, servo)
         stream = MultiChannelStreamingClassifier(
             model, {s.name: list(s.channels) for s in sensors}, hop_s=args.hop, smoothing=smoothing
         )
