@@ -468,3 +468,123 @@ fn a_failure_after_some_windows_of_a_chunk_undoes_the_whole_chunk() {
         assert_eq!(got, want, "smoothing {smoothing:?}");
     }
 }
+
+/// A servo log (3 servos at 50 Hz, goal and actual as two sensors) beside sensor `b` of
+/// [`recording`] (~17 Hz): the servo-error block and a period block.
+fn servo_rec(seconds: f64) -> Rec {
+    let base = recording(seconds);
+    let t: Vec<f64> = (0..)
+        .map(|k| 0.021 + k as f64 * 0.02 + 0.002 * ((k * 31) % 3) as f64)
+        .take_while(|&v| v <= seconds)
+        .collect();
+    let goal: Vec<f64> = t
+        .iter()
+        .flat_map(|&v| (0..3).map(move |s| 500.0 + 90.0 * (12.566 * v + 1.7 * s as f64).cos()))
+        .collect();
+    let actual: Vec<f64> = goal
+        .iter()
+        .enumerate()
+        .map(|(i, g)| g + 4.0 * (i as f64 * 0.7).sin())
+        .collect();
+    Rec {
+        t: vec![t.clone(), t, base.t[1].clone()],
+        x: vec![goal, actual, base.x[1].clone()],
+        c: vec![3, 3, 2],
+    }
+}
+
+fn servo_spec() -> FeatureSetSpec {
+    let config = crate::features::config::FeatureConfig::new(3, 50.0, 0.5, 2, 4, 6, 1).unwrap();
+    FeatureSetSpec::new(
+        vec![
+            Block::ServoError {
+                goal: vec![0, 1, 2],
+                actual: vec![3, 4, 5],
+                extractor: std::sync::Arc::new(
+                    crate::features::window::WindowExtractor::new(config).unwrap(),
+                ),
+            },
+            Block::PeriodStats {
+                channels: vec![6, 4],
+            },
+        ],
+        8,
+        50.0,
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_servo_error_set_streams_by_the_window_rule_in_any_chunking() {
+    use crate::features::recording::PhaseErrors;
+    use crate::features::window_rule::feature_set_windows;
+    let rec = servo_rec(8.0);
+    let sensors: Vec<SensorSamples<'_>> = (0..3)
+        .map(|i| SensorSamples {
+            t: &rec.t[i],
+            data: &rec.x[i],
+            n_channels: rec.c[i],
+        })
+        .collect();
+    for hop in [0.5, 0.37] {
+        let want =
+            feature_set_windows(&servo_spec(), &sensors, 1.0, hop, PhaseErrors::Raise).unwrap();
+        assert!(want.starts.len() >= 8);
+        let f = want.n_features;
+        let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        for most in [1, 4, 29, 500] {
+            let spec = servo_spec();
+            let mut st = ChannelStream::new(
+                Box::new(model(spec.n_features())),
+                spec,
+                vec![
+                    SensorSpec {
+                        name: "goal".into(),
+                        channels: names(&["a", "b", "c"]),
+                    },
+                    SensorSpec {
+                        name: "actual".into(),
+                        channels: names(&["a", "b", "c"]),
+                    },
+                    SensorSpec {
+                        name: "b".into(),
+                        channels: names(&["p", "q"]),
+                    },
+                ],
+                options(hop),
+            )
+            .unwrap();
+            assert!(st.window_rule());
+            let mut msgs = Vec::new();
+            for s in 0..3 {
+                let mut i = 0;
+                while i < rec.t[s].len() {
+                    let j = (i + 1 + (i * 7 + s) % most).min(rec.t[s].len());
+                    msgs.push((
+                        s,
+                        rec.t[s][i..j].to_vec(),
+                        rec.x[s][i * rec.c[s]..j * rec.c[s]].to_vec(),
+                    ));
+                    i = j;
+                }
+            }
+            msgs.sort_by(|a, b| a.1.last().unwrap().total_cmp(b.1.last().unwrap()));
+            let mut res = Vec::new();
+            for (s, t, x) in &msgs {
+                res.extend(st.push(*s, t, x, &[t.len(), rec.c[*s]]).unwrap());
+            }
+            res.extend(st.finish().unwrap());
+            assert_eq!(res.len(), want.starts.len(), "hop {hop} most {most}");
+            for (m, r) in res.iter().enumerate() {
+                assert_eq!(r.t_start.to_bits(), want.starts[m].to_bits());
+                let got = r.features.as_ref().unwrap();
+                let row = &want.features[m * f..(m + 1) * f];
+                assert!(
+                    got.iter().zip(row).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "window {m}"
+                );
+            }
+            assert!(st.buffered_rows()[0] <= 60, "{:?}", st.buffered_rows());
+        }
+    }
+}
