@@ -859,7 +859,7 @@ impl ChannelStream {
                     break;
                 }
             } else {
-                if !(off + self.window_s <= t1 - t_ref) {
+                if off + self.window_s > t1 - t_ref {
                     break;
                 }
                 // two samples after the last grid point, by the locator's own test
