@@ -130,8 +130,8 @@ def _read_sensors(logs: list[str], args: argparse.Namespace, servo: bool) -> lis
     if servo and len(logs) == 1 and logs[0].lower().endswith(".csv"):
         # a servo recording CSV for a feature set with a ServoError block: its goal and
         # actual channels (per-servo timestamps: one sensor per servo)
-        rec = read_recording(Path(logs[0]))
-        return list(servo_recording(rec.t, rec.goal, rec.actual).sensors)
+        log = read_recording(Path(logs[0]))
+        return list(servo_recording(log.t, log.goal, log.actual).sensors)
     if len(logs) == 1 and "=" not in logs[0]:
         if args.sensors is None:
             raise InputError(
