@@ -120,3 +120,50 @@ def test_epoch_times_and_per_servo_timestamps(layout):
     res += stream.finish()
     np.testing.assert_array_equal([r.t_start for r in res], starts)
     np.testing.assert_array_equal(np.array([r.features for r in res]), X)
+
+
+def test_skips_agree_with_the_servo_stream_but_stalled():
+    """A log that stands still for 8 s and loses 3 s of samples: both engines give the
+    same results (windows, gap groups, phase skips, labels), except that the servo stream
+    names the windows of a frozen servo ``stalled`` where the multi-channel engine, which
+    has no such rule yet, finds no gait cycle (``phase``): the one difference left before
+    the servo stream can move (docs/architecture.md, "One engine: what remains")."""
+    t, g, a = servo_log(40.0, rate_hz=20.0, seed=4)
+    g, a = g.copy(), a.copy()
+    still = (t > 10.0) & (t < 18.0)
+    g[still] = g[still][0]
+    a[still] = a[still][0]
+    keep = ~((t > 25.0) & (t < 28.0))
+    t, g, a = t[keep], g[keep], a[keep]
+    cfg = hexfeat.FeatureConfig(fs=20.0)
+    fs = FeatureSet([ServoError()], rate_hz=20.0)
+    rec = servo_recording(t, g, a)
+    X, _ = fs.transform_recording(rec, hop_s=HOP, on_phase_error="skip")
+    nb = GaussianNB().fit(X, np.arange(len(X)) % 2)
+    assert fs.names is not None
+    meta = {"window_s": repr(cfg.window_s), "hop_s": repr(HOP)}
+    uni = hexfeat.GaussianNaiveBayes.from_sklearn(
+        nb, feature_names=fs.names, feature_set=fs, metadata=meta
+    )
+    srv = hexfeat.GaussianNaiveBayes.from_sklearn(
+        nb, feature_names=cfg.feature_names(), feature_set=cfg
+    )
+    names = list(rec.sensors[0].channels)
+    s1 = hexfeat.StreamingClassifier(uni, sensors={"goal": names, "actual": names})
+    s2 = hexfeat.StreamingClassifier(srv, hop=HOP)
+    r1, r2 = [], []
+    for i in range(0, t.size, 13):
+        r1 += s1.push("goal", t[i : i + 13], g[i : i + 13])
+        r1 += s1.push("actual", t[i : i + 13], a[i : i + 13])
+        r2 += s2.push(t[i : i + 13], g[i : i + 13], a[i : i + 13])
+    r1 += s1.finish()
+    r2 += s2.finish()
+
+    def key(r):
+        label = None if r.window_label is None else r.window_label.item()
+        return (r.index, r.n_windows, r.skipped, r.t_start, r.t_end, label)
+
+    assert [key(r) for r in r1] == [key(r) for r in r2]
+    reasons = [(x.reason, y.reason) for x, y in zip(r1, r2, strict=True) if x.reason != y.reason]
+    assert reasons and set(reasons) == {("phase", "stalled")}
+    assert {"gap", "phase"} <= {r.reason for r in r1}
