@@ -72,8 +72,8 @@ pub mod streaming;
 // The stage modules under their earlier paths (`hexfeat_core::pchip`, ...), for users of
 // the crate; inside it, paths name the folders.
 pub use features::{
-    channel_blocks, config, featureset, layout, pchip, period, phase, phase_stats, recording,
-    resample, servo_log, spectrum, window,
+    channel_blocks, config, featureset, featureset_batch, layout, pchip, period, phase,
+    phase_stats, recording, resample, servo_log, spectrum, window,
 };
 pub use robot::{contact, kinematics, leveling, leveling_batch};
 
@@ -81,6 +81,7 @@ pub use error::{Error, Result};
 pub use features::channel_blocks::{phase_bin_block, spectrum_block};
 pub use features::config::FeatureConfig;
 pub use features::featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
+pub use features::featureset_batch::feature_set_windows;
 pub use features::layout::Layout;
 pub use features::period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,

@@ -3,6 +3,7 @@
 //! sensors onto one grid and the multi-channel window rule.
 
 use hexfeat_core::resample::SensorSamples;
+use hexfeat_core::Segment;
 use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -10,6 +11,7 @@ use numpy::{
 use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};
+use crate::channel_stream::PyFeatureSetSpec;
 use crate::errors::{shape_error, BindResult};
 
 /// `C * n_bins * 5` phase-bin statistics of `x` (`(n, C)`, float64, C order) with the
@@ -104,4 +106,70 @@ pub fn window_offsets_py<'py>(
     let k = hexfeat_core::resample::window_offsets(n_grid, n, hop_s, rate_hz)?;
     let out: Vec<i64> = k.into_iter().map(|v| v as i64).collect();
     Ok(out.into_pyarray(py))
+}
+
+/// The feature vectors of the windows `x[starts[i] : starts[i] + lengths[i]]` of a
+/// recording on the grid (`x` `(N, spec.n_channels)`, float64, C order) through the
+/// native blocks of `spec`: `(n_windows, spec.n_features)`, the windows in parallel with
+/// the GIL released (`hexfeat_core::feature_set_windows`). A set with a Python
+/// (external) block is refused: its windows would each wait for the GIL.
+#[pyfunction(name = "feature_set_windows")]
+pub fn feature_set_windows_py<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyFeatureSetSpec>,
+    x: PyReadonlyArray2<'py, f64>,
+    starts: PyReadonlyArray1<'py, i64>,
+    lengths: PyReadonlyArray1<'py, i64>,
+) -> BindResult<Bound<'py, PyArray2<f64>>> {
+    let spec = &spec.get().spec;
+    if spec
+        .blocks()
+        .iter()
+        .any(|b| matches!(b, hexfeat_core::Block::External { .. }))
+    {
+        return Err(shape_error(
+            "spec",
+            "has a Python block: compute its windows with FeatureSet.transform",
+        ));
+    }
+    if x.shape()[1] != spec.n_channels() {
+        return Err(shape_error(
+            "x",
+            format!(
+                "expected {} channels, got shape ({}, {})",
+                spec.n_channels(),
+                x.shape()[0],
+                x.shape()[1]
+            ),
+        ));
+    }
+    let flat = slice("x", &x)?;
+    let starts = slice("starts", &starts)?;
+    let lengths = slice("lengths", &lengths)?;
+    if starts.len() != lengths.len() {
+        return Err(shape_error(
+            "lengths",
+            format!(
+                "expected one length per start ({}), got {}",
+                starts.len(),
+                lengths.len()
+            ),
+        ));
+    }
+    let mut segments = Vec::with_capacity(starts.len());
+    for (i, (&s, &l)) in starts.iter().zip(lengths).enumerate() {
+        let (Ok(start), Ok(length)) = (usize::try_from(s), usize::try_from(l)) else {
+            return Err(shape_error(
+                &format!("starts[{i}]"),
+                format!("start and length must not be negative, got {s} and {l}"),
+            ));
+        };
+        segments.push(Segment { start, length });
+    }
+    let n = segments.len();
+    let out = release_gil(py, usize::MAX, || {
+        hexfeat_core::feature_set_windows(spec, flat, &segments)
+    })?;
+    let x = Array2::from_shape_vec((n, spec.n_features()), out).map_err(|e| shape_error("x", e))?;
+    Ok(x.into_pyarray(py))
 }

@@ -24,7 +24,8 @@ use pyo3::prelude::*;
 mod _native {
     #[pymodule_export]
     use super::channel_blocks::{
-        phase_bin_block_py, resample_sensors_py, spectrum_block_py, window_offsets_py,
+        feature_set_windows_py, phase_bin_block_py, resample_sensors_py, spectrum_block_py,
+        window_offsets_py,
     };
     #[pymodule_export]
     use super::channel_stream::{PyChannelStream, PyFeatureSetSpec};

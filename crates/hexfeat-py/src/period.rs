@@ -4,7 +4,8 @@
 use hexfeat_core::period::{Segment, N_PERIOD_FEATURES};
 use numpy::ndarray::Array2;
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 
@@ -26,19 +27,30 @@ fn indices(arg: &str, a: &PyReadonlyArray1<'_, i64>) -> BindResult<Vec<usize>> {
         .collect()
 }
 
-/// The `n_channels * 19` features of one period `x` (`(n, n_channels)`, float64, C order).
+/// The `n_channels * 19` features of one period `x` (`(n, n_channels)`, or `(n,)` for
+/// one channel; float64, C order).
 #[pyfunction(name = "period_features")]
 pub fn period_features_py<'py>(
     py: Python<'py>,
-    x: PyReadonlyArray2<'py, f64>,
+    x: PyReadonlyArrayDyn<'py, f64>,
     fs: f64,
 ) -> BindResult<Bound<'py, PyArray1<f64>>> {
-    let n_channels = x.shape()[1];
+    let n_channels = match x.shape() {
+        [_] => 1,
+        [_, c] => *c,
+        other => {
+            return Err(shape_error(
+                "x",
+                format!("expected a 1-D or 2-D array, got shape {other:?}"),
+            ))
+        }
+    };
     let flat = slice("x", &x)?;
     let out = release_gil(py, flat.len(), || {
         hexfeat_core::period_features(flat, n_channels, fs)
     })?;
-    Ok(out.into_pyarray(py))
+    // a small result: one copy into a NumPy-owned array is cheaper than handing over the Vec
+    Ok(PyArray1::from_slice(py, &out))
 }
 
 /// Features of the periods `x[starts[i] : starts[i] + lengths[i]]`, `(n_periods, C * 19)`.

@@ -55,6 +55,7 @@ from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import (
     ConfigError,
     EmptyPhaseBinError,
+    HexfeatError,
     InputError,
     ModelError,
     ModelFormatError,
@@ -189,8 +190,11 @@ class PeriodStats(Extractor):
         return [f"{c}.{f}" for c in chans for f in PERIOD_FEATURES]
 
     def transform(self, seg: Segments, chans: list[str]) -> Array:
-        idx = [seg.channels.index(c) for c in chans]
-        x = np.ascontiguousarray(seg.x[:, idx])
+        if chans == seg.channels:
+            x = seg.x  # every channel in order: no copy (period_features_batch checks it)
+        else:
+            idx = [seg.channels.index(c) for c in chans]
+            x = np.ascontiguousarray(seg.x[:, idx])
         return period_features_batch(x, seg.rate_hz, seg.starts, seg.lengths)
 
     def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
@@ -289,6 +293,8 @@ class Spectrum(Extractor):
 
 
 _KINDS: dict[str, type[Extractor]] = {k.kind: k for k in (PeriodStats, PhaseBins, Spectrum)}
+#: The extractors the core computes itself (exactly these classes, not subclasses).
+_CORE_KINDS = (PeriodStats, PhaseBins, Spectrum)
 
 
 def register_extractor(kind: type[Extractor]) -> None:
@@ -360,6 +366,8 @@ class FeatureSet:
         # names and each extractor's channels per recording layout, made once: a dataset
         # of many recordings has one or a few layouts
         self._layouts: dict[tuple[Any, ...], tuple[list[str], list[list[str]]]] = {}
+        # the core's spec per layout and rate (None: a block the core does not have)
+        self._specs: dict[tuple[Any, ...], Any] = {}
 
     def _layout(self, channels: Sequence[str]) -> tuple[list[str], list[list[str]]]:
         key = (tuple(channels), *(id(e) for e in self.extractors))
@@ -369,6 +377,59 @@ class FeatureSet:
             hit = (self.feature_names(chans), [resolve(e.channels, chans) for e in self.extractors])
             self._layouts[key] = hit
         return hit
+
+    def _core_spec(self, seg: Segments, resolved: list[list[str]]) -> Any:
+        """The core's spec of this set over ``seg``'s channels at its rate, or ``None``
+        when an extractor is not one of the core's own (a subclass or another kind)."""
+        key = (tuple(seg.channels), seg.rate_hz, *(id(e) for e in self.extractors))
+        if key in self._specs:
+            return self._specs[key]
+        spec = None
+        if all(type(e) in _CORE_KINDS for e in self.extractors):
+            chans = list(seg.channels)
+            try:
+                blocks = [
+                    e.native_block([chans.index(c) for c in ch], chans)
+                    for e, ch in zip(self.extractors, resolved, strict=True)
+                ]
+                if all(b is not None for b in blocks):
+                    spec = _native.FeatureSetSpec(
+                        [b for b in blocks if b is not None], len(chans), seg.rate_hz
+                    )
+            except (HexfeatError, ValueError):
+                spec = None  # the extractors' own path raises the error with its context
+        self._specs[key] = spec
+        return spec
+
+    def _core_windows(self, seg: Segments, resolved: list[list[str]]) -> Array | None:
+        """``seg``'s features through the core in one call (the windows in parallel, the
+        GIL released), bit for bit the extractors' own; ``None`` when the core cannot
+        take the set or the segments, or a window fails (the extractors' path then
+        raises the error, naming the segment)."""
+        x, starts, lengths = seg.x, seg.starts, seg.lengths
+        if not (
+            type(x) is np.ndarray
+            and x.ndim == 2
+            and x.dtype == np.float64
+            and x.flags.c_contiguous
+            and type(starts) is np.ndarray
+            and type(lengths) is np.ndarray
+            and starts.dtype == np.int64
+            and lengths.dtype == np.int64
+            and starts.ndim == 1
+            and starts.shape == lengths.shape
+        ):
+            return None
+        spec = self._core_spec(seg, resolved)
+        if spec is None:
+            return None
+        try:
+            out: Array = _native.feature_set_windows(
+                spec, x, np.ascontiguousarray(starts), np.ascontiguousarray(lengths)
+            )
+        except HexfeatError:
+            return None
+        return out
 
     def feature_names(self, channels: Sequence[str]) -> list[str]:
         """The names the set gives for a recording with ``channels``."""
@@ -404,10 +465,17 @@ class FeatureSet:
             names, resolved = self._layout(seg.channels)
             if self.names is None:
                 self.names = list(names)
-            else:
+            elif names != self.names:  # equal lists compare in C; this names the difference
                 self.check_names(names)
+            core = self._core_windows(seg, resolved) if len(seg) else None
+            if core is not None:
+                blocks.append(core)
+                continue
             parts = [e.transform(seg, ch) for e, ch in zip(self.extractors, resolved, strict=True)]
-            blocks.append(np.hstack(parts) if len(seg) else np.empty((0, len(names))))
+            if not len(seg):
+                blocks.append(np.empty((0, len(names))))
+            else:
+                blocks.append(parts[0] if len(parts) == 1 else np.hstack(parts))
         assert self.names is not None
         return np.vstack(blocks), list(self.names)
 

@@ -6,9 +6,11 @@
 pub mod channel_blocks;
 pub mod config;
 pub mod featureset;
+pub mod featureset_batch;
 pub mod layout;
 pub mod pchip;
 pub mod period;
+pub(crate) mod period_kernels;
 pub mod phase;
 pub mod phase_stats;
 pub mod recording;

@@ -29,6 +29,9 @@ use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 
 use crate::error::{Error, Result};
+use crate::features::period_kernels::{
+    centred_moments, differences, median, min_max, sum4, top_three,
+};
 
 /// Features per channel and period.
 pub const N_PERIOD_FEATURES: usize = 19;
@@ -63,7 +66,7 @@ pub const MIN_PERIOD_SAMPLES: usize = 6;
 pub const MAX_BATCH_VALUES: usize = 1 << 27;
 
 /// Amplitudes closer than this times the period's largest amplitude are a tie.
-pub const PEAK_TIE_RTOL: f64 = 1e-10;
+pub use crate::features::period_kernels::PEAK_TIE_RTOL;
 
 /// FFT plans kept per [`PeriodScratch`]; a batch of more period lengths re-plans.
 const PLAN_CACHE: usize = 8;
@@ -89,6 +92,7 @@ pub struct PeriodScratch {
     analytic: Vec<Complex<f64>>,
     fft_scratch: Vec<Complex<f64>>,
     amp: Vec<f64>,
+    keys: Vec<i64>,
 }
 
 impl Default for PeriodScratch {
@@ -155,6 +159,7 @@ impl PeriodScratch {
             analytic: Vec::new(),
             fft_scratch: Vec::new(),
             amp: Vec::new(),
+            keys: Vec::new(),
         }
     }
 
@@ -185,30 +190,54 @@ impl PeriodScratch {
         self.plans.len() - 1
     }
 
-    /// Features of one channel-period given by `n >= 6` finite samples `sample(i)` into `out`.
+    /// Features of one channel-period, the `n >= 6` finite samples `x[first + i *
+    /// stride]`, into `out`: [`PeriodScratch::channel_kernel`] in 256-bit vectors on CPUs with AVX2
+    /// (checked at run time through `pulp`, safe code). The sums run in the same four
+    /// lanes either way and IEEE operations round alike in any vector width (no fused
+    /// multiply-add), so the results are the same bits on every CPU.
     fn channel_into(
         &mut self,
+        x: &[f64],
+        first: usize,
+        stride: usize,
         n: usize,
-        sample: impl Fn(usize) -> f64,
+        fs: f64,
+        out: &mut [f64],
+    ) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            return simd.vectorize(
+                #[inline(always)]
+                || self.channel_kernel(x, first, stride, n, fs, out),
+            );
+        }
+        self.channel_kernel(x, first, stride, n, fs, out)
+    }
+
+    /// The arithmetic of [`PeriodScratch::channel_into`].
+    #[inline(always)]
+    fn channel_kernel(
+        &mut self,
+        x: &[f64],
+        first: usize,
+        stride: usize,
+        n: usize,
         fs: f64,
         out: &mut [f64],
     ) -> Result<()> {
         let p = self.plan(n);
         let half = n / 2;
         self.u.clear();
-        self.u.extend((0..n).map(&sample));
+        self.u
+            .extend(x[first..].iter().step_by(stride).take(n).copied());
         self.work.resize(n, 0.0);
         self.hilbert.resize(n, 0.0);
         self.spectrum.resize(half + 1, Complex::default());
         self.analytic.resize(half + 1, Complex::default());
         self.amp.resize(half, 0.0);
 
-        let (mut lo, mut hi, mut max_abs) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-        for &v in &self.u {
-            lo = lo.min(v);
-            hi = hi.max(v);
-            max_abs = max_abs.max(v.abs());
-        }
+        let (lo, hi) = min_max(&self.u);
+        let max_abs = (-lo).max(hi);
         // exact power-of-two scaling: |u| < 4, nothing below overflows
         let e = if max_abs > 0.0 {
             scale_exponent(max_abs)
@@ -227,20 +256,17 @@ impl PeriodScratch {
         let (m0, c) = if constant {
             (u[0], 0.0)
         } else {
-            let m0 = u.iter().sum::<f64>() / nf;
-            (m0, u.iter().map(|&v| v - m0).sum::<f64>() / nf)
+            let m0 = sum4(u, |v| v) / nf;
+            (m0, sum4(u, |v| v - m0) / nf)
         };
         let mean = m0 + c;
 
-        let (mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0);
-        for (w, &v) in self.work.iter_mut().zip(u) {
-            let d = if constant { 0.0 } else { (v - m0) - c };
-            *w = d;
-            let d2 = d * d;
-            s2 += d2;
-            s3 += d2 * d;
-            s4 += d2 * d2;
-        }
+        let (s2, s3, s4) = if constant {
+            self.work.fill(0.0);
+            (0.0, 0.0, 0.0)
+        } else {
+            centred_moments(u, m0, c, &mut self.work)
+        };
         let (m2, m3, m4) = (s2 / nf, s3 / nf, s4 / nf);
         let (kurtosis, skewness) = if m2 == 0.0 {
             (0.0, 0.0)
@@ -249,23 +275,9 @@ impl PeriodScratch {
         };
         let std = (s2 / (nf - 1.0)).sqrt();
 
-        // differences as numpy.diff(x, 1) and numpy.diff(x, 2)
-        let (mut d1_max, mut d1_sum, mut d2_max, mut d2_sum) = (0.0f64, 0.0, 0.0f64, 0.0);
-        let mut prev = u[1] - u[0];
-        d1_max = d1_max.max(prev.abs());
-        d1_sum += prev.abs();
-        let mut trapezoid = u[0] + u[1];
-        for i in 1..n - 1 {
-            let d1 = u[i + 1] - u[i];
-            let d2 = d1 - prev;
-            d1_max = d1_max.max(d1.abs());
-            d1_sum += d1.abs();
-            d2_max = d2_max.max(d2.abs());
-            d2_sum += d2.abs();
-            trapezoid += u[i] + u[i + 1];
-            prev = d1;
-        }
-        let integral = trapezoid * 0.5 * (1.0 / fs);
+        // differences as numpy.diff(x, 1) and numpy.diff(x, 2), the trapezoid's pairs
+        let d = differences(u);
+        let integral = d.trapezoid * 0.5 * (1.0 / fs);
 
         // spectrum of x - mean(x); the centred samples are consumed by the FFT
         let plan = &self.plans[p];
@@ -274,48 +286,39 @@ impl PeriodScratch {
         plan.forward
             .process_with_scratch(&mut self.work, &mut self.spectrum, &mut self.fft_scratch)
             .map_err(fft_err)?;
-        let mut amp_max = 0.0f64;
-        for (k, a) in (1..=half).zip(self.amp.iter_mut()) {
-            let c = if 2 * k == n { 1.0 } else { 2.0 };
-            // |X| without hypot: the scaled signal cannot overflow the squares
-            *a = c * self.spectrum[k].norm_sqr().sqrt() / nf;
-            amp_max = amp_max.max(*a);
+        // |X| without hypot (the scaled signal cannot overflow the squares), times 2/n
+        // (1/n at the Nyquist bin) as a product with the rounded reciprocal
+        let inv_n = 1.0 / nf;
+        let two_n = 2.0 * inv_n;
+        for (a, s) in self.amp.iter_mut().zip(&self.spectrum[1..=half]) {
+            *a = (s.re * s.re + s.im * s.im).sqrt() * two_n;
+        }
+        if n % 2 == 0 {
+            let s = self.spectrum[half];
+            self.amp[half - 1] = (s.re * s.re + s.im * s.im).sqrt() * inv_n;
         }
 
         // Hilbert transform of x (the DC bin plays no part): -i·sgn(k)·X[k], Nyquist 0
         self.analytic[0] = Complex::default();
-        for k in 1..=half {
-            let s = self.spectrum[k];
-            self.analytic[k] = if 2 * k == n {
-                Complex::default()
-            } else {
-                Complex::new(s.im, -s.re)
-            };
+        for (a, s) in self.analytic[1..=half]
+            .iter_mut()
+            .zip(&self.spectrum[1..=half])
+        {
+            // (the inverse FFT's 1/n applied here, to the half spectrum)
+            *a = Complex::new(s.im * inv_n, -s.re * inv_n);
+        }
+        if n % 2 == 0 {
+            self.analytic[half] = Complex::default();
         }
         plan.inverse
             .process_with_scratch(&mut self.analytic, &mut self.hilbert, &mut self.fft_scratch)
             .map_err(fft_err)?;
-        let envelope: f64 = u
-            .iter()
-            .zip(&self.hilbert)
-            .map(|(&re, &im)| {
-                let im = im / nf;
-                (re * re + im * im).sqrt()
-            })
-            .sum::<f64>()
-            / nf;
+        for (h, &re) in self.hilbert.iter_mut().zip(u) {
+            *h = (re * re + *h * *h).sqrt();
+        }
+        let envelope = sum4(&self.hilbert, |v| v) / nf;
 
-        let median = {
-            let s = &mut self.work[..n];
-            s.copy_from_slice(u);
-            let (below, &mut upper, _) = s.select_nth_unstable_by(half, f64::total_cmp);
-            if n % 2 == 1 {
-                upper
-            } else {
-                let lower = below.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                (lower + upper) / 2.0
-            }
-        };
+        let median = median(u, half, &mut self.keys);
 
         out[..13].copy_from_slice(&[
             lo,
@@ -325,26 +328,17 @@ impl PeriodScratch {
             skewness,
             median,
             std,
-            d1_max,
-            d2_max,
-            d1_sum / (nf - 1.0),
-            d2_sum / (nf - 2.0),
+            d.d1_max,
+            d.d2_max,
+            d.d1_sum / (nf - 1.0),
+            d.d2_sum / (nf - 2.0),
             integral,
             envelope,
         ]);
-        let tol = PEAK_TIE_RTOL * amp_max;
-        for j in 0..3 {
-            // remaining maximum, then the lowest bin within the tie tolerance of it
-            let top = self
-                .amp
-                .iter()
-                .copied()
-                .filter(|a| !a.is_nan())
-                .fold(f64::NEG_INFINITY, f64::max);
-            let i = self.amp.iter().position(|&a| a >= top - tol).unwrap_or(0);
+        let peaks = top_three(&self.amp);
+        for (j, &i) in peaks.iter().enumerate() {
             out[13 + 2 * j] = ((i + 1) as f64 / nf) * fs;
             out[14 + 2 * j] = self.amp[i];
-            self.amp[i] = f64::NAN; // taken
         }
 
         let up = pow2(e);
@@ -352,7 +346,7 @@ impl PeriodScratch {
             out[j] *= up;
         }
         if constant {
-            out[2] = sample(0); // the value itself, exactly
+            out[2] = x[first]; // the value itself, exactly
         }
         if let Some(j) = out[..N_PERIOD_FEATURES].iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite {
@@ -373,7 +367,7 @@ impl PeriodScratch {
         check_length("x", x.len())?;
         check_out(out.len(), N_PERIOD_FEATURES)?;
         crate::error::check_finite("x", x)?;
-        self.channel_into(x.len(), |i| x[i], fs, out)
+        self.channel_into(x, 0, 1, x.len(), fs, out)
             .map_err(|e| located(e, "x"))
     }
 
@@ -386,7 +380,7 @@ impl PeriodScratch {
         check_out(out.len(), n_channels * N_PERIOD_FEATURES)?;
         check_rows_finite(x, n_channels, 0, n)?;
         for (c, row) in out.chunks_exact_mut(N_PERIOD_FEATURES).enumerate() {
-            self.channel_into(n, |i| x[i * n_channels + c], fs, row)
+            self.channel_into(x, c, n_channels, n, fs, row)
                 .map_err(|e| located(e, format_args!("x[:, {c}]")))?;
         }
         Ok(())
@@ -448,10 +442,19 @@ thread_local! {
     static SCRATCH: std::cell::RefCell<PeriodScratch> = std::cell::RefCell::new(PeriodScratch::new());
 }
 
+/// `f` with this thread's scratch (its FFT plans kept from call to call, on rayon's
+/// threads too), or with a new one if the thread's is in use.
+fn with_scratch<T>(f: impl FnOnce(&mut PeriodScratch) -> T) -> T {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut s) => f(&mut s),
+        Err(_) => f(&mut PeriodScratch::new()),
+    })
+}
+
 /// The 19 features of one period of one channel `x` (`n >= 6` samples at `fs` Hz).
 pub fn channel_period_features(x: &[f64], fs: f64) -> Result<[f64; N_PERIOD_FEATURES]> {
     let mut out = [0.0; N_PERIOD_FEATURES];
-    SCRATCH.with(|s| s.borrow_mut().channel(x, fs, &mut out))?;
+    with_scratch(|s| s.channel(x, fs, &mut out))?;
     Ok(out)
 }
 
@@ -459,7 +462,7 @@ pub fn channel_period_features(x: &[f64], fs: f64) -> Result<[f64; N_PERIOD_FEAT
 pub fn period_features(x: &[f64], n_channels: usize, fs: f64) -> Result<Vec<f64>> {
     rows_of(x, n_channels)?;
     let mut out = vec![0.0; n_channels * N_PERIOD_FEATURES];
-    SCRATCH.with(|s| s.borrow_mut().period(x, n_channels, fs, &mut out))?;
+    with_scratch(|s| s.period(x, n_channels, fs, &mut out))?;
     Ok(out)
 }
 
@@ -533,15 +536,18 @@ pub fn period_features_batch(
         .par_chunks_mut(width)
         .zip(segments.par_iter())
         .enumerate()
-        .map_init(PeriodScratch::new, |scratch, (p, (row, s))| {
-            let base = s.start * n_channels;
-            for (c, block) in row.chunks_exact_mut(N_PERIOD_FEATURES).enumerate() {
-                let sample = |i: usize| x[base + i * n_channels + c];
-                if let Err(e) = scratch.channel_into(s.length, sample, fs, block) {
-                    return Some((p, located(e, format_args!("x[:, {c}], period {p}"))));
+        .map(|(p, (row, s))| {
+            with_scratch(|scratch| {
+                let base = s.start * n_channels;
+                for (c, block) in row.chunks_exact_mut(N_PERIOD_FEATURES).enumerate() {
+                    if let Err(e) =
+                        scratch.channel_into(x, base + c, n_channels, s.length, fs, block)
+                    {
+                        return Some((p, located(e, format_args!("x[:, {c}], period {p}"))));
+                    }
                 }
-            }
-            None
+                None
+            })
         })
         .flatten()
         .min_by_key(|(p, _)| *p);
