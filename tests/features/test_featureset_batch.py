@@ -5,6 +5,7 @@ still the extractors' own, naming the segment."""
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,9 @@ def test_borealtc_bit_for_bit() -> None:
     np.testing.assert_array_equal(bits(X), bits(Y))
     assert len(core._specs) == 1 and next(iter(core._specs.values())) is not None
     assert all(v is None for v in own._specs.values())  # subclasses never reach the core
+    again = pickle.loads(pickle.dumps(core))  # the native spec is not pickled, made anew
+    assert again._specs == {}
+    np.testing.assert_array_equal(bits(again.transform(segs)[0]), bits(X))
 
 
 def segments(x: np.ndarray, rate: float, n: int, hop: int) -> Segments:

@@ -34,6 +34,12 @@ Extractors:
 and ``spectrum_block``, the statistics of the servo path over any channel), segment by
 segment; the gait phase of :class:`PhaseBins` is the core's :func:`hexfeat.gait_phase`.
 
+A set of these three kinds only (not subclasses) is computed by the core in one call per
+recording (``hexfeat_core::feature_set_windows``: every window's
+``FeatureSetSpec::window_into``, the windows in parallel, the GIL released), bit for bit
+the extractors' own ``transform``; any error there falls back to the extractors, which
+raise it with its context (the segment, the channel).
+
 A feature set is a plain dict with :meth:`FeatureSet.to_dict` / :meth:`FeatureSet.from_dict`
 (JSON-safe), so an exported model can carry it and refuse the features of another set
 with :meth:`FeatureSet.check_names`.
@@ -377,6 +383,12 @@ class FeatureSet:
             hit = (self.feature_names(chans), [resolve(e.channels, chans) for e in self.extractors])
             self._layouts[key] = hit
         return hit
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the core's specs are native objects (not picklable): made again on first use
+        state = dict(self.__dict__)
+        state["_specs"] = {}
+        return state
 
     def _core_spec(self, seg: Segments, resolved: list[list[str]]) -> Any:
         """The core's spec of this set over ``seg``'s channels at its rate, or ``None``

@@ -18,6 +18,13 @@
 //! - Amplitudes within [`PEAK_TIE_RTOL`] times the largest amplitude of the period count
 //!   as equal (two FFT implementations round a true tie differently); among equal ones
 //!   the lower bin wins.
+//! - Every sum (the mean, the central moments, the sums of `|Δx|` and `|Δ²x|`, the
+//!   trapezoid, the envelope) is taken in four lanes, value `i` into lane `i % 4`,
+//!   folded `(l0 + l1) + (l2 + l3)`, then the last `n % 4` values in order: one fixed
+//!   order, so the results are the same bits whether the CPU runs the lanes in AVX2,
+//!   SSE2 or one at a time (it differs from a left-to-right sum by rounding only).
+//!   The `1/n` of the amplitudes and of the inverse FFT is a product with the rounded
+//!   reciprocal.
 //! - The signal is scaled by a power of two before the arithmetic (exact, so results are
 //!   rounded as without it) so that no intermediate overflows or underflows; a feature
 //!   that itself does not fit in `f64` is an error, never an infinity.
@@ -228,8 +235,12 @@ impl PeriodScratch {
         let p = self.plan(n);
         let half = n / 2;
         self.u.clear();
-        self.u
-            .extend(x[first..].iter().step_by(stride).take(n).copied());
+        if stride == 1 {
+            self.u.extend_from_slice(&x[first..first + n]);
+        } else {
+            self.u
+                .extend(x[first..].iter().step_by(stride).take(n).copied());
+        }
         self.work.resize(n, 0.0);
         self.hilbert.resize(n, 0.0);
         self.spectrum.resize(half + 1, Complex::default());
@@ -293,7 +304,7 @@ impl PeriodScratch {
         for (a, s) in self.amp.iter_mut().zip(&self.spectrum[1..=half]) {
             *a = (s.re * s.re + s.im * s.im).sqrt() * two_n;
         }
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             let s = self.spectrum[half];
             self.amp[half - 1] = (s.re * s.re + s.im * s.im).sqrt() * inv_n;
         }
@@ -307,7 +318,7 @@ impl PeriodScratch {
             // (the inverse FFT's 1/n applied here, to the half spectrum)
             *a = Complex::new(s.im * inv_n, -s.re * inv_n);
         }
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             self.analytic[half] = Complex::default();
         }
         plan.inverse
