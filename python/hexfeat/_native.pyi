@@ -23,6 +23,7 @@ __all__ = [
     "LogisticRegression",
     "StreamingClassifier",
     "__version__",
+    "feature_set_segments",
     "feature_set_windows",
     "gait_phase",
     "level_body",
@@ -465,3 +466,6 @@ def feature_set_windows(
     hop_s: float,
     skip_phase_errors: bool = False,
 ) -> tuple[_F64, _F64]: ...
+def feature_set_segments(
+    spec: FeatureSetSpec, x: _F64, starts: npt.NDArray[np.int64], lengths: npt.NDArray[np.int64]
+) -> _F64: ...
