@@ -187,10 +187,10 @@ impl Hermite {
     /// interpolant `goal` (pieces of `goal_y`) and `diff_out[k]` the `actual` one minus
     /// it, each value exactly as [`Hermite::eval_into`] gives it.
     ///
-    /// On AVX2 CPUs (through `pulp`, chosen at run time) the points of one interval go
-    /// four to a 256-bit vector with the interval's pieces broadcast: every lane does
-    /// [`Hermite::eval_at`]'s operations in its order (no fused multiply-add), so the
-    /// values are the plain code's bit for bit.
+    /// (Four points of one interval to an AVX2 vector, the pieces broadcast, was tried:
+    /// bit for bit, but the stage benchmark took 22.5 µs against 13.2 µs for this loop
+    /// on the loaded VM. The intervals of a 20-Hz log hold ~5 grid points, in runs of
+    /// varying length; their loop exits are the likely cost.)
     pub fn eval_diff_into(
         actual: (&Hermite, &[f64]),
         goal: (&Hermite, &[f64]),
@@ -198,13 +198,6 @@ impl Hermite {
         goal_out: &mut [f64],
         diff_out: &mut [f64],
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = pulp::x86::V3::try_new() {
-            return simd.vectorize(
-                #[inline(always)]
-                || avx2::eval_diff(simd, actual, goal, at, goal_out, diff_out),
-            );
-        }
         let ((ha, ya), (hg, yg)) = (actual, goal);
         for (((e, g), &i), &s) in diff_out
             .iter_mut()
@@ -215,61 +208,6 @@ impl Hermite {
             let i = i as usize;
             *g = hg.eval_at(yg, i, s);
             *e = ha.eval_at(ya, i, s) - *g;
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use super::{Hermite, Located};
-    use pulp::x86::V3;
-    use pulp::{f64x4, Simd};
-
-    /// One signal's interpolant at four offsets `s` of interval `i`, lane by lane
-    /// [`Hermite::eval_at`]: `y + d z`, `z *= s`, `+ c1 z`, `z *= s`, `+ c0 z`.
-    #[inline(always)]
-    fn eval4(simd: V3, h: &Hermite, y: &[f64], i: usize, s: f64x4) -> f64x4 {
-        let [d, c1, c0] = h.pieces[i - h.lo];
-        let mut z = s;
-        let mut res = simd.add_f64s(simd.splat_f64s(y[i]), simd.mul_f64s(simd.splat_f64s(d), z));
-        z = simd.mul_f64s(z, s);
-        res = simd.add_f64s(res, simd.mul_f64s(simd.splat_f64s(c1), z));
-        z = simd.mul_f64s(z, s);
-        simd.add_f64s(res, simd.mul_f64s(simd.splat_f64s(c0), z))
-    }
-
-    /// [`Hermite::eval_diff_into`] by runs of points in one interval, four at a time
-    /// (a run's last few padded with its last offset, the extra lanes not stored).
-    #[inline(always)]
-    pub(super) fn eval_diff(
-        simd: V3,
-        (ha, ya): (&Hermite, &[f64]),
-        (hg, yg): (&Hermite, &[f64]),
-        at: &Located,
-        goal_out: &mut [f64],
-        diff_out: &mut [f64],
-    ) {
-        let n = at.interval.len().min(goal_out.len()).min(diff_out.len());
-        let mut k = 0;
-        while k < n {
-            let iv = at.interval[k];
-            let mut end = k + 1;
-            while end < n && at.interval[end] == iv {
-                end += 1;
-            }
-            let i = iv as usize;
-            while k < end {
-                let m = (end - k).min(4);
-                let mut s = [at.offset[end - 1]; 4];
-                s[..m].copy_from_slice(&at.offset[k..k + m]);
-                let s: f64x4 = pulp::cast(s);
-                let g = eval4(simd, hg, yg, i, s);
-                let e = simd.sub_f64s(eval4(simd, ha, ya, i, s), g);
-                let (g, e): ([f64; 4], [f64; 4]) = (pulp::cast(g), pulp::cast(e));
-                goal_out[k..k + m].copy_from_slice(&g[..m]);
-                diff_out[k..k + m].copy_from_slice(&e[..m]);
-                k += m;
-            }
         }
     }
 }
