@@ -4,14 +4,16 @@ The longest run of ``tests/data/borealtc-mini`` (ASPHALT/06: IMU at ~100 Hz, whe
 odometry at ~6.5 Hz, 24 windows of 1.7 s) is pushed 10 rows per sensor message,
 interleaved by time, then finished; timed per emitted window (features + prediction):
 
-- ``hexfeat``: :class:`hexfeat.MultiChannelStreamingClassifier` with the shipped RBF
-  model in Rust (:class:`hexfeat.KernelOvoSvm`);
+- ``hexfeat``: :class:`hexfeat.MultiChannelStreamingClassifier` with the shipped model
+  (:data:`~hexfeat.evaluation.borealtc.SHIPPED_MODEL`, Gaussian naive Bayes; the RBF SVM
+  until 2026-12-18) on the period features, in Rust;
 - ``baseline``: the same spec in NumPy/SciPy: each sensor's messages appended to a
   buffer, and once a window's samples are there, ``scipy.interpolate.PchipInterpolator``
   onto the window's grid, the NumPy reference of the 19 period features
   (``ref_period``) and the scikit-learn pipeline's ``predict``;
 - ``offline`` (context): the same windows offline, ``cut_windows`` + the model's
-  ``FeatureSet`` + ``decision_function`` and ``predict`` on the whole run (the period
+  ``FeatureSet`` + the model's scores (``decision_function``, where it has one) and
+  ``predict`` on the whole run (the period
   features of all windows in parallel).
 
 The stream runs in the core (``hexfeat_core::streaming::channels``); issue 17's budget is
@@ -39,9 +41,7 @@ from hexfeat.evaluation.borealtc import (
 from hexfeat.features.channels import cut_windows
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
-CASE = (
-    "MultiChannelStreamingClassifier: BorealTC run, 10-row messages, per window incl. RBF predict"
-)
+CASE = "MultiChannelStreamingClassifier: BorealTC run, 10-row messages, per window incl. predict"
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +136,9 @@ def test_channel_stream_offline(benchmark, setup):
     def offline() -> list:
         seg = cut_windows(rec, 1.7, 1.7, 100.0)
         X = model.features(seg)
-        model.decision_function(X)
+        scores = getattr(model, "decision_function", None)
+        if scores is not None:
+            scores(X)
         return list(model.predict(X))
 
     assert offline() == [r.label for r in _hexfeat(model, rec, setup[3])]
@@ -146,7 +148,7 @@ def test_channel_stream_offline(benchmark, setup):
         "offline",
         items=n,
         unit="window",
-        label="cut_windows + FeatureSet.transform + decision_function + predict",
+        label="cut_windows + FeatureSet.transform + predict",
     )
     out = benchmark(offline)
     assert len(out) == n
