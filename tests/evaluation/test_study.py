@@ -9,12 +9,12 @@ from typing import Any
 import numpy as np
 import pytest
 from sklearn.base import clone
-from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_score
 from sklearn.naive_bayes import GaussianNB
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+from sklearn.tree import DecisionTreeClassifier
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from hexfeat.errors import InputError, ModelError
@@ -127,8 +127,8 @@ def test_exports_to_rust_and_round_trips(tmp_path: Path) -> None:
     back = GaitModels.load(tmp_path / "gaits.json")
     np.testing.assert_array_equal(back.predict(Xg), clf.predict(Xg))
     assert back.models[0.0].feature_names == ["a", "b", "c"]
-    with pytest.raises(ModelError, match="LogisticRegression"):
-        export_estimator(LogisticRegression().fit(X, y))
+    with pytest.raises(ModelError, match="DecisionTreeClassifier"):
+        export_estimator(DecisionTreeClassifier().fit(X, y))
 
 
 def _informative(n: int = 300, seed: int = 1) -> tuple[np.ndarray, np.ndarray, list[str]]:

@@ -40,7 +40,7 @@ def _reader(imu_path: str) -> MultiChannelRecording:
 
 
 @pytest.fixture(scope="module")
-def shipped() -> tuple[hexfeat.KernelOvoSvm, list[str]]:
+def shipped() -> tuple[hexfeat.GaussianNaiveBayes, list[str]]:
     runs = read_borealtc(MINI)
     model = export_shipped_model(borealtc_windows(runs))
     logs = sorted(str(p) for p in MINI.glob("*/imu_*.csv"))
@@ -48,7 +48,7 @@ def shipped() -> tuple[hexfeat.KernelOvoSvm, list[str]]:
 
 
 def test_rows_equal_the_feature_set_and_the_model(
-    shipped: tuple[hexfeat.KernelOvoSvm, list[str]], tmp_path: Path
+    shipped: tuple[hexfeat.GaussianNaiveBayes, list[str]], tmp_path: Path
 ) -> None:
     model, logs = shipped
     bad = str(tmp_path / "imu_99.csv")
@@ -70,14 +70,16 @@ def test_rows_equal_the_feature_set_and_the_model(
         np.testing.assert_array_equal(rows["start_s"].to_numpy(), seg.start_times)
         np.testing.assert_array_equal(rows[names].to_numpy(), X)
         np.testing.assert_array_equal(rows["prediction"].to_numpy(dtype=str), model.predict(X))
+        # the shipped model is naive Bayes: no decision_function, so its probabilities
+        assert not hasattr(model, "decision_function")
+        proba = model.predict_proba(X)
         np.testing.assert_array_equal(
-            rows[[f"decision_{k}" for k in range(model.decision_function(X).shape[1])]].to_numpy(),
-            model.decision_function(X),
+            rows[[f"proba_{k}" for k in range(proba.shape[1])]].to_numpy(), proba
         )
         assert set(rows["terrain"]) == {Path(log).parent.name}
 
 
-def test_a_feature_set_training_set(shipped: tuple[hexfeat.KernelOvoSvm, list[str]]) -> None:
+def test_a_feature_set_training_set(shipped: tuple[hexfeat.GaussianNaiveBayes, list[str]]) -> None:
     model, logs = shipped
     fs = model.feature_set
     assert fs is not None
@@ -88,7 +90,7 @@ def test_a_feature_set_training_set(shipped: tuple[hexfeat.KernelOvoSvm, list[st
 
 
 def test_feature_set_jobs_refuse_what_they_cannot_read(
-    shipped: tuple[hexfeat.KernelOvoSvm, list[str]], tmp_path: Path
+    shipped: tuple[hexfeat.GaussianNaiveBayes, list[str]], tmp_path: Path
 ) -> None:
     model, logs = shipped
     fs = model.feature_set
@@ -103,7 +105,7 @@ def test_feature_set_jobs_refuse_what_they_cannot_read(
 
 
 def test_cli_extract_of_bags_through_a_feature_set_model(
-    shipped: tuple[hexfeat.KernelOvoSvm, list[str]],
+    shipped: tuple[hexfeat.GaussianNaiveBayes, list[str]],
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:

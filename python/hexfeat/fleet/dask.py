@@ -29,7 +29,9 @@ config.window_s``), ``terrain`` and ``location`` (the log's labels: its metadata
 ``labels``), then either the features (one float64 column per name of
 ``config.feature_names()``) or, with a ``model``, ``prediction`` and the decision
 values ``decision_0 ... decision_{k-1}`` (column ``p`` of ``model.decision_function``;
-for :class:`~hexfeat.LinearOvoSvm` the pair ``model.pairs[p]``), plus the features
+for :class:`~hexfeat.LinearOvoSvm` the pair ``model.pairs[p]``; a model without
+``decision_function``, e.g. naive Bayes, gives ``proba_0 ... proba_{c-1}``, its
+``predict_proba`` in the order of ``classes_``), plus the features
 too with ``with_features=True``. Windows are those of :func:`hexfeat.recording_features`
 (same config, ``hop`` and ``on_phase_error``): the rows of a log equal its
 ``recording_features`` row for row.
@@ -66,7 +68,8 @@ fail the job. An unexpected exception (a bug) does fail it.
 The model
 ---------
 ``model`` is an exported model (:class:`~hexfeat.LinearOvoSvm` or any object with
-``predict``, ``decision_function`` and ``config``) or the path of a model file (read
+``predict``, ``decision_function`` or ``predict_proba``, and ``config`` or ``feature_set``)
+or the path of a model file (read
 with :func:`hexfeat.load_model`, any model kind). It
 travels to the workers once: with a distributed client it is scattered with
 ``broadcast=True`` (one copy per worker), otherwise it is one node of the task graph
@@ -193,12 +196,16 @@ def _model(model: Any) -> Any:
         return None
     if isinstance(model, (str, os.PathLike)):
         model = load_model(model)
-    for attr in ("predict", "decision_function"):
-        if not callable(getattr(model, attr, None)):
-            raise ModelError(
-                f"model: expected an exported hexfeat model (with predict, decision_function "
-                f"and config) or its file, got {type(model).__name__} without {attr}"
-            )
+    missing = None
+    if not callable(getattr(model, "predict", None)):
+        missing = "predict"
+    elif _score_kind(model) is None:
+        missing = "decision_function or predict_proba"
+    if missing is not None:
+        raise ModelError(
+            f"model: expected an exported hexfeat model (with predict, decision_function or "
+            f"predict_proba, and config) or its file, got {type(model).__name__} without {missing}"
+        )
     if not isinstance(getattr(model, "config", None), FeatureConfig) and not isinstance(
         getattr(model, "feature_set", None), FeatureSet
     ):
@@ -207,6 +214,22 @@ def _model(model: Any) -> Any:
             "cannot make its features"
         )
     return model
+
+
+def _score_kind(model: Any) -> str | None:
+    """The model's scores in the rows: ``"decision"`` (``decision_function``) where it
+    has one, else ``"proba"`` (``predict_proba``), else None."""
+    if callable(getattr(model, "decision_function", None)):
+        return "decision"
+    if callable(getattr(model, "predict_proba", None)):
+        return "proba"
+    return None
+
+
+def _scores(model: Any, X: Any) -> Any:
+    if _score_kind(model) == "decision":
+        return model.decision_function(X)
+    return model.predict_proba(X)
 
 
 def _config(config: Any, model: Any) -> Features:
@@ -341,6 +364,7 @@ class _Job:
     predict: bool
     classes: tuple[Any, ...] = ()
     n_decisions: int = 0
+    score_kind: str = "decision"
     window_s: float | None = None  # a feature-set job's windows (None: the servo config's)
 
     @property
@@ -453,7 +477,7 @@ def _frame(
         classes = np.asarray(job.classes)
         if n and model is not None:
             pred = np.asarray(model.predict(X))
-            dec = np.asarray(model.decision_function(X), dtype=np.float64).reshape(n, -1)
+            dec = np.asarray(_scores(model, X), dtype=np.float64).reshape(n, -1)
         else:
             pred = classes[:0]
             dec = np.empty((0, job.n_decisions))
@@ -461,7 +485,7 @@ def _frame(
             pd.array(pred.tolist(), dtype="string") if classes.dtype.kind == "U" else pred
         )
         for k in range(job.n_decisions):
-            cols[f"decision_{k}"] = dec[:, k]
+            cols[f"{job.score_kind}_{k}"] = dec[:, k]
     if job.with_features:
         feats = pd.DataFrame(np.asarray(X, dtype=np.float64), columns=_names(job.config))
         return pd.concat([pd.DataFrame(cols), feats], axis=1)
@@ -605,9 +629,11 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
             hop = _hop(float(m.metadata["hop_s"]))
     classes: tuple[Any, ...] = ()
     n_dec = 0
+    kind = "decision"
     if m is not None:
         classes = tuple(np.asarray(m.classes_).tolist())
-        probe = np.asarray(m.decision_function(np.zeros((1, int(m.n_features_in_)))))
+        kind = _score_kind(m) or kind
+        probe = np.asarray(_scores(m, np.zeros((1, int(m.n_features_in_)))))
         n_dec = int(probe.reshape(1, -1).shape[1])
     job = _Job(
         config=cfg,
@@ -619,6 +645,7 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
         predict=m is not None,
         classes=classes,
         n_decisions=n_dec,
+        score_kind=kind,
         window_s=window_s,
     )
     cl = _client(client)
