@@ -65,6 +65,7 @@
 
 pub mod error;
 pub mod features;
+pub mod io;
 pub mod model;
 pub mod robot;
 pub mod streaming;
@@ -82,6 +83,9 @@ pub use features::channel_blocks::{phase_bin_block, spectrum_block};
 pub use features::config::FeatureConfig;
 pub use features::featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
 pub use features::featureset_batch::feature_set_segments;
+pub use features::featureset_desc::{ExtractorDesc, FeatureSetDesc};
+pub use features::window_rule::{feature_set_windows, WindowRule};
+pub use io::{ChannelRecording, Sensor};
 pub use features::layout::Layout;
 pub use features::period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,

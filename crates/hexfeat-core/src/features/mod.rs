@@ -4,9 +4,11 @@
 //! multi-channel resampling and window rule, and feature sets over any channel.
 
 pub mod channel_blocks;
+pub mod channel_pattern;
 pub mod config;
 pub mod featureset;
 pub mod featureset_batch;
+pub mod featureset_desc;
 pub mod layout;
 pub mod pchip;
 pub mod period;
