@@ -88,7 +88,7 @@ def test_borealtc_runs_stream_as_offline(boreal, tmp_path):
         )
         assert stream.window_s == 1.7 and stream.hop == 1.7 and stream.rate_hz == 100.0
         res = stream_all(stream, messages(rec, rng, 40))
-        assert_equal_offline(loaded, res, cut_windows(rec, 1.7, 1.7, 100.0))
+        assert_equal_offline(loaded, res, cut_windows(rec, 1.7, 1.7, 100.0, grid="common"))
         # memory: about one window of each sensor, not the run
         assert stream.buffered_rows["imu"] <= 200
 
@@ -100,7 +100,7 @@ def test_borealtc_overlapping_windows_one_sample_at_a_time(boreal):
         model, sensors_of(rec), 1.7, 0.45, keep_features=True
     )
     res = stream_all(stream, messages(rec, np.random.default_rng(1), 1))
-    assert_equal_offline(model, res, cut_windows(rec, 1.7, 0.45, 100.0))
+    assert_equal_offline(model, res, cut_windows(rec, 1.7, 0.45, 100.0, grid="common"))
 
 
 # -- simulated: three sensors at different rates, three extractors ---------------------
@@ -138,7 +138,7 @@ def sim():
         ],
         rate_hz=50.0,
     )
-    segs = [cut_windows(r, FS["window_s"], FS["hop_s"], 50.0) for r in recs.values()]
+    segs = [cut_windows(r, FS["window_s"], FS["hop_s"], 50.0, grid="common") for r in recs.values()]
     X, names = fs.transform(segs)
     y = np.concatenate([[g] * len(s) for (g, _), s in zip(recs, segs, strict=True)])
     meta = {"window_s": "1.0", "hop_s": "0.5"}
@@ -163,7 +163,7 @@ def sim():
 def test_simulated_runs_stream_as_offline_in_random_chunks(sim, seed, most):
     recs, nb, lin = sim[:3]
     rec = recs[("rubber", 1)]
-    seg = cut_windows(rec, 1.0, 0.5, 50.0)
+    seg = cut_windows(rec, 1.0, 0.5, 50.0, grid="common")
     for model in (nb, lin):
         stream = hexfeat.MultiChannelStreamingClassifier(model, sensors_of(rec), keep_features=True)
         res = stream_all(stream, messages(rec, np.random.default_rng(seed), most))
@@ -198,7 +198,7 @@ def test_gap_skips_the_windows_over_it(sim):
         nb, sensors_of(rec), max_gap=0.5, keep_features=True
     )
     res = stream_all(stream, messages(gapped, np.random.default_rng(0), 7))
-    seg = cut_windows(gapped, 1.0, 0.5, 50.0)
+    seg = cut_windows(gapped, 1.0, 0.5, 50.0, grid="common")
     X = nb.features(seg)
     gaps = [r for r in res if r.skipped]
     assert len(gaps) == 1 and gaps[0].reason == "gap" and "imu" in gaps[0].message
@@ -327,7 +327,7 @@ def test_classify_command_streams_sensor_csvs(boreal, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "windows classified" in text
     got = json.loads(out.read_text())
-    seg = cut_windows(run.recording, 1.7, 1.7, 100.0)
+    seg = cut_windows(run.recording, 1.7, 1.7, 100.0, grid="common")
     assert [w["window_label"] for w in got["windows"]] == list(model.predict_features(seg))
     assert got["summary"]["windows_classified"] == len(seg)
     # a servo-style LOG for a feature-set model is refused with the form it needs
@@ -350,7 +350,7 @@ def test_sensors_starting_and_ending_at_other_times(sim):
             Sensor("pressure", pres.t[late], pres.data[late], pres.channels),
         ]
     )
-    seg = cut_windows(shifted, 1.0, 0.5, 50.0)
+    seg = cut_windows(shifted, 1.0, 0.5, 50.0, grid="common")
     assert seg.start_times[0] > 1.3
     for model in (nb, lin):
         stream = hexfeat.MultiChannelStreamingClassifier(model, sensors_of(rec), keep_features=True)

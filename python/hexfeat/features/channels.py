@@ -354,21 +354,24 @@ def cut_windows(
     window_s: float,
     hop_s: float | None = None,
     rate_hz: float | None = None,
-    grid: str = "common",
+    grid: str = "window",
 ) -> Segments:
     """Fixed windows of ``round(window_s * rate)`` grid samples every ``hop_s`` (default
     ``window_s``: non-overlapping).
 
-    ``grid="common"``: window ``m`` starts on sample ``round(m * hop_s * rate)`` of the
-    common grid ``t0 + k / rate``, i.e. at about ``t0 + m * hop_s``, and exists while it
-    ends inside the grid. ``grid="window"``: the window rule (docs/architecture.md,
-    Best's servo rule): window ``m`` starts at ``t_m = t0 + m * hop_s``, exists while
-    ``t_m + window_s <= t1``, and every channel is interpolated at its own grid ``t_m +
-    k / rate`` (slopes once per recording); the segments are the windows stacked
-    (``x`` holds ``window_s / hop_s`` times the grid when windows overlap). On it the
+    ``grid="window"`` (the default): the window rule (docs/architecture.md, Best's servo
+    rule): window ``m`` starts at ``t_m = t0 + m * hop_s``, exists while ``t_m +
+    window_s <= t1``, and every channel is interpolated at its own grid ``t_m + k /
+    rate`` (slopes once per recording); the segments are the windows stacked (``x``
+    holds ``window_s / hop_s`` times the grid when windows overlap). On it the
     :class:`~hexfeat.features.featureset.ServoError` block is ``recording_features``
-    bit for bit. Windows carry the label in force at their start when the recording has
-    labels.
+    bit for bit, and it is :meth:`~hexfeat.features.featureset.FeatureSet.transform_recording`'s
+    rule. ``grid="common"``: window ``m`` starts on sample ``round(m * hop_s * rate)``
+    of the common grid ``t0 + k / rate``, i.e. at about ``t0 + m * hop_s``, and exists
+    while it ends inside the grid: the rule of the multi-channel stream for sets without
+    a ``ServoError`` block (the two differ by float rounding when ``hop_s * rate`` is a
+    whole number, by up to half a sample in the start otherwise). Windows carry the
+    label in force at their start when the recording has labels.
     """
     w = positive_number("window_s", window_s)
     hop = w if hop_s is None else positive_number("hop_s", hop_s)
@@ -399,6 +402,11 @@ def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float)
     except WindowError:
         # shorter than one window: no segment, as on the common grid
         x, starts = np.empty((0, len(rec.channels))), np.empty(0)
+    except ConfigError as exc:
+        text = str(exc)
+        if text.startswith("hop:"):  # the core's rule names the servo path's argument
+            raise ConfigError(f"hop_s:{text[4:]}") from None
+        raise
     m = starts.size
     t = (starts[:, None] + np.arange(n)[None, :] / rate).reshape(-1)
     labels = rec.labels_at(starts) if rec.label_times is not None else None
