@@ -1,5 +1,14 @@
-"""CI check of the Rust example: write a model and a recording CSV, run the binary on
-the CSV (as a path and on stdin), and compare its lines with hexfeat's Python stream.
+"""CI check of the Rust example.
+
+1. Servo: write a model and a recording CSV, run the binary on the CSV (as a path and on
+   stdin), and compare its lines with hexfeat's Python stream.
+2. Any sensor: fit naive Bayes (with and without a novelty score), linear and RBF SVMs
+   and logistic regression on the BorealTC-mini windows (10 channels, 190 period
+   features), export each, run the binary on runs' sensor CSVs (``imu=... pro=...``),
+   and compare its labels with Python's predictions for the same windows
+   (``model.predict(fs.transform(cut_windows(rec, 1.7, 1.7))[0])``).
+3. Errors: an unknown model format, a recording without a channel the feature set
+   needs, a block only Python computes: exit status 1 and a one-line message, no panic.
 
     python3 examples/classify-csv/ci_check.py target/release/hexfeat-classify-csv
 """
@@ -11,9 +20,136 @@ import sys
 import tempfile
 from pathlib import Path
 
+from sklearn.linear_model import LogisticRegression
+from sklearn.naive_bayes import GaussianNB
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
 import hexfeat
 from hexfeat import synthetic
+from hexfeat.evaluation.borealtc import (
+    borealtc_windows,
+    default_feature_set,
+    read_borealtc,
+    transfer_feature_set,
+)
+from hexfeat.features.channels import cut_windows
 from hexfeat.io.recording import Recording, read_recording, write_recording
+from hexfeat.models.exported import export_sklearn
+
+MINI = Path(__file__).resolve().parents[2] / "tests" / "data" / "borealtc-mini"
+
+
+def _run(binary: str, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([binary, *args], capture_output=True, text=True, check=False)
+
+
+def check_feature_set_models(binary: str) -> int:
+    """Every exported model family on BorealTC-mini, the example against Python."""
+    runs = read_borealtc(MINI)
+    w = borealtc_windows(runs, default_feature_set())
+    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
+    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
+    families = {
+        "naive Bayes": GaussianNB(),
+        "linear SVM": make_pipeline(StandardScaler(), SVC(kernel="linear", C=0.1)),
+        "RBF SVM": make_pipeline(StandardScaler(), SVC(kernel="rbf")),
+        "logistic regression": make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000)),
+    }
+    failures = 0
+    n_windows = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        models = {}
+        for name, est in families.items():
+            models[name] = export_sklearn(
+                est.fit(w.X, w.y), feature_names=w.names, feature_set=fs, metadata=meta
+            )
+        models["naive Bayes + novelty"] = hexfeat.with_novelty(
+            models["naive Bayes"], w.X, w.y, w.groups
+        )
+        for name, model in models.items():
+            path = Path(tmp) / "model.json"
+            model.save(path)
+            for run in runs[::3]:
+                files = {
+                    s.name: MINI / run.terrain / f"{s.name}_{run.run}.csv"
+                    for s in run.recording.sensors
+                }
+                seg = cut_windows(run.recording, w.window_s, w.hop_s, fs.rate_hz)
+                X, _ = fs.transform(seg)
+                if name.endswith("novelty"):
+                    labels = model.predict_or_unknown(X)
+                else:
+                    labels = model.predict(X)
+                want = [
+                    f"{t:.3f} {t + w.window_s:.3f} {lab}"
+                    for t, lab in zip(seg.start_times.tolist(), labels.tolist(), strict=True)
+                ]
+                got = _run(binary, str(path), *(f"{k}={v}" for k, v in files.items()))
+                if got.returncode != 0 or got.stdout.splitlines() != want:
+                    failures += 1
+                    print(
+                        f"classify-csv differs from Python ({name}, {run.group}):", file=sys.stderr
+                    )
+                    print(f"  stderr: {got.stderr.strip()}", file=sys.stderr)
+                    for a, b in zip(got.stdout.splitlines(), want, strict=False):
+                        if a != b:
+                            print(f"  rust:   {a}\n  python: {b}", file=sys.stderr)
+                n_windows += len(want)
+        kinds = sorted({type(m).__name__ for m in models.values()})
+        print(
+            f"classify-csv: {n_windows} BorealTC windows over {len(models)} models "
+            f"({', '.join(kinds)}), equal to Python's predictions"
+            if not failures
+            else f"classify-csv: {failures} runs differ"
+        )
+        failures += check_errors(binary, Path(tmp), runs, models["naive Bayes"])
+    return failures
+
+
+def check_errors(binary: str, tmp: Path, runs, model) -> int:
+    """Clear one-line errors with exit status 1, never a panic."""
+    run = runs[0]
+    imu = f"imu={MINI / run.terrain / f'imu_{run.run}.csv'}"
+    pro = f"pro={MINI / run.terrain / f'pro_{run.run}.csv'}"
+    good = tmp / "good.json"
+    model.save(good)
+    unknown = tmp / "forest.json"
+    unknown.write_text(good.read_text().replace("hexfeat-gaussian-nb", "hexfeat-forest", 1))
+    w = borealtc_windows(runs[:4], transfer_feature_set())
+    transfer = export_sklearn(
+        GaussianNB().fit(w.X, w.y),
+        feature_names=w.names,
+        feature_set=hexfeat.FeatureSet.from_dict(w.feature_set),
+        metadata={"window_s": "1.7", "hop_s": "1.7"},
+    )
+    transfer_path = tmp / "transfer.json"
+    transfer.save(transfer_path)
+    cases = [
+        ("unknown format", [str(unknown), imu, pro], "hexfeat-forest"),
+        ("missing channels", [str(good), imu], 'pattern "pro.*" matches no channel'),
+        ("a Python-only block", [str(transfer_path), imu, pro], "GravityAligned"),
+        ("a malformed argument", [str(good), "imu_02.csv", pro], "NAME=FILE.csv"),
+    ]
+    failures = 0
+    for what, args, needle in cases:
+        got = _run(binary, *args)
+        lines = got.stderr.strip().splitlines()
+        if (
+            got.returncode != 1
+            or len(lines) != 1
+            or needle not in lines[0]
+            or "panic" in got.stderr
+        ):
+            failures += 1
+            print(
+                f"classify-csv, {what}: status {got.returncode}, stderr {got.stderr!r}",
+                file=sys.stderr,
+            )
+    if not failures:
+        print(f"classify-csv: {len(cases)} bad inputs refused with one-line errors")
+    return failures
 
 
 def main(binary: str) -> int:
@@ -51,7 +187,7 @@ def main(binary: str) -> int:
                 print(f"  rust:   {a}\n  python: {b}", file=sys.stderr)
         return 1
     print(f"classify-csv: {len(want)} windows, equal to hexfeat.StreamingClassifier")
-    return 0
+    return 1 if check_feature_set_models(binary) else 0
 
 
 if __name__ == "__main__":

@@ -84,8 +84,6 @@ pub use features::config::FeatureConfig;
 pub use features::featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
 pub use features::featureset_batch::feature_set_segments;
 pub use features::featureset_desc::{ExtractorDesc, FeatureSetDesc};
-pub use features::window_rule::{feature_set_windows, WindowRule};
-pub use io::{ChannelRecording, Sensor};
 pub use features::layout::Layout;
 pub use features::period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
@@ -94,6 +92,8 @@ pub use features::period::{
 pub use features::recording::{PhaseErrors, RecordingFeatures};
 pub use features::servo_log::ServoLog;
 pub use features::window::{WindowExtractor, WindowScratch};
+pub use features::window_rule::{feature_set_windows, WindowRule};
+pub use io::{ChannelRecording, Sensor};
 pub use model::any_model::{AnyModel, SavedModel};
 pub use model::classifier::Classifier;
 pub use model::classifier::{Label, Scaler};

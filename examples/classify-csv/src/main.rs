@@ -1,23 +1,37 @@
-//! `hexfeat-classify-csv MODEL [CSV]`: classify a hexfeat recording CSV (a path, or
-//! stdin when absent or `-`) with a model file written by `LinearOvoSvm.save` /
-//! `TerrainClassifier.export`, streaming it row by row through the core's
-//! `StreamingClassifier`, with no Python. One line per window on stdout:
+//! `hexfeat-classify-csv MODEL [LOG...]`: classify a recording with any model file
+//! hexfeat exports (`LinearOvoSvm`, `KernelOvoSvm`, `GaussianNaiveBayes`,
+//! `LogisticRegression`, per-gait models' files; `load_model` in Python reads the same),
+//! with no Python. One line per window on stdout:
 //!
 //! ```text
 //! <t_start> <t_end> <label>
 //! <t_start> <t_end> skipped <reason>: <message>
 //! ```
 //!
-//! The CSV is the `hexfeat-recording` format (`docs/streaming.md`): `# key: value`
-//! metadata lines, a header of `t` or `t_<servo>` and `goal_<servo>`, `actual_<servo>`
-//! columns, one row per sample. Errors go to stderr with exit status 1 (2 for usage).
+//! - A servo-feature model (a file with a feature `config`): LOG is one hexfeat
+//!   recording CSV (a path, or stdin when absent or `-`), the `hexfeat-recording` format
+//!   (docs/streaming.md: `# key: value` metadata lines, a header of `t` or `t_<servo>`
+//!   and `goal_<servo>`, `actual_<servo>` columns, one row per sample), streamed row by
+//!   row through the core's `StreamingClassifier`, as `hexfeat.StreamingClassifier`.
+//! - A feature-set model (a file with a `feature_set`, e.g. the BorealTC model of
+//!   `hexfeat evaluate-borealtc --export`): LOG is one `NAME=FILE.csv` per sensor (a
+//!   sensor CSV `time,CH1,...`, e.g. `imu=imu_02.csv pro=pro_02.csv`) or one servo
+//!   recording CSV for a set with a `ServoError` block; every window of the window rule
+//!   (`window_s`, `hop_s` from the model's metadata) is classified ([`channels`]), as
+//!   `model.predict(fs.transform(cut_windows(rec, window_s, hop_s))[0])` in Python.
+//!
+//! Errors (an unknown model format, a feature-set block only Python computes, a channel
+//! pattern matching none of the recording's channels, a malformed CSV) go to stderr
+//! with exit status 1 (2 for usage); nothing panics.
+
+mod channels;
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
 use std::process::ExitCode;
 
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
-use hexfeat_core::{Classifier, ModelFile, WindowExtractor};
+use hexfeat_core::{Classifier, SavedModel, WindowExtractor};
 
 /// Rows pushed at once: a robot's read loop hands over a few samples at a time.
 const CHUNK_ROWS: usize = 16;
@@ -93,11 +107,15 @@ fn print(
     Ok(())
 }
 
-fn run(model_path: &str, input: Box<dyn Read>, label: &str) -> Result<usize, String> {
-    let file = ModelFile::load(Path::new(model_path)).map_err(|e| e.to_string())?;
-    let config = file
-        .config
-        .ok_or_else(|| format!("{model_path}: the model has no feature config"))?;
+fn run(
+    file: SavedModel,
+    model_path: &str,
+    input: Box<dyn Read>,
+    label: &str,
+) -> Result<usize, String> {
+    let config = file.config.ok_or_else(|| {
+        format!("{model_path}: the model carries neither a feature config nor a feature set, so nothing says how to compute its features")
+    })?;
     let n_servos = config.n_servos;
     let hop = config.gait_period;
     let extractor = WindowExtractor::new(config).map_err(|e| e.to_string())?;
@@ -107,7 +125,7 @@ fn run(model_path: &str, input: Box<dyn Read>, label: &str) -> Result<usize, Str
         smoothing: None,
         keep_features: false,
     };
-    let mut stream = StreamingClassifier::new(Box::new(file.svm), extractor, options)
+    let mut stream = StreamingClassifier::new(Box::new(file.model), extractor, options)
         .map_err(|e| e.to_string())?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -182,34 +200,48 @@ fn run(model_path: &str, input: Box<dyn Read>, label: &str) -> Result<usize, Str
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (model, csv) = match args.as_slice() {
-        [m] => (m.as_str(), "-"),
-        [m, c] => (m.as_str(), c.as_str()),
-        _ => {
-            eprintln!("usage: hexfeat-classify-csv MODEL.json [RECORDING.csv | -]");
-            return ExitCode::from(2);
-        }
+    let Some((model_path, logs)) = args.split_first() else {
+        eprintln!(
+            "usage: hexfeat-classify-csv MODEL.json [RECORDING.csv | - | NAME=SENSOR.csv...]"
+        );
+        return ExitCode::from(2);
     };
-    let input: Box<dyn Read> = if csv == "-" {
-        Box::new(std::io::stdin())
+    let fail = |e: String| {
+        eprintln!("hexfeat-classify-csv: {e}");
+        ExitCode::from(1)
+    };
+    let model = match SavedModel::load(Path::new(model_path)) {
+        Ok(m) => m,
+        Err(e) => return fail(e.to_string()),
+    };
+    let done = if model.feature_set.is_some() {
+        let stdout = std::io::stdout();
+        channels::run(&model, logs, &mut stdout.lock())
     } else {
-        match std::fs::File::open(csv) {
-            Ok(f) => Box::new(f),
-            Err(e) => {
-                eprintln!("hexfeat-classify-csv: {csv}: {e}");
-                return ExitCode::from(1);
+        let csv = match logs {
+            [] => "-",
+            [c] => c.as_str(),
+            _ => {
+                eprintln!("usage: hexfeat-classify-csv SERVO_MODEL.json [RECORDING.csv | -] (a servo model reads one recording)");
+                return ExitCode::from(2);
             }
-        }
+        };
+        let input: Box<dyn Read> = if csv == "-" {
+            Box::new(std::io::stdin())
+        } else {
+            match std::fs::File::open(csv) {
+                Ok(f) => Box::new(f),
+                Err(e) => return fail(format!("{csv}: {e}")),
+            }
+        };
+        let label = if csv == "-" { "<stdin>" } else { csv };
+        run(model, model_path, input, label)
     };
-    let label = if csv == "-" { "<stdin>" } else { csv };
-    match run(model, input, label) {
+    match done {
         Ok(n) => {
             eprintln!("hexfeat-classify-csv: {n} results");
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!("hexfeat-classify-csv: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => fail(e),
     }
 }

@@ -49,10 +49,7 @@ fn set_of(body: &[char]) -> Option<(bool, Vec<(char, char)>)> {
         let mut chunks: Vec<Vec<char>> = Vec::new();
         let mut i = 0;
         let mut k = if body.first() == Some(&'!') { 2 } else { 1 };
-        loop {
-            let Some(p) = (k.min(body.len())..body.len()).find(|&p| body[p] == '-') else {
-                break;
-            };
+        while let Some(p) = (k.min(body.len())..body.len()).find(|&p| body[p] == '-') {
             chunks.push(body[i..p].to_vec());
             i = p + 1;
             k = p + 3;
@@ -274,6 +271,9 @@ mod tests {
         assert_eq!(resolve(&["imu.a*", "imu.*"], &chans).unwrap(), [1, 3, 0]);
         assert_eq!(resolve(&["pro.*", "*"], &chans).unwrap(), [2, 0, 1, 3]);
         let e = resolve(&["leg.*"], &chans).unwrap_err();
-        assert!(e.to_string().contains("\"leg.*\" matches no channel"), "{e}");
+        assert!(
+            e.to_string().contains("\"leg.*\" matches no channel"),
+            "{e}"
+        );
     }
 }

@@ -69,7 +69,10 @@ pub enum ExtractorDesc {
         phase_servo: usize,
     },
     /// A kind the core does not compute (a Python extractor), with its whole entry.
-    Other { kind: String, entry: Value },
+    Other {
+        kind: String,
+        entry: Value,
+    },
 }
 
 #[derive(Deserialize)]
@@ -162,14 +165,20 @@ fn patterns(at: &str, p: &[String]) -> Result<()> {
 
 fn bins(at: &str, n: usize, lo: usize) -> Result<()> {
     if !(lo..=MAX_BINS).contains(&n) {
-        return Err(bad(at, format!("expected an integer from {lo} to {MAX_BINS}, got {n}")));
+        return Err(bad(
+            at,
+            format!("expected an integer from {lo} to {MAX_BINS}, got {n}"),
+        ));
     }
     Ok(())
 }
 
 fn positive(at: &str, v: f64) -> Result<()> {
     if !(v.is_finite() && v > 0.0) {
-        return Err(bad(at, format!("expected a positive finite number, got {v}")));
+        return Err(bad(
+            at,
+            format!("expected a positive finite number, got {v}"),
+        ));
     }
     Ok(())
 }
@@ -306,7 +315,10 @@ impl FeatureSetDesc {
             return Err(bad(".extractors", "must be a list"));
         };
         if list.is_empty() {
-            return Err(bad(".extractors", "expected one or more extractors, got none"));
+            return Err(bad(
+                ".extractors",
+                "expected one or more extractors, got none",
+            ));
         }
         let extractors = list
             .iter()
@@ -435,7 +447,11 @@ impl FeatureSetDesc {
             match e {
                 ExtractorDesc::PeriodStats { .. } => {
                     for &c in &r.channels {
-                        out.extend(PERIOD_FEATURE_NAMES.iter().map(|f| format!("{}.{f}", name(c))));
+                        out.extend(
+                            PERIOD_FEATURE_NAMES
+                                .iter()
+                                .map(|f| format!("{}.{f}", name(c))),
+                        );
                     }
                 }
                 ExtractorDesc::PhaseBins { n_bins, .. } => {
@@ -587,22 +603,32 @@ mod tests {
         let err = |v: Value| FeatureSetDesc::from_value(&v).unwrap_err().to_string();
         assert!(err(json!([])).starts_with("feature_set"));
         assert!(err(json!({"format": "x"})).starts_with("feature_set.format"));
-        let e = err(base(json!({"kind": "PeriodStats", "channels": ["a"], "extra": 1})));
+        let e = err(base(
+            json!({"kind": "PeriodStats", "channels": ["a"], "extra": 1}),
+        ));
         assert!(e.contains("extra"), "{e}");
-        let e = err(base(json!({"kind": "Spectrum", "channels": ["a"], "n_bins": 0})));
+        let e = err(base(
+            json!({"kind": "Spectrum", "channels": ["a"], "n_bins": 0}),
+        ));
         assert!(e.starts_with("feature_set.extractors[0].n_bins"), "{e}");
         let d = FeatureSetDesc::from_value(&base(
             json!({"kind": "GravityAligned", "channels": ["imu.ax"]}),
         ))
         .unwrap();
         let e = d.spec(&chans()).unwrap_err().to_string();
-        assert!(e.contains("\"GravityAligned\" is computed by the Python package"), "{e}");
+        assert!(
+            e.contains("\"GravityAligned\" is computed by the Python package"),
+            "{e}"
+        );
         let d = FeatureSetDesc::from_value(&base(
             json!({"kind": "PeriodStats", "channels": ["leg.*"]}),
         ))
         .unwrap();
         let e = d.spec(&chans()).unwrap_err().to_string();
-        assert!(e.starts_with("feature_set.extractors[0].channels: pattern \"leg.*\""), "{e}");
+        assert!(
+            e.starts_with("feature_set.extractors[0].channels: pattern \"leg.*\""),
+            "{e}"
+        );
         let d = FeatureSetDesc::from_value(&base(
             json!({"kind": "PeriodStats", "channels": ["imu.*", "imu.ax"]}),
         ))

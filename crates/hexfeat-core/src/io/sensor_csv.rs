@@ -110,7 +110,11 @@ fn checked(label: &str, s: Sensor) -> Result<Sensor> {
     if s.t.len() < 2 {
         return Err(io(
             label,
-            format!("sensor {:?}: at least 2 samples are needed, got {}", s.name, s.t.len()),
+            format!(
+                "sensor {:?}: at least 2 samples are needed, got {}",
+                s.name,
+                s.t.len()
+            ),
         ));
     }
     if let Some(k) = (1..s.t.len()).find(|&k| s.t[k] <= s.t[k - 1]) {
@@ -162,7 +166,11 @@ pub fn read_sensor_csv(path: &Path, name: &str, time_column: &str) -> Result<Sen
         if values.len() != width {
             return Err(io(
                 &label,
-                format!("line {}: expected {width} values, got {}", i + 1, values.len()),
+                format!(
+                    "line {}: expected {width} values, got {}",
+                    i + 1,
+                    values.len()
+                ),
             ));
         }
         t.push(number(&label, i + 1, values[0])?);
@@ -225,7 +233,12 @@ pub fn servo_csv_sensors(path: &Path) -> Result<ChannelRecording> {
         if values.len() != names.len() {
             return Err(io(
                 &label,
-                format!("line {}: expected {} values, got {}", i + 1, names.len(), values.len()),
+                format!(
+                    "line {}: expected {} values, got {}",
+                    i + 1,
+                    names.len(),
+                    values.len()
+                ),
             ));
         }
         rows.push(
@@ -240,7 +253,10 @@ pub fn servo_csv_sensors(path: &Path) -> Result<ChannelRecording> {
         let t: Vec<f64> = rows.iter().map(|r| r[tc]).collect();
         let pick = |k: usize| -> Vec<f64> {
             rows.iter()
-                .flat_map(|r| cols.iter().map(move |c| if k == 0 { r[c.1] } else { r[c.2] }))
+                .flat_map(|r| {
+                    cols.iter()
+                        .map(move |c| if k == 0 { r[c.1] } else { r[c.2] })
+                })
                 .collect()
         };
         vec![
@@ -333,7 +349,10 @@ mod tests {
             "t_a,goal_a,actual_a,t_b,goal_b,actual_b\n0,1,2,0.01,3,4\n0.1,5,6,0.11,7,8\n",
         );
         let rec = servo_csv_sensors(&p).unwrap();
-        assert_eq!(rec.channels(), ["s0.goal", "s0.actual", "s1.goal", "s1.actual"]);
+        assert_eq!(
+            rec.channels(),
+            ["s0.goal", "s0.actual", "s1.goal", "s1.actual"]
+        );
         assert_eq!(rec.sensors[1].t, [0.01, 0.11]);
         assert_eq!(rec.sensors[1].data, [3.0, 4.0, 7.0, 8.0]);
     }
