@@ -38,6 +38,7 @@ __all__ = [
     "phase_bin_block",
     "recording_features",
     "resample_sensors",
+    "resolve_channels",
     "rule_windows",
     "spectrum_block",
     "window_error",
@@ -457,7 +458,8 @@ def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tup
 def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...
 def rule_windows(
     times: list[_F64], data: list[_F64], window_s: float, hop_s: float, rate_hz: float
-) -> tuple[_F64, _F64]: ...
+) -> tuple[_F64, _F64, _F64]: ...
+def resolve_channels(patterns: list[str], channels: list[str]) -> list[int]: ...
 def feature_set_windows(
     spec: FeatureSetSpec,
     times: list[_F64],

@@ -56,7 +56,7 @@ mod _native {
     #[pymodule_export]
     use super::svm::PyLinearOvoSvm;
     #[pymodule_export]
-    use super::window_rule::{feature_set_windows_py, rule_windows_py};
+    use super::window_rule::{feature_set_windows_py, resolve_channels_py, rule_windows_py};
 
     use pyo3::prelude::*;
 

@@ -17,6 +17,12 @@ use crate::errors::{shape_error, BindResult};
 
 /// A 2-D and a 1-D float64 array returned together.
 type MatrixAndVector<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+/// The stacked windows, their starts and their rows' grid times.
+type WindowsAndTimes<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
 
 fn sensors<'a>(
     times: &'a [PyReadonlyArray1<'_, f64>],
@@ -43,7 +49,8 @@ fn sensors<'a>(
     Ok(out)
 }
 
-/// The windows of the rule, stacked: `(x (count * n, C), starts (count,))`.
+/// The windows of the rule, stacked: `(x (count * n, C), starts (count,), t (count *
+/// n,))`, `t` each row's grid time `starts[m] + k / rate`.
 #[pyfunction(name = "rule_windows")]
 pub fn rule_windows_py<'py>(
     py: Python<'py>,
@@ -52,13 +59,27 @@ pub fn rule_windows_py<'py>(
     window_s: f64,
     hop_s: f64,
     rate_hz: f64,
-) -> BindResult<MatrixAndVector<'py>> {
+) -> BindResult<WindowsAndTimes<'py>> {
     let sensors = sensors(&times, &data)?;
     let rule = WindowRule::new(window_s, hop_s, rate_hz)?;
     let w = release_gil(py, usize::MAX, || rule_windows(&sensors, &rule))?;
     let rows = w.starts.len() * w.n;
     let x = Array2::from_shape_vec((rows, w.n_channels), w.x).map_err(|e| shape_error("x", e))?;
-    Ok((x.into_pyarray(py), w.starts.into_pyarray(py)))
+    Ok((
+        x.into_pyarray(py),
+        w.starts.into_pyarray(py),
+        w.times.into_pyarray(py),
+    ))
+}
+
+/// The channels `patterns` select among `channels` (indices), as
+/// `hexfeat.features.featureset.resolve` selects them (`hexfeat_core::channel_pattern`,
+/// what a Rust program resolves a model file's feature set with).
+#[pyfunction(name = "resolve_channels")]
+pub fn resolve_channels_py(patterns: Vec<String>, channels: Vec<String>) -> BindResult<Vec<usize>> {
+    Ok(hexfeat_core::features::channel_pattern::resolve(
+        &patterns, &channels,
+    )?)
 }
 
 /// The features of `spec` over every window of the rule: `(X (n_windows, n_features),

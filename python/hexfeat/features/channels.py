@@ -396,19 +396,18 @@ def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float)
     rec.span  # noqa: B018  (the WindowError of no common span)
     n = round(w * rate)
     try:
-        x, starts = _native.rule_windows(
+        x, starts, t = _native.rule_windows(
             [s.t for s in rec.sensors], [s.data for s in rec.sensors], w, hop, rate
         )
     except WindowError:
         # shorter than one window: no segment, as on the common grid
-        x, starts = np.empty((0, len(rec.channels))), np.empty(0)
+        x, starts, t = np.empty((0, len(rec.channels))), np.empty(0), np.empty(0)
     except ConfigError as exc:
         text = str(exc)
         if text.startswith("hop:"):  # the core's rule names the servo path's argument
             raise ConfigError(f"hop_s:{text[4:]}") from None
         raise
     m = starts.size
-    t = (starts[:, None] + np.arange(n)[None, :] / rate).reshape(-1)
     labels = rec.labels_at(starts) if rec.label_times is not None else None
     return Segments(
         t=t,

@@ -15,6 +15,15 @@ thread_local! {
     static FEATURES: RefCell<FeatureScratch> = RefCell::new(FeatureScratch::default());
 }
 
+/// `run` with this thread's feature buffers (a fresh set if they are in use further up
+/// the stack): the FFT plans and buffers are made once per thread, not per rayon job.
+pub(crate) fn with_feature_scratch<R>(run: impl FnOnce(&mut FeatureScratch) -> R) -> R {
+    FEATURES.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => run(&mut scratch),
+        Err(_) => run(&mut FeatureScratch::default()),
+    })
+}
+
 /// The feature vectors of the windows `segments` of a recording on the grid, `x`
 /// row-major `(n_total, spec.n_channels())`: row-major `(segments.len(),
 /// spec.n_features())`, row `i` [`FeatureSetSpec::window_into`] of the rows
@@ -66,12 +75,7 @@ pub fn feature_set_segments(
         .enumerate()
         .filter_map(|(i, (row, s))| {
             let window = &x[s.start * c..(s.start + s.length) * c];
-            let mut run = |scratch: &mut FeatureScratch| spec.window_into(window, scratch, row);
-            FEATURES
-                .with(|cell| match cell.try_borrow_mut() {
-                    Ok(mut scratch) => run(&mut scratch),
-                    Err(_) => run(&mut FeatureScratch::default()),
-                })
+            with_feature_scratch(|scratch| spec.window_into(window, scratch, row))
                 .err()
                 .map(|e| (i, e))
         })

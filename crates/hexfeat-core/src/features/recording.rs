@@ -122,23 +122,34 @@ impl WindowExtractor {
                 n_features: f,
             });
         }
-        // Compact the kept rows in place.
-        let mut n_kept = 0;
-        for (m, &k) in keep.iter().enumerate() {
-            if k {
-                if n_kept != m {
-                    features.copy_within(m * f..(m + 1) * f, n_kept * f);
-                    starts[n_kept] = starts[m];
-                }
-                n_kept += 1;
-            }
-        }
-        features.truncate(n_kept * f);
-        starts.truncate(n_kept);
+        compact_kept(&mut features, &mut starts, &keep, f);
         Ok(RecordingFeatures {
             features,
             starts,
             n_features: f,
         })
     }
+}
+
+/// Keep the rows `m` of `features` (`f` wide) and `starts` whose `keep[m]` holds, in
+/// order, in place: the one compaction of the windows a phase error left out
+/// (`recording_features` and the window rule's `feature_set_windows`).
+pub(crate) fn compact_kept(
+    features: &mut Vec<f64>,
+    starts: &mut Vec<f64>,
+    keep: &[bool],
+    f: usize,
+) {
+    let mut n_kept = 0;
+    for (m, &k) in keep.iter().enumerate() {
+        if k {
+            if n_kept != m {
+                features.copy_within(m * f..(m + 1) * f, n_kept * f);
+                starts[n_kept] = starts[m];
+            }
+            n_kept += 1;
+        }
+    }
+    features.truncate(n_kept * f);
+    starts.truncate(n_kept);
 }

@@ -219,30 +219,13 @@ impl WindowExtractor {
         // ~2e-7 s of resolution near 1.7e9 s, and `t0 + m * hop` would round to it;
         // see `Located::locate_sorted_at`), and a window is computed alike whichever
         // slice of the recording holds it.
-        let rel = |v: f64| (v - t0) - offset;
         window_grid(0.0, self.config.fs, n, &mut scratch.grid);
         let (g0, g1) = (scratch.grid[0], scratch.grid[n - 1]);
         scratch.error.resize(n * log.n_servos(), 0.0);
         scratch.goal.resize(n, 0.0);
         for s in 0..log.n_servos() {
             let t = log.times(s);
-            let (lo, hi) = (t[0], t[t.len() - 1]);
-            if !(g0 >= rel(lo) && g1 <= rel(hi)) {
-                let t_start = t0 + offset;
-                let (what, value) = if g0 < rel(lo) {
-                    ("first grid point", g0 + t_start)
-                } else {
-                    ("last grid point", g1 + t_start)
-                };
-                return Err(Error::OutOfSpan {
-                    arg: "t_start".into(),
-                    what: format!("window at t_start = {}: {what}", short(t_start)),
-                    value,
-                    lo,
-                    hi,
-                    column: format!(" of servo {s}'s timestamps"),
-                });
-            }
+            check_in_span(t, (t0, offset), (g0, g1), &format!("servo {s}"))?;
             // Shared timestamps: locate the grid once for all servos.
             if s == 0 || log.per_servo_times() {
                 scratch
@@ -523,4 +506,35 @@ impl WindowExtractor {
         self.phase(&mut scratch).map_err(|e| e.in_window(t_start))?;
         Ok((scratch.error, scratch.phase))
     }
+}
+
+/// A window's grid `[g0, g1]` (seconds after its start `t0 + offset`) lies inside the
+/// samples `t` (on the offsets `(t - t0) - offset`), else `OutOfSpan` naming the first or
+/// last grid point and `who` (`servo 3`, `sensor 1`): the one out-of-span rule of the
+/// servo path and the window rule.
+pub(crate) fn check_in_span(
+    t: &[f64],
+    (t0, offset): (f64, f64),
+    (g0, g1): (f64, f64),
+    who: &str,
+) -> Result<()> {
+    let rel = |v: f64| (v - t0) - offset;
+    let (lo, hi) = (t[0], t[t.len() - 1]);
+    if g0 >= rel(lo) && g1 <= rel(hi) {
+        return Ok(());
+    }
+    let t_start = t0 + offset;
+    let (what, value) = if g0 < rel(lo) {
+        ("first grid point", g0 + t_start)
+    } else {
+        ("last grid point", g1 + t_start)
+    };
+    Err(Error::OutOfSpan {
+        arg: "t_start".into(),
+        what: format!("window at t_start = {}: {what}", short(t_start)),
+        value,
+        lo,
+        hi,
+        column: format!(" of {who}'s timestamps"),
+    })
 }

@@ -20,11 +20,15 @@
 use rayon::prelude::*;
 
 use crate::error::{short, try_zeroed, Error, Result};
-use crate::features::featureset::{Block, FeatureScratch, FeatureSetSpec};
+use crate::features::featureset::{Block, FeatureSetSpec};
+use crate::features::featureset_batch::with_feature_scratch;
 use crate::features::pchip::{Hermite, Located};
+use crate::features::recording::compact_kept;
 use crate::features::recording::{PhaseErrors, MAX_OUTPUT_VALUES};
 use crate::features::resample::{span, SensorSamples};
-use crate::features::window::{window_count, window_grid, window_offset, window_origin};
+use crate::features::window::{
+    check_in_span, window_count, window_grid, window_offset, window_origin,
+};
 
 /// Window length, hop and grid rate of the rule; `n` grid samples per window.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,24 +190,7 @@ impl<'a> PreparedSensors<'a> {
         scratch.column.resize(n, 0.0);
         for (i, s) in self.sensors.iter().enumerate() {
             let t = s.t;
-            let rel = |v: f64| (v - t_ref) - offset;
-            let (lo, hi) = (t[0], t[t.len() - 1]);
-            if !(g0 >= rel(lo) && g1 <= rel(hi)) {
-                let t_start = t_ref + offset;
-                let (what, value) = if g0 < rel(lo) {
-                    ("first grid point", g0 + t_start)
-                } else {
-                    ("last grid point", g1 + t_start)
-                };
-                return Err(Error::OutOfSpan {
-                    arg: "t_start".into(),
-                    what: format!("window at t_start = {}: {what}", short(t_start)),
-                    value,
-                    lo,
-                    hi,
-                    column: format!(" of sensor {i}'s timestamps"),
-                });
-            }
+            check_in_span(t, (t_ref, offset), (g0, g1), &format!("sensor {i}"))?;
             let from = self.same_times_as[i];
             if from == i {
                 scratch.located[i].locate_sorted_at(t, t_ref, offset, &scratch.grid);
@@ -242,6 +229,9 @@ impl<'a> PreparedSensors<'a> {
 pub struct RuleWindows {
     pub x: Vec<f64>,
     pub starts: Vec<f64>,
+    /// The grid times of every stacked row, `starts[m] + k / rate` (what a `Segments`
+    /// holds as `t`; the interpolation itself is on the offsets).
+    pub times: Vec<f64>,
     pub n: usize,
     pub n_channels: usize,
 }
@@ -275,9 +265,15 @@ pub fn rule_windows(sensors: &[SensorSamples<'_>], rule: &WindowRule) -> Result<
             )
         },
     )?;
+    let starts: Vec<f64> = (0..count).map(|m| first + m as f64 * rule.hop_s).collect();
+    let times = starts
+        .iter()
+        .flat_map(|&s| (0..n).map(move |k| s + k as f64 / rule.rate_hz))
+        .collect();
     Ok(RuleWindows {
         x,
-        starts: (0..count).map(|m| first + m as f64 * rule.hop_s).collect(),
+        starts,
+        times,
         n,
         n_channels: c,
     })
@@ -335,8 +331,11 @@ pub fn feature_set_windows(
     let mut keep = vec![true; count];
     let (t_ref, frac) = window_origin(first);
     let skip = phase_errors == PhaseErrors::Skip;
+    // The feature buffers (FFT plans among them) are the thread's, kept from call to
+    // call as `feature_set_segments`' (a new plan per rayon job cost more than the
+    // features of a short recording).
     let one = |m: usize,
-               (rs, fs, x): &mut (RuleScratch, FeatureScratch, Vec<f64>),
+               (rs, x): &mut (RuleScratch, Vec<f64>),
                row: &mut [f64],
                kept: &mut bool|
      -> Option<(usize, Error)> {
@@ -344,7 +343,9 @@ pub fn feature_set_windows(
         x.resize(rule.n * prepared.n_channels(), 0.0);
         let done = prepared
             .window_into(&rule, (t_ref, offset), rs, x)
-            .and_then(|()| spec.window_into_at(x, t_ref + offset, fs, row));
+            .and_then(|()| {
+                with_feature_scratch(|fs| spec.window_into_at(x, t_ref + offset, fs, row))
+            });
         match done {
             Ok(()) => None,
             Err(e) if skip && is_phase_error(&e) => {
@@ -354,13 +355,7 @@ pub fn feature_set_windows(
             Err(e) => Some((m, e)),
         }
     };
-    let scratch = || {
-        (
-            RuleScratch::default(),
-            FeatureScratch::default(),
-            Vec::new(),
-        )
-    };
+    let scratch = || (RuleScratch::default(), Vec::new());
     let external = spec
         .blocks()
         .iter()
@@ -385,18 +380,7 @@ pub fn feature_set_windows(
         return Err(e);
     }
     let mut starts: Vec<f64> = (0..count).map(|m| first + m as f64 * hop_s).collect();
-    let mut n_kept = 0;
-    for (m, &k) in keep.iter().enumerate() {
-        if k {
-            if n_kept != m {
-                features.copy_within(m * f..(m + 1) * f, n_kept * f);
-                starts[n_kept] = starts[m];
-            }
-            n_kept += 1;
-        }
-    }
-    features.truncate(n_kept * f);
-    starts.truncate(n_kept);
+    compact_kept(&mut features, &mut starts, &keep, f);
     Ok(SetFeatures {
         features,
         starts,
