@@ -13,10 +13,11 @@ The report gives both per window and their ratio; a third row times the Rust ker
 alone (``hexfeat._native.period_features_batch`` of each run's grid, no feature set):
 issue 17's target is ``FeatureSet.transform`` within 1.3x of it.
 
-A second case times a window from the recordings themselves: ``cut_windows``
-(resampling both sensors onto the 100-Hz grid by PCHIP, cutting) and the transform,
-against SciPy's ``PchipInterpolator`` onto the same grid and ``ref_period``. Target
-(issue 17): <= 50 µs a window.
+A second case times a window from the recordings themselves: ``cut_windows`` (its
+default, the window rule: both sensors PCHIP-interpolated at each window's 100-Hz grid,
+the windows stacked, in the core) and the transform, against SciPy's
+``PchipInterpolator`` at the same grid times and ``ref_period``. Target (issue 17):
+<= 50 µs a window.
 """
 
 from __future__ import annotations
@@ -109,7 +110,7 @@ def _cut_baseline(runs: list[BorealRun]) -> np.ndarray:
     """SciPy PCHIP of every sensor onto the grid of ``cut_windows``, then ``ref_period``."""
     rows = []
     for r in runs:
-        seg = cut_windows(r.recording, 1.7, 1.7, RATE_HZ)  # the grid and window starts only
+        seg = cut_windows(r.recording, 1.7, 1.7, RATE_HZ)  # the grid times and starts only
         t_ref, _ = grid_origin(float(seg.t[0]))
         grid = seg.t - t_ref
         cols = [

@@ -42,7 +42,9 @@ def _n(recs: list[MultiChannelRecording]) -> int:
 
 def _common(recs: list[MultiChannelRecording]) -> np.ndarray:
     fs = default_feature_set()
-    return np.vstack([fs.transform(cut_windows(r, 1.7, 1.7, RATE_HZ))[0] for r in recs])
+    return np.vstack(
+        [fs.transform(cut_windows(r, 1.7, 1.7, RATE_HZ, grid="common"))[0] for r in recs]
+    )
 
 
 def _rule(recs: list[MultiChannelRecording]) -> np.ndarray:

@@ -170,6 +170,20 @@ impl Hermite {
         }
     }
 
+    /// [`Hermite::eval_into`] into every `stride`-th value of `out` (`out[k * stride]`
+    /// the `k`-th point): a column of a row-major window written in place, each value
+    /// exactly as `eval_into` gives it.
+    pub fn eval_strided_into(&self, y: &[f64], at: &Located, out: &mut [f64], stride: usize) {
+        for ((o, &i), &s) in out
+            .iter_mut()
+            .step_by(stride.max(1))
+            .zip(&at.interval)
+            .zip(&at.offset)
+        {
+            *o = self.eval_at(y, i as usize, s);
+        }
+    }
+
     /// `y[i] + d s + c1 s^2 + c0 s^3` on interval `i`, in SciPy's order of operations.
     #[inline]
     fn eval_at(&self, y: &[f64], i: usize, s: f64) -> f64 {

@@ -106,7 +106,6 @@ pub struct PreparedSensors<'a> {
 pub struct RuleScratch {
     grid: Vec<f64>,
     located: Vec<Located>,
-    column: Vec<f64>,
 }
 
 impl<'a> PreparedSensors<'a> {
@@ -187,7 +186,6 @@ impl<'a> PreparedSensors<'a> {
         scratch
             .located
             .resize_with(self.sensors.len(), Located::default);
-        scratch.column.resize(n, 0.0);
         for (i, s) in self.sensors.iter().enumerate() {
             let t = s.t;
             check_in_span(t, (t_ref, offset), (g0, g1), &format!("sensor {i}"))?;
@@ -201,13 +199,12 @@ impl<'a> PreparedSensors<'a> {
             let at = &scratch.located[i];
             for ch in 0..s.n_channels {
                 let j = self.first_channel[i] + ch;
-                self.pieces[j].eval_into(&self.columns[j], at, &mut scratch.column);
-                for (row, &v) in out.chunks_exact_mut(c).zip(&scratch.column) {
-                    row[j] = v;
-                }
+                self.pieces[j].eval_strided_into(&self.columns[j], at, &mut out[j..], c);
             }
         }
-        if let Some(p) = out.iter().position(|v| !v.is_finite()) {
+        // One pass that vectorises (an OR of flags), the position only on failure.
+        if out.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+            let p = out.iter().position(|v| !v.is_finite()).unwrap_or_default();
             let (k, j) = (p / c, p % c);
             return Err(Error::NonFiniteOutput {
                 arg: "sensors".into(),
@@ -266,10 +263,10 @@ pub fn rule_windows(sensors: &[SensorSamples<'_>], rule: &WindowRule) -> Result<
         },
     )?;
     let starts: Vec<f64> = (0..count).map(|m| first + m as f64 * rule.hop_s).collect();
-    let times = starts
-        .iter()
-        .flat_map(|&s| (0..n).map(move |k| s + k as f64 / rule.rate_hz))
-        .collect();
+    let mut times = Vec::with_capacity(count * n);
+    for &s in &starts {
+        times.extend((0..n).map(|k| s + k as f64 / rule.rate_hz));
+    }
     Ok(RuleWindows {
         x,
         starts,
