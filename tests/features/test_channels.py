@@ -162,9 +162,10 @@ def test_fixed_windows_count_and_starts_by_hand() -> None:
 def test_borealtc_windows_by_the_rule_match_scipy_and_the_common_grid() -> None:
     """``cut_windows``' default, the window rule, on the ten BorealTC-mini runs: every
     window's channels are SciPy's PCHIP of each sensor at that window's grid ``t_m + k /
-    rate`` (on the offsets to the whole second of ``t0``) to SciPy's own rounding, and the 190 period features are
-    those of the common grid to the rounding docs/architecture.md measures (2.4e-12
-    absolute, 3.7e-10 relative; here at most 1e-11 and 1e-9)."""
+    rate`` (on the offsets to the whole second of ``t0``) to SciPy's own rounding, and
+    the 190 period features are those of the common grid to the rounding
+    docs/architecture.md measures (2.4e-12 absolute, 3.7e-10 relative; here at most
+    1e-11 and 1e-9)."""
     from hexfeat.evaluation.borealtc import default_feature_set, read_borealtc
 
     n_windows = 0
