@@ -15,7 +15,9 @@ inside it is dropped and counted in :attr:`Segments.n_dropped`. Three cuttings:
 
 - :func:`cut_periods`: Hoffmann et al.'s 1-s periods inside epochs of one label, the
   first period(s) after every label change discarded (docs/math.md §3);
-- :func:`cut_windows`: fixed windows with a hop (BorealTC's 1.7-s windows);
+- :func:`cut_windows`: fixed windows with a hop (BorealTC's 1.7-s windows), by default
+  by the window rule (each window interpolated at its own grid ``t_m + k / rate``,
+  docs/architecture.md), with ``grid="common"`` on the common grid;
 - :func:`cut_gait_cycles`: one segment per gait cycle, the cycles starting at the minima
   of a reference channel found by the core's :func:`hexfeat.gait_phase` (Best's minima
   rule, docs/math.md §1 "Gait phase").
