@@ -1,7 +1,8 @@
 """CI check of the Rust example.
 
-1. Servo: write a model and a recording CSV, run the binary on the CSV (as a path and on
-   stdin), and compare its lines with hexfeat's Python stream.
+1. Servo: write a model (the linear SVM, and an RBF SVM of another file format) and a
+   recording CSV, run the binary on the CSV (as a path and on stdin), and compare its
+   lines with hexfeat's Python stream.
 2. Any sensor: fit naive Bayes (with and without a novelty score), linear and RBF SVMs
    and logistic regression on the BorealTC-mini windows (10 channels, 190 period
    features), export each, run the binary on runs' sensor CSVs (``imu=... pro=...``),
@@ -20,6 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from sklearn.linear_model import LogisticRegression
 from sklearn.naive_bayes import GaussianNB
 from sklearn.pipeline import make_pipeline
@@ -187,7 +189,37 @@ def main(binary: str) -> int:
                 print(f"  rust:   {a}\n  python: {b}", file=sys.stderr)
         return 1
     print(f"classify-csv: {len(want)} windows, equal to hexfeat.StreamingClassifier")
-    return 1 if check_feature_set_models(binary) else 0
+    failures = check_servo_kernel_model(binary, logs, labels, rec)
+    return 1 if failures + check_feature_set_models(binary) else 0
+
+
+def check_servo_kernel_model(binary: str, logs, labels, rec: Recording) -> int:
+    """A servo model of another format (an RBF SVM on the 660 features) streams as
+    Python's stream of the same file."""
+    config = hexfeat.FeatureConfig()
+    feats = [hexfeat.recording_features(t, g, a)[0] for t, g, a in logs]
+    X = np.vstack(feats)
+    y = np.concatenate([[lab] * len(f) for f, lab in zip(feats, labels, strict=True)])
+    est = make_pipeline(StandardScaler(), SVC(kernel="rbf")).fit(X, y)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "kernel.json"
+        csv_path = Path(tmp) / "walk.csv"
+        write_recording(rec, csv_path)
+        export_sklearn(est, feature_names=config.feature_names(), feature_set=config).save(path)
+        stream = hexfeat.StreamingClassifier(hexfeat.load_model(path))
+        back = read_recording(csv_path)
+        results = stream.push(back.t, back.goal, back.actual) + stream.finish()
+        want = [
+            f"{r.t_start:.3f} {r.t_end:.3f} "
+            + (f"skipped {r.reason}: {r.message}" if r.skipped else str(r.label))
+            for r in results
+        ]
+        got = _run(binary, str(path), str(csv_path))
+    if got.returncode != 0 or got.stdout.splitlines() != want:
+        print(f"classify-csv (RBF servo model) differs: {got.stderr.strip()}", file=sys.stderr)
+        return 1
+    print(f"classify-csv: {len(want)} windows of an RBF SVM servo model, equal to the stream")
+    return 0
 
 
 if __name__ == "__main__":
