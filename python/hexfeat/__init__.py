@@ -62,7 +62,13 @@ from hexfeat.features.servo import (
 from hexfeat.features.windows import windows_dataset
 from hexfeat.io.recording import Recording, read_recording, write_recording
 from hexfeat.models.estimators import TerrainClassifier, train
-from hexfeat.models.exported import GaussianNaiveBayes, KernelOvoSvm, LogisticClassifier, load_model
+from hexfeat.models.exported import (
+    GaussianNaiveBayes,
+    GradientBoostedTrees,
+    KernelOvoSvm,
+    LogisticClassifier,
+    load_model,
+)
 from hexfeat.models.extras import calibrate, with_novelty
 from hexfeat.models.linear import LinearOvoSvm
 from hexfeat.robot.contact import ContactDetector, ContactOutcome
@@ -94,6 +100,7 @@ __all__ = [
     "GaitModels",
     "GaitPhaseError",
     "GaussianNaiveBayes",
+    "GradientBoostedTrees",
     "GravityAligned",
     "Hexapod",
     "HexfeatError",

@@ -17,6 +17,7 @@ __all__ = [
     "FeatureConfig",
     "FeatureSetSpec",
     "GaussianNaiveBayes",
+    "GradientBoostedTrees",
     "Hexapod",
     "KernelOvoSvm",
     "LinearOvoSvm",
@@ -444,7 +445,46 @@ class LogisticRegression(_Model):
     @staticmethod
     def load(path: str, max_bytes: int | None = None) -> LogisticRegression: ...
 
-_AnyModel = LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticRegression
+@final
+class GradientBoostedTrees(_Model):
+    def __new__(
+        cls,
+        classes: list[int] | list[str],
+        n_features: int,
+        baseline: _F64,
+        n_nodes: list[int],
+        feature: npt.NDArray[np.uint32],
+        threshold: _F64,
+        missing_left: npt.NDArray[np.uint8],
+        left: npt.NDArray[np.uint32],
+        right: npt.NDArray[np.uint32],
+        value: _F64,
+        is_leaf: npt.NDArray[np.uint8],
+        scaler_mean: _F64 | None = None,
+        scaler_scale: _F64 | None = None,
+        config: FeatureConfig | None = None,
+        feature_names: list[str] | None = None,
+        feature_set: str | None = None,
+        metadata: dict[str, str] | None = None,
+    ) -> GradientBoostedTrees: ...
+    @property
+    def baseline(self) -> _F64: ...
+    @property
+    def n_iter(self) -> int: ...
+    @property
+    def n_trees_per_iteration(self) -> int: ...
+    @property
+    def n_nodes(self) -> list[int]: ...
+    def decision_function(self, x: _F64) -> _F64: ...
+    def predict_proba(self, x: _F64) -> _F64: ...
+    @staticmethod
+    def from_json(text: str, path: str = "<string>") -> GradientBoostedTrees: ...
+    @staticmethod
+    def load(path: str, max_bytes: int | None = None) -> GradientBoostedTrees: ...
+
+_AnyModel = (
+    LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticRegression | GradientBoostedTrees
+)
 
 def load_model(path: str, max_bytes: int | None = None) -> _AnyModel: ...
 def model_from_json(text: str, path: str = "<string>") -> _AnyModel: ...

@@ -91,6 +91,7 @@ pub use features::recording::{PhaseErrors, RecordingFeatures};
 pub use features::servo_log::ServoLog;
 pub use features::window::{WindowExtractor, WindowScratch};
 pub use model::any_model::{AnyModel, SavedModel};
+pub use model::boosting::{GradientBoosting, Tree, TreeArrays};
 pub use model::classifier::Classifier;
 pub use model::classifier::{Label, Scaler};
 pub use model::extras::{Calibration, ModelExtras, Novelty};

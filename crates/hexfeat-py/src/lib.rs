@@ -5,6 +5,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod args;
+mod boosting;
 mod channel_blocks;
 mod channel_stream;
 mod contact;
@@ -24,6 +25,8 @@ use pyo3::prelude::*;
 
 #[pymodule]
 mod _native {
+    #[pymodule_export]
+    use super::boosting::PyGradientBoostedTrees;
     #[pymodule_export]
     use super::channel_blocks::{
         feature_set_segments_py, phase_bin_block_py, resample_sensors_py, spectrum_block_py,

@@ -10,6 +10,7 @@ use numpy::{
 use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};
+use crate::boosting::PyGradientBoostedTrees;
 use crate::errors::{shape_error, BindError, BindResult, ModelError};
 use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
@@ -431,6 +432,9 @@ fn into_py_model(py: Python<'_>, saved: SavedModel, path: &str) -> BindResult<Py
         AnyModel::Logistic(_) => {
             Py::new(py, PyLogisticRegression::from_saved(saved, path)?)?.into_any()
         }
+        AnyModel::Boosting(_) => {
+            Py::new(py, PyGradientBoostedTrees::from_saved(saved, path)?)?.into_any()
+        }
         AnyModel::Linear(svm) => {
             let file = ModelFile::new(svm, saved.config, saved.feature_names, saved.metadata)?
                 .with_feature_set(saved.feature_set)?
@@ -458,7 +462,8 @@ pub fn model_with_extras_py(
 }
 
 /// Read a model file of any format (at most `max_bytes` bytes, None: 256 MiB): a
-/// `LinearOvoSvm`, `KernelOvoSvm` or `GaussianNaiveBayes`.
+/// `LinearOvoSvm`, `KernelOvoSvm`, `GaussianNaiveBayes`, `LogisticRegression` or
+/// `GradientBoostedTrees`.
 #[pyfunction(name = "load_model")]
 #[pyo3(signature = (path, max_bytes=None))]
 pub fn load_model_py(

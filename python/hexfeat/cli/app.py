@@ -147,9 +147,11 @@ def _add_evaluate(sub: Any) -> None:
         "evaluate",
         help="10-fold and leave-one-location-out validation",
         description="Stratified k-fold and leave-one-location-out validation of a dataset "
-        "folder; confusion tables as text, JSON and (with hexfeat[plots]) PNG.",
+        "folder; confusion tables as text, JSON and (with hexfeat[plots]) PNG; the "
+        "grouped accuracy, macro-F1 and calibration error; --unknown the "
+        "leave-one-terrain-out novelty test; --train/--test one folder against another.",
     )
-    e.add_argument("dataset", help="dataset folder")
+    e.add_argument("dataset", nargs="?", default=None, help="dataset folder")
     e.add_argument(
         "--merge",
         action="append",
@@ -176,6 +178,14 @@ def _add_evaluate(sub: Any) -> None:
         help="save the classifier fitted on every window (merged labels with --merge) "
         "as a model file for hexfeat classify",
     )
+    e.add_argument(
+        "--unknown",
+        action="store_true",
+        help="leave-one-terrain-out AUROC of the novelty score and the known windows lost",
+    )
+    e.add_argument("--json", action="store_true", help="print the figures as JSON")
+    e.add_argument("--train", default=None, metavar="DIR", help="train on this folder ...")
+    e.add_argument("--test", default=None, metavar="DIR", help="... and test on this one")
     e.set_defaults(func=evaluate.run)
 
 

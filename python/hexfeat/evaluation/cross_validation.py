@@ -38,7 +38,7 @@ from hexfeat.evaluation.confusion import (
     merge_labels,
     save_tables,
 )
-from hexfeat.evaluation.folds import cross_validate_predictions
+from hexfeat.evaluation.folds import CVPredictions, cross_validate_predictions
 from hexfeat.features.servo import FeatureConfig
 from hexfeat.features.windows import WindowSet, extract_windows
 from hexfeat.models.estimators import TerrainClassifier
@@ -52,6 +52,7 @@ __all__ = [
     "class_order",
     "confusion_table",
     "cross_validate",
+    "cross_validate_scored",
     "evaluate_dataset",
     "evaluations",
     "extract_windows",
@@ -117,6 +118,35 @@ def cross_validate(
     config: FeatureConfig | None = None,
     show_progress: bool | None = None,
 ) -> tuple[npt.NDArray[np.str_], ConfusionTable]:
+    """Cross-validated predictions of every window and their confusion table
+    (:func:`cross_validate_scored` without the fold record)."""
+    pred, table, _ = cross_validate_scored(
+        windows,
+        scheme,
+        merges=merges,
+        k=k,
+        seed=seed,
+        C=C,
+        estimator=estimator,
+        config=config,
+        show_progress=show_progress,
+    )
+    return pred, table
+
+
+def cross_validate_scored(
+    windows: WindowSet,
+    scheme: str,
+    *,
+    merges: Sequence[str] = (),
+    k: int = 10,
+    seed: int = 0,
+    C: float = 1.0,
+    estimator: BaseEstimator | None = None,
+    config: FeatureConfig | None = None,
+    show_progress: bool | None = None,
+    scores: bool = False,
+) -> tuple[npt.NDArray[np.str_], ConfusionTable, CVPredictions]:
     """Cross-validated predictions of every window and their confusion table.
 
     ``scheme`` is ``"kfold"`` (stratified, ``k`` folds, shuffled with ``seed``) or
@@ -124,7 +154,8 @@ def cross_validate(
     :class:`hexfeat.TerrainClassifier` (standard scaling + linear one-vs-one SVM,
     regularisation ``C``). Each fold fits a fresh clone of the estimator on the other
     folds, as :func:`sklearn.model_selection.cross_val_predict`; a progress bar over the
-    folds is drawn on a terminal (``show_progress=None``).
+    folds is drawn on a terminal (``show_progress=None``). ``scores``: the fold record
+    also keeps every fold's ``decision_function`` (:meth:`CVPredictions.decisions`).
     """
     y = check_labels(windows.y, merges)
     est = clone(estimator) if estimator is not None else _default_estimator(C, config)
@@ -141,9 +172,10 @@ def cross_validate(
         seed=seed,
         desc=title,
         show_progress=show_progress,
+        scores=scores,
     )
     pred_s = cv.predictions().astype(np.str_)
-    return pred_s, confusion_table(y, pred_s, title=title)
+    return pred_s, confusion_table(y, pred_s, title=title), cv
 
 
 def evaluations(

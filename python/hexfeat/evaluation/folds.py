@@ -120,6 +120,9 @@ class CVPredictions:
     pred: list[npt.NDArray[Any]]
     proba: list[npt.NDArray[np.float64]] | None = None
     repeats: int = 1
+    #: ``decision_function`` of each fold's test rows, ``(n_test, n_scores)`` (``None``
+    #: unless asked).
+    scores: list[npt.NDArray[np.float64]] | None = None
 
     def fold_accuracies(self) -> npt.NDArray[np.float64]:
         """The accuracy of each fold (``cross_val_score``'s scores)."""
@@ -160,6 +163,15 @@ class CVPredictions:
             out[self.folds[f][1]] = self.proba[f]
         return out
 
+    def decisions(self, repeat: int = 0) -> npt.NDArray[np.float64]:
+        """The out-of-fold decision scores ``(n, n_scores)`` of ``repeat``."""
+        if not self.scores:
+            raise InputError("scores: the predictions were made without decision scores")
+        out = np.full((self.y.shape[0], self.scores[0].shape[1]), np.nan)
+        for f in self._repeat(repeat):
+            out[self.folds[f][1]] = self.scores[f]
+        return out
+
     def confusion(self, title: str = "", repeat: int = 0) -> ConfusionTable:
         """The confusion table of ``repeat``'s out-of-fold predictions (accuracy and
         macro-F1 are its ``accuracy`` and ``macro_f1``)."""
@@ -189,14 +201,18 @@ def _fit_predict(
     te: Index,
     classes: npt.NDArray[Any],
     proba: bool,
-) -> tuple[npt.NDArray[Any], npt.NDArray[np.float64] | None]:
+    scores: bool = False,
+) -> tuple[npt.NDArray[Any], npt.NDArray[np.float64] | None, npt.NDArray[np.float64] | None]:
     m = clone(est).fit(X[tr], y[tr])
     pred = np.asarray(m.predict(X[te]))
+    d = None
+    if scores:
+        d = np.asarray(m.decision_function(X[te]), dtype=np.float64).reshape(te.size, -1)
     if not proba:
-        return pred, None
+        return pred, None, d
     p = np.zeros((te.size, len(classes)))
     p[:, np.searchsorted(classes, m.classes_)] = m.predict_proba(X[te])
-    return pred, p
+    return pred, p, d
 
 
 def cross_validate_predictions(
@@ -211,6 +227,7 @@ def cross_validate_predictions(
     seed: int = 0,
     splits: Sequence[Split] | None = None,
     proba: bool = False,
+    scores: bool = False,
     classes: Any = None,
     n_jobs: int = 1,
     desc: str = "",
@@ -222,9 +239,10 @@ def cross_validate_predictions(
     ``k``, ``repeats``, ``seed``). Each fold fits a fresh ``clone`` of ``estimator`` on
     its training rows only (so a ``Pipeline``'s scaler sees no test row). ``proba``:
     also ``predict_proba``, in the columns ``classes`` (default the sorted labels of
-    ``y``). ``n_jobs`` > 1 fits the folds in that many processes (joblib); the
-    predictions do not depend on it. ``desc``/``show_progress``: a progress bar over
-    the folds (sequential folds only).
+    ``y``); ``scores``: also ``decision_function`` (every fold's model must see every
+    class for the columns to agree). ``n_jobs`` > 1 fits the folds in that many
+    processes (joblib); the predictions do not depend on it. ``desc``/``show_progress``:
+    a progress bar over the folds (sequential folds only).
     """
     ya = np.asarray(y)
     n = ya.shape[0]
@@ -241,15 +259,16 @@ def cross_validate_predictions(
         from joblib import Parallel, delayed  # type: ignore[import-untyped]
 
         out = Parallel(n_jobs=jobs)(
-            delayed(_fit_predict)(estimator, X, ya, tr, te, cls, proba) for tr, te in folds
+            delayed(_fit_predict)(estimator, X, ya, tr, te, cls, proba, scores) for tr, te in folds
         )
     else:
         out = [
-            _fit_predict(estimator, X, ya, tr, te, cls, proba)
+            _fit_predict(estimator, X, ya, tr, te, cls, proba, scores)
             for tr, te in progress(folds, desc=desc, enabled=show_progress)
         ]
-    pred = [p for p, _ in out]
-    probs = [q for _, q in out if q is not None] if proba else None
+    pred = [p for p, _, _ in out]
+    probs = [q for _, q, _ in out if q is not None] if proba else None
+    decs = [d for _, _, d in out if d is not None] if scores else None
     return CVPredictions(
         y=ya,
         classes=cls,
@@ -257,4 +276,5 @@ def cross_validate_predictions(
         pred=pred,
         proba=probs,
         repeats=repeats if splits is None and scheme == "stratified" else 1,
+        scores=decs,
     )

@@ -4,7 +4,8 @@
 - :mod:`~hexfeat.models.exported`: ``KernelOvoSvm``, ``GaussianNaiveBayes``,
   ``load_model`` (any model file) and the papers' unfitted estimators ``paper_svm``,
   ``paper_naive_bayes``;
-- :mod:`~hexfeat.models.exported` also: ``LogisticClassifier``;
+- :mod:`~hexfeat.models.exported` also: ``LogisticClassifier`` and
+  ``GradientBoostedTrees`` (``HistGradientBoostingClassifier``);
 - :mod:`~hexfeat.models.extras`: ``calibrate`` and ``with_novelty`` (probabilities
   and "unknown terrain" for any model, carried in its file);
 - :mod:`~hexfeat.models.estimators`: ``TerrainClassifier`` and ``train`` (servo windows
@@ -14,6 +15,7 @@
 from hexfeat.models.estimators import TerrainClassifier, train
 from hexfeat.models.exported import (
     GaussianNaiveBayes,
+    GradientBoostedTrees,
     KernelOvoSvm,
     LogisticClassifier,
     export_sklearn,
@@ -28,6 +30,7 @@ from hexfeat.models.linear import LinearOvoSvm
 
 __all__ = [
     "GaussianNaiveBayes",
+    "GradientBoostedTrees",
     "KernelOvoSvm",
     "LinearOvoSvm",
     "LogisticClassifier",

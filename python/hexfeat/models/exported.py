@@ -38,6 +38,7 @@ from hexfeat.models.linear import LinearOvoSvm, check_labels
 __all__ = [
     "AnyExported",
     "GaussianNaiveBayes",
+    "GradientBoostedTrees",
     "KernelOvoSvm",
     "LogisticClassifier",
     "export_sklearn",
@@ -193,6 +194,39 @@ def _export_parts(
     return classes, parts
 
 
+def _fitted(
+    arg: str, estimator: Any, scaler: Any, kind: type, name: str, attr: str
+) -> tuple[Any, Any]:
+    """``(estimator, scaler)`` of a fitted ``kind`` (scikit-learn's ``name``), bare or
+    after a ``StandardScaler`` in a ``Pipeline``; fitted means it has ``attr``."""
+    est, scaler = _split_pipeline(arg, estimator, scaler)
+    if not isinstance(est, kind):
+        raise ModelError(f"{arg}: expected a fitted {name}, got {type(est).__name__}")
+    if not hasattr(est, attr):
+        raise ModelError(f"{arg}: the {kind.__name__} is not fitted (call fit first)")
+    return est, scaler
+
+
+def _exported(
+    cls: type[Any],
+    est: Any,
+    scaler: Any,
+    arrays: tuple[Any, ...],
+    n_features: int,
+    exported_from: str,
+    feature_names: Sequence[str] | None,
+    feature_set: FeatureSet | FeatureConfig | None,
+    metadata: Mapping[str, str] | None,
+    **native_kwargs: Any,
+) -> Any:
+    """``cls`` over its native type built from ``classes_``, the estimator's own
+    ``arrays`` (positional, after the classes) and the parts every export shares."""
+    classes, parts = _export_parts(
+        est, scaler, n_features, feature_names, feature_set, exported_from, metadata
+    )
+    return cls(cls._native_type(classes, *arrays, **native_kwargs, **parts))
+
+
 def _dense(arg: str, a: Any, ndim: int) -> npt.NDArray[np.float64]:
     if hasattr(a, "toarray"):
         a = a.toarray()
@@ -329,27 +363,24 @@ class GaussianNaiveBayes(ExportedModel):
         :meth:`KernelOvoSvm.from_sklearn`."""
         from sklearn.naive_bayes import GaussianNB
 
-        est, scaler = _split_pipeline("nb", nb, scaler)
-        if not isinstance(est, GaussianNB):
-            raise ModelError(
-                f"nb: expected a fitted sklearn.naive_bayes.GaussianNB, got {type(est).__name__}"
-            )
-        if not hasattr(est, "theta_"):
-            raise ModelError("nb: the GaussianNB is not fitted (call fit first)")
+        est, scaler = _fitted(
+            "nb", nb, scaler, GaussianNB, "sklearn.naive_bayes.GaussianNB", "theta_"
+        )
         theta = as_f64("nb.theta_", est.theta_, 2)
         var = as_f64("nb.var_", est.var_, 2)
         prior = as_f64("nb.class_prior_", est.class_prior_, 1)
-        classes, parts = _export_parts(
+        out: GaussianNaiveBayes = _exported(
+            cls,
             est,
             scaler,
+            (theta, var, prior),
             theta.shape[1],
+            f"sklearn GaussianNB(var_smoothing={est.var_smoothing!r})",
             feature_names,
             feature_set,
-            f"sklearn GaussianNB(var_smoothing={est.var_smoothing!r})",
             metadata,
         )
-        native = _native.GaussianNaiveBayes(classes, theta, var, prior, **parts)
-        return cls(native)
+        return out
 
     @property
     def theta_(self) -> npt.NDArray[np.float64]:
@@ -400,26 +431,28 @@ class LogisticClassifier(ExportedModel):
         :meth:`KernelOvoSvm.from_sklearn`."""
         from sklearn.linear_model import LogisticRegression
 
-        est, scaler = _split_pipeline("lr", lr, scaler)
-        if not isinstance(est, LogisticRegression):
-            raise ModelError(
-                f"lr: expected a fitted sklearn.linear_model.LogisticRegression, got "
-                f"{type(est).__name__}"
-            )
-        if not hasattr(est, "coef_"):
-            raise ModelError("lr: the LogisticRegression is not fitted (call fit first)")
+        est, scaler = _fitted(
+            "lr",
+            lr,
+            scaler,
+            LogisticRegression,
+            "sklearn.linear_model.LogisticRegression",
+            "coef_",
+        )
         coef = _dense("lr.coef_", est.coef_, 2)
         intercept = as_f64("lr.intercept_", np.broadcast_to(est.intercept_, coef.shape[:1]), 1)
-        classes, parts = _export_parts(
+        out: LogisticClassifier = _exported(
+            cls,
             est,
             scaler,
+            (coef, intercept),
             coef.shape[1],
+            f"sklearn LogisticRegression(C={est.C!r})",
             feature_names,
             feature_set,
-            f"sklearn LogisticRegression(C={est.C!r})",
             metadata,
         )
-        return cls(_native.LogisticRegression(classes, coef, intercept, **parts))
+        return out
 
     @property
     def coef_(self) -> npt.NDArray[np.float64]:
@@ -438,13 +471,113 @@ class LogisticClassifier(ExportedModel):
         return d[:, 0] if len(self._classes) == 2 else d
 
 
-AnyExported = LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticClassifier
+def _tree_arrays(arg: str, est: Any) -> tuple[list[int], list[npt.NDArray[Any]]]:
+    """``(n_nodes, [feature, threshold, missing_left, left, right, value, is_leaf])``
+    of every tree of a fitted ``HistGradientBoostingClassifier``, iteration-major,
+    from its raw-threshold predictors (``_predictors[i][k].nodes``)."""
+    nodes = [p.nodes for it in est._predictors for p in it]
+    if any(bool(np.any(n["is_categorical"])) for n in nodes):
+        raise ModelError(
+            f"{arg}: a tree splits a categorical feature; hexfeat's trees take numerical "
+            "features only (fit with categorical_features=None)"
+        )
+    cat = np.concatenate(nodes)
+    feature = cat["feature_idx"]
+    if feature.size and int(feature.min()) < 0:
+        raise ModelError(f"{arg}: a node has a negative feature index")
+    arrays: list[npt.NDArray[Any]] = [
+        np.ascontiguousarray(feature, dtype=np.uint32),
+        np.ascontiguousarray(cat["num_threshold"], dtype=np.float64),
+        np.ascontiguousarray(cat["missing_go_to_left"], dtype=np.uint8),
+        np.ascontiguousarray(cat["left"], dtype=np.uint32),
+        np.ascontiguousarray(cat["right"], dtype=np.uint32),
+        np.ascontiguousarray(cat["value"], dtype=np.float64),
+        np.ascontiguousarray(cat["is_leaf"], dtype=np.uint8),
+    ]
+    return [len(n) for n in nodes], arrays
+
+
+class GradientBoostedTrees(ExportedModel):
+    """Gradient-boosted trees predicting in Rust as scikit-learn's
+    ``HistGradientBoostingClassifier`` (numerical features; NaN goes each split's
+    missing side): ``predict``, ``decision_function`` and ``predict_proba`` equal
+    scikit-learn's (to rounding of the last bits in the probabilities)."""
+
+    __slots__ = ()
+    _native_type = _native.GradientBoostedTrees
+
+    @classmethod
+    def from_sklearn(
+        cls,
+        hgb: Any,
+        scaler: Any = None,
+        feature_names: Sequence[str] | None = None,
+        feature_set: FeatureSet | FeatureConfig | None = None,
+        *,
+        metadata: Mapping[str, str] | None = None,
+    ) -> GradientBoostedTrees:
+        """Export a fitted ``HistGradientBoostingClassifier`` (or
+        ``Pipeline(StandardScaler(), HistGradientBoostingClassifier)``) and an optional
+        fitted ``StandardScaler``; arguments as :meth:`KernelOvoSvm.from_sklearn`."""
+        from sklearn.ensemble import HistGradientBoostingClassifier as Hgb
+
+        est, scaler = _fitted(
+            "hgb",
+            hgb,
+            scaler,
+            Hgb,
+            "sklearn.ensemble.HistGradientBoostingClassifier",
+            "_predictors",
+        )
+        n_nodes, arrays = _tree_arrays("hgb", est)
+        baseline = as_f64("hgb._baseline_prediction", np.ravel(est._baseline_prediction), 1)
+        n = int(est.n_features_in_)
+        out: GradientBoostedTrees = _exported(
+            cls,
+            est,
+            scaler,
+            (n, baseline, n_nodes, *arrays),
+            n,
+            f"sklearn HistGradientBoostingClassifier(max_iter={est.max_iter!r}, "
+            f"learning_rate={est.learning_rate!r}, max_leaf_nodes={est.max_leaf_nodes!r})",
+            feature_names,
+            feature_set,
+            metadata,
+        )
+        return out
+
+    @property
+    def n_iter_(self) -> int:
+        """Boosting iterations (scikit-learn's ``n_iter_``)."""
+        return int(self._native.n_iter)
+
+    @property
+    def n_trees_per_iteration_(self) -> int:
+        return int(self._native.n_trees_per_iteration)
+
+    @property
+    def baseline(self) -> npt.NDArray[np.float64]:
+        """``_baseline_prediction`` ``(K,)``."""
+        b: npt.NDArray[np.float64] = self._native.baseline
+        return b
+
+    def decision_function(self, X: Any) -> npt.NDArray[np.float64]:
+        """Raw values ``(n, n_classes)`` (``(n,)`` for two classes, as scikit-learn);
+        a 1-D ``X`` is one row."""
+        d: npt.NDArray[np.float64] = self._native.decision_function(self._rows(X))
+        return d[:, 0] if len(self._classes) == 2 else d
+
+
+AnyExported = (
+    LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticClassifier | GradientBoostedTrees
+)
 
 _WRAPPERS: dict[type, type] = {
     _native.LinearOvoSvm: LinearOvoSvm,
     _native.KernelOvoSvm: KernelOvoSvm,
     _native.GaussianNaiveBayes: GaussianNaiveBayes,
     _native.LogisticRegression: LogisticClassifier,
+    _native.GradientBoostedTrees: GradientBoostedTrees,
 }
 
 
@@ -459,15 +592,21 @@ def export_sklearn(
 
     ``SVC(kernel="linear")`` becomes a :class:`~hexfeat.LinearOvoSvm`, any other
     ``SVC`` a :class:`KernelOvoSvm`, ``GaussianNB`` a :class:`GaussianNaiveBayes`,
-    ``LogisticRegression`` a :class:`LogisticClassifier`; each
+    ``LogisticRegression`` a :class:`LogisticClassifier`,
+    ``HistGradientBoostingClassifier`` a :class:`GradientBoostedTrees`; each
     alone or after a ``StandardScaler`` in a ``Pipeline``. ``feature_set``: the
     :class:`~hexfeat.FeatureSet` or servo :class:`~hexfeat.FeatureConfig` the features
     come from. Anything else is a :class:`~hexfeat.ModelError`."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.linear_model import LogisticRegression
     from sklearn.naive_bayes import GaussianNB
     from sklearn.svm import SVC
 
     final, scaler = _split_pipeline("estimator", estimator, None)
+    if isinstance(final, HistGradientBoostingClassifier):
+        return GradientBoostedTrees.from_sklearn(
+            final, scaler, feature_names, feature_set, metadata=metadata
+        )
     if isinstance(final, LogisticRegression):
         return LogisticClassifier.from_sklearn(
             final, scaler, feature_names, feature_set, metadata=metadata
@@ -492,7 +631,8 @@ def export_sklearn(
     kernel = f"(kernel={final.kernel!r})" if isinstance(final, SVC) else ""
     raise ModelError(
         f"estimator: {type(final).__name__}{kernel} has no Rust predictor in hexfeat "
-        "(exportable: SVC, GaussianNB, LogisticRegression, alone or after a StandardScaler)"
+        "(exportable: SVC, GaussianNB, LogisticRegression, HistGradientBoostingClassifier, "
+        "alone or after a StandardScaler)"
     )
 
 
@@ -503,7 +643,8 @@ def _wrap(native: Any) -> AnyExported:
 
 def load_model(path: str | os.PathLike[str], max_bytes: int | None = None) -> AnyExported:
     """Read a model file of any format: a :class:`~hexfeat.LinearOvoSvm`,
-    :class:`KernelOvoSvm`, :class:`GaussianNaiveBayes` or :class:`LogisticClassifier`,
+    :class:`KernelOvoSvm`, :class:`GaussianNaiveBayes`, :class:`LogisticClassifier` or
+    :class:`GradientBoostedTrees`,
     whichever the file holds (with its calibration map and novelty score, if any)
     (checks as :meth:`KernelOvoSvm.load`)."""
     return _wrap(_native.load_model(model_path(path), max_bytes))

@@ -32,6 +32,7 @@ from hexfeat.models.base import ExportedModel
 from hexfeat.models.exported import (
     AnyExported,
     GaussianNaiveBayes,
+    GradientBoostedTrees,
     LogisticClassifier,
     export_sklearn,
 )
@@ -45,9 +46,9 @@ Array = npt.NDArray[np.float64]
 def model_scores(model: ExportedModel, X: Any) -> Array:
     """The scores ``(n, n_scores)`` the Rust core gives a model's rows: the one-vs-one
     decisions of an SVM (one column for two classes), the model's own probabilities
-    for naive Bayes and logistic regression (before any calibration map)."""
+    for naive Bayes, logistic regression and boosted trees (before any calibration map)."""
     x = as_f64("X", X, 2)
-    if isinstance(model, (GaussianNaiveBayes, LogisticClassifier)):
+    if isinstance(model, (GaussianNaiveBayes, LogisticClassifier, GradientBoostedTrees)):
         p: Array = model._native.predict_proba(x)
         return p
     d = np.asarray(model.decision_function(x), dtype=np.float64)  # type: ignore[attr-defined]
@@ -148,7 +149,7 @@ def fit_calibration(
                 "at least two groups to calibrate by grouped CV"
             )
         fold = export_sklearn(clone(estimator).fit(Xa[tr], ya[tr]), _names(Xa))
-        proba = isinstance(fold, (GaussianNaiveBayes, LogisticClassifier))
+        proba = isinstance(fold, (GaussianNaiveBayes, LogisticClassifier, GradientBoostedTrees))
         s = model_scores(fold, Xa[te])
         if scores is None:
             scores = np.empty((len(Xa), s.shape[1]))

@@ -16,14 +16,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::features::config::FeatureConfig;
+use crate::model::boosting::{GradientBoosting, TreePayload};
 use crate::model::classifier::{Classifier, Label, Scaler};
 use crate::model::extras::{CalibrationPayload, ModelExtras, NoveltyPayload};
 use crate::model::kernel_svm::{Kernel, KernelOvoSvm};
 use crate::model::logistic::LogisticRegression;
 use crate::model::model_file::{
     check_description, file_format, format_error, load_file, read_bytes, read_document,
-    write_document, write_file, ModelFile, DEFAULT_MAX_BYTES, FORMAT, KERNEL_FORMAT,
-    LOGISTIC_FORMAT, NAIVE_BAYES_FORMAT,
+    write_document, write_file, ModelFile, BOOSTING_FORMAT, DEFAULT_MAX_BYTES, FORMAT,
+    KERNEL_FORMAT, LOGISTIC_FORMAT, NAIVE_BAYES_FORMAT,
 };
 use crate::model::naive_bayes::{first_max, GaussianNaiveBayes};
 use crate::model::svm::LinearOvoSvm;
@@ -35,6 +36,7 @@ pub enum AnyModel {
     Kernel(KernelOvoSvm),
     NaiveBayes(GaussianNaiveBayes),
     Logistic(LogisticRegression),
+    Boosting(GradientBoosting),
 }
 
 impl AnyModel {
@@ -45,86 +47,62 @@ impl AnyModel {
             AnyModel::Kernel(_) => KERNEL_FORMAT,
             AnyModel::NaiveBayes(_) => NAIVE_BAYES_FORMAT,
             AnyModel::Logistic(_) => LOGISTIC_FORMAT,
+            AnyModel::Boosting(_) => BOOSTING_FORMAT,
         }
     }
 
-    fn classifier(&self) -> &dyn Classifier {
+    /// The predictor as the one trait object: every per-format dispatch goes
+    /// through here.
+    pub fn classifier(&self) -> &dyn Classifier {
         match self {
             AnyModel::Linear(m) => m,
             AnyModel::Kernel(m) => m,
             AnyModel::NaiveBayes(m) => m,
             AnyModel::Logistic(m) => m,
+            AnyModel::Boosting(m) => m,
         }
     }
 }
 
-/// Scores of the naive Bayes are its probabilities (`predict_proba`); its prediction
-/// is the first maximum of the joint log likelihood, as scikit-learn's (the maximum
-/// probability is the same class except where rounding ties two of them).
-impl Classifier for GaussianNaiveBayes {
-    fn classes(&self) -> &[Label] {
-        GaussianNaiveBayes::classes(self)
-    }
-    fn n_features(&self) -> usize {
-        GaussianNaiveBayes::n_features(self)
-    }
-    fn n_scores(&self) -> usize {
-        self.classes().len()
-    }
-    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
-        self.predict_proba(x)
-    }
-    fn choose(&self, scores: &[f64]) -> usize {
-        first_max(scores)
-    }
-    fn scores_are_proba(&self) -> bool {
-        true
-    }
-    fn class_of(&self, x: &[f64], _scores: &[f64]) -> Result<usize> {
-        let classes = GaussianNaiveBayes::predict_indices(self, x)?;
-        classes
-            .first()
-            .copied()
-            .ok_or_else(|| Error::model("X", "no row to predict"))
-    }
-    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
-        GaussianNaiveBayes::predict_indices(self, x)
-    }
+/// [`Classifier`] for a model whose scores are its probabilities (`predict_proba`)
+/// and whose prediction is scikit-learn's own rule (naive Bayes: the first maximum of
+/// the joint log likelihood; logistic regression and boosted trees: from the decisions;
+/// the maximum probability is the same class except where rounding ties two of them).
+macro_rules! proba_classifier {
+    ($($model:ty),+) => {$(
+        impl Classifier for $model {
+            fn classes(&self) -> &[Label] {
+                <$model>::classes(self)
+            }
+            fn n_features(&self) -> usize {
+                <$model>::n_features(self)
+            }
+            fn n_scores(&self) -> usize {
+                self.classes().len()
+            }
+            fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+                self.predict_proba(x)
+            }
+            fn choose(&self, scores: &[f64]) -> usize {
+                first_max(scores)
+            }
+            fn scores_are_proba(&self) -> bool {
+                true
+            }
+            fn class_of(&self, x: &[f64], _scores: &[f64]) -> Result<usize> {
+                <$model>::predict_indices(self, x)?
+                    .first()
+                    .copied()
+                    .ok_or_else(|| Error::model("X", "no row to predict"))
+            }
+            fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+                <$model>::predict_indices(self, x)
+            }
+        }
+    )+};
 }
 
-/// Scores of the logistic regression are its probabilities (`predict_proba`); its
-/// prediction is scikit-learn's, from the decisions (the maximum probability is the same
-/// class except where rounding ties two of them).
-impl Classifier for LogisticRegression {
-    fn classes(&self) -> &[Label] {
-        LogisticRegression::classes(self)
-    }
-    fn n_features(&self) -> usize {
-        LogisticRegression::n_features(self)
-    }
-    fn n_scores(&self) -> usize {
-        self.classes().len()
-    }
-    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
-        self.predict_proba(x)
-    }
-    fn choose(&self, scores: &[f64]) -> usize {
-        first_max(scores)
-    }
-    fn scores_are_proba(&self) -> bool {
-        true
-    }
-    fn class_of(&self, x: &[f64], _scores: &[f64]) -> Result<usize> {
-        let classes = LogisticRegression::predict_indices(self, x)?;
-        classes
-            .first()
-            .copied()
-            .ok_or_else(|| Error::model("X", "no row to predict"))
-    }
-    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
-        LogisticRegression::predict_indices(self, x)
-    }
-}
+proba_classifier!(GaussianNaiveBayes, LogisticRegression, GradientBoosting);
 
 impl Classifier for AnyModel {
     fn classes(&self) -> &[Label] {
@@ -209,6 +187,77 @@ struct LogisticPayload {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     novelty: Option<NoveltyPayload>,
     metadata: BTreeMap<String, String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoostingPayload {
+    classes: Vec<Label>,
+    config: Option<FeatureConfig>,
+    feature_names: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    feature_set: Option<serde_json::Value>,
+    scaler: Option<Scaler>,
+    baseline: Vec<f64>,
+    trees: Vec<TreePayload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationPayload>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    novelty: Option<NoveltyPayload>,
+    metadata: BTreeMap<String, String>,
+}
+
+/// What every format's file holds besides its predictor.
+struct Description {
+    config: Option<FeatureConfig>,
+    feature_names: Vec<String>,
+    feature_set: Option<serde_json::Value>,
+    calibration: Option<CalibrationPayload>,
+    novelty: Option<NoveltyPayload>,
+    metadata: BTreeMap<String, String>,
+}
+
+/// The [`Description`] fields of a payload `$m` (moved out).
+macro_rules! description {
+    ($m:ident) => {
+        Description {
+            config: $m.config,
+            feature_names: $m.feature_names,
+            feature_set: $m.feature_set,
+            calibration: $m.calibration,
+            novelty: $m.novelty,
+            metadata: $m.metadata,
+        }
+    };
+}
+
+/// A payload of `$kind` with the description of `$d` and the predictor's own fields.
+macro_rules! payload {
+    ($kind:ident, $d:expr, $model:expr, { $($field:ident: $value:expr),* $(,)? }) => {{
+        let (calibration, novelty) = $d.extras.payloads();
+        $kind {
+            classes: $model.classes().to_vec(),
+            config: $d.config.clone(),
+            feature_names: $d.feature_names.clone(),
+            feature_set: $d.feature_set.clone(),
+            scaler: $model.scaler().cloned(),
+            $($field: $value,)*
+            calibration,
+            novelty,
+            metadata: $d.metadata.clone(),
+        }
+    }};
+}
+
+/// The saved model of a file's predictor (built by `model`) and description: the
+/// extras checked against the predictor, every error a format error of `path`.
+fn assemble(path: &str, model: Result<AnyModel>, d: Description) -> Result<SavedModel> {
+    let bad = |e: Error| format_error(path, e.to_string());
+    let model = model.map_err(bad)?;
+    let extras = ModelExtras::from_payloads(d.calibration, d.novelty, model.classifier());
+    SavedModel::new(model, d.config, d.feature_names, d.feature_set, d.metadata)
+        .and_then(|s| s.with_extras(extras?))
+        .map_err(bad)
 }
 
 fn rows(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
@@ -310,7 +359,6 @@ impl SavedModel {
     /// The file's text (pretty-printed JSON).
     pub fn to_json(&self) -> Result<String> {
         let d = self;
-        let (calibration, novelty) = d.extras.payloads();
         match &self.model {
             AnyModel::Linear(svm) => ModelFile::new(
                 svm.clone(),
@@ -322,55 +370,36 @@ impl SavedModel {
             .with_extras(d.extras.clone())?
             .to_json(),
             AnyModel::Kernel(m) => {
-                let f = m.n_features();
-                let payload = KernelPayload {
-                    classes: m.classes().to_vec(),
-                    config: d.config.clone(),
-                    feature_names: d.feature_names.clone(),
-                    feature_set: d.feature_set.clone(),
-                    scaler: m.scaler().cloned(),
+                let p = payload!(KernelPayload, d, m, {
                     kernel: m.kernel().clone(),
                     n_support: m.n_support().to_vec(),
-                    support_vectors: rows(m.support_vectors(), f),
+                    support_vectors: rows(m.support_vectors(), m.n_features()),
                     dual_coef: rows(m.dual_coef(), m.n_sv()),
                     intercept: m.intercept().to_vec(),
-                    calibration,
-                    novelty,
-                    metadata: d.metadata.clone(),
-                };
-                write_document(KERNEL_FORMAT, &payload)
+                });
+                write_document(KERNEL_FORMAT, &p)
             }
             AnyModel::NaiveBayes(m) => {
-                let f = m.n_features();
-                let payload = NaiveBayesPayload {
-                    classes: m.classes().to_vec(),
-                    config: d.config.clone(),
-                    feature_names: d.feature_names.clone(),
-                    feature_set: d.feature_set.clone(),
-                    scaler: m.scaler().cloned(),
-                    theta: rows(m.theta(), f),
-                    var: rows(m.var(), f),
+                let p = payload!(NaiveBayesPayload, d, m, {
+                    theta: rows(m.theta(), m.n_features()),
+                    var: rows(m.var(), m.n_features()),
                     class_prior: m.class_prior().to_vec(),
-                    calibration,
-                    novelty,
-                    metadata: d.metadata.clone(),
-                };
-                write_document(NAIVE_BAYES_FORMAT, &payload)
+                });
+                write_document(NAIVE_BAYES_FORMAT, &p)
             }
             AnyModel::Logistic(m) => {
-                let payload = LogisticPayload {
-                    classes: m.classes().to_vec(),
-                    config: d.config.clone(),
-                    feature_names: d.feature_names.clone(),
-                    feature_set: d.feature_set.clone(),
-                    scaler: m.scaler().cloned(),
+                let p = payload!(LogisticPayload, d, m, {
                     coef: rows(m.coef(), m.n_features()),
                     intercept: m.intercept().to_vec(),
-                    calibration,
-                    novelty,
-                    metadata: d.metadata.clone(),
-                };
-                write_document(LOGISTIC_FORMAT, &payload)
+                });
+                write_document(LOGISTIC_FORMAT, &p)
+            }
+            AnyModel::Boosting(m) => {
+                let p = payload!(BoostingPayload, d, m, {
+                    baseline: m.baseline().to_vec(),
+                    trees: m.trees().iter().map(TreePayload::of).collect(),
+                });
+                write_document(BOOSTING_FORMAT, &p)
             }
         }
     }
@@ -382,7 +411,6 @@ impl SavedModel {
 
     /// Parse a model file of any format (UTF-8 JSON, a byte-order mark skipped).
     pub fn from_slice(bytes: &[u8], path: &str) -> Result<Self> {
-        let bad = |e: Error| format_error(path, e.to_string());
         match file_format(bytes, path)? {
             KERNEL_FORMAT => {
                 let m: KernelPayload = read_document(bytes, path)?;
@@ -399,53 +427,36 @@ impl SavedModel {
                     dc,
                     m.intercept,
                     m.scaler,
-                )
-                .map_err(bad)?;
-                let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &svm);
-                SavedModel::new(
-                    AnyModel::Kernel(svm),
-                    m.config,
-                    m.feature_names,
-                    m.feature_set,
-                    m.metadata,
-                )
-                .and_then(|s| s.with_extras(extras?))
-                .map_err(bad)
+                );
+                assemble(path, svm.map(AnyModel::Kernel), description!(m))
             }
             NAIVE_BAYES_FORMAT => {
                 let m: NaiveBayesPayload = read_document(bytes, path)?;
                 let f = m.feature_names.len();
                 let theta = join("theta", m.theta, f, path)?;
                 let var = join("var", m.var, f, path)?;
-                let nb = GaussianNaiveBayes::new(m.classes, f, theta, var, m.class_prior, m.scaler)
-                    .map_err(bad)?;
-                let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &nb);
-                SavedModel::new(
-                    AnyModel::NaiveBayes(nb),
-                    m.config,
-                    m.feature_names,
-                    m.feature_set,
-                    m.metadata,
-                )
-                .and_then(|s| s.with_extras(extras?))
-                .map_err(bad)
+                let nb = GaussianNaiveBayes::new(m.classes, f, theta, var, m.class_prior, m.scaler);
+                assemble(path, nb.map(AnyModel::NaiveBayes), description!(m))
             }
             LOGISTIC_FORMAT => {
                 let m: LogisticPayload = read_document(bytes, path)?;
                 let f = m.feature_names.len();
                 let coef = join("coef", m.coef, f, path)?;
-                let lr = LogisticRegression::new(m.classes, f, coef, m.intercept, m.scaler)
-                    .map_err(bad)?;
-                let extras = ModelExtras::from_payloads(m.calibration, m.novelty, &lr);
-                SavedModel::new(
-                    AnyModel::Logistic(lr),
-                    m.config,
-                    m.feature_names,
-                    m.feature_set,
-                    m.metadata,
-                )
-                .and_then(|s| s.with_extras(extras?))
-                .map_err(bad)
+                let lr = LogisticRegression::new(m.classes, f, coef, m.intercept, m.scaler);
+                assemble(path, lr.map(AnyModel::Logistic), description!(m))
+            }
+            BOOSTING_FORMAT => {
+                let m: BoostingPayload = read_document(bytes, path)?;
+                let f = m.feature_names.len();
+                let trees: Result<Vec<_>> = m
+                    .trees
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, t)| t.tree(f, &format!("trees[{i}]")))
+                    .collect();
+                let gb = trees
+                    .and_then(|t| GradientBoosting::new(m.classes, f, m.baseline, t, m.scaler));
+                assemble(path, gb.map(AnyModel::Boosting), description!(m))
             }
             _ => Ok(ModelFile::from_checked_slice(bytes, path)?.into()),
         }
@@ -519,9 +530,66 @@ mod tests {
         .unwrap()
     }
 
+    fn boosting() -> SavedModel {
+        use crate::model::boosting::{Tree, TreeArrays};
+        let tree = |v: f64| {
+            Tree::new(
+                TreeArrays {
+                    feature: vec![1, 0, 0],
+                    threshold: vec![f64::INFINITY, 0.0, 0.0],
+                    missing_left: vec![false, false, false],
+                    left: vec![1, 0, 0],
+                    right: vec![2, 0, 0],
+                    value: vec![0.0, v, -v / 3.0],
+                    is_leaf: vec![false, true, true],
+                },
+                2,
+                "t",
+            )
+            .unwrap()
+        };
+        let gb = GradientBoosting::new(
+            vec![Label::Int(0), Label::Int(1), Label::Int(2)],
+            2,
+            vec![0.1, -0.2, 1.0 / 3.0],
+            vec![
+                tree(0.1),
+                tree(0.2),
+                tree(-0.7),
+                tree(1e-300),
+                tree(0.5),
+                tree(2.0),
+            ],
+            None,
+        )
+        .unwrap();
+        SavedModel::new(
+            AnyModel::Boosting(gb),
+            None,
+            vec!["a".into(), "b".into()],
+            None,
+            BTreeMap::new(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn boosting_files_carry_infinite_thresholds() {
+        let m = boosting();
+        let text = m.to_json().unwrap();
+        assert!(text.contains("\"inf\""), "{text}");
+        let back = SavedModel::from_json(&text, "mem").unwrap();
+        assert_eq!(back, m);
+        let x = [0.0, f64::NAN, 1.0, 5.0];
+        assert_eq!(back.predict_proba(&x).unwrap(), m.model.scores(&x).unwrap());
+        let bad = text.replacen("\"inf\"", "\"huge\"", 1);
+        let e = SavedModel::from_json(&bad, "f").unwrap_err();
+        assert!(e.to_string().contains("threshold"), "{e}");
+    }
+
     #[test]
     fn every_format_round_trips_exactly() {
-        for m in [kernel(), bayes()] {
+        for m in [kernel(), bayes(), boosting()] {
             let text = m.to_json().unwrap();
             assert_eq!(SavedModel::from_json(&text, "mem").unwrap(), m);
         }

@@ -44,18 +44,18 @@ pub struct ModelExtras {
     pub novelty: Option<Novelty>,
 }
 
-/// `calibration` in a model file.
+/// `calibration` in a model file (read field by field, so that an error names it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "serde_json::Value")]
 pub struct CalibrationPayload {
     pub method: String,
     pub coef: Vec<Vec<f64>>,
     pub intercept: Vec<f64>,
 }
 
-/// `novelty` in a model file.
+/// `novelty` in a model file (read field by field, so that an error names it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "serde_json::Value")]
 pub struct NoveltyPayload {
     pub method: String,
     pub mean: Vec<f64>,
@@ -64,6 +64,77 @@ pub struct NoveltyPayload {
     pub var: Vec<Vec<f64>>,
     pub class_prior: Vec<f64>,
     pub threshold: f64,
+}
+
+/// The fields of JSON object `v`, the object named `parent` in errors.
+struct Fields {
+    parent: &'static str,
+    map: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Fields {
+    fn of(parent: &'static str, v: serde_json::Value) -> Result<Self> {
+        match v {
+            serde_json::Value::Object(map) => Ok(Fields { parent, map }),
+            other => Err(Error::model(
+                parent,
+                format!("expected a JSON object, got {other}"),
+            )),
+        }
+    }
+
+    /// Field `name`, read as a `T`; an error names `parent.name`.
+    fn take<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T> {
+        let field = format!("{}.{name}", self.parent);
+        let v = self
+            .map
+            .remove(name)
+            .ok_or_else(|| Error::model(&field, "missing"))?;
+        serde_json::from_value(v).map_err(|e| Error::model(&field, e.to_string()))
+    }
+
+    /// No field left unread (an unknown field is an error naming it).
+    fn done(self) -> Result<()> {
+        match self.map.keys().next() {
+            None => Ok(()),
+            Some(k) => Err(Error::model(
+                &format!("{}.{k}", self.parent),
+                "unknown field",
+            )),
+        }
+    }
+}
+
+impl TryFrom<serde_json::Value> for CalibrationPayload {
+    type Error = Error;
+    fn try_from(v: serde_json::Value) -> Result<Self> {
+        let mut f = Fields::of("calibration", v)?;
+        let p = CalibrationPayload {
+            method: f.take("method")?,
+            coef: f.take("coef")?,
+            intercept: f.take("intercept")?,
+        };
+        f.done()?;
+        Ok(p)
+    }
+}
+
+impl TryFrom<serde_json::Value> for NoveltyPayload {
+    type Error = Error;
+    fn try_from(v: serde_json::Value) -> Result<Self> {
+        let mut f = Fields::of("novelty", v)?;
+        let p = NoveltyPayload {
+            method: f.take("method")?,
+            mean: f.take("mean")?,
+            scale: f.take("scale")?,
+            theta: f.take("theta")?,
+            var: f.take("var")?,
+            class_prior: f.take("class_prior")?,
+            threshold: f.take("threshold")?,
+        };
+        f.done()?;
+        Ok(p)
+    }
 }
 
 /// Prefix `field` onto a model error's field ("calibration.coef: ...").
@@ -292,13 +363,14 @@ impl ModelExtras {
         novelty: Option<&str>,
         model: &dyn Classifier,
     ) -> Result<Self> {
-        fn parse<T: serde::de::DeserializeOwned>(
+        fn parse<T: TryFrom<serde_json::Value, Error = Error>>(
             field: &str,
             t: Option<&str>,
         ) -> Result<Option<T>> {
             t.map(|t| {
-                serde_json::from_str(t)
-                    .map_err(|e| Error::model(field, format!("not a valid {field} object: {e}")))
+                let v: serde_json::Value = serde_json::from_str(t)
+                    .map_err(|e| Error::model(field, format!("not valid JSON: {e}")))?;
+                T::try_from(v)
             })
             .transpose()
         }
@@ -398,6 +470,31 @@ pub fn novelty_score(extras: &ModelExtras, x: &[f64]) -> Result<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn type_errors_name_the_field() {
+        let e = CalibrationPayload::try_from(serde_json::json!({
+            "method": "logistic", "coef": "x", "intercept": [0.0]
+        }))
+        .unwrap_err();
+        assert!(e.to_string().starts_with("calibration.coef: "), "{e}");
+        let e = NoveltyPayload::try_from(serde_json::json!({"method": "loglik"})).unwrap_err();
+        assert!(e.to_string().starts_with("novelty.mean: missing"), "{e}");
+        let e = CalibrationPayload::try_from(serde_json::json!({
+            "method": "logistic", "coef": [], "intercept": [], "extra": 1
+        }))
+        .unwrap_err();
+        assert!(e.to_string().starts_with("calibration.extra: "), "{e}");
+        // inside a whole file the message names the field too
+        let doc = r#"{"calibration": {"method": "logistic", "coef": [[1]], "intercept": [true]}}"#;
+        #[derive(Deserialize, Debug)]
+        struct Doc {
+            #[allow(dead_code)]
+            calibration: CalibrationPayload,
+        }
+        let e = serde_json::from_str::<Doc>(doc).unwrap_err();
+        assert!(e.to_string().contains("calibration.intercept: "), "{e}");
+    }
 
     #[test]
     fn novelty_by_hand() {

@@ -5,13 +5,14 @@
 //!   label rule, and the [`Classifier`](classifier::Classifier) trait;
 //! - `validate`: the checks every model's constructor shares;
 //! - [`svm`] (linear one-vs-one SVM), [`kernel_svm`] (kernel SVM),
-//!   [`naive_bayes`] (Gaussian naive Bayes), [`logistic`] (logistic regression): the
-//!   predictors;
+//!   [`naive_bayes`] (Gaussian naive Bayes), [`logistic`] (logistic regression),
+//!   [`boosting`] (gradient-boosted trees): the predictors;
 //! - [`extras`]: a calibration map and a novelty score a model file may carry;
 //! - [`model_file`]: the linear SVM's file and the shared envelope (`docs/model-format.md`);
 //! - [`any_model`]: any model file, any predictor ([`any_model::SavedModel`]).
 
 pub mod any_model;
+pub mod boosting;
 pub mod classifier;
 pub mod extras;
 pub mod kernel_svm;

@@ -60,8 +60,16 @@ pub const KERNEL_FORMAT: &str = "hexfeat-kernel-ovo-svm";
 pub const NAIVE_BAYES_FORMAT: &str = "hexfeat-gaussian-nb";
 /// The `format` string of a logistic regression model file.
 pub const LOGISTIC_FORMAT: &str = "hexfeat-logistic-regression";
+/// The `format` string of a gradient-boosted trees model file.
+pub const BOOSTING_FORMAT: &str = "hexfeat-gradient-boosting";
 /// Every format this build reads.
-pub const FORMATS: [&str; 4] = [FORMAT, KERNEL_FORMAT, NAIVE_BAYES_FORMAT, LOGISTIC_FORMAT];
+pub const FORMATS: [&str; 5] = [
+    FORMAT,
+    KERNEL_FORMAT,
+    NAIVE_BAYES_FORMAT,
+    LOGISTIC_FORMAT,
+    BOOSTING_FORMAT,
+];
 /// The file version this build writes and reads (for every format).
 pub const VERSION: u64 = 1;
 /// The largest file [`ModelFile::load`] reads: 256 MiB, hundreds of times a realistic
