@@ -225,7 +225,7 @@ def _add_evaluate_borealtc(sub: Any) -> None:
         "--models",
         default=None,
         metavar="A,B",
-        help="model families of --nested / --train (gnb, svm_rbf, svm_linear, logreg; "
+        help="model families of --nested / --train (gnb, svm_rbf, svm_linear, logreg, hgb; "
         "default gnb,svm_rbf,svm_linear)",
     )
     b.add_argument(

@@ -81,21 +81,41 @@ def _logreg(p: dict[str, float], f: int) -> BaseEstimator:
     return make_pipeline(StandardScaler(), LogisticRegression(C=p["C"], max_iter=2000))
 
 
+def _hgb(p: dict[str, float], f: int) -> BaseEstimator:
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    return HistGradientBoostingClassifier(
+        max_iter=int(p["max_iter"]),
+        learning_rate=p["learning_rate"],
+        max_leaf_nodes=int(p["max_leaf_nodes"]),
+        l2_regularization=1.0,
+        early_stopping=False,
+        random_state=0,
+    )
+
+
 #: The families and their grids. ``gamma_x_f`` is ``gamma`` times the number of features.
 FAMILIES: dict[str, Family] = {
     "gnb": Family(_gnb, _grid(var_smoothing=[1e-9, 1e-3, 1e-1]), proba=True),
     "svm_rbf": Family(_rbf, _grid(C=[0.3, 1.0, 3.0], gamma_x_f=[0.3, 1.0]), proba=False),
     "svm_linear": Family(_linear, _grid(C=[0.01, 0.1, 1.0]), proba=False),
     "logreg": Family(_logreg, _grid(C=[0.01, 0.1, 1.0]), proba=True),
+    "hgb": Family(
+        _hgb,
+        _grid(max_iter=[100.0], learning_rate=[0.05, 0.2], max_leaf_nodes=[4.0, 15.0]),
+        proba=True,
+    ),
 }
 
 #: Whether a family's fitted model exports to a Rust predictor (every one does:
-#: logistic regression as :class:`hexfeat.LogisticClassifier`).
+#: logistic regression as :class:`hexfeat.LogisticClassifier`, gradient-boosted trees
+#: as :class:`hexfeat.GradientBoostedTrees`).
 RUST_PREDICTOR: dict[str, bool] = {
     "gnb": True,
     "svm_rbf": True,
     "svm_linear": True,
     "logreg": True,
+    "hgb": True,
 }
 
 #: Candidate temperatures (temperature scaling and the filter's likelihood).
