@@ -215,14 +215,15 @@ def test_tiny_extras_by_hand():
         (("calibration", "coef"), [[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]], "calibration.coef"),
         (("calibration", "intercept"), [0.0, 0.5], "calibration.intercept"),
         (("calibration", "method"), "isotonic", "calibration.method"),
-        (("calibration", "extra"), 1, "unknown field `extra`"),
+        (("calibration", "extra"), 1, "calibration.extra: unknown field"),
         (("novelty", "var"), [[1.0, -0.5], [2.0, 1.0]], "novelty.var"),
         (("novelty", "scale"), [0.5, 0.0], "novelty.scaler.scale"),
         (("novelty", "mean"), [1.0], "novelty.scaler"),
         (("novelty", "theta"), [[0.0, 1.0, 2.0], [1.0, 0.0, 2.0]], "novelty.theta"),
         (("novelty", "class_prior"), [0.25, 0.0], "novelty.class_prior"),
         (("novelty", "method"), "knn", "novelty.method"),
-        (("novelty", "threshold"), "high", "invalid type"),  # serde names line and column
+        (("novelty", "threshold"), "high", "novelty.threshold: invalid type"),
+        (("novelty", "mean"), "x", "novelty.mean: invalid type"),
     ],
 )
 def test_hostile_extras_fields_name_the_field(tmp_path, where, value, field):

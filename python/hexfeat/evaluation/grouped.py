@@ -102,7 +102,7 @@ FAMILIES: dict[str, Family] = {
     "logreg": Family(_logreg, _grid(C=[0.01, 0.1, 1.0]), proba=True),
     "hgb": Family(
         _hgb,
-        _grid(max_iter=[100.0], learning_rate=[0.05, 0.2], max_leaf_nodes=[4.0, 15.0]),
+        _grid(max_iter=[50.0], learning_rate=[0.1], max_leaf_nodes=[4.0, 8.0]),
         proba=True,
     ),
 }
