@@ -94,10 +94,30 @@ def test_borealtc_mini_transfer_features():
     est = HistGradientBoostingClassifier(max_iter=40, learning_rate=0.1, random_state=0)
     est.fit(w.X, w.y)
     m = hexfeat.GradientBoostedTrees.from_sklearn(
-        est, feature_set=hexfeat.FeatureSet.from_dict(w.feature_set)
+        est,
+        feature_set=hexfeat.FeatureSet.from_dict(w.feature_set),
+        metadata={"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)},
     )
     check_equal(m, est, w.X)
     assert m.feature_names == list(w.names)
+    # the multi-channel stream runs the trees as offline, window by window
+    from hexfeat.features.channels import cut_windows
+
+    rec = runs[0].recording
+    stream = hexfeat.StreamingClassifier(m, sensors={s.name: list(s.channels) for s in rec.sensors})
+    msgs = [
+        (float(s.t[min(i + 50, s.t.size) - 1]), s.name, s.t[i : i + 50], s.data[i : i + 50])
+        for s in rec.sensors
+        for i in range(0, s.t.size, 50)
+    ]
+    res = []
+    for _, name, t, d in sorted(msgs, key=lambda msg: msg[0]):
+        res += stream.push(name, t, d)
+    got = [r for r in res + stream.finish() if not r.skipped]
+    Xr = m.features(cut_windows(rec, w.window_s, w.hop_s, m.feature_set.rate_hz))
+    assert len(got) == len(Xr) > 3
+    assert [r.label for r in got] == est.predict(Xr).tolist()
+    np.testing.assert_allclose([r.proba for r in got], est.predict_proba(Xr), rtol=0, atol=1e-12)
     cal = hexfeat.calibrate(
         HistGradientBoostingClassifier(max_iter=3, random_state=0), w.X, w.y, w.groups
     )
@@ -156,3 +176,19 @@ def test_hostile_tree_fields_are_refused_naming_the_field():
     for field, change in cases.items():
         with pytest.raises(ModelFormatError, match=field.replace("[", r"\[").replace("]", r"\]")):
             model_from_json(edited(change))
+
+
+def test_a_stream_runs_the_trees_as_offline():
+    from hexfeat import synthetic
+
+    logs, labels = synthetic.terrain_like_logs(n_per_class=2, seconds=20.0, seed=3)
+    X, y, _ = hexfeat.windows_dataset(logs, labels)
+    est = HistGradientBoostingClassifier(max_iter=8, random_state=0).fit(X, y)
+    m = hexfeat.GradientBoostedTrees.from_sklearn(est, feature_set=hexfeat.FeatureConfig())
+    t, goal, actual = synthetic.servo_log(30.0, seed=11, lag_s=0.04, load_ticks=6.0)
+    stream = hexfeat.StreamingClassifier(m, hop=0.9)
+    got = [r for r in stream.push(t, goal, actual) + stream.finish() if not r.skipped]
+    Xs, _ = hexfeat.recording_features(t, goal, actual, m.config, 0.9, on_phase_error="skip")
+    assert len(got) == len(Xs) > 5
+    assert [r.label for r in got] == est.predict(Xs).tolist()
+    np.testing.assert_allclose([r.proba for r in got], est.predict_proba(Xs), rtol=0, atol=1e-12)

@@ -39,6 +39,10 @@ impl PyGradientBoostedTrees {
         }
     }
 
+    pub(crate) fn saved(&self) -> &SavedModel {
+        &self.saved
+    }
+
     fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
         self.gb.check_width(x.shape()[1])?;
         Ok((x.shape()[0], slice("X", x)?))

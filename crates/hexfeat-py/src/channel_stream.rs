@@ -19,6 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 
 use crate::args::{release_gil, slice};
+use crate::boosting::PyGradientBoostedTrees;
 use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFiniteError};
 use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
@@ -178,6 +179,10 @@ fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, ModelExtras)> {
         let m = m.get();
         return Ok((AnyModel::Logistic(m.lr.clone()), m.saved().extras.clone()));
     }
+    if let Ok(m) = model.cast::<PyGradientBoostedTrees>() {
+        let m = m.get();
+        return Ok((AnyModel::Boosting(m.gb.clone()), m.saved().extras.clone()));
+    }
     if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
         let m = m.get();
         return Ok((
@@ -186,7 +191,7 @@ fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, ModelExtras)> {
         ));
     }
     Err(BindError::Py(ModelError::new_err(format!(
-        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",
+        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression or GradientBoostedTrees), got {}",
         crate::args::repr(model)
     ))))
 }
