@@ -1,12 +1,14 @@
 //! Any exported classifier, and the file of any of them.
 //!
-//! [`AnyModel`] is the linear SVM, the kernel SVM, the Gaussian naive Bayes or the
-//! logistic regression behind one [`Classifier`]; [`SavedModel`] is one of them with the
-//! description of its features (config, names, feature set, metadata) and its extras
+//! [`AnyModel`] is the linear SVM, the kernel SVM, the Gaussian naive Bayes, the
+//! logistic regression or the gradient-boosted trees behind one [`Classifier`]
+//! ([`AnyModel::classifier`], the one per-format dispatch); [`SavedModel`] is one of
+//! them with the description of its features (config, names, feature set, metadata) and its extras
 //! (calibration, novelty score), read from and written to the model file of its format
 //! (`docs/model-format.md`): `"hexfeat-linear-ovo-svm"` exactly as [`ModelFile`] writes
 //! it, `"hexfeat-kernel-ovo-svm"`, `"hexfeat-gaussian-nb"`,
-//! `"hexfeat-logistic-regression"`.
+//! `"hexfeat-logistic-regression"`, `"hexfeat-gradient-boosting"`. Every format's file
+//! is read through one `assemble` (the predictor, then its extras checked against it).
 
 use std::collections::BTreeMap;
 use std::fs::File;
