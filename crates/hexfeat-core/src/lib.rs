@@ -95,6 +95,7 @@ pub use features::window::{WindowExtractor, WindowScratch};
 pub use features::window_rule::{feature_set_windows, WindowRule};
 pub use io::{ChannelRecording, Sensor};
 pub use model::any_model::{AnyModel, SavedModel};
+pub use model::boosting::{GradientBoosting, Tree, TreeArrays};
 pub use model::classifier::Classifier;
 pub use model::classifier::{Label, Scaler};
 pub use model::extras::{Calibration, ModelExtras, Novelty};
