@@ -9,7 +9,7 @@ use numpy::{
 use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};
-use crate::errors::{shape_error, BindResult};
+use crate::errors::BindResult;
 use crate::features::PyFeatureConfig;
 use crate::model_common::{
     describe, labels_from_py, matrix, model_pymethods, scaler_from, wrong_kind,
@@ -120,35 +120,5 @@ model_pymethods! {
         let lr = &self.lr;
         let p = release_gil(py, rows, || lr.predict_proba(xs))?;
         matrix(py, "X", rows, lr.classes().len(), p)
-    }
-
-    /// Predicted class indices (into `classes`) of `X`.
-    fn predict_indices<'py>(
-        &self,
-        py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let lr = &self.lr;
-        let idx = release_gil(py, rows, || lr.predict_indices(xs))?;
-        Ok(idx.into_pyarray(py))
-    }
-
-    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
-    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
-        let xs = slice("X", &x)?;
-        self.lr.check_width(xs.len())?;
-        let i = self.lr.predict_indices(xs)?;
-        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
-    }
-
-    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
-    /// width (borrowed, no copy), else None (the caller takes the general path).
-    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
-        let Some(r) = crate::model_common::one_vector(x, self.lr.n_features()) else {
-            return Ok(None);
-        };
-        let i = self.lr.predict_indices(slice("X", &r)?)?;
-        Ok(i.first().copied())
     }
 }

@@ -22,13 +22,19 @@ use crate::features::PyFeatureConfig;
 /// or a [`ModelFile`]: both have the fields `config`, `feature_names`, `feature_set`,
 /// `metadata` and a `to_json`); `model` is the path to the core model (with `classes()`,
 /// `n_features()` and `scaler()`). With `from_saved`, the class's constructor from a
-/// [`SavedModel`], `from_json` and `load` are added too.
+/// [`SavedModel`], `from_json` and `load` are added too. The prediction methods
+/// (`predict_indices`, `predict_index`, `predict_one`) use the core model's
+/// `check_width`, `predict_indices` and [`PredictOne::predict_one`] (a model's own
+/// `predict_one` shadows the trait's); `row_cost`, a method of the core model giving the
+/// work of one row (the kernel SVM's `n_sv`), decides when a batch releases the GIL
+/// (rows × cost; without it, rows).
 macro_rules! model_pymethods {
     (
         $class:ident {
             description: $desc:ident,
             model: $($model:ident).+
-            $(, from_saved: $from_saved:ident)? $(,)?
+            $(, from_saved: $from_saved:ident)?
+            $(, row_cost: $cost:ident)? $(,)?
         }
         $($methods:tt)*
     ) => {
@@ -181,6 +187,58 @@ macro_rules! model_pymethods {
                 Ok(s.into_pyarray(py))
             }
 
+            /// Predicted class indices (into `classes`) of `X`.
+            fn predict_indices<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+                x: ::numpy::PyReadonlyArray2<'py, f64>,
+            ) -> $crate::errors::BindResult<::pyo3::Bound<'py, ::numpy::PyArray1<usize>>> {
+                #[allow(unused_imports)]
+                use ::hexfeat_core::Classifier;
+                use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
+                let model = &self.$($model).+;
+                model.check_width(x.shape()[1])?;
+                let rows = x.shape()[0];
+                let xs = $crate::args::slice("X", &x)?;
+                #[allow(unused_mut)]
+                let mut work = rows;
+                $(work = work.saturating_mul(model.$cost());)?
+                let idx = $crate::args::release_gil(py, work, || model.predict_indices(xs))?;
+                Ok(idx.into_pyarray(py))
+            }
+
+            /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
+            fn predict_index(
+                &self,
+                x: ::numpy::PyReadonlyArray1<'_, f64>,
+            ) -> $crate::errors::BindResult<usize> {
+                #[allow(unused_imports)]
+                use ::hexfeat_core::Classifier;
+                let model = &self.$($model).+;
+                let xs = $crate::args::slice("X", &x)?;
+                model.check_width(xs.len())?;
+                let i = model.predict_indices(xs)?;
+                i.first()
+                    .copied()
+                    .ok_or_else(|| $crate::errors::shape_error("X", "no row"))
+            }
+
+            /// The class index of `x` if it is a C-contiguous float64 1-D array of the
+            /// model's width (borrowed, no copy), else None (the caller takes the general
+            /// path).
+            fn predict_one(
+                &self,
+                x: &::pyo3::Bound<'_, ::pyo3::PyAny>,
+            ) -> $crate::errors::BindResult<Option<usize>> {
+                #[allow(unused_imports)]
+                use $crate::model_common::PredictOne;
+                let model = &self.$($model).+;
+                let Some(r) = $crate::model_common::one_vector(x, model.n_features()) else {
+                    return Ok(None);
+                };
+                Ok(Some(model.predict_one($crate::args::slice("X", &r)?)?))
+            }
+
             $(
             /// Parse a model file's text; `path` labels error messages.
             #[staticmethod]
@@ -206,6 +264,21 @@ macro_rules! model_pymethods {
     };
 }
 pub(crate) use model_pymethods;
+
+/// One row's class for [`model_pymethods!`]'s `predict_one`: the first of
+/// `predict_indices`, for every core model (the linear SVM's own `predict_one`, which
+/// does not allocate, shadows it).
+pub(crate) trait PredictOne {
+    /// The class index of one feature vector `x` of the model's width.
+    fn predict_one(&self, x: &[f64]) -> BindResult<usize>;
+}
+
+impl<T: hexfeat_core::Classifier> PredictOne for T {
+    fn predict_one(&self, x: &[f64]) -> BindResult<usize> {
+        let i = self.predict_indices(x)?;
+        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
+    }
+}
 
 /// The optional scaler from its two arrays (both or neither).
 pub(crate) fn scaler_from(

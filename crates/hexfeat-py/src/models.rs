@@ -52,6 +52,7 @@ model_pymethods! {
         description: saved,
         model: svm,
         from_saved: from_saved,
+        row_cost: n_sv,
     }
 
     #[new]
@@ -207,38 +208,6 @@ model_pymethods! {
         })?;
         matrix(py, "X", rows, svm.n_pairs(), d)
     }
-
-    /// Predicted class indices (into `classes`) of `X`.
-    fn predict_indices<'py>(
-        &self,
-        py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let svm = &self.svm;
-        let idx = release_gil(py, rows.saturating_mul(svm.n_sv()), || {
-            svm.predict_indices(xs)
-        })?;
-        Ok(idx.into_pyarray(py))
-    }
-
-    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
-    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
-        let xs = slice("X", &x)?;
-        self.svm.check_width(xs.len())?;
-        let i = self.svm.predict_indices(xs)?;
-        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
-    }
-
-    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
-    /// width (borrowed, no copy), else None (the caller takes the general path).
-    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
-        let Some(r) = crate::model_common::one_vector(x, self.svm.n_features()) else {
-            return Ok(None);
-        };
-        let i = self.svm.predict_indices(slice("X", &r)?)?;
-        Ok(i.first().copied())
-    }
 }
 
 /// A Gaussian naive Bayes model (`GaussianNB`) with its scaler and feature description
@@ -388,36 +357,6 @@ model_pymethods! {
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
         self.per_class(py, x, GaussianNaiveBayes::joint_log_likelihood)
-    }
-
-    /// Predicted class indices (into `classes`) of `X`.
-    fn predict_indices<'py>(
-        &self,
-        py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let nb = &self.nb;
-        let idx = release_gil(py, rows, || nb.predict_indices(xs))?;
-        Ok(idx.into_pyarray(py))
-    }
-
-    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
-    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
-        let xs = slice("X", &x)?;
-        self.nb.check_width(xs.len())?;
-        let i = self.nb.predict_indices(xs)?;
-        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
-    }
-
-    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
-    /// width (borrowed, no copy), else None (the caller takes the general path).
-    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
-        let Some(r) = crate::model_common::one_vector(x, self.nb.n_features()) else {
-            return Ok(None);
-        };
-        let i = self.nb.predict_indices(slice("X", &r)?)?;
-        Ok(i.first().copied())
     }
 }
 

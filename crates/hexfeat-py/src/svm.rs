@@ -108,35 +108,6 @@ crate::model_common::model_pymethods! {
         Ok(a.into_pyarray(py))
     }
 
-    /// Predicted class indices (into `classes`) of `X`.
-    fn predict_indices<'py>(
-        &self,
-        py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let svm = &self.model.svm;
-        let idx = release_gil(py, rows, || svm.predict_indices(xs))?;
-        Ok(idx.into_pyarray(py))
-    }
-
-    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
-    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
-        let xs = slice("X", &x)?;
-        self.model.svm.check_width(xs.len())?;
-        Ok(self.model.svm.predict_indices(xs)?[0])
-    }
-
-    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
-    /// width (borrowed, no copy), else None (the caller takes the general path).
-    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
-        let svm = &self.model.svm;
-        let Some(r) = crate::model_common::one_vector(x, svm.n_features()) else {
-            return Ok(None);
-        };
-        Ok(Some(svm.predict_one(slice("X", &r)?)?))
-    }
-
     /// Parse a model file's text; `path` labels error messages.
     #[staticmethod]
     #[pyo3(signature = (text, path="<string>"))]
