@@ -28,6 +28,7 @@ __all__ = [
     "gait_phase",
     "level_body",
     "level_body_batch",
+    "level_body_fast",
     "load_model",
     "model_from_json",
     "model_with_extras",
@@ -35,6 +36,7 @@ __all__ = [
     "period_feature_names",
     "period_features",
     "period_features_batch",
+    "period_features_fast",
     "phase_bin_block",
     "recording_features",
     "resample_sensors",
@@ -165,7 +167,9 @@ def window_error(
     t: _F64, goal: _F64, actual: _F64, t_start: float, config: FeatureConfig
 ) -> tuple[_F64, _F64]: ...
 def level_body(feet: _F64, height_m: float) -> tuple[_F64, _F64, _F64, _F64]: ...
+def level_body_fast(feet: object, height_m: float) -> tuple[_F64, _F64, _F64, _F64] | None: ...
 def period_features(x: _F64, fs: float) -> _F64: ...
+def period_features_fast(x: object, fs: object) -> _F64 | None: ...
 def period_features_batch(
     x: _F64, fs: float, starts: npt.NDArray[np.int64], lengths: npt.NDArray[np.int64]
 ) -> _F64: ...

@@ -72,3 +72,32 @@ def test_bad_feet():
         hexfeat.level_body(bad)
     with pytest.raises(hexfeat.InputError, match="height_m"):
         hexfeat.level_body(_feet(0, 0, -0.1), height_m=float("inf"))
+
+
+def test_any_layout_gives_the_c_order_result_and_leaves_the_input_alone():
+    """The in-place fast path takes only C-ordered float64: Fortran order, strides,
+    read-only arrays, float32, lists and subclasses give the same result (planes
+    against NumPy's least squares), and nothing passed in is modified."""
+    feet = _feet(0.1, -0.2, -0.12, np.random.default_rng(5).normal(0, 0.003, len(XY)))
+    want = hexfeat.level_body(feet, 0.1)
+    A = np.column_stack([XY, np.ones(len(XY))])
+    np.testing.assert_allclose(
+        want.plane, np.linalg.lstsq(A, feet[:, 2], rcond=None)[0], atol=1e-12
+    )
+    ro = feet.copy()
+    ro.flags.writeable = False
+    fortran = np.asfortranarray(feet)
+    strided = np.repeat(feet, 2, axis=0)[::2]
+    for other in (ro, fortran, strided, feet.tolist(), feet.view(np.matrix)):
+        before = np.array(other, copy=True)
+        got = hexfeat.level_body(other, 0.1)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+        np.testing.assert_array_equal(np.asarray(other), before)
+    f32 = feet.astype(np.float32)
+    got = hexfeat.level_body(f32, 0.1)
+    np.testing.assert_array_equal(got.plane, hexfeat.level_body(f32.astype(float), 0.1).plane)
+    with pytest.raises(hexfeat.ShapeError, match="feet"):
+        hexfeat.level_body(np.asfortranarray(np.zeros((6, 4))), 0.1)
+    with pytest.raises(hexfeat.ShapeError, match="height_m"):
+        hexfeat.level_body(feet, "high")

@@ -85,7 +85,7 @@ pub use features::featureset_batch::feature_set_segments;
 pub use features::layout::Layout;
 pub use features::period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
-    PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
+    period_features_into, PeriodScratch, Segment, N_PERIOD_FEATURES, PERIOD_FEATURE_NAMES,
 };
 pub use features::recording::{PhaseErrors, RecordingFeatures};
 pub use features::servo_log::ServoLog;

@@ -41,7 +41,7 @@ mod _native {
     #[pymodule_export]
     use super::kinematics::{level_body_batch_py, PyHexapod};
     #[pymodule_export]
-    use super::leveling::level_body_py;
+    use super::leveling::{level_body_fast_py, level_body_py};
     #[pymodule_export]
     use super::logistic::PyLogisticRegression;
     #[pymodule_export]
@@ -50,7 +50,10 @@ mod _native {
         PyKernelOvoSvm,
     };
     #[pymodule_export]
-    use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
+    use super::period::{
+        period_feature_names_py, period_features_batch_py, period_features_fast_py,
+        period_features_py,
+    };
     #[pymodule_export]
     use super::streaming::PyStreamingClassifier;
     #[pymodule_export]

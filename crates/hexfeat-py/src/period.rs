@@ -4,10 +4,11 @@
 use hexfeat_core::period::{Segment, N_PERIOD_FEATURES};
 use numpy::ndarray::Array2;
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::types::PyFloat;
 
 use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindResult};
@@ -51,6 +52,57 @@ pub fn period_features_py<'py>(
     })?;
     // a small result: one copy into a NumPy-owned array is cheaper than handing over the Vec
     Ok(PyArray1::from_slice(py, &out))
+}
+
+/// Channels up to which [`period_features_fast_py`] builds its result on the stack.
+const FAST_CHANNELS: usize = 8;
+
+/// [`period_features_py`] of an `x` that is already a C-contiguous float64 1-D or 2-D
+/// array and an `fs` that is a Python float, read in place (the core makes every other
+/// check, as for any input); None for anything else, which the caller converts and
+/// checks on the general path.
+#[pyfunction(name = "period_features_fast")]
+pub fn period_features_fast_py<'py>(
+    py: Python<'py>,
+    x: &Bound<'py, PyAny>,
+    fs: &Bound<'py, PyAny>,
+) -> BindResult<Option<Bound<'py, PyArray1<f64>>>> {
+    let Ok(fs) = fs.cast_exact::<PyFloat>() else {
+        return Ok(None);
+    };
+    let Ok(a) = x.cast::<numpy::PyArrayDyn<f64>>() else {
+        return Ok(None);
+    };
+    let n_channels = match a.shape() {
+        [_] => 1,
+        [_, c] => *c,
+        _ => return Ok(None),
+    };
+    // `as_slice` takes Fortran order too: only C order is the core's layout
+    if !a.is_c_contiguous() {
+        return Ok(None);
+    }
+    let Ok(r) = a.try_readonly() else {
+        return Ok(None);
+    };
+    let Ok(flat) = r.as_slice() else {
+        return Ok(None);
+    };
+    let fs = fs.value();
+    if n_channels <= FAST_CHANNELS {
+        let mut buf = [0.0f64; FAST_CHANNELS * N_PERIOD_FEATURES];
+        let out = &mut buf[..n_channels * N_PERIOD_FEATURES];
+        if flat.len() > 256 {
+            py.detach(|| hexfeat_core::period_features_into(flat, n_channels, fs, out))?;
+        } else {
+            hexfeat_core::period_features_into(flat, n_channels, fs, out)?;
+        }
+        return Ok(Some(PyArray1::from_slice(py, out)));
+    }
+    let out = release_gil(py, flat.len(), || {
+        hexfeat_core::period_features(flat, n_channels, fs)
+    })?;
+    Ok(Some(PyArray1::from_slice(py, &out)))
 }
 
 /// Features of the periods `x[starts[i] : starts[i] + lengths[i]]`, `(n_periods, C * 19)`.

@@ -173,17 +173,13 @@ def period_features(x: Any, fs: float, names: Sequence[str] | None = None) -> Ar
     Returns ``(n_channels * 19,)``, channel after channel, in the order of
     :data:`PERIOD_FEATURES`.
     """
-    if (
-        type(x) is np.ndarray
-        and x.dtype is F64
-        and x.flags.c_contiguous
-        and 0 < x.ndim < 3
-        and type(fs) is float
-        and names is None
-    ):
-        # the common call, already in the core's layout (1-D: one channel): the core
-        # checks the rest (rate, length, channels, finiteness) as for any other input
-        return _native.period_features(x, fs)
+    if type(x) is np.ndarray and names is None:
+        # the common call, already in the core's layout (C-contiguous float64, 1-D: one
+        # channel; fs a float): read in place, the core checks the rest (rate, length,
+        # channels, finiteness) as for any other input; None for anything else
+        out: Array | None = _native.period_features_fast(x, fs)
+        if out is not None:
+            return out
     arr = _signal(x)
     _check_names(names, arr.shape[1])
     rate = _fs(fs)

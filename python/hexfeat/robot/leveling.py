@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hexfeat import _native
-from hexfeat._arrays import F64, as_f64
+from hexfeat._arrays import as_f64
 
 __all__ = ["BodyLevel", "level_body"]
 
@@ -41,15 +41,13 @@ def level_body(feet: Any, height_m: float = 0.1) -> BodyLevel:
     ``height_m`` that is not a real number; :class:`~hexfeat.InputError` for collinear
     feet; :class:`~hexfeat.NonFiniteError` for NaN/inf (located as ``feet[i, j]``).
     """
-    # The native call checks a C-contiguous float64 (n, 3) array as it is (as_f64 passes
-    # one through); the result is made a BodyLevel by tuple.__new__ (what
-    # NamedTuple._make does, without its Python frame).
-    if not (
-        type(feet) is np.ndarray
-        and feet.dtype is F64
-        and feet.ndim == 2
-        and feet.flags.c_contiguous
-    ):
-        feet = as_f64("feet", feet, 2)
-    level: BodyLevel = _make(BodyLevel, _native.level_body(feet, height_m))
+    # A C-contiguous float64 (n, 3) array is read in place with the same checks (None
+    # for anything else, converted here first); the result is made a BodyLevel by
+    # tuple.__new__ (what NamedTuple._make does, without its Python frame).
+    if type(feet) is np.ndarray:
+        r = _native.level_body_fast(feet, height_m)
+        if r is not None:
+            fast: BodyLevel = _make(BodyLevel, r)
+            return fast
+    level: BodyLevel = _make(BodyLevel, _native.level_body(as_f64("feet", feet, 2), height_m))
     return level

@@ -477,6 +477,20 @@ pub fn period_features(x: &[f64], n_channels: usize, fs: f64) -> Result<Vec<f64>
     Ok(out)
 }
 
+/// [`period_features`] into `out` (exactly `n_channels × 19` values), allocating nothing.
+pub fn period_features_into(x: &[f64], n_channels: usize, fs: f64, out: &mut [f64]) -> Result<()> {
+    rows_of(x, n_channels)?;
+    let want = n_channels.saturating_mul(N_PERIOD_FEATURES);
+    if out.len() != want {
+        return Err(Error::shape(
+            "out",
+            format!("{want} values (n_channels × 19)"),
+            format!("{} values", out.len()),
+        ));
+    }
+    with_scratch(|s| s.period(x, n_channels, fs, out))
+}
+
 /// One period of a long signal: `length` rows from row `start`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Segment {
