@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import floor  # benches/floor.py, beside this script
+import targets  # benches/targets.py
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -120,10 +121,12 @@ def fmt_cell(bench: dict[str, Any]) -> str:
     return fmt_time(median)
 
 
-def met(hexfeat: dict[str, Any]) -> str:
+def met(hexfeat: dict[str, Any], ratio: float) -> str:
     info = hexfeat["extra_info"]
     median = hexfeat["stats"]["median"]
     ok = True
+    if "target_min_ratio" in info:
+        ok = ok and ratio >= info["target_min_ratio"]
     if "target_max_median_s" in info:
         ok = ok and median <= info["target_max_median_s"]
     if "target_min_rate" in info:
@@ -153,7 +156,7 @@ def table(benchmarks: list[dict[str, Any]]) -> str:
         ratio = base["stats"]["median"] / hx["stats"]["median"]
         lines.append(
             f"| {case} | {fmt_cell(hx)} | {fmt_cell(base)} | {ratio:.3g}× "
-            f"| {hx['extra_info']['target']} | {met(hx)} |"
+            f"| {hx['extra_info']['target']} | {met(hx, ratio)} |"
         )
         # every other implementation of the case (scikit-learn, peer libraries): context
         for name in sorted(k for k in impls if k not in ("hexfeat", "baseline")):
@@ -267,14 +270,17 @@ def main(argv: list[str] | None = None) -> int:
                 return rc
             data = json.loads(path.read_text())
     floor_section = ""
+    medians: dict[str, float] = {}
     if not args.no_floor:
         # Run in the same session as the suite (same machine, same load); formatting an
         # earlier JSON uses the criterion results already saved.
         if args.from_json is None and floor.run_criterion() != 0:
             print("criterion stage benchmarks failed", file=sys.stderr)
-        floor_section = floor.section(floor.read_criterion(floor.target_dir() / "criterion"))
+        medians = floor.read_criterion(floor.target_dir() / "criterion")
+        floor_section = floor.section(medians)
     sys.stderr.flush()
     body = table(data["benchmarks"])
+    body += "\n\n" + targets.section(data["benchmarks"], medians)
     if floor_section:
         body += "\n\n" + floor_section
     about = machine(load)
