@@ -193,6 +193,150 @@ pub fn bin_statistics(values: &mut [f64], out: &mut [f64]) {
     out[4] = std;
 }
 
+/// Bins whose order statistics one sorting network orders side by side, one to a lane
+/// of a 256-bit vector ([`bin_statistics_lanes`]).
+pub const LANES: usize = 4;
+
+/// Batcher's odd-even merge sort of [`RANK_MAX`] inputs (Knuth, TAOCP 3, 5.2.2, algorithm
+/// M): its comparators `(i, j)`, `i < j`, in order, and how many there are.
+const fn batcher() -> ([(u8, u8); 256], usize) {
+    let n = RANK_MAX;
+    let mut out = [(0u8, 0u8); 256];
+    let mut c = 0;
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            let mut j = k % p;
+            while j + k < n {
+                let mut i = 0;
+                while i < k && i + j + k < n {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                        out[c] = ((i + j) as u8, (i + j + k) as u8);
+                        c += 1;
+                    }
+                    i += 1;
+                }
+                j += 2 * k;
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    (out, c)
+}
+
+const NETWORK: ([(u8, u8); 256], usize) = batcher();
+
+/// Sort the first `m` rows of `rows` lane by lane (every lane's values padded with +inf
+/// to `m` rows). A comparator `(i, j)` with `j >= m` would compare with the padding
+/// beyond row `m`, which never moves (the larger value goes to `j`): it is skipped.
+/// Equal values may come out with each other's bits, so the order is the sorted order
+/// up to the sign of zero (`-0.0 == 0.0`), which the caller settles.
+fn sort_lanes(rows: &mut [[f64; LANES]; RANK_MAX], m: usize) {
+    let pairs = &NETWORK.0[..NETWORK.1];
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        use pulp::Simd;
+        return simd.vectorize(
+            #[inline(always)]
+            || {
+                for &(i, j) in pairs {
+                    let (i, j) = (usize::from(i), usize::from(j));
+                    if j >= m {
+                        continue;
+                    }
+                    let a: pulp::f64x4 = pulp::cast(rows[i]);
+                    let b: pulp::f64x4 = pulp::cast(rows[j]);
+                    rows[i] = pulp::cast(simd.min_f64s(a, b));
+                    rows[j] = pulp::cast(simd.max_f64s(a, b));
+                }
+            },
+        );
+    }
+    for &(i, j) in pairs {
+        let (i, j) = (usize::from(i), usize::from(j));
+        if j >= m {
+            continue;
+        }
+        for q in 0..LANES {
+            let (a, b) = (rows[i][q], rows[j][q]);
+            if b < a {
+                rows[i][q] = b;
+                rows[j][q] = a;
+            }
+        }
+    }
+}
+
+/// [`bin_statistics`] of up to [`LANES`] bins at once, bit for bit: bin `q` holds
+/// `values[starts[q]..starts[q + 1]]` (finite, not empty) and its five statistics go to
+/// `out[5 q..5 q + 5]`. The bins are ordered side by side by one sorting network
+/// ([`sort_lanes`]); a min, max or middle value read off it that is zero, whose sign
+/// the stable sort's tie order decides, is taken from the time order as
+/// [`small_order_stats`] takes it. Bins of more than [`RANK_MAX`] values go to
+/// [`bin_statistics`].
+pub fn bin_statistics_lanes(values: &mut [f64], starts: &[usize], out: &mut [f64]) {
+    let m = starts.len() - 1;
+    let longest = starts.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+    if longest > RANK_MAX || m > LANES {
+        for (q, w) in starts.windows(2).enumerate() {
+            bin_statistics(
+                &mut values[w[0]..w[1]],
+                &mut out[q * N_PHASE_STATS..][..N_PHASE_STATS],
+            );
+        }
+        return;
+    }
+    let mut rows = [[f64::INFINITY; LANES]; RANK_MAX];
+    for (q, w) in starts.windows(2).enumerate() {
+        for (r, &v) in values[w[0]..w[1]].iter().enumerate() {
+            rows[r][q] = v;
+        }
+    }
+    sort_lanes(&mut rows, longest);
+    for (q, w) in starts.windows(2).enumerate() {
+        let v = &values[w[0]..w[1]];
+        let n = v.len();
+        let o = &mut out[q * N_PHASE_STATS..][..N_PHASE_STATS];
+        let mean = sum(v.iter().copied()) / n as f64;
+        let std = if n > 1 {
+            let ss = sum(v.iter().map(|&x| (x - mean) * (x - mean)));
+            (ss / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        let (mut min, mut max) = (rows[0][q], rows[n - 1][q]);
+        if min == 0.0 || max == 0.0 {
+            (min, max) = extremes(v);
+        }
+        let (want_lo, want_hi) = ((n - 1) / 2, n / 2);
+        let (mut lo, mut hi) = (rows[want_lo][q], rows[want_hi][q]);
+        if lo == 0.0 || hi == 0.0 {
+            (lo, hi) = stable_middle(v, want_lo, want_hi);
+        }
+        o[0] = min;
+        o[1] = max;
+        o[2] = mean;
+        o[3] = if n % 2 == 1 { lo } else { (lo + hi) / 2.0 };
+        o[4] = std;
+    }
+}
+
+/// The first minimum and the last maximum in time order, as a stable sort places ties.
+fn extremes(values: &[f64]) -> (f64, f64) {
+    let (mut min, mut max) = (values[0], values[0]);
+    for &v in &values[1..] {
+        if v < min {
+            min = v;
+        }
+        if v >= max {
+            max = v;
+        }
+    }
+    (min, max)
+}
+
 /// Sum with four interleaved partial sums (as NumPy's pairwise sum does with eight):
 /// no long dependency chain, and no less accurate than a left-to-right sum.
 #[inline]
@@ -311,6 +455,97 @@ mod tests {
                     "n = {n}, {v:?}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_network_sorts_every_size() {
+        // 191 comparators for 32 inputs (Batcher); on 0/1 inputs of every size m (the
+        // zero-one principle, sampled) and on random values it sorts the first m rows.
+        assert_eq!(NETWORK.1, 191);
+        let mut state: u64 = 0x51_7cc1_b727_220a;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for m in 1..=RANK_MAX {
+            for round in 0..200 {
+                let mut rows = [[f64::INFINITY; LANES]; RANK_MAX];
+                let mut want: Vec<Vec<f64>> = vec![Vec::new(); LANES];
+                for q in 0..LANES {
+                    let n = m - (next() as usize % m.min(3)).min(m - 1);
+                    for r in 0..n {
+                        let x = next();
+                        let v = if round % 2 == 0 {
+                            (x % 2) as f64
+                        } else {
+                            (x >> 11) as f64
+                        };
+                        rows[r][q] = v;
+                        want[q].push(v);
+                    }
+                    want[q].sort_by(f64::total_cmp);
+                }
+                let longest = want.iter().map(Vec::len).max().unwrap_or(0);
+                sort_lanes(&mut rows, longest);
+                for q in 0..LANES {
+                    let got: Vec<f64> = (0..want[q].len()).map(|r| rows[r][q]).collect();
+                    assert_eq!(got, want[q], "m = {m}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_are_bin_statistics_bit_for_bit() {
+        // Ties, both signed zeros, bins of 1..=RANK_MAX values and one of more, one to
+        // four bins at once: every statistic's bits are bin_statistics'.
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for round in 0..3000 {
+            let m = 1 + round % LANES;
+            let mut values = Vec::new();
+            let mut starts = vec![0];
+            for _ in 0..m {
+                let n = if round % 97 == 0 {
+                    40
+                } else {
+                    1 + next() as usize % RANK_MAX
+                };
+                for _ in 0..n {
+                    let r = next();
+                    values.push(match (round / 4) % 3 {
+                        0 => match r % 7 {
+                            0 => 0.0,
+                            1 => -0.0,
+                            k => (k as f64 - 3.5) * 0.25,
+                        },
+                        1 => ((r % 9) as f64 - 4.5) * 0.5,
+                        _ => (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5,
+                    });
+                }
+                starts.push(values.len());
+            }
+            let mut want = vec![0.0; 5 * m];
+            let mut copy = values.clone();
+            for (q, w) in starts.windows(2).enumerate() {
+                bin_statistics(&mut copy[w[0]..w[1]], &mut want[5 * q..5 * q + 5]);
+            }
+            let mut got = vec![0.0; 5 * m];
+            bin_statistics_lanes(&mut values, &starts, &mut got);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&got),
+                bits(&want),
+                "round {round}: {values:?} {starts:?}"
+            );
         }
     }
 }

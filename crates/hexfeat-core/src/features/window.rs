@@ -5,7 +5,7 @@ use crate::features::config::FeatureConfig;
 use crate::features::layout::Layout;
 use crate::features::pchip::{Hermite, Located};
 use crate::features::phase::{gait_phase_into, phase_bin, PhaseScratch};
-use crate::features::phase_stats::{bin_statistics, N_PHASE_STATS};
+use crate::features::phase_stats::{bin_statistics_lanes, LANES, N_PHASE_STATS};
 use crate::features::servo_log::ServoLog;
 use crate::features::spectrum::{Spectrum, SpectrumScratch, N_SHAPE_STATS};
 
@@ -453,12 +453,23 @@ impl WindowExtractor {
         let n_bins = self.config.n_phase_bins;
         for s in 0..self.config.n_servos {
             let e = &scratch.error[s * n..(s + 1) * n];
-            for b in 0..n_bins {
-                let idx = &scratch.order[scratch.bin_start[b]..scratch.bin_start[b + 1]];
+            // LANES bins at a time, side by side in one sorting network (their
+            // statistics are consecutive in the layout)
+            for b0 in (0..n_bins).step_by(LANES) {
+                let bins = b0..(b0 + LANES).min(n_bins);
+                let mut starts = [0usize; LANES + 1];
                 scratch.values.clear();
-                scratch.values.extend(idx.iter().map(|&k| e[k]));
-                let at = layout.phase(s, b, 0);
-                bin_statistics(&mut scratch.values, &mut out[at..at + N_PHASE_STATS]);
+                for (q, b) in bins.clone().enumerate() {
+                    let idx = &scratch.order[scratch.bin_start[b]..scratch.bin_start[b + 1]];
+                    scratch.values.extend(idx.iter().map(|&k| e[k]));
+                    starts[q + 1] = scratch.values.len();
+                }
+                let at = layout.phase(s, b0, 0);
+                bin_statistics_lanes(
+                    &mut scratch.values,
+                    &starts[..bins.len() + 1],
+                    &mut out[at..at + bins.len() * N_PHASE_STATS],
+                );
             }
             let (a0, sh0) = (layout.amp(s, 0), layout.shape(s, 0));
             let (head, tail) = out.split_at_mut(sh0);
