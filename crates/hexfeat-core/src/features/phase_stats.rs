@@ -234,10 +234,10 @@ const NETWORK: ([(u8, u8); 256], usize) = batcher();
 /// Equal values may come out with each other's bits, so the order is the sorted order
 /// up to the sign of zero (`-0.0 == 0.0`), which the caller settles.
 fn sort_lanes(rows: &mut [[f64; LANES]; RANK_MAX], m: usize) {
-    let pairs = &NETWORK.0[..NETWORK.1];
     #[cfg(target_arch = "x86_64")]
     if let Some(simd) = pulp::x86::V3::try_new() {
         use pulp::Simd;
+        let pairs = &NETWORK.0[..NETWORK.1];
         return simd.vectorize(
             #[inline(always)]
             || {
@@ -254,18 +254,23 @@ fn sort_lanes(rows: &mut [[f64; LANES]; RANK_MAX], m: usize) {
             },
         );
     }
-    for &(i, j) in pairs {
+    sort_lanes_plain(rows, m);
+}
+
+/// [`sort_lanes`] without vectors (CPUs without AVX2).
+fn sort_lanes_plain(rows: &mut [[f64; LANES]; RANK_MAX], m: usize) {
+    for &(i, j) in &NETWORK.0[..NETWORK.1] {
         let (i, j) = (usize::from(i), usize::from(j));
         if j >= m {
             continue;
         }
-        for q in 0..LANES {
-            let (a, b) = (rows[i][q], rows[j][q]);
-            if b < a {
-                rows[i][q] = b;
-                rows[j][q] = a;
+        let (mut lo, mut hi) = (rows[i], rows[j]);
+        for (a, b) in lo.iter_mut().zip(hi.iter_mut()) {
+            if *b < *a {
+                std::mem::swap(a, b);
             }
         }
+        (rows[i], rows[j]) = (lo, hi);
     }
 }
 
@@ -476,20 +481,23 @@ mod tests {
                 let mut want: Vec<Vec<f64>> = vec![Vec::new(); LANES];
                 for q in 0..LANES {
                     let n = m - (next() as usize % m.min(3)).min(m - 1);
-                    for r in 0..n {
+                    for row in rows.iter_mut().take(n) {
                         let x = next();
                         let v = if round % 2 == 0 {
                             (x % 2) as f64
                         } else {
                             (x >> 11) as f64
                         };
-                        rows[r][q] = v;
+                        row[q] = v;
                         want[q].push(v);
                     }
                     want[q].sort_by(f64::total_cmp);
                 }
                 let longest = want.iter().map(Vec::len).max().unwrap_or(0);
+                let mut plain = rows;
                 sort_lanes(&mut rows, longest);
+                sort_lanes_plain(&mut plain, longest);
+                assert_eq!(plain, rows, "m = {m}");
                 for q in 0..LANES {
                     let got: Vec<f64> = (0..want[q].len()).map(|r| rows[r][q]).collect();
                     assert_eq!(got, want[q], "m = {m}");
