@@ -5,7 +5,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hexfeat_core::pchip::{Hermite, Located};
 use hexfeat_core::phase::{gait_phase_into, phase_bin, PhaseScratch};
-use hexfeat_core::phase_stats::bin_statistics;
+use hexfeat_core::phase_stats::{bin_statistics, bin_statistics_lanes, LANES};
 use hexfeat_core::spectrum::Spectrum;
 use hexfeat_core::window::window_grid;
 use hexfeat_core::{
@@ -256,17 +256,45 @@ fn stages(c: &mut Criterion) {
     c.bench_function("stage: bin statistics (6 servos x 16 bins)", |b| {
         b.iter(|| {
             let ((error, _), bins) = next.next().expect("cycle");
+            // as the window does: LANES bins at a time in one sorting network
             for s in 0..n_servos {
                 let e = &error[s * n..(s + 1) * n];
-                for (bin, idx) in bins.iter().enumerate() {
+                for (g, four) in bins.chunks(LANES).enumerate() {
+                    let mut starts = [0usize; LANES + 1];
                     values.clear();
-                    values.extend(idx.iter().map(|&k| e[k]));
-                    let at = 5 * (s * n_bins + bin);
-                    bin_statistics(&mut values, &mut stats[at..at + 5]);
+                    for (q, idx) in four.iter().enumerate() {
+                        values.extend(idx.iter().map(|&k| e[k]));
+                        starts[q + 1] = values.len();
+                    }
+                    let at = 5 * (s * n_bins + g * LANES);
+                    bin_statistics_lanes(
+                        &mut values,
+                        &starts[..four.len() + 1],
+                        &mut stats[at..at + 5 * four.len()],
+                    );
                 }
             }
         })
     });
+    // the same statistics one bin at a time (the rank counts): the network's gain
+    let mut next = windows.iter().zip(&groups).cycle();
+    c.bench_function(
+        "stage: bin statistics one bin at a time (rank counts)",
+        |b| {
+            b.iter(|| {
+                let ((error, _), bins) = next.next().expect("cycle");
+                for s in 0..n_servos {
+                    let e = &error[s * n..(s + 1) * n];
+                    for (bin, idx) in bins.iter().enumerate() {
+                        values.clear();
+                        values.extend(idx.iter().map(|&k| e[k]));
+                        let at = 5 * (s * n_bins + bin);
+                        bin_statistics(&mut values, &mut stats[at..at + 5]);
+                    }
+                }
+            })
+        },
+    );
     let spectrum = Spectrum::new(n, config.n_freq_bins, config.fs).expect("spectrum");
     let mut scratch = spectrum.scratch();
     let (mut amp, mut shape) = (vec![0.0; config.n_freq_bins], [0.0; 4]);
