@@ -105,6 +105,7 @@ model_pymethods! {
         description: saved,
         model: gb,
         from_saved: from_saved,
+        row_cost: n_trees,
     }
 
     #[new]
@@ -187,7 +188,7 @@ model_pymethods! {
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
         let (rows, xs) = self.rows(&x)?;
         let gb = &self.gb;
-        let d = release_gil(py, rows.saturating_mul(gb.trees().len()), || {
+        let d = release_gil(py, rows.saturating_mul(gb.n_trees()), || {
             gb.decision_function(xs)
         })?;
         matrix(py, "X", rows, gb.n_decisions(), d)
@@ -201,41 +202,9 @@ model_pymethods! {
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
         let (rows, xs) = self.rows(&x)?;
         let gb = &self.gb;
-        let p = release_gil(py, rows.saturating_mul(gb.trees().len()), || {
+        let p = release_gil(py, rows.saturating_mul(gb.n_trees()), || {
             gb.predict_proba(xs)
         })?;
         matrix(py, "X", rows, gb.classes().len(), p)
-    }
-
-    /// Predicted class indices (into `classes`) of `X`.
-    fn predict_indices<'py>(
-        &self,
-        py: Python<'py>,
-        x: PyReadonlyArray2<'py, f64>,
-    ) -> BindResult<Bound<'py, PyArray1<usize>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let gb = &self.gb;
-        let idx = release_gil(py, rows.saturating_mul(gb.trees().len()), || {
-            gb.predict_indices(xs)
-        })?;
-        Ok(idx.into_pyarray(py))
-    }
-
-    /// Predicted class index of one feature vector `x` (1-D float64, C-contiguous).
-    fn predict_index(&self, x: PyReadonlyArray1<'_, f64>) -> BindResult<usize> {
-        let xs = slice("X", &x)?;
-        self.gb.check_width(xs.len())?;
-        let i = self.gb.predict_indices(xs)?;
-        i.first().copied().ok_or_else(|| shape_error("X", "no row"))
-    }
-
-    /// The class index of `x` if it is a C-contiguous float64 1-D array of the model's
-    /// width (borrowed, no copy), else None (the caller takes the general path).
-    fn predict_one(&self, x: &Bound<'_, PyAny>) -> BindResult<Option<usize>> {
-        let Some(r) = crate::model_common::one_vector(x, self.gb.n_features()) else {
-            return Ok(None);
-        };
-        let i = self.gb.predict_indices(slice("X", &r)?)?;
-        Ok(i.first().copied())
     }
 }

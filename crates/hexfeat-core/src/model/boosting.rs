@@ -344,6 +344,10 @@ impl GradientBoosting {
     pub fn trees(&self) -> &[Tree] {
         &self.trees
     }
+    /// The number of trees (the work of one row).
+    pub fn n_trees(&self) -> usize {
+        self.trees.len()
+    }
     pub fn scaler(&self) -> Option<&Scaler> {
         self.scaler.as_ref()
     }
