@@ -122,12 +122,11 @@ def test_epoch_times_and_per_servo_timestamps(layout):
     np.testing.assert_array_equal(np.array([r.features for r in res]), X)
 
 
-def test_skips_agree_with_the_servo_stream_but_stalled():
-    """A log that stands still for 8 s and loses 3 s of samples: both engines give the
-    same results (windows, gap groups, phase skips, labels), except that the servo stream
-    names the windows of a frozen servo ``stalled`` where the multi-channel engine, which
-    has no such rule yet, finds no gait cycle (``phase``): the one difference left before
-    the servo stream can move (docs/architecture.md, "One engine: what remains")."""
+def test_skips_agree_with_the_servo_stream():
+    """A log that stands still for 8 s and loses 3 s of samples: the servo face and the
+    sensors ``goal``/``actual`` pushed one by one give the same results (windows, gap
+    groups, skip reasons, labels); a frozen servo's windows are ``stalled`` on both (the
+    rule lives in the one engine)."""
     t, g, a = servo_log(40.0, rate_hz=20.0, seed=4)
     g, a = g.copy(), a.copy()
     still = (t > 10.0) & (t < 18.0)
@@ -164,6 +163,5 @@ def test_skips_agree_with_the_servo_stream_but_stalled():
         return (r.index, r.n_windows, r.skipped, r.t_start, r.t_end, label)
 
     assert [key(r) for r in r1] == [key(r) for r in r2]
-    reasons = [(x.reason, y.reason) for x, y in zip(r1, r2, strict=True) if x.reason != y.reason]
-    assert reasons and set(reasons) == {("phase", "stalled")}
-    assert {"gap", "phase"} <= {r.reason for r in r1}
+    assert [r.reason for r in r1] == [r.reason for r in r2]
+    assert {"gap", "stalled"} <= {r.reason for r in r1}

@@ -1,29 +1,24 @@
-//! Bindings of the feature set over resolved channels and of the multi-channel stream
-//! (`hexfeat.MultiChannelStreamingClassifier` wraps it).
+//! Bindings of the feature set over resolved channels (`FeatureSet.native_spec`) and
+//! its blocks, the Python extractor among them.
 
-use hexfeat_core::streaming::channels::{
-    ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
-};
 use std::cell::RefCell;
 use std::sync::Arc;
 
 use hexfeat_core::error::Refusal;
 use hexfeat_core::model::extras::ModelExtras;
-use hexfeat_core::streaming::fusion::PostStage;
-use hexfeat_core::{AnyModel, Block, ExternalBlock, FeatureScratch, FeatureSetSpec, Smoothing};
+use hexfeat_core::{AnyModel, Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
 use numpy::{
-    IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn,
+    IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::{PyList, PyTuple};
+use pyo3::types::PyTuple;
 
 use crate::args::{release_gil, slice};
 use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFiniteError};
 use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
 use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
-use crate::streaming::{post_stage, staged};
 use crate::svm::PyLinearOvoSvm;
 
 thread_local! {
@@ -165,7 +160,7 @@ fn block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
 }
 
 /// The core model of a native model object, cloned (no trip through its file).
-fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, ModelExtras)> {
+pub(crate) fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, ModelExtras)> {
     if let Ok(m) = model.cast::<PyKernelOvoSvm>() {
         let m = m.get();
         return Ok((AnyModel::Kernel(m.svm.clone()), m.saved.extras.clone()));
@@ -251,150 +246,5 @@ impl PyFeatureSetSpec {
         })
         .map_err(raised)?;
         Ok(out.into_pyarray(py))
-    }
-}
-
-/// The multi-channel stream over a native model (private; wrapped by
-/// `hexfeat.MultiChannelStreamingClassifier`).
-#[pyclass(name = "ChannelStream", module = "hexfeat._native")]
-pub struct PyChannelStream {
-    inner: ChannelStream,
-    stage: Option<PostStage>,
-}
-
-#[pymethods]
-impl PyChannelStream {
-    #[new]
-    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        model: &Bound<'_, PyAny>,
-        spec: &PyFeatureSetSpec,
-        sensors: Vec<(String, Vec<String>)>,
-        window_s: f64,
-        hop: f64,
-        max_gap: Option<f64>,
-        smoothing: Option<&str>,
-        smoothing_k: Option<usize>,
-        keep_features: bool,
-        max_rows: Option<usize>,
-        unknown: Option<bool>,
-        fusion: Option<(f64, f64)>,
-    ) -> BindResult<Self> {
-        let (model, extras) = core_model(model)?;
-        let (stage, keep_features) = post_stage(&model, extras, unknown, fusion, keep_features)?;
-        let smoothing = match (smoothing, smoothing_k) {
-            (None, _) => None,
-            (Some("majority"), Some(k)) => Some(Smoothing::Majority(k)),
-            (Some("sum"), Some(k)) => Some(Smoothing::SumScores(k)),
-            (Some(other), _) => {
-                return Err(BindError::Core(hexfeat_core::Error::Config {
-                    field: "smoothing".into(),
-                    value: format!("{other:?}"),
-                    reason: "expected 'majority' or 'sum' with a window count".into(),
-                }))
-            }
-        };
-        let sensors = sensors
-            .into_iter()
-            .map(|(name, channels)| SensorSpec { name, channels })
-            .collect();
-        let inner = ChannelStream::new(
-            Box::new(model),
-            spec.spec.clone(),
-            sensors,
-            ChannelStreamOptions {
-                window_s,
-                hop,
-                max_gap,
-                smoothing,
-                keep_features,
-                max_rows: max_rows.unwrap_or(DEFAULT_MAX_ROWS),
-            },
-        )?;
-        Ok(PyChannelStream { inner, stage })
-    }
-
-    /// Push samples of one sensor; returns the results they completed as tuples.
-    fn push<'py>(
-        &mut self,
-        py: Python<'py>,
-        sensor: &str,
-        t: PyReadonlyArrayDyn<'py, f64>,
-        data: PyReadonlyArrayDyn<'py, f64>,
-    ) -> BindResult<Bound<'py, PyList>> {
-        let s = self.inner.sensor_index(sensor)?;
-        if t.ndim() != 1 {
-            return Err(crate::errors::shape_error(
-                "t",
-                format!("expected a 1-D array, got {} dimensions", t.ndim()),
-            ));
-        }
-        let (ts, ds) = (slice("t", &t)?, slice("data", &data)?);
-        let shape = data.shape();
-        let inner = &mut self.inner;
-        // Always without the GIL, as the servo stream: a push that completes a window
-        // costs tens of microseconds, the release well under one.
-        let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape)).map_err(raised)?;
-        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
-    }
-
-    /// The windows still waiting, as the offline path computes them at the end.
-    fn finish<'py>(&mut self, py: Python<'py>) -> BindResult<Bound<'py, PyList>> {
-        let inner = &mut self.inner;
-        let out = release_gil(py, usize::MAX, || inner.finish()).map_err(raised)?;
-        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
-    }
-
-    fn reset(&mut self) {
-        self.inner.reset();
-        if let Some(s) = &mut self.stage {
-            s.reset();
-        }
-    }
-
-    #[getter]
-    fn window_s(&self) -> f64 {
-        self.inner.window_s()
-    }
-
-    #[getter]
-    fn hop(&self) -> f64 {
-        self.inner.hop()
-    }
-
-    #[getter]
-    fn max_gap(&self) -> f64 {
-        self.inner.max_gap()
-    }
-
-    #[getter]
-    fn rate_hz(&self) -> f64 {
-        self.inner.rate_hz()
-    }
-
-    #[getter]
-    fn max_rows(&self) -> usize {
-        self.inner.max_rows()
-    }
-
-    #[getter]
-    fn duplicates(&self) -> u64 {
-        self.inner.duplicates()
-    }
-
-    #[getter]
-    fn buffered_rows(&self) -> Vec<usize> {
-        self.inner.buffered_rows()
-    }
-
-    #[getter]
-    fn capacity_rows(&self) -> Vec<usize> {
-        self.inner.capacity_rows()
-    }
-
-    #[getter]
-    fn next_window_start(&self) -> Option<f64> {
-        self.inner.next_window_start()
     }
 }

@@ -30,7 +30,7 @@ mod _native {
         window_offsets_py,
     };
     #[pymodule_export]
-    use super::channel_stream::{PyChannelStream, PyFeatureSetSpec};
+    use super::channel_stream::PyFeatureSetSpec;
     #[pymodule_export]
     use super::contact::PyContactDetector;
     #[pymodule_export]
@@ -52,7 +52,7 @@ mod _native {
     #[pymodule_export]
     use super::period::{period_feature_names_py, period_features_batch_py, period_features_py};
     #[pymodule_export]
-    use super::streaming::PyStreamingClassifier;
+    use super::streaming::PyChannelStream;
     #[pymodule_export]
     use super::svm::PyLinearOvoSvm;
     #[pymodule_export]

@@ -1,7 +1,11 @@
-//! Bindings of the streaming classifier (`hexfeat.StreamingClassifier` wraps it).
+//! Bindings of the one stream engine (`hexfeat.StreamingClassifier` wraps it): its
+//! servo face and any feature set over named sensors, one class.
 
 use hexfeat_core::model::extras::ModelExtras;
 use hexfeat_core::streaming::fusion::{Post, PostStage};
+use hexfeat_core::streaming::channels::{
+    ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
+};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
 use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -9,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 
 use crate::args::{count_arg, real_arg, release_gil, slice};
+use crate::channel_stream::{core_model as channel_model, raised, PyFeatureSetSpec};
 use crate::errors::{nonfinite_at, BindError, BindResult, ModelError};
 
 /// The core model and its feature config of a native model object.
@@ -60,14 +65,6 @@ pub(crate) fn staged<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     let posts = stage.map(|s| s.apply(model, &mut out));
     results_with(py, out, posts)
-}
-
-/// A streaming classifier over a native model (private; `hexfeat.StreamingClassifier`
-/// wraps it).
-#[pyclass(name = "StreamingClassifier", module = "hexfeat._native")]
-pub struct PyStreamingClassifier {
-    inner: StreamingClassifier,
-    stage: Option<PostStage>,
 }
 
 /// One result as a tuple: `(index, n_windows, t_start, t_end, class, smoothed,
@@ -143,12 +140,95 @@ fn results_with<'py>(
     PyList::new(py, items)
 }
 
+/// The stream engine's two faces: servo rows, or samples of named sensors.
+enum Engine {
+    Servo(StreamingClassifier),
+    Sensors(ChannelStream),
+}
+
+/// The one stream over a native model (private; `hexfeat.StreamingClassifier` wraps
+/// it): `ChannelStream(model, spec, sensors, ...)` for any feature set over named
+/// sensors, `ChannelStream.servo(model, ...)` for servo rows (the same engine over
+/// `[ServoError]`).
+#[pyclass(name = "ChannelStream", module = "hexfeat._native")]
+pub struct PyChannelStream {
+    inner: Engine,
+    stage: Option<PostStage>,
+}
+
+/// `smoothing` and `smoothing_k` as the core's smoothing.
+fn smoothing_of(smoothing: Option<&str>, k: Option<usize>) -> BindResult<Option<Smoothing>> {
+    match (smoothing, k) {
+        (None, _) => Ok(None),
+        (Some("majority"), Some(k)) => Ok(Some(Smoothing::Majority(k))),
+        (Some("sum"), Some(k)) => Ok(Some(Smoothing::SumScores(k))),
+        (Some(other), _) => Err(BindError::Core(hexfeat_core::Error::Config {
+            field: "smoothing".into(),
+            value: format!("{other:?}"),
+            reason: "expected 'majority' or 'sum' with a window count".into(),
+        })),
+    }
+}
+
+impl PyChannelStream {
+    fn engine(&self) -> &ChannelStream {
+        match &self.inner {
+            Engine::Servo(s) => s.engine(),
+            Engine::Sensors(s) => s,
+        }
+    }
+}
+
 #[pymethods]
-impl PyStreamingClassifier {
+impl PyChannelStream {
     #[new]
-    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
+    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        model: &Bound<'_, PyAny>,
+        spec: &PyFeatureSetSpec,
+        sensors: Vec<(String, Vec<String>)>,
+        window_s: f64,
+        hop: f64,
+        max_gap: Option<f64>,
+        smoothing: Option<&str>,
+        smoothing_k: Option<usize>,
+        keep_features: bool,
+        max_rows: Option<usize>,
+        unknown: Option<bool>,
+        fusion: Option<(f64, f64)>,
+    ) -> BindResult<Self> {
+        let (model, extras) = channel_model(model)?;
+        let (stage, keep_features) = post_stage(&model, extras, unknown, fusion, keep_features)?;
+        let smoothing = smoothing_of(smoothing, smoothing_k)?;
+        let sensors = sensors
+            .into_iter()
+            .map(|(name, channels)| SensorSpec { name, channels })
+            .collect();
+        let inner = ChannelStream::new(
+            Box::new(model),
+            spec.spec.clone(),
+            sensors,
+            ChannelStreamOptions {
+                window_s,
+                hop,
+                max_gap,
+                smoothing,
+                keep_features,
+                max_rows: max_rows.unwrap_or(DEFAULT_MAX_ROWS),
+            },
+        )?;
+        Ok(PyChannelStream {
+            inner: Engine::Sensors(inner),
+            stage,
+        })
+    }
+
+    /// The stream of servo rows over a model with a feature config (its windows).
+    #[staticmethod]
+    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn servo(
         model: &Bound<'_, PyAny>,
         hop: Option<&Bound<'_, PyAny>>,
         max_gap: Option<&Bound<'_, PyAny>>,
@@ -168,18 +248,7 @@ impl PyStreamingClassifier {
         };
         let max_gap = max_gap.map(|g| real_arg("max_gap", g)).transpose()?;
         let k = smoothing_k.map(|k| count_arg("smoothing", k)).transpose()?;
-        let smoothing = match (smoothing, k) {
-            (None, _) => None,
-            (Some("majority"), Some(k)) => Some(Smoothing::Majority(k)),
-            (Some("sum"), Some(k)) => Some(Smoothing::SumScores(k)),
-            (Some(other), _) => {
-                return Err(BindError::Core(hexfeat_core::Error::Config {
-                    field: "smoothing".into(),
-                    value: format!("{other:?}"),
-                    reason: "expected 'majority' or 'sum' with a window count".into(),
-                }))
-            }
-        };
+        let smoothing = smoothing_of(smoothing, k)?;
         let extractor = WindowExtractor::new(config)?;
         let max_rows = max_rows.map(|r| count_arg("max_rows", r)).transpose()?;
         let mut inner = StreamingClassifier::new(
@@ -195,42 +264,87 @@ impl PyStreamingClassifier {
         if let Some(rows) = max_rows {
             inner.set_max_rows(rows)?;
         }
-        Ok(PyStreamingClassifier { inner, stage })
+        Ok(PyChannelStream {
+            inner: Engine::Servo(inner),
+            stage,
+        })
     }
 
-    /// Push a chunk; returns the results it completed as tuples.
+    /// Push samples of one sensor; returns the results they completed as tuples.
     fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        sensor: &str,
+        t: PyReadonlyArrayDyn<'py, f64>,
+        data: PyReadonlyArrayDyn<'py, f64>,
+    ) -> BindResult<Bound<'py, PyList>> {
+        let Engine::Sensors(inner) = &mut self.inner else {
+            return Err(crate::errors::shape_error(
+                "sensor",
+                "a servo stream takes rows: push_rows(t, goal, actual)",
+            ));
+        };
+        let s = inner.sensor_index(sensor)?;
+        if t.ndim() != 1 {
+            return Err(crate::errors::shape_error(
+                "t",
+                format!("expected a 1-D array, got {} dimensions", t.ndim()),
+            ));
+        }
+        let (ts, ds) = (slice("t", &t)?, slice("data", &data)?);
+        let shape = data.shape();
+        // Always without the GIL: a push that completes a window costs tens of
+        // microseconds, the release well under one, and other Python threads run.
+        let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape)).map_err(raised)?;
+        Ok(staged(py, inner.model(), self.stage.as_mut(), out)?)
+    }
+
+    /// Push servo rows (`t` `(n,)` or `(n, S)`, `goal`/`actual` `(n, S)`); returns the
+    /// results they completed as tuples.
+    fn push_rows<'py>(
         &mut self,
         py: Python<'py>,
         t: PyReadonlyArrayDyn<'py, f64>,
         goal: PyReadonlyArrayDyn<'py, f64>,
         actual: PyReadonlyArrayDyn<'py, f64>,
     ) -> BindResult<Bound<'py, PyList>> {
+        let Engine::Servo(inner) = &mut self.inner else {
+            return Err(crate::errors::shape_error(
+                "t",
+                "a stream of named sensors takes push(sensor, t, data)",
+            ));
+        };
         let (ts, gs, as_) = (
             slice("t", &t)?,
             slice("goal", &goal)?,
             slice("actual", &actual)?,
         );
         let (t_shape, g_shape, a_shape) = (t.shape(), goal.shape(), actual.shape());
-        let inner = &mut self.inner;
-        // Always without the GIL: a push that completes a window costs ~20 us, releasing
-        // the GIL well under 1 us, and other Python threads run meanwhile.
         let out = release_gil(py, usize::MAX, || {
             inner.push(ts, t_shape, gs, g_shape, as_, a_shape)
         })
         .map_err(|e| nonfinite_at(e, &[("t", t_shape), ("goal", g_shape), ("actual", a_shape)]))?;
-        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
+        Ok(staged(py, inner.model(), self.stage.as_mut(), out)?)
     }
 
     /// The windows still waiting, as the offline path computes them at the end of a
     /// recording.
     fn finish<'py>(&mut self, py: Python<'py>) -> BindResult<Bound<'py, PyList>> {
-        let out = self.inner.finish()?;
-        Ok(staged(py, self.inner.model(), self.stage.as_mut(), out)?)
+        let (out, model) = match &mut self.inner {
+            Engine::Servo(s) => (s.finish()?, s.model()),
+            Engine::Sensors(s) => {
+                let out = release_gil(py, usize::MAX, || s.finish()).map_err(raised)?;
+                (out, s.model())
+            }
+        };
+        Ok(staged(py, model, self.stage.as_mut(), out)?)
     }
 
     fn reset(&mut self) {
-        self.inner.reset();
+        match &mut self.inner {
+            Engine::Servo(s) => s.reset(),
+            Engine::Sensors(s) => s.reset(),
+        }
         if let Some(s) = &mut self.stage {
             s.reset();
         }
@@ -243,42 +357,49 @@ impl PyStreamingClassifier {
     }
 
     #[getter]
+    fn window_s(&self) -> f64 {
+        self.engine().window_s()
+    }
+
+    #[getter]
     fn hop(&self) -> f64 {
-        self.inner.hop()
+        self.engine().hop()
     }
 
     #[getter]
     fn max_gap(&self) -> f64 {
-        self.inner.max_gap()
+        self.engine().max_gap()
+    }
+
+    #[getter]
+    fn rate_hz(&self) -> f64 {
+        self.engine().rate_hz()
     }
 
     #[getter]
     fn max_rows(&self) -> usize {
-        self.inner.max_rows()
-    }
-
-    #[getter]
-    fn window_s(&self) -> f64 {
-        self.inner.extractor().config().window_s()
-    }
-
-    #[getter]
-    fn buffered_rows(&self) -> usize {
-        self.inner.buffered_rows()
-    }
-
-    #[getter]
-    fn capacity_rows(&self) -> usize {
-        self.inner.capacity_rows()
+        self.engine().max_rows()
     }
 
     #[getter]
     fn duplicates(&self) -> u64 {
-        self.inner.duplicates()
+        self.engine().duplicates()
+    }
+
+    /// Samples each sensor holds now.
+    #[getter]
+    fn buffered_rows(&self) -> Vec<usize> {
+        self.engine().buffered_rows()
+    }
+
+    /// Samples each sensor's buffer holds without growing.
+    #[getter]
+    fn capacity_rows(&self) -> Vec<usize> {
+        self.engine().capacity_rows()
     }
 
     #[getter]
     fn next_window_start(&self) -> Option<f64> {
-        self.inner.next_window_start()
+        self.engine().next_window_start()
     }
 }

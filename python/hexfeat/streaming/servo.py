@@ -231,7 +231,7 @@ class StreamingClassifier:
                 "(a hexfeat.MultiChannelStreamingClassifier)"
             )
         mode, k = _smoothing(smoothing)
-        self._native = _native.StreamingClassifier(
+        self._native = _native.ChannelStream.servo(
             native_model,
             hop,
             max_gap,
@@ -269,12 +269,12 @@ class StreamingClassifier:
     @property
     def buffered_rows(self) -> int:
         """Samples held now (at most one window's worth plus four)."""
-        return self._native.buffered_rows
+        return max(self._native.buffered_rows)
 
     @property
     def capacity_rows(self) -> int:
         """Samples the ring buffer holds without growing."""
-        return self._native.capacity_rows
+        return max(self._native.capacity_rows)
 
     @property
     def duplicates(self) -> int:
@@ -292,7 +292,7 @@ class StreamingClassifier:
         late, out-of-order or repeated-time sample (other than an exact duplicate
         row, which is dropped) or a non-finite timestamp raises and changes nothing.
         """
-        raw = self._native.push(
+        raw = self._native.push_rows(
             as_f64("t", t, (1, 2)), as_f64("goal", goal, 2), as_f64("actual", actual, 2)
         )
         return [self._result(r) for r in raw]

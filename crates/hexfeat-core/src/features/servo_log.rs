@@ -167,33 +167,6 @@ impl ServoLog {
         })
     }
 
-    /// An empty log of `n_servos` servos for [`ServoLog::refill`] (the streaming
-    /// classifier reuses one log for every window).
-    pub(crate) fn empty(n_servos: usize, per_servo_times: bool) -> Self {
-        ServoLog {
-            n_samples: 0,
-            n_servos,
-            per_servo_times,
-            times: Vec::new(),
-            goal: Vec::new(),
-            actual: Vec::new(),
-        }
-    }
-
-    /// Cleared column buffers `(times, goal, actual)` for `n_samples` samples, reusing
-    /// their allocations; the caller fills them column by column and upholds what
-    /// [`ServoLog::from_row_major`] checks (at least two samples, increasing times).
-    pub(crate) fn refill(
-        &mut self,
-        n_samples: usize,
-    ) -> (&mut Vec<f64>, &mut Vec<f64>, &mut Vec<f64>) {
-        self.n_samples = n_samples;
-        self.times.clear();
-        self.goal.clear();
-        self.actual.clear();
-        (&mut self.times, &mut self.goal, &mut self.actual)
-    }
-
     /// Number of samples `n`.
     pub fn n_samples(&self) -> usize {
         self.n_samples

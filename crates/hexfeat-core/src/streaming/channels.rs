@@ -42,12 +42,14 @@
 use std::fmt;
 
 use crate::error::{Error, Refusal, Result};
-use crate::features::featureset::{FeatureScratch, FeatureSetSpec};
+use crate::features::featureset::{Block, FeatureScratch, FeatureSetSpec};
 use crate::features::pchip::{Hermite, Located};
 use crate::features::resample::{grid_count, window_offset};
 use crate::features::window::{window_offset as rule_offset, window_origin, MAX_WINDOWS};
 use crate::model::classifier::Classifier;
-use crate::streaming::{Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS};
+use crate::streaming::{
+    Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS, MIN_ROW_CAP,
+};
 
 /// Samples one sensor may hold while windows wait: 2^22, 70 minutes of a 1 kHz sensor.
 pub const DEFAULT_MAX_ROWS: usize = 1 << 22;
@@ -85,24 +87,26 @@ pub struct ChannelStreamOptions {
     pub max_rows: usize,
 }
 
-/// The state a push or finish may change (see [`ChannelStream::restore`]).
-#[derive(Debug, Clone, Copy)]
+/// The state a push or finish may change (see [`ChannelStream::restore`]): each
+/// changed sensor's `(index, rows, first)`.
+#[derive(Debug, Clone)]
 struct Saved {
-    sensor: usize,
-    rows: usize,
-    first: Option<f64>,
+    sensors: Vec<(usize, usize, Option<f64>)>,
     t0: Option<f64>,
     next: usize,
     duplicates: u64,
+    seen: usize,
 }
 
-/// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`).
+/// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`);
+/// `base` counts the samples dropped before `t[0]`.
 #[derive(Debug, Default, Clone)]
-struct Buffer {
-    c: usize,
-    t: Vec<f64>,
-    x: Vec<f64>,
+pub(super) struct Buffer {
+    pub(super) c: usize,
+    pub(super) t: Vec<f64>,
+    pub(super) x: Vec<f64>,
     first: Option<f64>,
+    pub(super) base: usize,
 }
 
 impl Buffer {
@@ -127,6 +131,7 @@ impl Buffer {
         if j > 0 {
             self.t.drain(..j);
             self.x.drain(..j * self.c);
+            self.base += j;
         }
     }
 }
@@ -143,6 +148,14 @@ struct WindowScratch {
     window: Vec<f64>,
     features: Vec<f64>,
     feature: FeatureScratch,
+}
+
+/// Servo `s`'s goal and actual channels of a servo-error block: `(sensor, column)` of
+/// each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct ServoChannels {
+    pub(super) goal: (usize, usize),
+    pub(super) actual: (usize, usize),
 }
 
 /// A Python float as `repr` shows it (`nan`, `inf`, `1.0`).
@@ -195,6 +208,13 @@ pub struct ChannelStream {
     /// Cut by the window rule (`features::window_rule`: window `m` at `t0 + m·hop`,
     /// each on its own grid), for a set with a servo-error block; else the common grid.
     rule: bool,
+    /// The servos of the set's (first) servo-error block: the `stalled` rule.
+    pub(super) servos: Vec<ServoChannels>,
+    /// Rows pushed whole by the servo face ([`ChannelStream::push_rows`]): the servo
+    /// rules (`gap` per servo, `non_finite`), and `seen`, the rows the servo stream had
+    /// received when it computed the last window (every sensor then holds the same rows).
+    pub(super) servo_rows: bool,
+    pub(super) seen: usize,
 }
 
 impl fmt::Debug for ChannelStream {
@@ -207,6 +227,38 @@ impl fmt::Debug for ChannelStream {
             .field("max_gap", &self.max_gap)
             .field("smoothing", &self.smoothing)
             .finish_non_exhaustive()
+    }
+}
+
+/// Whether `spec` is cut by the window rule (it has a servo-error block), and that
+/// block's servos as `(sensor, column)` pairs of `sensors`.
+fn servo_layout(spec: &FeatureSetSpec, sensors: &[SensorSpec]) -> (bool, Vec<ServoChannels>) {
+    let at = |c: usize| {
+        let mut c0 = 0;
+        for (i, s) in sensors.iter().enumerate() {
+            if c < c0 + s.channels.len() {
+                return (i, c - c0);
+            }
+            c0 += s.channels.len();
+        }
+        (sensors.len(), 0)
+    };
+    let block = spec.blocks().iter().find_map(|b| match b {
+        Block::ServoError { goal, actual, .. } => Some((goal, actual)),
+        _ => None,
+    });
+    match block {
+        Some((goal, actual)) => (
+            true,
+            goal.iter()
+                .zip(actual)
+                .map(|(&g, &a)| ServoChannels {
+                    goal: at(g),
+                    actual: at(a),
+                })
+                .collect(),
+        ),
+        None => (false, Vec::new()),
     }
 }
 
@@ -339,12 +391,12 @@ impl ChannelStream {
             })
             .collect();
         let n_features = spec.n_features();
-        let rule = spec
-            .blocks()
-            .iter()
-            .any(|b| matches!(b, crate::features::featureset::Block::ServoError { .. }));
+        let (rule, servos) = servo_layout(&spec, &sensors);
         Ok(ChannelStream {
             rule,
+            servos,
+            servo_rows: false,
+            seen: 0,
             model,
             spec,
             sensors,
@@ -399,6 +451,68 @@ impl ChannelStream {
 
     pub fn max_rows(&self) -> usize {
         self.max_rows
+    }
+
+    /// Set the cap of samples per sensor (`4 ..= MAX_BUFFERED_ROWS`, and not below the
+    /// samples a sensor holds now; a `Config` error on `max_rows` otherwise).
+    pub fn set_max_rows(&mut self, rows: usize) -> Result<()> {
+        let held = self.buffers.iter().map(Buffer::len).max().unwrap_or(0);
+        if !(MIN_ROW_CAP..=MAX_BUFFERED_ROWS).contains(&rows) || rows < held {
+            return Err(Error::config(
+                "max_rows",
+                rows,
+                format!(
+                    "must be between {} and {MAX_BUFFERED_ROWS} rows (and not below the {held} buffered)",
+                    MIN_ROW_CAP.max(held)
+                ),
+            ));
+        }
+        self.max_rows = rows;
+        Ok(())
+    }
+
+    /// Whether [`ChannelStream::finish`] ended the stream (pushing needs a reset).
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// The most samples one sensor holds now.
+    pub fn held_rows(&self) -> usize {
+        self.buffers.iter().map(Buffer::len).max().unwrap_or(0)
+    }
+
+    /// Replace the sensors and the feature set (the same model and window) of a stream
+    /// that holds no sample, for rows pushed whole ([`ChannelStream::push_rows`]).
+    pub(crate) fn relayout(
+        &mut self,
+        spec: FeatureSetSpec,
+        sensors: Vec<SensorSpec>,
+        servo_rows: bool,
+    ) -> Result<()> {
+        let n_channels: usize = sensors.iter().map(|s| s.channels.len()).sum();
+        if n_channels != spec.n_channels() || spec.n_features() != self.spec.n_features() {
+            return Err(Error::shape(
+                "sensors",
+                format!("the {} channels of the feature set", spec.n_channels()),
+                format!("{n_channels} channels"),
+            ));
+        }
+        spec.check_window(self.n)?;
+        let (rule, servos) = servo_layout(&spec, &sensors);
+        self.buffers = sensors
+            .iter()
+            .map(|s| Buffer {
+                c: s.channels.len(),
+                ..Buffer::default()
+            })
+            .collect();
+        self.rule = rule;
+        self.servos = servos;
+        self.servo_rows = servo_rows;
+        self.spec = spec;
+        self.sensors = sensors;
+        self.reset();
+        Ok(())
     }
 
     pub fn smoothing(&self) -> Option<Smoothing> {
@@ -479,7 +593,9 @@ impl ChannelStream {
             b.t.clear();
             b.x.clear();
             b.first = None;
+            b.base = 0;
         }
+        self.seen = 0;
         self.t0 = None;
         self.next = 0;
         self.finished = false;
@@ -561,39 +677,48 @@ impl ChannelStream {
             return Ok(Vec::new());
         }
         let keep = self.check_order(sensor, t, data)?;
-        let n_keep = keep
-            .as_ref()
-            .map_or(n, |k| k.iter().filter(|&&b| b).count());
-        let buf_len = self.buffers[sensor].len();
-        if buf_len + n_keep > self.max_rows {
+        let Some(keep) = keep else {
+            self.check_room(sensor, n)?;
+            return self.commit(&[(sensor, t, data)], 0);
+        };
+        let n_keep = keep.iter().filter(|&&k| k).count();
+        self.check_room(sensor, n_keep)?;
+        let (mut kt, mut kx) = (Vec::with_capacity(n_keep), Vec::with_capacity(n_keep * c));
+        for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
+            kt.push(t[i]);
+            kx.extend_from_slice(&data[i * c..(i + 1) * c]);
+        }
+        self.commit(&[(sensor, &kt, &kx)], (n - n_keep) as u64)
+    }
+
+    /// Refuse `n` more samples of `sensor` past `max_rows`.
+    fn check_room(&self, sensor: usize, n: usize) -> Result<()> {
+        if self.buffers[sensor].len() + n > self.max_rows {
             return Err(Error::refused(
                 Refusal::Shape,
                 "data",
-                self.full_message(sensor, n_keep),
+                self.full_message(sensor, n),
             ));
         }
-        // A push is a transaction: what it changes is saved (the rows it appends are
-        // cut off again, samples are only dropped once its windows are computed), and
-        // an error while its windows are computed restores it.
-        let saved = self.save(sensor);
-        self.duplicates += (n - n_keep) as u64;
-        if n_keep == 0 {
-            return Ok(Vec::new());
-        }
-        {
+        Ok(())
+    }
+
+    /// Append checked samples `(sensor, t, row-major data)` of one or more sensors and
+    /// compute the windows they complete, as one transaction: what it changes is saved
+    /// (the rows it appends are cut off again, samples are only dropped once its
+    /// windows are computed), and an error while its windows are computed restores it.
+    /// `duplicates`: the exact duplicates the caller dropped.
+    pub(crate) fn commit(
+        &mut self,
+        parts: &[(usize, &[f64], &[f64])],
+        duplicates: u64,
+    ) -> Result<Vec<WindowResult>> {
+        let saved = self.save(parts.iter().map(|p| p.0));
+        self.duplicates += duplicates;
+        for &(sensor, t, data) in parts {
             let buf = &mut self.buffers[sensor];
-            match &keep {
-                None => {
-                    buf.t.extend_from_slice(t);
-                    buf.x.extend_from_slice(data);
-                }
-                Some(keep) => {
-                    for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
-                        buf.t.push(t[i]);
-                        buf.x.extend_from_slice(&data[i * c..(i + 1) * c]);
-                    }
-                }
-            }
+            buf.t.extend_from_slice(t);
+            buf.x.extend_from_slice(data);
             if buf.first.is_none() {
                 buf.first = buf.t.first().copied();
             }
@@ -609,25 +734,28 @@ impl ChannelStream {
     }
 
     /// What a push or finish may change, to undo it ([`ChannelStream::restore`]).
-    fn save(&self, sensor: usize) -> Saved {
-        let b = &self.buffers[sensor];
+    fn save(&self, sensors: impl Iterator<Item = usize>) -> Saved {
         Saved {
-            sensor,
-            rows: b.len(),
-            first: b.first,
+            sensors: sensors
+                .map(|i| (i, self.buffers[i].len(), self.buffers[i].first))
+                .collect(),
             t0: self.t0,
             next: self.next,
             duplicates: self.duplicates,
+            seen: self.seen,
         }
     }
 
     /// Undo a push or finish: cut the rows it appended, restore the window count, the
     /// start, the duplicate count and (when windows were classified) the smoothing.
     fn restore(&mut self, saved: Saved, history: Option<Smoother>) {
-        let b = &mut self.buffers[saved.sensor];
-        b.t.truncate(saved.rows);
-        b.x.truncate(saved.rows * b.c);
-        b.first = saved.first;
+        for (i, rows, first) in saved.sensors {
+            let b = &mut self.buffers[i];
+            b.t.truncate(rows);
+            b.x.truncate(rows * b.c);
+            b.first = first;
+        }
+        self.seen = saved.seen;
         self.t0 = saved.t0;
         self.next = saved.next;
         self.duplicates = saved.duplicates;
@@ -728,7 +856,7 @@ impl ChannelStream {
     pub fn finish(&mut self) -> Result<Vec<WindowResult>> {
         let mut out = Vec::new();
         if !self.finished {
-            let saved = self.save(0);
+            let saved = self.save(std::iter::empty());
             let mut history = None;
             if let Err(e) = self.advance(&mut out, true, &mut history) {
                 self.restore(saved, history);
@@ -811,13 +939,28 @@ impl ChannelStream {
             } else if self.buffers.iter().any(|b| b.after(t_ref, last) < 2) {
                 break;
             }
-            if history.is_none() && self.smoothing.is_some() {
-                *history = Some(self.smoother.clone());
-            }
-            let r = self.window(t0, k2.max(0) as usize, limit)?;
-            self.next += r.n_windows;
-            out.push(r);
+            self.emit(t0, k2.max(0) as usize, limit, out, history)?;
         }
+        Ok(())
+    }
+
+    /// Compute window `self.next` (first grid sample `k2`, unused by the rule), push its
+    /// result and move past it; the smoothing history before the first window of a call
+    /// goes to `history`, to undo the call.
+    fn emit(
+        &mut self,
+        t0: f64,
+        k2: usize,
+        limit: Option<(usize, usize)>,
+        out: &mut Vec<WindowResult>,
+        history: &mut Option<Smoother>,
+    ) -> Result<()> {
+        if history.is_none() && self.smoothing.is_some() {
+            *history = Some(self.smoother.clone());
+        }
+        let r = self.window(t0, k2, limit)?;
+        self.next += r.n_windows;
+        out.push(r);
         Ok(())
     }
 
@@ -916,24 +1059,42 @@ impl ChannelStream {
             return self.rule_window(t0);
         }
         let (t_ref, frac) = grid_origin(t0);
-        let n = self.n;
-        let n_channels = self.spec.n_channels();
-        let rate = self.rate;
+        let (n, rate) = (self.n, self.rate);
         let sc = &mut self.scratch;
         sc.rel.clear();
         sc.rel.extend((k2..k2 + n).map(|k| frac + k as f64 / rate));
+        self.interpolate(t_ref, None)
+    }
+
+    /// Every channel at the grid points `scratch.rel` into `scratch.window`: on the
+    /// offsets `t - t_ref` (the common grid), or, with `rule_off`, on the raw times
+    /// with the grid taken from that offset (the window rule's arithmetic,
+    /// `features::window_rule`). The sensor of the first value that is not finite.
+    pub(super) fn interpolate(&mut self, t_ref: f64, rule_off: Option<f64>) -> Option<usize> {
+        let n = self.n;
+        let n_channels = self.spec.n_channels();
+        let sc = &mut self.scratch;
         sc.window.clear();
         sc.window.resize(n * n_channels, 0.0);
         let mut col0 = 0;
         for b in &self.buffers {
-            sc.offsets.clear();
-            sc.offsets.extend(b.t.iter().map(|&v| v - t_ref));
-            sc.located.locate_sorted(&sc.offsets, &sc.rel);
+            let x: &[f64] = match rule_off {
+                Some(off) => {
+                    sc.located.locate_sorted_at(&b.t, t_ref, off, &sc.rel);
+                    &b.t
+                }
+                None => {
+                    sc.offsets.clear();
+                    sc.offsets.extend(b.t.iter().map(|&v| v - t_ref));
+                    sc.located.locate_sorted(&sc.offsets, &sc.rel);
+                    &sc.offsets
+                }
+            };
             let (lo, hi) = (sc.located.lo, sc.located.hi);
             for j in 0..b.c {
                 sc.column.clear();
                 sc.column.extend(b.x.iter().skip(j).step_by(b.c).copied());
-                sc.hermite.build(&sc.offsets, &sc.column, lo, hi);
+                sc.hermite.build(x, &sc.column, lo, hi);
                 sc.values.clear();
                 sc.values.resize(n, 0.0);
                 sc.hermite
@@ -968,9 +1129,15 @@ impl ChannelStream {
         } else {
             (t0 + k2 as f64 / rate, t0 + (k2 + self.n - 1) as f64 / rate)
         };
-        if let Some((reason, gap_end)) = self.gap(first, last) {
+        if self.servo_rows {
+            if let Some(r) = self.servo_skip(t0, m, first) {
+                return Ok(r);
+            }
+        } else if let Some((reason, gap_end)) = self.gap(first, last) {
             let stop = self.gap_stop(t0, m, gap_end, limit);
             return Ok(self.skipped(t0, m, stop - m, first, reason));
+        } else if let Some(reason) = self.stalled(t0, m) {
+            return Ok(self.skipped(t0, m, 1, first, reason));
         }
         if let Some(s) = self.resample_window(t0, k2) {
             let reason = SkipReason::Overflow(format!(

@@ -1,10 +1,22 @@
 //! The multi-channel stream by the window rule (`features::window_rule`), for a feature
-//! set with a servo-error block: window `m` at `t0 + m·hop`, each on its own grid.
+//! set with a servo-error block: window `m` at `t0 + m·hop`, each on its own grid; and
+//! the servo rules of such a set (`stalled`; for rows pushed whole by the servo face,
+//! `gap` per servo and `non_finite`, as `docs/streaming.md` defines them).
 
-use super::{grid_origin, rule_offset, ChannelStream};
+use super::{grid_origin, rule_offset, Buffer, ChannelStream};
 use crate::error::{Error, Result};
+use crate::features::pchip::interval_at;
 use crate::features::window::{window_count, window_grid};
-use crate::streaming::{Smoother, WindowResult};
+use crate::streaming::{SkipReason, Smoother, WindowResult};
+
+/// `(lo, hi, a, b)` of the window `off` seconds after `t_ref` on times `x` (at least
+/// two): the intervals holding its first and last grid points (`span` after its start)
+/// and the knots `a ..= b` its interpolant depends on.
+fn knots(x: &[f64], t_ref: f64, off: f64, span: f64) -> (usize, usize, usize, usize) {
+    let lo = interval_at(x, t_ref, off, 0.0);
+    let hi = interval_at(x, t_ref, off, span);
+    (lo, hi, lo.saturating_sub(1), (hi + 2).min(x.len() - 1))
+}
 
 impl ChannelStream {
     /// [`ChannelStream::advance`] by the window rule: window `m` exists once `t_m + W
@@ -30,11 +42,14 @@ impl ChannelStream {
                 Err(Error::NoWindow { .. }) => 0,
                 Err(e) => return Err(e),
             };
+            if self.servo_rows {
+                self.seen = self.rows_pushed();
+            }
             Some((count, count))
         } else {
             None
         };
-        let span = (self.n - 1) as f64 / self.rate;
+        let span = self.span();
         loop {
             let m = self.next;
             let off = rule_offset(frac, m, self.hop);
@@ -47,22 +62,42 @@ impl ChannelStream {
                     break;
                 }
                 // two samples after the last grid point, by the locator's own test
-                let waiting = self
-                    .buffers
-                    .iter()
-                    .any(|b| b.len() - b.t.partition_point(|&v| (v - t_ref) - off <= span) < 2);
+                let waiting = self.buffers.iter().any(|b| b.len() - upto_last(b, t_ref, off, span) < 2);
                 if waiting {
                     break;
                 }
+                if self.servo_rows {
+                    self.seen = self.seen.max(self.rows_completing(t_ref, off, span));
+                }
             }
-            if history.is_none() && self.smoothing.is_some() {
-                *history = Some(self.smoother.clone());
-            }
-            let r = self.window(t0, usize::MAX, limit)?;
-            self.next += r.n_windows;
-            out.push(r);
+            self.emit(t0, usize::MAX, limit, out, history)?;
         }
         Ok(())
+    }
+
+    /// The last grid point after the window's start, seconds.
+    fn span(&self) -> f64 {
+        (self.n - 1) as f64 / self.rate
+    }
+
+    /// Rows pushed since the start (rows pushed whole: every sensor has them all).
+    fn rows_pushed(&self) -> usize {
+        self.buffers.iter().map(|b| b.base + b.len()).max().unwrap_or(0)
+    }
+
+    /// The rows the servo stream, which computes a window as soon as the row completing
+    /// it arrives, had received when the window `off` after `t_ref` completed: every
+    /// sensor's second sample after the last grid point, and `t_m + W <= t_last`.
+    fn rows_completing(&self, t_ref: f64, off: f64, span: f64) -> usize {
+        let w = self.window_s;
+        self.buffers
+            .iter()
+            .map(|b| {
+                let ends = b.t.partition_point(|&v| off + w > v - t_ref);
+                b.base + (upto_last(b, t_ref, off, span) + 2).max(ends + 1)
+            })
+            .max()
+            .unwrap_or(0)
     }
 
     /// [`ChannelStream::resample_window`] by the window rule: window `self.next` on its
@@ -71,35 +106,103 @@ impl ChannelStream {
     pub(super) fn rule_window(&mut self, t0: f64) -> Option<usize> {
         let (t_ref, _) = grid_origin(t0);
         let off = self.first_q(t0, self.next);
-        let n = self.n;
-        let n_channels = self.spec.n_channels();
-        let sc = &mut self.scratch;
-        window_grid(0.0, self.rate, n, &mut sc.rel);
-        sc.window.clear();
-        sc.window.resize(n * n_channels, 0.0);
-        let mut col0 = 0;
-        for b in &self.buffers {
-            sc.located.locate_sorted_at(&b.t, t_ref, off, &sc.rel);
-            let (lo, hi) = (sc.located.lo, sc.located.hi);
-            for j in 0..b.c {
-                sc.column.clear();
-                sc.column.extend(b.x.iter().skip(j).step_by(b.c).copied());
-                sc.hermite.build(&b.t, &sc.column, lo, hi);
-                sc.values.clear();
-                sc.values.resize(n, 0.0);
-                sc.hermite
-                    .eval_into(&sc.column, &sc.located, &mut sc.values);
-                for (row, &v) in sc.values.iter().enumerate() {
-                    sc.window[row * n_channels + col0 + j] = v;
-                }
+        window_grid(0.0, self.rate, self.n, &mut self.scratch.rel);
+        self.interpolate(t_ref, Some(off))
+    }
+
+    /// `stalled`: the actual channel of a servo of the servo-error block holds the same
+    /// number at every knot of window `m` (from the interval of its first grid point to
+    /// the knot after its last): a frozen sensor, or a servo that no longer answers.
+    pub(super) fn stalled(&self, t0: f64, m: usize) -> Option<SkipReason> {
+        let (t_ref, frac) = grid_origin(t0);
+        let off = rule_offset(frac, m, self.hop);
+        let span = self.span();
+        self.servos.iter().enumerate().find_map(|(s, sc)| {
+            let (bi, col) = sc.actual;
+            let b = &self.buffers[bi];
+            if b.len() < 2 {
+                return None;
             }
-            col0 += b.c;
-        }
-        let bad = sc.window.iter().position(|v| !v.is_finite())? % n_channels;
-        let mut col = 0;
-        self.buffers.iter().position(|b| {
-            col += b.c;
-            bad < col
+            let (lo, hi, _, _) = knots(&b.t, t_ref, off, span);
+            let v0 = b.x[lo * b.c + col].to_bits();
+            let still = (lo..=(hi + 1).min(b.len() - 1)).all(|k| b.x[k * b.c + col].to_bits() == v0);
+            still.then_some(SkipReason::Stalled { servo: s })
         })
     }
+
+    /// The servo rules for rows pushed whole, in the servo stream's order: a `gap`
+    /// (two samples of a servo the window depends on more than `max_gap` apart; one
+    /// result for the windows starting before the second sample after the gap, when
+    /// the rows that completed the window hold it), `non_finite` (a goal or actual
+    /// reading the window depends on), `stalled`.
+    pub(super) fn servo_skip(&self, t0: f64, m: usize, first: f64) -> Option<WindowResult> {
+        let (t_ref, frac) = grid_origin(t0);
+        let off = rule_offset(frac, m, self.hop);
+        let span = self.span();
+        for (s, sc) in self.servos.iter().enumerate() {
+            let b = &self.buffers[sc.goal.0];
+            if b.len() < 2 {
+                continue;
+            }
+            let (x, (_, _, a, z)) = (&b.t, knots(&b.t, t_ref, off, span));
+            let Some(k) = (a..z).find(|&k| x[k + 1] - x[k] > self.max_gap) else {
+                continue;
+            };
+            let after = x.get(k + 2).filter(|_| b.base + k + 2 < self.seen);
+            let end = match after {
+                Some(&after) => self.gap_end(frac, m, after - t_ref),
+                None => m + 1,
+            };
+            let reason = SkipReason::Gap {
+                servo: s,
+                from: x[k],
+                to: x[k + 1],
+            };
+            return Some(self.skipped(t0, m, end - m, first, reason));
+        }
+        for (s, sc) in self.servos.iter().enumerate() {
+            let (g, ab) = (&self.buffers[sc.goal.0], &self.buffers[sc.actual.0]);
+            if g.len() < 2 {
+                continue;
+            }
+            let (_, _, a, z) = knots(&g.t, t_ref, off, span);
+            let finite = |k: usize| {
+                g.x[k * g.c + sc.goal.1].is_finite() && ab.x[k * ab.c + sc.actual.1].is_finite()
+            };
+            if let Some(k) = (a..=z).find(|&k| !finite(k)) {
+                let reason = SkipReason::NonFinite { servo: s, t: g.t[k] };
+                return Some(self.skipped(t0, m, 1, first, reason));
+            }
+        }
+        let reason = self.stalled(t0, m)?;
+        Some(self.skipped(t0, m, 1, first, reason))
+    }
+
+    /// The first window from `m + 1` on that starts at or after `after` (an offset):
+    /// the windows before it span the gap whatever samples come later.
+    fn gap_end(&self, frac: f64, m: usize, after: f64) -> usize {
+        let skip = |k: usize| rule_offset(frac, k, self.hop) < after;
+        let (mut end, mut step) = (m + 1, 1);
+        while skip(end + step - 1) {
+            end += step;
+            step *= 2;
+        }
+        // skip(end - 1) holds; the first k in end..end+step-1 where it fails.
+        let (mut lo, mut hi) = (end, end + step - 1);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if skip(mid) {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+}
+
+/// Samples of `b` up to the window's last grid point (`span` after `off`), by the
+/// locator's own test.
+fn upto_last(b: &Buffer, t_ref: f64, off: f64, span: f64) -> usize {
+    b.t.partition_point(|&v| (v - t_ref) - off <= span)
 }
