@@ -21,7 +21,6 @@ __all__ = [
     "KernelOvoSvm",
     "LinearOvoSvm",
     "LogisticRegression",
-    "StreamingClassifier",
     "__version__",
     "feature_set_segments",
     "feature_set_windows",
@@ -250,43 +249,7 @@ _StreamResult = tuple[
     _Post | None,
 ]
 
-@final
-class StreamingClassifier:
-    def __new__(
-        cls,
-        model: _AnyModel,
-        hop: float | None = None,
-        max_gap: float | None = None,
-        smoothing: str | None = None,
-        smoothing_k: int | None = None,
-        keep_features: bool = False,
-        max_rows: int | None = None,
-        unknown: bool | None = None,
-        fusion: tuple[float, float] | None = None,
-    ) -> StreamingClassifier: ...
-    def push(self, t: _F64, goal: _F64, actual: _F64) -> list[_StreamResult]: ...
-    def finish(self) -> list[_StreamResult]: ...
-    def reset(self) -> None: ...
-    @property
-    def hop(self) -> float: ...
-    @property
-    def max_gap(self) -> float: ...
-    @property
-    def max_rows(self) -> int: ...
-    @property
-    def window_s(self) -> float: ...
-    @property
-    def buffered_rows(self) -> int: ...
-    @property
-    def capacity_rows(self) -> int: ...
-    @property
-    def duplicates(self) -> int: ...
-    @property
-    def next_window_start(self) -> float | None: ...
-    @property
-    def fuses(self) -> bool: ...
-
-# --- feature sets over resolved channels, the multi-channel stream (channel_stream.rs) ---
+# --- feature sets over resolved channels (channel_stream.rs), the one stream (streaming.rs) ---
 
 # ("PeriodStats", channels) | ("PhaseBins", channels, reference, n_bins, gait_period_s)
 # | ("Spectrum", channels, n_bins)
@@ -320,9 +283,24 @@ class ChannelStream:
         unknown: bool | None = None,
         fusion: tuple[float, float] | None = None,
     ) -> ChannelStream: ...
+    @staticmethod
+    def servo(
+        model: _AnyModel,
+        hop: float | None = None,
+        max_gap: float | None = None,
+        smoothing: str | None = None,
+        smoothing_k: int | None = None,
+        keep_features: bool = False,
+        max_rows: int | None = None,
+        unknown: bool | None = None,
+        fusion: tuple[float, float] | None = None,
+    ) -> ChannelStream: ...
     def push(self, sensor: str, t: _F64, data: _F64) -> list[_StreamResult]: ...
+    def push_rows(self, t: _F64, goal: _F64, actual: _F64) -> list[_StreamResult]: ...
     def finish(self) -> list[_StreamResult]: ...
     def reset(self) -> None: ...
+    @property
+    def fuses(self) -> bool: ...
     @property
     def window_s(self) -> float: ...
     @property

@@ -2,10 +2,10 @@
 //! servo face and any feature set over named sensors, one class.
 
 use hexfeat_core::model::extras::ModelExtras;
-use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::channels::{
     ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
 };
+use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
 use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};

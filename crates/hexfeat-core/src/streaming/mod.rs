@@ -9,7 +9,6 @@
 use std::collections::VecDeque;
 use std::fmt;
 
-
 /// Most rows the buffer holds while waiting for a window (e.g. a servo whose clock
 /// lags the others keeps `t_last` back): 16.7 M rows, the default row cap.
 pub const MAX_BUFFERED_ROWS: usize = 1 << 24;

@@ -90,7 +90,10 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 /// The feature set `[ServoError]` and its sensors: `goal` and `actual` with a channel
 /// per servo (shared timestamps), or a sensor per servo with channels `goal` and
 /// `actual` (per-servo timestamps).
-fn layout(extractor: &Arc<WindowExtractor>, per_servo: bool) -> Result<(FeatureSetSpec, Vec<SensorSpec>)> {
+fn layout(
+    extractor: &Arc<WindowExtractor>,
+    per_servo: bool,
+) -> Result<(FeatureSetSpec, Vec<SensorSpec>)> {
     let config = extractor.config();
     let s = config.n_servos;
     let (goal, actual, sensors): (Vec<usize>, Vec<usize>, Vec<SensorSpec>) = if per_servo {
@@ -100,7 +103,11 @@ fn layout(extractor: &Arc<WindowExtractor>, per_servo: bool) -> Result<(FeatureS
                 channels: vec!["goal".into(), "actual".into()],
             })
             .collect();
-        ((0..s).map(|i| 2 * i).collect(), (0..s).map(|i| 2 * i + 1).collect(), sensors)
+        (
+            (0..s).map(|i| 2 * i).collect(),
+            (0..s).map(|i| 2 * i + 1).collect(),
+            sensors,
+        )
     } else {
         let names: Vec<String> = (0..s).map(|i| format!("s{i}")).collect();
         let sensors = ["goal", "actual"]
@@ -281,7 +288,7 @@ impl StreamingClassifier {
         let dup = self.check_order(t, goal, actual, tw)?;
         // The cap is checked on the whole chunk before any of it is ingested: a chunk
         // refused half-way would leave some rows and windows behind.
-        let n_dup = dup.iter().filter(|&&d| d).count();
+        let n_dup = dup.as_ref().map_or(0, |d| d.iter().filter(|&&x| x).count());
         let n_new = n - n_dup;
         let held = self.engine.held_rows();
         if held + n_new > self.engine.max_rows() {
@@ -301,10 +308,10 @@ impl StreamingClassifier {
             self.engine_per_servo = per;
         }
         let out = if !per && n_dup == 0 {
-            self.engine
-                .commit(&[(0, t, goal), (1, t, actual)], 0)?
+            // shared timestamps, no duplicate: the chunk's arrays are the sensors' rows
+            self.engine.commit(&[(0, t, goal), (1, t, actual)], 0)?
         } else {
-            self.split_rows(t, goal, actual, tw, &dup);
+            self.split_rows(t, goal, actual, tw, dup.as_deref());
             let parts: Vec<(usize, &[f64], &[f64])> = self
                 .t_rows
                 .iter()
@@ -324,7 +331,14 @@ impl StreamingClassifier {
     }
 
     /// The rows not marked in `dup` into each sensor's times and row-major data.
-    fn split_rows(&mut self, t: &[f64], goal: &[f64], actual: &[f64], tw: usize, dup: &[bool]) {
+    fn split_rows(
+        &mut self,
+        t: &[f64],
+        goal: &[f64],
+        actual: &[f64],
+        tw: usize,
+        dup: Option<&[bool]>,
+    ) {
         let s = self.n_servos;
         let n_sensors = if tw > 1 { s } else { 2 };
         self.t_rows.resize_with(n_sensors, Vec::new);
@@ -332,7 +346,8 @@ impl StreamingClassifier {
         for v in self.t_rows.iter_mut().chain(self.x_rows.iter_mut()) {
             v.clear();
         }
-        for i in (0..dup.len()).filter(|&i| !dup[i]) {
+        let n = t.len() / tw;
+        for i in (0..n).filter(|&i| dup.is_none_or(|d| !d[i])) {
             let (g, a) = (&goal[i * s..(i + 1) * s], &actual[i * s..(i + 1) * s]);
             if tw > 1 {
                 for j in 0..s {
@@ -356,11 +371,17 @@ impl StreamingClassifier {
     }
 
     /// Every row later than the one before it (or an exact repeat of it); which rows
-    /// are exact repeats (the rows ingestion drops).
-    fn check_order(&self, t: &[f64], goal: &[f64], actual: &[f64], tw: usize) -> Result<Vec<bool>> {
+    /// are exact repeats (the rows ingestion drops), None when there is none.
+    fn check_order(
+        &self,
+        t: &[f64],
+        goal: &[f64],
+        actual: &[f64],
+        tw: usize,
+    ) -> Result<Option<Vec<bool>>> {
         let s = self.n_servos;
         let n = t.len() / tw;
-        let mut dup = vec![false; n];
+        let mut dup: Option<Vec<bool>> = None;
         for i in 0..n {
             let cur_t = &t[i * tw..(i + 1) * tw];
             let (prev_t, prev_g, prev_a, from_chunk): (&[f64], &[f64], &[f64], bool) = if i > 0 {
@@ -387,7 +408,7 @@ impl StreamingClassifier {
                 && same_bits(&goal[i * s..(i + 1) * s], prev_g)
                 && same_bits(&actual[i * s..(i + 1) * s], prev_a);
             if duplicate {
-                dup[i] = true;
+                dup.get_or_insert_with(|| vec![false; n])[i] = true;
                 continue;
             }
             let servo = if tw > 1 {

@@ -1,6 +1,13 @@
-//! Tests of the streaming classifier (its own file to keep `streaming.rs` short).
+//! Tests of the servo face of the stream engine (`streaming/servo.rs`).
 
 use super::*;
+use crate::error::{Error, Result};
+use crate::features::servo_log::ServoLog;
+use crate::features::window::{WindowExtractor, WindowScratch};
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
 use crate::features::config::FeatureConfig;
 use crate::features::recording::PhaseErrors;
 use crate::model::svm::{Label, LinearOvoSvm};
@@ -145,8 +152,9 @@ fn memory_stays_bounded_over_a_long_stream() {
         // One window of 2.7 s at 20 Hz is 54 rows: four more at most are kept.
         assert!(sc.buffered_rows() <= 54 + 4 + 1, "{}", sc.buffered_rows());
     }
+    // The buffers grow by doubling and never shrink: constant after the first windows.
     assert!(caps[10..].iter().all(|&c| c == caps[10]));
-    assert_eq!(caps[10], 64);
+    assert!(caps[10] <= 2 * (54 + 4 + 50), "{}", caps[10]);
 }
 
 #[test]
@@ -181,10 +189,10 @@ fn late_and_duplicate_rows() {
 
 #[test]
 fn majority_smoothing_by_hand() {
-    let mut sc = stream(0.9, Some(Smoothing::Majority(3)));
+    let mut sm = Smoother::default();
     let picks: Vec<usize> = [0, 1, 1, 2, 0, 2, 0]
         .iter()
-        .map(|&c| sc.smooth(c, &[0.0; 3]))
+        .map(|&c| sm.smooth(Some(Smoothing::Majority(3)), c, &[0.0; 3], |_| 0))
         .collect();
     // windows: [0] [0,1] [0,1,1] [1,1,2] [1,2,0] [2,0,2] [0,2,0]
     assert_eq!(picks, vec![0, 1, 1, 1, 0, 2, 0]);

@@ -3,8 +3,9 @@
 //! the servo rules of such a set (`stalled`; for rows pushed whole by the servo face,
 //! `gap` per servo and `non_finite`, as `docs/streaming.md` defines them).
 
-use super::{grid_origin, rule_offset, Buffer, ChannelStream};
+use super::{grid_origin, rule_offset, Buffer, ChannelStream, SensorSpec, ServoChannels};
 use crate::error::{Error, Result};
+use crate::features::featureset::{Block, FeatureSetSpec};
 use crate::features::pchip::interval_at;
 use crate::features::window::{window_count, window_grid};
 use crate::streaming::{SkipReason, Smoother, WindowResult};
@@ -16,6 +17,41 @@ fn knots(x: &[f64], t_ref: f64, off: f64, span: f64) -> (usize, usize, usize, us
     let lo = interval_at(x, t_ref, off, 0.0);
     let hi = interval_at(x, t_ref, off, span);
     (lo, hi, lo.saturating_sub(1), (hi + 2).min(x.len() - 1))
+}
+
+/// Whether `spec` is cut by the window rule (it has a servo-error block), and that
+/// block's servos as `(sensor, column)` pairs of `sensors`.
+pub(super) fn servo_layout(
+    spec: &FeatureSetSpec,
+    sensors: &[SensorSpec],
+) -> (bool, Vec<ServoChannels>) {
+    let at = |c: usize| {
+        let mut c0 = 0;
+        for (i, s) in sensors.iter().enumerate() {
+            if c < c0 + s.channels.len() {
+                return (i, c - c0);
+            }
+            c0 += s.channels.len();
+        }
+        (sensors.len(), 0)
+    };
+    let block = spec.blocks().iter().find_map(|b| match b {
+        Block::ServoError { goal, actual, .. } => Some((goal, actual)),
+        _ => None,
+    });
+    match block {
+        Some((goal, actual)) => (
+            true,
+            goal.iter()
+                .zip(actual)
+                .map(|(&g, &a)| ServoChannels {
+                    goal: at(g),
+                    actual: at(a),
+                })
+                .collect(),
+        ),
+        None => (false, Vec::new()),
+    }
 }
 
 impl ChannelStream {
@@ -62,7 +98,10 @@ impl ChannelStream {
                     break;
                 }
                 // two samples after the last grid point, by the locator's own test
-                let waiting = self.buffers.iter().any(|b| b.len() - upto_last(b, t_ref, off, span) < 2);
+                let waiting = self
+                    .buffers
+                    .iter()
+                    .any(|b| b.len() - upto_last(b, t_ref, off, span) < 2);
                 if waiting {
                     break;
                 }
@@ -82,7 +121,11 @@ impl ChannelStream {
 
     /// Rows pushed since the start (rows pushed whole: every sensor has them all).
     fn rows_pushed(&self) -> usize {
-        self.buffers.iter().map(|b| b.base + b.len()).max().unwrap_or(0)
+        self.buffers
+            .iter()
+            .map(|b| b.base + b.len())
+            .max()
+            .unwrap_or(0)
     }
 
     /// The rows the servo stream, which computes a window as soon as the row completing
@@ -125,7 +168,8 @@ impl ChannelStream {
             }
             let (lo, hi, _, _) = knots(&b.t, t_ref, off, span);
             let v0 = b.x[lo * b.c + col].to_bits();
-            let still = (lo..=(hi + 1).min(b.len() - 1)).all(|k| b.x[k * b.c + col].to_bits() == v0);
+            let still =
+                (lo..=(hi + 1).min(b.len() - 1)).all(|k| b.x[k * b.c + col].to_bits() == v0);
             still.then_some(SkipReason::Stalled { servo: s })
         })
     }
@@ -170,7 +214,10 @@ impl ChannelStream {
                 g.x[k * g.c + sc.goal.1].is_finite() && ab.x[k * ab.c + sc.actual.1].is_finite()
             };
             if let Some(k) = (a..=z).find(|&k| !finite(k)) {
-                let reason = SkipReason::NonFinite { servo: s, t: g.t[k] };
+                let reason = SkipReason::NonFinite {
+                    servo: s,
+                    t: g.t[k],
+                };
                 return Some(self.skipped(t0, m, 1, first, reason));
             }
         }
