@@ -75,8 +75,8 @@ from hexfeat.robot.kinematics import (
     level_body_batch,
 )
 from hexfeat.robot.leveling import BodyLevel, level_body
-from hexfeat.streaming.channels import MultiChannelStreamingClassifier
-from hexfeat.streaming.servo import StreamingClassifier, StreamResult
+from hexfeat.streaming.servo import StreamResult
+from hexfeat.streaming.stream import MultiChannelStreamingClassifier, StreamingClassifier
 
 __all__ = [
     "PERIOD_FEATURES",

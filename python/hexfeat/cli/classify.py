@@ -37,8 +37,8 @@ from hexfeat.features.channels import Sensor, read_sensor_csv, servo_recording
 from hexfeat.features.featureset import ServoError
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model
-from hexfeat.streaming.channels import MultiChannelStreamingClassifier
-from hexfeat.streaming.servo import UNKNOWN, StreamingClassifier, StreamResult
+from hexfeat.streaming.servo import UNKNOWN, StreamResult
+from hexfeat.streaming.stream import MultiChannelStreamingClassifier, StreamingClassifier
 
 __all__ = ["label_colors", "read_any_log", "run", "timeline_spans"]
 

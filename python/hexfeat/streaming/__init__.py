@@ -1,13 +1,14 @@
 """Online classification: samples in, one result per window out, equal to the offline
-path window for window.
+path window for window, over one Rust engine.
 
-- :mod:`~hexfeat.streaming.servo`: ``StreamingClassifier`` over servo goal/actual
-  chunks (the Rust engine), ``StreamResult``;
-- :mod:`~hexfeat.streaming.channels`: ``MultiChannelStreamingClassifier`` over named
-  sensors at their own rates, for any feature-set model.
+- :mod:`~hexfeat.streaming.stream`: ``StreamingClassifier`` (``MultiChannelStreamingClassifier``
+  is the same class): servo rows ``push(t, goal, actual)``, or named sensors at their
+  own rates ``push(sensor, t, data)`` for any feature-set model;
+- :mod:`~hexfeat.streaming.servo`: the servo form and ``StreamResult``;
+- :mod:`~hexfeat.streaming.channels`: the named-sensor form.
 """
 
-from hexfeat.streaming.channels import MultiChannelStreamingClassifier
-from hexfeat.streaming.servo import StreamingClassifier, StreamResult
+from hexfeat.streaming.servo import StreamResult
+from hexfeat.streaming.stream import MultiChannelStreamingClassifier, StreamingClassifier
 
 __all__ = ["MultiChannelStreamingClassifier", "StreamResult", "StreamingClassifier"]
