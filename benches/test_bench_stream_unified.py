@@ -1,13 +1,13 @@
-"""A servo log through the multi-channel engine (one engine, issue 17 item 3) beside the
-servo stream: the cases of ``test_bench_streaming.py`` with the same classifier exported
-over ``FeatureSet([ServoError()])`` and the log pushed as sensors ``goal`` and
-``actual`` (two pushes per chunk). Run both files in one pytest call and compare:
+"""A servo log pushed as named sensors ``goal`` and ``actual`` (two pushes per chunk)
+beside the servo rows of ``test_bench_streaming.py``: the same engine (``ChannelStream``)
+and the same classifier, exported over ``FeatureSet([ServoError()])``. Run both files in
+one pytest call and compare:
 
 1. one step per emitted window (the rows completing the next window);
 2. amortised per pushed sample (the 10-minute log in chunks of 100 rows, a hop beyond
    the log).
 
-The unified engine's results equal the servo stream's bit for bit
+The two forms' results are equal bit for bit
 (``tests/streaming/test_servo_error_stream.py``); here only the time.
 """
 
