@@ -8,7 +8,7 @@ Cases:
    ``reference.ref_window_features`` (NumPy/SciPy) and ``numpy_baseline.NumpyOvoSvm``.
 2. Amortised cost per pushed sample: a 10-minute recording (12 000 samples) pushed in
    chunks of 100 rows into a stream whose hop is longer than the recording, so that only
-   the sample path is timed (ring buffer, order checks, readiness test).
+   the sample path is timed (order checks, the copy into the buffers, readiness test).
    Target: <= 100 ns per sample.
 """
 
