@@ -148,6 +148,12 @@ struct WindowScratch {
     window: Vec<f64>,
     features: Vec<f64>,
     feature: FeatureScratch,
+    /// The servo rows' path (`channels/window.rs`, `servo_interpolate`).
+    column_actual: Vec<f64>,
+    hermite_actual: Hermite,
+    error: Vec<f64>,
+    gait_goal: Vec<f64>,
+    servo: crate::features::window::WindowScratch,
 }
 
 /// Servo `s`'s goal and actual channels of a servo-error block: `(sensor, column)` of
