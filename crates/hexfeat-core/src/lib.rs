@@ -65,6 +65,7 @@
 
 pub mod error;
 pub mod features;
+pub mod io;
 pub mod model;
 pub mod robot;
 pub mod streaming;
@@ -82,6 +83,7 @@ pub use features::channel_blocks::{phase_bin_block, spectrum_block};
 pub use features::config::FeatureConfig;
 pub use features::featureset::{Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
 pub use features::featureset_batch::feature_set_segments;
+pub use features::featureset_desc::{ExtractorDesc, FeatureSetDesc};
 pub use features::layout::Layout;
 pub use features::period::{
     channel_period_features, period_feature_names, period_features, period_features_batch,
@@ -90,7 +92,10 @@ pub use features::period::{
 pub use features::recording::{PhaseErrors, RecordingFeatures};
 pub use features::servo_log::ServoLog;
 pub use features::window::{WindowExtractor, WindowScratch};
+pub use features::window_rule::{feature_set_windows, WindowRule};
+pub use io::{ChannelRecording, Sensor};
 pub use model::any_model::{AnyModel, SavedModel};
+pub use model::boosting::{GradientBoosting, Tree, TreeArrays};
 pub use model::classifier::Classifier;
 pub use model::classifier::{Label, Scaler};
 pub use model::extras::{Calibration, ModelExtras, Novelty};

@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::args::{release_gil, slice};
+use crate::boosting::PyGradientBoostedTrees;
 use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFiniteError};
 use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
@@ -173,6 +174,10 @@ pub(crate) fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, Mode
         let m = m.get();
         return Ok((AnyModel::Logistic(m.lr.clone()), m.saved().extras.clone()));
     }
+    if let Ok(m) = model.cast::<PyGradientBoostedTrees>() {
+        let m = m.get();
+        return Ok((AnyModel::Boosting(m.gb.clone()), m.saved().extras.clone()));
+    }
     if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
         let m = m.get();
         return Ok((
@@ -181,7 +186,7 @@ pub(crate) fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, Mode
         ));
     }
     Err(BindError::Py(ModelError::new_err(format!(
-        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",
+        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression or GradientBoostedTrees), got {}",
         crate::args::repr(model)
     ))))
 }
