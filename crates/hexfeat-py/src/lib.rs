@@ -33,7 +33,7 @@ mod _native {
         window_offsets_py,
     };
     #[pymodule_export]
-    use super::channel_stream::{PyChannelStream, PyFeatureSetSpec};
+    use super::channel_stream::PyFeatureSetSpec;
     #[pymodule_export]
     use super::contact::PyContactDetector;
     #[pymodule_export]
@@ -58,7 +58,7 @@ mod _native {
         period_features_py,
     };
     #[pymodule_export]
-    use super::streaming::PyStreamingClassifier;
+    use super::streaming::PyChannelStream;
     #[pymodule_export]
     use super::svm::PyLinearOvoSvm;
     #[pymodule_export]

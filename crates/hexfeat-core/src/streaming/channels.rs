@@ -47,7 +47,9 @@ use crate::features::pchip::{Hermite, Located};
 use crate::features::resample::{grid_count, window_offset};
 use crate::features::window::{window_offset as rule_offset, window_origin, MAX_WINDOWS};
 use crate::model::classifier::Classifier;
-use crate::streaming::{Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS};
+use crate::streaming::{
+    Outcome, SkipReason, Smoother, Smoothing, WindowResult, MAX_BUFFERED_ROWS, MIN_ROW_CAP,
+};
 
 /// Samples one sensor may hold while windows wait: 2^22, 70 minutes of a 1 kHz sensor.
 pub const DEFAULT_MAX_ROWS: usize = 1 << 22;
@@ -85,24 +87,26 @@ pub struct ChannelStreamOptions {
     pub max_rows: usize,
 }
 
-/// The state a push or finish may change (see [`ChannelStream::restore`]).
-#[derive(Debug, Clone, Copy)]
+/// The state a push or finish may change (see [`ChannelStream::restore`]): each
+/// changed sensor's `(index, rows, first)`.
+#[derive(Debug, Clone)]
 struct Saved {
-    sensor: usize,
-    rows: usize,
-    first: Option<f64>,
+    sensors: Vec<(usize, usize, Option<f64>)>,
     t0: Option<f64>,
     next: usize,
     duplicates: u64,
+    seen: usize,
 }
 
-/// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`).
+/// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`);
+/// `base` counts the samples dropped before `t[0]`.
 #[derive(Debug, Default, Clone)]
-struct Buffer {
-    c: usize,
-    t: Vec<f64>,
-    x: Vec<f64>,
+pub(super) struct Buffer {
+    pub(super) c: usize,
+    pub(super) t: Vec<f64>,
+    pub(super) x: Vec<f64>,
     first: Option<f64>,
+    pub(super) base: usize,
 }
 
 impl Buffer {
@@ -127,6 +131,7 @@ impl Buffer {
         if j > 0 {
             self.t.drain(..j);
             self.x.drain(..j * self.c);
+            self.base += j;
         }
     }
 }
@@ -143,32 +148,20 @@ struct WindowScratch {
     window: Vec<f64>,
     features: Vec<f64>,
     feature: FeatureScratch,
+    /// The servo rows' path (`channels/window.rs`, `servo_interpolate`).
+    column_actual: Vec<f64>,
+    hermite_actual: Hermite,
+    error: Vec<f64>,
+    gait_goal: Vec<f64>,
+    servo: crate::features::window::WindowScratch,
 }
 
-/// A Python float as `repr` shows it (`nan`, `inf`, `1.0`).
-fn py_float(v: f64) -> String {
-    if v.is_nan() {
-        "nan".into()
-    } else if v.is_infinite() {
-        if v > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{v:?}")
-    }
-}
-
-/// A shape as NumPy shows it: `(2, 6)`, `(3,)`.
-fn py_shape(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
+/// Servo `s`'s goal and actual channels of a servo-error block: `(sensor, column)` of
+/// each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct ServoChannels {
+    pub(super) goal: (usize, usize),
+    pub(super) actual: (usize, usize),
 }
 
 /// Samples of several sensors pushed as they arrive, classified window by window with
@@ -195,6 +188,13 @@ pub struct ChannelStream {
     /// Cut by the window rule (`features::window_rule`: window `m` at `t0 + m·hop`,
     /// each on its own grid), for a set with a servo-error block; else the common grid.
     rule: bool,
+    /// The servos of the set's (first) servo-error block: the `stalled` rule.
+    pub(super) servos: Vec<ServoChannels>,
+    /// Rows pushed whole by the servo face ([`ChannelStream::push_rows`]): the servo
+    /// rules (`gap` per servo, `non_finite`), and `seen`, the rows the servo stream had
+    /// received when it computed the last window (every sensor then holds the same rows).
+    pub(super) servo_rows: bool,
+    pub(super) seen: usize,
 }
 
 impl fmt::Debug for ChannelStream {
@@ -339,12 +339,12 @@ impl ChannelStream {
             })
             .collect();
         let n_features = spec.n_features();
-        let rule = spec
-            .blocks()
-            .iter()
-            .any(|b| matches!(b, crate::features::featureset::Block::ServoError { .. }));
+        let (rule, servos) = servo_layout(&spec, &sensors);
         Ok(ChannelStream {
             rule,
+            servos,
+            servo_rows: false,
+            seen: 0,
             model,
             spec,
             sensors,
@@ -399,6 +399,68 @@ impl ChannelStream {
 
     pub fn max_rows(&self) -> usize {
         self.max_rows
+    }
+
+    /// Set the cap of samples per sensor (`4 ..= MAX_BUFFERED_ROWS`, and not below the
+    /// samples a sensor holds now; a `Config` error on `max_rows` otherwise).
+    pub fn set_max_rows(&mut self, rows: usize) -> Result<()> {
+        let held = self.buffers.iter().map(Buffer::len).max().unwrap_or(0);
+        if !(MIN_ROW_CAP..=MAX_BUFFERED_ROWS).contains(&rows) || rows < held {
+            return Err(Error::config(
+                "max_rows",
+                rows,
+                format!(
+                    "must be between {} and {MAX_BUFFERED_ROWS} rows (and not below the {held} buffered)",
+                    MIN_ROW_CAP.max(held)
+                ),
+            ));
+        }
+        self.max_rows = rows;
+        Ok(())
+    }
+
+    /// Whether [`ChannelStream::finish`] ended the stream (pushing needs a reset).
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// The most samples one sensor holds now.
+    pub fn held_rows(&self) -> usize {
+        self.buffers.iter().map(Buffer::len).max().unwrap_or(0)
+    }
+
+    /// Replace the sensors and the feature set (the same model and window) of a stream
+    /// that holds no sample, for rows pushed whole ([`ChannelStream::push_rows`]).
+    pub(crate) fn relayout(
+        &mut self,
+        spec: FeatureSetSpec,
+        sensors: Vec<SensorSpec>,
+        servo_rows: bool,
+    ) -> Result<()> {
+        let n_channels: usize = sensors.iter().map(|s| s.channels.len()).sum();
+        if n_channels != spec.n_channels() || spec.n_features() != self.spec.n_features() {
+            return Err(Error::shape(
+                "sensors",
+                format!("the {} channels of the feature set", spec.n_channels()),
+                format!("{n_channels} channels"),
+            ));
+        }
+        spec.check_window(self.n)?;
+        let (rule, servos) = servo_layout(&spec, &sensors);
+        self.buffers = sensors
+            .iter()
+            .map(|s| Buffer {
+                c: s.channels.len(),
+                ..Buffer::default()
+            })
+            .collect();
+        self.rule = rule;
+        self.servos = servos;
+        self.servo_rows = servo_rows;
+        self.spec = spec;
+        self.sensors = sensors;
+        self.reset();
+        Ok(())
     }
 
     pub fn smoothing(&self) -> Option<Smoothing> {
@@ -479,7 +541,9 @@ impl ChannelStream {
             b.t.clear();
             b.x.clear();
             b.first = None;
+            b.base = 0;
         }
+        self.seen = 0;
         self.t0 = None;
         self.next = 0;
         self.finished = false;
@@ -493,242 +557,13 @@ impl ChannelStream {
         window_offset(m, self.hop, self.rate) as i64
     }
 
-    /// Push the samples of sensor `sensor` (an index, [`ChannelStream::sensor_index`]):
-    /// times `t` `(n,)` and row-major `data` of shape `data_shape` — `(n, C)`, or
-    /// `(n,)` for a one-channel sensor (one row when `C > 1`). Returns the results the
-    /// samples completed, in window order. A refused chunk changes nothing.
-    pub fn push(
-        &mut self,
-        sensor: usize,
-        t: &[f64],
-        data: &[f64],
-        data_shape: &[usize],
-    ) -> Result<Vec<WindowResult>> {
-        if self.finished {
-            return Err(Error::refused(
-                Refusal::Input,
-                "push",
-                "the stream is finished; call reset() to start again",
-            ));
-        }
-        let Some(spec) = self.sensors.get(sensor) else {
-            return Err(Error::refused(
-                Refusal::Input,
-                "sensor",
-                format!("no sensor {sensor} (the stream has {})", self.sensors.len()),
-            ));
-        };
-        let c = spec.channels.len();
-        let n = t.len();
-        let rows = match *data_shape {
-            [len] if c == 1 => Some(len),
-            [len] if len == c => Some(1),
-            [r, w] if w == c => Some(r),
-            _ => None,
-        };
-        if rows != Some(n) || data.len() != n * c {
-            return Err(Error::refused(
-                Refusal::Shape,
-                "data",
-                format!(
-                    "expected shape ({n}, {c}) for sensor '{}' ({n} times, {c} channels), got {}",
-                    spec.name,
-                    py_shape(data_shape)
-                ),
-            ));
-        }
-        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
-            return Err(Error::refused(
-                Refusal::NonFinite,
-                format!("t[{i}]"),
-                format!("timestamp is {}", py_float(t[i])),
-            ));
-        }
-        if let Some(p) = data.iter().position(|v| !v.is_finite()) {
-            let (r, j) = (p / c, p % c);
-            return Err(Error::refused(
-                Refusal::NonFinite,
-                format!("data[{r}, {j}]"),
-                format!(
-                    "{}.{} is {}",
-                    spec.name,
-                    spec.channels[j],
-                    py_float(data[p])
-                ),
-            ));
-        }
-        if n == 0 {
-            return Ok(Vec::new());
-        }
-        let keep = self.check_order(sensor, t, data)?;
-        let n_keep = keep
-            .as_ref()
-            .map_or(n, |k| k.iter().filter(|&&b| b).count());
-        let buf_len = self.buffers[sensor].len();
-        if buf_len + n_keep > self.max_rows {
-            return Err(Error::refused(
-                Refusal::Shape,
-                "data",
-                self.full_message(sensor, n_keep),
-            ));
-        }
-        // A push is a transaction: what it changes is saved (the rows it appends are
-        // cut off again, samples are only dropped once its windows are computed), and
-        // an error while its windows are computed restores it.
-        let saved = self.save(sensor);
-        self.duplicates += (n - n_keep) as u64;
-        if n_keep == 0 {
-            return Ok(Vec::new());
-        }
-        {
-            let buf = &mut self.buffers[sensor];
-            match &keep {
-                None => {
-                    buf.t.extend_from_slice(t);
-                    buf.x.extend_from_slice(data);
-                }
-                Some(keep) => {
-                    for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
-                        buf.t.push(t[i]);
-                        buf.x.extend_from_slice(&data[i * c..(i + 1) * c]);
-                    }
-                }
-            }
-            if buf.first.is_none() {
-                buf.first = buf.t.first().copied();
-            }
-        }
-        let mut out = Vec::new();
-        let mut history = None;
-        if let Err(e) = self.advance(&mut out, false, &mut history) {
-            self.restore(saved, history);
-            return Err(e);
-        }
-        self.trim();
-        Ok(out)
-    }
-
-    /// What a push or finish may change, to undo it ([`ChannelStream::restore`]).
-    fn save(&self, sensor: usize) -> Saved {
-        let b = &self.buffers[sensor];
-        Saved {
-            sensor,
-            rows: b.len(),
-            first: b.first,
-            t0: self.t0,
-            next: self.next,
-            duplicates: self.duplicates,
-        }
-    }
-
-    /// Undo a push or finish: cut the rows it appended, restore the window count, the
-    /// start, the duplicate count and (when windows were classified) the smoothing.
-    fn restore(&mut self, saved: Saved, history: Option<Smoother>) {
-        let b = &mut self.buffers[saved.sensor];
-        b.t.truncate(saved.rows);
-        b.x.truncate(saved.rows * b.c);
-        b.first = saved.first;
-        self.t0 = saved.t0;
-        self.next = saved.next;
-        self.duplicates = saved.duplicates;
-        if let Some(h) = history {
-            self.smoother = h;
-        }
-    }
-
-    /// Drop every sensor's samples no window from the next on depends on.
-    fn trim(&mut self) {
-        if let Some(t0) = self.t0 {
-            let (t_ref, _) = grid_origin(t0);
-            let q = self.first_q(t0, self.next);
-            for b in &mut self.buffers {
-                b.drop_before(t_ref, q);
-            }
-        }
-    }
-
-    /// None when every sample is later than the one before it (the common case), else
-    /// the rows to keep: an exact duplicate of the row before is dropped, any other
-    /// sample not later than the one before is refused.
-    fn check_order(&self, sensor: usize, t: &[f64], data: &[f64]) -> Result<Option<Vec<bool>>> {
-        let buf = &self.buffers[sensor];
-        let c = buf.c;
-        let last_t = buf.t.last().copied();
-        let steps_ok = t.windows(2).all(|w| w[1] > w[0]);
-        if steps_ok && last_t.is_none_or(|l| t[0] > l) {
-            return Ok(None);
-        }
-        let mut keep = vec![true; t.len()];
-        for i in 0..t.len() {
-            let (prev_t, prev_x) = if i > 0 {
-                (t[i - 1], &data[(i - 1) * c..i * c])
-            } else if let Some(l) = last_t {
-                (l, &buf.x[buf.x.len() - c..])
-            } else {
-                continue;
-            };
-            if t[i] > prev_t {
-                continue;
-            }
-            let row = &data[i * c..(i + 1) * c];
-            if t[i] == prev_t && row.iter().zip(prev_x).all(|(a, b)| a == b) {
-                keep[i] = false;
-                continue;
-            }
-            return Err(Error::refused(
-                Refusal::Timestamp,
-                format!("t[{i}]"),
-                format!(
-                    "samples of sensor '{}' must come in time order, got {} after {}; nothing of this chunk was kept",
-                    self.sensors[sensor].name,
-                    py_float(t[i]),
-                    py_float(prev_t)
-                ),
-            ));
-        }
-        Ok(Some(keep))
-    }
-
-    /// Why a chunk of `n` samples of `sensor` does not fit: the sensors the windows
-    /// wait for.
-    fn full_message(&self, sensor: usize, n: usize) -> String {
-        let names = |pred: &dyn Fn(&Buffer) -> bool| -> String {
-            let v: Vec<String> = self
-                .buffers
-                .iter()
-                .zip(&self.sensors)
-                .filter(|(b, _)| pred(b))
-                .map(|(_, s)| format!("'{}'", s.name))
-                .collect();
-            format!("[{}]", v.join(", "))
-        };
-        let why = match self.t0 {
-            None => format!("no sample yet from {}", names(&|b| b.first.is_none())),
-            Some(t0) => {
-                let (t_ref, _) = grid_origin(t0);
-                let last = self.first_q(t0, self.next) + (self.n - 1) as f64 / self.rate;
-                format!(
-                    "the window at t = {} s waits for {}",
-                    self.start_time(t0, self.next),
-                    names(&|b| b.after(t_ref, last) < 2)
-                )
-            }
-        };
-        format!(
-            "sensor '{}' holds {} samples and this chunk adds {n}, more than max_rows = {} per sensor ({why}); nothing of this chunk was kept (push the silent sensors, or reset())",
-            self.sensors[sensor].name,
-            self.buffers[sensor].len(),
-            self.max_rows
-        )
-    }
-
     /// End of the recording: the windows still waiting, computed as the offline path
     /// computes them on the recording that ends with the last pushed samples. Pushing
     /// again needs a [`ChannelStream::reset`].
     pub fn finish(&mut self) -> Result<Vec<WindowResult>> {
         let mut out = Vec::new();
         if !self.finished {
-            let saved = self.save(0);
+            let saved = self.save(std::iter::empty());
             let mut history = None;
             if let Err(e) = self.advance(&mut out, true, &mut history) {
                 self.restore(saved, history);
@@ -811,13 +646,28 @@ impl ChannelStream {
             } else if self.buffers.iter().any(|b| b.after(t_ref, last) < 2) {
                 break;
             }
-            if history.is_none() && self.smoothing.is_some() {
-                *history = Some(self.smoother.clone());
-            }
-            let r = self.window(t0, k2.max(0) as usize, limit)?;
-            self.next += r.n_windows;
-            out.push(r);
+            self.emit(t0, k2.max(0) as usize, limit, out, history)?;
         }
+        Ok(())
+    }
+
+    /// Compute window `self.next` (first grid sample `k2`, unused by the rule), push its
+    /// result and move past it; the smoothing history before the first window of a call
+    /// goes to `history`, to undo the call.
+    fn emit(
+        &mut self,
+        t0: f64,
+        k2: usize,
+        limit: Option<(usize, usize)>,
+        out: &mut Vec<WindowResult>,
+        history: &mut Option<Smoother>,
+    ) -> Result<()> {
+        if history.is_none() && self.smoothing.is_some() {
+            *history = Some(self.smoother.clone());
+        }
+        let r = self.window(t0, k2, limit)?;
+        self.next += r.n_windows;
+        out.push(r);
         Ok(())
     }
 
@@ -907,128 +757,11 @@ impl ChannelStream {
         }
         found
     }
-
-    /// Every channel on the window's grid into `scratch.window` (row-major, `n × C`);
-    /// the sensor with a value that is not finite (an overflow of the interpolant), if
-    /// any.
-    fn resample_window(&mut self, t0: f64, k2: usize) -> Option<usize> {
-        if self.rule {
-            return self.rule_window(t0);
-        }
-        let (t_ref, frac) = grid_origin(t0);
-        let n = self.n;
-        let n_channels = self.spec.n_channels();
-        let rate = self.rate;
-        let sc = &mut self.scratch;
-        sc.rel.clear();
-        sc.rel.extend((k2..k2 + n).map(|k| frac + k as f64 / rate));
-        sc.window.clear();
-        sc.window.resize(n * n_channels, 0.0);
-        let mut col0 = 0;
-        for b in &self.buffers {
-            sc.offsets.clear();
-            sc.offsets.extend(b.t.iter().map(|&v| v - t_ref));
-            sc.located.locate_sorted(&sc.offsets, &sc.rel);
-            let (lo, hi) = (sc.located.lo, sc.located.hi);
-            for j in 0..b.c {
-                sc.column.clear();
-                sc.column.extend(b.x.iter().skip(j).step_by(b.c).copied());
-                sc.hermite.build(&sc.offsets, &sc.column, lo, hi);
-                sc.values.clear();
-                sc.values.resize(n, 0.0);
-                sc.hermite
-                    .eval_into(&sc.column, &sc.located, &mut sc.values);
-                for (row, &v) in sc.values.iter().enumerate() {
-                    sc.window[row * n_channels + col0 + j] = v;
-                }
-            }
-            col0 += b.c;
-        }
-        let bad = sc.window.iter().position(|v| !v.is_finite())? % n_channels;
-        let mut col = 0;
-        self.buffers.iter().position(|b| {
-            col += b.c;
-            bad < col
-        })
-    }
-
-    /// Window `self.next`, first grid sample `k2` (unused by the rule): its result (for
-    /// a gap, one result for all the windows over it).
-    fn window(
-        &mut self,
-        t0: f64,
-        k2: usize,
-        limit: Option<(usize, usize)>,
-    ) -> Result<WindowResult> {
-        let m = self.next;
-        let rate = self.rate;
-        let (first, last) = if self.rule {
-            let first = self.start_time(t0, m);
-            (first, first + (self.n - 1) as f64 / rate)
-        } else {
-            (t0 + k2 as f64 / rate, t0 + (k2 + self.n - 1) as f64 / rate)
-        };
-        if let Some((reason, gap_end)) = self.gap(first, last) {
-            let stop = self.gap_stop(t0, m, gap_end, limit);
-            return Ok(self.skipped(t0, m, stop - m, first, reason));
-        }
-        if let Some(s) = self.resample_window(t0, k2) {
-            let reason = SkipReason::Overflow(format!(
-                "sensor '{}': the window starting at t = {first} s: the interpolated samples are not finite (the slopes of the data overflow double precision)",
-                self.sensors[s].name
-            ));
-            return Ok(self.skipped(t0, m, 1, first, reason));
-        }
-        let sc = &mut self.scratch;
-        let computed = self
-            .spec
-            .window_into_at(&sc.window, first, &mut sc.feature, &mut sc.features)
-            .and_then(|()| self.model.scores(&sc.features))
-            .and_then(|scores| match scores.iter().find(|v| !v.is_finite()) {
-                None => Ok(scores),
-                Some(&v) => Err(Error::NonFiniteOutput {
-                    arg: "model".into(),
-                    what: "a score of the window".into(),
-                    value: v,
-                    cause: "the features overflow the model's arithmetic".into(),
-                }),
-            });
-        let scores = match computed {
-            Ok(scores) => scores,
-            Err(e @ (Error::NoGaitCycle { .. } | Error::EmptyPhaseBin { .. })) => {
-                let reason = SkipReason::Phase(e.in_window(first).to_string());
-                return Ok(self.skipped(t0, m, 1, first, reason));
-            }
-            Err(
-                e @ (Error::NonFinite { .. } | Error::NonFiniteOutput { .. } | Error::Model { .. }),
-            ) => {
-                let reason =
-                    SkipReason::Overflow(format!("the window starting at t = {first} s: {e}"));
-                return Ok(self.skipped(t0, m, 1, first, reason));
-            }
-            Err(e) => return Err(e),
-        };
-        let class = self.model.class_of(&sc.features, &scores)?;
-        let model = self.model.as_ref();
-        let smoothed = self
-            .smoother
-            .smooth(self.smoothing, class, &scores, |s| model.choose(s));
-        let features = self.keep_features.then(|| self.scratch.features.clone());
-        Ok(WindowResult {
-            index: m,
-            n_windows: 1,
-            t_start: first,
-            t_end: first + self.window_s,
-            outcome: Outcome::Classified {
-                class,
-                scores,
-                smoothed,
-            },
-            features,
-        })
-    }
 }
 
+mod push;
+use rule::servo_layout;
 mod rule;
 #[cfg(test)]
 mod tests;
+mod window;
