@@ -216,3 +216,20 @@ def test_a_recording_shorter_than_one_window():
         FeatureSet([ServoError()], rate_hz=20.0).transform_recording(rec)
     with pytest.raises(hexfeat.WindowError):
         hexfeat.recording_features(t, g, a, hexfeat.FeatureConfig(fs=20.0))
+
+
+def test_half_integer_window_rounds_as_the_servo_config():
+    """W fs = 2.25 s * 50 Hz = 112.5: the servo config's N = round(W fs) takes the half
+    away from zero (113, as ``f64::round``; Python's ``round`` would give 112), and the
+    window rule cuts the same N, so the block equals the servo path."""
+    kw = dict(gait_period=0.75, cycles_per_window=3, n_phase_bins=4, n_freq_bins=10)
+    cfg = hexfeat.FeatureConfig(n_servos=2, fs=50.0, **kw)
+    assert cfg.n_grid == 113
+    t, g, a = _log(seconds=12.0, rate=50.0, n_servos=2, period=0.75, seed=1)
+    X, starts = hexfeat.recording_features(t, g, a, cfg, hop=0.9, on_phase_error="skip")
+    fs = FeatureSet([ServoError(**kw)], rate_hz=50.0)
+    rec = servo_recording(t, g, a)
+    Z, st_ = fs.transform_recording(rec, hop_s=0.9, on_phase_error="skip")
+    assert X.shape[0] > 0 and np.array_equal(Z, X) and np.array_equal(st_, starts)
+    seg = cut_windows(rec, 2.25, 0.9, 50.0, grid="window")
+    assert set(seg.lengths.tolist()) == {113}

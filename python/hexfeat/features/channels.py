@@ -396,7 +396,6 @@ def cut_windows(
 def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float) -> Segments:
     """:func:`cut_windows` with ``grid="window"``."""
     rec.span  # noqa: B018  (the WindowError of no common span)
-    n = round(w * rate)
     try:
         x, starts, t = _native.rule_windows(
             [s.t for s in rec.sensors], [s.data for s in rec.sensors], w, hop, rate
@@ -410,6 +409,7 @@ def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float)
             raise ConfigError(f"hop_s:{text[4:]}") from None
         raise
     m = starts.size
+    n = x.shape[0] // m if m else 0  # the rule's N = round(W fs), halves away from zero
     labels = rec.labels_at(starts) if rec.label_times is not None else None
     return Segments(
         t=t,

@@ -59,7 +59,10 @@ impl WindowRule {
                 "must be a positive finite rate in Hz",
             ));
         }
-        let n = (window_s * rate_hz).round_ties_even();
+        // N = round(W fs) with halves away from zero, as the servo config's
+        // `n_grid` (the rule is Best's servo rule; the common grid's `cut_windows`
+        // rounds ties to even, as Python's `round`).
+        let n = (window_s * rate_hz).round();
         if !(n >= 2.0 && n <= crate::features::config::MAX_GRID as f64) {
             return Err(Error::config(
                 "window_s",

@@ -311,7 +311,14 @@ impl ChannelStream {
             ));
         }
         let rate = spec.rate_hz();
-        let n_f = (window_s * rate).round_ties_even();
+        let (rule, servos) = servo_layout(&spec, &sensors);
+        // N = round(W fs): halves away from zero on the window rule (the servo config's
+        // `n_grid`), to even on the common grid (Python's `round` in `cut_windows`).
+        let n_f = if rule {
+            (window_s * rate).round()
+        } else {
+            (window_s * rate).round_ties_even()
+        };
         if n_f.is_nan() || n_f < 2.0 {
             return Err(Error::config(
                 "window_s",
@@ -339,7 +346,6 @@ impl ChannelStream {
             })
             .collect();
         let n_features = spec.n_features();
-        let (rule, servos) = servo_layout(&spec, &sensors);
         Ok(ChannelStream {
             rule,
             servos,
