@@ -7,9 +7,13 @@
    and logistic regression on the BorealTC-mini windows (10 channels, 190 period
    features), export each, run the binary on runs' sensor CSVs (``imu=... pro=...``),
    and compare its labels with Python's predictions for the same windows
-   (``model.predict(fs.transform(cut_windows(rec, 1.7, 1.7))[0])``).
+   (``model.predict(fs.transform(cut_windows(rec, 1.7, 1.7))[0])``); the same for the
+   shipped model (naive Bayes on the ``transfer`` set, period features and the
+   ``GravityAligned`` block, with its novelty score: ``hexfeat evaluate-borealtc
+   --export``), whose gravity block the core computes and Python's ``transform`` too.
 3. Errors: an unknown model format, a recording without a channel the feature set
-   needs, a block only Python computes: exit status 1 and a one-line message, no panic.
+   needs, a block only Python computes (``Demeaned``): exit status 1 and a one-line
+   message, no panic.
 
     python3 examples/classify-csv/ci_check.py target/release/hexfeat-classify-csv
 """
@@ -31,12 +35,17 @@ from sklearn.svm import SVC
 import hexfeat
 from hexfeat import synthetic
 from hexfeat.evaluation.borealtc import (
+    FEATURE_SETS,
+    RATE_HZ,
+    SHIPPED_FEATURES,
     borealtc_windows,
     default_feature_set,
+    export_shipped_model,
     read_borealtc,
-    transfer_feature_set,
 )
 from hexfeat.features.channels import cut_windows
+from hexfeat.features.featureset import FeatureSet, PeriodStats
+from hexfeat.features.invariant import Demeaned
 from hexfeat.io.recording import Recording, read_recording, write_recording
 from hexfeat.models.exported import export_sklearn
 
@@ -70,9 +79,18 @@ def check_feature_set_models(binary: str) -> int:
         models["naive Bayes + novelty"] = hexfeat.with_novelty(
             models["naive Bayes"], w.X, w.y, w.groups
         )
+        # the shipped model, as `hexfeat evaluate-borealtc --export` writes it
+        wt = borealtc_windows(runs, FEATURE_SETS[SHIPPED_FEATURES]())
+        shipped = "shipped (transfer) + novelty"
+        models[shipped] = hexfeat.with_novelty(export_shipped_model(wt), wt.X, wt.y, wt.groups)
+        kinds_of = [e.kind for e in hexfeat.FeatureSet.from_dict(wt.feature_set).extractors]
+        assert "GravityAligned" in kinds_of, kinds_of
+        n_shipped = 0
         for name, model in models.items():
             path = Path(tmp) / "model.json"
             model.save(path)
+            fs = model.feature_set
+            assert isinstance(fs, FeatureSet) and fs.rate_hz is not None
             for run in runs[::3]:
                 files = {
                     s.name: MINI / run.terrain / f"{s.name}_{run.run}.csv"
@@ -99,18 +117,20 @@ def check_feature_set_models(binary: str) -> int:
                         if a != b:
                             print(f"  rust:   {a}\n  python: {b}", file=sys.stderr)
                 n_windows += len(want)
+                n_shipped += len(want) if name == shipped else 0
         kinds = sorted({type(m).__name__ for m in models.values()})
         print(
             f"classify-csv: {n_windows} BorealTC windows over {len(models)} models "
-            f"({', '.join(kinds)}), equal to Python's predictions"
+            f"({', '.join(kinds)}), equal to Python's predictions; of them {n_shipped} "
+            f"windows of the shipped model ({' + '.join(kinds_of)}, novelty)"
             if not failures
             else f"classify-csv: {failures} runs differ"
         )
-        failures += check_errors(binary, Path(tmp), runs, models["naive Bayes"])
+        failures += check_errors(binary, Path(tmp), runs, w, models["naive Bayes"])
     return failures
 
 
-def check_errors(binary: str, tmp: Path, runs, model) -> int:
+def check_errors(binary: str, tmp: Path, runs, w, model) -> int:
     """Clear one-line errors with exit status 1, never a panic."""
     run = runs[0]
     imu = f"imu={MINI / run.terrain / f'imu_{run.run}.csv'}"
@@ -119,19 +139,23 @@ def check_errors(binary: str, tmp: Path, runs, model) -> int:
     model.save(good)
     unknown = tmp / "forest.json"
     unknown.write_text(good.read_text().replace("hexfeat-gaussian-nb", "hexfeat-forest", 1))
-    w = borealtc_windows(runs[:4], transfer_feature_set())
-    transfer = export_sklearn(
-        GaussianNB().fit(w.X, w.y),
-        feature_names=w.names,
-        feature_set=hexfeat.FeatureSet.from_dict(w.feature_set),
+    # a block the core does not have (Demeaned): the example refuses it
+    demeaned = FeatureSet([PeriodStats(["imu.*"]), Demeaned(["pro.*"])], rate_hz=RATE_HZ)
+    segs = [cut_windows(r.recording, w.window_s, w.hop_s, RATE_HZ) for r in runs[:4]]
+    X, names = demeaned.transform(segs)
+    y = np.concatenate([[r.terrain] * len(s) for r, s in zip(runs[:4], segs, strict=True)])
+    python_only = export_sklearn(
+        GaussianNB().fit(X, y),
+        feature_names=names,
+        feature_set=demeaned,
         metadata={"window_s": "1.7", "hop_s": "1.7"},
     )
-    transfer_path = tmp / "transfer.json"
-    transfer.save(transfer_path)
+    python_only_path = tmp / "demeaned.json"
+    python_only.save(python_only_path)
     cases = [
         ("unknown format", [str(unknown), imu, pro], "hexfeat-forest"),
         ("missing channels", [str(good), imu], 'pattern "pro.*" matches no channel'),
-        ("a Python-only block", [str(transfer_path), imu, pro], "GravityAligned"),
+        ("a Python-only block", [str(python_only_path), imu, pro], '"Demeaned"'),
         ("a malformed argument", [str(good), "imu_02.csv", pro], "NAME=FILE.csv"),
     ]
     failures = 0

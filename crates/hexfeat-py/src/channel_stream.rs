@@ -102,13 +102,14 @@ fn core_block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
         BindError::Core(hexfeat_core::Error::Config {
             field: format!("blocks[{i}]"),
             value: crate::args::repr(b),
-            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s), ('Spectrum', channels, n_bins) or ('ServoError', goal, actual, config)".into(),
+            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s), ('Spectrum', channels, n_bins), ('GravityAligned', channels) or ('ServoError', goal, actual, config)".into(),
         })
     };
     let kind: String = b.get_item(0).and_then(|k| k.extract()).map_err(|_| bad())?;
     let channels: Vec<usize> = b.get_item(1).and_then(|c| c.extract()).map_err(|_| bad())?;
     let block = match (kind.as_str(), b.len()) {
         ("PeriodStats", 2) => Block::PeriodStats { channels },
+        ("GravityAligned", 2) => Block::GravityAligned { channels },
         ("PhaseBins", 5) => {
             let reference: usize = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
             let n_bins: usize = b.get_item(3).and_then(|v| v.extract()).map_err(|_| bad())?;

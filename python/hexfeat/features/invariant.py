@@ -3,9 +3,12 @@ de-meaned signals, vibration per unit of speed (docs/math.md §5).
 
 Every block here is computed from the samples of one window only (no statistic of the
 whole run), so a model carrying them streams with the same features as offline
-(:class:`hexfeat.MultiChannelStreamingClassifier`): the core does not have these blocks,
-so its engine hands each window to their :meth:`transform` (an external block of
-:meth:`hexfeat.FeatureSet.native_spec`).
+(:class:`hexfeat.MultiChannelStreamingClassifier`): the core's engine hands each
+window to their :meth:`transform` (an external block of
+:meth:`hexfeat.FeatureSet.native_spec`). The core has a ``GravityAligned`` block of its
+own (``hexfeat_core::Block::GravityAligned``, what a Rust program reading the model file
+runs), equal to this one to a few ulps, not bit for bit (NumPy's dot products are BLAS
+calls), so Python keeps this :meth:`transform` and its figures.
 
 - :class:`GravityAligned`: from an accelerometer ``a`` (3 channels) and optionally a
   gyroscope ``ω`` (3 channels), the window's gravity direction ``ĝ = ā / |ā|`` and the

@@ -19,11 +19,17 @@
 //!   path's stages ([`WindowExtractor::features_from_error`]); on windows cut by the
 //!   window rule ([`crate::features::window_rule`]) bit for bit `window_features` /
 //!   `recording_features`;
+//! - [`Block::GravityAligned`]: the gravity-aligned IMU channels of the window
+//!   ([`crate::features::gravity`]: `|a|`, `a·ĝ`, `|a − (a·ĝ)ĝ|` and, with a gyroscope,
+//!   the same of `ω`, `ĝ` the window's mean acceleration direction), then the 19 period
+//!   features of each, channel after channel (`hexfeat.features.invariant.GravityAligned`
+//!   to a few ulps: NumPy's dot products are BLAS calls);
 //! - [`Block::External`]: a block computed outside the core ([`ExternalBlock`]: the
 //!   bindings call a Python extractor the core does not have), given the whole window.
 
 use crate::error::{Error, Result};
 use crate::features::channel_blocks::{phase_bin_block, spectrum_block};
+use crate::features::gravity::{check_channels, gravity_aligned_into};
 use crate::features::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATURES};
 use crate::features::phase::{gait_phase_into, PhaseScratch};
 use crate::features::phase_stats::N_PHASE_STATS;
@@ -67,6 +73,11 @@ pub enum Block {
         actual: Vec<usize>,
         extractor: Arc<WindowExtractor>,
     },
+    /// The gravity-aligned block: `channels` the accelerometer's three (x, y, z) then,
+    /// optionally, the gyroscope's three; `19 × channels.len()` features.
+    GravityAligned {
+        channels: Vec<usize>,
+    },
     External {
         width: usize,
         block: std::sync::Arc<dyn ExternalBlock>,
@@ -77,6 +88,7 @@ impl Block {
     fn channels(&self) -> &[usize] {
         match self {
             Block::PeriodStats { channels }
+            | Block::GravityAligned { channels }
             | Block::PhaseBins { channels, .. }
             | Block::Spectrum { channels, .. } => channels,
             Block::ServoError { goal, .. } => goal,
@@ -88,7 +100,7 @@ impl Block {
     pub fn n_features(&self) -> usize {
         let c = self.channels().len();
         match self {
-            Block::PeriodStats { .. } => c * N_PERIOD_FEATURES,
+            Block::PeriodStats { .. } | Block::GravityAligned { .. } => c * N_PERIOD_FEATURES,
             Block::PhaseBins { n_bins, .. } => c * n_bins * N_PHASE_STATS,
             Block::Spectrum { n_bins, .. } => c * (n_bins + N_SHAPE_STATS + 1),
             Block::ServoError { extractor, .. } => extractor.n_features(),
@@ -117,6 +129,7 @@ pub struct FeatureScratch {
     picked: Vec<f64>,
     servo: WindowScratch,
     error: Vec<f64>,
+    aligned: Vec<f64>,
 }
 
 impl FeatureSetSpec {
@@ -161,6 +174,7 @@ impl FeatureSetSpec {
             }
             match b {
                 Block::PeriodStats { .. } | Block::External { .. } => {}
+                Block::GravityAligned { channels } => check_channels(&arg, channels, n_channels)?,
                 Block::ServoError {
                     goal,
                     actual,
@@ -222,7 +236,9 @@ impl FeatureSetSpec {
     pub fn check_window(&self, n: usize) -> Result<()> {
         for b in &self.blocks {
             match b {
-                Block::PeriodStats { .. } if n < MIN_PERIOD_SAMPLES => {
+                Block::PeriodStats { .. } | Block::GravityAligned { .. }
+                    if n < MIN_PERIOD_SAMPLES =>
+                {
                     return Err(Error::config(
                         "window_s",
                         n,
@@ -318,6 +334,12 @@ impl FeatureSetSpec {
                 servo_error(x, c, (goal, actual), extractor, t_start, scratch, dst)?;
                 continue;
             }
+            if let Block::GravityAligned { channels } = b {
+                gravity_aligned_into(x, c, channels, &mut scratch.aligned)?;
+                let period = scratch.period.get_or_insert_with(PeriodScratch::new);
+                period.period(&scratch.aligned, channels.len(), fs, dst)?;
+                continue;
+            }
             pick(x, c, b.channels(), &mut scratch.picked);
             let k = b.channels().len();
             match b {
@@ -349,7 +371,9 @@ impl FeatureSetSpec {
                     let v = phase_bin_block(&scratch.picked, k, &scratch.phi, *n_bins)?;
                     dst.copy_from_slice(&v);
                 }
-                Block::External { .. } | Block::ServoError { .. } => {}
+                Block::External { .. }
+                | Block::ServoError { .. }
+                | Block::GravityAligned { .. } => {}
                 Block::Spectrum { n_bins, .. } => {
                     if *n_bins > n / 2 + 1 {
                         self.check_window(n)?;
@@ -507,6 +531,83 @@ mod tests {
             spectrum_block(&sub, 2, 50.0, 5).unwrap()[..],
             "spectrum"
         );
+    }
+
+    #[test]
+    fn gravity_aligned_is_the_period_features_of_its_channels() {
+        // gravity along z tilted 20° about x (u), a vertical part 9.81 + b_k, a wobble
+        // along x (h ⟂ u) averaging to zero over the window, so ĝ = u; a rotation rate
+        // p_k u + q_k h. By hand: |a| = sqrt((9.81 + b)² + wob²), a·ĝ = 9.81 + b,
+        // |a − (a·ĝ)ĝ| = |wob|, |ω| = sqrt(p² + q²), ω·ĝ = p, |ω − (ω·ĝ)ĝ| = q (q > 0)
+        let (n, c) = (50, 7);
+        let (ct, st) = (20f64.to_radians().cos(), 20f64.to_radians().sin());
+        let u = [0.0, -st, ct];
+        let tau = 2.0 * std::f64::consts::PI;
+        let wob = |k: f64| 0.7 * (tau * 3.0 * k / n as f64).cos();
+        let b = |k: f64| 0.3 * (0.37 * k).sin() + 0.002 * k;
+        let p = |k: f64| 0.4 + 0.1 * (0.23 * k).sin();
+        let q = |k: f64| 0.2 + 0.05 * (0.61 * k).cos();
+        let mut x = Vec::new();
+        for k in 0..n {
+            let kf = k as f64;
+            x.push(kf); // another channel first
+            let v = 9.81 + b(kf);
+            x.extend([wob(kf), v * u[1], v * u[2]]);
+            x.extend([q(kf), p(kf) * u[1], p(kf) * u[2]]);
+        }
+        let spec = FeatureSetSpec::new(
+            vec![
+                Block::PeriodStats { channels: vec![0] },
+                Block::GravityAligned {
+                    channels: vec![1, 2, 3, 4, 5, 6],
+                },
+            ],
+            c,
+            50.0,
+        )
+        .unwrap();
+        assert_eq!(spec.n_features(), 19 + 6 * 19);
+        let got = spec.window(&x).unwrap();
+        let mut want = Vec::new();
+        for k in 0..n {
+            let (kf, w) = (k as f64, wob(k as f64));
+            let v = 9.81 + b(kf);
+            let (pk, qk) = (p(kf), q(kf));
+            want.extend([
+                (v * v + w * w).sqrt(),
+                v,
+                w.abs(),
+                (pk * pk + qk * qk).sqrt(),
+                pk,
+                qk,
+            ]);
+        }
+        let want = period_features(&want, 6, 50.0).unwrap();
+        for (i, (a, b)) in got[19..].iter().zip(&want).enumerate() {
+            let scale = 1.0 + b.abs();
+            assert!((a - b).abs() < 1e-9 * scale, "feature {i}: {a} vs {b}");
+        }
+        // a zero mean acceleration, 4 channels: errors, never a panic
+        let zero: Vec<f64> = x
+            .chunks_exact(c)
+            .enumerate()
+            .flat_map(|(k, r)| {
+                let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+                let mut r = r.to_vec();
+                r[1..4].copy_from_slice(&[s, 0.0, 0.0]);
+                r
+            })
+            .collect();
+        let e = spec.window(&zero).unwrap_err();
+        assert!(e.to_string().contains("no gravity direction"), "{e}");
+        let four = Block::GravityAligned {
+            channels: vec![1, 2, 3, 4],
+        };
+        assert!(matches!(
+            FeatureSetSpec::new(vec![four], c, 50.0),
+            Err(Error::Shape { .. })
+        ));
+        assert!(spec.check_window(5).is_err());
     }
 
     #[test]

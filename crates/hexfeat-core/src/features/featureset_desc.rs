@@ -10,10 +10,11 @@
 //! ```
 //!
 //! The kinds of the core ([`ExtractorDesc`]): `PeriodStats`, `PhaseBins`, `Spectrum`,
-//! `ServoError`, with the parameters and defaults of their Python classes. Any other kind
-//! (e.g. `GravityAligned` of `hexfeat.features.invariant`) is read but computed only by
-//! Python: [`FeatureSetDesc::spec`] and [`FeatureSetDesc::feature_names`] refuse it with
-//! an error naming it. Channels are resolved by [`crate::features::channel_pattern`],
+//! `ServoError` and `GravityAligned` (of `hexfeat.features.invariant`: each of its 3 or
+//! 6 patterns must match one channel of its own), with the parameters and defaults of
+//! their Python classes. Any other kind (e.g. `Demeaned`, `SpeedNormalised`) is read but
+//! computed only by Python: [`FeatureSetDesc::spec`] and
+//! [`FeatureSetDesc::feature_names`] refuse it with an error naming it. Channels are resolved by [`crate::features::channel_pattern`],
 //! as Python resolves them.
 
 use std::sync::Arc;
@@ -25,6 +26,7 @@ use crate::error::{Error, Result};
 use crate::features::channel_pattern::resolve;
 use crate::features::config::FeatureConfig;
 use crate::features::featureset::{Block, FeatureSetSpec, MAX_BINS};
+use crate::features::gravity::GRAVITY_CHANNEL_NAMES;
 use crate::features::layout::Layout;
 use crate::features::period::PERIOD_FEATURE_NAMES;
 use crate::features::phase_stats::PHASE_STAT_NAMES;
@@ -58,6 +60,10 @@ pub enum ExtractorDesc {
     Spectrum {
         channels: Vec<String>,
         n_bins: usize,
+    },
+    /// The accelerometer's 3 channel patterns then, optionally, the gyroscope's 3.
+    GravityAligned {
+        channels: Vec<String>,
     },
     ServoError {
         goal: Vec<String>,
@@ -207,6 +213,22 @@ impl ExtractorDesc {
                     channels: a.channels,
                 }
             }
+            "GravityAligned" => {
+                let a: PeriodStatsArgs = parse(&at, kind, args)?;
+                patterns(&format!("{at}.channels"), &a.channels)?;
+                if a.channels.len() != 3 && a.channels.len() != 6 {
+                    return Err(bad(
+                        &format!("{at}.channels"),
+                        format!(
+                            "expected the accelerometer's 3 channels, optionally followed by the gyroscope's 3, got {}",
+                            a.channels.len()
+                        ),
+                    ));
+                }
+                ExtractorDesc::GravityAligned {
+                    channels: a.channels,
+                }
+            }
             "PhaseBins" => {
                 let a: PhaseBinsArgs = parse(&at, kind, args)?;
                 patterns(&format!("{at}.channels"), &a.channels)?;
@@ -264,6 +286,7 @@ impl ExtractorDesc {
             ExtractorDesc::PhaseBins { .. } => "PhaseBins",
             ExtractorDesc::Spectrum { .. } => "Spectrum",
             ExtractorDesc::ServoError { .. } => "ServoError",
+            ExtractorDesc::GravityAligned { .. } => "GravityAligned",
             ExtractorDesc::Other { kind, .. } => kind,
         }
     }
@@ -362,7 +385,7 @@ impl FeatureSetDesc {
             return Err(bad(
                 &format!(".extractors[{i}]"),
                 format!(
-                    "kind {:?} is computed by the Python package (a hexfeat extractor hexfeat-core does not have); the core computes PeriodStats, PhaseBins, Spectrum and ServoError",
+                    "kind {:?} is computed by the Python package (a hexfeat extractor hexfeat-core does not have); the core computes PeriodStats, PhaseBins, Spectrum, ServoError and GravityAligned",
                     e.kind()
                 ),
             ));
@@ -388,6 +411,10 @@ impl FeatureSetDesc {
                     | ExtractorDesc::PhaseBins { channels: p, .. }
                     | ExtractorDesc::Spectrum { channels: p, .. } => Resolved {
                         channels: map("channels", p)?,
+                        actual: Vec::new(),
+                    },
+                    ExtractorDesc::GravityAligned { channels: p } => Resolved {
+                        channels: one_each(&at("channels"), p, channels, map("channels", p)?)?,
                         actual: Vec::new(),
                     },
                     ExtractorDesc::ServoError { goal, actual, .. } => {
@@ -474,6 +501,17 @@ impl FeatureSetDesc {
                     }
                     out.extend(r.channels.iter().map(|&c| format!("{}.energy", name(c))));
                 }
+                ExtractorDesc::GravityAligned { .. } => {
+                    let first = name(r.channels[0]);
+                    let sensor = first.split_once('.').map_or(first, |(s, _)| s);
+                    for g in &GRAVITY_CHANNEL_NAMES[..r.channels.len()] {
+                        out.extend(
+                            PERIOD_FEATURE_NAMES
+                                .iter()
+                                .map(|f| format!("{sensor}.{g}.{f}")),
+                        );
+                    }
+                }
                 ExtractorDesc::ServoError { .. } => {
                     // the layout's names depend only on the counts, as in Python
                     let config = Self::servo_config(e, r.channels.len(), 100.0)
@@ -541,6 +579,9 @@ impl FeatureSetDesc {
                     channels: r.channels,
                     n_bins: *n_bins,
                 },
+                ExtractorDesc::GravityAligned { .. } => Block::GravityAligned {
+                    channels: r.channels,
+                },
                 ExtractorDesc::ServoError { .. } => {
                     let config = Self::servo_config(e, r.channels.len(), rate)
                         .expect("a servo-error extractor");
@@ -555,6 +596,33 @@ impl FeatureSetDesc {
         }
         FeatureSetSpec::new(blocks, channels.len(), rate)
     }
+}
+
+/// A `GravityAligned` block's channels: each pattern of `p` matches exactly one of
+/// `channels`, its own (`resolved`, the patterns' matches in order), as Python's
+/// `GravityAligned._check`.
+fn one_each<C: AsRef<str>>(
+    at: &str,
+    p: &[String],
+    channels: &[C],
+    resolved: Vec<usize>,
+) -> Result<Vec<usize>> {
+    let own = resolved.len() == p.len()
+        && p.iter().zip(&resolved).all(|(pat, &c)| {
+            let pat = crate::features::channel_pattern::ChannelPattern::new(pat);
+            let hits: Vec<usize> = (0..channels.len())
+                .filter(|&j| pat.matches(channels[j].as_ref()))
+                .collect();
+            hits == [c]
+        });
+    if !own {
+        let names: Vec<&str> = resolved.iter().map(|&j| channels[j].as_ref()).collect();
+        return Err(bad(
+            at,
+            format!("each of the patterns {p:?} must match one channel of its own, they match {names:?}"),
+        ));
+    }
+    Ok(resolved)
 }
 
 #[cfg(test)]
@@ -611,13 +679,12 @@ mod tests {
             json!({"kind": "Spectrum", "channels": ["a"], "n_bins": 0}),
         ));
         assert!(e.starts_with("feature_set.extractors[0].n_bins"), "{e}");
-        let d = FeatureSetDesc::from_value(&base(
-            json!({"kind": "GravityAligned", "channels": ["imu.ax"]}),
-        ))
-        .unwrap();
+        let d =
+            FeatureSetDesc::from_value(&base(json!({"kind": "Demeaned", "channels": ["imu.ax"]})))
+                .unwrap();
         let e = d.spec(&chans()).unwrap_err().to_string();
         assert!(
-            e.contains("\"GravityAligned\" is computed by the Python package"),
+            e.contains("\"Demeaned\" is computed by the Python package"),
             "{e}"
         );
         let d = FeatureSetDesc::from_value(&base(
@@ -650,5 +717,69 @@ mod tests {
         assert_eq!(names[0], "servo_error.s0.phase00.min");
         assert_eq!(d.spec(&ch).unwrap().n_features(), 660);
         assert!((d.servo_window_s().unwrap() - 2.7).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gravity_aligned_names_and_spec_are_pythons() {
+        let base = |e: Value| json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 50.0, "extractors": [e]});
+        let ch: Vec<String> = [
+            "imu.wx", "imu.wy", "imu.wz", "imu.ax", "imu.ay", "imu.az", "pro.v",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let v = base(json!({"kind": "GravityAligned",
+            "channels": ["imu.ax", "imu.ay", "imu.az", "imu.wx", "imu.wy", "imu.wz"]}));
+        let d = FeatureSetDesc::from_value(&v).unwrap();
+        let names = d.feature_names(&ch).unwrap();
+        assert_eq!(names.len(), 6 * 19);
+        assert_eq!(names[0], "imu.a_norm.min");
+        assert_eq!(names[6], "imu.a_norm.std");
+        assert_eq!(names[19 + 2], "imu.a_vert.mean");
+        assert_eq!(names[5 * 19 + 18], "imu.w_horiz.peak3_amp");
+        let spec = d.spec(&ch).unwrap();
+        match &spec.blocks()[0] {
+            Block::GravityAligned { channels } => assert_eq!(channels, &[3, 4, 5, 0, 1, 2]),
+            other => panic!("{other:?}"),
+        }
+        // accelerometer only
+        let v = base(json!({"kind": "GravityAligned", "channels": ["imu.a?"]}));
+        let e = FeatureSetDesc::from_value(&v).unwrap_err().to_string();
+        assert!(
+            e.starts_with("feature_set.extractors[0].channels: expected the accelerometer's 3"),
+            "{e}"
+        );
+        let v = base(json!({"kind": "GravityAligned", "channels": ["imu.ax", "imu.ay", "imu.az"]}));
+        let d = FeatureSetDesc::from_value(&v).unwrap();
+        assert_eq!(
+            d.feature_names(&ch).unwrap()[3 * 19 - 1],
+            "imu.a_horiz.peak3_amp"
+        );
+        assert_eq!(d.spec(&ch).unwrap().n_features(), 3 * 19);
+        // a pattern matching two channels, one channel twice: refused, naming the field
+        for pats in [
+            json!(["imu.a*", "imu.ay", "imu.az"]),
+            json!(["imu.ax", "imu.ax", "imu.az"]),
+        ] {
+            let v = base(json!({"kind": "GravityAligned", "channels": pats}));
+            let d = FeatureSetDesc::from_value(&v).unwrap();
+            let e = d.spec(&ch).unwrap_err().to_string();
+            assert!(
+                e.starts_with("feature_set.extractors[0].channels: each of the patterns"),
+                "{e}"
+            );
+            assert!(d.feature_names(&ch).is_err());
+        }
+        let v = base(
+            json!({"kind": "GravityAligned", "channels": ["imu.ax", "imu.ay", "imu.q"], "x": 1}),
+        );
+        assert!(FeatureSetDesc::from_value(&v).is_err());
+        let v = base(json!({"kind": "GravityAligned", "channels": ["imu.ax", "imu.ay", "imu.q"]}));
+        let e = FeatureSetDesc::from_value(&v)
+            .unwrap()
+            .spec(&ch)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("pattern \"imu.q\" matches no channel"), "{e}");
     }
 }

@@ -9,6 +9,7 @@ pub mod config;
 pub mod featureset;
 pub mod featureset_batch;
 pub mod featureset_desc;
+pub mod gravity;
 pub mod layout;
 pub mod pchip;
 pub mod period;
