@@ -12,7 +12,8 @@
    ``GravityAligned`` block, with its novelty score: ``hexfeat evaluate-borealtc
    --export``), whose gravity block the core computes and Python's ``transform`` too.
 3. Errors: an unknown model format, a recording without a channel the feature set
-   needs, a block only Python computes (``Demeaned``): exit status 1 and a one-line
+   needs, a block only Python computes (``Demeaned``), the shipped model on an
+   accelerometer reading zero (no gravity direction): exit status 1 and a one-line
    message, no panic.
 
     python3 examples/classify-csv/ci_check.py target/release/hexfeat-classify-csv
@@ -126,11 +127,11 @@ def check_feature_set_models(binary: str) -> int:
             if not failures
             else f"classify-csv: {failures} runs differ"
         )
-        failures += check_errors(binary, Path(tmp), runs, w, models["naive Bayes"])
+        failures += check_errors(binary, Path(tmp), runs, w, models["naive Bayes"], models[shipped])
     return failures
 
 
-def check_errors(binary: str, tmp: Path, runs, w, model) -> int:
+def check_errors(binary: str, tmp: Path, runs, w, model, shipped) -> int:
     """Clear one-line errors with exit status 1, never a panic."""
     run = runs[0]
     imu = f"imu={MINI / run.terrain / f'imu_{run.run}.csv'}"
@@ -152,10 +153,23 @@ def check_errors(binary: str, tmp: Path, runs, w, model) -> int:
     )
     python_only_path = tmp / "demeaned.json"
     python_only.save(python_only_path)
+    # an accelerometer reading zero: the gravity-aligned block has no gravity direction
+    shipped_path = tmp / "shipped.json"
+    shipped.save(shipped_path)
+    lines = (MINI / run.terrain / f"imu_{run.run}.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    acc = [header.index(c) for c in ("ax", "ay", "az")]
+    rows = [r.split(",") for r in lines[1:]]
+    for r in rows:
+        for j in acc:
+            r[j] = "0.0"
+    no_gravity = tmp / "imu_no_gravity.csv"
+    no_gravity.write_text("\n".join([lines[0], *(",".join(r) for r in rows)]) + "\n")
     cases = [
         ("unknown format", [str(unknown), imu, pro], "hexfeat-forest"),
         ("missing channels", [str(good), imu], 'pattern "pro.*" matches no channel'),
         ("a Python-only block", [str(python_only_path), imu, pro], '"Demeaned"'),
+        ("no gravity direction", [str(shipped_path), f"imu={no_gravity}", pro], "no gravity"),
         ("a malformed argument", [str(good), "imu_02.csv", pro], "NAME=FILE.csv"),
     ]
     failures = 0
