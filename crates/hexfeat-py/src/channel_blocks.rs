@@ -92,6 +92,14 @@ pub fn resample_sensors_py<'py>(
     Ok((grid.t.into_pyarray(py), x.into_pyarray(py)))
 }
 
+/// Grid points of a window of `window_s` seconds at `rate_hz`, `N = round(W · fs)` with
+/// halves away from zero (`hexfeat_core::features::config::grid_points`, the one
+/// statement of the rule; NaN for a NaN input).
+#[pyfunction(name = "grid_points")]
+pub fn grid_points_py(window_s: f64, rate_hz: f64) -> f64 {
+    hexfeat_core::features::config::grid_points(window_s, rate_hz)
+}
+
 /// First grid samples of the windows of `n` samples every `hop_s` seconds on `n_grid`
 /// counted grid samples at `rate_hz` (the multi-channel window rule,
 /// `hexfeat_core::resample::window_offsets`).

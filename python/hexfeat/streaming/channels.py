@@ -170,7 +170,7 @@ def sensor_engine(
             f"max_rows: expected an integer from 4 to {_native.MAX_BUFFERED_ROWS} "
             f"(samples per sensor), got {max_rows!r}"
         )
-    if round(window * rate) < 2:
+    if not _native.grid_points(window, rate) >= 2:
         raise ConfigError(f"window_s: {window} s is fewer than 2 samples")
     gap = window if max_gap is None else positive_number("max_gap", max_gap)
     mode, k = _smoothing(smoothing)

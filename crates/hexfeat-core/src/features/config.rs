@@ -17,6 +17,16 @@ pub const MAX_FEATURES: usize = 10_000_000;
 /// the error signal stay below 0.8 GB.
 pub const MAX_GRID_VALUES: usize = 100_000_000;
 
+/// Grid points of a window of `window_s` seconds at `rate_hz`: `N = round(W · fs)` with
+/// halves away from zero (MATLAB's `round`, docs/spec-notes.md "Rounding"). The one
+/// statement of the rule: the servo config's [`FeatureConfig::n_grid`], the window rule
+/// (`features::window_rule`, `cut_windows`) and the stream take it from here. A float,
+/// so callers check its range before they count with it (NaN for a NaN input).
+#[inline]
+pub fn grid_points(window_s: f64, rate_hz: f64) -> f64 {
+    (window_s * rate_hz).round()
+}
+
 /// Parameters of the servo-error window features (docs/math.md §1, "Defaults").
 ///
 /// Build it with [`FeatureConfig::new`] (validated) or take [`FeatureConfig::default`],
@@ -129,12 +139,12 @@ impl FeatureConfig {
                 format!("must be a servo index below n_servos = {}", self.n_servos),
             ));
         }
-        let grid = self.window_s() * self.fs;
-        if !(grid.is_finite() && grid.round() >= 3.0 && grid.round() <= MAX_GRID as f64) {
+        let grid = grid_points(self.window_s(), self.fs);
+        if !(grid.is_finite() && grid >= 3.0 && grid <= MAX_GRID as f64) {
             // The grid size is fs x gait_period x cycles_per_window: name all three.
             return Err(Error::config(
                 "fs, gait_period",
-                short(grid.round()),
+                short(grid),
                 format!(
                     "a window of {} s ({} cycles of gait_period {} s) sampled at fs = {} Hz \
                      must have between 3 and {MAX_GRID} grid points",
@@ -189,7 +199,7 @@ impl FeatureConfig {
 
     /// Grid points per window, `N = round(W * fs)`.
     pub fn n_grid(&self) -> usize {
-        (self.window_s() * self.fs).round() as usize
+        grid_points(self.window_s(), self.fs) as usize
     }
 
     /// Minimum spacing of gait minima, `D = max(1, round(0.5 * P * fs))` samples.

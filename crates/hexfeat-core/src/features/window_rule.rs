@@ -20,6 +20,7 @@
 use rayon::prelude::*;
 
 use crate::error::{short, try_zeroed, Error, Result};
+use crate::features::config::grid_points;
 use crate::features::featureset::{Block, FeatureSetSpec};
 use crate::features::featureset_batch::with_feature_scratch;
 use crate::features::pchip::{Hermite, Located};
@@ -40,8 +41,8 @@ pub struct WindowRule {
 }
 
 impl WindowRule {
-    /// A checked rule: positive finite durations and rate, `N = round(W · rate)` (ties to
-    /// even) of at least 2 samples.
+    /// A checked rule: positive finite durations and rate, `N = round(W · rate)`
+    /// ([`grid_points`]: halves away from zero) of at least 2 samples.
     pub fn new(window_s: f64, hop_s: f64, rate_hz: f64) -> Result<Self> {
         for (arg, v) in [("window_s", window_s), ("hop_s", hop_s)] {
             if !(v.is_finite() && v > 0.0) {
@@ -59,10 +60,7 @@ impl WindowRule {
                 "must be a positive finite rate in Hz",
             ));
         }
-        // N = round(W fs) with halves away from zero, as the servo config's
-        // `n_grid` (the rule is Best's servo rule; the common grid's `cut_windows`
-        // rounds ties to even, as Python's `round`).
-        let n = (window_s * rate_hz).round();
+        let n = grid_points(window_s, rate_hz);
         if !(n >= 2.0 && n <= crate::features::config::MAX_GRID as f64) {
             return Err(Error::config(
                 "window_s",

@@ -312,10 +312,10 @@ impl ChannelStream {
         }
         let rate = spec.rate_hz();
         let (rule, servos) = servo_layout(&spec, &sensors);
-        // N = round(W fs): halves away from zero on the window rule (the servo config's
-        // `n_grid`), to even on the common grid (Python's `round` in `cut_windows`).
+        // N = round(W fs): the one rule (halves away from zero) on the window rule, to
+        // even on the common grid (Python's `round` in `cut_windows(grid="common")`).
         let n_f = if rule {
-            (window_s * rate).round()
+            crate::features::config::grid_points(window_s, rate)
         } else {
             (window_s * rate).round_ties_even()
         };
