@@ -1,17 +1,19 @@
-"""The window rule against the common grid: BorealTC windows from the recordings.
+"""The window rule's two offline roads: BorealTC windows from the recordings.
 
 The ten runs of ``tests/data/borealtc-mini`` (1.7-s windows, hop 1.7 s, 100 Hz, the 190
 period features), from the recordings, resampling and cutting included:
 
-- ``common grid``: :func:`hexfeat.cut_windows` (one global PCHIP resampling, windows
-  on grid samples ``round(m hop rate)``) then :meth:`FeatureSet.transform`;
+- ``stacked windows``: :func:`hexfeat.cut_windows` (the windows interpolated and
+  stacked) then :meth:`FeatureSet.transform`;
 - ``window rule``: :meth:`FeatureSet.transform_recording` (each window on its own grid
-  ``t_m + k / rate``, slopes once per recording, windows in parallel in the core);
-- the interpolation alone: ``_native.resample_sensors`` against ``_native.rule_windows``.
+  ``t_m + k / rate``, slopes once per recording, windows in parallel in the core,
+  nothing stacked);
+- the interpolation alone: ``_native.resample_sensors`` (one common grid, as
+  ``cut_periods`` cuts) against ``_native.rule_windows``.
 
-The features of the two rules differ by float rounding only (checked here against each
-other to 1e-9 relative; the period features are checked against their NumPy reference
-in ``test_bench_featureset.py``). Issue 17's target: <= 50 us a window.
+The features of the two roads are equal bit for bit (checked here; the period features
+are checked against their NumPy reference in ``test_bench_featureset.py``). Issue 17's
+target: <= 50 us a window.
 """
 
 from __future__ import annotations
@@ -40,11 +42,9 @@ def _n(recs: list[MultiChannelRecording]) -> int:
     return sum(len(cut_windows(r, 1.7, 1.7, RATE_HZ, grid="window")) for r in recs)
 
 
-def _common(recs: list[MultiChannelRecording]) -> np.ndarray:
+def _stacked(recs: list[MultiChannelRecording]) -> np.ndarray:
     fs = default_feature_set()
-    return np.vstack(
-        [fs.transform(cut_windows(r, 1.7, 1.7, RATE_HZ, grid="common"))[0] for r in recs]
-    )
+    return np.vstack([fs.transform(cut_windows(r, 1.7, 1.7, RATE_HZ))[0] for r in recs])
 
 
 def _rule(recs: list[MultiChannelRecording]) -> np.ndarray:
@@ -53,16 +53,16 @@ def _rule(recs: list[MultiChannelRecording]) -> np.ndarray:
 
 
 @pytest.mark.benchmark(group="window rule borealtc", min_rounds=5, warmup=True)
-def test_common_grid(benchmark, recs):
+def test_stacked_windows(benchmark, recs):
     tag(
         benchmark,
         CASE,
-        "common grid",
+        "stacked windows",
         items=_n(recs),
         unit="window",
         label="cut_windows + transform",
     )
-    out = benchmark(lambda: _common(recs))
+    out = benchmark(lambda: _stacked(recs))
     assert out.shape[1] == 190
 
 
@@ -77,9 +77,9 @@ def test_window_rule(benchmark, recs):
         label="transform_recording",
         target="<= 50 us a window",
     )
-    a, b = _common(recs), _rule(recs)
+    a, b = _stacked(recs), _rule(recs)
     assert a.shape == b.shape
-    np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(b, a)
     out = benchmark(lambda: _rule(recs))
     assert out.shape[1] == 190
 

@@ -160,7 +160,7 @@ def mc():
         [PeriodStats(channels=["imu.*", "pro.*"]), Spectrum(channels=["imu.ax"], n_bins=4)],
         rate_hz=50.0,
     )
-    seg = cut_windows(rec, 1.0, 0.5, 50.0, grid="common")
+    seg = cut_windows(rec, 1.0, 0.5, 50.0)
     X, names = fs.transform(seg)
     y = np.arange(len(X)) % 2
     model = hexfeat.GaussianNaiveBayes.from_sklearn(
@@ -386,8 +386,8 @@ def test_epoch_multichannel_features_equal_those_of_the_times_shifted_to_zero(mc
             s.t - EPOCH, near.sensors[[x.name for x in far.sensors].index(s.name)].t
         )
     seg0, seg1 = (
-        cut_windows(near, 1.0, 0.5, 50.0, grid="common"),
-        cut_windows(far, 1.0, 0.5, 50.0, grid="common"),
+        cut_windows(near, 1.0, 0.5, 50.0),
+        cut_windows(far, 1.0, 0.5, 50.0),
     )
     assert len(seg0) == len(seg1) >= 20
     np.testing.assert_array_equal(seg1.starts, seg0.starts)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from scipy.interpolate import PchipInterpolator
 
 from hexfeat.errors import (
     ColumnError,
+    ConfigError,
     GaitPhaseError,
     InputError,
     NonFiniteError,
@@ -136,14 +138,8 @@ def test_resampling_matches_scipy_pchip_without_extrapolation() -> None:
 
 def test_fixed_windows_count_and_starts_by_hand() -> None:
     rec = MultiChannelRecording([_uniform("imu", 0.0, 10.0, 100.0, ["x"])])
-    # grid 0..10 s: 1001 samples; 170-sample windows fit while start + 170 <= 1001
-    seg = cut_windows(rec, 1.7, grid="common")
-    np.testing.assert_array_equal(seg.starts, [0, 170, 340, 510, 680])
-    np.testing.assert_array_equal(seg.lengths, [170] * 5)
-    seg = cut_windows(rec, 1.7, hop_s=0.5, grid="common")
-    np.testing.assert_array_equal(seg.starts, np.arange(0, 831, 50))  # 17 windows
-    # the window rule (the default): window m at m * hop while m * hop + 1.7 <= 10, each
-    # window its own 170 grid samples stacked
+    # the window rule: window m at m * hop while m * hop + 1.7 <= 10, each window its
+    # own 170 grid samples stacked
     seg = cut_windows(rec, 1.7)
     np.testing.assert_allclose(seg.start_times, 1.7 * np.arange(5), rtol=0, atol=1e-12)
     np.testing.assert_array_equal(seg.starts, 170 * np.arange(5))
@@ -157,26 +153,29 @@ def test_fixed_windows_count_and_starts_by_hand() -> None:
     seg = cut_windows(rec2, 1.7, rate_hz=100.0)
     assert seg.t[0] == 1.0
     np.testing.assert_allclose(seg.start_times, [1.0, 2.7])
+    # N = round(W fs) takes halves away from zero: 2.25 s at 50 Hz is 113 samples
+    seg = cut_windows(rec, 2.25, rate_hz=50.0)
+    assert set(seg.lengths.tolist()) == {113}
+    with pytest.raises(ConfigError, match="grid"):
+        cut_windows(rec, 1.7, grid="common")  # one window rule
 
 
-def test_borealtc_windows_by_the_rule_match_scipy_and_the_common_grid() -> None:
-    """``cut_windows``' default, the window rule, on the ten BorealTC-mini runs: every
-    window's channels are SciPy's PCHIP of each sensor at that window's grid ``t_m + k /
-    rate`` (on the offsets to the whole second of ``t0``) to SciPy's own rounding, and
-    the 190 period features are those of the common grid to the rounding
-    docs/architecture.md measures (2.4e-12 absolute, 3.7e-10 relative; here at most
-    1e-11 and 1e-9)."""
+def test_borealtc_windows_by_the_rule_match_scipy() -> None:
+    """``cut_windows``, the window rule, on the ten BorealTC-mini runs: every window's
+    channels are SciPy's PCHIP of each sensor at that window's grid ``t_m + k / rate``
+    (on the offsets to the whole second of ``t0``) to SciPy's own rounding, and the 190
+    period features are those of the SciPy windows to the rounding of the slopes."""
     from hexfeat.evaluation.borealtc import default_feature_set, read_borealtc
 
     n_windows = 0
     for run in read_borealtc(MINI):
         rec = run.recording
         rule = cut_windows(rec, 1.7, 1.7, 100.0)
-        common = cut_windows(rec, 1.7, 1.7, 100.0, grid="common")
-        assert len(rule) == len(common) > 0
+        assert len(rule) > 0
         t0 = rec.span[0]
         t_ref = float(np.trunc(t0))
         k = np.arange(170) / 100.0
+        wants = []
         for m, a in enumerate(rule.starts.tolist()):
             grid = ((t0 - t_ref) + m * 1.7) + k
             want = np.hstack(
@@ -184,10 +183,12 @@ def test_borealtc_windows_by_the_rule_match_scipy_and_the_common_grid() -> None:
             )
             # SciPy's slopes round otherwise than the core's (3e-11 relative at most here)
             np.testing.assert_allclose(rule.x[a : a + 170], want, rtol=1e-10, atol=1e-11)
+            wants.append(want)
         fs = default_feature_set()
         x_rule, _ = fs.transform(rule)
-        x_common, _ = fs.transform(common)
-        np.testing.assert_allclose(x_rule, x_common, rtol=1e-9, atol=1e-11)
+        scipy_seg = dataclasses.replace(rule, x=np.vstack(wants))
+        x_scipy, _ = fs.transform(scipy_seg)
+        np.testing.assert_allclose(x_rule, x_scipy, rtol=1e-9, atol=1e-11)
         n_windows += len(rule)
     assert n_windows == 113
 

@@ -197,7 +197,7 @@ def test_a_model_with_the_transfer_blocks_streams_as_offline() -> None:
         ],
         rate_hz=100.0,
     )
-    segs = [cut_windows(r.recording, 1.7, 1.7, 100.0, grid="common") for r in runs]
+    segs = [cut_windows(r.recording, 1.7, 1.7, 100.0) for r in runs]
     X, names = fs.transform(segs)
     y = np.concatenate([[r.terrain] * len(s) for r, s in zip(runs, segs, strict=True)])
     model = hexfeat.GaussianNaiveBayes.from_sklearn(

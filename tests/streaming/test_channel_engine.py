@@ -28,7 +28,7 @@ def quad():
         ],
         rate_hz=50.0,
     )
-    seg = cut_windows(rec, 1.0, 0.25, 50.0, grid="common")
+    seg = cut_windows(rec, 1.0, 0.25, 50.0)
     X, names = fs.transform(seg)
     y = np.arange(len(seg)) % 3
     model = hexfeat.GaussianNaiveBayes.from_sklearn(

@@ -88,7 +88,7 @@ def test_borealtc_runs_stream_as_offline(boreal, tmp_path):
         )
         assert stream.window_s == 1.7 and stream.hop == 1.7 and stream.rate_hz == 100.0
         res = stream_all(stream, messages(rec, rng, 40))
-        assert_equal_offline(loaded, res, cut_windows(rec, 1.7, 1.7, 100.0, grid="common"))
+        assert_equal_offline(loaded, res, cut_windows(rec, 1.7, 1.7, 100.0))
         # memory: about one window of each sensor, not the run
         assert stream.buffered_rows["imu"] <= 200
 
@@ -100,7 +100,7 @@ def test_borealtc_overlapping_windows_one_sample_at_a_time(boreal):
         model, sensors_of(rec), 1.7, 0.45, keep_features=True
     )
     res = stream_all(stream, messages(rec, np.random.default_rng(1), 1))
-    assert_equal_offline(model, res, cut_windows(rec, 1.7, 0.45, 100.0, grid="common"))
+    assert_equal_offline(model, res, cut_windows(rec, 1.7, 0.45, 100.0))
 
 
 # -- simulated: three sensors at different rates, three extractors ---------------------
@@ -138,7 +138,7 @@ def sim():
         ],
         rate_hz=50.0,
     )
-    segs = [cut_windows(r, FS["window_s"], FS["hop_s"], 50.0, grid="common") for r in recs.values()]
+    segs = [cut_windows(r, FS["window_s"], FS["hop_s"], 50.0) for r in recs.values()]
     X, names = fs.transform(segs)
     y = np.concatenate([[g] * len(s) for (g, _), s in zip(recs, segs, strict=True)])
     meta = {"window_s": "1.0", "hop_s": "0.5"}
@@ -163,7 +163,7 @@ def sim():
 def test_simulated_runs_stream_as_offline_in_random_chunks(sim, seed, most):
     recs, nb, lin = sim[:3]
     rec = recs[("rubber", 1)]
-    seg = cut_windows(rec, 1.0, 0.5, 50.0, grid="common")
+    seg = cut_windows(rec, 1.0, 0.5, 50.0)
     for model in (nb, lin):
         stream = hexfeat.MultiChannelStreamingClassifier(model, sensors_of(rec), keep_features=True)
         res = stream_all(stream, messages(rec, np.random.default_rng(seed), most))
@@ -198,15 +198,28 @@ def test_gap_skips_the_windows_over_it(sim):
         nb, sensors_of(rec), max_gap=0.5, keep_features=True
     )
     res = stream_all(stream, messages(gapped, np.random.default_rng(0), 7))
-    seg = cut_windows(gapped, 1.0, 0.5, 50.0, grid="common")
+    seg = cut_windows(gapped, 1.0, 0.5, 50.0)
     X = nb.features(seg)
     gaps = [r for r in res if r.skipped]
-    assert len(gaps) == 1 and gaps[0].reason == "gap" and "imu" in gaps[0].message
-    g = gaps[0]
+    assert all(r.reason == "gap" and "imu" in r.message for r in gaps)
     starts = seg.start_times
-    over = [i for i in range(len(seg)) if starts[i] < 4.6 and starts[i] + 1.0 > 3.0]
-    # the skipped windows are exactly those whose grid points fall in the hole
-    assert list(range(g.index, g.index + g.n_windows)) == over[: g.n_windows]
+    # the windows whose knots lo - 1 ..= hi + 2 of the IMU hold the hole (the gap
+    # rule, docs/architecture.md): lo, hi the intervals of the first and last grid point
+    t = gapped.sensors[0].t
+    k = int(np.searchsorted(t, 3.0, side="right")) - 1  # t[k] <= 3.0, t[k + 1] >= 4.6
+    interval = lambda q: int(np.searchsorted(t, q, side="right")) - 1  # noqa: E731
+    over = [
+        i
+        for i in range(len(seg))
+        if interval(starts[i]) - 1 <= k and k + 1 <= interval(starts[i] + 49 / 50) + 2
+    ]
+    skipped = [i for r in gaps for i in range(r.index, r.index + r.n_windows)]
+    assert skipped == over
+    # the window ending one sample before the hole waits for the samples up to t[k + 1]
+    # only: its own result; the next ones wait for t[k + 2]: one result for all the
+    # windows starting before it
+    assert [r.n_windows for r in gaps] == [1, len(over) - 1]
+    assert starts[over[-1]] < t[k + 2] <= starts[over[-1] + 1]
     for r in res:
         if not r.skipped:
             np.testing.assert_array_equal(r.features, X[r.index])
@@ -327,7 +340,7 @@ def test_classify_command_streams_sensor_csvs(boreal, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "windows classified" in text
     got = json.loads(out.read_text())
-    seg = cut_windows(run.recording, 1.7, 1.7, 100.0, grid="common")
+    seg = cut_windows(run.recording, 1.7, 1.7, 100.0)
     assert [w["window_label"] for w in got["windows"]] == list(model.predict_features(seg))
     assert got["summary"]["windows_classified"] == len(seg)
     # a servo-style LOG for a feature-set model is refused with the form it needs
@@ -350,7 +363,7 @@ def test_sensors_starting_and_ending_at_other_times(sim):
             Sensor("pressure", pres.t[late], pres.data[late], pres.channels),
         ]
     )
-    seg = cut_windows(shifted, 1.0, 0.5, 50.0, grid="common")
+    seg = cut_windows(shifted, 1.0, 0.5, 50.0)
     assert seg.start_times[0] > 1.3
     for model in (nb, lin):
         stream = hexfeat.MultiChannelStreamingClassifier(model, sensors_of(rec), keep_features=True)

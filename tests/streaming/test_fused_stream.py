@@ -163,7 +163,7 @@ def test_multichannel_stream_fuses_as_offline(boreal, seed, most):
     for _, name, t, d in msgs:
         res += stream.push(name, t, d)
     res += stream.finish()
-    seg = cut_windows(rec, w.window_s, w.hop_s, model.feature_set.rate_hz, grid="common")
+    seg = cut_windows(rec, w.window_s, w.hop_s, model.feature_set.rate_hz)
     X = model.features(seg)
     got = [r for r in res if not r.skipped]
     assert len(got) == len(X)

@@ -99,7 +99,7 @@ def channel_model() -> hexfeat.GaussianNaiveBayes:
             )
         )
     fs = FeatureSet([PeriodStats(channels=["imu.*", "pro.*"])], rate_hz=50.0)
-    segs = [cut_windows(r, 1.0, 0.5, 50.0, grid="common") for r in recs]
+    segs = [cut_windows(r, 1.0, 0.5, 50.0) for r in recs]
     X, names = fs.transform(segs)
     y = np.concatenate([[k % 2] * len(s) for k, s in enumerate(segs)])
     return hexfeat.GaussianNaiveBayes.from_sklearn(

@@ -15,9 +15,9 @@ inside it is dropped and counted in :attr:`Segments.n_dropped`. Three cuttings:
 
 - :func:`cut_periods`: Hoffmann et al.'s 1-s periods inside epochs of one label, the
   first period(s) after every label change discarded (docs/math.md §3);
-- :func:`cut_windows`: fixed windows with a hop (BorealTC's 1.7-s windows), by default
-  by the window rule (each window interpolated at its own grid ``t_m + k / rate``,
-  docs/architecture.md), with ``grid="common"`` on the common grid;
+- :func:`cut_windows`: fixed windows with a hop (BorealTC's 1.7-s windows) by the window
+  rule (each window interpolated at its own grid ``t_m + k / rate``,
+  docs/architecture.md), the rule of every feature set offline and in the stream;
 - :func:`cut_gait_cycles`: one segment per gait cycle, the cycles starting at the minima
   of a reference channel found by the core's :func:`hexfeat.gait_phase` (Best's minima
   rule, docs/math.md §1 "Gait phase").
@@ -283,12 +283,6 @@ def on_grid(t: Array, data: Array, grid: Array, t_ref: float = 0.0) -> list[Arra
     return [pchip(x, data[:, j], grid) for j in range(data.shape[1])]
 
 
-def window_offset(m: int, hop_s: float, rate_hz: float) -> int:
-    """Grid sample where window ``m`` of :func:`cut_windows` starts: ``round(m hop rate)``
-    (ties to even; the rule of ``hexfeat_core::resample::window_offset``)."""
-    return round(m * hop_s * rate_hz)
-
-
 def start_sample(start_s: float, t0: float, rate_hz: float) -> int:
     """The grid sample of a segment starting at ``start_s``: a start within 1e-6 of a
     sample is that sample (float rounding of ``k / rate``)."""
@@ -358,39 +352,28 @@ def cut_windows(
     rate_hz: float | None = None,
     grid: str = "window",
 ) -> Segments:
-    """Fixed windows of ``round(window_s * rate)`` grid samples every ``hop_s`` (default
-    ``window_s``: non-overlapping).
-
-    ``grid="window"`` (the default): the window rule (docs/architecture.md, Best's servo
-    rule): window ``m`` starts at ``t_m = t0 + m * hop_s``, exists while ``t_m +
-    window_s <= t1``, and every channel is interpolated at its own grid ``t_m + k /
-    rate`` (slopes once per recording); the segments are the windows stacked (``x``
-    holds ``window_s / hop_s`` times the grid when windows overlap). On it the
+    """Fixed windows of ``N = round(window_s * rate)`` grid samples (halves away from
+    zero, :func:`hexfeat._native.grid_points`) every ``hop_s`` (default ``window_s``:
+    non-overlapping), by the window rule (docs/architecture.md, Best's servo rule):
+    window ``m`` starts at ``t_m = t0 + m * hop_s``, exists while ``t_m + window_s <=
+    t1``, and every channel is interpolated at its own grid ``t_m + k / rate`` (slopes
+    once per recording); the segments are the windows stacked (``x`` holds ``window_s /
+    hop_s`` times the grid when windows overlap). On it the
     :class:`~hexfeat.features.featureset.ServoError` block is ``recording_features``
-    bit for bit, and it is :meth:`~hexfeat.features.featureset.FeatureSet.transform_recording`'s
-    rule. ``grid="common"``: window ``m`` starts on sample ``round(m * hop_s * rate)``
-    of the common grid ``t0 + k / rate``, i.e. at about ``t0 + m * hop_s``, and exists
-    while it ends inside the grid: the rule of the multi-channel stream for sets without
-    a ``ServoError`` block (the two differ by float rounding when ``hop_s * rate`` is a
-    whole number, by up to half a sample in the start otherwise). Windows carry the
-    label in force at their start when the recording has labels.
+    bit for bit, it is :meth:`~hexfeat.features.featureset.FeatureSet.transform_recording`'s
+    rule, and the stream's (:class:`hexfeat.StreamingClassifier`). ``grid`` is
+    ``"window"``, the one rule (the common grid of earlier versions, ``"common"``, is
+    gone: :func:`cut_periods` and :func:`cut_gait_cycles` still cut one common grid).
+    Windows carry the label in force at their start when the recording has labels.
     """
     w = positive_number("window_s", window_s)
     hop = w if hop_s is None else positive_number("hop_s", hop_s)
     rate = rec.default_rate_hz() if rate_hz is None else positive_number("rate_hz", rate_hz)
-    if grid not in ("common", "window"):
-        raise ConfigError(f"grid: expected 'common' or 'window', got {grid!r}")
-    if grid == "window":
-        return _rule_windows(rec, w, hop, rate)
-    t0, t1 = rec.span
-    n = round(w * rate)
-    if n < 2:
-        raise ConfigError(f"window_s: {w} s is fewer than 2 samples at {rate} Hz")
-    n_grid = grid_count(t0, t1, rate)
-    starts_k = [int(k) for k in _native.window_offsets(n_grid, n, hop, rate)]
-    starts = [t0 + k / rate for k in starts_k]
-    labels = rec.labels_at(starts) if rec.label_times is not None else None
-    return _segments(rec, rate, starts, [n] * len(starts), labels, starts_k=starts_k)
+    if grid != "window":
+        raise ConfigError(
+            f"grid: expected 'window' (the one window rule, docs/architecture.md), got {grid!r}"
+        )
+    return _rule_windows(rec, w, hop, rate)
 
 
 def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float) -> Segments:
@@ -401,7 +384,7 @@ def _rule_windows(rec: MultiChannelRecording, w: float, hop: float, rate: float)
             [s.t for s in rec.sensors], [s.data for s in rec.sensors], w, hop, rate
         )
     except WindowError:
-        # shorter than one window: no segment, as on the common grid
+        # shorter than one window: no segment
         x, starts, t = np.empty((0, len(rec.channels))), np.empty(0), np.empty(0)
     except ConfigError as exc:
         text = str(exc)

@@ -15,19 +15,28 @@ recording (``docs/streaming.md``, "Multi-channel feature sets")::
             print(r.t_start, r.label if not r.skipped else r.reason)
     stream.finish()
 
-**The equality rule.** The offline grid is ``t0 + k / rate``, ``t0`` the latest first
-timestamp over the sensors, every channel resampled by PCHIP; window ``m`` is grid
-samples ``round(m hop rate) ..`` of ``round(window_s rate)`` samples. A PCHIP value
-depends on the samples from one before its interval to two after it, so a window is
-computed once every sensor has two samples after the window's last grid point (and the
-first windows once every sensor has sent its first sample: ``t0`` is known then).
-:meth:`~MultiChannelStreamingClassifier.finish` computes the windows up to the
-recording's end, where the offline path uses PCHIP's end slopes. Samples no window can
-use any more are dropped, so memory stays at about one window per sensor. A feature set
-with a :class:`~hexfeat.features.featureset.ServoError` block is cut by the window rule
-(window ``m`` at ``t0 + m hop`` on its own grid, docs/architecture.md), as
-:meth:`hexfeat.FeatureSet.transform_recording`: a servo log streams through this class as
-sensors ``goal`` and ``actual``.
+**The equality rule** is the one window rule (docs/architecture.md), the rule of
+:func:`hexfeat.cut_windows` and :meth:`hexfeat.FeatureSet.transform_recording`:
+``t0`` is the latest first timestamp over the sensors, window ``m`` starts at ``t0 + m
+hop_s`` and is its own grid ``t_m + k / rate`` of ``round(window_s rate)`` samples
+(halves away from zero), every channel PCHIP-interpolated on its sensor's samples. A
+PCHIP value depends on the samples from one before its interval to two after it, so a
+window is computed once every sensor has two samples after the window's last grid point
+(and one at or after its end; the first windows once every sensor has sent its first
+sample: ``t0`` is known then). :meth:`~hexfeat.StreamingClassifier.finish` computes the
+windows that exist over the samples pushed, where the offline path uses PCHIP's end
+slopes. Samples no window can use any more are dropped, so memory stays at about one
+window per sensor. A servo log streams through this class as sensors ``goal`` and
+``actual`` (a :class:`~hexfeat.features.featureset.ServoError` block).
+:meth:`~hexfeat.StreamingClassifier.push_many` pushes several sensors' samples in one
+call.
+
+**The gap rule** (one rule for sensors and servo rows): a window is skipped with reason
+``"gap"`` when two consecutive samples of a sensor it depends on (from one before its
+first grid point's interval to two after its last) are more than ``max_gap`` apart. One
+result stands for the windows from it that start before the second sample after the gap
+when that sample is one the window had to wait for (above), else for the window alone;
+the results do not depend on the chunking.
 
 The stream runs in the core (``hexfeat_core::streaming::channels``): the sensors'
 buffers, the window rule, PCHIP onto the window's grid, the feature set's blocks over

@@ -1,25 +1,37 @@
 //! The multi-channel stream: samples of several sensors pushed as they arrive (any
-//! chunk size, sensors in any order), a result for every window of the common grid,
-//! equal bit for bit to the offline path (`cut_windows` + the feature set + the model,
-//! `hexfeat.features.channels` and [`crate::features::resample`]).
+//! chunk size, sensors in any order, one sensor or several per push), a result for
+//! every window of the window rule, equal bit for bit to the offline path
+//! (`FeatureSet.transform_recording`, or `cut_windows` + the feature set + the model;
+//! [`crate::features::window_rule`]).
 //!
 //! ## The rule of exact equality
 //!
-//! The grid is `t0 + k / rate`, `t0` the latest first timestamp over the sensors
-//! (known once every sensor has sent a sample); it is interpolated as `frac + k / rate`
-//! on the offsets `t - t_ref` of [`grid_origin`]. Window `m` is the `n = round(W rate)`
-//! grid samples from [`ChannelStream::start`]. A PCHIP value on interval `[x_i,
-//! x_{i+1})` depends on the knots `i - 1 ..= i + 2`, so a window is computed once every
-//! sensor has **two samples later than its last grid point**; [`ChannelStream::finish`]
-//! computes the windows up to the end of the recording (the earliest last sample over
-//! the sensors), where the offline path uses PCHIP's end slopes.
+//! One window rule for every feature set (docs/architecture.md "The window rule"):
+//! `t0` is the latest first timestamp over the sensors (known once every sensor has
+//! sent a sample); window `m` starts at `t_m = t0 + m·hop`, exists once `t_m + W <=
+//! t_last` (every sensor has a sample that late), and is its own grid `t_m + k / rate`,
+//! `k = 0 .. N`, `N` = [`crate::features::config::grid_points`], interpolated on the
+//! offsets `t - t_ref` of [`grid_origin`]. A PCHIP value on interval `[x_i, x_{i+1})`
+//! depends on the knots `i - 1 ..= i + 2`, so a window is computed once every sensor
+//! has **two samples later than its last grid point**; [`ChannelStream::finish`]
+//! computes the windows that exist over the samples pushed, where the offline path uses
+//! PCHIP's end slopes. A servo log streams through this engine as sensors `goal` and
+//! `actual` (the servo face, `streaming::servo`).
 //!
-//! A feature set with a servo-error block is cut by the window rule instead
-//! ([`crate::features::window_rule`], docs/architecture.md): window `m` starts at `t0 +
-//! m·hop`, exists once `t_m + W <= t_last` (every sensor has a sample that late) and is
-//! computed on its own grid `t_m + k / rate` once every sensor has two samples later
-//! than its last grid point; equal bit for bit to `FeatureSet.transform_recording`, and
-//! so a servo log streams through this engine as sensors `goal` and `actual`.
+//! ## The gap rule
+//!
+//! One rule for sensors pushed one by one and servo rows: a window is skipped with
+//! reason `gap` when two consecutive samples of a sensor that it depends on (the knots
+//! `lo - 1 ..= hi + 2`) are more than `max_gap` apart. The first such sensor (in the
+//! sensors' order) and its first such interval `x_k .. x_{k+1}` give the result, and
+//! it stands for every window from this one that starts before `x_{k+2}`, the second
+//! sample after the gap (those windows all depend on the gap), when `x_{k+2}` is one of
+//! the samples the window had to wait for: every sensor's samples up to two after its
+//! last grid point and one at or after `t_m + W` (for servo rows, the rows holding
+//! them, as a row carries every sensor); otherwise, and always when `x_{k+2}` has not
+//! come, it stands for this window alone. At [`ChannelStream::finish`] every sample
+//! pushed counts. So a result never depends on how the samples were chunked or
+//! interleaved.
 //!
 //! ## Memory
 //!
@@ -42,9 +54,9 @@
 use std::fmt;
 
 use crate::error::{Error, Refusal, Result};
+use crate::features::config::{grid_points, MAX_GRID};
 use crate::features::featureset::{FeatureScratch, FeatureSetSpec};
 use crate::features::pchip::{Hermite, Located};
-use crate::features::resample::{grid_count, window_offset};
 use crate::features::window::{window_offset as rule_offset, window_origin, MAX_WINDOWS};
 use crate::model::classifier::Classifier;
 use crate::streaming::{
@@ -95,7 +107,7 @@ struct Saved {
     t0: Option<f64>,
     next: usize,
     duplicates: u64,
-    seen: usize,
+    seen: Vec<usize>,
 }
 
 /// One sensor's samples still needed: times `t` and row-major `x` (`t.len() × c`);
@@ -140,7 +152,6 @@ impl Buffer {
 #[derive(Debug, Default)]
 struct WindowScratch {
     rel: Vec<f64>,
-    offsets: Vec<f64>,
     column: Vec<f64>,
     values: Vec<f64>,
     located: Located,
@@ -185,16 +196,14 @@ pub struct ChannelStream {
     duplicates: u64,
     smoother: Smoother,
     scratch: WindowScratch,
-    /// Cut by the window rule (`features::window_rule`: window `m` at `t0 + m·hop`,
-    /// each on its own grid), for a set with a servo-error block; else the common grid.
-    rule: bool,
     /// The servos of the set's (first) servo-error block: the `stalled` rule.
     pub(super) servos: Vec<ServoChannels>,
-    /// Rows pushed whole by the servo face ([`ChannelStream::push_rows`]): the servo
-    /// rules (`gap` per servo, `non_finite`), and `seen`, the rows the servo stream had
-    /// received when it computed the last window (every sensor then holds the same rows).
+    /// Rows pushed whole by the servo face (`streaming::servo`): the servo rule
+    /// `non_finite`, the gap reason named by servo, and rows as the unit of `seen`.
     pub(super) servo_rows: bool,
-    pub(super) seen: usize,
+    /// Per sensor, the samples (counted from the stream's start) the last computed
+    /// window had to wait for: the gap rule's samples that had come.
+    pub(super) seen: Vec<usize>,
 }
 
 impl fmt::Debug for ChannelStream {
@@ -311,14 +320,8 @@ impl ChannelStream {
             ));
         }
         let rate = spec.rate_hz();
-        let (rule, servos) = servo_layout(&spec, &sensors);
-        // N = round(W fs): the one rule (halves away from zero) on the window rule, to
-        // even on the common grid (Python's `round` in `cut_windows(grid="common")`).
-        let n_f = if rule {
-            crate::features::config::grid_points(window_s, rate)
-        } else {
-            (window_s * rate).round_ties_even()
-        };
+        let servos = servo_layout(&spec, &sensors);
+        let n_f = grid_points(window_s, rate);
         if n_f.is_nan() || n_f < 2.0 {
             return Err(Error::config(
                 "window_s",
@@ -326,19 +329,16 @@ impl ChannelStream {
                 format!("is fewer than 2 samples at {rate} Hz"),
             ));
         }
-        if n_f > crate::features::config::MAX_GRID as f64 {
+        if n_f > MAX_GRID as f64 {
             return Err(Error::config(
                 "window_s",
                 window_s,
-                format!(
-                    "gives more than {} grid samples at {rate} Hz",
-                    crate::features::config::MAX_GRID
-                ),
+                format!("gives more than {MAX_GRID} grid samples at {rate} Hz"),
             ));
         }
         let n = n_f as usize;
         spec.check_window(n)?;
-        let buffers = sensors
+        let buffers: Vec<Buffer> = sensors
             .iter()
             .map(|s| Buffer {
                 c: s.channels.len(),
@@ -347,10 +347,9 @@ impl ChannelStream {
             .collect();
         let n_features = spec.n_features();
         Ok(ChannelStream {
-            rule,
             servos,
             servo_rows: false,
-            seen: 0,
+            seen: vec![0; buffers.len()],
             model,
             spec,
             sensors,
@@ -452,7 +451,7 @@ impl ChannelStream {
             ));
         }
         spec.check_window(self.n)?;
-        let (rule, servos) = servo_layout(&spec, &sensors);
+        let servos = servo_layout(&spec, &sensors);
         self.buffers = sensors
             .iter()
             .map(|s| Buffer {
@@ -460,7 +459,7 @@ impl ChannelStream {
                 ..Buffer::default()
             })
             .collect();
-        self.rule = rule;
+        self.seen = vec![0; self.buffers.len()];
         self.servos = servos;
         self.servo_rows = servo_rows;
         self.spec = spec;
@@ -498,28 +497,15 @@ impl ChannelStream {
         self.t0.map(|t0| self.start_time(t0, self.next))
     }
 
-    /// Whether the stream cuts by the window rule (a set with a servo-error block).
-    pub fn window_rule(&self) -> bool {
-        self.rule
-    }
-
-    /// Start time of window `m`: `t0 + m·hop` (the rule) or its grid sample's time.
+    /// Start time of window `m`: `t0 + m·hop`.
     fn start_time(&self, t0: f64, m: usize) -> f64 {
-        if self.rule {
-            t0 + m as f64 * self.hop
-        } else {
-            t0 + self.start(t0, m) as f64 / self.rate
-        }
+        t0 + m as f64 * self.hop
     }
 
     /// Window `m`'s first grid point on the offsets `t - t_ref` ([`grid_origin`]).
     fn first_q(&self, t0: f64, m: usize) -> f64 {
         let (_, frac) = grid_origin(t0);
-        if self.rule {
-            rule_offset(frac, m, self.hop)
-        } else {
-            frac + self.start(t0, m) as f64 / self.rate
-        }
+        rule_offset(frac, m, self.hop)
     }
 
     /// The index of the sensor called `name`.
@@ -549,18 +535,12 @@ impl ChannelStream {
             b.first = None;
             b.base = 0;
         }
-        self.seen = 0;
+        self.seen.iter_mut().for_each(|s| *s = 0);
         self.t0 = None;
         self.next = 0;
         self.finished = false;
         self.smoother.clear();
         self.duplicates = 0;
-    }
-
-    /// Grid sample of window `m`'s first point, `round(m hop rate)` (the window rule of
-    /// [`crate::features::resample::window_offsets`], as `cut_windows` gives it).
-    pub fn start(&self, _t0: f64, m: usize) -> i64 {
-        window_offset(m, self.hop, self.rate) as i64
     }
 
     /// End of the recording: the windows still waiting, computed as the offline path
@@ -581,25 +561,10 @@ impl ChannelStream {
         Ok(out)
     }
 
-    /// `(grid_count, grid_size)` of the grid from `t0` to `t1` (on the offsets of
-    /// [`grid_origin`]).
-    fn limit(&self, t0: f64, t1: f64) -> Result<(usize, usize)> {
-        if t1 <= t0 {
-            return Ok((0, 0));
-        }
-        let count = grid_count(t0, t1, self.rate)?;
-        let (t_ref, frac) = grid_origin(t0);
-        let span = t1 - t_ref;
-        let mut size = count;
-        while size > 0 && frac + (size - 1) as f64 / self.rate > span {
-            size -= 1;
-        }
-        Ok((count, size))
-    }
-
-    /// Compute every window that is complete (or, `at_end`, that exists).
-    /// `history` receives the smoothing history before the first window computed, to
-    /// undo the call; samples are not dropped here ([`ChannelStream::trim`]).
+    /// Compute every window that is complete (or, `at_end`, that exists; see
+    /// `channels/rule.rs`). `history` receives the smoothing history before the first
+    /// window computed, to undo the call; samples are not dropped here
+    /// ([`ChannelStream::trim`]).
     fn advance(
         &mut self,
         out: &mut Vec<WindowResult>,
@@ -621,100 +586,28 @@ impl ChannelStream {
                 t0
             }
         };
-        if self.rule {
-            return self.advance_rule(t0, out, at_end, history);
-        }
-        let (t_ref, frac) = grid_origin(t0);
-        let rate = self.rate;
-        let n = self.n;
-        let limit = if at_end {
-            let t1 = self
-                .buffers
-                .iter()
-                .filter_map(|b| b.t.last().copied())
-                .fold(f64::INFINITY, f64::min);
-            Some(self.limit(t0, t1)?)
-        } else {
-            None
-        };
-        loop {
-            let k = window_offset(self.next, self.hop, rate);
-            let k2 = self.start(t0, self.next);
-            let last = frac + (k2 + n as i64 - 1) as f64 / rate;
-            if let Some((count, size)) = limit {
-                if k + n > count {
-                    break;
-                }
-                if k2 < 0 || k2 as usize + n > size {
-                    self.next += 1; // offline: dropped (outside the grid)
-                    continue;
-                }
-            } else if self.buffers.iter().any(|b| b.after(t_ref, last) < 2) {
-                break;
-            }
-            self.emit(t0, k2.max(0) as usize, limit, out, history)?;
-        }
-        Ok(())
+        self.advance_rule(t0, out, at_end, history)
     }
 
-    /// Compute window `self.next` (first grid sample `k2`, unused by the rule), push its
-    /// result and move past it; the smoothing history before the first window of a call
-    /// goes to `history`, to undo the call.
+    /// Compute window `self.next`, push its result and move past it (past every window
+    /// a gap result stands for); the smoothing history before the first window of a
+    /// call goes to `history`, to undo the call.
     fn emit(
         &mut self,
         t0: f64,
-        k2: usize,
-        limit: Option<(usize, usize)>,
         out: &mut Vec<WindowResult>,
         history: &mut Option<Smoother>,
     ) -> Result<()> {
         if history.is_none() && self.smoothing.is_some() {
             *history = Some(self.smoother.clone());
         }
-        let r = self.window(t0, k2, limit)?;
+        let r = self.window(t0)?;
         self.next += r.n_windows;
         out.push(r);
         Ok(())
     }
 
-    /// The first window from `m + 1` on that starts at or after `gap_end` (or, at the
-    /// end, that does not exist): the windows before it all hold the gap.
-    fn gap_stop(&self, t0: f64, m: usize, gap_end: f64, limit: Option<(usize, usize)>) -> usize {
-        let holds = |s: usize| {
-            self.start_time(t0, s) < gap_end
-                && limit.is_none_or(|(count, _)| {
-                    if self.rule {
-                        s < count
-                    } else {
-                        window_offset(s, self.hop, self.rate) + self.n <= count
-                    }
-                })
-        };
-        // holds() is monotone in s: gallop, then bisect.
-        let mut lo = m + 1;
-        if !holds(lo) {
-            return lo;
-        }
-        let mut step = 1usize;
-        let mut hi = lo + step;
-        while holds(hi) {
-            lo = hi;
-            step = step.saturating_mul(2);
-            hi = lo.saturating_add(step);
-        }
-        // holds(lo), !holds(hi)
-        while hi - lo > 1 {
-            let mid = lo + (hi - lo) / 2;
-            if holds(mid) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        hi
-    }
-
-    fn skipped(
+    pub(super) fn skipped(
         &self,
         t0: f64,
         m: usize,
@@ -732,40 +625,10 @@ impl ChannelStream {
             features: None,
         }
     }
-
-    /// The reason to skip window `m` for a gap, with the time of the sample after the
-    /// gap (the latest such over the sensors).
-    fn gap(&self, first: f64, last: f64) -> Option<(SkipReason, f64)> {
-        let mut found: Option<(SkipReason, f64)> = None;
-        for (b, s) in self.buffers.iter().zip(&self.sensors) {
-            let lo = b.upto(0.0, first).saturating_sub(1);
-            let hi = (b.upto(0.0, last) + 1).min(b.len());
-            if hi < lo + 2 {
-                continue;
-            }
-            let wide = (lo..hi - 1)
-                .rev()
-                .find(|&i| b.t[i + 1] - b.t[i] > self.max_gap);
-            if let Some(i) = wide {
-                let end = b.t[i + 1];
-                if found.as_ref().is_none_or(|(_, e)| end > *e) {
-                    found = Some((
-                        SkipReason::SensorGap {
-                            sensor: s.name.clone(),
-                            from: b.t[i],
-                            to: end,
-                            max_gap: self.max_gap,
-                        },
-                        end,
-                    ));
-                }
-            }
-        }
-        found
-    }
 }
 
 mod push;
+pub use push::SensorChunk;
 use rule::servo_layout;
 mod rule;
 #[cfg(test)]

@@ -1,6 +1,7 @@
-//! The multi-channel stream's input: a sensor's chunk checked (shape, finite values,
-//! time order, exact duplicates, `max_rows`) and appended as one transaction with the
-//! windows it completes ([`ChannelStream::commit`], also the servo face's way in).
+//! The multi-channel stream's input: a sensor's chunk, or several sensors' chunks,
+//! checked (shape, finite values, time order, exact duplicates, `max_rows`) and
+//! appended as one transaction with the windows they complete
+//! ([`ChannelStream::commit`], also the servo face's way in).
 
 use super::{grid_origin, Buffer, ChannelStream, Saved};
 use crate::error::{Error, Refusal, Result};
@@ -32,6 +33,22 @@ fn py_shape(shape: &[usize]) -> String {
     }
 }
 
+/// One sensor's chunk of a [`ChannelStream::push_many`]: the sensor's index
+/// ([`ChannelStream::sensor_index`]), times `t` `(n,)` and row-major `data` of shape
+/// `shape` (`(n, C)`, or `(n,)` for a one-channel sensor, one row when `C > 1`).
+#[derive(Debug, Clone, Copy)]
+pub struct SensorChunk<'a> {
+    pub sensor: usize,
+    pub t: &'a [f64],
+    pub data: &'a [f64],
+    pub shape: &'a [usize],
+}
+
+/// A checked chunk: the rows to keep (None: all).
+struct Checked {
+    keep: Option<Vec<bool>>,
+}
+
 impl ChannelStream {
     /// Push the samples of sensor `sensor` (an index, [`ChannelStream::sensor_index`]):
     /// times `t` `(n,)` and row-major `data` of shape `data_shape` — `(n, C)`, or
@@ -44,6 +61,30 @@ impl ChannelStream {
         data: &[f64],
         data_shape: &[usize],
     ) -> Result<Vec<WindowResult>> {
+        self.push_chunks(
+            &[SensorChunk {
+                sensor,
+                t,
+                data,
+                shape: data_shape,
+            }],
+            false,
+        )
+    }
+
+    /// Push the chunks of several sensors as one transaction: the results are those of
+    /// pushing them one after the other (in any order: a window's result depends only
+    /// on the samples), and a refused chunk (an error naming it, `chunks['NAME']`)
+    /// changes nothing of any of them. A sensor may appear once.
+    pub fn push_many(&mut self, chunks: &[SensorChunk<'_>]) -> Result<Vec<WindowResult>> {
+        self.push_chunks(chunks, true)
+    }
+
+    fn push_chunks(
+        &mut self,
+        chunks: &[SensorChunk<'_>],
+        named: bool,
+    ) -> Result<Vec<WindowResult>> {
         if self.finished {
             return Err(Error::refused(
                 Refusal::Input,
@@ -51,12 +92,78 @@ impl ChannelStream {
                 "the stream is finished; call reset() to start again",
             ));
         }
+        let mut checked = Vec::with_capacity(chunks.len());
+        for (i, ch) in chunks.iter().enumerate() {
+            if chunks[..i].iter().any(|o| o.sensor == ch.sensor) {
+                let name = self.sensors.get(ch.sensor).map_or("?", |s| s.name.as_str());
+                return Err(Error::refused(
+                    Refusal::Input,
+                    "chunks",
+                    format!(
+                        "sensor '{name}' appears twice; concatenate its samples into one chunk"
+                    ),
+                ));
+            }
+            checked.push(self.check_chunk(ch, named)?);
+        }
+        let mut duplicates = 0;
+        let mut owned: Vec<(usize, Vec<f64>, Vec<f64>)> = Vec::new();
+        for (ch, c) in chunks.iter().zip(&checked) {
+            let n_keep = c
+                .keep
+                .as_ref()
+                .map_or(ch.t.len(), |k| k.iter().filter(|&&k| k).count());
+            duplicates += (ch.t.len() - n_keep) as u64;
+            self.check_room(ch.sensor, n_keep)?;
+            if let Some(keep) = &c.keep {
+                let w = self.buffers[ch.sensor].c;
+                let (mut kt, mut kx) = (Vec::with_capacity(n_keep), Vec::with_capacity(n_keep * w));
+                for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
+                    kt.push(ch.t[i]);
+                    kx.extend_from_slice(&ch.data[i * w..(i + 1) * w]);
+                }
+                owned.push((ch.sensor, kt, kx));
+            }
+        }
+        let mut own = owned.iter();
+        let parts: Vec<(usize, &[f64], &[f64])> = chunks
+            .iter()
+            .zip(&checked)
+            .filter(|(ch, _)| !ch.t.is_empty())
+            .map(|(ch, c)| match c.keep {
+                None => (ch.sensor, ch.t, ch.data),
+                Some(_) => own
+                    .next()
+                    .map(|(s, t, x)| (*s, t.as_slice(), x.as_slice()))
+                    .unwrap_or((ch.sensor, &[], &[])),
+            })
+            .collect();
+        if parts.is_empty() {
+            return Ok(Vec::new());
+        }
+        self.commit(&parts, duplicates)
+    }
+
+    /// Check one chunk (sensor, shape, finite values, time order): which rows to keep.
+    /// `named`: the arguments are named `chunks['NAME'].t`, `chunks['NAME'].data`.
+    fn check_chunk(&self, ch: &SensorChunk<'_>, named: bool) -> Result<Checked> {
+        let SensorChunk {
+            sensor,
+            t,
+            data,
+            shape: data_shape,
+        } = *ch;
         let Some(spec) = self.sensors.get(sensor) else {
             return Err(Error::refused(
                 Refusal::Input,
                 "sensor",
                 format!("no sensor {sensor} (the stream has {})", self.sensors.len()),
             ));
+        };
+        let prefix = if named {
+            format!("chunks['{}'].", spec.name)
+        } else {
+            String::new()
         };
         let c = spec.channels.len();
         let n = t.len();
@@ -69,7 +176,7 @@ impl ChannelStream {
         if rows != Some(n) || data.len() != n * c {
             return Err(Error::refused(
                 Refusal::Shape,
-                "data",
+                format!("{prefix}data"),
                 format!(
                     "expected shape ({n}, {c}) for sensor '{}' ({n} times, {c} channels), got {}",
                     spec.name,
@@ -80,7 +187,7 @@ impl ChannelStream {
         if let Some(i) = t.iter().position(|v| !v.is_finite()) {
             return Err(Error::refused(
                 Refusal::NonFinite,
-                format!("t[{i}]"),
+                format!("{prefix}t[{i}]"),
                 format!("timestamp is {}", py_float(t[i])),
             ));
         }
@@ -88,7 +195,7 @@ impl ChannelStream {
             let (r, j) = (p / c, p % c);
             return Err(Error::refused(
                 Refusal::NonFinite,
-                format!("data[{r}, {j}]"),
+                format!("{prefix}data[{r}, {j}]"),
                 format!(
                     "{}.{} is {}",
                     spec.name,
@@ -98,21 +205,10 @@ impl ChannelStream {
             ));
         }
         if n == 0 {
-            return Ok(Vec::new());
+            return Ok(Checked { keep: None });
         }
-        let keep = self.check_order(sensor, t, data)?;
-        let Some(keep) = keep else {
-            self.check_room(sensor, n)?;
-            return self.commit(&[(sensor, t, data)], 0);
-        };
-        let n_keep = keep.iter().filter(|&&k| k).count();
-        self.check_room(sensor, n_keep)?;
-        let (mut kt, mut kx) = (Vec::with_capacity(n_keep), Vec::with_capacity(n_keep * c));
-        for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
-            kt.push(t[i]);
-            kx.extend_from_slice(&data[i * c..(i + 1) * c]);
-        }
-        self.commit(&[(sensor, &kt, &kx)], (n - n_keep) as u64)
+        let keep = self.check_order(sensor, t, data, &prefix)?;
+        Ok(Checked { keep })
     }
 
     /// Refuse `n` more samples of `sensor` past `max_rows`.
@@ -166,7 +262,7 @@ impl ChannelStream {
             t0: self.t0,
             next: self.next,
             duplicates: self.duplicates,
-            seen: self.seen,
+            seen: self.seen.clone(),
         }
     }
 
@@ -202,7 +298,13 @@ impl ChannelStream {
     /// None when every sample is later than the one before it (the common case), else
     /// the rows to keep: an exact duplicate of the row before is dropped, any other
     /// sample not later than the one before is refused.
-    fn check_order(&self, sensor: usize, t: &[f64], data: &[f64]) -> Result<Option<Vec<bool>>> {
+    fn check_order(
+        &self,
+        sensor: usize,
+        t: &[f64],
+        data: &[f64],
+        prefix: &str,
+    ) -> Result<Option<Vec<bool>>> {
         let buf = &self.buffers[sensor];
         let c = buf.c;
         let last_t = buf.t.last().copied();
@@ -229,7 +331,7 @@ impl ChannelStream {
             }
             return Err(Error::refused(
                 Refusal::Timestamp,
-                format!("t[{i}]"),
+                format!("{prefix}t[{i}]"),
                 format!(
                     "samples of sensor '{}' must come in time order, got {} after {}; nothing of this chunk was kept",
                     self.sensors[sensor].name,

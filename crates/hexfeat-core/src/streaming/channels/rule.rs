@@ -1,13 +1,14 @@
-//! The multi-channel stream by the window rule (`features::window_rule`), for a feature
-//! set with a servo-error block: window `m` at `t0 + m·hop`, each on its own grid; and
-//! the servo rules of such a set (`stalled`; for rows pushed whole by the servo face,
-//! `gap` per servo and `non_finite`, as `docs/streaming.md` defines them).
+//! The multi-channel stream by the window rule (`features::window_rule`), for every
+//! feature set: window `m` at `t0 + m·hop`, each on its own grid; the one gap rule (the
+//! module docs of `channels.rs`); and the servo rules of a set with a servo-error
+//! block (`stalled`; for rows pushed whole by the servo face, `non_finite`, as
+//! `docs/streaming.md` defines them).
 
 use super::{grid_origin, rule_offset, Buffer, ChannelStream, SensorSpec, ServoChannels};
 use crate::error::{Error, Result};
 use crate::features::featureset::{Block, FeatureSetSpec};
 use crate::features::pchip::interval_at;
-use crate::features::window::{window_count, window_grid};
+use crate::features::window::window_count;
 use crate::streaming::{SkipReason, Smoother, WindowResult};
 
 /// `(lo, hi, a, b)` of the window `off` seconds after `t_ref` on times `x` (at least
@@ -19,12 +20,9 @@ fn knots(x: &[f64], t_ref: f64, off: f64, span: f64) -> (usize, usize, usize, us
     (lo, hi, lo.saturating_sub(1), (hi + 2).min(x.len() - 1))
 }
 
-/// Whether `spec` is cut by the window rule (it has a servo-error block), and that
-/// block's servos as `(sensor, column)` pairs of `sensors`.
-pub(super) fn servo_layout(
-    spec: &FeatureSetSpec,
-    sensors: &[SensorSpec],
-) -> (bool, Vec<ServoChannels>) {
+/// The servos of `spec`'s (first) servo-error block as `(sensor, column)` pairs of
+/// `sensors` (none without such a block).
+pub(super) fn servo_layout(spec: &FeatureSetSpec, sensors: &[SensorSpec]) -> Vec<ServoChannels> {
     let at = |c: usize| {
         let mut c0 = 0;
         for (i, s) in sensors.iter().enumerate() {
@@ -40,17 +38,15 @@ pub(super) fn servo_layout(
         _ => None,
     });
     match block {
-        Some((goal, actual)) => (
-            true,
-            goal.iter()
-                .zip(actual)
-                .map(|(&g, &a)| ServoChannels {
-                    goal: at(g),
-                    actual: at(a),
-                })
-                .collect(),
-        ),
-        None => (false, Vec::new()),
+        Some((goal, actual)) => goal
+            .iter()
+            .zip(actual)
+            .map(|(&g, &a)| ServoChannels {
+                goal: at(g),
+                actual: at(a),
+            })
+            .collect(),
+        None => Vec::new(),
     }
 }
 
@@ -78,10 +74,11 @@ impl ChannelStream {
                 Err(Error::NoWindow { .. }) => 0,
                 Err(e) => return Err(e),
             };
-            if self.servo_rows {
-                self.seen = self.rows_pushed();
+            // at the end every sample pushed has come
+            for (seen, b) in self.seen.iter_mut().zip(&self.buffers) {
+                *seen = b.base + b.len();
             }
-            Some((count, count))
+            Some(count)
         } else {
             None
         };
@@ -89,7 +86,7 @@ impl ChannelStream {
         loop {
             let m = self.next;
             let off = rule_offset(frac, m, self.hop);
-            if let Some((count, _)) = limit {
+            if let Some(count) = limit {
                 if m >= count {
                     break;
                 }
@@ -105,11 +102,9 @@ impl ChannelStream {
                 if waiting {
                     break;
                 }
-                if self.servo_rows {
-                    self.seen = self.seen.max(self.rows_completing(t_ref, off, span));
-                }
+                self.wait_for(t_ref, off, span);
             }
-            self.emit(t0, usize::MAX, limit, out, history)?;
+            self.emit(t0, out, history)?;
         }
         Ok(())
     }
@@ -119,38 +114,22 @@ impl ChannelStream {
         (self.n - 1) as f64 / self.rate
     }
 
-    /// Rows pushed since the start (rows pushed whole: every sensor has them all).
-    fn rows_pushed(&self) -> usize {
-        self.buffers
-            .iter()
-            .map(|b| b.base + b.len())
-            .max()
-            .unwrap_or(0)
-    }
-
-    /// The rows the servo stream, which computes a window as soon as the row completing
-    /// it arrives, had received when the window `off` after `t_ref` completed: every
-    /// sensor's second sample after the last grid point, and `t_m + W <= t_last`.
-    fn rows_completing(&self, t_ref: f64, off: f64, span: f64) -> usize {
+    /// `seen`: the samples the window `off` after `t_ref` had to wait for, per sensor
+    /// (counted from the stream's start): its two samples after the last grid point and
+    /// its first at or after `t_m + W`. For servo rows the rows holding every sensor's
+    /// (a row carries them all). The most so far: a sample that had come stays come.
+    fn wait_for(&mut self, t_ref: f64, off: f64, span: f64) {
         let w = self.window_s;
-        self.buffers
-            .iter()
-            .map(|b| {
-                let ends = b.t.partition_point(|&v| off + w > v - t_ref);
-                b.base + (upto_last(b, t_ref, off, span) + 2).max(ends + 1)
-            })
-            .max()
-            .unwrap_or(0)
-    }
-
-    /// [`ChannelStream::resample_window`] by the window rule: window `self.next` on its
-    /// grid `k / rate` from its offset, each channel's pieces on the raw times (the
-    /// arithmetic of `features::window_rule::PreparedSensors::window_into`).
-    pub(super) fn rule_window(&mut self, t0: f64) -> Option<usize> {
-        let (t_ref, _) = grid_origin(t0);
-        let off = self.first_q(t0, self.next);
-        window_grid(0.0, self.rate, self.n, &mut self.scratch.rel);
-        self.interpolate(t_ref, Some(off))
+        let mut rows = 0;
+        for (seen, b) in self.seen.iter_mut().zip(&self.buffers) {
+            let ends = b.t.partition_point(|&v| off + w > v - t_ref);
+            let need = b.base + (upto_last(b, t_ref, off, span) + 2).max(ends + 1);
+            *seen = (*seen).max(need);
+            rows = rows.max(*seen);
+        }
+        if self.servo_rows {
+            self.seen.iter_mut().for_each(|s| *s = rows);
+        }
     }
 
     /// `stalled`: the actual channel of a servo of the servo-error block holds the same
@@ -174,17 +153,16 @@ impl ChannelStream {
         })
     }
 
-    /// The servo rules for rows pushed whole, in the servo stream's order: a `gap`
-    /// (two samples of a servo the window depends on more than `max_gap` apart; one
-    /// result for the windows starting before the second sample after the gap, when
-    /// the rows that completed the window hold it), `non_finite` (a goal or actual
-    /// reading the window depends on), `stalled`.
-    pub(super) fn servo_skip(&self, t0: f64, m: usize, first: f64) -> Option<WindowResult> {
+    /// The stream's own skip rules, in this order: a `gap` (the one gap rule, the module
+    /// docs of `channels.rs`: two samples of a sensor the window depends on more than
+    /// `max_gap` apart; one result for the windows starting before the second sample
+    /// after the gap when the window had to wait for it), for servo rows `non_finite`
+    /// (a goal or actual reading the window depends on), `stalled`.
+    pub(super) fn skip(&self, t0: f64, m: usize, first: f64) -> Option<WindowResult> {
         let (t_ref, frac) = grid_origin(t0);
         let off = rule_offset(frac, m, self.hop);
         let span = self.span();
-        for (s, sc) in self.servos.iter().enumerate() {
-            let b = &self.buffers[sc.goal.0];
+        for (i, b) in self.buffers.iter().enumerate() {
             if b.len() < 2 {
                 continue;
             }
@@ -192,33 +170,44 @@ impl ChannelStream {
             let Some(k) = (a..z).find(|&k| x[k + 1] - x[k] > self.max_gap) else {
                 continue;
             };
-            let after = x.get(k + 2).filter(|_| b.base + k + 2 < self.seen);
+            let after = x.get(k + 2).filter(|_| b.base + k + 2 < self.seen[i]);
             let end = match after {
                 Some(&after) => self.gap_end(frac, m, after - t_ref),
                 None => m + 1,
             };
-            let reason = SkipReason::Gap {
-                servo: s,
-                from: x[k],
-                to: x[k + 1],
+            let reason = match self.servos.iter().position(|sc| sc.goal.0 == i) {
+                // the servo face names the servo (its sensors share the rows' times)
+                Some(servo) if self.servo_rows => SkipReason::Gap {
+                    servo,
+                    from: x[k],
+                    to: x[k + 1],
+                },
+                _ => SkipReason::SensorGap {
+                    sensor: self.sensors[i].name.clone(),
+                    from: x[k],
+                    to: x[k + 1],
+                    max_gap: self.max_gap,
+                },
             };
             return Some(self.skipped(t0, m, end - m, first, reason));
         }
-        for (s, sc) in self.servos.iter().enumerate() {
-            let (g, ab) = (&self.buffers[sc.goal.0], &self.buffers[sc.actual.0]);
-            if g.len() < 2 {
-                continue;
-            }
-            let (_, _, a, z) = knots(&g.t, t_ref, off, span);
-            let finite = |k: usize| {
-                g.x[k * g.c + sc.goal.1].is_finite() && ab.x[k * ab.c + sc.actual.1].is_finite()
-            };
-            if let Some(k) = (a..=z).find(|&k| !finite(k)) {
-                let reason = SkipReason::NonFinite {
-                    servo: s,
-                    t: g.t[k],
+        if self.servo_rows {
+            for (s, sc) in self.servos.iter().enumerate() {
+                let (g, ab) = (&self.buffers[sc.goal.0], &self.buffers[sc.actual.0]);
+                if g.len() < 2 {
+                    continue;
+                }
+                let (_, _, a, z) = knots(&g.t, t_ref, off, span);
+                let finite = |k: usize| {
+                    g.x[k * g.c + sc.goal.1].is_finite() && ab.x[k * ab.c + sc.actual.1].is_finite()
                 };
-                return Some(self.skipped(t0, m, 1, first, reason));
+                if let Some(k) = (a..=z).find(|&k| !finite(k)) {
+                    let reason = SkipReason::NonFinite {
+                        servo: s,
+                        t: g.t[k],
+                    };
+                    return Some(self.skipped(t0, m, 1, first, reason));
+                }
             }
         }
         let reason = self.stalled(t0, m)?;

@@ -1,9 +1,10 @@
-//! The multi-channel stream against the offline path (resample, the window rule, the
+//! The multi-channel stream against the offline path (the window rule's windows, the
 //! feature set, the model) on two sensors at different rates, in random chunkings.
 
 use super::*;
 use crate::features::featureset::Block;
-use crate::features::resample::{resample, window_offsets, SensorSamples};
+use crate::features::resample::SensorSamples;
+use crate::features::window_rule::{rule_windows, WindowRule};
 use crate::model::classifier::Label;
 use crate::model::svm::LinearOvoSvm;
 
@@ -112,26 +113,15 @@ fn offline(rec: &Rec, hop: f64) -> (Vec<f64>, Vec<Option<Vec<f64>>>) {
             n_channels: rec.c[i],
         })
         .collect();
-    let g = resample(&sensors, 50.0).unwrap();
-    let t0 = g.t[0];
-    let t1 = rec
-        .t
-        .iter()
-        .map(|t| *t.last().unwrap())
-        .fold(f64::INFINITY, f64::min);
-    let n = 50;
-    let count = grid_count(t0, t1, 50.0).unwrap();
+    // the window rule offline (`cut_windows(grid="window")`'s windows)
+    let w = rule_windows(&sensors, &WindowRule::new(1.0, hop, 50.0).unwrap()).unwrap();
+    let (n, c) = (w.n, w.n_channels);
+    assert_eq!(n, 50);
     let s = spec();
-    let mut starts = Vec::new();
-    let mut feats = Vec::new();
-    for k in window_offsets(count, n, hop, 50.0).unwrap() {
-        let k2 = k;
-        if k2 + n > g.t.len() {
-            continue;
-        }
-        starts.push(g.t[k2]);
-        feats.push(s.window(&g.x[k2 * 5..(k2 + n) * 5]).ok());
-    }
+    let feats = (0..w.starts.len())
+        .map(|m| s.window(&w.x[m * n * c..(m + 1) * n * c]).ok())
+        .collect();
+    let starts = w.starts;
     (starts, feats)
 }
 
@@ -289,30 +279,125 @@ fn a_gap_skips_the_windows_over_it() {
         },
     )
     .unwrap();
-    let res = run(&mut st, &rec, &messages(&rec, 5, 7));
-    let gaps: Vec<&WindowResult> = res
-        .iter()
-        .filter(|r| matches!(r.outcome, Outcome::Skipped(_)))
-        .collect();
-    assert_eq!(gaps.len(), 1);
-    let g = gaps[0];
-    let Outcome::Skipped(reason) = &g.outcome else {
-        unreachable!()
-    };
-    assert_eq!(reason.kind(), "gap");
+    // the gap of sensor 0: samples k and k + 1; a window depends on the knots
+    // lo - 1 ..= hi + 2 (lo, hi the intervals of its first and last grid points)
+    let t = &rec.t[0];
+    let k = t.iter().position(|&v| v > 3.0).unwrap() - 1;
+    assert!(t[k + 1] >= 4.6);
+    let interval = |q: f64| t.partition_point(|&v| v <= q) - 1;
     let over: Vec<usize> = (0..starts.len())
-        .filter(|&i| starts[i] < 4.6 && starts[i] + 1.0 > 3.0)
+        .filter(|&m| {
+            let (lo, hi) = (interval(starts[m]), interval(starts[m] + 49.0 / 50.0));
+            lo.saturating_sub(1) <= k && k + 1 <= hi + 2
+        })
         .collect();
-    assert_eq!(
-        (g.index..g.index + g.n_windows).collect::<Vec<_>>(),
-        over[..g.n_windows]
-    );
-    for r in &res {
-        if let Some(f) = &r.features {
-            assert_eq!(Some(f), feats[r.index].as_ref());
+    assert!(over.len() > 3);
+    let key = |r: &WindowResult| (r.index, r.n_windows, r.outcome.clone());
+    let mut first: Option<Vec<_>> = None;
+    for (seed, most) in [(5, 7), (6, 1), (7, 400)] {
+        st.reset();
+        let res = run(&mut st, &rec, &messages(&rec, seed, most));
+        let mut skipped = Vec::new();
+        for r in &res {
+            match &r.outcome {
+                Outcome::Skipped(reason) => {
+                    assert_eq!(reason.kind(), "gap");
+                    skipped.extend(r.index..r.index + r.n_windows);
+                }
+                Outcome::Classified { .. } => {
+                    assert_eq!(r.features.as_ref(), feats[r.index].as_ref());
+                }
+            }
+        }
+        assert_eq!(skipped, over, "most {most}");
+        // the last gap result stands for the windows starting before sample k + 2
+        let last = res.iter().rev().find(|r| r.features.is_none()).unwrap();
+        assert!(last.n_windows > 1);
+        assert!(starts[last.index + last.n_windows - 1] < t[k + 2]);
+        assert_eq!(res.iter().map(|r| r.n_windows).sum::<usize>(), starts.len());
+        // chunking and interleaving do not change a result
+        let keys: Vec<_> = res.iter().map(key).collect();
+        match &first {
+            None => first = Some(keys),
+            Some(f) => assert_eq!(f, &keys, "most {most}"),
         }
     }
-    assert_eq!(res.iter().map(|r| r.n_windows).sum::<usize>(), starts.len());
+}
+
+#[test]
+fn several_sensors_in_one_push_are_the_pushes_one_by_one() {
+    let rec = recording(6.0);
+    let msgs = messages(&rec, 11, 9);
+    let one = run(&mut stream(0.45), &rec, &msgs);
+    let mut st = stream(0.45);
+    let mut many = Vec::new();
+    // a message of each sensor, pushed together
+    let (a, b): (Vec<_>, Vec<_>) = msgs.iter().partition(|m| m.0 == 0);
+    for i in 0..a.len().max(b.len()) {
+        let ms: Vec<_> = [a.get(i), b.get(i)].into_iter().flatten().collect();
+        let shapes: Vec<[usize; 2]> = ms.iter().map(|m| [m.1.len(), rec.c[m.0]]).collect();
+        let chunks: Vec<SensorChunk<'_>> = ms
+            .iter()
+            .zip(&shapes)
+            .map(|(m, sh)| SensorChunk {
+                sensor: m.0,
+                t: &m.1,
+                data: &m.2,
+                shape: sh,
+            })
+            .collect();
+        many.extend(st.push_many(&chunks).unwrap());
+    }
+    many.extend(st.finish().unwrap());
+    assert_eq!(one.len(), many.len());
+    for (x, y) in one.iter().zip(&many) {
+        assert_eq!(
+            (x.index, x.t_start.to_bits()),
+            (y.index, y.t_start.to_bits())
+        );
+        assert_eq!(x.features, y.features);
+    }
+    // a refused chunk refuses the whole push: nothing of the other sensor is kept
+    let mut st = stream(0.45);
+    let (t0, x0) = (vec![0.1, 0.2], vec![0.0; 6]);
+    let (t1, x1) = (vec![0.1, f64::NAN], vec![0.0; 4]);
+    let err = st
+        .push_many(&[
+            SensorChunk {
+                sensor: 0,
+                t: &t0,
+                data: &x0,
+                shape: &[2, 3],
+            },
+            SensorChunk {
+                sensor: 1,
+                t: &t1,
+                data: &x1,
+                shape: &[2, 2],
+            },
+        ])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("chunks['b'].t[1]"), "{err}");
+    assert_eq!(st.buffered_rows(), vec![0, 0]);
+    let twice = st
+        .push_many(&[
+            SensorChunk {
+                sensor: 0,
+                t: &t0,
+                data: &x0,
+                shape: &[2, 3],
+            },
+            SensorChunk {
+                sensor: 0,
+                t: &t0,
+                data: &x0,
+                shape: &[2, 3],
+            },
+        ])
+        .unwrap_err()
+        .to_string();
+    assert!(twice.contains("appears twice"), "{twice}");
 }
 
 #[test]
@@ -554,7 +639,6 @@ fn a_servo_error_set_streams_by_the_window_rule_in_any_chunking() {
                 options(hop),
             )
             .unwrap();
-            assert!(st.window_rule());
             let mut msgs = Vec::new();
             for s in 0..3 {
                 let mut i = 0;

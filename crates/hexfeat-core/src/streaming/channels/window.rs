@@ -11,50 +11,27 @@ use crate::features::window::{window_grid, WindowExtractor};
 use crate::streaming::{Outcome, SkipReason, WindowResult};
 
 impl ChannelStream {
-    /// Every channel on the window's grid into `scratch.window` (row-major, `n × C`);
-    /// the sensor with a value that is not finite (an overflow of the interpolant), if
-    /// any.
-    pub(super) fn resample_window(&mut self, t0: f64, k2: usize) -> Option<usize> {
-        if self.rule {
-            return self.rule_window(t0);
-        }
-        let (t_ref, frac) = grid_origin(t0);
-        let (n, rate) = (self.n, self.rate);
-        let sc = &mut self.scratch;
-        sc.rel.clear();
-        sc.rel.extend((k2..k2 + n).map(|k| frac + k as f64 / rate));
-        self.interpolate(t_ref, None)
-    }
-
-    /// Every channel at the grid points `scratch.rel` into `scratch.window`: on the
-    /// offsets `t - t_ref` (the common grid), or, with `rule_off`, on the raw times
-    /// with the grid taken from that offset (the window rule's arithmetic,
-    /// `features::window_rule`). The sensor of the first value that is not finite.
-    pub(super) fn interpolate(&mut self, t_ref: f64, rule_off: Option<f64>) -> Option<usize> {
+    /// Window `self.next` on its grid `k / rate` from its offset into `scratch.window`
+    /// (row-major, `n × C`): each channel's pieces on the buffered raw times, the
+    /// arithmetic of `features::window_rule::PreparedSensors::window_into`. The sensor
+    /// of the first value that is not finite (an overflow of the interpolant), if any.
+    pub(super) fn resample_window(&mut self, t0: f64) -> Option<usize> {
+        let (t_ref, _) = grid_origin(t0);
+        let off = self.first_q(t0, self.next);
         let n = self.n;
         let n_channels = self.spec.n_channels();
         let sc = &mut self.scratch;
+        window_grid(0.0, self.rate, n, &mut sc.rel);
         sc.window.clear();
         sc.window.resize(n * n_channels, 0.0);
         let mut col0 = 0;
         for b in &self.buffers {
-            let x: &[f64] = match rule_off {
-                Some(off) => {
-                    sc.located.locate_sorted_at(&b.t, t_ref, off, &sc.rel);
-                    &b.t
-                }
-                None => {
-                    sc.offsets.clear();
-                    sc.offsets.extend(b.t.iter().map(|&v| v - t_ref));
-                    sc.located.locate_sorted(&sc.offsets, &sc.rel);
-                    &sc.offsets
-                }
-            };
+            sc.located.locate_sorted_at(&b.t, t_ref, off, &sc.rel);
             let (lo, hi) = (sc.located.lo, sc.located.hi);
             for j in 0..b.c {
                 sc.column.clear();
                 sc.column.extend(b.x.iter().skip(j).step_by(b.c).copied());
-                sc.hermite.build(x, &sc.column, lo, hi);
+                sc.hermite.build(&b.t, &sc.column, lo, hi);
                 sc.values.clear();
                 sc.values.resize(n, 0.0);
                 sc.hermite
@@ -73,31 +50,13 @@ impl ChannelStream {
         })
     }
 
-    /// Window `self.next`, first grid sample `k2` (unused by the rule): its result (for
-    /// a gap, one result for all the windows over it).
-    pub(super) fn window(
-        &mut self,
-        t0: f64,
-        k2: usize,
-        limit: Option<(usize, usize)>,
-    ) -> Result<WindowResult> {
+    /// Window `self.next`: its result (for a gap, one result for all the windows it
+    /// stands for).
+    pub(super) fn window(&mut self, t0: f64) -> Result<WindowResult> {
         let m = self.next;
-        let rate = self.rate;
-        let (first, last) = if self.rule {
-            let first = self.start_time(t0, m);
-            (first, first + (self.n - 1) as f64 / rate)
-        } else {
-            (t0 + k2 as f64 / rate, t0 + (k2 + self.n - 1) as f64 / rate)
-        };
-        if self.servo_rows {
-            if let Some(r) = self.servo_skip(t0, m, first) {
-                return Ok(r);
-            }
-        } else if let Some((reason, gap_end)) = self.gap(first, last) {
-            let stop = self.gap_stop(t0, m, gap_end, limit);
-            return Ok(self.skipped(t0, m, stop - m, first, reason));
-        } else if let Some(reason) = self.stalled(t0, m) {
-            return Ok(self.skipped(t0, m, 1, first, reason));
+        let first = self.start_time(t0, m);
+        if let Some(r) = self.skip(t0, m, first) {
+            return Ok(r);
         }
         // Servo rows and a set that is one servo-error block: the servo path's own
         // interpolation (goal and actual on one time vector, in one pass).
@@ -107,7 +66,7 @@ impl ChannelStream {
         };
         let bad = match &servo_only {
             Some(ex) => self.servo_interpolate(t0, ex),
-            None => self.resample_window(t0, k2),
+            None => self.resample_window(t0),
         };
         if let Some(s) = bad {
             let reason = SkipReason::Overflow(format!(
