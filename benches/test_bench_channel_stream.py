@@ -17,7 +17,11 @@ interleaved by time, then finished; timed per emitted window (features + predict
   features of all windows in parallel).
 
 The stream runs in the core (``hexfeat_core::streaming::channels``); issue 17's budget is
-1.2x the offline cost of the same window (one window every 1.7 s).
+1.2x the offline cost of the same window (one window every 1.7 s). The ``push_many``
+cases push the run in ticks of ``TICK_S`` seconds, every sensor's new rows of a tick in
+one call (:meth:`hexfeat.StreamingClassifier.push_many`, one crossing into Rust a
+tick), against the offline path in the same run (its ``baseline``): 0.1 s is the
+10-row IMU message of the case above (a 10-Hz loop), 0.5 s a 2-Hz loop.
 """
 
 from __future__ import annotations
@@ -42,6 +46,14 @@ from hexfeat.features.channels import cut_windows
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
 CASE = "MultiChannelStreamingClassifier: BorealTC run, 10-row messages, per window incl. predict"
+TICKS_S = (0.1, 0.5)
+
+
+def _case_many(tick_s: float) -> str:
+    return (
+        f"StreamingClassifier.push_many: BorealTC run, {tick_s:g}-s ticks of every sensor, "
+        "per window incl. predict, against offline"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +72,39 @@ def setup():
     msgs.sort(key=lambda m: m[0])
     n = len(cut_windows(rec, 1.7, 1.7, 100.0))
     return model, est, rec, msgs, n
+
+
+def _ticks(rec, tick_s: float) -> list[dict]:
+    """Every sensor's rows of each tick ``[t0 + j tick, t0 + (j + 1) tick)``, one dict a
+    tick (the sensors with rows in it)."""
+    t0 = min(float(s.t[0]) for s in rec.sensors)
+    n = int((max(float(s.t[-1]) for s in rec.sensors) - t0) // tick_s) + 1
+    edges = t0 + tick_s * np.arange(n + 1)
+    out: list[dict] = [{} for _ in range(n)]
+    for s in rec.sensors:
+        cut = np.searchsorted(s.t, edges, side="left")
+        cut[-1] = s.t.size
+        for j in range(n):
+            if cut[j + 1] > cut[j]:
+                out[j][s.name] = (s.t[cut[j] : cut[j + 1]], s.data[cut[j] : cut[j + 1]])
+    return [d for d in out if d]
+
+
+def _hexfeat_many(model, rec, ticks) -> list:
+    stream = hexfeat.StreamingClassifier(model, {s.name: list(s.channels) for s in rec.sensors})
+    out = []
+    for chunks in ticks:
+        out += stream.push_many(chunks)
+    return out + stream.finish()
+
+
+def _offline(model, rec) -> list:
+    seg = cut_windows(rec, 1.7, 1.7, 100.0)
+    X = model.features(seg)
+    scores = getattr(model, "decision_function", None)
+    if scores is not None:
+        scores(X)
+    return list(model.predict(X))
 
 
 def _hexfeat(model, rec, msgs) -> list:
@@ -134,12 +179,7 @@ def test_channel_stream_offline(benchmark, setup):
     model, _, rec, _, n = setup
 
     def offline() -> list:
-        seg = cut_windows(rec, 1.7, 1.7, 100.0)
-        X = model.features(seg)
-        scores = getattr(model, "decision_function", None)
-        if scores is not None:
-            scores(X)
-        return list(model.predict(X))
+        return _offline(model, rec)
 
     assert offline() == [r.label for r in _hexfeat(model, rec, setup[3])]
     tag(
@@ -151,4 +191,42 @@ def test_channel_stream_offline(benchmark, setup):
         label="cut_windows + FeatureSet.transform + predict",
     )
     out = benchmark(offline)
+    assert len(out) == n
+
+
+@pytest.mark.parametrize("tick_s", TICKS_S)
+@pytest.mark.benchmark(group="channel stream push_many", min_rounds=5, warmup=True)
+def test_channel_stream_push_many(benchmark, setup, tick_s):
+    model, _, rec, msgs, n = setup
+    ticks = _ticks(rec, tick_s)
+    res = _hexfeat_many(model, rec, ticks)
+    one = _hexfeat(model, rec, msgs)
+    assert [r.t_start for r in res] == [r.t_start for r in one]
+    assert [r.label for r in res] == [r.label for r in one] == _offline(model, rec)
+    tag(
+        benchmark,
+        _case_many(tick_s),
+        "hexfeat",
+        items=n,
+        unit="window",
+        label=f"StreamingClassifier.push_many ({len(ticks)} calls)",
+        target="<= 1.2x offline",
+    )
+    out = benchmark(lambda: _hexfeat_many(model, rec, ticks))
+    assert len(out) == n
+
+
+@pytest.mark.parametrize("tick_s", TICKS_S)
+@pytest.mark.benchmark(group="channel stream push_many", min_rounds=5, warmup=True)
+def test_channel_stream_push_many_offline(benchmark, setup, tick_s):
+    model, _, rec, _, n = setup
+    tag(
+        benchmark,
+        _case_many(tick_s),
+        "baseline",
+        items=n,
+        unit="window",
+        label="offline: cut_windows + FeatureSet.transform + predict",
+    )
+    out = benchmark(lambda: _offline(model, rec))
     assert len(out) == n

@@ -3,7 +3,7 @@
 
 use hexfeat_core::model::extras::ModelExtras;
 use hexfeat_core::streaming::channels::{
-    ChannelStream, ChannelStreamOptions, SensorSpec, DEFAULT_MAX_ROWS,
+    ChannelStream, ChannelStreamOptions, SensorChunk, SensorSpec, DEFAULT_MAX_ROWS,
 };
 use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
@@ -296,6 +296,64 @@ impl PyChannelStream {
         // Always without the GIL: a push that completes a window costs tens of
         // microseconds, the release well under one, and other Python threads run.
         let out = release_gil(py, usize::MAX, || inner.push(s, ts, ds, shape)).map_err(raised)?;
+        Ok(staged(py, inner.model(), self.stage.as_mut(), out)?)
+    }
+
+    /// Push samples of several sensors in one call, `[(sensor, t, data), ...]` (each
+    /// sensor once), as one transaction; returns the results they completed as tuples.
+    fn push_many<'py>(
+        &mut self,
+        py: Python<'py>,
+        chunks: Vec<(
+            String,
+            PyReadonlyArrayDyn<'py, f64>,
+            PyReadonlyArrayDyn<'py, f64>,
+        )>,
+    ) -> BindResult<Bound<'py, PyList>> {
+        let Engine::Sensors(inner) = &mut self.inner else {
+            return Err(crate::errors::shape_error(
+                "chunks",
+                "a servo stream takes rows: push_rows(t, goal, actual)",
+            ));
+        };
+        let mut index = Vec::with_capacity(chunks.len());
+        for (name, t, _) in &chunks {
+            index.push(inner.sensor_index(name).map_err(|_| {
+                let names: Vec<String> = inner
+                    .sensors()
+                    .iter()
+                    .map(|s| format!("'{}'", s.name))
+                    .collect();
+                BindError::Core(hexfeat_core::Error::Refused {
+                    kind: hexfeat_core::error::Refusal::Input,
+                    arg: "chunks".into(),
+                    reason: format!("unknown sensor '{name}' (sensors: [{}])", names.join(", ")),
+                })
+            })?);
+            if t.ndim() != 1 {
+                return Err(crate::errors::shape_error(
+                    &format!("chunks['{name}'].t"),
+                    format!("expected a 1-D array, got {} dimensions", t.ndim()),
+                ));
+            }
+        }
+        let mut parts = Vec::with_capacity(chunks.len());
+        for ((name, t, d), &sensor) in chunks.iter().zip(&index) {
+            // the argument's name is formatted only for the error
+            let contiguous = |arg: &str| {
+                crate::errors::shape_error(
+                    &format!("chunks['{name}'].{arg}"),
+                    "must be a C-contiguous array",
+                )
+            };
+            parts.push(SensorChunk {
+                sensor,
+                t: t.as_slice().map_err(|_| contiguous("t"))?,
+                data: d.as_slice().map_err(|_| contiguous("data"))?,
+                shape: d.shape(),
+            });
+        }
+        let out = release_gil(py, usize::MAX, || inner.push_many(&parts)).map_err(raised)?;
         Ok(staged(py, inner.model(), self.stage.as_mut(), out)?)
     }
 

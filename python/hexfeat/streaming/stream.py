@@ -7,7 +7,8 @@ Two forms of one class, by the arguments:
 - ``StreamingClassifier(model, hop=None, smoothing=None, ...)`` for a model with a servo
   feature config: ``push(t, goal, actual)`` rows (:mod:`hexfeat.streaming.servo`);
 - ``StreamingClassifier(model, sensors={...}, window_s=None, hop_s=None, ...)`` for a
-  model carrying a :class:`~hexfeat.FeatureSet`: ``push(sensor, t, data)``
+  model carrying a :class:`~hexfeat.FeatureSet`: ``push(sensor, t, data)``, or
+  ``push_many({sensor: (t, data), ...})`` for several sensors in one call
   (:mod:`hexfeat.streaming.channels`).
 
 ``MultiChannelStreamingClassifier`` is the same class (an alias).
@@ -19,10 +20,11 @@ from collections.abc import Mapping, Sequence
 from numbers import Real
 from typing import Any, overload
 
+import numpy as np
 import numpy.typing as npt
 
-from hexfeat._arrays import as_f64
-from hexfeat.errors import InputError
+from hexfeat._arrays import F64, as_f64
+from hexfeat.errors import InputError, ShapeError
 from hexfeat.streaming.channels import DEFAULT_MAX_ROWS, sensor_engine
 from hexfeat.streaming.servo import StreamResult, _result, servo_engine
 
@@ -48,7 +50,8 @@ class StreamingClassifier:
     are the windows of :func:`hexfeat.cut_windows`; they default to the model's metadata
     ``window_s`` and ``hop_s``, ``hop_s`` to ``window_s``; the grid rate is the feature
     set's ``rate_hz``. A window over two samples of a sensor more than ``max_gap`` apart
-    is skipped with reason ``"gap"``; ``max_rows`` (default :data:`DEFAULT_MAX_ROWS`, at
+    is skipped with reason ``"gap"`` (the one gap rule of both forms,
+    :mod:`hexfeat.streaming.channels`); ``max_rows`` (default :data:`DEFAULT_MAX_ROWS`, at
     most ``2**24``) caps the samples each sensor holds while windows wait.
 
     Both: ``smoothing``: ``None``, ``k`` (majority of the last ``k`` classified windows;
@@ -206,6 +209,51 @@ class StreamingClassifier:
             raw = self._native.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
         classes = self._classes
         return [_result(classes, r) for r in raw]
+
+    def push_many(self, chunks: Mapping[str, tuple[Any, Any]]) -> list[StreamResult]:
+        """Named sensors: several sensors' samples in one call, ``{sensor: (t, data)}``
+        (``t`` ``(n,)`` seconds, ``data`` ``(n, C)`` or ``(n,)`` for a one-channel
+        sensor), crossing into the engine once: the results are those of pushing the
+        chunks one by one (in any order). One transaction: a refused chunk (an error
+        naming ``chunks['SENSOR']``) changes nothing of any of them. The arrays are
+        read, never modified.
+        """
+        if self._channels_of is None:
+            raise InputError(
+                "chunks: a servo stream takes rows, push(t, goal, actual); push_many is "
+                "for streams of named sensors"
+            )
+        if not isinstance(chunks, Mapping):
+            raise InputError(
+                "chunks: expected a mapping of sensor name to (t, data), e.g. "
+                f"{{'imu': (t, data)}}, got {type(chunks).__name__}"
+            )
+        known = self._channels_of
+        parts = []
+        for sensor, chunk in chunks.items():
+            if not isinstance(sensor, str) or sensor not in known:
+                raise InputError(f"chunks: unknown sensor {sensor!r} (sensors: {list(known)})")
+            if not isinstance(chunk, (tuple, list)) or len(chunk) != 2:
+                got = type(chunk).__name__
+                if isinstance(chunk, (tuple, list)):
+                    got += f" of {len(chunk)}"
+                raise ShapeError(f"chunks[{sensor!r}]: expected a pair (t, data), got a {got}")
+            t, data = chunk
+            # float64 C-contiguous arrays go as they are (read-only views in Rust); the
+            # rest through as_f64, which names the argument (the names cost only then)
+            if not (type(t) is np.ndarray and t.dtype is F64 and t.flags.c_contiguous):
+                t = as_f64(f"chunks[{sensor!r}].t", t, 1)
+            if t.ndim != 1:
+                raise ShapeError(f"chunks[{sensor!r}].t: expected a 1-D array, got shape {t.shape}")
+            if not (type(data) is np.ndarray and data.dtype is F64 and data.flags.c_contiguous):
+                data = as_f64(f"chunks[{sensor!r}].data", data, (1, 2))
+            elif data.ndim not in (1, 2):
+                raise ShapeError(
+                    f"chunks[{sensor!r}].data: expected a 1-D or 2-D array, got shape {data.shape}"
+                )
+            parts.append((sensor, t, data))
+        classes = self._classes
+        return [_result(classes, r) for r in self._native.push_many(parts)]
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
