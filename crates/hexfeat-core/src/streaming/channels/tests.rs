@@ -288,7 +288,7 @@ fn a_gap_skips_the_windows_over_it() {
     let over: Vec<usize> = (0..starts.len())
         .filter(|&m| {
             let (lo, hi) = (interval(starts[m]), interval(starts[m] + 49.0 / 50.0));
-            lo.saturating_sub(1) <= k && k + 1 <= hi + 2
+            lo.saturating_sub(1) <= k && k < hi + 2 // knots k and k + 1
         })
         .collect();
     assert!(over.len() > 3);
