@@ -21,7 +21,8 @@ The stream runs in the core (``hexfeat_core::streaming::channels``); issue 17's 
 cases push the run in ticks of ``TICK_S`` seconds, every sensor's new rows of a tick in
 one call (:meth:`hexfeat.StreamingClassifier.push_many`, one crossing into Rust a
 tick), against the offline path in the same run (its ``baseline``): 0.1 s is the
-10-row IMU message of the case above (a 10-Hz loop), 0.5 s a 2-Hz loop.
+10-row IMU message of the case above (a 10-Hz loop), 0.5 s a 2-Hz loop, 1.7 s about
+one call per window.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ from hexfeat.features.channels import cut_windows
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
 CASE = "MultiChannelStreamingClassifier: BorealTC run, 10-row messages, per window incl. predict"
-TICKS_S = (0.1, 0.5)
+TICKS_S = (0.1, 0.5, 1.7)
 
 
 def _case_many(tick_s: float) -> str:

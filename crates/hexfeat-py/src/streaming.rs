@@ -10,7 +10,7 @@ use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, Windo
 use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyList, PyTuple};
+use pyo3::types::{PyList, PyString, PyTuple};
 
 use crate::args::{count_arg, real_arg, release_gil, slice};
 use crate::channel_stream::{core_model as channel_model, raised, PyFeatureSetSpec};
@@ -305,7 +305,7 @@ impl PyChannelStream {
         &mut self,
         py: Python<'py>,
         chunks: Vec<(
-            String,
+            Bound<'py, PyString>,
             PyReadonlyArrayDyn<'py, f64>,
             PyReadonlyArrayDyn<'py, f64>,
         )>,
@@ -316,9 +316,10 @@ impl PyChannelStream {
                 "a servo stream takes rows: push_rows(t, goal, actual)",
             ));
         };
-        let mut index = Vec::with_capacity(chunks.len());
-        for (name, t, _) in &chunks {
-            index.push(inner.sensor_index(name).map_err(|_| {
+        let mut parts = Vec::with_capacity(chunks.len());
+        for (name, t, d) in &chunks {
+            let name = name.to_str()?;
+            let sensor = inner.sensor_index(name).map_err(|_| {
                 let names: Vec<String> = inner
                     .sensors()
                     .iter()
@@ -329,23 +330,16 @@ impl PyChannelStream {
                     arg: "chunks".into(),
                     reason: format!("unknown sensor '{name}' (sensors: [{}])", names.join(", ")),
                 })
-            })?);
-            if t.ndim() != 1 {
-                return Err(crate::errors::shape_error(
-                    &format!("chunks['{name}'].t"),
-                    format!("expected a 1-D array, got {} dimensions", t.ndim()),
-                ));
-            }
-        }
-        let mut parts = Vec::with_capacity(chunks.len());
-        for ((name, t, d), &sensor) in chunks.iter().zip(&index) {
-            // the argument's name is formatted only for the error
-            let contiguous = |arg: &str| {
-                crate::errors::shape_error(
-                    &format!("chunks['{name}'].{arg}"),
-                    "must be a C-contiguous array",
-                )
+            })?;
+            // the argument's name is formatted only for an error
+            let bad = |arg: &str, what: String| {
+                crate::errors::shape_error(&format!("chunks['{name}'].{arg}"), what)
             };
+            if t.ndim() != 1 {
+                let what = format!("expected a 1-D array, got {} dimensions", t.ndim());
+                return Err(bad("t", what));
+            }
+            let contiguous = |arg: &str| bad(arg, "must be a C-contiguous array".into());
             parts.push(SensorChunk {
                 sensor,
                 t: t.as_slice().map_err(|_| contiguous("t"))?,

@@ -207,6 +207,8 @@ class StreamingClassifier:
                     f"sensor: unknown sensor {sensor!r} (sensors: {list(self._channels_of)})"
                 )
             raw = self._native.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
+        if not raw:  # most calls complete no window
+            return []
         classes = self._classes
         return [_result(classes, r) for r in raw]
 
@@ -223,7 +225,7 @@ class StreamingClassifier:
                 "chunks: a servo stream takes rows, push(t, goal, actual); push_many is "
                 "for streams of named sensors"
             )
-        if not isinstance(chunks, Mapping):
+        if type(chunks) is not dict and not isinstance(chunks, Mapping):
             raise InputError(
                 "chunks: expected a mapping of sensor name to (t, data), e.g. "
                 f"{{'imu': (t, data)}}, got {type(chunks).__name__}"
@@ -231,29 +233,28 @@ class StreamingClassifier:
         known = self._channels_of
         parts = []
         for sensor, chunk in chunks.items():
-            if not isinstance(sensor, str) or sensor not in known:
+            if sensor not in known or not isinstance(sensor, str):
                 raise InputError(f"chunks: unknown sensor {sensor!r} (sensors: {list(known)})")
-            if not isinstance(chunk, (tuple, list)) or len(chunk) != 2:
-                got = type(chunk).__name__
-                if isinstance(chunk, (tuple, list)):
-                    got += f" of {len(chunk)}"
-                raise ShapeError(f"chunks[{sensor!r}]: expected a pair (t, data), got a {got}")
+            if type(chunk) is not tuple or len(chunk) != 2:
+                if not isinstance(chunk, (tuple, list)) or len(chunk) != 2:
+                    got = type(chunk).__name__
+                    if isinstance(chunk, (tuple, list)):
+                        got += f" of {len(chunk)}"
+                    raise ShapeError(f"chunks[{sensor!r}]: expected a pair (t, data), got a {got}")
             t, data = chunk
-            # float64 C-contiguous arrays go as they are (read-only views in Rust); the
-            # rest through as_f64, which names the argument (the names cost only then)
+            # float64 C-contiguous arrays go as they are (read-only views in Rust; the
+            # engine checks their shapes, naming them); the rest through as_f64, which
+            # names the argument (the names are formatted only then)
             if not (type(t) is np.ndarray and t.dtype is F64 and t.flags.c_contiguous):
                 t = as_f64(f"chunks[{sensor!r}].t", t, 1)
-            if t.ndim != 1:
-                raise ShapeError(f"chunks[{sensor!r}].t: expected a 1-D array, got shape {t.shape}")
             if not (type(data) is np.ndarray and data.dtype is F64 and data.flags.c_contiguous):
                 data = as_f64(f"chunks[{sensor!r}].data", data, (1, 2))
-            elif data.ndim not in (1, 2):
-                raise ShapeError(
-                    f"chunks[{sensor!r}].data: expected a 1-D or 2-D array, got shape {data.shape}"
-                )
             parts.append((sensor, t, data))
+        raw = self._native.push_many(parts)
+        if not raw:  # most calls complete no window
+            return []
         classes = self._classes
-        return [_result(classes, r) for r in self._native.push_many(parts)]
+        return [_result(classes, r) for r in raw]
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
