@@ -206,7 +206,19 @@ class StreamingClassifier:
                 raise InputError(
                     f"sensor: unknown sensor {sensor!r} (sensors: {list(self._channels_of)})"
                 )
-            raw = self._native.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
+            # as_f64's checks inline for float64 C-contiguous arrays, the common case
+            if not (
+                type(t) is np.ndarray and t.dtype is F64 and t.ndim == 1 and t.flags.c_contiguous
+            ):
+                t = as_f64("t", t, 1)
+            if not (
+                type(data) is np.ndarray
+                and data.dtype is F64
+                and 0 < data.ndim < 3
+                and data.flags.c_contiguous
+            ):
+                data = as_f64("data", data, (1, 2))
+            raw = self._native.push(sensor, t, data)
         if not raw:  # most calls complete no window
             return []
         classes = self._classes
