@@ -154,3 +154,31 @@ def _servo_nb():
     n = len(hexfeat.FeatureConfig().feature_names())
     rng = np.random.default_rng(0)
     return GaussianNB().fit(rng.normal(size=(8, n)), np.arange(8) % 2)
+
+
+def test_other_array_forms_are_converted_as_push_converts_them(boreal):
+    """Lists, Fortran-ordered and strided arrays go through the checked path (copied, the
+    caller's untouched) and give the float64 arrays' results."""
+    runs, model = boreal
+    rec = runs[2].recording
+    ticks = _ticks(rec, np.random.default_rng(9), 1.0)
+    a = hexfeat.StreamingClassifier(model, _sensors(rec))
+    b = hexfeat.StreamingClassifier(model, _sensors(rec))
+    ra, rb = [], []
+    for i, chunks in enumerate(ticks):
+        ra += a.push_many(chunks)
+        other = {}
+        for name, (t, d) in chunks.items():
+            forms = [
+                (t.tolist(), d.tolist()),
+                (t, np.asfortranarray(d)),
+                (np.repeat(t, 2)[::2], d),
+            ]
+            other[name] = forms[i % 3]
+        rb += b.push_many(other)
+    ra += a.finish()
+    rb += b.finish()
+    assert len(ra) == len(rb) > 0
+    assert [(r.index, r.t_start, r.label) for r in ra] == [
+        (r.index, r.t_start, r.label) for r in rb
+    ]

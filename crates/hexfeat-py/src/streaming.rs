@@ -9,8 +9,9 @@ use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
 use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyList, PyString, PyTuple};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use crate::args::{count_arg, real_arg, release_gil, slice};
 use crate::channel_stream::{core_model as channel_model, raised, PyFeatureSetSpec};
@@ -299,16 +300,14 @@ impl PyChannelStream {
         Ok(staged(py, inner.model(), self.stage.as_mut(), out)?)
     }
 
-    /// Push samples of several sensors in one call, `[(sensor, t, data), ...]` (each
-    /// sensor once), as one transaction; returns the results they completed as tuples.
+    /// Push samples of several sensors in one call, `{sensor: (t, data)}` (float64
+    /// C-contiguous arrays; anything else is a `TypeError`, on which the Python class
+    /// converts and checks the arguments and calls again), as one transaction; returns
+    /// the results they completed as tuples.
     fn push_many<'py>(
         &mut self,
         py: Python<'py>,
-        chunks: Vec<(
-            Bound<'py, PyString>,
-            PyReadonlyArrayDyn<'py, f64>,
-            PyReadonlyArrayDyn<'py, f64>,
-        )>,
+        chunks: &Bound<'py, PyDict>,
     ) -> BindResult<Bound<'py, PyList>> {
         let Engine::Sensors(inner) = &mut self.inner else {
             return Err(crate::errors::shape_error(
@@ -316,8 +315,10 @@ impl PyChannelStream {
                 "a servo stream takes rows: push_rows(t, goal, actual)",
             ));
         };
-        let mut parts = Vec::with_capacity(chunks.len());
-        for (name, t, d) in &chunks {
+        let convert = || BindError::Py(PyTypeError::new_err("chunks: float64 arrays expected"));
+        let mut held = Vec::with_capacity(chunks.len());
+        for (key, value) in chunks.iter() {
+            let name = key.cast::<PyString>().map_err(|_| convert())?;
             let name = name.to_str()?;
             let sensor = inner.sensor_index(name).map_err(|_| {
                 let names: Vec<String> = inner
@@ -331,19 +332,34 @@ impl PyChannelStream {
                     reason: format!("unknown sensor '{name}' (sensors: [{}])", names.join(", ")),
                 })
             })?;
-            // the argument's name is formatted only for an error
-            let bad = |arg: &str, what: String| {
-                crate::errors::shape_error(&format!("chunks['{name}'].{arg}"), what)
-            };
+            let pair = value
+                .cast::<PyTuple>()
+                .ok()
+                .filter(|p| p.len() == 2)
+                .ok_or_else(convert)?;
+            let t: PyReadonlyArrayDyn<'py, f64> =
+                pair.get_item(0)?.extract().map_err(|_| convert())?;
+            let d: PyReadonlyArrayDyn<'py, f64> =
+                pair.get_item(1)?.extract().map_err(|_| convert())?;
             if t.ndim() != 1 {
-                let what = format!("expected a 1-D array, got {} dimensions", t.ndim());
-                return Err(bad("t", what));
+                return Err(crate::errors::shape_error(
+                    &format!("chunks['{name}'].t"),
+                    format!("expected a 1-D array, got {} dimensions", t.ndim()),
+                ));
             }
-            let contiguous = |arg: &str| bad(arg, "must be a C-contiguous array".into());
+            held.push((sensor, t, d));
+        }
+        let mut parts = Vec::with_capacity(held.len());
+        for (sensor, t, d) in &held {
+            // C order only: `as_slice` also takes a Fortran-ordered array, whose values
+            // would be read row-major in the wrong order
+            if !t.is_c_contiguous() || !d.is_c_contiguous() {
+                return Err(convert());
+            }
             parts.push(SensorChunk {
-                sensor,
-                t: t.as_slice().map_err(|_| contiguous("t"))?,
-                data: d.as_slice().map_err(|_| contiguous("data"))?,
+                sensor: *sensor,
+                t: t.as_slice().map_err(|_| convert())?,
+                data: d.as_slice().map_err(|_| convert())?,
                 shape: d.shape(),
             });
         }

@@ -30,6 +30,9 @@ from hexfeat.streaming.servo import StreamResult, _result, servo_engine
 
 __all__ = ["MultiChannelStreamingClassifier", "StreamingClassifier"]
 
+#: How the engine's push_many asks for converted arrays (its TypeError's message).
+_CONVERT = "chunks: float64 arrays expected"
+
 
 class StreamingClassifier:
     """Classify samples as they arrive, window by window, with any exported model.
@@ -237,36 +240,45 @@ class StreamingClassifier:
                 "chunks: a servo stream takes rows, push(t, goal, actual); push_many is "
                 "for streams of named sensors"
             )
-        if type(chunks) is not dict and not isinstance(chunks, Mapping):
+        if type(chunks) is dict:
+            try:  # float64 C-contiguous arrays in (t, data) pairs: straight to the engine
+                raw = self._native.push_many(chunks)
+            except TypeError as exc:  # anything else: converted and checked here
+                if not str(exc).startswith(_CONVERT):
+                    raise  # an external block's own TypeError
+                raw = self._native.push_many(self._checked(chunks))
+        elif isinstance(chunks, Mapping):
+            raw = self._native.push_many(self._checked(chunks))
+        else:
             raise InputError(
                 "chunks: expected a mapping of sensor name to (t, data), e.g. "
                 f"{{'imu': (t, data)}}, got {type(chunks).__name__}"
             )
-        known = self._channels_of
-        parts = []
-        for sensor, chunk in chunks.items():
-            if sensor not in known or not isinstance(sensor, str):
-                raise InputError(f"chunks: unknown sensor {sensor!r} (sensors: {list(known)})")
-            if type(chunk) is not tuple or len(chunk) != 2:
-                if not isinstance(chunk, (tuple, list)) or len(chunk) != 2:
-                    got = type(chunk).__name__
-                    if isinstance(chunk, (tuple, list)):
-                        got += f" of {len(chunk)}"
-                    raise ShapeError(f"chunks[{sensor!r}]: expected a pair (t, data), got a {got}")
-            t, data = chunk
-            # float64 C-contiguous arrays go as they are (read-only views in Rust; the
-            # engine checks their shapes, naming them); the rest through as_f64, which
-            # names the argument (the names are formatted only then)
-            if not (type(t) is np.ndarray and t.dtype is F64 and t.flags.c_contiguous):
-                t = as_f64(f"chunks[{sensor!r}].t", t, 1)
-            if not (type(data) is np.ndarray and data.dtype is F64 and data.flags.c_contiguous):
-                data = as_f64(f"chunks[{sensor!r}].data", data, (1, 2))
-            parts.append((sensor, t, data))
-        raw = self._native.push_many(parts)
         if not raw:  # most calls complete no window
             return []
         classes = self._classes
         return [_result(classes, r) for r in raw]
+
+    def _checked(self, chunks: Mapping[str, Any]) -> dict[str, tuple[Any, Any]]:
+        """``chunks`` of :meth:`push_many` checked, each ``(t, data)`` as float64
+        C-contiguous arrays (the caller's arrays are not modified), the errors naming
+        ``chunks['SENSOR']``."""
+        known = self._channels_of or {}
+        out = {}
+        for sensor, chunk in chunks.items():
+            if not isinstance(sensor, str) or sensor not in known:
+                raise InputError(f"chunks: unknown sensor {sensor!r} (sensors: {list(known)})")
+            if not isinstance(chunk, (tuple, list)) or len(chunk) != 2:
+                got = type(chunk).__name__
+                if isinstance(chunk, (tuple, list)):
+                    got += f" of {len(chunk)}"
+                raise ShapeError(f"chunks[{sensor!r}]: expected a pair (t, data), got a {got}")
+            t, data = chunk
+            out[sensor] = (
+                as_f64(f"chunks[{sensor!r}].t", t, 1),
+                as_f64(f"chunks[{sensor!r}].data", data, (1, 2)),
+            )
+        return out
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
