@@ -10,11 +10,12 @@
    (``model.predict(fs.transform(cut_windows(rec, 1.7, 1.7))[0])``); the same for the
    shipped model (naive Bayes on the ``transfer`` set, period features and the
    ``GravityAligned`` block, with its novelty score: ``hexfeat evaluate-borealtc
-   --export``), whose gravity block the core computes and Python's ``transform`` too.
+   --export``), and naive Bayes on the ``Demeaned`` and ``SpeedNormalised`` blocks:
+   every block computed by the core, for Python's ``transform`` as for the example.
 3. Errors: an unknown model format, a recording without a channel the feature set
-   needs, a block only Python computes (``Demeaned``), the shipped model on an
-   accelerometer reading zero (no gravity direction): exit status 1 and a one-line
-   message, no panic.
+   needs, a kind the core does not know (an extractor registered in Python), the
+   shipped model on an accelerometer reading zero (no gravity direction): exit status
+   1 and a one-line message, no panic.
 
     python3 examples/classify-csv/ci_check.py target/release/hexfeat-classify-csv
 """
@@ -44,9 +45,9 @@ from hexfeat.evaluation.borealtc import (
     export_shipped_model,
     read_borealtc,
 )
-from hexfeat.features.channels import cut_windows
-from hexfeat.features.featureset import FeatureSet, PeriodStats
-from hexfeat.features.invariant import Demeaned
+from hexfeat.features.channels import Segments, cut_windows
+from hexfeat.features.featureset import Extractor, FeatureSet, PeriodStats, register_extractor
+from hexfeat.features.invariant import Demeaned, SpeedNormalised
 from hexfeat.io.recording import Recording, read_recording, write_recording
 from hexfeat.models.exported import export_sklearn
 
@@ -86,6 +87,22 @@ def check_feature_set_models(binary: str) -> int:
         models[shipped] = hexfeat.with_novelty(export_shipped_model(wt), wt.X, wt.y, wt.groups)
         kinds_of = [e.kind for e in hexfeat.FeatureSet.from_dict(wt.feature_set).extractors]
         assert "GravityAligned" in kinds_of, kinds_of
+        # the other two transfer blocks, with period features
+        transfer = FeatureSet(
+            [
+                PeriodStats(["imu.*"]),
+                Demeaned(["pro.*"]),
+                SpeedNormalised(["imu.a*"], speed=["pro.vel*"], floor_mps=0.1),
+            ],
+            rate_hz=RATE_HZ,
+        )
+        wd = borealtc_windows(runs, transfer)
+        models["naive Bayes (Demeaned, SpeedNormalised)"] = export_sklearn(
+            GaussianNB().fit(wd.X, wd.y),
+            feature_names=wd.names,
+            feature_set=FeatureSet.from_dict(wd.feature_set),
+            metadata={"window_s": repr(wd.window_s), "hop_s": repr(wd.hop_s)},
+        )
         n_shipped = 0
         for name, model in models.items():
             path = Path(tmp) / "model.json"
@@ -131,6 +148,23 @@ def check_feature_set_models(binary: str) -> int:
     return failures
 
 
+class FirstSample(Extractor):
+    """An extractor of the user's (not one of hexfeat's kinds): each channel's first
+    sample of the window, computed in Python."""
+
+    kind = "FirstSample"
+
+    def names(self, chans: list[str]) -> list[str]:
+        return [f"{c}.first" for c in chans]
+
+    def transform(self, seg: Segments, chans: list[str]) -> np.ndarray:
+        idx = [seg.channels.index(c) for c in chans]
+        return np.stack([seg.x[s, idx] for s in seg.starts.tolist()])
+
+
+register_extractor(FirstSample)
+
+
 def check_errors(binary: str, tmp: Path, runs, w, model, shipped) -> int:
     """Clear one-line errors with exit status 1, never a panic."""
     run = runs[0]
@@ -140,18 +174,18 @@ def check_errors(binary: str, tmp: Path, runs, w, model, shipped) -> int:
     model.save(good)
     unknown = tmp / "forest.json"
     unknown.write_text(good.read_text().replace("hexfeat-gaussian-nb", "hexfeat-forest", 1))
-    # a block the core does not have (Demeaned): the example refuses it
-    demeaned = FeatureSet([PeriodStats(["imu.*"]), Demeaned(["pro.*"])], rate_hz=RATE_HZ)
+    # a kind the core does not know (an extractor registered in Python): refused
+    custom = FeatureSet([PeriodStats(["imu.*"]), FirstSample(["pro.*"])], rate_hz=RATE_HZ)
     segs = [cut_windows(r.recording, w.window_s, w.hop_s, RATE_HZ) for r in runs[:4]]
-    X, names = demeaned.transform(segs)
+    X, names = custom.transform(segs)
     y = np.concatenate([[r.terrain] * len(s) for r, s in zip(runs[:4], segs, strict=True)])
     python_only = export_sklearn(
         GaussianNB().fit(X, y),
         feature_names=names,
-        feature_set=demeaned,
+        feature_set=custom,
         metadata={"window_s": "1.7", "hop_s": "1.7"},
     )
-    python_only_path = tmp / "demeaned.json"
+    python_only_path = tmp / "custom.json"
     python_only.save(python_only_path)
     # an accelerometer reading zero: the gravity-aligned block has no gravity direction
     shipped_path = tmp / "shipped.json"
@@ -168,7 +202,7 @@ def check_errors(binary: str, tmp: Path, runs, w, model, shipped) -> int:
     cases = [
         ("unknown format", [str(unknown), imu, pro], "hexfeat-forest"),
         ("missing channels", [str(good), imu], 'pattern "pro.*" matches no channel'),
-        ("a Python-only block", [str(python_only_path), imu, pro], '"Demeaned"'),
+        ("an unknown kind", [str(python_only_path), imu, pro], 'unknown kind "FirstSample"'),
         ("no gravity direction", [str(shipped_path), f"imu={no_gravity}", pro], "no gravity"),
         ("a malformed argument", [str(good), "imu_02.csv", pro], "NAME=FILE.csv"),
     ]

@@ -26,6 +26,7 @@ __all__ = [
     "feature_set_segments",
     "feature_set_windows",
     "gait_phase",
+    "gravity_aligned",
     "level_body",
     "level_body_batch",
     "level_body_fast",
@@ -258,7 +259,9 @@ _StreamResult = tuple[
 # --- feature sets over resolved channels (channel_stream.rs), the one stream (streaming.rs) ---
 
 # ("PeriodStats", channels) | ("PhaseBins", channels, reference, n_bins, gait_period_s)
-# | ("Spectrum", channels, n_bins)
+# | ("Spectrum", channels, n_bins) | ("GravityAligned", channels) | ("Demeaned", channels)
+# | ("SpeedNormalised", channels, speed, floor_mps) | ("ServoError", goal, actual, config)
+# | ("External", f, width)
 _Block = tuple[Any, ...]
 
 @final
@@ -476,6 +479,7 @@ def model_with_extras(
 ) -> _AnyModel: ...
 def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
 def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
+def gravity_aligned(x: _F64, channels: list[int]) -> _F64: ...
 def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...
 def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...
 def rule_windows(

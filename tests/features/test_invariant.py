@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -18,7 +17,6 @@ from hexfeat.features import (
     FeatureSet,
     GravityAligned,
     MultiChannelRecording,
-    Segments,
     Sensor,
     SpeedNormalised,
     cut_windows,
@@ -161,7 +159,7 @@ def test_bad_arguments_are_clear_errors() -> None:
         FeatureSet([GravityAligned(["imu.a*", "imu.ay", "imu.az"])]).transform(seg)
     with pytest.raises(ShapeError, match="accel: expected shape"):
         gravity_aligned(np.ones((5, 2)))
-    with pytest.raises(InputError, match="accel: the mean acceleration is zero"):
+    with pytest.raises(InputError, match=r"accel: .*no gravity direction"):
         gravity_aligned(np.zeros((5, 3)))
     with pytest.raises(ShapeError, match="gyro: expected shape"):
         gravity_aligned(np.ones((5, 3)), np.ones((4, 3)))
@@ -216,51 +214,6 @@ def test_a_model_with_the_transfer_blocks_streams_as_offline() -> None:
             res += stream.push(s.name, s.t[i : i + 37], s.data[i : i + 37])
     res += stream.finish()
     np.testing.assert_array_equal(np.array([r.features for r in res]), X[: len(segs[0])])
-
-
-def _core_transfer_spec(seg: Segments) -> tuple[Any, int]:
-    """The ``transfer`` set over ``seg``'s channels as the core computes it: its
-    ``PeriodStats`` block and the core's own ``GravityAligned`` block (a test-only route:
-    ``FeatureSet.native_spec`` still hands the core Python's ``transform`` for it), and
-    the width of the period block."""
-    from hexfeat import _native
-    from hexfeat.evaluation.borealtc import transfer_feature_set
-    from hexfeat.features.featureset import resolve
-
-    period, grav = transfer_feature_set().extractors
-    chans = list(seg.channels)
-    p_idx = [chans.index(c) for c in resolve(period.channels, chans)]
-    g_idx = [chans.index(c) for c in resolve(grav.channels, chans)]
-    blocks = [period.native_block(p_idx, chans), ("GravityAligned", g_idx)]
-    return _native.FeatureSetSpec(blocks, len(chans), seg.rate_hz), 19 * len(p_idx)
-
-
-def test_the_cores_gravity_block_is_pythons_on_borealtc_mini() -> None:
-    """The core's ``GravityAligned`` (``hexfeat_core::Block::GravityAligned``, what the
-    Rust example runs) against ``FeatureSet.transform`` of the ``transfer`` set on every
-    BorealTC-mini window. Tolerance 1e-12 relative (to the column's largest magnitude):
-    the window mean runs row after row in both, but NumPy's ``m·m`` and ``v @ ĝ`` are
-    BLAS dot products whose order and fused multiply-adds differ from the core's plain
-    sums, so the channels differ by a few ulps and the 19 period features with them."""
-    from hexfeat import _native
-    from hexfeat.evaluation.borealtc import read_borealtc, transfer_feature_set
-
-    runs = read_borealtc(Path(__file__).resolve().parents[1] / "data" / "borealtc-mini")
-    fs = transfer_feature_set()
-    n, worst = 0, 0.0
-    for r in runs:
-        seg = cut_windows(r.recording, 1.7, 1.7, 100.0)
-        X, _ = fs.transform(seg)
-        spec, k = _core_transfer_spec(seg)
-        got = _native.feature_set_segments(spec, seg.x, seg.starts, seg.lengths)
-        assert got.shape == X.shape
-        scale = np.maximum(np.abs(X).max(axis=0), 1e-300)
-        worst = max(worst, float(np.max(np.abs(got - X) / scale)))
-        # the PeriodStats block is the same kernel on the same samples: bit for bit
-        np.testing.assert_array_equal(got[:, :k], X[:, :k])
-        n += len(seg)
-    assert n > 20
-    assert worst < 1e-12, worst
 
 
 def test_the_cores_gravity_block_refuses_a_window_without_gravity() -> None:

@@ -1,5 +1,6 @@
 //! Bindings of the phase-bin and spectrum blocks over any channels (docs/math.md §1),
-//! used by `hexfeat.features.featureset.PhaseBins` and `Spectrum`; resampling several
+//! used by `hexfeat.features.featureset.PhaseBins` and `Spectrum`; the gravity-aligned
+//! channels of one window (§5, `hexfeat.features.invariant.gravity_aligned`); resampling several
 //! sensors onto one grid and the multi-channel window rule.
 
 use hexfeat_core::resample::SensorSamples;
@@ -49,6 +50,24 @@ pub fn spectrum_block_py<'py>(
         hexfeat_core::spectrum_block(flat, n_channels, fs, n_bins)
     })?;
     Ok(out.into_pyarray(py))
+}
+
+/// The gravity-aligned channels of one window `x` (`(n, C)`, float64, C order):
+/// `channels` the accelerometer's 3 columns then, optionally, the gyroscope's 3;
+/// `(n, len(channels))` (`hexfeat_core::features::gravity::gravity_aligned_into`).
+#[pyfunction(name = "gravity_aligned")]
+pub fn gravity_aligned_py<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'py, f64>,
+    channels: Vec<usize>,
+) -> BindResult<Bound<'py, PyArray2<f64>>> {
+    let n_channels = x.shape()[1];
+    let flat = slice("x", &x)?;
+    let mut out = Vec::new();
+    hexfeat_core::features::gravity::gravity_aligned_into(flat, n_channels, &channels, &mut out)?;
+    let n = out.len() / channels.len().max(1);
+    let a = Array2::from_shape_vec((n, channels.len()), out).map_err(|e| shape_error("x", e))?;
+    Ok(a.into_pyarray(py))
 }
 
 /// The grid times and the channels on it.

@@ -29,8 +29,8 @@ mod _native {
     use super::boosting::PyGradientBoostedTrees;
     #[pymodule_export]
     use super::channel_blocks::{
-        feature_set_segments_py, phase_bin_block_py, resample_sensors_py, spectrum_block_py,
-        window_offsets_py,
+        feature_set_segments_py, gravity_aligned_py, phase_bin_block_py, resample_sensors_py,
+        spectrum_block_py, window_offsets_py,
     };
     #[pymodule_export]
     use super::channel_stream::PyFeatureSetSpec;

@@ -34,11 +34,15 @@ Extractors:
 and ``spectrum_block``, the statistics of the servo path over any channel), segment by
 segment; the gait phase of :class:`PhaseBins` is the core's :func:`hexfeat.gait_phase`.
 
-A set of these three kinds only (not subclasses) is computed by the core in one call per
-recording (``hexfeat_core::feature_set_segments``: every window's
-``FeatureSetSpec::window_into``, the windows in parallel, the GIL released), bit for bit
-the extractors' own ``transform``; any error there falls back to the extractors, which
-raise it with its context (the segment, the channel).
+A set of hexfeat's own kinds only (these three, :class:`ServoError` and the blocks of
+:mod:`hexfeat.features.invariant`; exactly these classes, not subclasses) is computed by
+the core in one call per recording (``hexfeat_core::feature_set_segments``: every
+window's ``FeatureSetSpec::window_into``, the windows in parallel, the GIL released),
+bit for bit the extractors' own ``transform``; any error there falls back to the extractors, which
+raise it with its context (the segment, the channel). An extractor of another kind (a
+subclass, or one registered with :func:`register_extractor`) runs its own
+``transform``; :meth:`FeatureSet.native_spec` hands the core its features of one
+window.
 
 A feature set is a plain dict with :meth:`FeatureSet.to_dict` / :meth:`FeatureSet.from_dict`
 (JSON-safe), so an exported model can carry it and refuse the features of another set
@@ -176,6 +180,33 @@ class Extractor:
         not have (:meth:`FeatureSet.native_spec` then hands the core this extractor's
         :meth:`transform` of one window)."""
         return None
+
+    def core_transform(self, seg: Segments, chans: list[str]) -> Array:
+        """:meth:`transform` through the core: this extractor's :meth:`native_block`
+        over every segment in one call (the segments in parallel, the GIL released); a
+        window the core refuses is raised again naming the segment and its start."""
+        channels = list(seg.channels)
+        block = self.native_block([channels.index(c) for c in chans], channels)
+        if block is None:
+            raise InputError(f"{type(self).__name__}: has no block in the core")
+        spec = _native.FeatureSetSpec([block], len(channels), seg.rate_hz)
+        x = np.ascontiguousarray(seg.x, dtype=np.float64)
+        starts = np.ascontiguousarray(seg.starts, dtype=np.int64)
+        lengths = np.ascontiguousarray(seg.lengths, dtype=np.int64)
+        if not len(starts):
+            return np.empty((0, spec.n_features))
+        try:
+            out: Array = _native.feature_set_segments(spec, x, starts, lengths)
+            return out
+        except HexfeatError:
+            pass
+        # the window that fails, named (the batch's error does not say which)
+        for i, (s, n) in enumerate(zip(starts.tolist(), lengths.tolist(), strict=True)):
+            try:
+                spec.window(np.ascontiguousarray(x[s : s + n]))
+            except HexfeatError as exc:
+                raise type(exc)(f"segment {i} (start {seg.t[s]:.3f} s): {exc}") from None
+        raise AssertionError("unreachable: the batch failed on no window")  # pragma: no cover
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Extractor) and self.to_dict() == other.to_dict()
@@ -403,8 +434,9 @@ class ServoError(Extractor):
 _KINDS: dict[str, type[Extractor]] = {
     k.kind: k for k in (PeriodStats, PhaseBins, Spectrum, ServoError)
 }
-#: The extractors the core computes itself (exactly these classes, not subclasses).
-_CORE_KINDS = (PeriodStats, PhaseBins, Spectrum)
+#: The extractors the core computes in one batch call (exactly these classes, not
+#: subclasses; :mod:`hexfeat.features.invariant` adds its three).
+_CORE_KINDS: set[type[Extractor]] = {PeriodStats, PhaseBins, Spectrum, ServoError}
 
 
 def register_extractor(kind: type[Extractor]) -> None:
@@ -413,6 +445,14 @@ def register_extractor(kind: type[Extractor]) -> None:
     if not (isinstance(kind, type) and issubclass(kind, Extractor)) or not kind.kind:
         raise InputError(f"kind: expected an Extractor subclass with a kind name, got {kind!r}")
     _KINDS[kind.kind] = kind
+
+
+def register_core_extractor(kind: type[Extractor]) -> None:
+    """:func:`register_extractor`, and mark ``kind`` (exactly this class) as one the
+    core computes by its :meth:`Extractor.native_block`, so :meth:`FeatureSet.transform`
+    runs a set of such extractors in one core call (hexfeat's own blocks)."""
+    register_extractor(kind)
+    _CORE_KINDS.add(kind)
 
 
 def _block_input(x: Any) -> Array:
@@ -505,7 +545,9 @@ class FeatureSet:
             chans = list(seg.channels)
             try:
                 blocks = [
-                    e.native_block([chans.index(c) for c in ch], chans)
+                    e.block_at(chans, seg.rate_hz)
+                    if isinstance(e, ServoError)
+                    else e.native_block([chans.index(c) for c in ch], chans)
                     for e, ch in zip(self.extractors, resolved, strict=True)
                 ]
                 if all(b is not None for b in blocks):

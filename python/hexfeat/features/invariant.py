@@ -3,12 +3,11 @@ de-meaned signals, vibration per unit of speed (docs/math.md §5).
 
 Every block here is computed from the samples of one window only (no statistic of the
 whole run), so a model carrying them streams with the same features as offline
-(:class:`hexfeat.MultiChannelStreamingClassifier`): the core's engine hands each
-window to their :meth:`transform` (an external block of
-:meth:`hexfeat.FeatureSet.native_spec`). The core has a ``GravityAligned`` block of its
-own (``hexfeat_core::Block::GravityAligned``, what a Rust program reading the model file
-runs), equal to this one to a few ulps, not bit for bit (NumPy's dot products are BLAS
-calls), so Python keeps this :meth:`transform` and its figures.
+(:class:`hexfeat.StreamingClassifier` with ``sensors=``). The blocks are computed by the
+core (``hexfeat_core::Block::GravityAligned``, ``Demeaned``, ``SpeedNormalised``); the
+classes here describe them (their parameters, checks and names) and hand them to the
+core, so Python, a Rust program reading the model file and the stream compute the same
+features.
 
 - :class:`GravityAligned`: from an accelerometer ``a`` (3 channels) and optionally a
   gyroscope ``ω`` (3 channels), the window's gravity direction ``ĝ = ā / |ā|`` and the
@@ -32,11 +31,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hexfeat import _native
 from hexfeat._arrays import as_f64, positive_number
 from hexfeat.errors import InputError, ShapeError
 from hexfeat.features.channels import Segments
-from hexfeat.features.featureset import Extractor, register_extractor, resolve
-from hexfeat.features.period import PERIOD_FEATURES, period_features_batch
+from hexfeat.features.featureset import Extractor, register_core_extractor, resolve
+from hexfeat.features.period import PERIOD_FEATURES
 
 __all__ = [
     "DEMEANED_FEATURES",
@@ -73,52 +73,30 @@ def gravity_aligned(accel: Any, gyro: Any = None) -> Array:
     """The gravity-aligned channels of one window: ``accel`` ``(N, 3)`` (m/s²), ``gyro``
     ``(N, 3)`` (rad/s) or ``None``. Returns ``(N, 6)`` (``(N, 3)`` without ``gyro``),
     columns :data:`GRAVITY_CHANNELS`: ``|a|``, ``a·ĝ``, ``|a − (a·ĝ)ĝ|``, ``|ω|``,
-    ``ω·ĝ``, ``|ω − (ω·ĝ)ĝ|`` with ``ĝ = mean(a) / |mean(a)|``. Raises
-    :class:`~hexfeat.InputError` when the mean acceleration is zero (no gravity
-    direction) and :class:`~hexfeat.ShapeError` for other shapes."""
+    ``ω·ĝ``, ``|ω − (ω·ĝ)ĝ|`` with ``ĝ = mean(a) / |mean(a)|``, computed by the core
+    (``hexfeat_core::features::gravity``). Raises :class:`~hexfeat.InputError` when the
+    mean acceleration is zero (no gravity direction),
+    :class:`~hexfeat.NonFiniteError` for a non-finite sample and
+    :class:`~hexfeat.ShapeError` for other shapes."""
     a = as_f64("accel", accel, 2)
     if a.shape[1] != 3 or a.shape[0] < 1:
         raise ShapeError(f"accel: expected shape (N, 3) with N >= 1, got {a.shape}")
-    if not np.isfinite(a).all():
-        raise InputError("accel: holds a non-finite value")
-    m = a.mean(axis=0)
-    norm = float(np.linalg.norm(m))
-    if not norm > 0.0:
-        raise InputError("accel: the mean acceleration is zero, no gravity direction")
-    gh = m / norm
-    cols = _aligned(a, gh)
+    x = a
     if gyro is not None:
         w = as_f64("gyro", gyro, 2)
         if w.shape != a.shape:
             raise ShapeError(f"gyro: expected shape {a.shape} (as accel), got {w.shape}")
-        if not np.isfinite(w).all():
-            raise InputError("gyro: holds a non-finite value")
-        cols = cols + _aligned(w, gh)
-    return np.column_stack(cols)
-
-
-def _aligned(v: Array, gh: Array) -> list[Array]:
-    """``|v|``, ``v·ĝ``, ``|v − (v·ĝ)ĝ|`` of the rows of ``v``."""
-    vert = v @ gh
-    horiz = np.linalg.norm(v - np.outer(vert, gh), axis=1)
-    return [np.linalg.norm(v, axis=1), vert, horiz]
-
-
-def _batch(parts: list[Array], lengths: list[int], rate_hz: float, width: int) -> Array:
-    """The 19 period features of each part ``(n_i, width)``: ``(len(parts), 19 width)``."""
-    if not parts:
-        return np.empty((0, width * len(PERIOD_FEATURES)))
-    x = np.ascontiguousarray(np.vstack(parts))
-    starts = np.concatenate([[0], np.cumsum(lengths[:-1])]).astype(np.int64)
-    return period_features_batch(x, rate_hz, starts, np.asarray(lengths, dtype=np.int64))
+        x = np.column_stack([a, w])
+    out: Array = _native.gravity_aligned(np.ascontiguousarray(x), list(range(x.shape[1])))
+    return out
 
 
 class GravityAligned(Extractor):
     """The six gravity-aligned IMU channels of :func:`gravity_aligned` per window, each
-    described by the 19 period features. ``channels``: the accelerometer's three
-    channels (x, y, z) then, optionally, the gyroscope's three, each pattern naming
-    exactly one channel. Names ``SENSOR.a_norm.std`` ..., ``SENSOR`` the sensor of
-    the first accelerometer channel."""
+    described by the 19 period features, computed by the core. ``channels``: the
+    accelerometer's three channels (x, y, z) then, optionally, the gyroscope's three,
+    each pattern naming exactly one channel. Names ``SENSOR.a_norm.std`` ...,
+    ``SENSOR`` the sensor of the first accelerometer channel."""
 
     kind = "GravityAligned"
 
@@ -147,22 +125,18 @@ class GravityAligned(Extractor):
         return [f"{c}.{f}" for c in derived for f in PERIOD_FEATURES]
 
     def transform(self, seg: Segments, chans: list[str]) -> Array:
-        idx = [seg.channels.index(c) for c in self._check(chans)]
-        parts: list[Array] = []
-        for i, (s, n) in enumerate(zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)):
-            x = seg.x[s : s + n]
-            gyro = x[:, idx[3:]] if len(idx) == 6 else None
-            try:
-                parts.append(gravity_aligned(x[:, idx[:3]], gyro))
-            except InputError as exc:
-                raise type(exc)(f"segment {i} (start {seg.t[s]:.3f} s): {exc}") from None
-        return _batch(parts, seg.lengths.tolist(), seg.rate_hz, len(idx))
+        return self.core_transform(seg, self._check(chans))
+
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        chans = list(channels)
+        self._check([chans[i] for i in idx])
+        return ("GravityAligned", idx)
 
 
 class Demeaned(Extractor):
     """The period features of each channel minus its window mean
-    (:data:`DEMEANED_FEATURES`: the 19 without ``mean`` and ``integral``). Names
-    ``CHANNEL.demeaned.FEATURE``."""
+    (:data:`DEMEANED_FEATURES`: the 19 without ``mean`` and ``integral``), computed by
+    the core. Names ``CHANNEL.demeaned.FEATURE``."""
 
     kind = "Demeaned"
 
@@ -170,21 +144,16 @@ class Demeaned(Extractor):
         return [f"{c}.demeaned.{f}" for c in chans for f in DEMEANED_FEATURES]
 
     def transform(self, seg: Segments, chans: list[str]) -> Array:
-        idx = [seg.channels.index(c) for c in chans]
-        parts = []
-        for s, n in zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True):
-            x = seg.x[s : s + n, idx]
-            parts.append(x - x.mean(axis=0))
-        full = _batch(parts, seg.lengths.tolist(), seg.rate_hz, len(idx))
-        keep = [PERIOD_FEATURES.index(f) for f in DEMEANED_FEATURES]
-        cols = [c * len(PERIOD_FEATURES) + j for c in range(len(idx)) for j in keep]
-        return np.ascontiguousarray(full[:, cols])
+        return self.core_transform(seg, chans)
+
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        return ("Demeaned", idx)
 
 
 class SpeedNormalised(Extractor):
     """The scale features (:data:`SPEED_SCALED_FEATURES`) of each channel's period
-    features divided by ``v̄ + floor_mps``, ``v̄`` the window's mean of
-    ``mean_j |speed_j|`` over the ``speed`` channels (m/s). Names
+    features divided by ``v̄ + floor_mps``, ``v̄`` the window's mean of ``|v|`` over
+    every sample of the ``speed`` channels (m/s), computed by the core. Names
     ``CHANNEL.per_speed.FEATURE``."""
 
     kind = "SpeedNormalised"
@@ -210,20 +179,17 @@ class SpeedNormalised(Extractor):
         return [f"{c}.per_speed.{f}" for c in chans for f in SPEED_SCALED_FEATURES]
 
     def transform(self, seg: Segments, chans: list[str]) -> Array:
-        idx = [seg.channels.index(c) for c in chans]
-        sp = [seg.channels.index(c) for c in resolve(self.speed, seg.channels)]
-        x = np.ascontiguousarray(seg.x[:, idx])
-        full = period_features_batch(x, seg.rate_hz, seg.starts, seg.lengths)
-        keep = [PERIOD_FEATURES.index(f) for f in SPEED_SCALED_FEATURES]
-        cols = [c * len(PERIOD_FEATURES) + j for c in range(len(idx)) for j in keep]
-        v = np.array(
-            [
-                float(np.abs(seg.x[s : s + n, sp]).mean())
-                for s, n in zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)
-            ]
-        )
-        return np.ascontiguousarray(full[:, cols] / (v + self.floor_mps)[:, None])
+        return self.core_transform(seg, chans)
+
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        chans = list(channels)
+        try:
+            speed = resolve(self.speed, chans)
+        except InputError as exc:
+            raise InputError(f"speed: {str(exc).removeprefix('channels: ')}") from None
+        sp = [chans.index(c) for c in speed]
+        return ("SpeedNormalised", idx, sp, self.floor_mps)
 
 
 for _kind in (GravityAligned, Demeaned, SpeedNormalised):
-    register_extractor(_kind)
+    register_core_extractor(_kind)

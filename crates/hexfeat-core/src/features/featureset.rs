@@ -24,12 +24,20 @@
 //!   the same of `ω`, `ĝ` the window's mean acceleration direction), then the 19 period
 //!   features of each, channel after channel (`hexfeat.features.invariant.GravityAligned`
 //!   to a few ulps: NumPy's dot products are BLAS calls);
+//! - [`Block::Demeaned`]: the period features of each channel minus its window mean,
+//!   without `mean` and `integral` ([`crate::features::invariant`], 17 per channel);
+//! - [`Block::SpeedNormalised`]: the scale features of each channel's period features
+//!   over `v̄ + floor_mps`, `v̄` the window's mean absolute speed over the `speed`
+//!   channels ([`crate::features::invariant`], 8 per channel);
 //! - [`Block::External`]: a block computed outside the core ([`ExternalBlock`]: the
 //!   bindings call a Python extractor the core does not have), given the whole window.
 
 use crate::error::{Error, Result};
 use crate::features::channel_blocks::{phase_bin_block, spectrum_block};
 use crate::features::gravity::{check_channels, gravity_aligned_into};
+use crate::features::invariant::{
+    demeaned_into, mean_abs_speed, speed_normalised_into, DEMEANED_FEATURES, SPEED_SCALED_FEATURES,
+};
 use crate::features::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATURES};
 use crate::features::phase::{gait_phase_into, PhaseScratch};
 use crate::features::phase_stats::N_PHASE_STATS;
@@ -78,6 +86,19 @@ pub enum Block {
     GravityAligned {
         channels: Vec<usize>,
     },
+    /// The period features of `channels` minus their window means, without `mean` and
+    /// `integral`: `17 × channels.len()` features.
+    Demeaned {
+        channels: Vec<usize>,
+    },
+    /// The scale features of the period features of `channels` divided by `v̄ +
+    /// floor_mps`, `v̄` the window's mean `|v|` over the `speed` channels:
+    /// `8 × channels.len()` features.
+    SpeedNormalised {
+        channels: Vec<usize>,
+        speed: Vec<usize>,
+        floor_mps: f64,
+    },
     External {
         width: usize,
         block: std::sync::Arc<dyn ExternalBlock>,
@@ -89,6 +110,8 @@ impl Block {
         match self {
             Block::PeriodStats { channels }
             | Block::GravityAligned { channels }
+            | Block::Demeaned { channels }
+            | Block::SpeedNormalised { channels, .. }
             | Block::PhaseBins { channels, .. }
             | Block::Spectrum { channels, .. } => channels,
             Block::ServoError { goal, .. } => goal,
@@ -101,6 +124,8 @@ impl Block {
         let c = self.channels().len();
         match self {
             Block::PeriodStats { .. } | Block::GravityAligned { .. } => c * N_PERIOD_FEATURES,
+            Block::Demeaned { .. } => c * DEMEANED_FEATURES.len(),
+            Block::SpeedNormalised { .. } => c * SPEED_SCALED_FEATURES.len(),
             Block::PhaseBins { n_bins, .. } => c * n_bins * N_PHASE_STATS,
             Block::Spectrum { n_bins, .. } => c * (n_bins + N_SHAPE_STATS + 1),
             Block::ServoError { extractor, .. } => extractor.n_features(),
@@ -130,6 +155,7 @@ pub struct FeatureScratch {
     servo: WindowScratch,
     error: Vec<f64>,
     aligned: Vec<f64>,
+    full: Vec<f64>,
 }
 
 impl FeatureSetSpec {
@@ -173,7 +199,10 @@ impl FeatureSetSpec {
                 ));
             }
             match b {
-                Block::PeriodStats { .. } | Block::External { .. } => {}
+                Block::PeriodStats { .. } | Block::Demeaned { .. } | Block::External { .. } => {}
+                Block::SpeedNormalised {
+                    speed, floor_mps, ..
+                } => check_speed(i, speed, *floor_mps, n_channels)?,
                 Block::GravityAligned { channels } => check_channels(&arg, channels, n_channels)?,
                 Block::ServoError {
                     goal,
@@ -236,7 +265,10 @@ impl FeatureSetSpec {
     pub fn check_window(&self, n: usize) -> Result<()> {
         for b in &self.blocks {
             match b {
-                Block::PeriodStats { .. } | Block::GravityAligned { .. }
+                Block::PeriodStats { .. }
+                | Block::GravityAligned { .. }
+                | Block::Demeaned { .. }
+                | Block::SpeedNormalised { .. }
                     if n < MIN_PERIOD_SAMPLES =>
                 {
                     return Err(Error::config(
@@ -346,6 +378,25 @@ impl FeatureSetSpec {
                 Block::PeriodStats { .. } => {
                     let period = scratch.period.get_or_insert_with(PeriodScratch::new);
                     period.period(&scratch.picked, k, fs, dst)?;
+                }
+                Block::Demeaned { .. } => {
+                    let period = scratch.period.get_or_insert_with(PeriodScratch::new);
+                    demeaned_into(&mut scratch.picked, k, fs, period, &mut scratch.full, dst)?;
+                }
+                Block::SpeedNormalised {
+                    speed, floor_mps, ..
+                } => {
+                    let v = mean_abs_speed(x, c, speed)?;
+                    let period = scratch.period.get_or_insert_with(PeriodScratch::new);
+                    speed_normalised_into(
+                        &scratch.picked,
+                        k,
+                        fs,
+                        v + floor_mps,
+                        period,
+                        &mut scratch.full,
+                        dst,
+                    )?;
                 }
                 Block::PhaseBins {
                     reference,
@@ -458,6 +509,30 @@ fn check_servo_block(
             &format!("blocks[{i}].config.fs"),
             config.fs,
             format!("must be the feature set's rate, {rate_hz} Hz"),
+        ));
+    }
+    Ok(())
+}
+
+/// A `SpeedNormalised` block's speed channels (one or more, below `n_channels`) and
+/// its positive finite floor.
+fn check_speed(i: usize, speed: &[usize], floor_mps: f64, n_channels: usize) -> Result<()> {
+    let arg = format!("blocks[{i}].speed");
+    if speed.is_empty() {
+        return Err(Error::shape(&arg, "one or more speed channels", "none"));
+    }
+    if let Some(&c) = speed.iter().find(|&&c| c >= n_channels) {
+        return Err(Error::shape(
+            &arg,
+            format!("channel indices below {n_channels}"),
+            format!("index {c}"),
+        ));
+    }
+    if !(floor_mps.is_finite() && floor_mps > 0.0) {
+        return Err(Error::config(
+            &format!("blocks[{i}].floor_mps"),
+            floor_mps,
+            "must be a positive finite speed in m/s",
         ));
     }
     Ok(())

@@ -10,12 +10,13 @@
 //! ```
 //!
 //! The kinds of the core ([`ExtractorDesc`]): `PeriodStats`, `PhaseBins`, `Spectrum`,
-//! `ServoError` and `GravityAligned` (of `hexfeat.features.invariant`: each of its 3 or
-//! 6 patterns must match one channel of its own), with the parameters and defaults of
-//! their Python classes. Any other kind (e.g. `Demeaned`, `SpeedNormalised`) is read but
-//! computed only by Python: [`FeatureSetDesc::spec`] and
-//! [`FeatureSetDesc::feature_names`] refuse it with an error naming it. Channels are resolved by [`crate::features::channel_pattern`],
-//! as Python resolves them.
+//! `ServoError`, and `GravityAligned` (each of its 3 or 6 patterns must match one
+//! channel of its own), `Demeaned` and `SpeedNormalised` (`speed` defaults to
+//! `["pro.velL", "pro.velR"]`, `floor_mps` to 0.05) of `hexfeat.features.invariant`,
+//! with the parameters and defaults of their Python classes. Any other kind (an
+//! extractor a user registered in Python) is read, and [`FeatureSetDesc::spec`] and
+//! [`FeatureSetDesc::feature_names`] refuse it with an error naming it. Channels are
+//! resolved by [`crate::features::channel_pattern`], as Python resolves them.
 
 use std::sync::Arc;
 
@@ -27,6 +28,7 @@ use crate::features::channel_pattern::resolve;
 use crate::features::config::FeatureConfig;
 use crate::features::featureset::{Block, FeatureSetSpec, MAX_BINS};
 use crate::features::gravity::GRAVITY_CHANNEL_NAMES;
+use crate::features::invariant::{feature_name, DEMEANED_FEATURES, SPEED_SCALED_FEATURES};
 use crate::features::layout::Layout;
 use crate::features::period::PERIOD_FEATURE_NAMES;
 use crate::features::phase_stats::PHASE_STAT_NAMES;
@@ -74,6 +76,17 @@ pub enum ExtractorDesc {
         n_freq_bins: usize,
         phase_servo: usize,
     },
+    /// `Demeaned` (of `hexfeat.features.invariant`).
+    Demeaned {
+        channels: Vec<String>,
+    },
+    /// `SpeedNormalised` (of `hexfeat.features.invariant`): the scaled channels, the
+    /// speed channels' patterns and the floor in m/s.
+    SpeedNormalised {
+        channels: Vec<String>,
+        speed: Vec<String>,
+        floor_mps: f64,
+    },
     /// A kind the core does not compute (a Python extractor), with its whole entry.
     Other {
         kind: String,
@@ -104,6 +117,22 @@ fn default_actual() -> Vec<String> {
 }
 fn default_cycles() -> usize {
     3
+}
+fn default_speed() -> Vec<String> {
+    vec!["pro.velL".into(), "pro.velR".into()]
+}
+fn default_floor_mps() -> f64 {
+    0.05
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpeedNormalisedArgs {
+    channels: Vec<String>,
+    #[serde(default = "default_speed")]
+    speed: Vec<String>,
+    #[serde(default = "default_floor_mps")]
+    floor_mps: f64,
 }
 
 #[derive(Deserialize)]
@@ -229,6 +258,24 @@ impl ExtractorDesc {
                     channels: a.channels,
                 }
             }
+            "Demeaned" => {
+                let a: PeriodStatsArgs = parse(&at, kind, args)?;
+                patterns(&format!("{at}.channels"), &a.channels)?;
+                ExtractorDesc::Demeaned {
+                    channels: a.channels,
+                }
+            }
+            "SpeedNormalised" => {
+                let a: SpeedNormalisedArgs = parse(&at, kind, args)?;
+                patterns(&format!("{at}.channels"), &a.channels)?;
+                patterns(&format!("{at}.speed"), &a.speed)?;
+                positive(&format!("{at}.floor_mps"), a.floor_mps)?;
+                ExtractorDesc::SpeedNormalised {
+                    channels: a.channels,
+                    speed: a.speed,
+                    floor_mps: a.floor_mps,
+                }
+            }
             "PhaseBins" => {
                 let a: PhaseBinsArgs = parse(&at, kind, args)?;
                 patterns(&format!("{at}.channels"), &a.channels)?;
@@ -287,12 +334,15 @@ impl ExtractorDesc {
             ExtractorDesc::Spectrum { .. } => "Spectrum",
             ExtractorDesc::ServoError { .. } => "ServoError",
             ExtractorDesc::GravityAligned { .. } => "GravityAligned",
+            ExtractorDesc::Demeaned { .. } => "Demeaned",
+            ExtractorDesc::SpeedNormalised { .. } => "SpeedNormalised",
             ExtractorDesc::Other { kind, .. } => kind,
         }
     }
 }
 
-/// A resolved extractor: its channel indices (a servo-error block: goal, then actual).
+/// A resolved extractor: its channel indices (a servo-error block: goal, then actual;
+/// a speed-normalised block: the channels, then the speed channels).
 #[derive(Debug, Clone, PartialEq)]
 struct Resolved {
     channels: Vec<usize>,
@@ -385,7 +435,7 @@ impl FeatureSetDesc {
             return Err(bad(
                 &format!(".extractors[{i}]"),
                 format!(
-                    "kind {:?} is computed by the Python package (a hexfeat extractor hexfeat-core does not have); the core computes PeriodStats, PhaseBins, Spectrum, ServoError and GravityAligned",
+                    "unknown kind {:?} (an extractor registered in Python, not one of hexfeat's); the core computes PeriodStats, PhaseBins, Spectrum, ServoError, GravityAligned, Demeaned and SpeedNormalised",
                     e.kind()
                 ),
             ));
@@ -408,10 +458,17 @@ impl FeatureSetDesc {
                 };
                 Ok(match e {
                     ExtractorDesc::PeriodStats { channels: p }
+                    | ExtractorDesc::Demeaned { channels: p }
                     | ExtractorDesc::PhaseBins { channels: p, .. }
                     | ExtractorDesc::Spectrum { channels: p, .. } => Resolved {
                         channels: map("channels", p)?,
                         actual: Vec::new(),
+                    },
+                    ExtractorDesc::SpeedNormalised {
+                        channels: p, speed, ..
+                    } => Resolved {
+                        channels: map("channels", p)?,
+                        actual: map("speed", speed)?,
                     },
                     ExtractorDesc::GravityAligned { channels: p } => Resolved {
                         channels: one_each(&at("channels"), p, channels, map("channels", p)?)?,
@@ -501,6 +558,24 @@ impl FeatureSetDesc {
                     }
                     out.extend(r.channels.iter().map(|&c| format!("{}.energy", name(c))));
                 }
+                ExtractorDesc::Demeaned { .. } => {
+                    for &c in &r.channels {
+                        out.extend(
+                            DEMEANED_FEATURES
+                                .iter()
+                                .map(|&j| format!("{}.demeaned.{}", name(c), feature_name(j))),
+                        );
+                    }
+                }
+                ExtractorDesc::SpeedNormalised { .. } => {
+                    for &c in &r.channels {
+                        out.extend(
+                            SPEED_SCALED_FEATURES
+                                .iter()
+                                .map(|&j| format!("{}.per_speed.{}", name(c), feature_name(j))),
+                        );
+                    }
+                }
                 ExtractorDesc::GravityAligned { .. } => {
                     let first = name(r.channels[0]);
                     let sensor = first.split_once('.').map_or(first, |(s, _)| s);
@@ -582,6 +657,14 @@ impl FeatureSetDesc {
                 ExtractorDesc::GravityAligned { .. } => Block::GravityAligned {
                     channels: r.channels,
                 },
+                ExtractorDesc::Demeaned { .. } => Block::Demeaned {
+                    channels: r.channels,
+                },
+                ExtractorDesc::SpeedNormalised { floor_mps, .. } => Block::SpeedNormalised {
+                    channels: r.channels,
+                    speed: r.actual,
+                    floor_mps: *floor_mps,
+                },
                 ExtractorDesc::ServoError { .. } => {
                     let config = Self::servo_config(e, r.channels.len(), rate)
                         .expect("a servo-error extractor");
@@ -626,160 +709,4 @@ fn one_each<C: AsRef<str>>(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use serde_json::json;
-
-    fn chans() -> Vec<String> {
-        ["imu.wx", "imu.ax", "imu.az", "pro.vl"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    }
-
-    #[test]
-    fn a_python_dict_gives_the_spec_and_the_names() {
-        let v = json!({
-            "format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 50.0,
-            "extractors": [
-                {"kind": "PeriodStats", "channels": ["imu.a*"]},
-                {"kind": "PhaseBins", "channels": ["pro.*"], "reference": "imu.wx", "n_bins": 3, "gait_period_s": 0.5},
-                {"kind": "Spectrum", "channels": ["imu.wx"], "n_bins": 2}
-            ],
-            "names": null
-        });
-        let d = FeatureSetDesc::from_value(&v).unwrap();
-        let spec = d.spec(&chans()).unwrap();
-        assert_eq!(spec.n_features(), 2 * 19 + 3 * 5 + 7);
-        let names = d.feature_names(&chans()).unwrap();
-        assert_eq!(names.len(), spec.n_features());
-        assert_eq!(names[0], "imu.ax.min");
-        assert_eq!(names[19], "imu.az.min");
-        assert_eq!(names[38], "pro.vl.phase00.min");
-        assert_eq!(names[53], "imu.wx.amp00");
-        assert_eq!(names[55], "imu.wx.spectral_centroid");
-        assert_eq!(names[59], "imu.wx.energy");
-        match &spec.blocks()[1] {
-            Block::PhaseBins { reference, .. } => assert_eq!(*reference, 0),
-            other => panic!("{other:?}"),
-        }
-    }
-
-    #[test]
-    fn bad_sets_are_errors_naming_the_field() {
-        let base = |e: Value| json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 50.0, "extractors": [e]});
-        let err = |v: Value| FeatureSetDesc::from_value(&v).unwrap_err().to_string();
-        assert!(err(json!([])).starts_with("feature_set"));
-        assert!(err(json!({"format": "x"})).starts_with("feature_set.format"));
-        let e = err(base(
-            json!({"kind": "PeriodStats", "channels": ["a"], "extra": 1}),
-        ));
-        assert!(e.contains("extra"), "{e}");
-        let e = err(base(
-            json!({"kind": "Spectrum", "channels": ["a"], "n_bins": 0}),
-        ));
-        assert!(e.starts_with("feature_set.extractors[0].n_bins"), "{e}");
-        let d =
-            FeatureSetDesc::from_value(&base(json!({"kind": "Demeaned", "channels": ["imu.ax"]})))
-                .unwrap();
-        let e = d.spec(&chans()).unwrap_err().to_string();
-        assert!(
-            e.contains("\"Demeaned\" is computed by the Python package"),
-            "{e}"
-        );
-        let d = FeatureSetDesc::from_value(&base(
-            json!({"kind": "PeriodStats", "channels": ["leg.*"]}),
-        ))
-        .unwrap();
-        let e = d.spec(&chans()).unwrap_err().to_string();
-        assert!(
-            e.starts_with("feature_set.extractors[0].channels: pattern \"leg.*\""),
-            "{e}"
-        );
-        let d = FeatureSetDesc::from_value(&base(
-            json!({"kind": "PeriodStats", "channels": ["imu.*", "imu.ax"]}),
-        ))
-        .unwrap();
-        assert_eq!(d.feature_names(&chans()).unwrap().len(), 3 * 19);
-    }
-
-    #[test]
-    fn servo_error_is_the_servo_layout() {
-        let v = json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 100.0,
-            "extractors": [{"kind": "ServoError"}]});
-        let d = FeatureSetDesc::from_value(&v).unwrap();
-        let ch: Vec<String> = (0..6)
-            .map(|s| format!("goal.s{s}"))
-            .chain((0..6).map(|s| format!("actual.s{s}")))
-            .collect();
-        let names = d.feature_names(&ch).unwrap();
-        assert_eq!(names.len(), 660);
-        assert_eq!(names[0], "servo_error.s0.phase00.min");
-        assert_eq!(d.spec(&ch).unwrap().n_features(), 660);
-        assert!((d.servo_window_s().unwrap() - 2.7).abs() < 1e-12);
-    }
-
-    #[test]
-    fn gravity_aligned_names_and_spec_are_pythons() {
-        let base = |e: Value| json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 50.0, "extractors": [e]});
-        let ch: Vec<String> = [
-            "imu.wx", "imu.wy", "imu.wz", "imu.ax", "imu.ay", "imu.az", "pro.v",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let v = base(json!({"kind": "GravityAligned",
-            "channels": ["imu.ax", "imu.ay", "imu.az", "imu.wx", "imu.wy", "imu.wz"]}));
-        let d = FeatureSetDesc::from_value(&v).unwrap();
-        let names = d.feature_names(&ch).unwrap();
-        assert_eq!(names.len(), 6 * 19);
-        assert_eq!(names[0], "imu.a_norm.min");
-        assert_eq!(names[6], "imu.a_norm.std");
-        assert_eq!(names[19 + 2], "imu.a_vert.mean");
-        assert_eq!(names[5 * 19 + 18], "imu.w_horiz.peak3_amp");
-        let spec = d.spec(&ch).unwrap();
-        match &spec.blocks()[0] {
-            Block::GravityAligned { channels } => assert_eq!(channels, &[3, 4, 5, 0, 1, 2]),
-            other => panic!("{other:?}"),
-        }
-        // accelerometer only
-        let v = base(json!({"kind": "GravityAligned", "channels": ["imu.a?"]}));
-        let e = FeatureSetDesc::from_value(&v).unwrap_err().to_string();
-        assert!(
-            e.starts_with("feature_set.extractors[0].channels: expected the accelerometer's 3"),
-            "{e}"
-        );
-        let v = base(json!({"kind": "GravityAligned", "channels": ["imu.ax", "imu.ay", "imu.az"]}));
-        let d = FeatureSetDesc::from_value(&v).unwrap();
-        assert_eq!(
-            d.feature_names(&ch).unwrap()[3 * 19 - 1],
-            "imu.a_horiz.peak3_amp"
-        );
-        assert_eq!(d.spec(&ch).unwrap().n_features(), 3 * 19);
-        // a pattern matching two channels, one channel twice: refused, naming the field
-        for pats in [
-            json!(["imu.a*", "imu.ay", "imu.az"]),
-            json!(["imu.ax", "imu.ax", "imu.az"]),
-        ] {
-            let v = base(json!({"kind": "GravityAligned", "channels": pats}));
-            let d = FeatureSetDesc::from_value(&v).unwrap();
-            let e = d.spec(&ch).unwrap_err().to_string();
-            assert!(
-                e.starts_with("feature_set.extractors[0].channels: each of the patterns"),
-                "{e}"
-            );
-            assert!(d.feature_names(&ch).is_err());
-        }
-        let v = base(
-            json!({"kind": "GravityAligned", "channels": ["imu.ax", "imu.ay", "imu.q"], "x": 1}),
-        );
-        assert!(FeatureSetDesc::from_value(&v).is_err());
-        let v = base(json!({"kind": "GravityAligned", "channels": ["imu.ax", "imu.ay", "imu.q"]}));
-        let e = FeatureSetDesc::from_value(&v)
-            .unwrap()
-            .spec(&ch)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("pattern \"imu.q\" matches no channel"), "{e}");
-    }
-}
+mod tests;

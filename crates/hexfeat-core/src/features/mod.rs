@@ -10,6 +10,7 @@ pub mod featureset;
 pub mod featureset_batch;
 pub mod featureset_desc;
 pub mod gravity;
+pub mod invariant;
 pub mod layout;
 pub mod pchip;
 pub mod period;
