@@ -357,6 +357,17 @@ fn sum(values: impl Iterator<Item = f64>) -> f64 {
 mod tests {
     use super::*;
 
+    /// Marsaglia's xorshift64 (13, 7, 17) from `seed`: the tests' reproducible draws.
+    fn xorshift(seed: u64) -> impl FnMut() -> u64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+
     #[test]
     fn hand_derived() {
         let mut v = [4.0, 1.0, 3.0, 2.0];
@@ -396,13 +407,7 @@ mod tests {
     fn counted_middles_are_the_stable_ranks_on_every_size() {
         // Values with many ties (no zeros) and without: the counted ranks give the
         // values of the stable ranks, bit for bit, for every bin size of the rank path.
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
         for n in 1..=RANK_MAX {
             for round in 0..50 {
                 let v: Vec<f64> = (0..n)
@@ -430,19 +435,14 @@ mod tests {
     fn order_statistics_are_the_stable_sort_s_bit_for_bit() {
         // Ties and both signed zeros: min, max and median are those of the standard
         // library's stable sort (by the partial order, -0.0 == 0.0), bit for bit.
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         for n in 1..=RANK_MAX {
             for _ in 0..20 {
                 let v: Vec<f64> = (0..n)
-                    .map(|_| {
-                        state ^= state << 13;
-                        state ^= state >> 7;
-                        state ^= state << 17;
-                        match state % 7 {
-                            0 => 0.0,
-                            1 => -0.0,
-                            k => (k as f64 - 3.5) * 0.25,
-                        }
+                    .map(|_| match next() % 7 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        k => (k as f64 - 3.5) * 0.25,
                     })
                     .collect();
                 let mut want = v.clone();
@@ -468,13 +468,7 @@ mod tests {
         // 191 comparators for 32 inputs (Batcher); on 0/1 inputs of every size m (the
         // zero-one principle, sampled) and on random values it sorts the first m rows.
         assert_eq!(NETWORK.1, 191);
-        let mut state: u64 = 0x51_7cc1_b727_220a;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x51_7cc1_b727_220a);
         for m in 1..=RANK_MAX {
             for round in 0..200 {
                 let mut rows = [[f64::INFINITY; LANES]; RANK_MAX];
@@ -510,13 +504,7 @@ mod tests {
     fn lanes_are_bin_statistics_bit_for_bit() {
         // Ties, both signed zeros, bins of 1..=RANK_MAX values and one of more, one to
         // four bins at once: every statistic's bits are bin_statistics'.
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         for round in 0..3000 {
             let m = 1 + round % LANES;
             let mut values = Vec::new();
