@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -43,9 +43,13 @@ from hexfeat.features.servo import FeatureConfig
 from hexfeat.features.windows import WindowSet, extract_windows
 from hexfeat.models.estimators import TerrainClassifier
 
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
 __all__ = [
     "CLASS_ORDER",
     "SCHEMES",
+    "CVOptions",
     "ConfusionTable",
     "WindowSet",
     "check_labels",
@@ -63,6 +67,22 @@ __all__ = [
 
 #: The two validation schemes, in the order they are run.
 SCHEMES: tuple[str, ...] = ("kfold", "lolo")
+
+
+class CVOptions(TypedDict, total=False):
+    """The options :func:`cross_validate`, :func:`evaluations` and
+    :func:`evaluate_dataset` pass on to :func:`cross_validate_scored`, which documents
+    them and holds their defaults: ``merges`` (``()``), ``k`` (10), ``seed`` (0), ``C``
+    (1.0), ``estimator`` (``None``: :class:`hexfeat.TerrainClassifier`), ``config``
+    (``None``), ``show_progress`` (``None``: on a terminal)."""
+
+    merges: Sequence[str]
+    k: int
+    seed: int
+    C: float
+    estimator: BaseEstimator | None
+    config: FeatureConfig | None
+    show_progress: bool | None
 
 
 def _default_estimator(C: float, config: FeatureConfig | None) -> BaseEstimator:
@@ -107,30 +127,11 @@ def _check_scheme(windows: WindowSet, y: npt.NDArray[np.str_], scheme: str, k: i
 
 
 def cross_validate(
-    windows: WindowSet,
-    scheme: str,
-    *,
-    merges: Sequence[str] = (),
-    k: int = 10,
-    seed: int = 0,
-    C: float = 1.0,
-    estimator: BaseEstimator | None = None,
-    config: FeatureConfig | None = None,
-    show_progress: bool | None = None,
+    windows: WindowSet, scheme: str, **options: Unpack[CVOptions]
 ) -> tuple[npt.NDArray[np.str_], ConfusionTable]:
     """Cross-validated predictions of every window and their confusion table
-    (:func:`cross_validate_scored` without the fold record)."""
-    pred, table, _ = cross_validate_scored(
-        windows,
-        scheme,
-        merges=merges,
-        k=k,
-        seed=seed,
-        C=C,
-        estimator=estimator,
-        config=config,
-        show_progress=show_progress,
-    )
+    (:func:`cross_validate_scored` with the same options, without the fold record)."""
+    pred, table, _ = cross_validate_scored(windows, scheme, **options)
     return pred, table
 
 
@@ -179,28 +180,13 @@ def cross_validate_scored(
 
 
 def evaluations(
-    windows: WindowSet,
-    *,
-    merges: Sequence[str] = (),
-    k: int = 10,
-    seed: int = 0,
-    C: float = 1.0,
-    estimator: BaseEstimator | None = None,
-    show_progress: bool | None = None,
+    windows: WindowSet, **options: Unpack[CVOptions]
 ) -> Iterator[tuple[str, ConfusionTable]]:
     """``(scheme, table)`` of each of :data:`SCHEMES` in turn, as each is computed (so a
-    caller can show the first table before the second is done)."""
+    caller can show the first table before the second is done); ``options`` those of
+    :func:`cross_validate_scored`."""
     for scheme in SCHEMES:
-        _, table = cross_validate(
-            windows,
-            scheme,
-            merges=merges,
-            k=k,
-            seed=seed,
-            C=C,
-            estimator=estimator,
-            show_progress=show_progress,
-        )
+        _, table = cross_validate(windows, scheme, **options)
         yield scheme, table
 
 
@@ -208,31 +194,23 @@ def evaluate_dataset(
     recordings: Sequence[Any],
     out_dir: str | Path | None = None,
     *,
-    merges: Sequence[str] = (),
-    k: int = 10,
-    seed: int = 0,
-    C: float = 1.0,
     windows: WindowSet | None = None,
-    estimator: BaseEstimator | None = None,
-    show_progress: bool | None = None,
+    **options: Unpack[CVOptions],
 ) -> dict[str, ConfusionTable]:
     """Run k-fold and leave-one-location-out validation; optionally save the JSON tables.
 
     Returns ``{"kfold": table, "lolo": table}``. ``windows`` (from
-    :func:`~hexfeat.features.windows.extract_windows`) saves extracting them again. With
-    ``out_dir``, writes ``confusion_<scheme>.json`` there (``_merged`` appended to the
-    names when ``merges`` are given).
+    :func:`~hexfeat.features.windows.extract_windows`) saves extracting them again;
+    ``options`` are those of :func:`cross_validate_scored`. With ``out_dir``, writes
+    ``confusion_<scheme>.json`` there (``_merged`` appended to the names when
+    ``merges`` are given).
     """
     ws = windows
     if ws is None:
-        ws = extract_windows(recordings, show_progress=show_progress)
-    tables = dict(
-        evaluations(
-            ws, merges=merges, k=k, seed=seed, C=C, estimator=estimator, show_progress=show_progress
-        )
-    )
+        ws = extract_windows(recordings, show_progress=options.get("show_progress"))
+    tables = dict(evaluations(ws, **options))
     if out_dir is not None:
-        save_tables(tables, out_dir, suffix=merged_suffix(merges))
+        save_tables(tables, out_dir, suffix=merged_suffix(options.get("merges", ())))
     return tables
 
 
