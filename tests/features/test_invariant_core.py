@@ -279,6 +279,17 @@ def test_bad_blocks_and_windows_are_clear_errors() -> None:
     x[seg.starts[3] + 1, seg.channels.index("pro.curL")] = np.inf
     with pytest.raises(hexfeat.NonFiniteError, match=r"segment 3 \(start"):
         FeatureSet([Demeaned(["pro.cur*"])], rate_hz=100.0).transform(bad_seg)
+    # gravity_aligned names the argument holding a non-finite sample
+    from hexfeat.features import gravity_aligned
+
+    acc = np.tile([0.1, 0.2, 9.8], (20, 1))
+    gyro = np.zeros((20, 3))
+    gyro[7, 1] = np.nan
+    with pytest.raises(hexfeat.NonFiniteError, match="gyro: holds a non-finite"):
+        gravity_aligned(acc, gyro)
+    acc[3, 0] = np.inf
+    with pytest.raises(hexfeat.NonFiniteError, match="accel: holds a non-finite"):
+        gravity_aligned(acc)
     # windows too short for the period features
     with pytest.raises(hexfeat.HexfeatError, match="at least 6 samples"):
         FeatureSet([Demeaned(["pro.curL"])], rate_hz=100.0).native_spec(seg.channels).window(

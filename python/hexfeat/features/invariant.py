@@ -33,7 +33,7 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat._arrays import as_f64, positive_number
-from hexfeat.errors import InputError, ShapeError
+from hexfeat.errors import InputError, NonFiniteError, ShapeError
 from hexfeat.features.channels import Segments
 from hexfeat.features.featureset import Extractor, register_core_extractor, resolve
 from hexfeat.features.period import PERIOD_FEATURES
@@ -81,11 +81,16 @@ def gravity_aligned(accel: Any, gyro: Any = None) -> Array:
     a = as_f64("accel", accel, 2)
     if a.shape[1] != 3 or a.shape[0] < 1:
         raise ShapeError(f"accel: expected shape (N, 3) with N >= 1, got {a.shape}")
+    # the core checks the samples too, but names the columns of its window, not these
+    if not np.isfinite(a).all():
+        raise NonFiniteError("accel: holds a non-finite value")
     x = a
     if gyro is not None:
         w = as_f64("gyro", gyro, 2)
         if w.shape != a.shape:
             raise ShapeError(f"gyro: expected shape {a.shape} (as accel), got {w.shape}")
+        if not np.isfinite(w).all():
+            raise NonFiniteError("gyro: holds a non-finite value")
         x = np.column_stack([a, w])
     out: Array = _native.gravity_aligned(np.ascontiguousarray(x), list(range(x.shape[1])))
     return out
