@@ -17,32 +17,21 @@ channel names ``SENSOR.CHANNEL``; each pattern must match at least one channel, 
 channel matched by several patterns is taken once. The feature vector is the extractors'
 blocks one after another; names are ``CHANNEL.FEATURE`` (``imu.wx.kurtosis``).
 
-Extractors:
+Extractors (each computed by the core; the classes hold the parameters, checks and
+names): :class:`PeriodStats`, Hoffmann et al.'s 19 period features per channel
+(docs/math.md §3); :class:`PhaseBins`, Best et al.'s phase-bin statistics over any
+channel, the phase from the core's gait phase of a reference channel (§1);
+:class:`Spectrum`, Best et al.'s frequency block over any channel (§1);
+:class:`ServoError`, Best et al.'s 660 servo-error features; and the blocks of
+:mod:`hexfeat.features.invariant` (§5).
 
-- :class:`PeriodStats`: Hoffmann et al.'s 19 period features per channel
-  (docs/math.md §3), computed in Rust by :func:`hexfeat.period_features_batch`, one call
-  per recording (the periods run in parallel).
-- :class:`PhaseBins`: Best et al.'s phase-bin statistics (docs/math.md §1, "Gait phase"
-  and "Phase-domain features") over any channel instead of the servo error; the phase
-  comes from the core's :func:`hexfeat.gait_phase` on the reference channel of each
-  segment.
-- :class:`Spectrum`: Best et al.'s frequency block (docs/math.md §1,
-  "Frequency-domain features": Hamming-windowed amplitudes, spectral shape, energy) over
-  any channel.
-
-:class:`PhaseBins` and :class:`Spectrum` run in Rust (``hexfeat_core::phase_bin_block``
-and ``spectrum_block``, the statistics of the servo path over any channel), segment by
-segment; the gait phase of :class:`PhaseBins` is the core's :func:`hexfeat.gait_phase`.
-
-A set of hexfeat's own kinds only (these three, :class:`ServoError` and the blocks of
-:mod:`hexfeat.features.invariant`; exactly these classes, not subclasses) is computed by
-the core in one call per recording (``hexfeat_core::feature_set_segments``: every
-window's ``FeatureSetSpec::window_into``, the windows in parallel, the GIL released),
-bit for bit the extractors' own ``transform``; any error there falls back to the extractors, which
-raise it with its context (the segment, the channel). An extractor of another kind (a
-subclass, or one registered with :func:`register_extractor`) runs its own
-``transform``; :meth:`FeatureSet.native_spec` hands the core its features of one
-window.
+A set of these kinds only (exactly these classes, not subclasses) is computed by the
+core in one call per recording (``hexfeat_core::feature_set_segments``: every window's
+``FeatureSetSpec::window_into``, the windows in parallel, the GIL released), bit for
+bit the extractors' own ``transform``; any error there falls back to the extractors,
+which raise it with its context (the segment, the channel). An extractor of another
+kind (a subclass, or one registered with :func:`register_extractor`) runs its own
+``transform``; :meth:`FeatureSet.native_spec` hands the core its features of one window.
 
 A feature set is a plain dict with :meth:`FeatureSet.to_dict` / :meth:`FeatureSet.from_dict`
 (JSON-safe), so an exported model can carry it and refuse the features of another set
@@ -138,6 +127,30 @@ def _int_at_least(arg: str, value: Any, lo: int, hi: int = MAX_BINS) -> int:
     return int(value)
 
 
+def core_segments(seg: Segments, block: tuple[Any, ...]) -> Array:
+    """The core's ``block`` (``hexfeat_core::Block`` over ``seg``'s channel indices) over
+    every segment in one call (the segments in parallel, the GIL released); a window the
+    core refuses is raised again naming the segment and its start."""
+    spec = _native.FeatureSetSpec([block], len(seg.channels), seg.rate_hz)
+    x = np.ascontiguousarray(seg.x, dtype=np.float64)
+    starts = np.ascontiguousarray(seg.starts, dtype=np.int64)
+    lengths = np.ascontiguousarray(seg.lengths, dtype=np.int64)
+    if not len(starts):
+        return np.empty((0, spec.n_features))
+    try:
+        out: Array = _native.feature_set_segments(spec, x, starts, lengths)
+        return out
+    except HexfeatError:
+        pass
+    # the window that fails, named (the batch's error does not say which)
+    for i, (s, n) in enumerate(zip(starts.tolist(), lengths.tolist(), strict=True)):
+        try:
+            spec.window(np.ascontiguousarray(x[s : s + n]))
+        except HexfeatError as exc:
+            raise type(exc)(f"segment {i} (start {seg.t[s]:.3f} s): {exc}") from None
+    raise AssertionError("unreachable: the batch failed on no window")  # pragma: no cover
+
+
 def resolve(patterns: Sequence[str], channels: Sequence[str]) -> list[str]:
     """The channels matched by ``patterns``: pattern after pattern, each pattern's
     matches in the recording's order, each channel once. A pattern matching nothing is an
@@ -182,31 +195,13 @@ class Extractor:
         return None
 
     def core_transform(self, seg: Segments, chans: list[str]) -> Array:
-        """:meth:`transform` through the core: this extractor's :meth:`native_block`
-        over every segment in one call (the segments in parallel, the GIL released); a
-        window the core refuses is raised again naming the segment and its start."""
+        """:meth:`transform` through the core: :func:`core_segments` of this
+        extractor's :meth:`native_block`."""
         channels = list(seg.channels)
         block = self.native_block([channels.index(c) for c in chans], channels)
         if block is None:
             raise InputError(f"{type(self).__name__}: has no block in the core")
-        spec = _native.FeatureSetSpec([block], len(channels), seg.rate_hz)
-        x = np.ascontiguousarray(seg.x, dtype=np.float64)
-        starts = np.ascontiguousarray(seg.starts, dtype=np.int64)
-        lengths = np.ascontiguousarray(seg.lengths, dtype=np.int64)
-        if not len(starts):
-            return np.empty((0, spec.n_features))
-        try:
-            out: Array = _native.feature_set_segments(spec, x, starts, lengths)
-            return out
-        except HexfeatError:
-            pass
-        # the window that fails, named (the batch's error does not say which)
-        for i, (s, n) in enumerate(zip(starts.tolist(), lengths.tolist(), strict=True)):
-            try:
-                spec.window(np.ascontiguousarray(x[s : s + n]))
-            except HexfeatError as exc:
-                raise type(exc)(f"segment {i} (start {seg.t[s]:.3f} s): {exc}") from None
-        raise AssertionError("unreachable: the batch failed on no window")  # pragma: no cover
+        return core_segments(seg, block)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Extractor) and self.to_dict() == other.to_dict()
@@ -413,13 +408,7 @@ class ServoError(Extractor):
         return [f"servo_error.{n}" for n in self.config(len(g), 100.0).feature_names()]
 
     def transform(self, seg: Segments, chans: list[str]) -> Array:
-        spec = _native.FeatureSetSpec(
-            [self.block_at(seg.channels, seg.rate_hz)], len(seg.channels), seg.rate_hz
-        )
-        out = np.empty((len(seg), spec.n_features))
-        for i, (s, n) in enumerate(zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)):
-            out[i] = spec.window(np.ascontiguousarray(seg.x[s : s + n]))
-        return out
+        return core_segments(seg, self.block_at(seg.channels, seg.rate_hz))
 
     def block_at(self, channels: Sequence[str], rate_hz: float) -> tuple[Any, ...]:
         """This block for the core over a recording with ``channels`` on a grid at
