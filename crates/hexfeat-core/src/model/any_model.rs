@@ -1,34 +1,39 @@
 //! Any exported classifier, and the file of any of them.
 //!
 //! [`AnyModel`] is the linear SVM, the kernel SVM, the Gaussian naive Bayes, the
-//! logistic regression or the gradient-boosted trees behind one [`Classifier`]
+//! logistic regression, the gradient-boosted trees or the per-gait model (one saved
+//! model of another format per gait) behind one [`Classifier`]
 //! ([`AnyModel::classifier`], the one per-format dispatch); [`SavedModel`] is one of
 //! them with the description of its features (config, names, feature set, metadata) and its extras
 //! (calibration, novelty score), read from and written to the model file of its format
 //! (`docs/model-format.md`): `"hexfeat-linear-ovo-svm"` exactly as [`ModelFile`] writes
 //! it, `"hexfeat-kernel-ovo-svm"`, `"hexfeat-gaussian-nb"`,
-//! `"hexfeat-logistic-regression"`, `"hexfeat-gradient-boosting"`. Every format's file
-//! is read through one `assemble` (the predictor, then its extras checked against it).
+//! `"hexfeat-logistic-regression"`, `"hexfeat-gradient-boosting"`, `"hexfeat-per-gait"`.
+//! Every format's file is read through one `assemble` (the predictor, then its extras
+//! checked against it); a per-gait file's models are each read as a file of their own.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::{Error, Result};
 use crate::features::config::FeatureConfig;
 use crate::model::boosting::{GradientBoosting, TreePayload};
-use crate::model::classifier::{Classifier, Label, Scaler};
-use crate::model::extras::{CalibrationPayload, ModelExtras, NoveltyPayload};
-use crate::model::kernel_svm::{Kernel, KernelOvoSvm};
+use crate::model::classifier::{Classifier, Label};
+use crate::model::extras::ModelExtras;
+use crate::model::kernel_svm::KernelOvoSvm;
 use crate::model::logistic::LogisticRegression;
 use crate::model::model_file::{
     check_description, file_format, format_error, load_file, read_bytes, read_document,
     write_document, write_file, ModelFile, BOOSTING_FORMAT, DEFAULT_MAX_BYTES, FORMAT,
-    KERNEL_FORMAT, LOGISTIC_FORMAT, NAIVE_BAYES_FORMAT,
+    KERNEL_FORMAT, LOGISTIC_FORMAT, NAIVE_BAYES_FORMAT, PER_GAIT_FORMAT,
 };
 use crate::model::naive_bayes::{first_max, GaussianNaiveBayes};
+use crate::model::payloads::{
+    description, payload, BoostingPayload, Description, GaitPayload, KernelPayload,
+    LogisticPayload, NaiveBayesPayload, PerGaitPayload, RoutePayload,
+};
+use crate::model::per_gait::{GaitModel, PerGait, Route};
 use crate::model::svm::LinearOvoSvm;
 
 /// One of the exported classifiers.
@@ -39,6 +44,8 @@ pub enum AnyModel {
     NaiveBayes(GaussianNaiveBayes),
     Logistic(LogisticRegression),
     Boosting(GradientBoosting),
+    /// One saved model (of another format) or one class per gait code.
+    PerGait(PerGait<SavedModel>),
 }
 
 impl AnyModel {
@@ -50,6 +57,7 @@ impl AnyModel {
             AnyModel::NaiveBayes(_) => NAIVE_BAYES_FORMAT,
             AnyModel::Logistic(_) => LOGISTIC_FORMAT,
             AnyModel::Boosting(_) => BOOSTING_FORMAT,
+            AnyModel::PerGait(_) => PER_GAIT_FORMAT,
         }
     }
 
@@ -62,6 +70,16 @@ impl AnyModel {
             AnyModel::NaiveBayes(m) => m,
             AnyModel::Logistic(m) => m,
             AnyModel::Boosting(m) => m,
+            AnyModel::PerGait(m) => m,
+        }
+    }
+
+    /// The features the description names: every column but a per-gait model's gait
+    /// column.
+    pub fn described_features(&self) -> usize {
+        match self {
+            AnyModel::PerGait(m) => m.n_gait_features(),
+            other => other.n_features(),
         }
     }
 }
@@ -133,124 +151,6 @@ impl Classifier for AnyModel {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct KernelPayload {
-    classes: Vec<Label>,
-    config: Option<FeatureConfig>,
-    feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    feature_set: Option<serde_json::Value>,
-    scaler: Option<Scaler>,
-    kernel: Kernel,
-    n_support: Vec<usize>,
-    support_vectors: Vec<Vec<f64>>,
-    dual_coef: Vec<Vec<f64>>,
-    intercept: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    novelty: Option<NoveltyPayload>,
-    metadata: BTreeMap<String, String>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct NaiveBayesPayload {
-    classes: Vec<Label>,
-    config: Option<FeatureConfig>,
-    feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    feature_set: Option<serde_json::Value>,
-    scaler: Option<Scaler>,
-    theta: Vec<Vec<f64>>,
-    var: Vec<Vec<f64>>,
-    class_prior: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    novelty: Option<NoveltyPayload>,
-    metadata: BTreeMap<String, String>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct LogisticPayload {
-    classes: Vec<Label>,
-    config: Option<FeatureConfig>,
-    feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    feature_set: Option<serde_json::Value>,
-    scaler: Option<Scaler>,
-    coef: Vec<Vec<f64>>,
-    intercept: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    novelty: Option<NoveltyPayload>,
-    metadata: BTreeMap<String, String>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct BoostingPayload {
-    classes: Vec<Label>,
-    config: Option<FeatureConfig>,
-    feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    feature_set: Option<serde_json::Value>,
-    scaler: Option<Scaler>,
-    baseline: Vec<f64>,
-    trees: Vec<TreePayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    novelty: Option<NoveltyPayload>,
-    metadata: BTreeMap<String, String>,
-}
-
-/// What every format's file holds besides its predictor.
-struct Description {
-    config: Option<FeatureConfig>,
-    feature_names: Vec<String>,
-    feature_set: Option<serde_json::Value>,
-    calibration: Option<CalibrationPayload>,
-    novelty: Option<NoveltyPayload>,
-    metadata: BTreeMap<String, String>,
-}
-
-/// The [`Description`] fields of a payload `$m` (moved out).
-macro_rules! description {
-    ($m:ident) => {
-        Description {
-            config: $m.config,
-            feature_names: $m.feature_names,
-            feature_set: $m.feature_set,
-            calibration: $m.calibration,
-            novelty: $m.novelty,
-            metadata: $m.metadata,
-        }
-    };
-}
-
-/// A payload of `$kind` with the description of `$d` and the predictor's own fields.
-macro_rules! payload {
-    ($kind:ident, $d:expr, $model:expr, { $($field:ident: $value:expr),* $(,)? }) => {{
-        let (calibration, novelty) = $d.extras.payloads();
-        $kind {
-            classes: $model.classes().to_vec(),
-            config: $d.config.clone(),
-            feature_names: $d.feature_names.clone(),
-            feature_set: $d.feature_set.clone(),
-            scaler: $model.scaler().cloned(),
-            $($field: $value,)*
-            calibration,
-            novelty,
-            metadata: $d.metadata.clone(),
-        }
-    }};
-}
-
 /// The saved model of a file's predictor (built by `model`) and description: the
 /// extras checked against the predictor, every error a format error of `path`.
 fn assemble(path: &str, model: Result<AnyModel>, d: Description) -> Result<SavedModel> {
@@ -285,6 +185,194 @@ fn join(field: &str, rows: Vec<Vec<f64>>, width: usize, path: &str) -> Result<Ve
         ));
     }
     Ok(rows.concat())
+}
+
+/// A gait's model of a per-gait file: `model` (the whole document of another
+/// format, read as a file of its own) or `constant`, exactly one; errors name `field`.
+fn read_route(
+    field: &str,
+    model: Option<serde_json::Value>,
+    constant: Option<Label>,
+) -> Result<Route<SavedModel>> {
+    match (model, constant) {
+        (Some(doc), None) => {
+            let inner = serde_json::to_vec(&doc)
+                .map_err(|e| e.to_string())
+                .and_then(|bytes| {
+                    SavedModel::from_slice(&bytes, field).map_err(|e| match e {
+                        Error::ModelFormat { reason, .. } => reason,
+                        other => other.to_string(),
+                    })
+                })
+                .map_err(|reason| Error::model(&format!("{field}.model"), reason))?;
+            if matches!(inner.model, AnyModel::PerGait(_)) {
+                return Err(Error::model(
+                    &format!("{field}.model"),
+                    "a per-gait model cannot hold another per-gait model",
+                ));
+            }
+            Ok(Route::Model(inner))
+        }
+        (None, Some(c)) => Ok(Route::Constant(c)),
+        (Some(_), Some(_)) => Err(Error::model(
+            field,
+            "give a \"model\" or a \"constant\" (the one class of a gait), not both",
+        )),
+        (None, None) => Err(Error::model(
+            field,
+            "expected a \"model\" (a model file of another format) or a \"constant\" (the one class of a gait)",
+        )),
+    }
+}
+
+/// The first difference between gait model `field`'s description and the per-gait
+/// model's, as an error naming the field.
+fn check_same_description(
+    field: &str,
+    inner: &SavedModel,
+    config: Option<&FeatureConfig>,
+    names: &[String],
+    feature_set: Option<&serde_json::Value>,
+) -> Result<()> {
+    if inner.feature_names != names {
+        let i = (0..names.len().max(inner.feature_names.len()))
+            .find(|&i| inner.feature_names.get(i) != names.get(i))
+            .unwrap_or(0);
+        return Err(Error::model(
+            &format!("{field}.feature_names"),
+            format!(
+                "feature {i} is {:?}, the per-gait model's is {:?} (every gait's model names the same features)",
+                inner.feature_names.get(i),
+                names.get(i)
+            ),
+        ));
+    }
+    if inner.config.as_ref() != config {
+        return Err(Error::model(
+            &format!("{field}.config"),
+            "differs from the per-gait model's config",
+        ));
+    }
+    if inner.feature_set.as_ref() != feature_set {
+        return Err(Error::model(
+            &format!("{field}.feature_set"),
+            "differs from the per-gait model's feature_set",
+        ));
+    }
+    Ok(())
+}
+
+/// A per-gait model's file payload.
+fn per_gait_payload(d: &SavedModel, m: &PerGait<SavedModel>) -> Result<PerGaitPayload> {
+    let doc = |inner: &SavedModel| -> Result<serde_json::Value> {
+        serde_json::from_str(&inner.to_json()?).map_err(|e| format_error("", e.to_string()))
+    };
+    let route = |r: &Route<SavedModel>| -> Result<(Option<serde_json::Value>, Option<Label>)> {
+        Ok(match r {
+            Route::Model(inner) => (Some(doc(inner)?), None),
+            Route::Constant(c) => (None, Some(c.clone())),
+        })
+    };
+    let mut gaits = Vec::new();
+    for (gait, r) in m.gaits() {
+        let (model, constant) = route(r)?;
+        gaits.push(GaitPayload {
+            gait,
+            model,
+            constant,
+        });
+    }
+    let pooled = match m.pooled() {
+        Some(r) => {
+            let (model, constant) = route(r)?;
+            Some(RoutePayload { model, constant })
+        }
+        None => None,
+    };
+    Ok(PerGaitPayload {
+        classes: m.classes().to_vec(),
+        config: d.config.clone(),
+        feature_names: d.feature_names.clone(),
+        feature_set: d.feature_set.clone(),
+        gait_column: m.gait_column(),
+        gaits,
+        pooled,
+        metadata: d.metadata.clone(),
+    })
+}
+
+/// The saved model of a per-gait file's payload (its classes checked against the
+/// union of its gaits').
+fn read_per_gait(m: PerGaitPayload) -> Result<SavedModel> {
+    let mut gaits = Vec::with_capacity(m.gaits.len());
+    for (i, g) in m.gaits.into_iter().enumerate() {
+        gaits.push((
+            g.gait,
+            read_route(&format!("gaits[{i}]"), g.model, g.constant)?,
+        ));
+    }
+    let pooled = m
+        .pooled
+        .map(|p| read_route("pooled", p.model, p.constant))
+        .transpose()?;
+    let saved = SavedModel::per_gait(
+        m.gait_column,
+        gaits,
+        pooled,
+        m.config,
+        m.feature_names,
+        m.feature_set,
+        m.metadata,
+    )?;
+    if saved.model.classes() != m.classes.as_slice() {
+        return Err(Error::model(
+            "classes",
+            format!(
+                "the file lists {:?}, its gaits' models and constants give {:?}",
+                m.classes,
+                saved.model.classes()
+            ),
+        ));
+    }
+    Ok(saved)
+}
+
+impl Classifier for SavedModel {
+    fn classes(&self) -> &[Label] {
+        self.model.classes()
+    }
+    fn n_features(&self) -> usize {
+        self.model.n_features()
+    }
+    fn n_scores(&self) -> usize {
+        self.model.n_scores()
+    }
+    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.model.scores(x)
+    }
+    fn choose(&self, scores: &[f64]) -> usize {
+        self.model.choose(scores)
+    }
+    fn scores_are_proba(&self) -> bool {
+        self.model.scores_are_proba()
+    }
+    fn class_of(&self, x: &[f64], scores: &[f64]) -> Result<usize> {
+        self.model.class_of(x, scores)
+    }
+    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+        self.model.predict_indices(x)
+    }
+}
+
+/// A gait's model gives the probabilities of [`SavedModel::predict_proba`]: its own or
+/// its calibration map's.
+impl GaitModel for SavedModel {
+    fn has_probabilities(&self) -> bool {
+        self.extras.calibration.is_some() || self.model.scores_are_proba()
+    }
+    fn probabilities(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.predict_proba(x)
+    }
 }
 
 /// A classifier with what its features mean: the unit of a model file.
@@ -325,7 +413,7 @@ impl SavedModel {
         metadata: BTreeMap<String, String>,
     ) -> Result<Self> {
         check_description(
-            model.n_features(),
+            model.described_features(),
             config.as_ref(),
             &feature_names,
             feature_set.as_ref(),
@@ -340,8 +428,67 @@ impl SavedModel {
         })
     }
 
-    /// The same model carrying `extras`, checked against the predictor.
+    /// A per-gait model: rows of the described features with the gait code inserted at
+    /// `gait_column`, each routed to its gait's model (which must all describe their
+    /// features as `config`, `feature_names`, `feature_set` do) or constant, codes no
+    /// gait has to `pooled` (none: an error). Errors name the field (`gaits[i].model`,
+    /// `gaits[i].gait`, `gait_column`, ...).
+    #[allow(clippy::too_many_arguments)]
+    pub fn per_gait(
+        gait_column: usize,
+        gaits: Vec<(f64, Route<SavedModel>)>,
+        pooled: Option<Route<SavedModel>>,
+        config: Option<FeatureConfig>,
+        feature_names: Vec<String>,
+        feature_set: Option<serde_json::Value>,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<Self> {
+        let fields = gaits
+            .iter()
+            .enumerate()
+            .map(|(i, (_, r))| (format!("gaits[{i}].model"), r))
+            .chain(pooled.as_ref().map(|r| ("pooled.model".to_string(), r)));
+        for (field, r) in fields {
+            if let Route::Model(inner) = r {
+                if matches!(inner.model, AnyModel::PerGait(_)) {
+                    return Err(Error::model(
+                        &field,
+                        "a per-gait model cannot hold another per-gait model",
+                    ));
+                }
+                check_same_description(
+                    &field,
+                    inner,
+                    config.as_ref(),
+                    &feature_names,
+                    feature_set.as_ref(),
+                )?;
+            }
+        }
+        let model = PerGait::new(gait_column, feature_names.len(), gaits, pooled)?;
+        SavedModel::new(
+            AnyModel::PerGait(model),
+            config,
+            feature_names,
+            feature_set,
+            metadata,
+        )
+    }
+
+    /// The same model carrying `extras`, checked against the predictor (a per-gait
+    /// model carries none of its own: each gait's model carries its own).
     pub fn with_extras(mut self, extras: ModelExtras) -> Result<Self> {
+        if matches!(self.model, AnyModel::PerGait(_)) && extras != ModelExtras::default() {
+            let field = if extras.calibration.is_some() {
+                "calibration"
+            } else {
+                "novelty"
+            };
+            return Err(Error::model(
+                field,
+                "a per-gait model carries no calibration map or novelty score of its own; give each gait's model its own",
+            ));
+        }
         extras.check(&self.model)?;
         self.extras = extras;
         Ok(self)
@@ -403,6 +550,7 @@ impl SavedModel {
                 });
                 write_document(BOOSTING_FORMAT, &p)
             }
+            AnyModel::PerGait(m) => write_document(PER_GAIT_FORMAT, &per_gait_payload(d, m)?),
         }
     }
 
@@ -460,6 +608,10 @@ impl SavedModel {
                     .and_then(|t| GradientBoosting::new(m.classes, f, m.baseline, t, m.scaler));
                 assemble(path, gb.map(AnyModel::Boosting), description!(m))
             }
+            PER_GAIT_FORMAT => {
+                let m: PerGaitPayload = read_document(bytes, path)?;
+                read_per_gait(m).map_err(|e| format_error(path, e.to_string()))
+            }
             _ => Ok(ModelFile::from_checked_slice(bytes, path)?.into()),
         }
     }
@@ -483,212 +635,4 @@ impl SavedModel {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn kernel() -> SavedModel {
-        let svm = KernelOvoSvm::new(
-            vec![Label::Int(1), Label::Int(2), Label::Int(5)],
-            2,
-            Kernel::Rbf { gamma: 0.3 },
-            vec![0.1, 1.0 / 3.0, -2.5e-300, 7.0, 1e300, -0.0, 0.5, 0.25],
-            vec![1, 2, 1],
-            vec![0.5, -0.25, 1.5, 2.0, 0.1, 0.2, -0.3, 0.4],
-            vec![0.5, -1.25, std::f64::consts::PI],
-            Some(Scaler {
-                mean: vec![1.0, 2.0],
-                scale: vec![0.5, 3.0],
-            }),
-        )
-        .unwrap();
-        let fs = serde_json::json!({"format": "hexfeat.featureset", "names": ["a", "b"]});
-        SavedModel::new(
-            AnyModel::Kernel(svm),
-            None,
-            vec!["a".into(), "b".into()],
-            Some(fs),
-            BTreeMap::new(),
-        )
-        .unwrap()
-    }
-
-    fn bayes() -> SavedModel {
-        let nb = GaussianNaiveBayes::new(
-            vec![Label::Str("x".into()), Label::Str("y".into())],
-            2,
-            vec![0.1, 0.2, 1e-300, 3.0],
-            vec![1.0 / 7.0, 2.0, 3.0, 4.0],
-            vec![0.3, 0.7],
-            None,
-        )
-        .unwrap();
-        SavedModel::new(
-            AnyModel::NaiveBayes(nb),
-            None,
-            vec!["f0".into(), "f1".into()],
-            None,
-            BTreeMap::from([("k".to_string(), "v".to_string())]),
-        )
-        .unwrap()
-    }
-
-    fn boosting() -> SavedModel {
-        use crate::model::boosting::{Tree, TreeArrays};
-        let tree = |v: f64| {
-            Tree::new(
-                TreeArrays {
-                    feature: vec![1, 0, 0],
-                    threshold: vec![f64::INFINITY, 0.0, 0.0],
-                    missing_left: vec![false, false, false],
-                    left: vec![1, 0, 0],
-                    right: vec![2, 0, 0],
-                    value: vec![0.0, v, -v / 3.0],
-                    is_leaf: vec![false, true, true],
-                },
-                2,
-                "t",
-            )
-            .unwrap()
-        };
-        let gb = GradientBoosting::new(
-            vec![Label::Int(0), Label::Int(1), Label::Int(2)],
-            2,
-            vec![0.1, -0.2, 1.0 / 3.0],
-            vec![
-                tree(0.1),
-                tree(0.2),
-                tree(-0.7),
-                tree(1e-300),
-                tree(0.5),
-                tree(2.0),
-            ],
-            None,
-        )
-        .unwrap();
-        SavedModel::new(
-            AnyModel::Boosting(gb),
-            None,
-            vec!["a".into(), "b".into()],
-            None,
-            BTreeMap::new(),
-        )
-        .unwrap()
-    }
-
-    #[test]
-    fn boosting_files_carry_infinite_thresholds() {
-        let m = boosting();
-        let text = m.to_json().unwrap();
-        assert!(text.contains("\"inf\""), "{text}");
-        let back = SavedModel::from_json(&text, "mem").unwrap();
-        assert_eq!(back, m);
-        let x = [0.0, f64::NAN, 1.0, 5.0];
-        assert_eq!(back.predict_proba(&x).unwrap(), m.model.scores(&x).unwrap());
-        let bad = text.replacen("\"inf\"", "\"huge\"", 1);
-        let e = SavedModel::from_json(&bad, "f").unwrap_err();
-        assert!(e.to_string().contains("threshold"), "{e}");
-    }
-
-    #[test]
-    fn every_format_round_trips_exactly() {
-        for m in [kernel(), bayes(), boosting()] {
-            let text = m.to_json().unwrap();
-            assert_eq!(SavedModel::from_json(&text, "mem").unwrap(), m);
-        }
-        let lin = LinearOvoSvm::new(
-            vec![Label::Int(0), Label::Int(1)],
-            1,
-            vec![0.5],
-            vec![0.1],
-            None,
-        )
-        .unwrap();
-        let mf = ModelFile::new(lin, None, vec!["x".into()], BTreeMap::new()).unwrap();
-        let text = mf.to_json().unwrap();
-        assert!(
-            !text.contains("feature_set"),
-            "v1 files are written as before"
-        );
-        let any = SavedModel::from_json(&text, "mem").unwrap();
-        assert_eq!(any.to_json().unwrap(), text);
-        assert!(matches!(any.model, AnyModel::Linear(_)));
-    }
-
-    #[test]
-    fn edited_and_inconsistent_files_are_errors() {
-        let text = kernel().to_json().unwrap();
-        let e = SavedModel::from_json(&text.replacen("0.3", "0.4", 1), "f").unwrap_err();
-        assert!(e.to_string().contains("checksum"), "{e}");
-        let e = SavedModel::from_json(&text[..text.len() - 10], "f").unwrap_err();
-        assert!(e.to_string().contains("truncated"), "{e}");
-        let e = ModelFile::from_json(&text, "f").unwrap_err();
-        assert!(e.to_string().contains("load_model"), "{e}");
-        let other = text.replacen(KERNEL_FORMAT, "hexfeat-forest", 1);
-        let e = SavedModel::from_json(&other, "f").unwrap_err();
-        assert!(e.to_string().contains("\"hexfeat-forest\""), "{e}");
-        let e = SavedModel::new(
-            bayes().model,
-            None,
-            vec!["f0".into()],
-            None,
-            BTreeMap::new(),
-        )
-        .unwrap_err();
-        assert!(e.to_string().starts_with("feature_names"), "{e}");
-        let e = SavedModel::new(
-            bayes().model,
-            None,
-            vec!["f0".into(), "f1".into()],
-            Some(serde_json::json!([1])),
-            BTreeMap::new(),
-        )
-        .unwrap_err();
-        assert!(e.to_string().starts_with("feature_set"), "{e}");
-    }
-
-    #[test]
-    fn extras_round_trip_and_hostile_extras_name_the_field() {
-        let cal = r#"{"method": "logistic", "coef": [[1.5, -0.5, 0.0], [0.25, 2.0, 0.0], [0.0, 1.0, 0.5]], "intercept": [0.1, 0.2, 0.3]}"#;
-        let nov = r#"{"method": "loglik", "mean": [1.0, 2.0], "scale": [0.5, 3.0], "theta": [[0.0, 1.0], [1.0, 0.0]], "var": [[1.0, 2.0], [0.5, 1.0]], "class_prior": [0.4, 0.6], "threshold": 3.25}"#;
-        let m = kernel();
-        let extras = ModelExtras::from_json(Some(cal), Some(nov), &m.model).unwrap();
-        let m = m.with_extras(extras).unwrap();
-        let text = m.to_json().unwrap();
-        let back = SavedModel::from_json(&text, "mem").unwrap();
-        assert_eq!(back, m);
-        let x = [0.5, 1.5, -1.0, 2.0];
-        let p = back.predict_proba(&x).unwrap();
-        assert!(p
-            .chunks(3)
-            .all(|r| (r.iter().sum::<f64>() - 1.0).abs() < 1e-15));
-        assert_eq!(back.novelty_score(&x).unwrap().len(), 2);
-        // a calibration of the wrong width, a negative variance: errors naming the field
-        let wide = cal.replace("[1.5, -0.5, 0.0]", "[1.5, -0.5, 0.0, 1.0]");
-        let e = ModelExtras::from_json(Some(&wide), None, &m.model).unwrap_err();
-        assert!(e.to_string().starts_with("calibration.coef"), "{e}");
-        let neg = nov.replace("[0.5, 1.0]", "[0.5, -1.0]");
-        let e = ModelExtras::from_json(None, Some(&neg), &m.model).unwrap_err();
-        assert!(e.to_string().starts_with("novelty.var"), "{e}");
-        // no calibration: an SVM has no probabilities; naive Bayes has its own
-        assert!(kernel().predict_proba(&x).is_err());
-        assert_eq!(
-            bayes().predict_proba(&x).unwrap(),
-            bayes().model.scores(&x).unwrap()
-        );
-    }
-
-    #[test]
-    fn any_model_predicts_through_the_trait() {
-        let m = bayes().model;
-        let x = [0.0, 0.0, 5.0, 5.0];
-        let AnyModel::NaiveBayes(nb) = &m else {
-            unreachable!()
-        };
-        assert_eq!(
-            Classifier::predict_indices(&m, &x).unwrap(),
-            nb.predict_indices(&x).unwrap()
-        );
-        assert_eq!(m.scores(&x).unwrap(), nb.predict_proba(&x).unwrap());
-        assert_eq!(m.n_scores(), 2);
-    }
-}
+mod tests;

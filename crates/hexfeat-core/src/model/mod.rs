@@ -9,6 +9,8 @@
 //!   [`boosting`] (gradient-boosted trees): the predictors;
 //! - [`extras`]: a calibration map and a novelty score a model file may carry;
 //! - [`model_file`]: the linear SVM's file and the shared envelope (`docs/model-format.md`);
+//! - [`per_gait`]: one classifier per gait, rows routed by their gait code;
+//! - `payloads`: the files' payloads of the predictors but the linear SVM's;
 //! - [`any_model`]: any model file, any predictor ([`any_model::SavedModel`]).
 
 pub mod any_model;
@@ -19,5 +21,7 @@ pub mod kernel_svm;
 pub mod logistic;
 pub mod model_file;
 pub mod naive_bayes;
+pub(crate) mod payloads;
+pub mod per_gait;
 pub mod svm;
 mod validate;

@@ -62,13 +62,16 @@ pub const NAIVE_BAYES_FORMAT: &str = "hexfeat-gaussian-nb";
 pub const LOGISTIC_FORMAT: &str = "hexfeat-logistic-regression";
 /// The `format` string of a gradient-boosted trees model file.
 pub const BOOSTING_FORMAT: &str = "hexfeat-gradient-boosting";
+/// The `format` string of a per-gait model file (one model of another format per gait).
+pub const PER_GAIT_FORMAT: &str = "hexfeat-per-gait";
 /// Every format this build reads.
-pub const FORMATS: [&str; 5] = [
+pub const FORMATS: [&str; 6] = [
     FORMAT,
     KERNEL_FORMAT,
     NAIVE_BAYES_FORMAT,
     LOGISTIC_FORMAT,
     BOOSTING_FORMAT,
+    PER_GAIT_FORMAT,
 ];
 /// The file version this build writes and reads (for every format).
 pub const VERSION: u64 = 1;
