@@ -1,20 +1,13 @@
 //! Binding of the gradient-boosted trees predictor (`hexfeat.GradientBoostedTrees`
 //! wraps it).
 
-use std::collections::BTreeMap;
-
 use hexfeat_core::{AnyModel, GradientBoosting, SavedModel, Tree, TreeArrays};
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use crate::args::{release_gil, slice};
 use crate::errors::{shape_error, BindResult};
-use crate::features::PyFeatureConfig;
-use crate::model_common::{
-    describe, labels_from_py, matrix, model_pymethods, scaler_from, wrong_kind,
-};
+use crate::model_common::{labels_from_py, matrix, model_pymethods};
 
 /// A `HistGradientBoostingClassifier` with its scaler and feature description (private;
 /// `hexfeat.GradientBoostedTrees` wraps it).
@@ -25,27 +18,19 @@ pub struct PyGradientBoostedTrees {
 }
 
 impl PyGradientBoostedTrees {
-    pub(crate) fn from_saved(saved: SavedModel, path: &str) -> BindResult<Self> {
-        match &saved.model {
-            AnyModel::Boosting(gb) => Ok(PyGradientBoostedTrees {
-                gb: gb.clone(),
-                saved,
-            }),
-            _ => Err(wrong_kind(
-                path,
-                hexfeat_core::model::model_file::BOOSTING_FORMAT,
-                &saved,
-            )),
-        }
-    }
-
-    pub(crate) fn saved(&self) -> &SavedModel {
-        &self.saved
-    }
-
-    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
-        self.gb.check_width(x.shape()[1])?;
-        Ok((x.shape()[0], slice("X", x)?))
+    /// A `(n, cols)` matrix of `f` (a core method over row-major `X`) of `X`, the GIL
+    /// released by the trees' work.
+    fn per_row<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+        cols: usize,
+        f: fn(&GradientBoosting, &[f64]) -> hexfeat_core::Result<Vec<f64>>,
+    ) -> BindResult<Bound<'py, PyArray2<f64>>> {
+        let (rows, xs) = self.rows(&x)?;
+        let gb = &self.gb;
+        let out = release_gil(py, rows.saturating_mul(gb.n_trees()), || f(gb, xs))?;
+        matrix(py, "X", rows, cols, out)
     }
 }
 
@@ -104,57 +89,40 @@ model_pymethods! {
     PyGradientBoostedTrees {
         description: saved,
         model: gb,
-        from_saved: from_saved,
+        saved: AnyModel::Boosting => BOOSTING_FORMAT,
         row_cost: n_trees,
-    }
-
-    #[new]
-    #[pyo3(signature = (classes, n_features, baseline, n_nodes, feature, threshold, missing_left, left, right, value, is_leaf, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        classes: &Bound<'_, PyAny>,
-        n_features: usize,
-        baseline: PyReadonlyArray1<'_, f64>,
-        n_nodes: Vec<usize>,
-        feature: PyReadonlyArray1<'_, u32>,
-        threshold: PyReadonlyArray1<'_, f64>,
-        missing_left: PyReadonlyArray1<'_, u8>,
-        left: PyReadonlyArray1<'_, u32>,
-        right: PyReadonlyArray1<'_, u32>,
-        value: PyReadonlyArray1<'_, f64>,
-        is_leaf: PyReadonlyArray1<'_, u8>,
-        scaler_mean: Option<PyReadonlyArray1<'_, f64>>,
-        scaler_scale: Option<PyReadonlyArray1<'_, f64>>,
-        config: Option<&PyFeatureConfig>,
-        feature_names: Option<Vec<String>>,
-        feature_set: Option<&str>,
-        metadata: Option<BTreeMap<String, String>>,
-    ) -> BindResult<Self> {
-        let classes = labels_from_py(classes)?;
-        let nodes = Nodes {
-            feature: slice("feature", &feature)?,
-            threshold: slice("threshold", &threshold)?,
-            missing_left: slice("missing_left", &missing_left)?,
-            left: slice("left", &left)?,
-            right: slice("right", &right)?,
-            value: slice("value", &value)?,
-            is_leaf: slice("is_leaf", &is_leaf)?,
-        };
-        let gb = GradientBoosting::new(
-            classes,
-            n_features,
-            slice("baseline", &baseline)?.to_vec(),
-            trees(&nodes, &n_nodes, n_features)?,
-            scaler_from(scaler_mean, scaler_scale)?,
-        )?;
-        let saved = describe(
-            AnyModel::Boosting(gb.clone()),
-            config,
-            feature_names,
-            feature_set,
-            metadata,
-        )?;
-        Ok(PyGradientBoostedTrees { saved, gb })
+        new(
+            classes: &Bound<'_, PyAny>,
+            n_features: usize,
+            baseline: PyReadonlyArray1<'_, f64>,
+            n_nodes: Vec<usize>,
+            feature: PyReadonlyArray1<'_, u32>,
+            threshold: PyReadonlyArray1<'_, f64>,
+            missing_left: PyReadonlyArray1<'_, u8>,
+            left: PyReadonlyArray1<'_, u32>,
+            right: PyReadonlyArray1<'_, u32>,
+            value: PyReadonlyArray1<'_, f64>,
+            is_leaf: PyReadonlyArray1<'_, u8>,
+        ) |scaler| {
+            let classes = labels_from_py(classes)?;
+            let nodes = Nodes {
+                feature: slice("feature", &feature)?,
+                threshold: slice("threshold", &threshold)?,
+                missing_left: slice("missing_left", &missing_left)?,
+                left: slice("left", &left)?,
+                right: slice("right", &right)?,
+                value: slice("value", &value)?,
+                is_leaf: slice("is_leaf", &is_leaf)?,
+            };
+            GradientBoosting::new(
+                classes,
+                n_features,
+                slice("baseline", &baseline)?.to_vec(),
+                trees(&nodes, &n_nodes, n_features)?,
+                scaler,
+            )
+            .map(AnyModel::Boosting)
+        },
     }
 
     #[getter]
@@ -186,12 +154,7 @@ model_pymethods! {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let gb = &self.gb;
-        let d = release_gil(py, rows.saturating_mul(gb.n_trees()), || {
-            gb.decision_function(xs)
-        })?;
-        matrix(py, "X", rows, gb.n_decisions(), d)
+        self.per_row(py, x, self.gb.n_decisions(), GradientBoosting::decision_function)
     }
 
     /// Class probabilities `(n, n_classes)` of `X`.
@@ -200,11 +163,6 @@ model_pymethods! {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> BindResult<Bound<'py, PyArray2<f64>>> {
-        let (rows, xs) = self.rows(&x)?;
-        let gb = &self.gb;
-        let p = release_gil(py, rows.saturating_mul(gb.n_trees()), || {
-            gb.predict_proba(xs)
-        })?;
-        matrix(py, "X", rows, gb.classes().len(), p)
+        self.per_row(py, x, self.gb.classes().len(), GradientBoosting::predict_proba)
     }
 }

@@ -4,6 +4,7 @@
 //! Python exceptions of `hexfeat.errors`, and release the GIL for heavy work.
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod any_model;
 mod args;
 mod boosting;
 mod channel_blocks;
@@ -16,6 +17,7 @@ mod leveling;
 mod logistic;
 mod model_common;
 mod models;
+mod per_gait;
 mod period;
 mod streaming;
 mod svm;
@@ -25,6 +27,8 @@ use pyo3::prelude::*;
 
 #[pymodule]
 mod _native {
+    #[pymodule_export]
+    use super::any_model::{load_model_py, model_from_json_py, model_with_extras_py};
     #[pymodule_export]
     use super::boosting::PyGradientBoostedTrees;
     #[pymodule_export]
@@ -48,10 +52,9 @@ mod _native {
     #[pymodule_export]
     use super::logistic::PyLogisticRegression;
     #[pymodule_export]
-    use super::models::{
-        load_model_py, model_from_json_py, model_with_extras_py, PyGaussianNaiveBayes,
-        PyKernelOvoSvm,
-    };
+    use super::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
+    #[pymodule_export]
+    use super::per_gait::PyPerGaitModel;
     #[pymodule_export]
     use super::period::{
         period_feature_names_py, period_features_batch_py, period_features_fast_py,

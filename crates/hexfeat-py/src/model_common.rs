@@ -21,8 +21,16 @@ use crate::features::PyFeatureConfig;
 /// `description` names the field holding the description and the file (a [`SavedModel`]
 /// or a [`ModelFile`]: both have the fields `config`, `feature_names`, `feature_set`,
 /// `metadata` and a `to_json`); `model` is the path to the core model (with `classes()`,
-/// `n_features()` and `scaler()`). With `from_saved`, the class's constructor from a
-/// [`SavedModel`], `from_json` and `load` are added too. The prediction methods
+/// `n_features()`, `scaler()` and `check_width`). A `rows(x)` helper (the row count and
+/// data of a 2-D `X` of the model's width) is added to the class. With
+/// `saved: AnyModel::Variant => FORMAT` (a class over a [`SavedModel`], `model` one
+/// field), the class gets `from_saved` (its constructor from a saved model of that
+/// variant; another is an error naming the format `FORMAT`), `saved()`, `from_json` and
+/// `load`; with also `new(args...) |scaler| body`, its `#[new]`: `args` (`name: Type`
+/// or `name: Type = value`, one token), then the arguments every model takes (`scaler_mean`,
+/// `scaler_scale`, `config`, `feature_names`, `feature_set`, `metadata`), the body
+/// building the core model as its [`AnyModel`] variant (a `hexfeat_core::Result`) from
+/// `args` and the checked scaler bound to `scaler`. The prediction methods
 /// (`predict_indices`, `predict_index`, `predict_one`) use the core model's
 /// `check_width`, `predict_indices` and [`PredictOne::predict_one`] (a model's own
 /// `predict_one` shadows the trait's); `row_cost`, a method of the core model giving the
@@ -32,26 +40,94 @@ macro_rules! model_pymethods {
     (
         $class:ident {
             description: $desc:ident,
-            model: $($model:ident).+
-            $(, from_saved: $from_saved:ident)?
-            $(, row_cost: $cost:ident)? $(,)?
+            model: $model:ident $(. $sub:ident)*
+            $(, saved: AnyModel::$variant:ident => $format:ident)?
+            $(, row_cost: $cost:ident)?
+            $(, new($($arg:ident: $ty:ty $(= $default:tt)?),* $(,)?) |$scaler:ident| $body:block)?
+            $(,)?
         }
         $($methods:tt)*
     ) => {
+        impl $class {
+            /// The row count and data of a 2-D feature argument `X` of the model's width.
+            #[allow(dead_code)]
+            fn rows<'a>(
+                &self,
+                x: &'a ::numpy::PyReadonlyArray2<'_, f64>,
+            ) -> $crate::errors::BindResult<(usize, &'a [f64])> {
+                use ::numpy::PyUntypedArrayMethods;
+                self.$model$(.$sub)*.check_width(x.shape()[1])?;
+                Ok((x.shape()[0], $crate::args::slice("X", x)?))
+            }
+
+            $(
+            /// The Python object of a saved model of this class's variant.
+            pub(crate) fn from_saved(
+                saved: ::hexfeat_core::SavedModel,
+                path: &str,
+            ) -> $crate::errors::BindResult<Self> {
+                match &saved.model {
+                    ::hexfeat_core::AnyModel::$variant(m) => Ok($class {
+                        $model: m.clone(),
+                        $desc: saved,
+                    }),
+                    _ => Err($crate::model_common::wrong_kind(
+                        path,
+                        ::hexfeat_core::model::model_file::$format,
+                        &saved,
+                    )),
+                }
+            }
+
+            /// The saved model (the predictor with its description and extras).
+            #[allow(dead_code)]
+            pub(crate) fn saved(&self) -> &::hexfeat_core::SavedModel {
+                &self.$desc
+            }
+            )?
+        }
+
         #[::pyo3::pymethods]
         impl $class {
+            $(
+            #[new]
+            #[pyo3(signature = ($($arg $(= $default)?,)* scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
+            #[allow(clippy::too_many_arguments)]
+            fn new(
+                $($arg: $ty,)*
+                scaler_mean: Option<::numpy::PyReadonlyArray1<'_, f64>>,
+                scaler_scale: Option<::numpy::PyReadonlyArray1<'_, f64>>,
+                config: Option<&$crate::features::PyFeatureConfig>,
+                feature_names: Option<Vec<String>>,
+                feature_set: Option<&str>,
+                metadata: Option<::std::collections::BTreeMap<String, String>>,
+            ) -> $crate::errors::BindResult<Self> {
+                let $scaler = $crate::model_common::scaler_from(scaler_mean, scaler_scale)?;
+                let model: ::hexfeat_core::AnyModel =
+                    (|| -> $crate::errors::BindResult<_> { Ok($body?) })()?;
+                let saved = $crate::model_common::describe(
+                    model,
+                    config,
+                    feature_names,
+                    feature_set,
+                    metadata,
+                )?;
+                Self::from_saved(saved, "<new model>")
+            }
+            )?
+
             /// Class labels (int or str) in `classes_` order.
             #[getter]
             fn classes<'py>(
                 &self,
                 py: ::pyo3::Python<'py>,
             ) -> ::pyo3::PyResult<Vec<::pyo3::Bound<'py, ::pyo3::PyAny>>> {
-                $crate::model_common::labels_to_py(py, self.$($model).+.classes())
+                $crate::model_common::labels_to_py(py, self.$model$(.$sub)*.classes())
             }
 
             #[getter]
             fn n_features(&self) -> usize {
-                self.$($model).+.n_features()
+                self.$model$(.$sub)*.n_features()
             }
 
             #[getter]
@@ -60,7 +136,7 @@ macro_rules! model_pymethods {
                 py: ::pyo3::Python<'py>,
             ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
                 use ::numpy::IntoPyArray;
-                self.$($model).+.scaler().map(|s| s.mean.clone().into_pyarray(py))
+                self.$model$(.$sub)*.scaler().map(|s| s.mean.clone().into_pyarray(py))
             }
 
             #[getter]
@@ -69,7 +145,7 @@ macro_rules! model_pymethods {
                 py: ::pyo3::Python<'py>,
             ) -> Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
                 use ::numpy::IntoPyArray;
-                self.$($model).+.scaler().map(|s| s.scale.clone().into_pyarray(py))
+                self.$model$(.$sub)*.scaler().map(|s| s.scale.clone().into_pyarray(py))
             }
 
             #[getter]
@@ -109,7 +185,7 @@ macro_rules! model_pymethods {
             #[getter]
             fn has_proba(&self) -> bool {
                 use ::hexfeat_core::Classifier;
-                self.$desc.extras.calibration.is_some() || self.$($model).+.scores_are_proba()
+                self.$desc.extras.calibration.is_some() || self.$model$(.$sub)*.scores_are_proba()
             }
 
             /// Whether the model file carries a calibration map.
@@ -132,7 +208,7 @@ macro_rules! model_pymethods {
                 x: ::numpy::PyReadonlyArray2<'py, f64>,
             ) -> $crate::errors::BindResult<::pyo3::Bound<'py, ::numpy::PyArray2<f64>>> {
                 use ::numpy::PyUntypedArrayMethods;
-                let model = &self.$($model).+;
+                let model = &self.$model$(.$sub)*;
                 model.check_width(x.shape()[1])?;
                 let rows = x.shape()[0];
                 let xs = $crate::args::slice("X", &x)?;
@@ -155,7 +231,7 @@ macro_rules! model_pymethods {
                 Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>>,
             )> {
                 use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
-                let model = &self.$($model).+;
+                let model = &self.$model$(.$sub)*;
                 model.check_width(x.shape()[1])?;
                 let rows = x.shape()[0];
                 let xs = $crate::args::slice("X", &x)?;
@@ -176,7 +252,7 @@ macro_rules! model_pymethods {
                 x: ::numpy::PyReadonlyArray2<'py, f64>,
             ) -> $crate::errors::BindResult<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>> {
                 use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
-                let model = &self.$($model).+;
+                let model = &self.$model$(.$sub)*;
                 model.check_width(x.shape()[1])?;
                 let rows = x.shape()[0];
                 let xs = $crate::args::slice("X", &x)?;
@@ -196,7 +272,7 @@ macro_rules! model_pymethods {
                 #[allow(unused_imports)]
                 use ::hexfeat_core::Classifier;
                 use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
-                let model = &self.$($model).+;
+                let model = &self.$model$(.$sub)*;
                 model.check_width(x.shape()[1])?;
                 let rows = x.shape()[0];
                 let xs = $crate::args::slice("X", &x)?;
@@ -214,7 +290,7 @@ macro_rules! model_pymethods {
             ) -> $crate::errors::BindResult<usize> {
                 #[allow(unused_imports)]
                 use ::hexfeat_core::Classifier;
-                let model = &self.$($model).+;
+                let model = &self.$model$(.$sub)*;
                 let xs = $crate::args::slice("X", &x)?;
                 model.check_width(xs.len())?;
                 let i = model.predict_indices(xs)?;
@@ -232,7 +308,7 @@ macro_rules! model_pymethods {
             ) -> $crate::errors::BindResult<Option<usize>> {
                 #[allow(unused_imports)]
                 use $crate::model_common::PredictOne;
-                let model = &self.$($model).+;
+                let model = &self.$model$(.$sub)*;
                 let Some(r) = $crate::model_common::one_vector(x, model.n_features()) else {
                     return Ok(None);
                 };
@@ -240,11 +316,11 @@ macro_rules! model_pymethods {
             }
 
             $(
-            /// Parse a model file's text; `path` labels error messages.
+            #[doc = concat!("Parse a model file's text (of the ", stringify!($variant), " model's format); `path` labels error messages.")]
             #[staticmethod]
             #[pyo3(signature = (text, path="<string>"))]
             fn from_json(text: &str, path: &str) -> $crate::errors::BindResult<Self> {
-                Self::$from_saved(::hexfeat_core::SavedModel::from_json(text, path)?, path)
+                Self::from_saved(::hexfeat_core::SavedModel::from_json(text, path)?, path)
             }
 
             /// Read a model file of at most `max_bytes` bytes (None: 256 MiB).
@@ -255,7 +331,7 @@ macro_rules! model_pymethods {
                 path: &str,
                 max_bytes: Option<&::pyo3::Bound<'_, ::pyo3::PyAny>>,
             ) -> $crate::errors::BindResult<Self> {
-                Self::$from_saved($crate::model_common::read_saved(py, path, max_bytes)?, path)
+                Self::from_saved($crate::model_common::read_saved(py, path, max_bytes)?, path)
             }
             )?
 

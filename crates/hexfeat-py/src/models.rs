@@ -1,8 +1,6 @@
 //! Bindings of the kernel SVM and Gaussian naive Bayes predictors, and `load_model`,
 //! which reads a model file of any format.
 
-use std::collections::BTreeMap;
-
 use hexfeat_core::{AnyModel, GaussianNaiveBayes, Kernel, KernelOvoSvm, ModelFile, SavedModel};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -12,11 +10,8 @@ use pyo3::prelude::*;
 use crate::args::{release_gil, slice};
 use crate::boosting::PyGradientBoostedTrees;
 use crate::errors::{shape_error, BindError, BindResult, ModelError};
-use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
-use crate::model_common::{
-    describe, labels_from_py, matrix, model_pymethods, read_saved, scaler_from, wrong_kind,
-};
+use crate::model_common::{labels_from_py, matrix, model_pymethods, wrong_kind};
 use crate::svm::PyLinearOvoSvm;
 
 /// A kernel one-vs-one SVM (`SVC`) with its scaler and feature description (private;
@@ -27,90 +22,51 @@ pub struct PyKernelOvoSvm {
     pub(crate) svm: KernelOvoSvm,
 }
 
-impl PyKernelOvoSvm {
-    fn from_saved(saved: SavedModel, path: &str) -> BindResult<Self> {
-        match &saved.model {
-            AnyModel::Kernel(svm) => Ok(PyKernelOvoSvm {
-                svm: svm.clone(),
-                saved,
-            }),
-            _ => Err(wrong_kind(
-                path,
-                hexfeat_core::model::model_file::KERNEL_FORMAT,
-                &saved,
-            )),
-        }
-    }
-
-    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
-        self.svm.check_width(x.shape()[1])?;
-        Ok((x.shape()[0], slice("X", x)?))
-    }
-}
-
 model_pymethods! {
     PyKernelOvoSvm {
         description: saved,
         model: svm,
-        from_saved: from_saved,
+        saved: AnyModel::Kernel => KERNEL_FORMAT,
         row_cost: n_sv,
-    }
-
-    #[new]
-    #[pyo3(signature = (classes, kernel, support_vectors, n_support, dual_coef, intercept, gamma=0.0, coef0=0.0, degree=3, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        classes: &Bound<'_, PyAny>,
-        kernel: &str,
-        support_vectors: PyReadonlyArray2<'_, f64>,
-        n_support: Vec<usize>,
-        dual_coef: PyReadonlyArray2<'_, f64>,
-        intercept: PyReadonlyArray1<'_, f64>,
-        gamma: f64,
-        coef0: f64,
-        degree: u32,
-        scaler_mean: Option<PyReadonlyArray1<'_, f64>>,
-        scaler_scale: Option<PyReadonlyArray1<'_, f64>>,
-        config: Option<&PyFeatureConfig>,
-        feature_names: Option<Vec<String>>,
-        feature_set: Option<&str>,
-        metadata: Option<BTreeMap<String, String>>,
-    ) -> BindResult<Self> {
-        let classes = labels_from_py(classes)?;
-        let kernel = match kernel {
-            "rbf" => Kernel::Rbf { gamma },
-            "linear" => Kernel::Linear,
-            "poly" => Kernel::Poly {
-                gamma,
-                coef0,
-                degree,
-            },
-            "sigmoid" => Kernel::Sigmoid { gamma, coef0 },
-            other => {
-                return Err(BindError::Py(ModelError::new_err(format!(
-                    "kernel: expected 'rbf', 'linear', 'poly' or 'sigmoid', got {other:?}"
-                ))))
-            }
-        };
-        let n_features = support_vectors.shape()[1];
-        let svm = KernelOvoSvm::new(
-            classes,
-            n_features,
-            kernel,
-            slice("support_vectors", &support_vectors)?.to_vec(),
-            n_support,
-            slice("dual_coef", &dual_coef)?.to_vec(),
-            slice("intercept", &intercept)?.to_vec(),
-            scaler_from(scaler_mean, scaler_scale)?,
-        )?;
-        let saved = describe(
-            AnyModel::Kernel(svm.clone()),
-            config,
-            feature_names,
-            feature_set,
-            metadata,
-        )?;
-        Ok(PyKernelOvoSvm { saved, svm })
+        new(
+            classes: &Bound<'_, PyAny>,
+            kernel: &str,
+            support_vectors: PyReadonlyArray2<'_, f64>,
+            n_support: Vec<usize>,
+            dual_coef: PyReadonlyArray2<'_, f64>,
+            intercept: PyReadonlyArray1<'_, f64>,
+            gamma: f64 = 0.0,
+            coef0: f64 = 0.0,
+            degree: u32 = 3,
+        ) |scaler| {
+            let classes = labels_from_py(classes)?;
+            let kernel = match kernel {
+                "rbf" => Kernel::Rbf { gamma },
+                "linear" => Kernel::Linear,
+                "poly" => Kernel::Poly {
+                    gamma,
+                    coef0,
+                    degree,
+                },
+                "sigmoid" => Kernel::Sigmoid { gamma, coef0 },
+                other => {
+                    return Err(BindError::Py(ModelError::new_err(format!(
+                        "kernel: expected 'rbf', 'linear', 'poly' or 'sigmoid', got {other:?}"
+                    ))))
+                }
+            };
+            KernelOvoSvm::new(
+                classes,
+                support_vectors.shape()[1],
+                kernel,
+                slice("support_vectors", &support_vectors)?.to_vec(),
+                n_support,
+                slice("dual_coef", &dual_coef)?.to_vec(),
+                slice("intercept", &intercept)?.to_vec(),
+                scaler,
+            )
+            .map(AnyModel::Kernel)
+        },
     }
 
     #[getter]
@@ -220,25 +176,6 @@ pub struct PyGaussianNaiveBayes {
 }
 
 impl PyGaussianNaiveBayes {
-    fn from_saved(saved: SavedModel, path: &str) -> BindResult<Self> {
-        match &saved.model {
-            AnyModel::NaiveBayes(nb) => Ok(PyGaussianNaiveBayes {
-                nb: nb.clone(),
-                saved,
-            }),
-            _ => Err(wrong_kind(
-                path,
-                hexfeat_core::model::model_file::NAIVE_BAYES_FORMAT,
-                &saved,
-            )),
-        }
-    }
-
-    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
-        self.nb.check_width(x.shape()[1])?;
-        Ok((x.shape()[0], slice("X", x)?))
-    }
-
     fn per_class<'py>(
         &self,
         py: Python<'py>,
@@ -256,52 +193,35 @@ model_pymethods! {
     PyGaussianNaiveBayes {
         description: saved,
         model: nb,
-        from_saved: from_saved,
-    }
-
-    #[new]
-    #[pyo3(signature = (classes, theta, var, class_prior, scaler_mean=None, scaler_scale=None, config=None, feature_names=None, feature_set=None, metadata=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        classes: &Bound<'_, PyAny>,
-        theta: PyReadonlyArray2<'_, f64>,
-        var: PyReadonlyArray2<'_, f64>,
-        class_prior: PyReadonlyArray1<'_, f64>,
-        scaler_mean: Option<PyReadonlyArray1<'_, f64>>,
-        scaler_scale: Option<PyReadonlyArray1<'_, f64>>,
-        config: Option<&PyFeatureConfig>,
-        feature_names: Option<Vec<String>>,
-        feature_set: Option<&str>,
-        metadata: Option<BTreeMap<String, String>>,
-    ) -> BindResult<Self> {
-        let classes = labels_from_py(classes)?;
-        let n_features = theta.shape()[1];
-        if var.shape() != theta.shape() {
-            return Err(shape_error(
-                "var",
-                format!(
-                    "expected the shape of theta {:?}, got {:?}",
-                    theta.shape(),
-                    var.shape()
-                ),
-            ));
-        }
-        let nb = GaussianNaiveBayes::new(
-            classes,
-            n_features,
-            slice("theta", &theta)?.to_vec(),
-            slice("var", &var)?.to_vec(),
-            slice("class_prior", &class_prior)?.to_vec(),
-            scaler_from(scaler_mean, scaler_scale)?,
-        )?;
-        let saved = describe(
-            AnyModel::NaiveBayes(nb.clone()),
-            config,
-            feature_names,
-            feature_set,
-            metadata,
-        )?;
-        Ok(PyGaussianNaiveBayes { saved, nb })
+        saved: AnyModel::NaiveBayes => NAIVE_BAYES_FORMAT,
+        new(
+            classes: &Bound<'_, PyAny>,
+            theta: PyReadonlyArray2<'_, f64>,
+            var: PyReadonlyArray2<'_, f64>,
+            class_prior: PyReadonlyArray1<'_, f64>,
+        ) |scaler| {
+            let classes = labels_from_py(classes)?;
+            let n_features = theta.shape()[1];
+            if var.shape() != theta.shape() {
+                return Err(shape_error(
+                    "var",
+                    format!(
+                        "expected the shape of theta {:?}, got {:?}",
+                        theta.shape(),
+                        var.shape()
+                    ),
+                ));
+            }
+            GaussianNaiveBayes::new(
+                classes,
+                n_features,
+                slice("theta", &theta)?.to_vec(),
+                slice("var", &var)?.to_vec(),
+                slice("class_prior", &class_prior)?.to_vec(),
+                scaler,
+            )
+            .map(AnyModel::NaiveBayes)
+        },
     }
 
     #[getter]
@@ -361,8 +281,9 @@ model_pymethods! {
     }
 }
 
-/// The native model a `SavedModel` holds, as its Python class.
-fn into_py_model(py: Python<'_>, saved: SavedModel, path: &str) -> BindResult<Py<PyAny>> {
+/// The native model a `SavedModel` of one predictor holds, as its Python class (a
+/// per-gait model is [`crate::any_model::into_py_model`]'s).
+pub(crate) fn py_model_of(py: Python<'_>, saved: SavedModel, path: &str) -> BindResult<Py<PyAny>> {
     Ok(match saved.model {
         AnyModel::Kernel(_) => Py::new(py, PyKernelOvoSvm::from_saved(saved, path)?)?.into_any(),
         AnyModel::NaiveBayes(_) => {
@@ -380,43 +301,30 @@ fn into_py_model(py: Python<'_>, saved: SavedModel, path: &str) -> BindResult<Py
                 .with_extras(saved.extras)?;
             Py::new(py, PyLinearOvoSvm::from_model(file))?.into_any()
         }
+        AnyModel::PerGait(_) => return Err(wrong_kind(path, "a single model", &saved)),
     })
 }
 
-/// The model of file text `text` carrying the calibration map and novelty score of the
-/// JSON objects `calibration` and `novelty` (`docs/model-format.md`; None: none).
-#[pyfunction(name = "model_with_extras")]
-#[pyo3(signature = (text, calibration=None, novelty=None))]
-pub fn model_with_extras_py(
-    py: Python<'_>,
-    text: &str,
-    calibration: Option<&str>,
-    novelty: Option<&str>,
-) -> BindResult<Py<PyAny>> {
-    use hexfeat_core::model::extras::ModelExtras;
-    let saved = SavedModel::from_json(text, "<model>")?;
-    let extras = ModelExtras::from_json(calibration, novelty, &saved.model)?;
-    let saved = saved.with_extras(extras)?;
-    into_py_model(py, saved, "<model>")
-}
-
-/// Read a model file of any format (at most `max_bytes` bytes, None: 256 MiB): a
-/// `LinearOvoSvm`, `KernelOvoSvm`, `GaussianNaiveBayes`, `LogisticRegression` or
-/// `GradientBoostedTrees`.
-#[pyfunction(name = "load_model")]
-#[pyo3(signature = (path, max_bytes=None))]
-pub fn load_model_py(
-    py: Python<'_>,
-    path: &str,
-    max_bytes: Option<&Bound<'_, PyAny>>,
-) -> BindResult<Py<PyAny>> {
-    let saved = read_saved(py, path, max_bytes)?;
-    into_py_model(py, saved, path)
-}
-
-/// Parse a model file's text of any format; `path` labels error messages.
-#[pyfunction(name = "model_from_json")]
-#[pyo3(signature = (text, path="<string>"))]
-pub fn model_from_json_py(py: Python<'_>, text: &str, path: &str) -> BindResult<Py<PyAny>> {
-    into_py_model(py, SavedModel::from_json(text, path)?, path)
+/// The saved model (predictor, description, extras) of a native model object of one
+/// predictor, cloned; anything else is an error naming `arg`.
+pub(crate) fn saved_of(arg: &str, model: &Bound<'_, PyAny>) -> BindResult<SavedModel> {
+    if let Ok(m) = model.cast::<PyKernelOvoSvm>() {
+        return Ok(m.get().saved.clone());
+    }
+    if let Ok(m) = model.cast::<PyGaussianNaiveBayes>() {
+        return Ok(m.get().saved.clone());
+    }
+    if let Ok(m) = model.cast::<PyLogisticRegression>() {
+        return Ok(m.get().saved().clone());
+    }
+    if let Ok(m) = model.cast::<PyGradientBoostedTrees>() {
+        return Ok(m.get().saved().clone());
+    }
+    if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
+        return Ok(SavedModel::from(m.get().model.clone()));
+    }
+    Err(BindError::Py(ModelError::new_err(format!(
+        "{arg}: expected a native hexfeat model of one predictor (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression or GradientBoostedTrees), got {}",
+        crate::args::repr(model)
+    ))))
 }

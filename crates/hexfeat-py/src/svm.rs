@@ -136,10 +136,4 @@ impl PyLinearOvoSvm {
     pub(crate) fn from_model(model: ModelFile) -> Self {
         PyLinearOvoSvm { model }
     }
-
-    /// The row count and data of a 2-D feature argument `X` of the model's width.
-    fn rows<'a>(&self, x: &'a PyReadonlyArray2<'_, f64>) -> BindResult<(usize, &'a [f64])> {
-        self.model.svm.check_width(x.shape()[1])?;
-        Ok((x.shape()[0], slice("X", x)?))
-    }
 }
