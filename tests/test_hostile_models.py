@@ -1,8 +1,10 @@
-"""Hostile :class:`hexfeat.evaluation.study.GaitModels` files (and model paths): every file
-:meth:`GaitModels.load` cannot use is a :class:`ModelFormatError` naming the file and
-the field, never a raw ``TypeError``/``OverflowError``/``RecursionError``, and never a
-model that loads but cannot predict (NaN gait codes, no gait, a gait column outside
-the columns, a model of another feature count, a gait given twice)."""
+"""Hostile per-gait model files (``"hexfeat-per-gait"``, :class:`hexfeat.PerGaitModel`)
+and model paths: every file the core cannot use is a :class:`ModelFormatError` naming
+the file (and the field, where the file still parses), never a raw
+``TypeError``/``OverflowError``/``RecursionError`` or a panic, and never a model that
+loads but cannot predict. The field-by-field edits with a recomputed checksum are the
+core's tests (``crates/hexfeat-core/src/model/any_model/tests.rs``); here the files are
+damaged as a user's disk or editor would damage them."""
 
 from __future__ import annotations
 
@@ -16,16 +18,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from sklearn.naive_bayes import GaussianNB
-from sklearn.svm import SVC
 
 import hexfeat
 from hexfeat.errors import HexfeatError, InputError, ModelFormatError
-from hexfeat.evaluation.study import (
-    GaitConditionedClassifier,
-    GaitModels,
-    export_estimator,
-    with_gait,
-)
+from hexfeat.evaluation.study import GaitConditionedClassifier, GaitModels, with_gait
 
 
 def _fitted() -> tuple[GaitConditionedClassifier, np.ndarray]:
@@ -58,12 +54,14 @@ def _write(tmp: Path, doc_or_text: Any, name: str = "gaits.json") -> Path:
 
 def _refused(path: Path, *fields: str) -> ModelFormatError:
     before = path.read_bytes() if path.is_file() else None
-    with pytest.raises(ModelFormatError) as exc:
-        GaitModels.load(path)
-    msg = str(exc.value)
-    assert str(path) in msg, msg
-    for f in fields:
-        assert f in msg, (f, msg)
+    for load in (GaitModels.load, hexfeat.load_model):
+        with pytest.raises(ModelFormatError) as exc:
+            load(path)
+        msg = str(exc.value)
+        assert str(path) in msg, msg
+        assert len(msg.splitlines()) == 1, msg
+        for f in fields:
+            assert f in msg, (f, msg)
     if before is not None:
         assert path.read_bytes() == before  # the file is not touched
     return exc.value
@@ -71,111 +69,78 @@ def _refused(path: Path, *fields: str) -> ModelFormatError:
 
 def test_a_good_file_loads_and_predicts_as_the_classifier(good, tmp_path):
     back = GaitModels.load(_write(tmp_path, good["text"]))
+    assert isinstance(back, hexfeat.PerGaitModel)
     np.testing.assert_array_equal(back.predict(good["X"]), good["clf"].predict(good["X"]))
     assert back.gait_column == 3 and back.n_features_in == 4
     assert sorted(back.models) == [0.0, 1.0, 2.0]
+    assert back.constant == {0.0: "foil"}
+    # re-indenting is fine: the checksum is over the content
+    again = json.dumps(good["doc"], indent=4)
+    np.testing.assert_array_equal(
+        hexfeat.load_model(_write(tmp_path, again)).predict(good["X"]),
+        good["clf"].predict(good["X"]),
+    )
 
 
 def _edit(doc: dict[str, Any], **fields: Any) -> dict[str, Any]:
     out = json.loads(json.dumps(doc))
-    out.update(fields)
+    out["model"].update(fields)
     return out
 
 
 @pytest.mark.parametrize(
-    ("fields", "where"),
+    "fields",
     [
-        ({"gait_column": "x"}, "gait_column"),
-        ({"gait_column": 1000}, "gait_column"),
-        ({"gait_column": -1000}, "gait_column"),
-        ({"gait_column": 1.5}, "gait_column"),
-        ({"gait_column": True}, "gait_column"),
-        ({"gait_column": None}, "gait_column"),
-        ({"n_features_in": -3}, "n_features_in"),
-        ({"n_features_in": 0}, "n_features_in"),
-        ({"n_features_in": 1}, "n_features_in"),
-        ({"n_features_in": 10**12}, "n_features_in"),
-        ({"n_features_in": "4"}, "n_features_in"),
-        ({"n_features_in": 9, "gait_column": 8}, "a model of 3 features"),
-        ({"gaits": []}, "gaits"),
-        ({"gaits": {}}, "gaits"),
-        ({"gaits": None}, "gaits"),
-        ({"gaits": [1, 2]}, "gaits[0]"),
-        ({"version": True}, "version"),
-        ({"version": 2}, "version"),
-        ({"version": "1"}, "version"),
-        ({"extra": 1}, "extra"),
+        {"gait_column": "x"},
+        {"gait_column": 1000},
+        {"gait_column": -1},
+        {"gait_column": 1.5},
+        {"gait_column": True},
+        {"gaits": []},
+        {"gaits": {}},
+        {"gaits": None},
+        {"gaits": [1, 2]},
+        {"extra": 1},
+        {"classes": ["foil"]},
     ],
 )
-def test_fields_it_cannot_use(good, tmp_path, fields, where):
-    _refused(_write(tmp_path, _edit(good["doc"], **fields)), where)
-
-
-def _entry(good: dict[str, Any], i: int, **fields: Any) -> dict[str, Any]:
-    doc = json.loads(good["text"])
-    doc["gaits"][i].update(fields)
-    return doc
-
-
-@pytest.mark.parametrize("gait", [math.nan, math.inf, -math.inf, "walk", None, True, [0], {"g": 0}])
-def test_a_gait_code_that_is_not_a_finite_number(good, tmp_path, gait):
-    # json.dumps writes NaN and Infinity, as Python's json module reads them
-    _refused(_write(tmp_path, _entry(good, 1, gait=gait)), "gaits[1].gait")
-
-
-@pytest.mark.parametrize("literal", ["1e400", "-1e400", "NaN", "Infinity", "-Infinity", "1" * 5000])
-@pytest.mark.parametrize("field", ["gait_column", "n_features_in", "gait"])
-def test_numbers_json_cannot_hold(good, tmp_path, literal, field):
-    """Overflowing and non-finite literals (``int(1e400)`` was an OverflowError)."""
-    if field == "gait":
-        text = good["text"].replace('"gait": 1.0', f'"gait": {literal}', 1)
-    else:
-        text = good["text"].replace(f'"{field}": {good["doc"][field]}', f'"{field}": {literal}')
-    assert text != good["text"]
-    _refused(_write(tmp_path, text))
-
-
-def test_a_gait_given_twice(good, tmp_path):
-    doc = json.loads(good["text"])
-    doc["gaits"].append(dict(doc["gaits"][0]))  # the second used to win silently
-    err = _refused(_write(tmp_path, doc), "gaits[3].gait", "twice")
-    assert "0.0" in str(err)
-    doc["gaits"][3]["gait"] = 0  # the same code written as an integer
-    _refused(_write(tmp_path, doc), "gaits[3].gait", "twice")
-
-
-def test_a_model_of_another_feature_count(good, tmp_path):
-    """A 660-feature model inside a 9-column GaitModels (8 features besides the gait)."""
-    rng = np.random.default_rng(1)
-    X = rng.normal(size=(40, 660))
-    y = np.where(X[:, 0] > 0, "a", "b")
-    big = hexfeat.GaussianNaiveBayes.from_sklearn(GaussianNB().fit(X, y))
-    doc = _edit(good["doc"], n_features_in=9, gait_column=8)
-    doc["gaits"] = [{"gait": 0.0, "model": big.to_json(), "constant": None}]
-    err = _refused(_write(tmp_path, doc), "gaits[0].model", "660")
-    assert "8" in str(err)
-    # and an SVM of 3 features among naive Bayes models of 3: fine
-    svm = export_estimator(SVC(kernel="linear").fit(X[:, :3], y), ["a", "b", "c"])
-    doc = json.loads(good["text"])
-    doc["gaits"][0]["model"] = svm.to_json()
-    assert GaitModels.load(_write(tmp_path, doc)).models[0.0].n_features_in_ == 3
+def test_edited_fields_are_refused(good, tmp_path, fields):
+    """An edited field: the checksum (or the payload's parse) refuses it."""
+    _refused(_write(tmp_path, _edit(good["doc"], **fields)))
 
 
 @pytest.mark.parametrize(
-    ("model", "constant", "what"),
+    ("key", "value", "where"),
     [
-        (None, None, "constant"),  # no model and no class to answer with
-        (None, [1], "constant"),
-        (7, None, "model"),
-        ({"format": "hexfeat-gaussian-nb"}, None, "model"),
-        ("not json", None, "model"),
-        ('{"format": "other"}', None, "model"),
-        ("[" * 100_000 + "]" * 100_000, None, "model"),
-        ('{"format": "hexfeat-linear-ovo-svm", "version": 1}', None, "model"),
+        ("version", 2, "version 2"),
+        ("version", "1", "version"),
+        ("format", "hexfeat-gait-models", "hexfeat-gait-models"),
+        ("checksum", "fnv1a64:0000000000000000", "checksum"),
     ],
 )
-def test_entries_it_cannot_use(good, tmp_path, model, constant, what):
-    _refused(_write(tmp_path, _entry(good, 0, model=model, constant=constant)), f"gaits[0].{what}")
+def test_envelope_fields(good, tmp_path, key, value, where):
+    doc = json.loads(good["text"])
+    doc[key] = value
+    _refused(_write(tmp_path, doc), where)
+
+
+@pytest.mark.parametrize("gait", [math.nan, math.inf, -math.inf, "walk", None, True, [0]])
+def test_a_gait_code_that_is_not_a_finite_number(good, tmp_path, gait):
+    doc = json.loads(good["text"])
+    doc["model"]["gaits"][1]["gait"] = gait
+    _refused(_write(tmp_path, doc))
+
+
+@pytest.mark.parametrize("literal", ["1e400", "-1e400", "NaN", "Infinity", "-Infinity", "1" * 5000])
+@pytest.mark.parametrize("field", ["gait_column", "gait"])
+def test_numbers_json_cannot_hold(good, tmp_path, literal, field):
+    """Overflowing and non-finite literals."""
+    if field == "gait":
+        text = good["text"].replace('"gait": 1.0', f'"gait": {literal}', 1)
+    else:
+        text = good["text"].replace('"gait_column": 3', f'"gait_column": {literal}')
+    assert text != good["text"]
+    _refused(_write(tmp_path, text))
 
 
 @pytest.mark.parametrize(
@@ -187,20 +152,26 @@ def test_entries_it_cannot_use(good, tmp_path, model, constant, what):
         b"null",
         b"[" * 100_000 + b"]" * 100_000,
         b'{"a": ' * 100_000 + b"1" + b"}" * 100_000,
-        b'{"format": "hexfeat-gait-models", "version": 1, "gaits": ' + b"[" * 100_000,
+        b'{"format": "hexfeat-per-gait", "version": 1, "model": {"gaits": ' + b"[" * 100_000,
     ],
     ids=["empty", "binary", "list", "null", "deep-lists", "deep-objects", "deep-gaits"],
 )
-def test_files_that_are_not_gait_models(tmp_path, content):
+def test_files_that_are_not_per_gait_models(tmp_path, content):
     p = tmp_path / "gaits.json"
     p.write_bytes(content)
     _refused(p)
 
 
+def test_a_deeply_nested_gait_model(good, tmp_path):
+    """A gait's model nested past the parser's depth: refused, no stack overflow."""
+    deep = "[" * 100_000 + "]" * 100_000
+    text = good["text"].replace('"constant": "foil"', f'"model": {deep}', 1)
+    assert text != good["text"]
+    _refused(_write(tmp_path, text))
+
+
 def test_a_directory(tmp_path):
     _refused(tmp_path, "directory")
-    with pytest.raises(ModelFormatError, match="directory"):
-        hexfeat.load_model(tmp_path)
     with pytest.raises(ModelFormatError, match="directory"):
         hexfeat.GaussianNaiveBayes.load(tmp_path)
 
@@ -223,24 +194,25 @@ JSON = st.recursive(
 
 def _loads_or_refuses(path: Path, X: np.ndarray) -> None:
     try:
-        models = GaitModels.load(path)
+        models = hexfeat.load_model(path)
     except ModelFormatError as exc:
         assert str(path) in str(exc)
         return
     # what loads can predict rows of its own width (or names the unknown gait code)
-    rows = np.zeros((2, models.n_features_in))
-    rows[:, models.gait_column] = next(iter(models.models))
+    assert isinstance(models, hexfeat.PerGaitModel)
+    rows = np.zeros((2, models.n_features_in_))
+    rows[:, models.gait_column] = models.gaits[0]
     assert models.predict(rows).shape == (2,)
-    if X.shape[1] == models.n_features_in:
+    if X.shape[1] == models.n_features_in_:
         try:
             assert models.predict(X).shape == (X.shape[0],)
         except InputError as exc:  # a gait code of X the edited file no longer has
-            assert "unknown gait code" in str(exc)
+            assert "gait code" in str(exc)
 
 
 @given(
     where=st.sampled_from(
-        ["gait_column", "n_features_in", "gaits", "version", "g.gait", "g.model", "g.constant"]
+        ["gait_column", "feature_names", "gaits", "classes", "g.gait", "g.model", "g.constant"]
     ),
     value=JSON,
     entry=st.integers(0, 2),
@@ -248,9 +220,9 @@ def _loads_or_refuses(path: Path, X: np.ndarray) -> None:
 def test_campaign_any_value_in_any_field(good, tmp_path_factory, where, value, entry):
     doc = json.loads(good["text"])
     if where.startswith("g."):
-        doc["gaits"][entry][where[2:]] = value
+        doc["model"]["gaits"][entry][where[2:]] = value
     else:
-        doc[where] = value
+        doc["model"][where] = value
     path = _write(tmp_path_factory.mktemp("campaign"), doc)
     _loads_or_refuses(path, good["X"])
 

@@ -71,6 +71,7 @@ from hexfeat.models.exported import (
 )
 from hexfeat.models.extras import calibrate, with_novelty
 from hexfeat.models.linear import LinearOvoSvm
+from hexfeat.models.per_gait import PerGaitModel
 from hexfeat.robot.contact import ContactDetector, ContactOutcome
 from hexfeat.robot.kinematics import (
     BodyLevelBatch,
@@ -114,6 +115,7 @@ __all__ = [
     "MultiChannelRecording",
     "MultiChannelStreamingClassifier",
     "NonFiniteError",
+    "PerGaitModel",
     "PeriodStats",
     "PhaseBins",
     "Recording",

@@ -17,12 +17,8 @@ per-gait estimators see the features.
 
 from __future__ import annotations
 
-import json
-import math
-import os
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -34,7 +30,7 @@ from sklearn.utils.metaestimators import available_if
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from hexfeat.errors import HexfeatError, InputError, ModelFormatError
+from hexfeat.errors import InputError
 from hexfeat.evaluation.folds import cross_validate_predictions
 from hexfeat.evaluation.selection import (
     SelectionResult,
@@ -44,12 +40,10 @@ from hexfeat.evaluation.selection import (
     selection_table,
     table_layout,
 )
-from hexfeat.models.exported import (
-    export_sklearn,
-    model_from_json,
-    paper_naive_bayes,
-    paper_svm,
-)
+from hexfeat.features.featureset import FeatureSet
+from hexfeat.features.servo import FeatureConfig
+from hexfeat.models.exported import export_sklearn, paper_naive_bayes, paper_svm
+from hexfeat.models.per_gait import PerGaitModel
 
 __all__ = [
     "GaitConditionedClassifier",
@@ -70,8 +64,8 @@ __all__ = [
 
 Array = npt.NDArray[np.float64]
 
-#: The ``format`` of a :class:`GaitModels` file.
-GAIT_MODELS_FORMAT = "hexfeat-gait-models"
+#: The exported per-gait predictors (the one model face's per-gait class).
+GaitModels = PerGaitModel
 
 
 def rbf_svm() -> Pipeline:
@@ -225,21 +219,21 @@ class GaitConditionedClassifier(ClassifierMixin, BaseEstimator):  # type: ignore
                 out[np.ix_(idx, cols)] = est.predict_proba(Xf[idx])
         return out
 
-    def to_rust(self, feature_names: Sequence[str] | None = None) -> GaitModels:
-        """Every gait's classifier exported to a Rust predictor (:func:`export_estimator`),
-        as :class:`GaitModels`. ``feature_names``: the names of the features without the
-        gait column."""
+    def to_rust(
+        self,
+        feature_names: Sequence[str] | None = None,
+        feature_set: FeatureSet | FeatureConfig | None = None,
+        *,
+        metadata: Mapping[str, str] | None = None,
+    ) -> PerGaitModel:
+        """Every gait's classifier exported to a Rust predictor, as one
+        :class:`~hexfeat.PerGaitModel` (:meth:`~hexfeat.PerGaitModel.from_sklearn`;
+        a model file of the ``"hexfeat-per-gait"`` format, read by
+        :func:`hexfeat.load_model` and the Rust core). ``feature_names``,
+        ``feature_set``: of the features without the gait column."""
         check_is_fitted(self)
-        models: dict[float, Any] = {}
-        for g in self.gaits_.tolist():
-            est = self.estimators_[g]
-            models[g] = None if est is None else export_estimator(est, feature_names)
-        return GaitModels(
-            gait_column=self._column(int(self.n_features_in_)),
-            n_features_in=int(self.n_features_in_),
-            models=models,
-            constant={g: self.constant_[g] for g in self.constant_},
-        )
+        self._column(int(self.n_features_in_))
+        return PerGaitModel.from_sklearn(self, feature_names, feature_set, metadata=metadata)
 
 
 def export_estimator(est: Any, feature_names: Sequence[str] | None = None) -> Any:
@@ -251,201 +245,6 @@ def export_estimator(est: Any, feature_names: Sequence[str] | None = None) -> An
         final = est.steps[-1][1] if isinstance(est, Pipeline) else est
         names = [f"f{i}" for i in range(int(getattr(final, "n_features_in_", 0)))]
     return export_sklearn(est, names)
-
-
-def _model_from_json(text: str) -> Any:
-    return model_from_json(text, "<a model inside a gait-models file>")
-
-
-#: Largest :class:`GaitModels` file read (as ``hexfeat.load_model``'s default).
-MAX_GAIT_MODELS_BYTES = 256 << 20
-#: Most columns of a :class:`GaitModels` input (the limit of features per config).
-MAX_GAIT_MODELS_COLUMNS = 10**7 + 1
-
-
-def _int_field(p: Path, name: str, v: Any, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise ModelFormatError(f"{p}: {name}: expected an integer, got {v!r}")
-    if not lo <= v <= hi:
-        raise ModelFormatError(f"{p}: {name}: {v} is not in [{lo}, {hi}]")
-    return v
-
-
-def _finite(v: Any) -> bool:
-    """``v`` is a number (not a bool) a float64 holds finitely: not NaN, not infinite,
-    not an integer beyond float range."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return False
-    try:
-        return math.isfinite(float(v))
-    except OverflowError:
-        return False
-
-
-def _is_label(c: Any) -> bool:
-    """A class label a file may hold: a string or a finite number."""
-    return isinstance(c, str) or _finite(c)
-
-
-def _gait_entries(
-    p: Path, doc: dict[str, Any], n_features: int
-) -> tuple[dict[float, Any], dict[float, Any]]:
-    """The models and constants of the ``gaits`` of a :class:`GaitModels` file, each
-    entry checked: a finite, distinct gait code; a model of ``n_features`` features or
-    ``null`` with a ``constant`` class."""
-    entries = doc.get("gaits")
-    if not isinstance(entries, list) or not entries:
-        raise ModelFormatError(f"{p}: gaits: expected a non-empty list of gait entries")
-    models: dict[float, Any] = {}
-    constant: dict[float, Any] = {}
-    for i, e in enumerate(entries):
-        where = f"{p}: gaits[{i}]"
-        if not isinstance(e, dict):
-            raise ModelFormatError(f"{where}: expected an object, got {type(e).__name__}")
-        extra = sorted(set(e) - {"gait", "model", "constant"})
-        if extra or "gait" not in e or "model" not in e:
-            raise ModelFormatError(
-                f"{where}: expected the keys 'gait', 'model' and 'constant', got {sorted(e)}"
-            )
-        g = e["gait"]
-        if not _finite(g):
-            raise ModelFormatError(f"{where}.gait: expected a finite gait code, got {g!r}")
-        g = float(g)
-        if g in models:
-            raise ModelFormatError(f"{where}.gait: gait code {g!r} is given twice")
-        text, c = e["model"], e.get("constant")
-        if text is None:
-            if not _is_label(c):
-                raise ModelFormatError(
-                    f"{where}.constant: a gait without a model needs its one class (a string "
-                    f"or a finite number), got {c!r}"
-                )
-            models[g], constant[g] = None, c
-            continue
-        if not isinstance(text, str):
-            raise ModelFormatError(
-                f"{where}.model: expected a model file's text, got {type(text).__name__}"
-            )
-        try:
-            model = _model_from_json(text)
-        except HexfeatError as exc:
-            raise ModelFormatError(f"{where}.model: {exc}") from exc
-        n_in = int(getattr(model, "n_features_in_", -1))
-        if n_in != n_features:
-            raise ModelFormatError(
-                f"{where}.model: a model of {n_in} features, but the gait models take "
-                f"n_features_in - 1 = {n_features} features besides the gait column"
-            )
-        models[g] = model
-        if c is not None:
-            if not _is_label(c):
-                raise ModelFormatError(f"{where}.constant: expected a class label, got {c!r}")
-            constant[g] = c
-    return models, constant
-
-
-@dataclass
-class GaitModels:
-    """The exported per-gait predictors of a :class:`GaitConditionedClassifier`:
-    ``models`` gait code -> Rust predictor (``None`` for a one-class gait, answered by
-    ``constant``). :meth:`predict` routes rows as the classifier does; :meth:`save`
-    writes one JSON file holding every model's own file text."""
-
-    gait_column: int
-    n_features_in: int
-    models: dict[float, Any]
-    constant: dict[float, Any] = field(default_factory=dict)
-
-    def predict(self, X: Any) -> npt.NDArray[Any]:
-        """The class of each row, by its gait's Rust predictor."""
-        Xa = np.asarray(X, dtype=np.float64)
-        if Xa.ndim != 2 or Xa.shape[1] != self.n_features_in:
-            raise InputError(
-                f"X: expected shape (n, {self.n_features_in}) with the gait in column "
-                f"{self.gait_column}, got {Xa.shape}"
-            )
-        gait = Xa[:, self.gait_column]
-        Xf = np.delete(Xa, self.gait_column, axis=1)
-        out: list[Any] = [None] * Xa.shape[0]
-        for i in np.flatnonzero(~np.isin(gait, list(self.models))).tolist():
-            raise InputError(f"X[{i}, {self.gait_column}]: unknown gait code {float(gait[i])!r}")
-        for g, model in self.models.items():
-            idx = np.flatnonzero(gait == g)
-            if not idx.size:
-                continue
-            pred = [self.constant[g]] * idx.size if model is None else model.predict(Xf[idx])
-            for k, p in zip(idx.tolist(), list(pred), strict=True):
-                out[k] = p
-        return np.asarray(out)
-
-    def to_json(self) -> str:
-        """The file text: format, version, gait column, and each gait's model text."""
-        entries = []
-        for g, m in self.models.items():
-            entries.append(
-                {
-                    "gait": g,
-                    "model": None if m is None else m.to_json(),
-                    "constant": _jsonable(self.constant.get(g)),
-                }
-            )
-        doc = {
-            "format": GAIT_MODELS_FORMAT,
-            "version": 1,
-            "gait_column": self.gait_column,
-            "n_features_in": self.n_features_in,
-            "gaits": entries,
-        }
-        return json.dumps(doc, indent=1) + "\n"
-
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`to_json` to ``path``."""
-        Path(path).write_text(self.to_json(), encoding="utf-8")
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> GaitModels:
-        """Read a file written by :meth:`save`. A file that is not one, or that holds
-        what :meth:`predict` cannot use (a gait code that is not a finite number or is
-        given twice, no gait, a gait column outside the columns, a model of another
-        feature count), is a :class:`~hexfeat.ModelFormatError` naming the file and the
-        field; a file over 256 MiB is refused unread."""
-        p = Path(path)
-        try:
-            if p.is_dir():
-                raise ModelFormatError(f"{p}: a directory, not a gait models file")
-            size = p.stat().st_size
-            if size > MAX_GAIT_MODELS_BYTES:
-                raise ModelFormatError(
-                    f"{p}: {size} bytes, over the {MAX_GAIT_MODELS_BYTES} a gait models file "
-                    "may have"
-                )
-            text = p.read_text(encoding="utf-8")
-        except UnicodeDecodeError as exc:
-            raise ModelFormatError(f"{p}: not a JSON file (not UTF-8: {exc})") from exc
-        try:
-            doc = json.loads(text)  # NaN and Infinity are refused by the field checks
-        except RecursionError as exc:
-            raise ModelFormatError(f"{p}: not a gait models file (nested too deeply)") from exc
-        except ValueError as exc:
-            raise ModelFormatError(f"{p}: not a JSON file ({exc})") from exc
-        if not isinstance(doc, dict) or doc.get("format") != GAIT_MODELS_FORMAT:
-            raise ModelFormatError(f"{p}: expected format {GAIT_MODELS_FORMAT!r}")
-        version = doc.get("version")
-        if isinstance(version, bool) or not isinstance(version, int) or version != 1:
-            raise ModelFormatError(f"{p}: unsupported version {version!r}")
-        extra = sorted(set(doc) - {"format", "version", "gait_column", "n_features_in", "gaits"})
-        if extra:
-            raise ModelFormatError(f"{p}: unknown fields {extra}")
-        n_in = _int_field(p, "n_features_in", doc.get("n_features_in"), 2, MAX_GAIT_MODELS_COLUMNS)
-        col = _int_field(p, "gait_column", doc.get("gait_column"), -n_in, n_in - 1)
-        models, constant = _gait_entries(p, doc, n_in - 1)
-        return cls(col % n_in, n_in, models, constant)
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
 
 
 # -- PCA -----------------------------------------------------------------------------

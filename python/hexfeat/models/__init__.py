@@ -6,6 +6,8 @@
   ``paper_naive_bayes``;
 - :mod:`~hexfeat.models.exported` also: ``LogisticClassifier`` and
   ``GradientBoostedTrees`` (``HistGradientBoostingClassifier``);
+- :mod:`~hexfeat.models.per_gait`: ``PerGaitModel`` (one exported model per gait,
+  rows routed by their gait code; ``GaitConditionedClassifier.to_rust``);
 - :mod:`~hexfeat.models.extras`: ``calibrate`` and ``with_novelty`` (probabilities
   and "unknown terrain" for any model, carried in its file);
 - :mod:`~hexfeat.models.estimators`: ``TerrainClassifier`` and ``train`` (servo windows
@@ -27,6 +29,7 @@ from hexfeat.models.exported import (
 )
 from hexfeat.models.extras import calibrate, with_novelty
 from hexfeat.models.linear import LinearOvoSvm
+from hexfeat.models.per_gait import PerGaitModel
 
 __all__ = [
     "GaussianNaiveBayes",
@@ -34,6 +37,7 @@ __all__ = [
     "KernelOvoSvm",
     "LinearOvoSvm",
     "LogisticClassifier",
+    "PerGaitModel",
     "TerrainClassifier",
     "calibrate",
     "export_sklearn",

@@ -31,7 +31,7 @@ from hexfeat.features.channels import Segments
 from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig
 
-__all__ = ["ExportedModel", "model_path"]
+__all__ = ["ExportedModel", "model_path", "wrap_native"]
 
 Array = npt.NDArray[np.float64]
 _M = TypeVar("_M", bound="ExportedModel")
@@ -51,12 +51,30 @@ def _without_names(d: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in d.items() if k != "names"}
 
 
+#: Each native model class's Python class (every subclass naming its ``_native_type``).
+_BY_NATIVE: dict[type, type[ExportedModel]] = {}
+
+
+def wrap_native(native: Any) -> ExportedModel:
+    """A native model object as its Python class (the one place that knows which is
+    which: every :class:`ExportedModel` subclass registers its ``_native_type``)."""
+    cls = _BY_NATIVE.get(type(native))
+    if cls is None:
+        raise ModelError(f"model: {type(native).__name__} is not a native hexfeat model")
+    return cls(native)
+
+
 class ExportedModel:
     """The shared face of the exported models over a native one (see the module)."""
 
     __slots__ = ("_classes", "_native")
     #: The native class a subclass wraps (``from_json`` and ``load`` build it).
     _native_type: Any = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if cls._native_type is not None:
+            _BY_NATIVE[cls._native_type] = cls
 
     def __init__(self, native: Any) -> None:
         self._native = native

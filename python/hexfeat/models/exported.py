@@ -32,7 +32,7 @@ from hexfeat._arrays import as_f64
 from hexfeat.errors import ModelError
 from hexfeat.features.featureset import FeatureSet, feature_set_json
 from hexfeat.features.servo import FeatureConfig
-from hexfeat.models.base import ExportedModel, model_path
+from hexfeat.models.base import ExportedModel, model_path, wrap_native
 from hexfeat.models.linear import LinearOvoSvm, check_labels
 
 __all__ = [
@@ -572,14 +572,6 @@ AnyExported = (
     LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticClassifier | GradientBoostedTrees
 )
 
-_WRAPPERS: dict[type, type] = {
-    _native.LinearOvoSvm: LinearOvoSvm,
-    _native.KernelOvoSvm: KernelOvoSvm,
-    _native.GaussianNaiveBayes: GaussianNaiveBayes,
-    _native.LogisticRegression: LogisticClassifier,
-    _native.GradientBoostedTrees: GradientBoostedTrees,
-}
-
 
 def export_sklearn(
     estimator: Any,
@@ -636,20 +628,15 @@ def export_sklearn(
     )
 
 
-def _wrap(native: Any) -> AnyExported:
-    out: AnyExported = _WRAPPERS[type(native)](native)
-    return out
-
-
-def load_model(path: str | os.PathLike[str], max_bytes: int | None = None) -> AnyExported:
+def load_model(path: str | os.PathLike[str], max_bytes: int | None = None) -> ExportedModel:
     """Read a model file of any format: a :class:`~hexfeat.LinearOvoSvm`,
-    :class:`KernelOvoSvm`, :class:`GaussianNaiveBayes`, :class:`LogisticClassifier` or
-    :class:`GradientBoostedTrees`,
-    whichever the file holds (with its calibration map and novelty score, if any)
-    (checks as :meth:`KernelOvoSvm.load`)."""
-    return _wrap(_native.load_model(model_path(path), max_bytes))
+    :class:`KernelOvoSvm`, :class:`GaussianNaiveBayes`, :class:`LogisticClassifier`,
+    :class:`GradientBoostedTrees` or :class:`~hexfeat.PerGaitModel`, whichever the file
+    holds (with its calibration map and novelty score, if any) (checks as
+    :meth:`KernelOvoSvm.load`)."""
+    return wrap_native(_native.load_model(model_path(path), max_bytes))
 
 
-def model_from_json(text: str, path: str = "<string>") -> AnyExported:
+def model_from_json(text: str, path: str = "<string>") -> ExportedModel:
     """Parse a model file's text of any format (``path`` labels error messages)."""
-    return _wrap(_native.model_from_json(text, path))
+    return wrap_native(_native.model_from_json(text, path))
