@@ -11,7 +11,13 @@
    shipped model (naive Bayes on the ``transfer`` set, period features and the
    ``GravityAligned`` block, with its novelty score: ``hexfeat evaluate-borealtc
    --export``), whose gravity block the core computes and Python's ``transform`` too.
-3. Errors: an unknown model format, a recording without a channel the feature set
+3. Per-gait: a ``GaitConditionedClassifier`` (naive Bayes, and the paper's RBF SVM)
+   fitted on the BorealTC-mini windows with a gait code per run (two gaits of both
+   terrains' runs and one gait of a single run, answered by a constant), exported as a
+   ``PerGaitModel``; the binary with ``--gait CODE`` on each run against Python's
+   ``model.predict(model.with_gait(X, CODE))``; an unknown gait code, a per-gait model
+   without ``--gait`` and ``--gait`` with another model are one-line errors.
+4. Errors: an unknown model format, a recording without a channel the feature set
    needs, a block only Python computes (``Demeaned``), the shipped model on an
    accelerometer reading zero (no gravity direction): exit status 1 and a one-line
    message, no panic.
@@ -44,6 +50,7 @@ from hexfeat.evaluation.borealtc import (
     export_shipped_model,
     read_borealtc,
 )
+from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
 from hexfeat.features.channels import cut_windows
 from hexfeat.features.featureset import FeatureSet, PeriodStats
 from hexfeat.features.invariant import Demeaned
@@ -128,6 +135,95 @@ def check_feature_set_models(binary: str) -> int:
             else f"classify-csv: {failures} runs differ"
         )
         failures += check_errors(binary, Path(tmp), runs, w, models["naive Bayes"], models[shipped])
+    return failures
+
+
+def check_per_gait_models(binary: str) -> int:
+    """Per-gait models on BorealTC-mini, the example (``--gait CODE``) against Python."""
+    runs = read_borealtc(MINI)
+    w = borealtc_windows(runs, default_feature_set())
+    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
+    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
+    # a gait per run: the first run of each terrain, the second (but SNOW's), SNOW/08 alone
+    gait_of = {
+        r.group: 0 if i % 2 == 0 else (2 if r.group == "SNOW/08" else 1) for i, r in enumerate(runs)
+    }
+    Xg, _ = with_gait(w.X, [gait_of[g] for g in w.groups])
+    failures = n_windows = 0
+    families = {
+        "naive Bayes": GaussianNB(),
+        "RBF SVM": make_pipeline(StandardScaler(), SVC(kernel="rbf", gamma="auto")),
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "per_gait.json"
+        for name, est in families.items():
+            clf = GaitConditionedClassifier(est).fit(Xg, w.y)
+            model = clf.to_rust(w.names, fs, metadata=meta)
+            assert model.constant == {2.0: "SNOW"}, model.constant
+            model.save(path)
+            for run in runs:
+                code = gait_of[run.group]
+                files = {
+                    s.name: MINI / run.terrain / f"{s.name}_{run.run}.csv"
+                    for s in run.recording.sensors
+                }
+                seg = cut_windows(run.recording, w.window_s, w.hop_s, fs.rate_hz)
+                X, _ = fs.transform(seg)
+                labels = model.predict(model.with_gait(X, code))
+                np.testing.assert_array_equal(
+                    labels, clf.predict(np.column_stack([X, np.full(len(X), float(code))]))
+                )
+                want = [
+                    f"{t:.3f} {t + w.window_s:.3f} {lab}"
+                    for t, lab in zip(seg.start_times.tolist(), labels.tolist(), strict=True)
+                ]
+                args = ["--gait", str(code), str(path), *(f"{k}={v}" for k, v in files.items())]
+                got = _run(binary, *args)
+                if got.returncode != 0 or got.stdout.splitlines() != want:
+                    failures += 1
+                    print(
+                        f"classify-csv differs from Python (per-gait {name}, {run.group}, "
+                        f"gait {code}): {got.stderr.strip()}",
+                        file=sys.stderr,
+                    )
+                n_windows += len(want)
+        run = runs[0]
+        sensors = [f"{s}={MINI / run.terrain / f'{s}_{run.run}.csv'}" for s in ("imu", "pro")]
+        other = Path(tmp) / "nb.json"
+        export_sklearn(GaussianNB().fit(w.X, w.y), w.names, fs, metadata=meta).save(other)
+        cases = [
+            ("an unknown gait code", ["--gait", "9", str(path), *sensors], "--gait: 9 is not"),
+            ("no --gait", [str(path), *sensors], "needs --gait CODE"),
+            ("--gait with another model", ["--gait", "1", str(other), *sensors], "only a per-gait"),
+        ]
+        for what, args, needle in cases:
+            got = _run(binary, *args)
+            lines = got.stderr.strip().splitlines()
+            if (
+                got.returncode != 1
+                or len(lines) != 1
+                or needle not in lines[0]
+                or "panic" in got.stderr
+            ):
+                failures += 1
+                print(
+                    f"classify-csv, {what}: status {got.returncode}, stderr {got.stderr!r}",
+                    file=sys.stderr,
+                )
+        bad = _run(binary, "--gait", "walk", str(path), *sensors)
+        if bad.returncode != 2 or "--gait: expected a number" not in bad.stderr:
+            failures += 1
+            print(
+                f"classify-csv, --gait walk: status {bad.returncode}, {bad.stderr!r}",
+                file=sys.stderr,
+            )
+    print(
+        f"classify-csv: {n_windows} BorealTC windows of per-gait models ({', '.join(families)}; "
+        f"three gaits, one a constant) with --gait, equal to Python's; {len(cases) + 1} "
+        "bad gait arguments refused"
+        if not failures
+        else f"classify-csv: per-gait, {failures} failures"
+    )
     return failures
 
 
@@ -228,7 +324,8 @@ def main(binary: str) -> int:
         return 1
     print(f"classify-csv: {len(want)} windows, equal to hexfeat.StreamingClassifier")
     failures = check_servo_kernel_model(binary, logs, labels, rec)
-    return 1 if failures + check_feature_set_models(binary) else 0
+    failures += check_feature_set_models(binary)
+    return 1 if failures + check_per_gait_models(binary) else 0
 
 
 def check_servo_kernel_model(binary: str, logs, labels, rec: Recording) -> int:

@@ -59,8 +59,15 @@ fn recording(logs: &[String]) -> Result<ChannelRecording, String> {
     ChannelRecording::new(sensors).map_err(|e| e.to_string())
 }
 
-/// Classify every window; one line per window on `out`. Returns the number of windows.
-pub fn run(model: &SavedModel, logs: &[String], out: &mut impl Write) -> Result<usize, String> {
+/// Classify every window with `predictor` (the model's classifier, or a per-gait
+/// model's for the recording's gait); one line per window on `out`. Returns the
+/// number of windows.
+pub fn run(
+    model: &SavedModel,
+    predictor: &dyn Classifier,
+    logs: &[String],
+    out: &mut impl Write,
+) -> Result<usize, String> {
     let desc = model
         .feature_set
         .as_ref()
@@ -101,12 +108,11 @@ pub fn run(model: &SavedModel, logs: &[String], out: &mut impl Write) -> Result<
     };
     let rows = feature_set_windows(&spec, &samples, window_s, hop_s, PhaseErrors::Skip)
         .map_err(|e| e.to_string())?;
-    let classes = model.model.classes();
+    let classes = predictor.classes();
     let predicted = if rows.starts.is_empty() {
         Vec::new()
     } else {
-        model
-            .model
+        predictor
             .predict_indices(&rows.features)
             .map_err(|e| e.to_string())?
     };

@@ -1,7 +1,7 @@
-//! `hexfeat-classify-csv MODEL [LOG...]`: classify a recording with any model file
-//! hexfeat exports (`LinearOvoSvm`, `KernelOvoSvm`, `GaussianNaiveBayes`,
-//! `LogisticRegression`, per-gait models' files; `load_model` in Python reads the same),
-//! with no Python. One line per window on stdout:
+//! `hexfeat-classify-csv [--gait CODE] MODEL [LOG...]`: classify a recording with any
+//! model file hexfeat exports (`LinearOvoSvm`, `KernelOvoSvm`, `GaussianNaiveBayes`,
+//! `LogisticClassifier`, `GradientBoostedTrees`, `PerGaitModel`; `load_model` in Python
+//! reads the same), with no Python. One line per window on stdout:
 //!
 //! ```text
 //! <t_start> <t_end> <label>
@@ -20,6 +20,12 @@
 //!   (`window_s`, `hop_s` from the model's metadata) is classified ([`channels`]), as
 //!   `model.predict(fs.transform(cut_windows(rec, window_s, hop_s))[0])` in Python.
 //!
+//! - A per-gait model (`hexfeat.PerGaitModel`, `GaitConditionedClassifier.to_rust`): the
+//!   recording was walked in one gait, given as `--gait CODE` (the gait's code, as in
+//!   the model's gait column); every window is classified by that gait's model, as
+//!   `model.predict(model.with_gait(X, CODE))` in Python. A code the model does not
+//!   know is an error.
+//!
 //! Errors (an unknown model format, a feature-set block only Python computes, a channel
 //! pattern matching none of the recording's channels, a malformed CSV) go to stderr
 //! with exit status 1 (2 for usage); nothing panics.
@@ -31,7 +37,9 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
-use hexfeat_core::{Classifier, SavedModel, WindowExtractor};
+use hexfeat_core::{AnyModel, Classifier, SavedModel, WindowExtractor};
+
+const USAGE: &str = "usage: hexfeat-classify-csv [--gait CODE] MODEL.json [RECORDING.csv | - | NAME=SENSOR.csv...]\n  --gait CODE  the gait code the recording was walked in (a per-gait model only)";
 
 /// Rows pushed at once: a robot's read loop hands over a few samples at a time.
 const CHUNK_ROWS: usize = 16;
@@ -108,12 +116,13 @@ fn print(
 }
 
 fn run(
-    file: SavedModel,
+    file: &SavedModel,
+    model: Box<dyn Classifier>,
     model_path: &str,
     input: Box<dyn Read>,
     label: &str,
 ) -> Result<usize, String> {
-    let config = file.config.ok_or_else(|| {
+    let config = file.config.clone().ok_or_else(|| {
         format!("{model_path}: the model carries neither a feature config nor a feature set, so nothing says how to compute its features")
     })?;
     let n_servos = config.n_servos;
@@ -125,8 +134,8 @@ fn run(
         smoothing: None,
         keep_features: false,
     };
-    let mut stream = StreamingClassifier::new(Box::new(file.model), extractor, options)
-        .map_err(|e| e.to_string())?;
+    let mut stream =
+        StreamingClassifier::new(model, extractor, options).map_err(|e| e.to_string())?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut cols: Option<Columns> = None;
@@ -198,12 +207,59 @@ fn run(
     Ok(windows + tail.len())
 }
 
+/// `--gait CODE` taken out of the arguments: the code (None without it), or a usage
+/// error.
+fn gait_arg(args: &mut Vec<String>) -> Result<Option<f64>, String> {
+    let Some(i) = args.iter().position(|a| a == "--gait") else {
+        return Ok(None);
+    };
+    if i + 1 >= args.len() {
+        return Err("--gait: expected a gait code after it (e.g. --gait 1)".into());
+    }
+    let text = args.remove(i + 1);
+    args.remove(i);
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(Some(v)),
+        _ => Err(format!(
+            "--gait: expected a number (the gait code), got {text:?}"
+        )),
+    }
+}
+
+/// The classifier of `model`: itself, or, for a per-gait model, its model for the
+/// recording's one gait `gait`.
+fn classifier(model: &SavedModel, gait: Option<f64>) -> Result<Box<dyn Classifier>, String> {
+    match (&model.model, gait) {
+        (AnyModel::PerGait(pg), Some(code)) => {
+            let one = pg.clone().in_gait(code).map_err(|e| format!("--{e}"))?;
+            Ok(Box::new(one))
+        }
+        (AnyModel::PerGait(pg), None) => {
+            let codes: Vec<String> = pg.gaits().map(|(c, _)| c.to_string()).collect();
+            Err(format!(
+                "a per-gait model needs --gait CODE, the gait the recording was walked in (the model's gait codes: {})",
+                codes.join(", ")
+            ))
+        }
+        (other, Some(_)) => Err(format!(
+            "--gait: only a per-gait model takes a gait code; this model's format is {:?}",
+            other.format()
+        )),
+        (other, None) => Ok(Box::new(other.clone())),
+    }
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let gait = match gait_arg(&mut args) {
+        Ok(g) => g,
+        Err(e) => {
+            eprintln!("hexfeat-classify-csv: {e}\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
     let Some((model_path, logs)) = args.split_first() else {
-        eprintln!(
-            "usage: hexfeat-classify-csv MODEL.json [RECORDING.csv | - | NAME=SENSOR.csv...]"
-        );
+        eprintln!("{USAGE}");
         return ExitCode::from(2);
     };
     let fail = |e: String| {
@@ -214,9 +270,13 @@ fn main() -> ExitCode {
         Ok(m) => m,
         Err(e) => return fail(e.to_string()),
     };
+    let predictor = match classifier(&model, gait) {
+        Ok(c) => c,
+        Err(e) => return fail(e),
+    };
     let done = if model.feature_set.is_some() {
         let stdout = std::io::stdout();
-        channels::run(&model, logs, &mut stdout.lock())
+        channels::run(&model, predictor.as_ref(), logs, &mut stdout.lock())
     } else {
         let csv = match logs {
             [] => "-",
@@ -235,7 +295,7 @@ fn main() -> ExitCode {
             }
         };
         let label = if csv == "-" { "<stdin>" } else { csv };
-        run(model, model_path, input, label)
+        run(&model, predictor, model_path, input, label)
     };
     match done {
         Ok(n) => {

@@ -307,6 +307,96 @@ impl<M: GaitModel> PerGait<M> {
     }
 }
 
+impl<M: GaitModel> PerGait<M> {
+    /// The model for rows all walked in gait `code` (a recording of one gait): rows of
+    /// the features alone, the gait column inserted before routing. An error naming
+    /// `gait` unless `code` is one of the gait codes (or the model has a pooled
+    /// route).
+    pub fn in_gait(self, code: f64) -> Result<InGait<M>> {
+        if !code.is_finite() {
+            return Err(Error::model(
+                "gait",
+                format!("expected a finite gait code, got {code}"),
+            ));
+        }
+        if self.pooled.is_none() && !self.codes.contains(&code) {
+            return Err(Error::model(
+                "gait",
+                format!(
+                    "{} is not one of the model's gait codes ({})",
+                    crate::error::short(code),
+                    codes_text(&self.codes)
+                ),
+            ));
+        }
+        Ok(InGait { model: self, code })
+    }
+}
+
+/// A per-gait model for rows of one gait ([`PerGait::in_gait`]): a [`Classifier`] of
+/// the features besides the gait column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InGait<M> {
+    model: PerGait<M>,
+    code: f64,
+}
+
+impl<M: GaitModel> InGait<M> {
+    /// `x` (rows of the features) with the gait code inserted at the gait column.
+    fn with_gait(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let f = self.model.n_features;
+        if f == 0 || !x.len().is_multiple_of(f) {
+            return Err(Error::model(
+                "X",
+                format!(
+                    "the model expects {f} features per row; {} values do not make whole rows",
+                    x.len()
+                ),
+            ));
+        }
+        let col = self.model.gait_column;
+        let mut out = Vec::with_capacity(x.len() / f * (f + 1));
+        for row in x.chunks_exact(f) {
+            out.extend_from_slice(&row[..col]);
+            out.push(self.code);
+            out.extend_from_slice(&row[col..]);
+        }
+        Ok(out)
+    }
+
+    /// The gait code every row is given.
+    pub fn gait(&self) -> f64 {
+        self.code
+    }
+}
+
+impl<M: GaitModel> Classifier for InGait<M> {
+    fn classes(&self) -> &[Label] {
+        &self.model.classes
+    }
+    fn n_features(&self) -> usize {
+        self.model.n_features
+    }
+    fn n_scores(&self) -> usize {
+        self.model.n_scores()
+    }
+    fn scores(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.model.scores(&self.with_gait(x)?)
+    }
+    fn choose(&self, scores: &[f64]) -> usize {
+        self.model.choose(scores)
+    }
+    fn scores_are_proba(&self) -> bool {
+        self.model.scores_are_proba()
+    }
+    fn class_of(&self, x: &[f64], scores: &[f64]) -> Result<usize> {
+        self.model.class_of(&self.with_gait(x)?, scores)
+    }
+    fn predict_indices(&self, x: &[f64]) -> Result<Vec<usize>> {
+        PerGait::predict_indices(&self.model, &self.with_gait(x)?)
+    }
+}
+
 fn check_route<M: Classifier>(field: &str, route: &Route<M>, n_features: usize) -> Result<()> {
     if let Route::Model(m) = route {
         if m.n_features() != n_features {
@@ -437,6 +527,25 @@ mod tests {
         )
         .unwrap();
         assert_eq!(pooled.predict_indices(&[5.0, 3.0]).unwrap(), [2]);
+    }
+
+    #[test]
+    fn in_one_gait_rows_of_the_features_alone() {
+        let m = model();
+        let one = m.clone().in_gait(1.0).unwrap();
+        assert_eq!(Classifier::n_features(&one), 1);
+        let x = [-2.0, 2.0];
+        assert_eq!(
+            Classifier::predict_indices(&one, &x).unwrap(),
+            m.predict_indices(&[1.0, -2.0, 1.0, 2.0]).unwrap()
+        );
+        assert_eq!(
+            one.scores(&x).unwrap(),
+            m.scores(&[1.0, -2.0, 1.0, 2.0]).unwrap()
+        );
+        let e = m.clone().in_gait(7.0).unwrap_err();
+        assert!(e.to_string().starts_with("gait: 7 is not one of"), "{e}");
+        assert!(m.in_gait(f64::NAN).is_err());
     }
 
     #[test]
