@@ -6,9 +6,13 @@
 //! replayed first on every run.
 
 use hexfeat_core::leveling::level_body;
+use hexfeat_core::model::per_gait::Route;
 use hexfeat_core::pchip::pchip;
 use hexfeat_core::phase::{gait_phase_into, PhaseScratch};
-use hexfeat_core::{FeatureConfig, PhaseErrors, ServoLog, WindowExtractor, WindowScratch};
+use hexfeat_core::{
+    AnyModel, Classifier, FeatureConfig, GaussianNaiveBayes, Label, PhaseErrors, SavedModel,
+    ServoLog, WindowExtractor, WindowScratch,
+};
 use proptest::prelude::*;
 
 /// A float from anywhere in the double range: sign, mantissa and a decimal exponent.
@@ -190,4 +194,86 @@ proptest! {
             prop_assert!(phase.iter().all(|p| p.is_nan() || (0.0..360.0).contains(p)));
         }
     }
+
+    #[test]
+    fn per_gait_rows_and_damaged_files(
+        rows in proptest::collection::vec((0u8..5, wide(), wide()), 0..12),
+        at in 0.0f64..1.0,
+        junk in proptest::collection::vec(any::<u8>(), 1..12),
+        cut in any::<bool>(),
+    ) {
+        let model = per_gait_model();
+        // rows (f0, gait, f1): codes 0 and 1 known, 2 the constant gait, others not
+        let codes = [0.0, 1.0, 2.0, 7.5, f64::NAN];
+        let x: Vec<f64> = rows.iter().flat_map(|&(g, a, b)| [a, codes[g as usize], b]).collect();
+        match model.model.predict_indices(&x) {
+            Ok(idx) => {
+                prop_assert_eq!(idx.len(), rows.len());
+                prop_assert!(rows.iter().all(|r| r.0 < 3));
+                prop_assert!(idx.iter().all(|&i| i < 3));
+            }
+            Err(e) => prop_assert!(!e.to_string().is_empty()),
+        }
+        if let Ok(p) = model.predict_proba(&x) {
+            prop_assert_eq!(p.len(), 3 * rows.len());
+            // a row beyond naive Bayes' range (|x| ~ 1e154 overflows every class's log
+            // likelihood to -inf) is the gait model's own all-zero row; the others sum to 1
+            for r in p.chunks(3) {
+                let sum: f64 = r.iter().sum();
+                prop_assert!(r.iter().all(|v| (0.0..=1.0).contains(v)));
+                prop_assert!((sum - 1.0).abs() < 1e-12 || sum == 0.0, "{:?}", r);
+            }
+        }
+        let text = model.to_json().unwrap();
+        let data = text.as_bytes();
+        let i = (at * data.len() as f64) as usize;
+        let mut damaged = data[..i].to_vec();
+        if !cut {
+            damaged.extend_from_slice(&junk);
+            damaged.extend_from_slice(&data[(i + junk.len()).min(data.len())..]);
+        }
+        if let Ok(back) = SavedModel::from_slice(&damaged, "f") {
+            prop_assert!(back.model.n_features() == 3);
+        }
+    }
+}
+
+/// Naive Bayes of two features over `classes`.
+fn bayes(classes: [&str; 2], shift: f64) -> SavedModel {
+    let nb = GaussianNaiveBayes::new(
+        classes.iter().map(|c| Label::Str((*c).into())).collect(),
+        2,
+        vec![shift, 0.0, shift + 2.0, 1.0],
+        vec![1.0, 2.0, 0.5, 1.0],
+        vec![0.4, 0.6],
+        None,
+    )
+    .unwrap();
+    let names = vec!["f0".to_string(), "f1".to_string()];
+    SavedModel::new(
+        AnyModel::NaiveBayes(nb),
+        None,
+        names,
+        None,
+        Default::default(),
+    )
+    .unwrap()
+}
+
+/// Gaits 0 and 1 with a model each, gait 2 a constant; the gait code in the middle.
+fn per_gait_model() -> SavedModel {
+    SavedModel::per_gait(
+        1,
+        vec![
+            (0.0, Route::Model(bayes(["x", "y"], 0.0))),
+            (1.0, Route::Model(bayes(["y", "z"], -1.0))),
+            (2.0, Route::Constant(Label::Str("x".into()))),
+        ],
+        None,
+        None,
+        vec!["f0".into(), "f1".into()],
+        None,
+        Default::default(),
+    )
+    .unwrap()
 }
