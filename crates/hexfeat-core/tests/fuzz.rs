@@ -248,7 +248,7 @@ fn bayes(classes: [&str; 2], shift: f64) -> SavedModel {
         vec![0.4, 0.6],
         None,
     )
-    .unwrap();
+    .expect("a valid naive Bayes");
     let names = vec!["f0".to_string(), "f1".to_string()];
     SavedModel::new(
         AnyModel::NaiveBayes(nb),
@@ -257,7 +257,7 @@ fn bayes(classes: [&str; 2], shift: f64) -> SavedModel {
         None,
         Default::default(),
     )
-    .unwrap()
+    .expect("a valid per-gait model")
 }
 
 /// Gaits 0 and 1 with a model each, gait 2 a constant; the gait code in the middle.
@@ -275,5 +275,5 @@ fn per_gait_model() -> SavedModel {
         None,
         Default::default(),
     )
-    .unwrap()
+    .expect("a valid per-gait model")
 }
