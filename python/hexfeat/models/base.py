@@ -1,8 +1,9 @@
 """The one face of every exported classifier.
 
 :class:`ExportedModel` is the base of :class:`~hexfeat.LinearOvoSvm`,
-:class:`~hexfeat.KernelOvoSvm`, :class:`~hexfeat.GaussianNaiveBayes` and
-:class:`~hexfeat.LogisticClassifier`: a Python object
+:class:`~hexfeat.KernelOvoSvm`, :class:`~hexfeat.GaussianNaiveBayes`,
+:class:`~hexfeat.LogisticClassifier`, :class:`~hexfeat.GradientBoostedTrees` and
+:class:`~hexfeat.PerGaitModel`: a Python object
 over a native (Rust) model, with what they all offer stated once — the labels
 (``classes_``), the width (``n_features_in_``), the scaler, the description of the
 features (the servo ``config`` or a :class:`~hexfeat.FeatureSet`, ``feature_names``,
@@ -10,7 +11,8 @@ features (the servo ``config`` or a :class:`~hexfeat.FeatureSet`, ``feature_name
 ``predict_proba`` and the novelty score (with the file's calibration map and novelty
 score, ``with_extras``), and the model file (``to_json``/``from_json``/``save``/``load``,
 ``docs/model-format.md``). A subclass adds its estimator's own attributes and scores
-(``decision_function``, ``predict_log_proba``) and names its native type.
+(``decision_function``, ``predict_log_proba``) and names its native type, by which
+:func:`wrap_native` (``load_model``'s one dispatch) finds it.
 """
 
 from __future__ import annotations
