@@ -251,6 +251,11 @@ fn classifier(model: &SavedModel, gait: Option<f64>) -> Result<Box<dyn Classifie
 
 fn main() -> ExitCode {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!("{USAGE}");
+        println!("  A per-gait model (hexfeat.PerGaitModel) classifies a recording walked in one gait: give its code with --gait (docs: examples/classify-csv/README.md).");
+        return ExitCode::SUCCESS;
+    }
     let gait = match gait_arg(&mut args) {
         Ok(g) => g,
         Err(e) => {
