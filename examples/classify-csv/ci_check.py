@@ -16,7 +16,9 @@
    terrains' runs and one gait of a single run, answered by a constant), exported as a
    ``PerGaitModel``; the binary with ``--gait CODE`` on each run against Python's
    ``model.predict(model.with_gait(X, CODE))``; an unknown gait code, a per-gait model
-   without ``--gait`` and ``--gait`` with another model are one-line errors.
+   without ``--gait`` and ``--gait`` with another model are one-line errors. A servo
+   per-gait model (a linear SVM per gait) with ``--gait`` streams as Python's stream of
+   that gait's own model.
 4. Errors: an unknown model format, a recording without a channel the feature set
    needs, a block only Python computes (``Demeaned``), the shipped model on an
    accelerometer reading zero (no gravity direction): exit status 1 and a one-line
@@ -354,7 +356,42 @@ def check_servo_kernel_model(binary: str, logs, labels, rec: Recording) -> int:
         print(f"classify-csv (RBF servo model) differs: {got.stderr.strip()}", file=sys.stderr)
         return 1
     print(f"classify-csv: {len(want)} windows of an RBF SVM servo model, equal to the stream")
-    return 0
+    return check_servo_per_gait_model(binary, X, y, rec)
+
+
+def check_servo_per_gait_model(binary: str, X, y, rec: Recording) -> int:
+    """A servo per-gait model (two gaits of alternate windows, a linear SVM each) with
+    ``--gait CODE`` streams as Python's stream of that gait's own model (every window
+    goes to it; without smoothing the label is its prediction)."""
+    config = hexfeat.FeatureConfig()
+    Xg, _ = with_gait(X, [i % 2 for i in range(len(X))])
+    clf = GaitConditionedClassifier(make_pipeline(StandardScaler(), SVC(kernel="linear")))
+    model = clf.fit(Xg, y).to_rust(config.feature_names(), config)
+    failures = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "per_gait.json"
+        csv_path = Path(tmp) / "walk.csv"
+        write_recording(rec, csv_path)
+        model.save(path)
+        back = read_recording(csv_path)
+        for code in (0, 1):
+            stream = hexfeat.StreamingClassifier(model.models[float(code)])
+            results = stream.push(back.t, back.goal, back.actual) + stream.finish()
+            want = [
+                f"{r.t_start:.3f} {r.t_end:.3f} "
+                + (f"skipped {r.reason}: {r.message}" if r.skipped else str(r.label))
+                for r in results
+            ]
+            got = _run(binary, "--gait", str(code), str(path), str(csv_path))
+            if got.returncode != 0 or got.stdout.splitlines() != want:
+                failures += 1
+                print(
+                    f"classify-csv (servo per-gait, gait {code}) differs: {got.stderr.strip()}",
+                    file=sys.stderr,
+                )
+    if not failures:
+        print(f"classify-csv: {len(want)} windows x 2 gaits of a servo per-gait model, equal")
+    return failures
 
 
 if __name__ == "__main__":
