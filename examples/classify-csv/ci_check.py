@@ -12,7 +12,15 @@
    ``GravityAligned`` block, with its novelty score: ``hexfeat evaluate-borealtc
    --export``), and naive Bayes on the ``Demeaned`` and ``SpeedNormalised`` blocks:
    every block computed by the core, for Python's ``transform`` as for the example.
-3. Errors: an unknown model format, a recording without a channel the feature set
+3. Per-gait: a ``GaitConditionedClassifier`` (naive Bayes, and the paper's RBF SVM)
+   fitted on the BorealTC-mini windows with a gait code per run (two gaits of both
+   terrains' runs and one gait of a single run, answered by a constant), exported as a
+   ``PerGaitModel``; the binary with ``--gait CODE`` on each run against Python's
+   ``model.predict(model.with_gait(X, CODE))``; an unknown gait code, a per-gait model
+   without ``--gait`` and ``--gait`` with another model are one-line errors. A servo
+   per-gait model (a linear SVM per gait) with ``--gait`` streams as Python's stream of
+   that gait's own model.
+4. Errors: an unknown model format, a recording without a channel the feature set
    needs, a kind the core does not know (an extractor registered in Python), the
    shipped model on an accelerometer reading zero (no gravity direction): exit status
    1 and a one-line message, no panic.
@@ -45,6 +53,7 @@ from hexfeat.evaluation.borealtc import (
     export_shipped_model,
     read_borealtc,
 )
+from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
 from hexfeat.features.channels import Segments, cut_windows
 from hexfeat.features.featureset import Extractor, FeatureSet, PeriodStats, register_extractor
 from hexfeat.features.invariant import Demeaned, SpeedNormalised
@@ -165,6 +174,95 @@ class FirstSample(Extractor):
 register_extractor(FirstSample)
 
 
+def check_per_gait_models(binary: str) -> int:
+    """Per-gait models on BorealTC-mini, the example (``--gait CODE``) against Python."""
+    runs = read_borealtc(MINI)
+    w = borealtc_windows(runs, default_feature_set())
+    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
+    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
+    # a gait per run: the first run of each terrain, the second (but SNOW's), SNOW/08 alone
+    gait_of = {
+        r.group: 0 if i % 2 == 0 else (2 if r.group == "SNOW/08" else 1) for i, r in enumerate(runs)
+    }
+    Xg, _ = with_gait(w.X, [gait_of[g] for g in w.groups])
+    failures = n_windows = 0
+    families = {
+        "naive Bayes": GaussianNB(),
+        "RBF SVM": make_pipeline(StandardScaler(), SVC(kernel="rbf", gamma="auto")),
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "per_gait.json"
+        for name, est in families.items():
+            clf = GaitConditionedClassifier(est).fit(Xg, w.y)
+            model = clf.to_rust(w.names, fs, metadata=meta)
+            assert model.constant == {2.0: "SNOW"}, model.constant
+            model.save(path)
+            for run in runs:
+                code = gait_of[run.group]
+                files = {
+                    s.name: MINI / run.terrain / f"{s.name}_{run.run}.csv"
+                    for s in run.recording.sensors
+                }
+                seg = cut_windows(run.recording, w.window_s, w.hop_s, fs.rate_hz)
+                X, _ = fs.transform(seg)
+                labels = model.predict(model.with_gait(X, code))
+                np.testing.assert_array_equal(
+                    labels, clf.predict(np.column_stack([X, np.full(len(X), float(code))]))
+                )
+                want = [
+                    f"{t:.3f} {t + w.window_s:.3f} {lab}"
+                    for t, lab in zip(seg.start_times.tolist(), labels.tolist(), strict=True)
+                ]
+                args = ["--gait", str(code), str(path), *(f"{k}={v}" for k, v in files.items())]
+                got = _run(binary, *args)
+                if got.returncode != 0 or got.stdout.splitlines() != want:
+                    failures += 1
+                    print(
+                        f"classify-csv differs from Python (per-gait {name}, {run.group}, "
+                        f"gait {code}): {got.stderr.strip()}",
+                        file=sys.stderr,
+                    )
+                n_windows += len(want)
+        run = runs[0]
+        sensors = [f"{s}={MINI / run.terrain / f'{s}_{run.run}.csv'}" for s in ("imu", "pro")]
+        other = Path(tmp) / "nb.json"
+        export_sklearn(GaussianNB().fit(w.X, w.y), w.names, fs, metadata=meta).save(other)
+        cases = [
+            ("an unknown gait code", ["--gait", "9", str(path), *sensors], "--gait: 9 is not"),
+            ("no --gait", [str(path), *sensors], "needs --gait CODE"),
+            ("--gait with another model", ["--gait", "1", str(other), *sensors], "only a per-gait"),
+        ]
+        for what, args, needle in cases:
+            got = _run(binary, *args)
+            lines = got.stderr.strip().splitlines()
+            if (
+                got.returncode != 1
+                or len(lines) != 1
+                or needle not in lines[0]
+                or "panic" in got.stderr
+            ):
+                failures += 1
+                print(
+                    f"classify-csv, {what}: status {got.returncode}, stderr {got.stderr!r}",
+                    file=sys.stderr,
+                )
+        bad = _run(binary, "--gait", "walk", str(path), *sensors)
+        if bad.returncode != 2 or "--gait: expected a number" not in bad.stderr:
+            failures += 1
+            print(
+                f"classify-csv, --gait walk: status {bad.returncode}, {bad.stderr!r}",
+                file=sys.stderr,
+            )
+    print(
+        f"classify-csv: {n_windows} BorealTC windows of per-gait models ({', '.join(families)}; "
+        f"three gaits, one a constant) with --gait, equal to Python's; {len(cases) + 1} "
+        "bad gait arguments refused"
+        if not failures
+        else f"classify-csv: per-gait, {failures} failures"
+    )
+    return failures
+
+
 def check_errors(binary: str, tmp: Path, runs, w, model, shipped) -> int:
     """Clear one-line errors with exit status 1, never a panic."""
     run = runs[0]
@@ -262,7 +360,8 @@ def main(binary: str) -> int:
         return 1
     print(f"classify-csv: {len(want)} windows, equal to hexfeat.StreamingClassifier")
     failures = check_servo_kernel_model(binary, logs, labels, rec)
-    return 1 if failures + check_feature_set_models(binary) else 0
+    failures += check_feature_set_models(binary)
+    return 1 if failures + check_per_gait_models(binary) else 0
 
 
 def check_servo_kernel_model(binary: str, logs, labels, rec: Recording) -> int:
@@ -291,7 +390,42 @@ def check_servo_kernel_model(binary: str, logs, labels, rec: Recording) -> int:
         print(f"classify-csv (RBF servo model) differs: {got.stderr.strip()}", file=sys.stderr)
         return 1
     print(f"classify-csv: {len(want)} windows of an RBF SVM servo model, equal to the stream")
-    return 0
+    return check_servo_per_gait_model(binary, X, y, rec)
+
+
+def check_servo_per_gait_model(binary: str, X, y, rec: Recording) -> int:
+    """A servo per-gait model (two gaits of alternate windows, a linear SVM each) with
+    ``--gait CODE`` streams as Python's stream of that gait's own model (every window
+    goes to it; without smoothing the label is its prediction)."""
+    config = hexfeat.FeatureConfig()
+    Xg, _ = with_gait(X, [i % 2 for i in range(len(X))])
+    clf = GaitConditionedClassifier(make_pipeline(StandardScaler(), SVC(kernel="linear")))
+    model = clf.fit(Xg, y).to_rust(config.feature_names(), config)
+    failures = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "per_gait.json"
+        csv_path = Path(tmp) / "walk.csv"
+        write_recording(rec, csv_path)
+        model.save(path)
+        back = read_recording(csv_path)
+        for code in (0, 1):
+            stream = hexfeat.StreamingClassifier(model.models[float(code)])
+            results = stream.push(back.t, back.goal, back.actual) + stream.finish()
+            want = [
+                f"{r.t_start:.3f} {r.t_end:.3f} "
+                + (f"skipped {r.reason}: {r.message}" if r.skipped else str(r.label))
+                for r in results
+            ]
+            got = _run(binary, "--gait", str(code), str(path), str(csv_path))
+            if got.returncode != 0 or got.stdout.splitlines() != want:
+                failures += 1
+                print(
+                    f"classify-csv (servo per-gait, gait {code}) differs: {got.stderr.strip()}",
+                    file=sys.stderr,
+                )
+    if not failures:
+        print(f"classify-csv: {len(want)} windows x 2 gaits of a servo per-gait model, equal")
+    return failures
 
 
 if __name__ == "__main__":

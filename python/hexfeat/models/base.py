@@ -1,8 +1,9 @@
 """The one face of every exported classifier.
 
 :class:`ExportedModel` is the base of :class:`~hexfeat.LinearOvoSvm`,
-:class:`~hexfeat.KernelOvoSvm`, :class:`~hexfeat.GaussianNaiveBayes` and
-:class:`~hexfeat.LogisticClassifier`: a Python object
+:class:`~hexfeat.KernelOvoSvm`, :class:`~hexfeat.GaussianNaiveBayes`,
+:class:`~hexfeat.LogisticClassifier`, :class:`~hexfeat.GradientBoostedTrees` and
+:class:`~hexfeat.PerGaitModel`: a Python object
 over a native (Rust) model, with what they all offer stated once — the labels
 (``classes_``), the width (``n_features_in_``), the scaler, the description of the
 features (the servo ``config`` or a :class:`~hexfeat.FeatureSet`, ``feature_names``,
@@ -10,7 +11,8 @@ features (the servo ``config`` or a :class:`~hexfeat.FeatureSet`, ``feature_name
 ``predict_proba`` and the novelty score (with the file's calibration map and novelty
 score, ``with_extras``), and the model file (``to_json``/``from_json``/``save``/``load``,
 ``docs/model-format.md``). A subclass adds its estimator's own attributes and scores
-(``decision_function``, ``predict_log_proba``) and names its native type.
+(``decision_function``, ``predict_log_proba``) and names its native type, by which
+:func:`wrap_native` (``load_model``'s one dispatch) finds it.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from hexfeat.features.channels import Segments
 from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig
 
-__all__ = ["ExportedModel", "model_path"]
+__all__ = ["ExportedModel", "model_path", "wrap_native"]
 
 Array = npt.NDArray[np.float64]
 _M = TypeVar("_M", bound="ExportedModel")
@@ -51,12 +53,30 @@ def _without_names(d: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in d.items() if k != "names"}
 
 
+#: Each native model class's Python class (every subclass naming its ``_native_type``).
+_BY_NATIVE: dict[type, type[ExportedModel]] = {}
+
+
+def wrap_native(native: Any) -> ExportedModel:
+    """A native model object as its Python class (the one place that knows which is
+    which: every :class:`ExportedModel` subclass registers its ``_native_type``)."""
+    cls = _BY_NATIVE.get(type(native))
+    if cls is None:
+        raise ModelError(f"model: {type(native).__name__} is not a native hexfeat model")
+    return cls(native)
+
+
 class ExportedModel:
     """The shared face of the exported models over a native one (see the module)."""
 
     __slots__ = ("_classes", "_native")
     #: The native class a subclass wraps (``from_json`` and ``load`` build it).
     _native_type: Any = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if cls._native_type is not None:
+            _BY_NATIVE[cls._native_type] = cls
 
     def __init__(self, native: Any) -> None:
         self._native = native
