@@ -22,10 +22,12 @@ __all__ = [
     "KernelOvoSvm",
     "LinearOvoSvm",
     "LogisticRegression",
+    "PerGaitModel",
     "__version__",
     "feature_set_segments",
     "feature_set_windows",
     "gait_phase",
+    "gravity_aligned",
     "grid_points",
     "level_body",
     "level_body_batch",
@@ -259,7 +261,9 @@ _StreamResult = tuple[
 # --- feature sets over resolved channels (channel_stream.rs), the one stream (streaming.rs) ---
 
 # ("PeriodStats", channels) | ("PhaseBins", channels, reference, n_bins, gait_period_s)
-# | ("Spectrum", channels, n_bins)
+# | ("Spectrum", channels, n_bins) | ("GravityAligned", channels) | ("Demeaned", channels)
+# | ("SpeedNormalised", channels, speed, floor_mps) | ("ServoError", goal, actual, config)
+# | ("External", f, width)
 _Block = tuple[Any, ...]
 
 @final
@@ -470,14 +474,40 @@ class GradientBoostedTrees(_Model):
 _AnyModel = (
     LinearOvoSvm | KernelOvoSvm | GaussianNaiveBayes | LogisticRegression | GradientBoostedTrees
 )
+_Label = int | str
+_Route = tuple[_AnyModel | None, _Label | None]
 
-def load_model(path: str, max_bytes: int | None = None) -> _AnyModel: ...
-def model_from_json(text: str, path: str = "<string>") -> _AnyModel: ...
+@final
+class PerGaitModel(_Model):
+    def __new__(
+        cls,
+        gait_column: int,
+        gaits: list[tuple[float, _AnyModel | None, _Label | None]],
+        pooled: _Route | None = None,
+        feature_names: list[str] | None = None,
+        metadata: dict[str, str] | None = None,
+    ) -> PerGaitModel: ...
+    @property
+    def gait_column(self) -> int: ...
+    @property
+    def gaits(self) -> list[tuple[float, _AnyModel | None, _Label | None]]: ...
+    @property
+    def pooled(self) -> _Route | None: ...
+    @staticmethod
+    def from_json(text: str, path: str = "<string>") -> PerGaitModel: ...
+    @staticmethod
+    def load(path: str, max_bytes: int | None = None) -> PerGaitModel: ...
+
+_AnyFile = _AnyModel | PerGaitModel
+
+def load_model(path: str, max_bytes: int | None = None) -> _AnyFile: ...
+def model_from_json(text: str, path: str = "<string>") -> _AnyFile: ...
 def model_with_extras(
     text: str, calibration: str | None = None, novelty: str | None = None
-) -> _AnyModel: ...
+) -> _AnyFile: ...
 def phase_bin_block(x: _F64, phase_deg: _F64, n_bins: int) -> _F64: ...
 def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
+def gravity_aligned(x: _F64, channels: list[int]) -> _F64: ...
 def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...
 def grid_points(window_s: float, rate_hz: float) -> float: ...
 def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...
