@@ -7,7 +7,8 @@ Two forms of one class, by the arguments:
 - ``StreamingClassifier(model, hop=None, smoothing=None, ...)`` for a model with a servo
   feature config: ``push(t, goal, actual)`` rows (:mod:`hexfeat.streaming.servo`);
 - ``StreamingClassifier(model, sensors={...}, window_s=None, hop_s=None, ...)`` for a
-  model carrying a :class:`~hexfeat.FeatureSet`: ``push(sensor, t, data)``
+  model carrying a :class:`~hexfeat.FeatureSet`: ``push(sensor, t, data)``, or
+  ``push_many({sensor: (t, data), ...})`` for several sensors in one call
   (:mod:`hexfeat.streaming.channels`).
 
 ``MultiChannelStreamingClassifier`` is the same class (an alias).
@@ -19,14 +20,18 @@ from collections.abc import Mapping, Sequence
 from numbers import Real
 from typing import Any, overload
 
+import numpy as np
 import numpy.typing as npt
 
-from hexfeat._arrays import as_f64
-from hexfeat.errors import InputError
+from hexfeat._arrays import F64, as_f64
+from hexfeat.errors import InputError, ShapeError
 from hexfeat.streaming.channels import DEFAULT_MAX_ROWS, sensor_engine
 from hexfeat.streaming.servo import StreamResult, _result, servo_engine
 
 __all__ = ["MultiChannelStreamingClassifier", "StreamingClassifier"]
+
+#: How the engine's push_many asks for converted arrays (its TypeError's message).
+_CONVERT = "chunks: float64 arrays expected"
 
 
 class StreamingClassifier:
@@ -48,7 +53,8 @@ class StreamingClassifier:
     are the windows of :func:`hexfeat.cut_windows`; they default to the model's metadata
     ``window_s`` and ``hop_s``, ``hop_s`` to ``window_s``; the grid rate is the feature
     set's ``rate_hz``. A window over two samples of a sensor more than ``max_gap`` apart
-    is skipped with reason ``"gap"``; ``max_rows`` (default :data:`DEFAULT_MAX_ROWS`, at
+    is skipped with reason ``"gap"`` (the one gap rule of both forms,
+    :mod:`hexfeat.streaming.channels`); ``max_rows`` (default :data:`DEFAULT_MAX_ROWS`, at
     most ``2**24``) caps the samples each sensor holds while windows wait.
 
     Both: ``smoothing``: ``None``, ``k`` (majority of the last ``k`` classified windows;
@@ -203,9 +209,76 @@ class StreamingClassifier:
                 raise InputError(
                     f"sensor: unknown sensor {sensor!r} (sensors: {list(self._channels_of)})"
                 )
-            raw = self._native.push(sensor, as_f64("t", t, 1), as_f64("data", data, (1, 2)))
+            # as_f64's checks inline for float64 C-contiguous arrays, the common case
+            if not (
+                type(t) is np.ndarray and t.dtype is F64 and t.ndim == 1 and t.flags.c_contiguous
+            ):
+                t = as_f64("t", t, 1)
+            if not (
+                type(data) is np.ndarray
+                and data.dtype is F64
+                and 0 < data.ndim < 3
+                and data.flags.c_contiguous
+            ):
+                data = as_f64("data", data, (1, 2))
+            raw = self._native.push(sensor, t, data)
+        if not raw:  # most calls complete no window
+            return []
         classes = self._classes
         return [_result(classes, r) for r in raw]
+
+    def push_many(self, chunks: Mapping[str, tuple[Any, Any]]) -> list[StreamResult]:
+        """Named sensors: several sensors' samples in one call, ``{sensor: (t, data)}``
+        (``t`` ``(n,)`` seconds, ``data`` ``(n, C)`` or ``(n,)`` for a one-channel
+        sensor), crossing into the engine once: the results are those of pushing the
+        chunks one by one (in any order). One transaction: a refused chunk (an error
+        naming ``chunks['SENSOR']``) changes nothing of any of them. The arrays are
+        read, never modified.
+        """
+        if self._channels_of is None:
+            raise InputError(
+                "chunks: a servo stream takes rows, push(t, goal, actual); push_many is "
+                "for streams of named sensors"
+            )
+        if type(chunks) is dict:
+            try:  # float64 C-contiguous arrays in (t, data) pairs: straight to the engine
+                raw = self._native.push_many(chunks)
+            except TypeError as exc:  # anything else: converted and checked here
+                if not str(exc).startswith(_CONVERT):
+                    raise  # an external block's own TypeError
+                raw = self._native.push_many(self._checked(chunks))
+        elif isinstance(chunks, Mapping):
+            raw = self._native.push_many(self._checked(chunks))
+        else:
+            raise InputError(
+                "chunks: expected a mapping of sensor name to (t, data), e.g. "
+                f"{{'imu': (t, data)}}, got {type(chunks).__name__}"
+            )
+        if not raw:  # most calls complete no window
+            return []
+        classes = self._classes
+        return [_result(classes, r) for r in raw]
+
+    def _checked(self, chunks: Mapping[str, Any]) -> dict[str, tuple[Any, Any]]:
+        """``chunks`` of :meth:`push_many` checked, each ``(t, data)`` as float64
+        C-contiguous arrays (the caller's arrays are not modified), the errors naming
+        ``chunks['SENSOR']``."""
+        known = self._channels_of or {}
+        out = {}
+        for sensor, chunk in chunks.items():
+            if not isinstance(sensor, str) or sensor not in known:
+                raise InputError(f"chunks: unknown sensor {sensor!r} (sensors: {list(known)})")
+            if not isinstance(chunk, (tuple, list)) or len(chunk) != 2:
+                got = type(chunk).__name__
+                if isinstance(chunk, (tuple, list)):
+                    got += f" of {len(chunk)}"
+                raise ShapeError(f"chunks[{sensor!r}]: expected a pair (t, data), got a {got}")
+            t, data = chunk
+            out[sensor] = (
+                as_f64(f"chunks[{sensor!r}].t", t, 1),
+                as_f64(f"chunks[{sensor!r}].data", data, (1, 2)),
+            )
+        return out
 
     def finish(self) -> list[StreamResult]:
         """The windows still waiting, computed as the offline path does at the end of
