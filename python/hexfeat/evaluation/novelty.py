@@ -24,7 +24,17 @@ from hexfeat._arrays import as_f64
 from hexfeat.errors import InputError, ShapeError
 from hexfeat.models.novelty import METHODS, NoveltyScore, grouped_threshold
 
-__all__ = ["METHODS", "NoveltyResult", "NoveltyScore", "grouped_threshold", "leave_one_terrain_out"]
+__all__ = [
+    "CANDIDATES",
+    "METHODS",
+    "NestedNovelty",
+    "NoveltyResult",
+    "NoveltyScore",
+    "grouped_threshold",
+    "leave_one_terrain_out",
+    "make_score",
+    "nested_novelty",
+]
 
 Array = npt.NDArray[np.float64]
 
@@ -77,3 +87,207 @@ def leave_one_terrain_out(
         auroc[str(t)] = float(roc_auc_score(labels, np.concatenate([pos, neg])))
         lost[str(t)] = float(out.mean())
     return NoveltyResult(auroc=auroc, lost=lost)
+
+
+# --- Nested choice of the score -----------------------------------------------------
+
+#: The scores :func:`nested_novelty` chooses among: those of
+#: :class:`NoveltyScore` and the classifier's own doubt (``"max_proba"``: ``1 - max p``,
+#: ``"entropy"``: ``-Σ p log p``, both of the shipped ``GaussianNB()`` on the raw
+#: features) and ``"mahalanobis_class"``: ``min_c`` of the Mahalanobis distance to
+#: class ``c`` under its own Ledoit-Wolf covariance (z-scored features). A name with
+#: ``"@block"`` is the score on the columns ``blocks["block"]`` only.
+CANDIDATES: tuple[str, ...] = (
+    "loglik",
+    "mahalanobis",
+    "knn",
+    "max_proba",
+    "entropy",
+    "mahalanobis_class",
+)
+
+
+class _Doubt:
+    """``1 - max p`` or the entropy of ``GaussianNB()``'s probabilities."""
+
+    def __init__(self, method: str) -> None:
+        self.method = method
+
+    def fit(self, X: Array, y: Any) -> _Doubt:
+        from sklearn.naive_bayes import GaussianNB
+
+        self.gnb_ = GaussianNB().fit(X, y)
+        return self
+
+    def score(self, X: Array) -> Array:
+        p = self.gnb_.predict_proba(X)
+        if self.method == "max_proba":
+            return np.asarray(1.0 - p.max(axis=1), dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = -np.where(p > 0, p * np.log(p), 0.0).sum(axis=1)
+        return np.asarray(h, dtype=np.float64)
+
+
+class _ClassMahalanobis:
+    """``min_c sqrt((z - μ_c)ᵀ Σ_c⁻¹ (z - μ_c))``, ``Σ_c`` Ledoit-Wolf per class."""
+
+    def fit(self, X: Array, y: Any) -> _ClassMahalanobis:
+        from sklearn.covariance import LedoitWolf
+
+        self.mean_ = X.mean(axis=0)
+        sd = X.std(axis=0)
+        self.scale_ = np.where(sd > 0, sd, 1.0)
+        Z = (X - self.mean_) / self.scale_
+        ya = np.asarray(y)
+        self.parts_ = []
+        for c in np.unique(ya):
+            Zc = Z[ya == c]
+            mu = Zc.mean(axis=0)
+            cov = LedoitWolf(assume_centered=True).fit(Zc - mu).covariance_
+            self.parts_.append((mu, np.linalg.pinv(cov, hermitian=True)))
+        return self
+
+    def score(self, X: Array) -> Array:
+        Z = (X - self.mean_) / self.scale_
+        d2 = np.stack([np.einsum("ij,jk,ik->i", Z - m, P, Z - m) for m, P in self.parts_])
+        return np.asarray(np.sqrt(np.maximum(d2.min(axis=0), 0.0)), dtype=np.float64)
+
+
+class _Columns:
+    """A score on some columns of the features."""
+
+    def __init__(self, inner: Any, cols: npt.NDArray[np.intp]) -> None:
+        self.inner, self.cols = inner, cols
+
+    def fit(self, X: Array, y: Any) -> _Columns:
+        self.inner.fit(X[:, self.cols], y)
+        return self
+
+    def score(self, X: Array) -> Array:
+        s: Array = self.inner.score(X[:, self.cols])
+        return s
+
+
+def make_score(name: str, blocks: dict[str, Any] | None = None) -> Any:
+    """An unfitted score (``fit(X, y)``, ``score(X)``) of name ``name``
+    (:data:`CANDIDATES`, optionally ``"@block"`` with the column indices in ``blocks``)."""
+    base, _, block = name.partition("@")
+    if base in METHODS:
+        s: Any = NoveltyScore(base)
+    elif base in ("max_proba", "entropy"):
+        s = _Doubt(base)
+    elif base == "mahalanobis_class":
+        s = _ClassMahalanobis()
+    else:
+        raise InputError(f"candidates: unknown novelty score {name!r} (known: {CANDIDATES})")
+    if not block:
+        return s
+    if blocks is None or block not in blocks:
+        raise InputError(f"candidates: {name!r} names block {block!r}, not given in blocks")
+    return _Columns(s, np.asarray(blocks[block], dtype=np.intp))
+
+
+def _out_of_run(
+    name: str, blocks: dict[str, Any] | None, X: Array, y: Any, g: Any, n_splits: int
+) -> Array:
+    out = np.empty(len(X))
+    k = min(n_splits, len(np.unique(g)))
+    for tr, te in GroupKFold(n_splits=k).split(X, y, g):
+        out[te] = make_score(name, blocks).fit(X[tr], y[tr]).score(X[te])
+    return out
+
+
+def _lot_auroc(
+    name: str, blocks: dict[str, Any] | None, X: Array, y: Any, g: Any, n_splits: int
+) -> dict[str, float]:
+    """Leave-one-terrain-out AUROC of score ``name`` by terrain (no threshold)."""
+    res: dict[str, float] = {}
+    for t in np.unique(y).tolist():
+        kn = y != t
+        pos = make_score(name, blocks).fit(X[kn], y[kn]).score(X[~kn])
+        neg = _out_of_run(name, blocks, X[kn], y[kn], g[kn], n_splits)
+        lab = np.concatenate([np.ones(pos.size), np.zeros(neg.size)])
+        res[str(t)] = float(roc_auc_score(lab, np.concatenate([pos, neg])))
+    return res
+
+
+@dataclass(frozen=True)
+class NestedNovelty:
+    """Nested leave-one-terrain-out: per left-out terrain the score ``chosen`` by the
+    inner leave-one-terrain-out over the known terrains (``inner_auroc`` by candidate),
+    its ``auroc`` and the known windows ``lost``; ``flat_auroc`` the (not nested) mean
+    AUROC of every candidate, for comparison."""
+
+    chosen: dict[str, str]
+    inner_auroc: dict[str, dict[str, float]]
+    auroc: dict[str, float]
+    lost: dict[str, float]
+    flat_auroc: dict[str, float]
+
+    @property
+    def mean_auroc(self) -> float:
+        return float(np.mean(list(self.auroc.values())))
+
+    @property
+    def mean_lost(self) -> float:
+        return float(np.mean(list(self.lost.values())))
+
+
+def nested_novelty(
+    X: Any,
+    y: Any,
+    groups: Any,
+    candidates: tuple[str, ...] = CANDIDATES,
+    blocks: dict[str, Any] | None = None,
+    quantile: float = 0.95,
+    n_splits: int = 5,
+) -> NestedNovelty:
+    """For each terrain ``T``: the candidate with the best mean AUROC of the
+    leave-one-terrain-out over the *other* terrains only (their windows and runs; needs
+    four or more terrains) is chosen; then, as :func:`leave_one_terrain_out`, ``T``'s
+    windows (scored by the chosen score fitted on the known terrains) against the known
+    windows (scored out of run, ``GroupKFold`` over the known runs), and the share of
+    known windows above the threshold (the ``quantile`` of out-of-run scores of each
+    fold's training runs)."""
+    Xa = as_f64("X", X, 2)
+    ya, ga = np.asarray(y), np.asarray(groups)
+    if ya.shape != (Xa.shape[0],) or ga.shape != (Xa.shape[0],):
+        raise ShapeError(f"y, groups: expected shape ({Xa.shape[0]},)")
+    terrains = np.unique(ya)
+    if len(terrains) < 4:
+        raise InputError("y: a nested leave-one-terrain-out needs four or more terrains")
+    if not candidates:
+        raise InputError("candidates: no novelty score to choose from")
+    for c in candidates:
+        make_score(c, blocks)  # names checked before any work
+    flat = {c: _lot_auroc(c, blocks, Xa, ya, ga, n_splits) for c in candidates}
+    chosen: dict[str, str] = {}
+    inner: dict[str, dict[str, float]] = {}
+    auroc: dict[str, float] = {}
+    lost: dict[str, float] = {}
+    for t in terrains.tolist():
+        kn = ya != t
+        Xk, yk, gk = Xa[kn], ya[kn], ga[kn]
+        inner[str(t)] = {
+            c: float(np.mean(list(_lot_auroc(c, blocks, Xk, yk, gk, n_splits).values())))
+            for c in candidates
+        }
+        best = max(candidates, key=lambda c: inner[str(t)][c])
+        chosen[str(t)] = best
+        auroc[str(t)] = flat[best][str(t)]
+        out = np.empty(int(kn.sum()), dtype=bool)
+        k = min(n_splits, len(np.unique(gk)))
+        for tr, te in GroupKFold(n_splits=k).split(Xk, yk, gk):
+            s_te = make_score(best, blocks).fit(Xk[tr], yk[tr]).score(Xk[te])
+            thr = float(
+                np.quantile(_out_of_run(best, blocks, Xk[tr], yk[tr], gk[tr], n_splits), quantile)
+            )
+            out[te] = s_te > thr
+        lost[str(t)] = float(out.mean())
+    return NestedNovelty(
+        chosen=chosen,
+        inner_auroc=inner,
+        auroc=auroc,
+        lost=lost,
+        flat_auroc={c: float(np.mean(list(v.values()))) for c, v in flat.items()},
+    )
