@@ -23,6 +23,12 @@ PERIOD = "period_features: one channel-period, 50 samples -> 19 features"
 LEVEL = "level_body: one stance of 6 feet"
 RBF_ONE = "RBF SVM predict: one vector of 190 features, 5 classes"
 RBF_BATCH = "RBF SVM predict: 10 000 vectors of 190 features, 5 classes"
+# benches/test_bench_boosting.py: proba_and_novelty (hexfeat) against predict (baseline)
+PROBA_NB = "naive Bayes proba_and_novelty against predict: one vector of 304 features, 5 classes"
+PROBA_TREES = (
+    "boosted trees proba_and_novelty against predict: one vector of 304 features, 5 classes"
+)
+TREES_ONE = "boosted trees predict: one vector of 304 features, 5 classes"
 
 Cases = dict[str, dict[str, dict[str, Any]]]
 
@@ -54,6 +60,19 @@ def _ratio(case: str, impl: str, at_least: float) -> Callable[[Cases], tuple[str
             return None
         r = other / hx
         return f"{_us(hx)} against {_us(other)}: {r:.3g}×", r >= at_least
+
+    return measure
+
+
+def _at_most_times(case: str, impl: str, times: float):  # type: ignore[no-untyped-def]
+    """hexfeat's median at most ``times`` that of ``impl`` in the same case."""
+
+    def measure(cases: Cases) -> tuple[str, bool] | None:
+        hx, other = _median(cases, case, "hexfeat"), _median(cases, case, impl)
+        if hx is None or other is None:
+            return None
+        r = hx / other
+        return f"{_us(hx)} against {_us(other)}: {r:.3g}×", r <= times
 
     return measure
 
@@ -134,6 +153,21 @@ TARGETS = (
         "RBF `KernelOvoSvm` ≥ 5× scikit-learn on 10 000",
         _ratio(RBF_BATCH, "baseline", 5.0),
         "the squared distances and one `exp` per support vector",
+    ),
+    Target(
+        "naive Bayes probabilities + novelty score ≤ 2× `predict` (one vector)",
+        _at_most_times(PROBA_NB, "baseline", 2.0),
+        "a second naive Bayes (the novelty score's) over the same row, and two result arrays",
+    ),
+    Target(
+        "boosted trees probabilities + novelty score ≤ 2× `predict` (one vector)",
+        _at_most_times(PROBA_TREES, "baseline", 2.0),
+        "the novelty score's naive Bayes over the row beside the trees, two result arrays",
+    ),
+    Target(
+        "boosted trees `predict` faster than scikit-learn (one vector)",
+        _ratio(TREES_ONE, "baseline", 1.0),
+        "",
     ),
 )
 

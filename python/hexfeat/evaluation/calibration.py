@@ -97,6 +97,7 @@ CALIBRATORS: tuple[str, ...] = (
     "mix_uniform",
     "mix_prior",
     "temperature_mix",
+    "toplabel_constant",
     "toplabel_isotonic",
     "toplabel_gap",
     "toplabel_gap_novelty",
@@ -179,6 +180,7 @@ def fit_calibrator(
     - ``temperature``: ``softmax(log p / T)``, ``log T`` in ``[-3, 12]`` (bounded search);
     - ``mix_uniform`` / ``mix_prior``: :func:`mix` with ``α`` on a grid of 0.01;
     - ``temperature_mix``: ``T`` on ``e^0 … e^10`` (11 points) and ``α`` on a grid of 0.05;
+    - ``toplabel_constant``: the share of fitted rows whose argmax is right, for every row;
     - ``toplabel_isotonic``: isotonic regression of "right" on ``max p``;
     - ``toplabel_gap``: logistic regression (``C = 1``) of "right" on
       ``log1p(gap)`` (:func:`log_odds_gap`);
@@ -217,6 +219,9 @@ def fit_calibrator(
         scaled = {t: temperature_scale(P, t) for t, _ in cands}
         t, a = min(cands, key=lambda c: log_loss(mix(scaled[c[0]], c[1], pi), yi))
         return lambda Q, N: mix(temperature_scale(Q, t), a, pi)
+    if kind == "toplabel_constant":
+        share = float(right.mean())
+        return lambda Q, N: top_label(Q, np.full(len(Q), share))
     if kind == "toplabel_isotonic":
         iso = IsotonicRegression(y_min=1.0 / k, y_max=1.0, out_of_bounds="clip")
         iso.fit(P.max(axis=1), right)
