@@ -238,3 +238,19 @@ def test_three_close_feet_against_centred_lstsq(scale, seed):
     feet = np.column_stack([centred + np.array([1.0, -0.7]) * scale, z])
     r = hexfeat.level_body(feet, height_m=0.1)
     np.testing.assert_allclose(r.plane[:2], ref, rtol=1e-9, atol=1e-9)
+
+
+def test_a_fortran_ordered_array_reaching_the_binding_is_refused_not_misread():
+    """rust-numpy's ``as_slice`` takes a Fortran-ordered array too; read flat, its
+    data would be in the wrong order. The bindings refuse it by name."""
+    from hexfeat import _native
+    from hexfeat.errors import ShapeError
+
+    x = np.asfortranarray(np.arange(40.0).reshape(20, 2))
+    with pytest.raises(ShapeError, match="x: must be a C-contiguous array"):
+        _native.spectrum_block(x, 50.0, 4)
+    direct = np.arange(40.0).reshape(20, 2)
+    np.testing.assert_array_equal(
+        _native.spectrum_block(np.ascontiguousarray(x), 50.0, 4),
+        _native.spectrum_block(direct, 50.0, 4),
+    )

@@ -2,7 +2,7 @@
 //! and heavy work run without the GIL.
 
 use numpy::ndarray::Dimension;
-use numpy::{Element, PyReadonlyArray};
+use numpy::{Element, PyReadonlyArray, PyUntypedArrayMethods};
 use pyo3::exceptions::PyOverflowError;
 use pyo3::marker::Ungil;
 use pyo3::prelude::*;
@@ -34,6 +34,11 @@ pub fn slice<'a, T: Element, D: Dimension>(
     arg: &str,
     a: &'a PyReadonlyArray<'_, T, D>,
 ) -> BindResult<&'a [T]> {
+    // `as_slice` also takes a Fortran-ordered array, whose data it would read in
+    // the wrong order: only C order passes.
+    if !a.is_c_contiguous() {
+        return Err(shape_error(arg, "must be a C-contiguous array"));
+    }
     a.as_slice()
         .map_err(|_| shape_error(arg, "must be a C-contiguous array"))
 }
