@@ -212,25 +212,15 @@ def _lot_auroc(
 
 
 @dataclass(frozen=True)
-class NestedNovelty:
-    """Nested leave-one-terrain-out: per left-out terrain the score ``chosen`` by the
-    inner leave-one-terrain-out over the known terrains (``inner_auroc`` by candidate),
-    its ``auroc`` and the known windows ``lost``; ``flat_auroc`` the (not nested) mean
-    AUROC of every candidate, for comparison."""
+class NestedNovelty(NoveltyResult):
+    """Nested leave-one-terrain-out: per left-out terrain its ``auroc`` and the known
+    windows ``lost`` (as :class:`NoveltyResult`) for the score ``chosen`` by the inner
+    leave-one-terrain-out over the known terrains (``inner_auroc`` by candidate);
+    ``flat_auroc`` the (not nested) mean AUROC of every candidate, for comparison."""
 
     chosen: dict[str, str]
     inner_auroc: dict[str, dict[str, float]]
-    auroc: dict[str, float]
-    lost: dict[str, float]
     flat_auroc: dict[str, float]
-
-    @property
-    def mean_auroc(self) -> float:
-        return float(np.mean(list(self.auroc.values())))
-
-    @property
-    def mean_lost(self) -> float:
-        return float(np.mean(list(self.lost.values())))
 
 
 def nested_novelty(
