@@ -293,6 +293,7 @@ class ChannelStream:
         max_rows: int | None = None,
         unknown: bool | None = None,
         fusion: tuple[float, float] | None = None,
+        gait: float | None = None,
     ) -> ChannelStream: ...
     @staticmethod
     def servo(
@@ -305,6 +306,7 @@ class ChannelStream:
         max_rows: int | None = None,
         unknown: bool | None = None,
         fusion: tuple[float, float] | None = None,
+        gait: float | None = None,
     ) -> ChannelStream: ...
     def push(self, sensor: str, t: _F64, data: _F64) -> list[_StreamResult]: ...
     def push_many(self, chunks: dict[str, tuple[_F64, _F64]]) -> list[_StreamResult]: ...

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use hexfeat_core::error::Refusal;
 use hexfeat_core::model::extras::ModelExtras;
-use hexfeat_core::{AnyModel, Block, ExternalBlock, FeatureScratch, FeatureSetSpec};
+use hexfeat_core::{AnyModel, Block, Classifier, ExternalBlock, FeatureScratch, FeatureSetSpec};
 use numpy::{
     IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
@@ -20,6 +20,7 @@ use crate::errors::{BindError, BindResult, GaitPhaseError, ModelError, NonFinite
 use crate::features::PyFeatureConfig;
 use crate::logistic::PyLogisticRegression;
 use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
+use crate::per_gait::PyPerGaitModel;
 use crate::svm::PyLinearOvoSvm;
 
 thread_local! {
@@ -197,10 +198,51 @@ pub(crate) fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, Mode
             m.model.extras.clone(),
         ));
     }
+    if let Ok(m) = model.cast::<PyPerGaitModel>() {
+        let m = m.get();
+        return Ok((AnyModel::PerGait(m.pg.clone()), m.saved.extras.clone()));
+    }
     Err(BindError::Py(ModelError::new_err(format!(
-        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression or GradientBoostedTrees), got {}",
+        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression, GradientBoostedTrees or PerGaitModel), got {}",
         crate::args::repr(model)
     ))))
+}
+
+/// The classifier a stream runs for `model`: the model itself, or, for a per-gait
+/// model, its model for the one gait `gait` the recording is walked in
+/// ([`hexfeat_core::model::per_gait::PerGait::in_gait`]: the features alone, the gait
+/// code inserted). A per-gait model without `gait`, or `gait` with another model, is a
+/// configuration error naming `gait`.
+pub(crate) fn stream_classifier(
+    model: AnyModel,
+    gait: Option<f64>,
+) -> BindResult<Box<dyn Classifier>> {
+    match (model, gait) {
+        (AnyModel::PerGait(pg), Some(code)) => Ok(Box::new(pg.in_gait(code)?)),
+        (AnyModel::PerGait(pg), None) => {
+            let codes: Vec<String> = pg
+                .gaits()
+                .map(|(c, _)| hexfeat_core::error::short(c))
+                .collect();
+            Err(BindError::Core(hexfeat_core::Error::Config {
+                field: "gait".into(),
+                value: "None".into(),
+                reason: format!(
+                    "a per-gait model streams the model of the one gait the robot walks: pass gait=CODE (the model's gait codes: {})",
+                    codes.join(", ")
+                ),
+            }))
+        }
+        (other, Some(code)) => Err(BindError::Core(hexfeat_core::Error::Config {
+            field: "gait".into(),
+            value: hexfeat_core::error::short(code),
+            reason: format!(
+                "only a per-gait model takes a gait code; this model's format is {:?}",
+                other.format()
+            ),
+        })),
+        (other, None) => Ok(Box::new(other)),
+    }
 }
 
 /// A feature set over resolved channel indices (`FeatureSet.native_spec` builds it).

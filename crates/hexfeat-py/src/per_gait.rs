@@ -23,8 +23,8 @@ type RouteOut<'py> = (Option<Py<PyAny>>, Option<Bound<'py, PyAny>>);
 /// (private; `hexfeat.PerGaitModel` wraps it).
 #[pyclass(frozen, name = "PerGaitModel", module = "hexfeat._native")]
 pub struct PyPerGaitModel {
-    saved: SavedModel,
-    pg: PerGait<SavedModel>,
+    pub(crate) saved: SavedModel,
+    pub(crate) pg: PerGait<SavedModel>,
 }
 
 fn route_from(field: &str, route: PyRoute<'_>) -> BindResult<Route<SavedModel>> {

@@ -7,29 +7,29 @@ use hexfeat_core::streaming::channels::{
 };
 use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
-use hexfeat_core::{Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
+use hexfeat_core::{AnyModel, Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
 use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use crate::args::{count_arg, real_arg, release_gil, slice};
-use crate::channel_stream::{core_model as channel_model, raised, PyFeatureSetSpec};
+use crate::channel_stream::{
+    core_model as channel_model, raised, stream_classifier, PyFeatureSetSpec,
+};
 use crate::errors::{nonfinite_at, BindError, BindResult, ModelError};
 
 /// The core model and its feature config of a native model object.
 ///
 /// Every exported model has a model file (`to_json`), which names its kind; this is
-/// the one place that turns a Python model into a core [`Classifier`].
-pub fn core_model(
-    model: &Bound<'_, PyAny>,
-) -> BindResult<(Box<dyn Classifier>, FeatureConfig, ModelExtras)> {
+/// the one place that turns a Python model into a core [`AnyModel`].
+pub fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, FeatureConfig, ModelExtras)> {
     let text: String = model
         .call_method0("to_json")
         .and_then(|t| t.extract())
         .map_err(|_| {
             BindError::Py(ModelError::new_err(format!(
-                "model: expected a hexfeat model (LinearOvoSvm, KernelOvoSvm or GaussianNaiveBayes), got {}",
+                "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression, GradientBoostedTrees or PerGaitModel), got {}",
                 crate::args::repr(model)
             )))
         })?;
@@ -39,7 +39,7 @@ pub fn core_model(
             "model: has no feature config (it was not trained on hexfeat window features), so the stream cannot know its windows",
         )));
     };
-    Ok((Box::new(file.model), config, file.extras))
+    Ok((file.model, config, file.extras))
 }
 
 /// The post-processing stage of a stream over `model` with `extras` (probabilities,
@@ -183,7 +183,7 @@ impl PyChannelStream {
 #[pymethods]
 impl PyChannelStream {
     #[new]
-    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
+    #[pyo3(signature = (model, spec, sensors, window_s, hop, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None, gait=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -198,16 +198,19 @@ impl PyChannelStream {
         max_rows: Option<usize>,
         unknown: Option<bool>,
         fusion: Option<(f64, f64)>,
+        gait: Option<f64>,
     ) -> BindResult<Self> {
         let (model, extras) = channel_model(model)?;
-        let (stage, keep_features) = post_stage(&model, extras, unknown, fusion, keep_features)?;
+        let model = stream_classifier(model, gait)?;
+        let (stage, keep_features) =
+            post_stage(model.as_ref(), extras, unknown, fusion, keep_features)?;
         let smoothing = smoothing_of(smoothing, smoothing_k)?;
         let sensors = sensors
             .into_iter()
             .map(|(name, channels)| SensorSpec { name, channels })
             .collect();
         let inner = ChannelStream::new(
-            Box::new(model),
+            model,
             spec.spec.clone(),
             sensors,
             ChannelStreamOptions {
@@ -227,7 +230,7 @@ impl PyChannelStream {
 
     /// The stream of servo rows over a model with a feature config (its windows).
     #[staticmethod]
-    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None))]
+    #[pyo3(signature = (model, hop=None, max_gap=None, smoothing=None, smoothing_k=None, keep_features=false, max_rows=None, unknown=None, fusion=None, gait=None))]
     #[allow(clippy::too_many_arguments)]
     fn servo(
         model: &Bound<'_, PyAny>,
@@ -239,8 +242,10 @@ impl PyChannelStream {
         max_rows: Option<&Bound<'_, PyAny>>,
         unknown: Option<bool>,
         fusion: Option<(f64, f64)>,
+        gait: Option<f64>,
     ) -> BindResult<Self> {
         let (model, config, extras) = core_model(model)?;
+        let model = stream_classifier(model, gait)?;
         let (stage, keep_features) =
             post_stage(model.as_ref(), extras, unknown, fusion, keep_features)?;
         let hop = match hop {

@@ -72,7 +72,7 @@ from hexfeat.errors import (
 )
 from hexfeat.features.channels import _name
 from hexfeat.features.featureset import FeatureSet
-from hexfeat.streaming.servo import _fusion, _native_model, _smoothing
+from hexfeat.streaming.servo import _fusion, _gait, _native_model, _smoothing
 
 __all__ = ["DEFAULT_MAX_ROWS", "SensorForm", "sensor_engine"]
 
@@ -116,6 +116,7 @@ def sensor_engine(
     max_rows: int = DEFAULT_MAX_ROWS,
     unknown: bool | None = None,
     fusion: Any = None,
+    gait: float | None = None,
 ) -> SensorForm:
     """The sensor form of :class:`hexfeat.StreamingClassifier` (its arguments with
     ``sensors``): the native stream and what the class keeps of it."""
@@ -198,5 +199,6 @@ def sensor_engine(
         int(max_rows),
         None if unknown is None else bool(unknown),
         _fusion(fusion, smoothing),
+        _gait(gait),
     )
     return SensorForm(engine, np.asarray(model.classes_), channels_of, channels, rate)

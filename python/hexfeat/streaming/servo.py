@@ -15,7 +15,9 @@ outcomes are in ``docs/streaming.md``)::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -80,6 +82,21 @@ def _native_model(model: Any) -> Any:
         f"model: expected an exported hexfeat model (hexfeat.LinearOvoSvm, KernelOvoSvm, "
         f"GaussianNaiveBayes or hexfeat.load_model(path)), got {type(model).__name__}"
     )
+
+
+def _gait(gait: Any) -> float | None:
+    """``gait=`` of a stream: ``None`` or a gait code (a finite real number)."""
+    if gait is None:
+        return None
+    if (
+        isinstance(gait, (bool, np.bool_))
+        or not isinstance(gait, Real)
+        or not math.isfinite(float(gait))
+    ):
+        raise ConfigError(
+            f"gait: expected the gait code the robot walks (a finite number), got {gait!r}"
+        )
+    return float(gait)
 
 
 def _smoothing(smoothing: Any) -> tuple[str | None, int | None]:
@@ -168,6 +185,7 @@ def servo_engine(
     max_rows: int | None = None,
     unknown: bool | None = None,
     fusion: Any = None,
+    gait: float | None = None,
 ) -> tuple[Any, npt.NDArray[Any]]:
     """The native stream of servo rows over ``model`` and the model's classes (the
     arguments of :class:`hexfeat.StreamingClassifier` without ``sensors``)."""
@@ -190,5 +208,6 @@ def servo_engine(
         max_rows,
         None if unknown is None else bool(unknown),
         _fusion(fusion, smoothing),
+        _gait(gait),
     )
     return engine, np.asarray(native_model.classes)

@@ -66,6 +66,11 @@ class StreamingClassifier:
     model with probabilities and replaces ``smoothing``. ``unknown`` (default: whenever
     the model carries a novelty score, :func:`hexfeat.with_novelty`): report windows
     whose novelty score is above the threshold as :data:`~hexfeat.streaming.servo.UNKNOWN`.
+    ``gait``: the gait code the robot walks, for a per-gait model
+    (:class:`~hexfeat.PerGaitModel`; required for one, a :class:`~hexfeat.ConfigError`
+    with any other model): every window is classified by that gait's model, as
+    ``model.predict(model.with_gait(X, gait))`` offline; a code the model does not
+    have is a :class:`~hexfeat.ModelError` (unless it has a pooled model).
     """
 
     __slots__ = ("_channels", "_channels_of", "_classes", "_native", "_rate")
@@ -82,6 +87,7 @@ class StreamingClassifier:
         max_rows: int | None = None,
         unknown: bool | None = None,
         fusion: Any = None,
+        gait: float | None = None,
     ) -> None: ...
 
     @overload
@@ -98,6 +104,7 @@ class StreamingClassifier:
         max_rows: int = DEFAULT_MAX_ROWS,
         unknown: bool | None = None,
         fusion: Any = None,
+        gait: float | None = None,
     ) -> None: ...
 
     def __init__(self, model: Any, *args: Any, **kwargs: Any) -> None:
