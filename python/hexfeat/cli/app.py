@@ -419,6 +419,15 @@ def _add_classify(sub: Any) -> None:
         action="store_true",
         help="report the model's label even where its novelty score says unknown",
     )
+    c.add_argument(
+        "--gait",
+        type=_float_in(-math.inf, math.inf),
+        default=None,
+        metavar="CODE",
+        help="a per-gait model (hexfeat.PerGaitModel): the gait code the recording was walked "
+        "in; every window is classified by that gait's model (required for one, refused for "
+        "any other model)",
+    )
     c.add_argument("--joints", default=None, help="bag/MCAP: joint names in servo order, a,b,c")
     c.add_argument("--goal-topic", default=None, help="bag/MCAP: the topic of the goals")
     c.add_argument(

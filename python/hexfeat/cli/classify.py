@@ -15,6 +15,10 @@ every sensor's rows are pushed ``--chunk`` at a time, interleaved by time, into 
 :class:`~hexfeat.features.featureset.ServoError` block also takes one servo recording CSV
 as LOG (its ``goal`` and ``actual`` channels, :func:`hexfeat.servo_recording`).
 
+A per-gait model (:class:`hexfeat.PerGaitModel`) classifies a recording walked in one
+gait, given as ``--gait CODE`` (the code of the model's gait column): every window goes
+to that gait's model, as ``model.predict(model.with_gait(X, CODE))`` offline.
+
 Pushes go as fast as possible or, with ``--realtime``, at the recorded speed; each
 window's latency is the wall time of the push that completed it.
 """
@@ -32,11 +36,12 @@ from typing import Any
 
 import numpy as np
 
-from hexfeat.errors import InputError
+from hexfeat.errors import InputError, ModelError
 from hexfeat.features.channels import Sensor, read_sensor_csv, servo_recording
 from hexfeat.features.featureset import ServoError
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model
+from hexfeat.models.per_gait import PerGaitModel
 from hexfeat.streaming.servo import UNKNOWN, StreamResult
 from hexfeat.streaming.stream import MultiChannelStreamingClassifier, StreamingClassifier
 
@@ -291,6 +296,38 @@ def run(args: argparse.Namespace) -> int:
     extra: dict[str, Any] = {"fusion": fuse}
     if getattr(args, "no_unknown", False):
         extra["unknown"] = False
+    extra["gait"] = _gait_of(model, getattr(args, "gait", None))
+    try:
+        return _classify(args, model, logs, smoothing, extra)
+    except ModelError as exc:  # a gait code the model does not have: named as the option
+        if str(exc).startswith("gait: "):
+            raise ModelError(f"--{exc}") from None
+        raise
+
+
+def _gait_of(model: Any, gait: float | None) -> float | None:
+    """``--gait``: required for a per-gait model, refused with any other."""
+    if isinstance(model, PerGaitModel) and gait is None:
+        codes = ", ".join(f"{g:g}" for g in model.gaits)
+        raise InputError(
+            "--gait: a per-gait model classifies a recording walked in one gait; give its "
+            f"code with --gait CODE (the model's gait codes: {codes})"
+        )
+    if gait is not None and not isinstance(model, PerGaitModel):
+        raise InputError(
+            f"--gait: only a per-gait model takes a gait code; this model is a "
+            f"{type(model).__name__}"
+        )
+    return gait
+
+
+def _classify(
+    args: argparse.Namespace,
+    model: Any,
+    logs: list[str],
+    smoothing: Any,
+    extra: dict[str, Any],
+) -> int:
     stream: StreamingClassifier | MultiChannelStreamingClassifier
     if model.feature_set is not None:
         servo = any(isinstance(e, ServoError) for e in model.feature_set.extractors)
@@ -340,6 +377,8 @@ def run(args: argparse.Namespace) -> int:
         "buffer_capacity_rows": capacity,
         "duplicates_dropped": stream.duplicates,
     }
+    if extra.get("gait") is not None:
+        summary["gait"] = extra["gait"]
     if not args.quiet:
         print(f"{'t_start':>9} {'t_end':>9}  {'label':<12} {'window':<12} latency")
         for r in rows:
