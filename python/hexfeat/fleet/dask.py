@@ -77,6 +77,11 @@ that every partition depends on. A model with ``to_json``/``from_json`` travels 
 JSON text and is rebuilt once per worker process; :data:`MODEL_REBUILDS` counts the
 rebuilds of a process (``client.run(lambda: hexfeat.fleet.dask.MODEL_REBUILDS)``), which is
 how the tests check that it is not sent again with every task.
+
+A per-gait model (:class:`~hexfeat.PerGaitModel`) needs ``gait``, the gait code every
+log was walked in: each window is classified by that gait's model, as
+``model.predict(model.with_gait(X, gait))`` (``gait`` with any other model, or without
+one, is a :class:`~hexfeat.ConfigError`).
 """
 
 from __future__ import annotations
@@ -111,6 +116,7 @@ from hexfeat.features.featureset import FeatureSet, ServoError
 from hexfeat.features.servo import FeatureConfig, recording_features
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model as _load_model
+from hexfeat.models.per_gait import PerGaitModel
 
 __all__ = [
     "MODEL_REBUILDS",
@@ -214,6 +220,30 @@ def _model(model: Any) -> Any:
             "cannot make its features"
         )
     return model
+
+
+def _gait(gait: Any, model: Any) -> float | None:
+    """``gait``: required with a per-gait model (one of its codes), refused otherwise."""
+    if not isinstance(model, PerGaitModel):
+        if gait is not None:
+            raise ConfigError(f"gait: only a per-gait model takes a gait code, got {gait!r}")
+        return None
+    if gait is None:
+        codes = ", ".join(f"{g:g}" for g in model.gaits)
+        raise ConfigError(
+            "gait: a per-gait model needs the gait code the logs were walked in: pass "
+            f"gait=CODE (the model's gait codes: {codes})"
+        )
+    if (
+        isinstance(gait, bool)
+        or not isinstance(gait, (int, float, np.number))
+        or not math.isfinite(float(gait))
+    ):
+        raise ConfigError(f"gait: expected a gait code (a finite number), got {gait!r}")
+    if model.pooled is None and float(gait) not in model.gaits:
+        codes = ", ".join(f"{g:g}" for g in model.gaits)
+        raise ConfigError(f"gait: {gait!r} is not one of the model's gait codes ({codes})")
+    return float(gait)
 
 
 def _score_kind(model: Any) -> str | None:
@@ -366,6 +396,7 @@ class _Job:
     n_decisions: int = 0
     score_kind: str = "decision"
     window_s: float | None = None  # a feature-set job's windows (None: the servo config's)
+    gait: float | None = None  # a per-gait model's gait code (the column it inserts)
 
     @property
     def span_s(self) -> float:
@@ -476,8 +507,9 @@ def _frame(
     if job.predict:
         classes = np.asarray(job.classes)
         if n and model is not None:
-            pred = np.asarray(model.predict(X))
-            dec = np.asarray(_scores(model, X), dtype=np.float64).reshape(n, -1)
+            Xm = X if job.gait is None else model.with_gait(X, job.gait)
+            pred = np.asarray(model.predict(Xm))
+            dec = np.asarray(_scores(model, Xm), dtype=np.float64).reshape(n, -1)
         else:
             pred = classes[:0]
             dec = np.empty((0, job.n_decisions))
@@ -603,6 +635,7 @@ class _Options:
     logs_per_partition: Any
     with_features: bool
     window_s: Any = None
+    gait: Any = None
 
 
 def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) -> _Plan:
@@ -630,10 +663,12 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
     classes: tuple[Any, ...] = ()
     n_dec = 0
     kind = "decision"
+    gait = _gait(o.gait, m)
     if m is not None:
         classes = tuple(np.asarray(m.classes_).tolist())
         kind = _score_kind(m) or kind
-        probe = np.asarray(_scores(m, np.zeros((1, int(m.n_features_in_)))))
+        zero = np.zeros((1, int(m.n_features_in_) - (gait is not None)))
+        probe = np.asarray(_scores(m, zero if gait is None else m.with_gait(zero, gait)))
         n_dec = int(probe.reshape(1, -1).shape[1])
     job = _Job(
         config=cfg,
@@ -647,6 +682,7 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
         n_decisions=n_dec,
         score_kind=kind,
         window_s=window_s,
+        gait=gait,
     )
     cl = _client(client)
     groups = [paths[i : i + k] for i in range(0, len(paths), k)]
@@ -668,6 +704,7 @@ def windows_frame(
     logs_per_partition: int = 1,
     with_features: bool = False,
     client: Any = None,
+    gait: float | None = None,
 ) -> dd.DataFrame:
     """A lazy Dask DataFrame of the window rows of ``logs`` (see the module docstring).
 
@@ -676,8 +713,9 @@ def windows_frame(
     model's, else ``FeatureConfig()`` (a :class:`~hexfeat.FeatureSet`: windows of
     ``window_s`` every ``hop`` seconds, see the module docstring); ``model`` turns the
     features into predictions and decision values (``with_features=True`` keeps the
-    features too). ``client``: a ``distributed.Client`` to broadcast the model with
-    (default: the current client, if any); the frame is computed by whatever scheduler computes it.
+    features too; a per-gait model needs ``gait``, see the module docstring).
+    ``client``: a ``distributed.Client`` to broadcast the model with (default: the
+    current client, if any); the frame is computed by whatever scheduler computes it.
     """
     options = _Options(
         hop,
@@ -688,6 +726,7 @@ def windows_frame(
         logs_per_partition,
         with_features,
         window_s,
+        gait,
     )
     return _lazy_frame(_plan(logs, config, model, client, options))
 
@@ -846,6 +885,7 @@ def extract(
     logs_per_partition: int = 1,
     with_features: bool = False,
     show_progress: bool | None = False,
+    gait: float | None = None,
 ) -> ExtractSummary:
     """Compute the window rows of ``logs`` and write them to Parquet under ``out``.
 
@@ -868,6 +908,7 @@ def extract(
         logs_per_partition,
         with_features,
         window_s,
+        gait,
     )
     plan = _plan(logs, config, model, client, options)
     write = delayed(_write, pure=False)  # a side effect: never taken from a cache
