@@ -123,6 +123,8 @@ def test_servo_stream_of_a_gait_is_that_gaits_model():
     model = clf.fit(Xg, y).to_rust(config.feature_names(), config)
     t, goal, actual = synthetic.servo_log(30.0, seed=11, lag_s=0.04, load_ticks=6.0)
     Xw, _ = hexfeat.recording_features(t, goal, actual)
+    with pytest.raises(ConfigError, match=r"gait: .*pass gait=CODE"):
+        hexfeat.StreamingClassifier(model)  # the servo form: gait required too
     got = {}
     for code in (0, 1):
         stream = hexfeat.StreamingClassifier(model, gait=code)
