@@ -16,7 +16,7 @@ from sklearn.naive_bayes import GaussianNB
 
 import hexfeat
 import hexfeat.fleet.dask as hd
-from hexfeat.errors import ConfigError
+from hexfeat.errors import ConfigError, ModelError
 from hexfeat.evaluation.borealtc import borealtc_windows, default_feature_set, read_borealtc
 from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
 from hexfeat.features.channels import MultiChannelRecording, cut_windows, read_sensor_csv
@@ -79,7 +79,7 @@ def test_gait_argument_errors(per_gait, tmp_path: Path) -> None:
     _, model, logs = per_gait
     with pytest.raises(ConfigError, match=r"gait: a per-gait model needs.*0, 1"):
         hd.windows_frame(logs, model=model, reader=_reader)
-    with pytest.raises(ConfigError, match="gait: 7 is not one of the model's gait codes"):
+    with pytest.raises(ModelError, match="gait: 7 is not one of the model's gait codes"):
         hd.windows_frame(logs, model=model, reader=_reader, gait=7)
     with pytest.raises(ConfigError, match="gait: expected a gait code"):
         hd.windows_frame(logs, model=model, reader=_reader, gait=float("nan"))

@@ -81,7 +81,8 @@ how the tests check that it is not sent again with every task.
 A per-gait model (:class:`~hexfeat.PerGaitModel`) needs ``gait``, the gait code every
 log was walked in: each window is classified by that gait's model, as
 ``model.predict(model.with_gait(X, gait))`` (``gait`` with any other model, or without
-one, is a :class:`~hexfeat.ConfigError`).
+one, is a :class:`~hexfeat.ConfigError`; a code the model does not have a
+:class:`~hexfeat.ModelError`, as the streams).
 """
 
 from __future__ import annotations
@@ -242,7 +243,7 @@ def _gait(gait: Any, model: Any) -> float | None:
         raise ConfigError(f"gait: expected a gait code (a finite number), got {gait!r}")
     if model.pooled is None and float(gait) not in model.gaits:
         codes = ", ".join(f"{g:g}" for g in model.gaits)
-        raise ConfigError(f"gait: {gait!r} is not one of the model's gait codes ({codes})")
+        raise ModelError(f"gait: {gait!r} is not one of the model's gait codes ({codes})")
     return float(gait)
 
 
