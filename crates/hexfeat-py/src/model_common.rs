@@ -60,6 +60,31 @@ macro_rules! model_pymethods {
                 Ok((x.shape()[0], $crate::args::slice("X", x)?))
             }
 
+            /// `(predict_proba, novelty_score)` of `rows` row-major rows `xs` of the
+            /// model's width: the one computation of `proba_and_novelty` and its
+            /// one-vector fast path `proba_and_novelty_one`.
+            #[allow(clippy::type_complexity)]
+            fn proba_novelty_of<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+                rows: usize,
+                xs: &[f64],
+            ) -> $crate::errors::BindResult<(
+                ::pyo3::Bound<'py, ::numpy::PyArray2<f64>>,
+                Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>>,
+            )> {
+                use ::numpy::IntoPyArray;
+                let model = &self.$model$(.$sub)*;
+                let extras = &self.$desc.extras;
+                let (p, s) = $crate::args::release_gil(py, rows.saturating_mul(model.n_features()), || {
+                    let p = ::hexfeat_core::model::extras::predict_proba(model, extras, xs)?;
+                    let s = extras.novelty.as_ref().map(|n| n.score(xs)).transpose()?;
+                    Ok::<_, ::hexfeat_core::Error>((p, s))
+                })?;
+                let p = $crate::model_common::matrix(py, "X", rows, model.classes().len(), p)?;
+                Ok((p, s.map(|s| s.into_pyarray(py))))
+            }
+
             $(
             /// The Python object of a saved model of this class's variant.
             pub(crate) fn from_saved(
@@ -230,19 +255,29 @@ macro_rules! model_pymethods {
                 ::pyo3::Bound<'py, ::numpy::PyArray2<f64>>,
                 Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>>,
             )> {
-                use ::numpy::{IntoPyArray, PyUntypedArrayMethods};
-                let model = &self.$model$(.$sub)*;
-                model.check_width(x.shape()[1])?;
-                let rows = x.shape()[0];
-                let xs = $crate::args::slice("X", &x)?;
-                let extras = &self.$desc.extras;
-                let (p, s) = $crate::args::release_gil(py, rows.saturating_mul(model.n_features()), || {
-                    let p = ::hexfeat_core::model::extras::predict_proba(model, extras, xs)?;
-                    let s = extras.novelty.as_ref().map(|n| n.score(xs)).transpose()?;
-                    Ok::<_, ::hexfeat_core::Error>((p, s))
-                })?;
-                let p = $crate::model_common::matrix(py, "X", rows, model.classes().len(), p)?;
-                Ok((p, s.map(|s| s.into_pyarray(py))))
+                use ::numpy::PyUntypedArrayMethods;
+                self.$model$(.$sub)*.check_width(x.shape()[1])?;
+                self.proba_novelty_of(py, x.shape()[0], $crate::args::slice("X", &x)?)
+            }
+
+            /// `proba_and_novelty` of one feature vector `x` (probabilities `(1,
+            /// n_classes)`, novelty `(1,)` or None) if it is a C-contiguous float64 1-D
+            /// array of the model's width (borrowed, no copy), else None (the caller
+            /// takes the general path). The same computation as `proba_and_novelty`.
+            #[allow(clippy::type_complexity)]
+            fn proba_and_novelty_one<'py>(
+                &self,
+                py: ::pyo3::Python<'py>,
+                x: &::pyo3::Bound<'py, ::pyo3::PyAny>,
+            ) -> $crate::errors::BindResult<Option<(
+                ::pyo3::Bound<'py, ::numpy::PyArray2<f64>>,
+                Option<::pyo3::Bound<'py, ::numpy::PyArray1<f64>>>,
+            )>> {
+                let n = self.$model$(.$sub)*.n_features();
+                let Some(r) = $crate::model_common::one_vector(x, n) else {
+                    return Ok(None);
+                };
+                Ok(Some(self.proba_novelty_of(py, 1, $crate::args::slice("X", &r)?)?))
             }
 
             /// Novelty scores `(n,)` of `X` (larger is stranger).

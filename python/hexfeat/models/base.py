@@ -164,6 +164,16 @@ class ExportedModel:
     def proba_and_novelty(self, X: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """``(predict_proba(X), novelty_score(X))`` in one call into Rust (what a robot
         asks of each window; cheaper than the two calls)."""
+        if type(X) is np.ndarray:
+            # The fast path of :meth:`predict`'s kind: a C-contiguous float64 vector of
+            # the model's width is read in place (the same computation; None for
+            # anything else, which the general path converts and checks).
+            one = self._native.proba_and_novelty_one(X)
+            if one is not None:
+                p, s = one
+                if s is None:
+                    self._threshold()
+                return p, s
         p, s = self._native.proba_and_novelty(self._rows(X))
         if s is None:
             self._threshold()  # raises, naming the missing novelty score
