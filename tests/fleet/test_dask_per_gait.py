@@ -86,3 +86,54 @@ def test_gait_argument_errors(per_gait, tmp_path: Path) -> None:
     inner = model.models[0.0]
     with pytest.raises(ConfigError, match="gait: only a per-gait model"):
         hd.windows_frame(logs, model=inner, reader=_reader, window_s=1.7, gait=0)
+
+
+def test_cli_extract_gait_classifies_by_that_gaits_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``hexfeat extract --model PER_GAIT --gait CODE`` on servo recording CSVs: every
+    window's prediction is the gait's model's (``model.predict(model.with_gait(X, CODE))``
+    and scikit-learn's); without ``--gait`` a one-line error, exit 1."""
+    pytest.importorskip("distributed")
+    from hexfeat.cli import main
+    from hexfeat.io.recording import Recording, write_recording
+    from hexfeat.synthetic import servo_log
+
+    config = hexfeat.FeatureConfig()
+    feats, labels = [], []
+    for i, terrain in enumerate(["grass", "rocks", "grass", "rocks"]):
+        t, g, a = servo_log(12.0, seed=40 + i, load_ticks=2.0 + 5.0 * (terrain == "rocks"))
+        feats.append(hexfeat.recording_features(t, g, a)[0])
+        labels += [terrain] * len(feats[-1])
+        write_recording(Recording(t, g, a, terrain, f"s{i}", {}), tmp_path / f"walk{i}.csv")
+    X = np.vstack(feats)
+    y = np.asarray(labels)
+    # gait 1's model is trained on the labels swapped, so the two gaits really differ
+    gaits = [k % 2 for k in range(len(X))]
+    Xg, _ = with_gait(X, gaits)
+    y_gait = np.where(np.asarray(gaits) == 1, np.where(y == "grass", "rocks", "grass"), y)
+    clf = GaitConditionedClassifier(GaussianNB()).fit(Xg, y_gait)
+    model_path = tmp_path / "per_gait.json"
+    clf.to_rust(config.feature_names(), config).save(model_path)
+    model = hexfeat.load_model(model_path)
+    logs = [str(tmp_path / f"walk{i}.csv") for i in range(4)]
+    got = {}
+    for code in (0, 1):
+        out = tmp_path / f"out{code}"
+        argv = ["extract", *logs, "--out", str(out), "--threads", "--workers", "1"]
+        assert main([*argv, "--model", str(model_path), "--gait", str(code)]) == 0
+        df = hd.read_windows(out)
+        got[code] = []
+        for log, Xl in zip(logs, feats, strict=True):
+            rows = df[df["log"] == log].sort_values("window")
+            pred = rows["prediction"].to_numpy(dtype=str)
+            np.testing.assert_array_equal(pred, model.predict(model.with_gait(Xl, code)))
+            ref = clf.predict(np.column_stack([Xl, np.full(len(Xl), float(code))]))
+            np.testing.assert_array_equal(pred, ref)
+            got[code] += pred.tolist()
+    assert got[0] != got[1]
+    capsys.readouterr()
+    argv = ["extract", *logs, "--out", str(tmp_path / "none"), "--threads", "--workers", "1"]
+    assert main([*argv, "--model", str(model_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert any("gait" in line for line in err), err

@@ -372,6 +372,14 @@ def _add_extract(sub: Any) -> None:
         default=None,
         help="with a feature-set model: window length in seconds (default: the model's)",
     )
+    x.add_argument(
+        "--gait",
+        type=_float_in(-math.inf, math.inf),
+        default=None,
+        metavar="CODE",
+        help="with a per-gait --model (hexfeat.PerGaitModel): the gait code the logs were "
+        "walked in; every window is classified by that gait's model",
+    )
     x.add_argument("--json", action="store_true", help="print the summary as JSON")
     x.set_defaults(func=extract_cmd.run)
 

@@ -133,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
             rosbag_options=rosbag,
             logs_per_partition=args.logs_per_partition,
             with_features=args.with_features,
+            gait=getattr(args, "gait", None),
             show_progress=None,
         )
     if args.json:
