@@ -29,6 +29,11 @@ PROBA_TREES = (
     "boosted trees proba_and_novelty against predict: one vector of 304 features, 5 classes"
 )
 TREES_ONE = "boosted trees predict: one vector of 304 features, 5 classes"
+# benches/test_bench_channel_stream.py: a BorealTC run pushed every tick against offline
+STREAM_TICK = (
+    "StreamingClassifier.push_many: BorealTC run, {tick}-s ticks of every sensor, "
+    "per window incl. predict, against offline"
+)
 
 Cases = dict[str, dict[str, dict[str, Any]]]
 
@@ -163,6 +168,15 @@ TARGETS = (
         "boosted trees probabilities + novelty score ≤ 2× `predict` (one vector)",
         _at_most_times(PROBA_TREES, "baseline", 2.0),
         "the novelty score's naive Bayes over the row beside the trees, two result arrays",
+    ),
+    *(
+        Target(
+            f"a BorealTC run streamed in {tick}-s ticks (`push_many`) ≤ 1.2× offline",
+            _at_most_times(STREAM_TICK.format(tick=tick), "baseline", 1.2),
+            "one Python call per tick (about 1.4 µs each, 17 a window at 0.1 s) beside "
+            "offline's one batch over both cores",
+        )
+        for tick in ("0.1", "0.5", "1.7")
     ),
     Target(
         "boosted trees `predict` faster than scikit-learn (one vector)",

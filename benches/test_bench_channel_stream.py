@@ -213,6 +213,8 @@ def test_channel_stream_push_many(benchmark, setup, tick_s):
         label=f"StreamingClassifier.push_many ({len(ticks)} calls)",
         target="<= 1.2x offline",
     )
+    # the ratio column is offline / stream: at most 1.2x offline is a ratio >= 1 / 1.2
+    benchmark.extra_info["target_min_ratio"] = 1 / 1.2
     out = benchmark(lambda: _hexfeat_many(model, rec, ticks))
     assert len(out) == n
 
