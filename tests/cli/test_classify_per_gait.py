@@ -11,14 +11,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sklearn.naive_bayes import GaussianNB
+from borealtc_fixtures import per_gait_naive_bayes, three_gaits
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 import hexfeat
 from hexfeat import cli, synthetic
-from hexfeat.evaluation.borealtc import borealtc_windows, default_feature_set, read_borealtc
+from hexfeat.evaluation.borealtc import read_borealtc
 from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
 from hexfeat.features.channels import cut_windows
 from hexfeat.io.recording import Recording, read_recording, write_recording
@@ -31,15 +31,7 @@ def boreal(tmp_path_factory: pytest.TempPathFactory):
     """Naive Bayes per gait on the BorealTC-mini windows, gaits 0/1 alternating over the
     runs, SNOW/08 alone gait 2 (a constant)."""
     runs = read_borealtc(BOREAL)
-    w = borealtc_windows(runs, default_feature_set())
-    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
-    gait_of = {
-        r.group: 0 if i % 2 == 0 else (2 if r.group == "SNOW/08" else 1) for i, r in enumerate(runs)
-    }
-    Xg, _ = with_gait(w.X, [gait_of[g] for g in w.groups])
-    clf = GaitConditionedClassifier(GaussianNB()).fit(Xg, w.y)
-    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
-    model = clf.to_rust(w.names, fs, metadata=meta)
+    w, fs, clf, model = per_gait_naive_bayes(runs, three_gaits(runs))
     path = tmp_path_factory.mktemp("pg") / "per_gait.json"
     model.save(path)
     return runs, w, fs, clf, model, path

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from borealtc_fixtures import borealtc_reader
 
 pytest.importorskip("dask")
 pytest.importorskip("pyarrow")
@@ -21,22 +22,10 @@ from hexfeat.evaluation.borealtc import (
     read_borealtc,
 )
 from hexfeat.features.channels import (
-    MultiChannelRecording,
     cut_windows,
-    read_sensor_csv,
 )
 
 MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
-
-
-def _reader(imu_path: str) -> MultiChannelRecording:
-    """A log is its ``imu_XX.csv``; the ``pro_XX.csv`` beside it is the wheel odometry."""
-    p = Path(imu_path)
-    pro = p.with_name(p.name.replace("imu_", "pro_"))
-    return MultiChannelRecording(
-        [read_sensor_csv(p, "imu"), read_sensor_csv(pro, "pro")],
-        meta={"terrain": p.parent.name, "location": p.stem.split("_")[1]},
-    )
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +43,7 @@ def test_rows_equal_the_feature_set_and_the_model(
     bad = str(tmp_path / "imu_99.csv")
     Path(bad).write_text("time,wx\n0,1\n", encoding="utf-8")
     summary = hd.extract(
-        [*logs, bad], tmp_path / "out", model=model, reader=_reader, with_features=True
+        [*logs, bad], tmp_path / "out", model=model, reader=borealtc_reader, with_features=True
     )
     assert [b for b, _ in summary.skipped] == [bad]
     df = hd.read_windows(tmp_path / "out")
@@ -62,7 +51,7 @@ def test_rows_equal_the_feature_set_and_the_model(
     assert fs is not None
     window_s, hop_s = float(model.metadata["window_s"]), float(model.metadata["hop_s"])
     for log in logs:
-        rec = _reader(log)
+        rec = borealtc_reader(log)
         seg = cut_windows(rec, window_s, hop_s, fs.rate_hz)
         X, names = fs.transform(seg)
         rows = df[df["log"] == log].sort_values("window")
@@ -83,8 +72,8 @@ def test_a_feature_set_training_set(shipped: tuple[hexfeat.GaussianNaiveBayes, l
     model, logs = shipped
     fs = model.feature_set
     assert fs is not None
-    X, y, groups = hd.training_set(logs[:4], fs, reader=_reader, window_s=1.7, hop=1.7)
-    ref = [fs.transform(cut_windows(_reader(p), 1.7, 1.7, fs.rate_hz))[0] for p in logs[:4]]
+    X, y, groups = hd.training_set(logs[:4], fs, reader=borealtc_reader, window_s=1.7, hop=1.7)
+    ref = [fs.transform(cut_windows(borealtc_reader(p), 1.7, 1.7, fs.rate_hz))[0] for p in logs[:4]]
     np.testing.assert_array_equal(X, np.vstack(ref))
     assert len(y) == len(groups) == len(X)
 
@@ -96,7 +85,7 @@ def test_feature_set_jobs_refuse_what_they_cannot_read(
     fs = model.feature_set
     assert fs is not None
     with pytest.raises(hexfeat.ConfigError, match="window_s"):
-        hd.windows_frame(logs[:1], fs, reader=_reader)  # no window length
+        hd.windows_frame(logs[:1], fs, reader=borealtc_reader)  # no window length
     with pytest.raises(hexfeat.ConfigError, match="window_s"):
         hd.windows_frame(logs[:1], hexfeat.FeatureConfig(), window_s=1.7)
     # a feature-set job with no reader skips a CSV log with its reason

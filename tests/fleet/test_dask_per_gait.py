@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from borealtc_fixtures import borealtc_reader, per_gait_naive_bayes
 
 pytest.importorskip("dask")
 pytest.importorskip("pyarrow")
@@ -17,33 +18,19 @@ from sklearn.naive_bayes import GaussianNB
 import hexfeat
 import hexfeat.fleet.dask as hd
 from hexfeat.errors import ConfigError, ModelError
-from hexfeat.evaluation.borealtc import borealtc_windows, default_feature_set, read_borealtc
+from hexfeat.evaluation.borealtc import read_borealtc
 from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
-from hexfeat.features.channels import MultiChannelRecording, cut_windows, read_sensor_csv
+from hexfeat.features.channels import cut_windows
 
 MINI = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
-
-
-def _reader(imu_path: str) -> MultiChannelRecording:
-    p = Path(imu_path)
-    pro = p.with_name(p.name.replace("imu_", "pro_"))
-    return MultiChannelRecording(
-        [read_sensor_csv(p, "imu"), read_sensor_csv(pro, "pro")],
-        meta={"terrain": p.parent.name, "location": p.stem.split("_")[1]},
-    )
 
 
 @pytest.fixture(scope="module")
 def per_gait():
     runs = read_borealtc(MINI)
-    w = borealtc_windows(runs, default_feature_set())
-    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
-    gait_of = {r.group: i % 2 for i, r in enumerate(runs)}
-    Xg, _ = with_gait(w.X, [gait_of[g] for g in w.groups])
-    clf = GaitConditionedClassifier(GaussianNB()).fit(Xg, w.y)
-    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
+    _, _, clf, model = per_gait_naive_bayes(runs, {r.group: i % 2 for i, r in enumerate(runs)})
     logs = sorted(str(p) for p in MINI.glob("*/imu_*.csv"))[:4]
-    return clf, clf.to_rust(w.names, fs, metadata=meta), logs
+    return clf, model, logs
 
 
 def test_rows_of_a_gait_equal_that_gaits_model(per_gait, tmp_path: Path) -> None:
@@ -53,12 +40,12 @@ def test_rows_of_a_gait_equal_that_gaits_model(per_gait, tmp_path: Path) -> None
     preds = {}
     for code in (0, 1):
         out = tmp_path / f"out{code}"
-        summary = hd.extract(logs, out, model=model, reader=_reader, gait=code)
+        summary = hd.extract(logs, out, model=model, reader=borealtc_reader, gait=code)
         assert not summary.skipped
         df = hd.read_windows(out)
         preds[code] = []
         for log in logs:
-            seg = cut_windows(_reader(log), window_s, hop_s, fs.rate_hz)
+            seg = cut_windows(borealtc_reader(log), window_s, hop_s, fs.rate_hz)
             X, _ = fs.transform(seg)
             rows = df[df["log"] == log].sort_values("window")
             assert len(rows) == len(seg) > 0
@@ -78,14 +65,14 @@ def test_rows_of_a_gait_equal_that_gaits_model(per_gait, tmp_path: Path) -> None
 def test_gait_argument_errors(per_gait, tmp_path: Path) -> None:
     _, model, logs = per_gait
     with pytest.raises(ConfigError, match=r"gait: a per-gait model needs.*0, 1"):
-        hd.windows_frame(logs, model=model, reader=_reader)
+        hd.windows_frame(logs, model=model, reader=borealtc_reader)
     with pytest.raises(ModelError, match="gait: 7 is not one of the model's gait codes"):
-        hd.windows_frame(logs, model=model, reader=_reader, gait=7)
+        hd.windows_frame(logs, model=model, reader=borealtc_reader, gait=7)
     with pytest.raises(ConfigError, match="gait: expected a gait code"):
-        hd.windows_frame(logs, model=model, reader=_reader, gait=float("nan"))
+        hd.windows_frame(logs, model=model, reader=borealtc_reader, gait=float("nan"))
     inner = model.models[0.0]
     with pytest.raises(ConfigError, match="gait: only a per-gait model"):
-        hd.windows_frame(logs, model=inner, reader=_reader, window_s=1.7, gait=0)
+        hd.windows_frame(logs, model=inner, reader=borealtc_reader, window_s=1.7, gait=0)
 
 
 def test_cli_extract_gait_classifies_by_that_gaits_model(

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sklearn.naive_bayes import GaussianNB
+from borealtc_fixtures import per_gait_naive_bayes, three_gaits
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
@@ -17,7 +17,7 @@ from sklearn.svm import SVC
 import hexfeat
 from hexfeat import synthetic
 from hexfeat.errors import ConfigError, ModelError
-from hexfeat.evaluation.borealtc import borealtc_windows, default_feature_set, read_borealtc
+from hexfeat.evaluation.borealtc import read_borealtc
 from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
 from hexfeat.features.channels import cut_windows
 
@@ -49,15 +49,8 @@ def boreal():
     per run (as examples/classify-csv/ci_check.py): gaits 0 and 1 of both terrains' runs,
     gait 2 of SNOW/08 alone (answered by a constant)."""
     runs = read_borealtc(BOREAL)
-    w = borealtc_windows(runs, default_feature_set())
-    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
-    gait_of = {
-        r.group: 0 if i % 2 == 0 else (2 if r.group == "SNOW/08" else 1) for i, r in enumerate(runs)
-    }
-    Xg, _ = with_gait(w.X, [gait_of[g] for g in w.groups])
-    clf = GaitConditionedClassifier(GaussianNB()).fit(Xg, w.y)
-    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
-    model = clf.to_rust(w.names, fs, metadata=meta)
+    gait_of = three_gaits(runs)
+    w, fs, clf, model = per_gait_naive_bayes(runs, gait_of)
     assert model.constant == {2.0: "SNOW"}
     return runs, w, fs, gait_of, clf, model
 
