@@ -62,17 +62,18 @@ def test_pooling_rules_are_checked() -> None:
         Pooling("mean", windows=0)
     with pytest.raises(ConfigError, match=r"pooling\.alpha"):
         Pooling("ewma", alpha=1.5)
+    for bad in (True, "0.5", float("nan")):
+        with pytest.raises(ConfigError, match=r"pooling\.alpha"):
+            Pooling("ewma", alpha=bad)
+        with pytest.raises(ConfigError, match=r"pooling\.reference"):
+            Pooling("cusum", reference=bad)
     with pytest.raises(ConfigError, match="cannot read"):
         Pooling.parse("mean:x")
     with pytest.raises(ShapeError, match="groups, order"):
         pool_scores(np.zeros(3), ["a"] * 2, [0, 1], Pooling("mean", windows=2))
+    # the reference of a CUSUM: the quantile of the training scores (NumPy's default rule)
     assert Pooling.parse("cusum:0.8").fitted(np.arange(11.0)).reference == pytest.approx(8.0)
-    for p in (
-        Pooling("mean", windows=4),
-        Pooling("ewma", alpha=0.25),
-        Pooling("cusum", reference=-3.5),
-    ):
-        assert Pooling.from_payload(p.payload()).payload() == p.payload()
+    assert Pooling.parse("mean:3").fitted(np.arange(11.0)) == Pooling("mean", windows=3)
 
 
 def _noisy_terrains() -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -3,8 +3,8 @@
 Ground persists for seconds, so a window's novelty score (:mod:`hexfeat.models.novelty`)
 can be judged together with its predecessors in the same run. :func:`pool_scores`
 applies a :class:`Pooling` to the windows of each run in time order (docs/math.md §8),
-causally, so that the same rule runs in a stream (``hexfeat_core::model::extras``,
-bit for bit: the same operations on doubles in the same order):
+causally (window ``t`` uses windows up to ``t`` only, in a fixed order of operations on
+doubles, so that a stream could give the same numbers):
 
 - ``"mean"`` over the last ``windows`` windows (fewer at the start of a run), the sum
   taken left to right from the oldest window, divided by the count;
@@ -13,8 +13,10 @@ bit for bit: the same operations on doubles in the same order):
   accumulated excess of the score over a ``reference`` (fitted on training scores,
   :meth:`Pooling.fitted`), which grows without bound on a run unlike the training runs.
 
-Windows a stream skips have no row offline, so they neither enter the pool nor reset it;
-a new run (offline) or the stream's ``reset()`` starts it again.
+A new run starts the pool again; missing windows (no row) neither enter nor reset it.
+This is an evaluation tool (``hexfeat.evaluation.novelty.nested_pooled_novelty``): on
+BorealTC and the simulator it did not separate unknown terrain better than each window
+alone (docs/any-sensor.md), so model files and streams do not carry it.
 """
 
 from __future__ import annotations
@@ -38,6 +40,15 @@ Array = npt.NDArray[np.float64]
 POOLINGS: tuple[str, ...] = ("mean", "ewma", "cusum")
 
 
+def _real(name: str, v: Any) -> float:
+    """``v`` as a finite float; bools, strings and non-finite numbers are refused."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"pooling.{name}: expected a finite number, got {v!r}")
+    if not math.isfinite(float(v)):
+        raise ConfigError(f"pooling.{name}: expected a finite number, got {v!r}")
+    return float(v)
+
+
 @dataclass(frozen=True)
 class Pooling:
     """A pooling rule (module docstring): ``kind`` with its ``windows`` (``"mean"``, an
@@ -57,13 +68,10 @@ class Pooling:
         w = self.windows
         if isinstance(w, bool) or not isinstance(w, (int, np.integer)) or w < 1:
             raise ConfigError(f"pooling.windows: expected an integer >= 1, got {w!r}")
-        if not (isinstance(self.alpha, (int, float)) and 0.0 < self.alpha <= 1.0):
+        if not 0.0 < _real("alpha", self.alpha) <= 1.0:
             raise ConfigError(f"pooling.alpha: expected a number in (0, 1], got {self.alpha!r}")
-        if not (isinstance(self.reference, (int, float)) and math.isfinite(self.reference)):
-            raise ConfigError(
-                f"pooling.reference: expected a finite number, got {self.reference!r}"
-            )
-        if not 0.0 < self.quantile < 1.0:
+        _real("reference", self.reference)
+        if not 0.0 < _real("quantile", self.quantile) < 1.0:
             raise ConfigError(
                 f"pooling.quantile: expected a number in (0, 1), got {self.quantile!r}"
             )
@@ -93,26 +101,6 @@ class Pooling:
         return Pooling(
             "cusum", reference=float(np.quantile(s, self.quantile)), quantile=self.quantile
         )
-
-    def payload(self) -> dict[str, Any]:
-        """The ``novelty.pooling`` object of a model file (docs/model-format.md)."""
-        if self.kind == "mean":
-            return {"kind": "mean", "windows": int(self.windows)}
-        if self.kind == "ewma":
-            return {"kind": "ewma", "alpha": float(self.alpha)}
-        return {"kind": "cusum", "reference": float(self.reference)}
-
-    @classmethod
-    def from_payload(cls, p: dict[str, Any]) -> Pooling:
-        """The rule of a model file's ``novelty.pooling`` object."""
-        kind = p.get("kind")
-        if kind == "mean":
-            return cls("mean", windows=p["windows"])
-        if kind == "ewma":
-            return cls("ewma", alpha=p["alpha"])
-        if kind == "cusum":
-            return cls("cusum", reference=p["reference"])
-        raise ConfigError(f"pooling.kind: expected one of {POOLINGS}, got {kind!r}")
 
     def run(self, scores: list[float]) -> list[float]:
         """The pooled scores of one run's window scores in time order (Python floats,
