@@ -104,7 +104,7 @@ class Pooling:
 
     def run(self, scores: list[float]) -> list[float]:
         """The pooled scores of one run's window scores in time order (Python floats,
-        in the stream's order of operations)."""
+        in a fixed order of operations)."""
         out: list[float] = []
         if self.kind == "mean":
             buf: deque[float] = deque(maxlen=int(self.windows))
