@@ -588,12 +588,22 @@ def export_sklearn(
     ``HistGradientBoostingClassifier`` a :class:`GradientBoostedTrees`; each
     alone or after a ``StandardScaler`` in a ``Pipeline``. ``feature_set``: the
     :class:`~hexfeat.FeatureSet` or servo :class:`~hexfeat.FeatureConfig` the features
-    come from. Anything else is a :class:`~hexfeat.ModelError`."""
+    come from. A fitted :class:`~hexfeat.models.pooled.PooledNaiveBayes` (the pool of
+    naive Bayes and logistic regression) is its equivalent naive Bayes, a
+    :class:`GaussianNaiveBayes`, with the pool's settings in the metadata (``pool``).
+    Anything else is a :class:`~hexfeat.ModelError`."""
     from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.linear_model import LogisticRegression
     from sklearn.naive_bayes import GaussianNB
     from sklearn.svm import SVC
 
+    from hexfeat.models.pooled import PooledNaiveBayes
+
+    if isinstance(estimator, PooledNaiveBayes):
+        if not hasattr(estimator, "pipeline_"):
+            raise ModelError("estimator: the PooledNaiveBayes is not fitted (call fit first)")
+        metadata = {"pool": estimator.describe(), **(metadata or {})}
+        estimator = estimator.pipeline_
     final, scaler = _split_pipeline("estimator", estimator, None)
     if isinstance(final, HistGradientBoostingClassifier):
         return GradientBoostedTrees.from_sklearn(
