@@ -19,6 +19,7 @@ from hexfeat.evaluation.pooled import (
     POOL_C,
     POOL_VAR_SMOOTHING,
     POOL_WEIGHTS,
+    fit_pool,
     nested_pool_by_run,
 )
 from hexfeat.models.pooled import PooledNaiveBayes
@@ -94,6 +95,18 @@ def test_choices_and_outer_model_equal_the_references():
     assert np.mean(r.pred == y) > 0.8  # the problem is easy: the pool learns it
 
 
+def test_fit_pool_chooses_over_all_runs():
+    X, y, g, order = runs_problem(seed=5)
+    est, chosen = fit_pool(X, y, g, order)
+    vs, C, w, acc = reference_choice(X, y, g)
+    assert (chosen["var_smoothing"], chosen["C"], chosen["weight"]) == (vs, C, w)
+    assert chosen["inner_accuracy"] == pytest.approx(acc)
+    ref = PooledNaiveBayes(weight=w, var_smoothing=vs, C=C).fit(X, y)
+    np.testing.assert_allclose(est.predict_proba(X), ref.predict_proba(X), atol=1e-12)
+    with pytest.raises(InputError, match="2 or more runs"):
+        fit_pool(X[g == "t0/0"], y[g == "t0/0"], g[g == "t0/0"], order[g == "t0/0"])
+
+
 def test_training_pools_are_chosen_inside():
     X, y, g, order = runs_problem(seed=3)
     grids = {"var_smoothing": (1e-9,), "C": (0.1,)}
@@ -127,5 +140,5 @@ def test_errors():
     with pytest.raises(ShapeError, match="order"):
         nested_pool_by_run(X, y, g, order[:-1])
     two = np.isin(g, ["t0/0", "t1/0"])
-    with pytest.raises(InputError, match="three or more runs"):
+    with pytest.raises(InputError, match="3 or more runs"):
         nested_pool_by_run(X[two], y[two], g[two], order[two])

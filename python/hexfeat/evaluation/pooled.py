@@ -38,7 +38,14 @@ from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.evaluation.grouped import FUSION_GRID
 from hexfeat.models.pooled import PooledNaiveBayes, check_weight
 
-__all__ = ["POOL_C", "POOL_VAR_SMOOTHING", "POOL_WEIGHTS", "PoolResult", "nested_pool_by_run"]
+__all__ = [
+    "POOL_C",
+    "POOL_VAR_SMOOTHING",
+    "POOL_WEIGHTS",
+    "PoolResult",
+    "fit_pool",
+    "nested_pool_by_run",
+]
 
 Array = npt.NDArray[np.float64]
 Pool = tuple[Array, npt.NDArray[np.str_], npt.NDArray[np.str_]]
@@ -118,6 +125,141 @@ def _checked_pool(name: str, pool: Any, n_features: int, runs: set[str]) -> Pool
     return Xp, yp, gp
 
 
+@dataclass
+class _Setup:
+    X: Array
+    y: npt.NDArray[np.str_]
+    groups: npt.NDArray[np.str_]
+    order: Array
+    pools: dict[str, Pool]
+    classes: npt.NDArray[np.str_]
+    vs_grid: tuple[float, ...]
+    C_grid: tuple[float, ...]
+    w_grid: tuple[float, ...]
+    inner_splits: int
+
+
+def _setup(
+    X: Any,
+    y: Any,
+    groups: Any,
+    order: Any,
+    train: Mapping[str, tuple[Any, Any, Any]] | None,
+    var_smoothing: Any,
+    C: Any,
+    weights: Any,
+    inner_splits: int,
+    min_runs: int,
+) -> _Setup:
+    Xa = as_f64("X", X, 2)
+    ya = np.asarray(y).astype(np.str_)
+    ga = np.asarray(groups).astype(np.str_)
+    oa = as_f64("order", order, 1)
+    n = Xa.shape[0]
+    if ya.shape != (n,) or ga.shape != (n,) or oa.shape != (n,):
+        raise ShapeError(f"y, groups, order: expected shape ({n},) (one per window)")
+    runs = np.unique(ga)
+    if runs.size < min_runs:
+        what = "nested leave-one-run-out" if min_runs > 2 else "grouped cross-validation"
+        raise InputError(f"groups: {what} needs {min_runs} or more runs")
+    for arg, grid in (("var_smoothing", var_smoothing), ("C", C), ("weights", weights)):
+        if len(tuple(grid)) == 0:
+            raise InputError(f"{arg}: no candidate")
+    w_grid = tuple(check_weight(w) for w in weights)
+    pools = {"windows": (Xa, ya, ga)} if train is None else dict(train)
+    if not pools:
+        raise InputError("train: no training pool")
+    checked = {k: _checked_pool(k, v, Xa.shape[1], set(runs.tolist())) for k, v in pools.items()}
+    return _Setup(
+        Xa,
+        ya,
+        ga,
+        oa,
+        checked,
+        np.unique(ya),
+        tuple(var_smoothing),
+        tuple(C),
+        w_grid,
+        inner_splits,
+    )
+
+
+def _choose_and_fit(
+    st: _Setup, tr: npt.NDArray[np.intp]
+) -> tuple[PooledNaiveBayes, dict[str, Any]]:
+    """The choices by ``GroupKFold`` over the runs of the judged windows ``tr`` and the
+    pool fitted on the chosen training pool's windows of those runs."""
+    classes = st.classes
+    yt, gt = st.y[tr], st.groups[tr]
+    yi = np.searchsorted(classes, yt)
+    k = min(st.inner_splits, len(np.unique(gt)))
+    splits = cv_splits(yt, scheme="group", groups=gt, k=k)
+    best: tuple[float, str, int, int, float, Array] | None = None
+    for name, pool in st.pools.items():
+        nb_in = [np.zeros((tr.size, classes.size)) for _ in st.vs_grid]
+        lr_in = [np.zeros((tr.size, classes.size)) for _ in st.C_grid]
+        for itr, ite in splits:
+            nb, lr = _member_log_probas(
+                pool, np.unique(gt[itr]), st.X[tr][ite], classes, st.C_grid, st.vs_grid
+            )
+            for a, b in zip(nb_in, nb, strict=True):
+                a[ite] = b
+            for a, b in zip(lr_in, lr, strict=True):
+                a[ite] = b
+        i = int(np.argmax([np.mean(p.argmax(1) == yi) for p in nb_in]))
+        j = int(np.argmax([np.mean(p.argmax(1) == yi) for p in lr_in]))
+        accs = [np.mean(_mix(w, nb_in[i], lr_in[j]).argmax(1) == yi) for w in st.w_grid]
+        m = int(np.argmax(accs))
+        if best is None or accs[m] > best[0]:
+            w = st.w_grid[m]
+            best = (float(accs[m]), name, i, j, w, _mix(w, nb_in[i], lr_in[j]))
+    assert best is not None
+    acc, name, i, j, w, lp_in = best
+    Xp, yp, gp = st.pools[name]
+    rows = np.isin(gp, np.unique(gt))
+    est = PooledNaiveBayes(weight=w, var_smoothing=st.vs_grid[i], C=st.C_grid[j])
+    est.fit(Xp[rows], yp[rows])
+    p_in = np.exp(lp_in - lp_in.max(axis=1, keepdims=True))
+    p_in /= p_in.sum(axis=1, keepdims=True)
+    fuse_acc = {
+        c: float(np.mean(bayes_filter(p_in, gt, st.order[tr], *c).argmax(axis=1) == yi))
+        for c in FUSION_GRID
+    }
+    s_best, t_best = max(FUSION_GRID, key=lambda c: fuse_acc[c])
+    return est, {
+        "pool": name,
+        "var_smoothing": st.vs_grid[i],
+        "C": st.C_grid[j],
+        "weight": w,
+        "inner_accuracy": acc,
+        "switch_prob": s_best,
+        "fusion_temperature": t_best,
+        "inner_fused_accuracy": fuse_acc[(s_best, t_best)],
+    }
+
+
+def fit_pool(
+    X: Any,
+    y: Any,
+    groups: Any,
+    order: Any,
+    train: Mapping[str, tuple[Any, Any, Any]] | None = None,
+    *,
+    var_smoothing: Any = POOL_VAR_SMOOTHING,
+    C: Any = POOL_C,
+    weights: Any = POOL_WEIGHTS,
+    inner_splits: int = 5,
+) -> tuple[PooledNaiveBayes, dict[str, Any]]:
+    """The pool chosen by grouped cross-validation over all the given runs (one outer
+    fold of :func:`nested_pool_by_run` with every run in training) and fitted on the
+    chosen training pool's windows: ``(estimator, chosen)``, ``chosen`` as
+    :attr:`PoolResult.chosen`'s entries (with the Bayes filter chosen for the stream).
+    ``export_sklearn(estimator, ...)`` is its Rust model. Arguments as
+    :func:`nested_pool_by_run`; needs two or more runs."""
+    st = _setup(X, y, groups, order, train, var_smoothing, C, weights, inner_splits, 2)
+    return _choose_and_fit(st, np.arange(st.X.shape[0]))
+
+
 def nested_pool_by_run(
     X: Any,
     y: Any,
@@ -134,26 +276,10 @@ def nested_pool_by_run(
     docstring) on the judged windows ``X`` ``(n, f)``, labels ``y``, runs ``groups``,
     time ``order`` within a run. ``train``: candidate training pools ``{name: (X_pool,
     y_pool, groups_pool)}`` of the same runs and features (default: the judged windows
-    themselves, ``{"windows": (X, y, groups)}``)."""
-    Xa = as_f64("X", X, 2)
-    ya = np.asarray(y).astype(np.str_)
-    ga = np.asarray(groups).astype(np.str_)
-    oa = as_f64("order", order, 1)
-    n = Xa.shape[0]
-    if ya.shape != (n,) or ga.shape != (n,) or oa.shape != (n,):
-        raise ShapeError(f"y, groups, order: expected shape ({n},) (one per window)")
-    runs = np.unique(ga)
-    if runs.size < 3:
-        raise InputError("groups: nested leave-one-run-out needs three or more runs")
-    for arg, grid in (("var_smoothing", var_smoothing), ("C", C), ("weights", weights)):
-        if len(tuple(grid)) == 0:
-            raise InputError(f"{arg}: no candidate")
-    w_grid = tuple(check_weight(w) for w in weights)
-    pools = {"windows": (Xa, ya, ga)} if train is None else dict(train)
-    if not pools:
-        raise InputError("train: no training pool")
-    checked = {k: _checked_pool(k, v, Xa.shape[1], set(runs.tolist())) for k, v in pools.items()}
-    classes = np.unique(ya)
+    themselves, ``{"windows": (X, y, groups)}``); ``var_smoothing``, ``C``, ``weights``:
+    the candidates; ``inner_splits``: the inner ``GroupKFold``'s folds."""
+    st = _setup(X, y, groups, order, train, var_smoothing, C, weights, inner_splits, 3)
+    classes, n = st.classes, st.X.shape[0]
     res = PoolResult(
         classes=classes,
         pred=np.empty(n, dtype=classes.dtype),
@@ -161,60 +287,16 @@ def nested_pool_by_run(
         pred_fused=np.empty(n, dtype=classes.dtype),
         proba_fused=np.zeros((n, classes.size)),
     )
-    vs_grid, C_grid = tuple(var_smoothing), tuple(C)
-    for tr, te in cv_splits(ya, scheme="logo", groups=ga):
-        yt, gt = ya[tr], ga[tr]
-        yi = np.searchsorted(classes, yt)
-        k = min(inner_splits, len(np.unique(gt)))
-        splits = cv_splits(yt, scheme="group", groups=gt, k=k)
-        best: tuple[float, str, int, int, float, Array] | None = None
-        for name, pool in checked.items():
-            nb_in = [np.zeros((tr.size, classes.size)) for _ in vs_grid]
-            lr_in = [np.zeros((tr.size, classes.size)) for _ in C_grid]
-            for itr, ite in splits:
-                nb, lr = _member_log_probas(
-                    pool, np.unique(gt[itr]), Xa[tr][ite], classes, C_grid, vs_grid
-                )
-                for a, b in zip(nb_in, nb, strict=True):
-                    a[ite] = b
-                for a, b in zip(lr_in, lr, strict=True):
-                    a[ite] = b
-            i = int(np.argmax([np.mean(p.argmax(1) == yi) for p in nb_in]))
-            j = int(np.argmax([np.mean(p.argmax(1) == yi) for p in lr_in]))
-            accs = [np.mean(_mix(w, nb_in[i], lr_in[j]).argmax(1) == yi) for w in w_grid]
-            m = int(np.argmax(accs))
-            if best is None or accs[m] > best[0]:
-                w = w_grid[m]
-                best = (float(accs[m]), name, i, j, w, _mix(w, nb_in[i], lr_in[j]))
-        assert best is not None
-        acc, name, i, j, w, lp_in = best
-        Xp, yp, gp = checked[name]
-        rows = np.isin(gp, np.unique(gt))
-        est = PooledNaiveBayes(weight=w, var_smoothing=vs_grid[i], C=C_grid[j]).fit(
-            Xp[rows], yp[rows]
-        )
+    for tr, te in cv_splits(st.y, scheme="logo", groups=st.groups):
+        est, chosen = _choose_and_fit(st, tr)
         pt = np.zeros((te.size, classes.size))
-        pt[:, np.searchsorted(classes, est.classes_)] = est.predict_proba(Xa[te])
+        pt[:, np.searchsorted(classes, est.classes_)] = est.predict_proba(st.X[te])
         res.proba[te] = pt
         res.pred[te] = classes[pt.argmax(axis=1)]
-        p_in = np.exp(lp_in - lp_in.max(axis=1, keepdims=True))
-        p_in /= p_in.sum(axis=1, keepdims=True)
-        fuse_acc = {
-            c: float(np.mean(bayes_filter(p_in, gt, oa[tr], *c).argmax(axis=1) == yi))
-            for c in FUSION_GRID
-        }
-        s_best, t_best = max(FUSION_GRID, key=lambda c: fuse_acc[c])
-        fused = bayes_filter(pt, ga[te], oa[te], s_best, t_best)
+        fused = bayes_filter(
+            pt, st.groups[te], st.order[te], chosen["switch_prob"], chosen["fusion_temperature"]
+        )
         res.proba_fused[te] = fused
         res.pred_fused[te] = classes[fused.argmax(axis=1)]
-        res.chosen[str(ga[te][0])] = {
-            "pool": name,
-            "var_smoothing": vs_grid[i],
-            "C": C_grid[j],
-            "weight": w,
-            "inner_accuracy": acc,
-            "switch_prob": s_best,
-            "fusion_temperature": t_best,
-            "inner_fused_accuracy": fuse_acc[(s_best, t_best)],
-        }
+        res.chosen[str(st.groups[te][0])] = chosen
     return res
