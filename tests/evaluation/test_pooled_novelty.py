@@ -1,4 +1,4 @@
-"""The temporal pooling of the novelty score (hexfeat.models.pooling) and its nested
+"""The temporal pooling of the novelty score (hexfeat.evaluation.score_pooling) and its nested
 leave-one-terrain-out (hexfeat.evaluation.novelty.nested_pooled_novelty), against NumPy
 references written here, scikit-learn's GaussianNB and roc_auc_score."""
 
@@ -12,7 +12,7 @@ from sklearn.naive_bayes import GaussianNB
 
 from hexfeat.errors import ConfigError, InputError, ShapeError
 from hexfeat.evaluation.novelty import nested_pooled_novelty
-from hexfeat.models.pooling import Pooling, pool_scores
+from hexfeat.evaluation.score_pooling import Pooling, pool_scores
 
 
 def _ref_run(kind: str, s: np.ndarray, arg: float) -> np.ndarray:

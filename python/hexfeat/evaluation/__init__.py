@@ -11,6 +11,11 @@ evaluation and the Hoffmann et al. 2014 study.
 - :mod:`~hexfeat.evaluation.study`: ``GaitConditionedClassifier``, PCA and the modality
   table; :mod:`~hexfeat.evaluation.selection`: forward selection (naive Bayes or the
   SVM scoring itself) and the selection table;
+- :mod:`~hexfeat.evaluation.novelty`, :mod:`~hexfeat.evaluation.score_pooling`,
+  :mod:`~hexfeat.evaluation.calibration`, :mod:`~hexfeat.evaluation.pooled`,
+  :mod:`~hexfeat.evaluation.fusion`: unknown terrain, its score pooled over a run's
+  windows, recalibration, the naive Bayes + logistic regression pool, the Bayes filter
+  (docs/math.md §6–9);
 - :mod:`~hexfeat.evaluation.plots`: matplotlib figures (the ``plots`` extra; imported on
   use).
 

@@ -22,8 +22,8 @@ from sklearn.model_selection import GroupKFold
 
 from hexfeat._arrays import as_f64
 from hexfeat.errors import InputError, ShapeError
+from hexfeat.evaluation.score_pooling import Pooling, pool_scores
 from hexfeat.models.novelty import METHODS, NoveltyScore, grouped_threshold
-from hexfeat.models.pooling import Pooling, pool_scores
 
 __all__ = [
     "CANDIDATES",

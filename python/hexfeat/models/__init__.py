@@ -10,8 +10,6 @@
   rows routed by their gait code; ``GaitConditionedClassifier.to_rust``);
 - :mod:`~hexfeat.models.extras`: ``calibrate`` and ``with_novelty`` (probabilities
   and "unknown terrain" for any model, carried in its file);
-- :mod:`~hexfeat.models.pooling`: ``pool_scores`` (the novelty score pooled over the
-  consecutive windows of a run; an evaluation tool, docs/math.md §8);
 - :mod:`~hexfeat.models.estimators`: ``TerrainClassifier`` and ``train`` (servo windows
   to an exported model).
 """
