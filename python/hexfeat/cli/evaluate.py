@@ -19,6 +19,7 @@ from hexfeat.evaluation.cross_validation import (
     merge_labels,
     merged_suffix,
 )
+from hexfeat.evaluation.servo_fusion import fused_summary, nested_fused_lolo
 from hexfeat.evaluation.servo_grouped import grouped_summary, train_test_summary
 from hexfeat.features.windows import extract_windows
 from hexfeat.io.recording import read_dataset
@@ -45,9 +46,22 @@ def _grouped_line(g: dict[str, Any]) -> str:
     )
 
 
+def _fused_line(f: dict[str, Any]) -> str:
+    return (
+        f"leave-one-location-out + Bayes filter (nested: switch probability "
+        f"{f['switch_prob_median']:g}, filter temperature {f['fusion_temperature_median']:g}, "
+        f"calibration temperature {f['temperature_median']:.3g}, medians of the choices made "
+        f"by grouped 5-fold over the training locations): accuracy {100 * f['accuracy']:.1f} %, "
+        f"macro-F1 {100 * f['macro_f1']:.1f} %, ECE {f['ece']:.3f} (per window, same "
+        f"calibration: accuracy {100 * f['unfused_accuracy']:.1f} %, ECE {f['unfused_ece']:.3f})"
+    )
+
+
 def _train_test(args: argparse.Namespace) -> int:
     if args.train is None or args.test is None or args.dataset is not None:
         return _usage_error("--train and --test: give both, and no DATASET beside them")
+    if getattr(args, "fusion", False):
+        return _usage_error("--fusion: only with DATASET (leave-one-location-out)")
     merges = list(args.merge or [])
     train = extract_windows(read_dataset(args.train))
     test = extract_windows(read_dataset(args.test))
@@ -73,12 +87,14 @@ def _train_test(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """``hexfeat evaluate DATASET [--merge rocks+mulch] [--out DIR] [--folds 10] [-C 1]
-    [--export MODEL] [--unknown] [--json]`` or ``--train DIR --test DIR``.
+    [--export MODEL] [--unknown] [--fusion] [--json]`` or ``--train DIR --test DIR``.
 
     Each table is printed and its JSON written as soon as it is computed, then the
     grouped figures (leave-one-location-out accuracy, macro-F1 and ECE; with
-    ``--unknown`` the leave-one-terrain-out AUROC of the novelty score), written to
-    ``grouped.json``; the PNG figures come last and are skipped with a warning when
+    ``--unknown`` the leave-one-terrain-out AUROC of the novelty score; with ``--fusion``
+    nested leave-one-location-out with the Bayes filter,
+    :mod:`hexfeat.evaluation.servo_fusion`, its table printed after the grouped lines),
+    written to ``grouped.json``; the PNG figures come last and are skipped with a warning when
     matplotlib is missing. ``--export`` then fits the same classifier on every window
     (with the merged labels) and saves it for ``hexfeat classify``.
     """
@@ -110,6 +126,21 @@ def run(args: argparse.Namespace) -> int:
             lolo = cv
     assert lolo is not None
     grouped = grouped_summary(lolo, ws.groups, ws.X, unknown=bool(getattr(args, "unknown", False)))
+    if getattr(args, "fusion", False):
+        fused = nested_fused_lolo(
+            TerrainClassifier(C=args.C),
+            ws.X,
+            lolo.y,
+            ws.groups,
+            ws.recording,
+            ws.start_s,
+            outer=lolo,
+            show_progress=None,
+        )
+        grouped["lolo_fused"] = fused_summary(fused)
+        title = tables["lolo"].title + " + Bayes filter (nested)"
+        tables["lolo_fused"] = fused.confusion(title=title)
+        save_tables({"lolo_fused": tables["lolo_fused"]}, out, suffix)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"grouped{suffix}.json").write_text(json.dumps(grouped, indent=1), encoding="utf-8")
     if quiet:
@@ -126,6 +157,9 @@ def run(args: argparse.Namespace) -> int:
                 f"{u['mean_auroc']:.2f} ({au}); known windows lost "
                 f"{100 * u['mean_known_lost']:.1f} %"
             )
+        if "lolo_fused" in grouped:
+            print_table(tables["lolo_fused"])
+            print(_fused_line(grouped["lolo_fused"]))
 
     def draw() -> list[Path]:
         from hexfeat.evaluation.plots import plot_confusions
