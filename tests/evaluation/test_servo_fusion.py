@@ -3,8 +3,9 @@
 References written here from their definitions, independent of hexfeat: the folds are
 scikit-learn's ``LeaveOneGroupOut`` (outer) and ``GroupKFold`` (inner, over the training
 locations), the classifier ``Pipeline(StandardScaler, SVC(kernel="linear",
-decision_function_shape="ovo"))``, the temperature of ``softmax(M d / T)`` minimised
-with SciPy, the filter a NumPy forward recursion over each recording in time order,
+decision_function_shape="ovo"))``, the temperature of ``softmax(v / T)`` (``v`` the
+one-vs-one votes counted here) or ``softmax(M d / T)`` minimised with SciPy, the filter
+a NumPy forward recursion over each recording in time order,
 macro-F1 by ``sklearn.metrics.f1_score`` and the ECE from equal-width bins.
 """
 
@@ -46,8 +47,15 @@ def _pair_sums(c: int) -> np.ndarray:
     return M
 
 
-def _temperature(d, yi, M) -> float:
-    U = d @ M.T
+def _votes(d: np.ndarray, c: int) -> np.ndarray:
+    v = np.zeros((len(d), c))
+    pairs = [(i, j) for i in range(c) for j in range(i + 1, c)]
+    for p, (i, j) in enumerate(pairs):
+        v[np.arange(len(d)), np.where(d[:, p] > 0, i, j)] += 1
+    return v
+
+
+def _temperature(U, yi) -> float:
     r = minimize_scalar(
         lambda lt: -log_softmax(U / np.exp(lt), axis=1)[np.arange(len(yi)), yi].mean(),
         bounds=(-4.0, 4.0),
@@ -85,29 +93,37 @@ def _ece(proba, yi, n_bins=10) -> float:
     )
 
 
-def _reference(X, y, groups, rec, order):
+def _reference(X, y, groups, rec, order, evidence="votes"):
     """The nested fused leave-one-location-out, from scikit-learn and NumPy."""
     classes = np.unique(y)
     yi = np.searchsorted(classes, y)
     M = _pair_sums(len(classes))
+
+    def ev(d):
+        return _votes(d, len(classes)) if evidence == "votes" else d @ M.T
+
     fused = np.zeros((len(y), len(classes)))
+    proba = np.zeros((len(y), len(classes)))
+    pred = np.empty(len(y), dtype=object)
     chosen = {}
     for tr, te in LeaveOneGroupOut().split(X, y, groups):
         d_in = np.zeros((tr.size, M.shape[1]))
         k = min(5, len(np.unique(groups[tr])))
         for a, b in GroupKFold(n_splits=k).split(X[tr], y[tr], groups[tr]):
             d_in[b] = _svm().fit(X[tr][a], y[tr][a]).decision_function(X[tr][b])
-        T = _temperature(d_in, yi[tr], M)
-        p_in = softmax(d_in @ M.T / T, axis=1)
+        T = _temperature(ev(d_in), yi[tr])
+        p_in = softmax(ev(d_in) / T, axis=1)
         accs = [
             np.mean(_filter(p_in, rec[tr], order[tr], s, t).argmax(axis=1) == yi[tr])
             for s, t in GRID
         ]
         s, t = GRID[int(np.argmax(accs))]  # the first of equal accuracies
-        d_te = _svm().fit(X[tr], y[tr]).decision_function(X[te])
-        fused[te] = _filter(softmax(d_te @ M.T / T, axis=1), rec[te], order[te], s, t)
+        m = _svm().fit(X[tr], y[tr])
+        pred[te] = m.predict(X[te])
+        proba[te] = softmax(ev(m.decision_function(X[te])) / T, axis=1)
+        fused[te] = _filter(proba[te], rec[te], order[te], s, t)
         chosen[str(groups[te][0])] = (T, s, t)
-    return classes, fused, chosen
+    return classes, fused, chosen, proba, pred.astype(str)
 
 
 def _features(seed: int = 0):
@@ -142,17 +158,21 @@ def test_the_grid_is_the_fixed_one():
     assert list(FUSION_GRID) == GRID
 
 
-def test_nested_fused_lolo_equals_a_scikit_learn_numpy_reference():
+@pytest.mark.parametrize("evidence", ["votes", "sums"])
+def test_nested_fused_lolo_equals_a_scikit_learn_numpy_reference(evidence):
     X, y, g, rec, order = _features()
-    got = nested_fused_lolo(_svm(), X, y, g, rec, order)
-    classes, fused, chosen = _reference(X, y, g, rec, order)
+    got = nested_fused_lolo(_svm(), X, y, g, rec, order, evidence=evidence)
+    classes, fused, chosen, proba, pred_svm = _reference(X, y, g, rec, order, evidence)
     assert list(got.classes) == list(classes)
     assert set(got.chosen) == set(chosen)
     for loc, (T, s, t) in chosen.items():
         c = got.chosen[loc]
         assert (c["switch_prob"], c["fusion_temperature"]) == (s, t), loc
         assert c["temperature"] == pytest.approx(T, rel=1e-9)
+    np.testing.assert_allclose(got.proba, proba, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(got.fused, fused, rtol=1e-9, atol=1e-12)
+    if evidence == "votes":  # the map's argmax is the SVM's own prediction
+        np.testing.assert_array_equal(classes[got.proba.argmax(axis=1)], pred_svm)
     # the filter is chosen, and it is not "no fusion" everywhere on this data
     assert any(c["switch_prob"] < 1.0 for c in got.chosen.values())
     s = fused_summary(got)
@@ -198,6 +218,8 @@ def test_bad_input_is_named():
         nested_fused_lolo(_svm(), X[two], y[two], g[two], rec[two], order[two])
     with pytest.raises(InputError, match="grid"):
         nested_fused_lolo(_svm(), X, y, g, rec, order, grid=())
+    with pytest.raises(InputError, match="evidence"):
+        nested_fused_lolo(_svm(), X, y, g, rec, order, evidence="mean")
 
 
 def _dataset(root: Path) -> Path:
@@ -228,7 +250,9 @@ def test_cli_fusion_against_the_reference(capsys, tmp_path):
     assert json.loads((out / "grouped.json").read_text())["lolo_fused"] == got
     ws = extract_windows(read_dataset(ds))
     y = ws.y.astype(str)
-    classes, fused, chosen = _reference(ws.X, y, np.asarray(ws.groups), ws.recording, ws.start_s)
+    classes, fused, chosen, _, _ = _reference(
+        ws.X, y, np.asarray(ws.groups), ws.recording, ws.start_s
+    )
     pred = classes[fused.argmax(axis=1)]
     assert got["accuracy"] == pytest.approx(accuracy_score(y, pred), abs=1e-12)
     assert got["macro_f1"] == pytest.approx(f1_score(y, pred, average="macro"), abs=1e-12)

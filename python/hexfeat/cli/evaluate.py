@@ -50,7 +50,8 @@ def _fused_line(f: dict[str, Any]) -> str:
     return (
         f"leave-one-location-out + Bayes filter (nested: switch probability "
         f"{f['switch_prob_median']:g}, filter temperature {f['fusion_temperature_median']:g}, "
-        f"calibration temperature {f['temperature_median']:.3g}, medians of the choices made "
+        f"temperature of the {f['evidence']} map {f['temperature_median']:.3g}, medians of "
+        f"the choices made "
         f"by grouped 5-fold over the training locations): accuracy {100 * f['accuracy']:.1f} %, "
         f"macro-F1 {100 * f['macro_f1']:.1f} %, ECE {f['ece']:.3f} (per window, same "
         f"calibration: accuracy {100 * f['unfused_accuracy']:.1f} %, ECE {f['unfused_ece']:.3f})"

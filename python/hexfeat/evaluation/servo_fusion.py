@@ -12,16 +12,19 @@ for each held-out location ``L`` (the outer fold),
    the other locations; its decisions ``d`` on ``L``'s windows are the outer ones;
 2. an inner ``GroupKFold`` over the training locations only (``min(5, n_locations)``
    folds, no location split) gives out-of-location decisions of every training window;
-3. the temperature map of :func:`hexfeat.calibrate` (``p = softmax(M d / T)``, ``M d``
-   the per-class sums of the one-vs-one decisions, docs/math.md §7) gets the ``T``
-   minimising the log-loss of those inner decisions;
+3. a temperature map gets the ``T`` minimising the log-loss of those inner decisions:
+   ``p = softmax(v / T)``, ``v`` the one-vs-one votes of each class (``evidence="votes"``,
+   the default: its argmax is the SVM's own prediction, ties to the first class as
+   libsvm), or ``p = softmax(M d / T)``, ``M d`` the per-class sums of the decisions
+   (``"sums"``, the map of :func:`hexfeat.calibrate`, docs/math.md §7; its argmax is
+   not the vote's, and on the tuning seed 2013 it is right on 72 % of the windows
+   where the vote is on 89 %, docs/simulator.md);
 4. the filter's ``(switch_prob, temperature)`` is the candidate of
    :data:`hexfeat.evaluation.grouped.FUSION_GRID` (fixed beforehand, the BorealTC
    nested evaluation's grid) with the highest inner fused accuracy, each training
    recording filtered in time order from a uniform prior (``switch_prob = 1``, no
    fusion, is first and wins ties);
-5. ``L``'s windows go through ``softmax(M d / T)`` and the chosen filter, recording by
-   recording.
+5. ``L``'s windows go through the map and the chosen filter, recording by recording.
 
 No label of ``L`` enters steps 2-4, so the fused accuracy, macro-F1 and ECE are those of
 a robot meeting a location it never saw.
@@ -46,9 +49,31 @@ from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.evaluation.grouped import FUSION_GRID
 from hexfeat.models.extras import _class_sums, _temperature
 
-__all__ = ["FusedLOLO", "choose_fusion", "fused_summary", "nested_fused_lolo"]
+__all__ = ["EVIDENCE", "FusedLOLO", "choose_fusion", "fused_summary", "nested_fused_lolo"]
 
 Array = npt.NDArray[np.float64]
+
+#: The per-class evidence of the calibration map (module docstring, step 3).
+EVIDENCE: tuple[str, ...] = ("votes", "sums")
+
+
+def _evidence(d: Array, n_classes: int, kind: str) -> Array:
+    """The per-class evidence ``(n, K)`` of one-vs-one decisions ``d``: the votes (a
+    pair ``(i, j)`` votes ``i`` if its decision is > 0, else ``j``; two classes: the
+    second if > 0) or the sums ``M d``."""
+    if kind == "sums":
+        return np.asarray(d @ _class_sums(n_classes, d.shape[1], False).T, dtype=np.float64)
+    v = np.zeros((d.shape[0], n_classes))
+    if n_classes == 2:
+        v[:, 1] = d[:, 0] > 0
+        v[:, 0] = 1.0 - v[:, 1]
+        return v
+    pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
+    for p, (i, j) in enumerate(pairs):
+        win = d[:, p] > 0
+        v[:, i] += win
+        v[:, j] += ~win
+    return v
 
 
 def _softmax(u: Array) -> Array:
@@ -69,6 +94,7 @@ class FusedLOLO:
     proba: Array
     fused: Array
     pred_fused: npt.NDArray[np.str_]
+    evidence: str = "votes"
     chosen: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def confusion(self, title: str = "") -> ConfusionTable:
@@ -97,6 +123,7 @@ def choose_fusion(
     classes: npt.NDArray[np.str_],
     inner_splits: int = 5,
     grid: tuple[tuple[float, float], ...] = FUSION_GRID,
+    evidence: str = "votes",
 ) -> dict[str, float]:
     """The calibration temperature and filter of steps 2-4 of the module docstring,
     chosen on the rows given (the training locations of one outer fold) only:
@@ -112,11 +139,10 @@ def choose_fusion(
             "groups: an inner fold's training locations miss a terrain, so its decisions "
             "cannot be calibrated with the others'; give every terrain three or more locations"
         )
-    d = cv.decisions()
+    u = _evidence(cv.decisions(), c, evidence)
     yi = np.searchsorted(classes, y)
-    M = _class_sums(c, width, False)
-    t = _temperature(d, yi, M)
-    p = _softmax(d @ M.T / t)
+    t = _temperature(u, yi, np.eye(c))
+    p = _softmax(u / t)
     acc = {
         (s, tf): float(np.mean(bayes_filter(p, recording, order, s, tf).argmax(axis=1) == yi))
         for s, tf in grid
@@ -142,6 +168,7 @@ def nested_fused_lolo(
     outer: CVPredictions | None = None,
     inner_splits: int = 5,
     grid: tuple[tuple[float, float], ...] = FUSION_GRID,
+    evidence: str = "votes",
     show_progress: bool | None = False,
 ) -> FusedLOLO:
     """Nested leave-one-location-out with the Bayes filter (module docstring).
@@ -153,7 +180,8 @@ def nested_fused_lolo(
     leave-one-location-out record of the same estimator on the same rows made with
     ``scores=True`` (``cross_validate_scored(..., "lolo", scores=True)``), whose
     decisions are then reused instead of refitting the outer models. ``grid``: the
-    candidate ``(switch_prob, temperature)`` of the filter."""
+    candidate ``(switch_prob, temperature)`` of the filter; ``evidence``: the calibration
+    map's (:data:`EVIDENCE`)."""
     Xa = as_f64("X", X, 2)
     n = Xa.shape[0]
     ya = np.asarray(y).astype(np.str_)
@@ -164,6 +192,8 @@ def nested_fused_lolo(
         raise ShapeError(f"y, groups, recording, order: expected shape ({n},) (one per window)")
     if not grid:
         raise InputError("grid: no candidate filter setting")
+    if evidence not in EVIDENCE:
+        raise InputError(f"evidence: expected one of {list(EVIDENCE)}, got {evidence!r}")
     locs = np.unique(ga)
     if len(locs) < 3:
         raise InputError(
@@ -172,7 +202,6 @@ def nested_fused_lolo(
     classes = np.unique(ya)
     c = len(classes)
     width = 1 if c == 2 else c * (c - 1) // 2
-    M = _class_sums(c, width, False)
     folds = cv_splits(ya, scheme="logo", groups=ga)
     if outer is not None:
         if len(outer.folds) != len(folds) or not outer.scores or outer.y.shape != (n,):
@@ -185,6 +214,7 @@ def nested_fused_lolo(
         proba=np.zeros((n, c)),
         fused=np.zeros((n, c)),
         pred_fused=np.empty(n, dtype=classes.dtype),
+        evidence=evidence,
     )
     bar = progress(
         list(enumerate(folds)),
@@ -205,9 +235,9 @@ def nested_fused_lolo(
             m = clone(estimator).fit(Xa[tr], ya[tr])
             d_te = _decisions(m, Xa[te], width, f"the model without location {ga[te][0]!s}")
         ch = choose_fusion(
-            estimator, Xa[tr], ya[tr], ga[tr], ra[tr], oa[tr], classes, inner_splits, grid
+            estimator, Xa[tr], ya[tr], ga[tr], ra[tr], oa[tr], classes, inner_splits, grid, evidence
         )
-        p = _softmax(d_te @ M.T / ch["temperature"])
+        p = _softmax(_evidence(d_te, c, evidence) / ch["temperature"])
         post = bayes_filter(p, ra[te], oa[te], ch["switch_prob"], ch["fusion_temperature"])
         res.proba[te] = p
         res.fused[te] = post
@@ -225,6 +255,7 @@ def fused_summary(r: FusedLOLO) -> dict[str, Any]:
     return {
         "protocol": "nested leave-one-location-out + Bayes filter (inner GroupKFold over "
         "the training locations)",
+        "evidence": r.evidence,
         "accuracy": t.accuracy,
         "macro_f1": t.macro_f1,
         "ece": expected_calibration_error(r.fused, r.y, r.classes),
