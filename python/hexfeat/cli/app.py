@@ -188,7 +188,7 @@ def _add_evaluate(sub: Any) -> None:
         action="store_true",
         help="also leave-one-location-out with the Bayes filter over each recording's "
         "windows, calibration and filter chosen by grouped 5-fold over the training "
-        "locations (nested; about 5x the leave-one-location-out time)",
+        "locations (nested; six times the leave-one-location-out fits)",
     )
     e.add_argument("--json", action="store_true", help="print the figures as JSON")
     e.add_argument("--train", default=None, metavar="DIR", help="train on this folder ...")
