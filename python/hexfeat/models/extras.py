@@ -4,8 +4,9 @@
 scores (the one-vs-one decisions of an SVM, the probabilities of a probabilistic
 model), fitted on *out-of-run* scores, each window scored by a model fitted without its
 run (``GroupKFold``), so that the map learns how confident the model is on a run it has
-not seen: by default one temperature over the per-class sums of the decisions, or a
-multinomial logistic regression of the scores (:func:`fit_calibration`).
+not seen: one temperature over the per-class sums of an SVM's decisions or over a
+probabilistic model's log-probabilities, or a multinomial logistic regression of the
+scores (:func:`fit_calibration`).
 :func:`with_novelty` adds the ``"loglik"`` novelty score
 (:class:`~hexfeat.models.novelty.NoveltyScore`) and its grouped threshold. Both travel
 in the model file (``docs/model-format.md``) and run in Rust: ``model.predict_proba``,
@@ -38,7 +39,15 @@ from hexfeat.models.exported import (
 )
 from hexfeat.models.novelty import NoveltyScore, grouped_threshold, novelty_payload
 
-__all__ = ["CALIBRATIONS", "calibrate", "fit_calibration", "model_scores", "with_novelty"]
+__all__ = [
+    "CALIBRATIONS",
+    "LOG_FLOOR",
+    "calibrate",
+    "fit_calibration",
+    "model_scores",
+    "temperature_of",
+    "with_novelty",
+]
 
 Array = npt.NDArray[np.float64]
 
@@ -74,6 +83,10 @@ def _names(X: Array) -> list[str]:
 #: The calibration maps :func:`fit_calibration` fits.
 CALIBRATIONS = ("temperature", "logistic")
 
+#: The floor of a probability before its logarithm in a ``"temperature"`` calibration
+#: of a model's own probabilities (the Rust core's ``LOG_FLOOR``, the same value).
+LOG_FLOOR = 1e-300
+
 
 def _class_sums(n_classes: int, n_scores: int, proba: bool) -> Array:
     """``M`` ``(C, n_scores)``: the per-class score ``u = M d`` of a row of one-vs-one
@@ -105,6 +118,26 @@ def _temperature(S: Array, y_idx: npt.NDArray[np.int64], M: Array) -> float:
     return float(np.exp(r.x))
 
 
+def temperature_of(proba: Any, y_idx: Any) -> float:
+    """The ``T`` minimising the log-loss of ``softmax(log max(q, LOG_FLOOR) / T)`` on
+    probabilities ``proba`` ``(n, C)`` with true columns ``y_idx`` ``(n,)`` (bounded
+    search over ``log T`` in [-3, 12]: a naive Bayes may need ``T`` in the hundreds)."""
+    from scipy.optimize import minimize_scalar
+    from scipy.special import log_softmax
+
+    L = np.log(np.maximum(as_f64("proba", proba, 2), LOG_FLOOR))
+    yi = np.asarray(y_idx, dtype=np.intp)
+    if yi.shape != (len(L),):
+        raise ShapeError(f"y_idx: expected shape ({len(L)},), got {yi.shape}")
+    rows = np.arange(len(yi))
+
+    def loss(log_t: float) -> float:
+        return float(-log_softmax(L / np.exp(log_t), axis=1)[rows, yi].mean())
+
+    r = minimize_scalar(loss, bounds=(-3.0, 12.0), method="bounded")
+    return float(np.exp(r.x))
+
+
 def fit_calibration(
     estimator: Any,
     X: Any,
@@ -120,16 +153,18 @@ def fit_calibration(
     with ``min(n_splits, n_groups)`` folds; every fold's training runs must hold every
     class):
 
-    - ``"temperature"`` (the default for an SVM): ``p = softmax(M d / T)``, ``M d`` the
-      per-class sums of the one-vs-one decisions in favour of each class and one
-      temperature ``T`` minimising the out-of-run log-loss: monotone in each class's
-      evidence, so it cannot learn that one terrain's runs "look like" another's from a
-      handful of runs;
-    - ``"logistic"`` (the default for a model with probabilities of its own): a
-      ``LogisticRegression(C=C)`` on the scores (any linear map; for an SVM on
-      BorealTC-dev it overfits the run-level confusions, docs/any-sensor.md).
+    - ``"temperature"`` (the default): one temperature ``T`` minimising the out-of-run
+      log-loss. For an SVM ``p = softmax(M d / T)``, ``M d`` the per-class sums of the
+      one-vs-one decisions in favour of each class (stored as the logistic map
+      ``A = M / T``); for a model with probabilities ``q`` of its own (naive Bayes,
+      logistic regression, boosted trees) ``p = softmax(log q / T)`` (the file's
+      ``"temperature"`` map, ``q`` floored at :data:`LOG_FLOOR`). Monotone in each
+      class's evidence and keeps the argmax, so it cannot learn that one terrain's runs
+      "look like" another's from a handful of runs;
+    - ``"logistic"``: a ``LogisticRegression(C=C)`` on the scores (any linear map; for
+      an SVM on BorealTC-dev it overfits the run-level confusions, docs/any-sensor.md).
 
-    Both are stored as the logistic map of ``docs/model-format.md``."""
+    The file's objects are those of ``docs/model-format.md``."""
     from sklearn.base import clone
     from sklearn.linear_model import LogisticRegression
     from sklearn.model_selection import GroupKFold
@@ -156,13 +191,11 @@ def fit_calibration(
         scores[te] = s
     assert scores is not None
     if method is None:
-        method = "logistic" if proba else "temperature"
+        method = "temperature"
+    if method == "temperature" and proba:  # the evidence is log q, not linear in q
+        t = temperature_of(scores, np.searchsorted(classes, ya))
+        return {"method": "temperature", "temperature": t}
     if method == "temperature":
-        if proba:  # the evidence is log p, not linear in the scores
-            raise ConfigError(
-                "method: 'temperature' calibrates decision scores (an SVM); a model with "
-                "probabilities of its own takes method='logistic'"
-            )
         M = _class_sums(len(classes), scores.shape[1], proba)
         t = _temperature(scores, np.searchsorted(classes, ya), M)
         A = M / t

@@ -3,10 +3,15 @@
 //! ("unknown terrain"), both fitted in Python on training data only
 //! (`hexfeat.evaluation.calibration`, `hexfeat.evaluation.novelty`) and applied here.
 //!
-//! - [`Calibration`]: a logistic regression on the model's scores (the one-vs-one
-//!   decisions of an SVM, the probabilities of a probabilistic model), fitted on
-//!   out-of-run scores by grouped cross-validation: `p = softmax(A s + b)` (for two
-//!   classes `p_1 = 1 / (1 + exp(-(a . s + b)))`), as [`LogisticRegression`];
+//! - [`Calibration`]: a map of the model's scores onto class probabilities, fitted on
+//!   out-of-run scores by grouped cross-validation, of one of two kinds:
+//!   - `"logistic"`: a logistic regression on the scores (the one-vs-one decisions of
+//!     an SVM, the probabilities of a probabilistic model): `p = softmax(A s + b)`
+//!     (for two classes `p_1 = 1 / (1 + exp(-(a . s + b)))`), as [`LogisticRegression`];
+//!   - `"temperature"`: temperature scaling of a model's own probabilities `q`,
+//!     `p = softmax(log q / T)` (`T > 0`; `q` floored at [`LOG_FLOOR`] before the
+//!     logarithm, so a probability that underflowed to 0 stays finite). It keeps the
+//!     argmax and the order of the classes; `T > 1` softens an over-confident model.
 //! - [`Novelty`]: the `"loglik"` score of `hexfeat.evaluation.novelty.NoveltyScore`:
 //!   the row z-scored with the training mean and standard deviation, a Gaussian naive
 //!   Bayes over the known classes (`var_smoothing=1e-3`), the score `-max_c jll_c(z)`;
@@ -24,10 +29,24 @@ use crate::model::classifier::{Classifier, Label, Scaler};
 use crate::model::logistic::LogisticRegression;
 use crate::model::naive_bayes::GaussianNaiveBayes;
 
+/// The floor of a model's probability before its logarithm in a `"temperature"`
+/// calibration (a naive Bayes' probabilities reach 0.0; `ln 1e-300` is about -690.8).
+/// Python's fit uses the same floor (`hexfeat.models.extras.LOG_FLOOR`).
+pub const LOG_FLOOR: f64 = 1e-300;
+
 /// A calibration map of a model's scores (see the module).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibration {
-    map: LogisticRegression,
+    map: CalibrationMap,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum CalibrationMap {
+    Logistic(LogisticRegression),
+    Temperature {
+        classes: Vec<Label>,
+        temperature: f64,
+    },
 }
 
 /// The novelty score of a model's rows (see the module).
@@ -44,13 +63,22 @@ pub struct ModelExtras {
     pub novelty: Option<Novelty>,
 }
 
-/// `calibration` in a model file (read field by field, so that an error names it).
+/// `calibration` in a model file, by its `method` (read field by field, so that an
+/// error names it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "serde_json::Value")]
-pub struct CalibrationPayload {
-    pub method: String,
-    pub coef: Vec<Vec<f64>>,
-    pub intercept: Vec<f64>,
+#[serde(
+    try_from = "serde_json::Value",
+    tag = "method",
+    rename_all = "snake_case"
+)]
+pub enum CalibrationPayload {
+    /// `{"method": "logistic", "coef": [[...]], "intercept": [...]}`.
+    Logistic {
+        coef: Vec<Vec<f64>>,
+        intercept: Vec<f64>,
+    },
+    /// `{"method": "temperature", "temperature": T}`.
+    Temperature { temperature: f64 },
 }
 
 /// `novelty` in a model file (read field by field, so that an error names it).
@@ -109,10 +137,23 @@ impl TryFrom<serde_json::Value> for CalibrationPayload {
     type Error = Error;
     fn try_from(v: serde_json::Value) -> Result<Self> {
         let mut f = Fields::of("calibration", v)?;
-        let p = CalibrationPayload {
-            method: f.take("method")?,
-            coef: f.take("coef")?,
-            intercept: f.take("intercept")?,
+        let method: String = f.take("method")?;
+        let p = match method.as_str() {
+            "logistic" => CalibrationPayload::Logistic {
+                coef: f.take("coef")?,
+                intercept: f.take("intercept")?,
+            },
+            "temperature" => CalibrationPayload::Temperature {
+                temperature: f.take("temperature")?,
+            },
+            other => {
+                return Err(Error::model(
+                    "calibration.method",
+                    format!(
+                        "{other:?} is not a calibration this hexfeat knows (\"logistic\", \"temperature\")"
+                    ),
+                ))
+            }
         };
         f.done()?;
         Ok(p)
@@ -165,8 +206,9 @@ fn split(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
 }
 
 impl Calibration {
-    /// A map of `n_scores` scores onto the probabilities of `classes`: `coef` row-major
-    /// `(R, n_scores)`, `intercept` `(R,)`, `R = 1` for two classes, else `C`.
+    /// A `"logistic"` map of `n_scores` scores onto the probabilities of `classes`:
+    /// `coef` row-major `(R, n_scores)`, `intercept` `(R,)`, `R = 1` for two classes,
+    /// else `C`.
     pub fn new(
         classes: Vec<Label>,
         n_scores: usize,
@@ -175,35 +217,86 @@ impl Calibration {
     ) -> Result<Self> {
         let map = LogisticRegression::new(classes, n_scores, coef, intercept, None)
             .map_err(within("calibration"))?;
-        Ok(Calibration { map })
+        Ok(Calibration {
+            map: CalibrationMap::Logistic(map),
+        })
     }
 
-    /// Probabilities of one row of `scores` into `p` (one per class).
-    pub fn proba_row(&self, scores: &[f64], d: &mut [f64], p: &mut [f64]) -> Result<()> {
-        let coef = self.map.coef();
-        let f = self.map.n_features();
-        for ((dk, w), b) in d
-            .iter_mut()
-            .zip(coef.chunks_exact(f))
-            .zip(self.map.intercept())
-        {
-            *dk = w.iter().zip(scores).map(|(a, s)| a * s).sum::<f64>() + b;
-        }
-        if let Some(i) = d.iter().position(|v| !v.is_finite()) {
+    /// A `"temperature"` map of a model's probabilities of `classes`:
+    /// `p = softmax(log max(q, LOG_FLOOR) / temperature)`, `temperature` finite and > 0.
+    pub fn temperature(classes: Vec<Label>, temperature: f64) -> Result<Self> {
+        if !(temperature.is_finite() && temperature > 0.0) {
             return Err(Error::model(
-                "X",
-                format!("the calibrated decision {i} is not finite: the scores are too large"),
+                "calibration.temperature",
+                format!("must be a finite number > 0, got {temperature}"),
             ));
         }
-        self.map.proba_of(d, p);
+        crate::model::validate::check_classes(&classes).map_err(within("calibration"))?;
+        Ok(Calibration {
+            map: CalibrationMap::Temperature {
+                classes,
+                temperature,
+            },
+        })
+    }
+
+    /// Probabilities of one row of `scores` into `p` (one per class); `d` scratch of
+    /// [`Calibration::n_decisions`] values.
+    pub fn proba_row(&self, scores: &[f64], d: &mut [f64], p: &mut [f64]) -> Result<()> {
+        match &self.map {
+            CalibrationMap::Logistic(map) => {
+                let f = map.n_features();
+                for ((dk, w), b) in d
+                    .iter_mut()
+                    .zip(map.coef().chunks_exact(f))
+                    .zip(map.intercept())
+                {
+                    *dk = w.iter().zip(scores).map(|(a, s)| a * s).sum::<f64>() + b;
+                }
+                if let Some(i) = d.iter().position(|v| !v.is_finite()) {
+                    return Err(Error::model(
+                        "X",
+                        format!(
+                            "the calibrated decision {i} is not finite: the scores are too large"
+                        ),
+                    ));
+                }
+                map.proba_of(d, p);
+            }
+            CalibrationMap::Temperature { temperature, .. } => {
+                if let Some(i) = scores.iter().position(|q| !(q.is_finite() && *q >= 0.0)) {
+                    return Err(Error::model(
+                        "X",
+                        format!(
+                            "the model's probability {i} is {}, not a number in [0, 1]",
+                            scores[i]
+                        ),
+                    ));
+                }
+                let inv = 1.0 / temperature;
+                for (pk, q) in p.iter_mut().zip(scores) {
+                    *pk = q.max(LOG_FLOOR).ln() * inv;
+                }
+                // softmax, shifted by the largest so that exp cannot overflow
+                let top = p.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+                let mut sum = 0.0;
+                for pk in p.iter_mut() {
+                    *pk = (*pk - top).exp();
+                    sum += *pk;
+                }
+                for pk in p.iter_mut() {
+                    *pk /= sum;
+                }
+            }
+        }
         Ok(())
     }
 
     /// Probabilities `(n_rows, C)` of row-major `scores` `(n_rows, n_scores)`.
     pub fn proba(&self, scores: &[f64]) -> Result<Vec<f64>> {
-        let s = self.map.n_features();
-        let c = self.map.classes().len();
-        let mut d = vec![0.0; self.map.n_decisions()];
+        let s = self.n_scores();
+        let c = self.classes().len();
+        let mut d = vec![0.0; self.n_decisions()];
         let mut out = vec![0.0; scores.len() / s * c];
         for (row, p) in scores.chunks_exact(s).zip(out.chunks_exact_mut(c)) {
             self.proba_row(row, &mut d, p)?;
@@ -213,34 +306,58 @@ impl Calibration {
 
     /// Decisions per row of the map (scratch size of [`Calibration::proba_row`]).
     pub fn n_decisions(&self) -> usize {
-        self.map.n_decisions()
+        match &self.map {
+            CalibrationMap::Logistic(map) => map.n_decisions(),
+            CalibrationMap::Temperature { .. } => 0,
+        }
     }
 
+    /// Scores per row the map takes (a temperature: one probability per class).
     pub fn n_scores(&self) -> usize {
-        self.map.n_features()
+        match &self.map {
+            CalibrationMap::Logistic(map) => map.n_features(),
+            CalibrationMap::Temperature { classes, .. } => classes.len(),
+        }
+    }
+
+    pub fn classes(&self) -> &[Label] {
+        match &self.map {
+            CalibrationMap::Logistic(map) => map.classes(),
+            CalibrationMap::Temperature { classes, .. } => classes,
+        }
+    }
+
+    /// The file's name of the map's kind: `"logistic"` or `"temperature"`.
+    pub fn method(&self) -> &'static str {
+        match &self.map {
+            CalibrationMap::Logistic(_) => "logistic",
+            CalibrationMap::Temperature { .. } => "temperature",
+        }
     }
 
     fn payload(&self) -> CalibrationPayload {
-        CalibrationPayload {
-            method: "logistic".into(),
-            coef: split(self.map.coef(), self.map.n_features()),
-            intercept: self.map.intercept().to_vec(),
+        match &self.map {
+            CalibrationMap::Logistic(map) => CalibrationPayload::Logistic {
+                coef: split(map.coef(), map.n_features()),
+                intercept: map.intercept().to_vec(),
+            },
+            CalibrationMap::Temperature { temperature, .. } => CalibrationPayload::Temperature {
+                temperature: *temperature,
+            },
         }
     }
 
     fn from_payload(p: CalibrationPayload, model: &dyn Classifier) -> Result<Self> {
-        if p.method != "logistic" {
-            return Err(Error::model(
-                "calibration.method",
-                format!(
-                    "{:?} is not a calibration this hexfeat knows (\"logistic\")",
-                    p.method
-                ),
-            ));
+        match p {
+            CalibrationPayload::Logistic { coef, intercept } => {
+                let s = model.n_scores();
+                let coef = joined("calibration.coef", &coef, s)?;
+                Calibration::new(model.classes().to_vec(), s, coef, intercept)
+            }
+            CalibrationPayload::Temperature { temperature } => {
+                Calibration::temperature(model.classes().to_vec(), temperature)
+            }
         }
-        let s = model.n_scores();
-        let coef = joined("calibration.coef", &p.coef, s)?;
-        Calibration::new(model.classes().to_vec(), s, coef, p.intercept)
     }
 }
 
@@ -386,13 +503,19 @@ impl ModelExtras {
     /// Check that the extras fit `model` (its classes and scores, its width).
     pub fn check(&self, model: &dyn Classifier) -> Result<()> {
         if let Some(c) = &self.calibration {
-            if c.n_scores() != model.n_scores() || c.map.classes() != model.classes() {
+            if c.method() == "temperature" && !model.scores_are_proba() {
+                return Err(Error::model(
+                    "calibration.method",
+                    "\"temperature\" scales a model's own probabilities; this model's scores are decision values (an SVM): use \"logistic\"",
+                ));
+            }
+            if c.n_scores() != model.n_scores() || c.classes() != model.classes() {
                 return Err(Error::model(
                     "calibration",
                     format!(
                         "maps {} scores onto {} classes; the model has {} scores and {} classes",
                         c.n_scores(),
-                        c.map.classes().len(),
+                        c.classes().len(),
                         model.n_scores(),
                         model.classes().len()
                     ),
@@ -494,6 +617,91 @@ mod tests {
         }
         let e = serde_json::from_str::<Doc>(doc).unwrap_err();
         assert!(e.to_string().contains("calibration.intercept: "), "{e}");
+    }
+
+    fn labels(n: i64) -> Vec<Label> {
+        (0..n).map(Label::Int).collect()
+    }
+
+    #[test]
+    fn temperature_by_hand() {
+        // T = 2: softmax(log q / 2) is sqrt(q) / sum sqrt(q)
+        let c = Calibration::temperature(labels(3), 2.0).unwrap();
+        let q = [0.5, 0.3, 0.2, 1.0, 0.0, 0.0];
+        let p = c.proba(&q).unwrap();
+        let r: [f64; 3] = [0.5f64.sqrt(), 0.3f64.sqrt(), 0.2f64.sqrt()];
+        let s: f64 = r.iter().sum();
+        for (a, b) in p[..3].iter().zip(r) {
+            assert!((a - b / s).abs() < 1e-15, "{p:?}");
+        }
+        // a probability of 0 is floored at 1e-300: (1e-300)^(1/2) = 1e-150 of the top
+        assert!((p[4] / 1e-150 - 1.0).abs() < 1e-12 && p[4] == p[5], "{p:?}");
+        assert_eq!(p[3], 1.0 / (1.0 + 2e-150));
+        assert_eq!(c.n_decisions(), 0);
+        assert_eq!(c.n_scores(), 3);
+        // T = 1 is the identity (up to rounding)
+        let one = Calibration::temperature(labels(3), 1.0).unwrap();
+        let p = one.proba(&q[..3]).unwrap();
+        assert!(
+            p.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-15),
+            "{p:?}"
+        );
+        // a large temperature: towards uniform, argmax kept
+        let hot = Calibration::temperature(labels(3), 1e6).unwrap();
+        let p = hot.proba(&q[..3]).unwrap();
+        assert!(p[0] > p[1] && p[1] > p[2] && (p[0] - 1.0 / 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn temperature_errors_name_the_field() {
+        for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = Calibration::temperature(labels(2), t).unwrap_err();
+            assert!(
+                e.to_string().starts_with("calibration.temperature: "),
+                "{e}"
+            );
+        }
+        let e = Calibration::temperature(vec![], 1.0).unwrap_err();
+        assert!(e.to_string().starts_with("calibration."), "{e}");
+        let c = Calibration::temperature(labels(2), 2.0).unwrap();
+        for bad in [f64::NAN, -0.5, f64::INFINITY] {
+            let e = c.proba(&[bad, 0.5]).unwrap_err();
+            assert!(e.to_string().starts_with("X: "), "{e}");
+        }
+        let e =
+            CalibrationPayload::try_from(serde_json::json!({"method": "temperature"})).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("calibration.temperature: missing"),
+            "{e}"
+        );
+        let e = CalibrationPayload::try_from(serde_json::json!({
+            "method": "temperature", "temperature": "hot"
+        }))
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("calibration.temperature: "),
+            "{e}"
+        );
+        let e = CalibrationPayload::try_from(serde_json::json!({
+            "method": "temperature", "temperature": 2.0, "coef": [[1.0]]
+        }))
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("calibration.coef: unknown"),
+            "{e}"
+        );
+        let e =
+            CalibrationPayload::try_from(serde_json::json!({"method": "isotonic"})).unwrap_err();
+        assert!(e.to_string().starts_with("calibration.method: "), "{e}");
+        // the file's text of a temperature
+        let p = Calibration::temperature(labels(2), 2.0).unwrap().payload();
+        assert_eq!(
+            serde_json::to_value(&p).unwrap(),
+            serde_json::json!({"method": "temperature", "temperature": 2.0})
+        );
+        let back = CalibrationPayload::try_from(serde_json::to_value(&p).unwrap()).unwrap();
+        assert_eq!(back, p);
     }
 
     #[test]

@@ -189,6 +189,35 @@ fn extras_round_trip_and_hostile_extras_name_the_field() {
 }
 
 #[test]
+fn temperature_calibration_round_trips_and_needs_probabilities() {
+    let cal = r#"{"method": "temperature", "temperature": 2.5}"#;
+    let m = bayes();
+    let extras = ModelExtras::from_json(Some(cal), None, &m.model).unwrap();
+    let m = m.with_extras(extras).unwrap();
+    let text = m.to_json().unwrap();
+    assert!(text.contains(r#""method": "temperature""#), "{text}");
+    let back = SavedModel::from_json(&text, "mem").unwrap();
+    assert_eq!(back, m);
+    let x = [0.0, 0.0, 5.0, 5.0, 1.0, -2.0];
+    let q = bayes().predict_proba(&x).unwrap();
+    let p = back.predict_proba(&x).unwrap();
+    // by hand: softmax(log q / T) of two classes is q^(1/T) / sum q^(1/T)
+    for (qr, pr) in q.chunks(2).zip(p.chunks(2)) {
+        let w: Vec<f64> = qr.iter().map(|v| v.max(1e-300).powf(1.0 / 2.5)).collect();
+        let s = w[0] + w[1];
+        for (a, b) in pr.iter().zip(&w) {
+            assert!((a - b / s).abs() < 1e-12, "{pr:?} {qr:?}");
+        }
+    }
+    // an SVM's scores are decisions: a temperature of its "probabilities" is refused
+    let e = ModelExtras::from_json(Some(cal), None, &kernel().model).unwrap_err();
+    assert!(e.to_string().starts_with("calibration.method"), "{e}");
+    let cold = cal.replace("2.5", "-1.0");
+    let e = ModelExtras::from_json(Some(&cold), None, &bayes().model).unwrap_err();
+    assert!(e.to_string().starts_with("calibration.temperature"), "{e}");
+}
+
+#[test]
 fn any_model_predicts_through_the_trait() {
     let m = bayes().model;
     let x = [0.0, 0.0, 5.0, 5.0];
