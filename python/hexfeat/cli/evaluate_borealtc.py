@@ -27,6 +27,7 @@ from hexfeat.evaluation.borealtc import (
     read_borealtc,
 )
 from hexfeat.evaluation.calibration import reliability
+from hexfeat.evaluation.file_calibration import shipped_calibration_report
 from hexfeat.evaluation.honest import (
     DEFAULT_FAMILIES,
     fused_reliability,
@@ -99,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
     runs = read_borealtc(args.dataset)
     ws = borealtc_windows(runs, FEATURE_SETS[args.features]())
     results = evaluate_borealtc(ws)
+    # the shipped file's probabilities on runs it never saw: raw and calibrated
+    shipped_cal = shipped_calibration_report(ws)
     # The shipped model fitted on every window and run in Rust: its prediction time.
     shipped = export_shipped_model(ws)
     predict_us = predict_us_per_window(shipped, ws.X)
@@ -141,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
         "predict_us_per_window": predict_us,
         "exported": args.export,
         "shipped_model": SHIPPED_MODEL,
+        "shipped_calibration_by_run": shipped_cal,
         "published_5fold_full_dataset": PUBLISHED,
         "models": {
             m: {
@@ -175,6 +179,13 @@ def run(args: argparse.Namespace) -> int:
         )
     pub = ", ".join(f"{k} {100 * v:.1f} %" for k, v in PUBLISHED.items())
     print(f"published, full dataset (68 runs), 5-fold: {pub}")
+    if shipped_cal is not None:
+        raw, cal = shipped_cal["raw"], shipped_cal["calibrated"]
+        print(
+            f"shipped model's probabilities by run (nested: the file's temperature fitted "
+            f"on the training runs): ECE raw {raw['ece']:.3f}, calibrated {cal['ece']:.3f}; "
+            f"log-loss {raw['log_loss']:.2f} -> {cal['log_loss']:.2f}"
+        )
     print()
     if nested is not None:
         print("nested leave-one-run-out (every setting chosen by grouped CV on the training runs):")

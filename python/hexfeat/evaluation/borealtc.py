@@ -51,6 +51,7 @@ from hexfeat.features.featureset import FeatureSet, PeriodStats
 from hexfeat.features.invariant import GravityAligned
 from hexfeat.models.exported import AnyExported, linear_svm, paper_naive_bayes, paper_svm
 from hexfeat.models.exported import export_sklearn as _export_sklearn
+from hexfeat.models.extras import calibrate
 
 __all__ = [
     "FEATURE_SETS",
@@ -281,24 +282,39 @@ def evaluate_borealtc(
     return out
 
 
-def export_shipped_model(windows: BorealWindows) -> AnyExported:
+def export_shipped_model(windows: BorealWindows, calibrated: bool = True) -> AnyExported:
     """The shipped model (:data:`SHIPPED_MODEL`, Gaussian naive Bayes) fitted on every
     window and exported to Rust with the windows' feature set (for the shipped one, of
     :data:`SHIPPED_FEATURES`), so that it refuses features of another set and can
     compute its own (``predict_features``),
     with the windows in its metadata (``window_s``, ``hop_s``) for
-    :class:`hexfeat.MultiChannelStreamingClassifier`."""
-    est = MODELS[SHIPPED_MODEL](windows.X.shape[1]).fit(windows.X, windows.y)
+    :class:`hexfeat.MultiChannelStreamingClassifier`. ``calibrated`` (and every terrain
+    in two or more runs): the file carries the ``"temperature"`` calibration of its
+    probabilities fitted on leave-one-run-out probabilities of the windows
+    (:func:`hexfeat.calibrate`, docs/math.md §2); else its own probabilities."""
+    est = MODELS[SHIPPED_MODEL](windows.X.shape[1])
     fs = FeatureSet.from_dict(windows.feature_set) if windows.feature_set else None
+    meta = {
+        "trained_on": f"BorealTC layout, {len(np.unique(windows.groups))} runs",
+        "window_s": repr(windows.window_s),
+        "hop_s": repr(windows.hop_s),
+    }
+    runs_of = {t: len(np.unique(windows.groups[windows.y == t])) for t in np.unique(windows.y)}
+    if calibrated and min(runs_of.values()) >= 2:
+        n_runs = len(np.unique(windows.groups))
+        return calibrate(
+            est,
+            windows.X,
+            windows.y,
+            windows.groups,
+            method="temperature",
+            n_splits=n_runs,
+            feature_names=windows.names,
+            feature_set=fs,
+            metadata=meta,
+        )
     return _export_sklearn(
-        est,
-        feature_names=windows.names,
-        feature_set=fs,
-        metadata={
-            "trained_on": f"BorealTC layout, {len(np.unique(windows.groups))} runs",
-            "window_s": repr(windows.window_s),
-            "hop_s": repr(windows.hop_s),
-        },
+        est.fit(windows.X, windows.y), feature_names=windows.names, feature_set=fs, metadata=meta
     )
 
 
