@@ -19,6 +19,7 @@ import hexfeat
 from hexfeat.evaluation.borealtc import borealtc_windows, export_shipped_model, read_borealtc
 from hexfeat.features.channels import MultiChannelRecording, Sensor, cut_windows
 from hexfeat.features.featureset import FeatureSet, PeriodStats, PhaseBins, Spectrum
+from hexfeat.models.extras import model_scores
 from hexfeat.sim import puppy as P
 
 BOREAL = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
@@ -59,10 +60,12 @@ def assert_equal_offline(model, res, seg) -> None:
     assert [r.window_label for r in res] == list(model.predict(X))
     for i, r in enumerate(res):
         one = X[i : i + 1]
+        # the stream's scores: the decisions, or the model's own probabilities (before
+        # any calibration map the file carries)
         ref = (
             model.decision_function(one)
             if hasattr(model, "decision_function")
-            else model.predict_proba(one)
+            else model_scores(model, one)
         )
         np.testing.assert_array_equal(r.decision, ref[0])
 

@@ -212,3 +212,36 @@ def test_classify_command_reports_unknown_and_fuses(boreal, tmp_path, capsys):
     got = json.loads(out.read_text())["windows"]
     assert not any(r["unknown"] for r in got)
     assert all(abs(sum(r["proba"]) - 1.0) < 1e-12 for r in got if not r["skipped"])
+
+
+def test_a_top_label_map_with_novelty_streams_as_offline(boreal):
+    """The map takes each window's novelty score: the stream keeps the features for it
+    even when neither the user nor the unknown rule asks for them."""
+    from sklearn.naive_bayes import GaussianNB
+
+    runs, _, w = boreal
+    fs = hexfeat.FeatureSet.from_dict(w.feature_set)
+    meta = {"window_s": repr(w.window_s), "hop_s": repr(w.hop_s)}
+    model = hexfeat.calibrate(
+        GaussianNB(),
+        w.X,
+        w.y,
+        w.groups,
+        method="top_label_novelty",
+        n_splits=10,
+        feature_names=w.names,
+        feature_set=fs,
+        metadata=meta,
+    )
+    rec = runs[3].recording
+    sensors = {s.name: list(s.channels) for s in rec.sensors}
+    stream = hexfeat.StreamingClassifier(model, sensors=sensors)
+    res = []
+    for s in rec.sensors:
+        res += stream.push(s.name, s.t, s.data)
+    res += stream.finish()
+    X = model.features(cut_windows(rec, w.window_s, w.hop_s, model.feature_set.rate_hz))
+    got = [r for r in res if not r.skipped]
+    assert len(got) == len(X)
+    assert np.array_equal(bits(np.array([r.proba for r in got])), bits(model.predict_proba(X)))
+    assert all(r.features is None for r in got)

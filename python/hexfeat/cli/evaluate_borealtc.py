@@ -182,9 +182,10 @@ def run(args: argparse.Namespace) -> int:
     if shipped_cal is not None:
         raw, cal = shipped_cal["raw"], shipped_cal["calibrated"]
         print(
-            f"shipped model's probabilities by run (nested: the file's temperature fitted "
-            f"on the training runs): ECE raw {raw['ece']:.3f}, calibrated {cal['ece']:.3f}; "
-            f"log-loss {raw['log_loss']:.2f} -> {cal['log_loss']:.2f}"
+            f"shipped model's probabilities by run (nested: the file's "
+            f"{shipped_cal['method']} calibration fitted on the training runs): ECE raw "
+            f"{raw['ece']:.3f}, calibrated {cal['ece']:.3f}; log-loss {raw['log_loss']:.2f} "
+            f"-> {cal['log_loss']:.2f}"
         )
     print()
     if nested is not None:

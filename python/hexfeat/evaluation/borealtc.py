@@ -60,6 +60,7 @@ __all__ = [
     "MODELS",
     "PUBLISHED",
     "RATE_HZ",
+    "SHIPPED_CALIBRATION",
     "SHIPPED_FEATURES",
     "SHIPPED_MODEL",
     "WINDOW_S",
@@ -111,6 +112,9 @@ MODELS: dict[str, Callable[[int], BaseEstimator]] = {
 SHIPPED_MODEL = "gnb"
 #: The feature set of the shipped model (a key of :data:`FEATURE_SETS`).
 SHIPPED_FEATURES = "transfer"
+#: The calibration the shipped model file carries (``hexfeat.calibrate``'s ``method``;
+#: by nested leave-one-run-out on borealtc-dev, docs/any-sensor.md).
+SHIPPED_CALIBRATION = "top_label_novelty"
 
 _RUN = re.compile(r"^(imu|pro)_(\d+)\.csv$")
 
@@ -289,9 +293,10 @@ def export_shipped_model(windows: BorealWindows, calibrated: bool = True) -> Any
     compute its own (``predict_features``),
     with the windows in its metadata (``window_s``, ``hop_s``) for
     :class:`hexfeat.MultiChannelStreamingClassifier`. ``calibrated`` (and every terrain
-    in two or more runs): the file carries the ``"temperature"`` calibration of its
-    probabilities fitted on leave-one-run-out probabilities of the windows
-    (:func:`hexfeat.calibrate`, docs/math.md §2); else its own probabilities."""
+    in two or more runs): the file carries the calibration :data:`SHIPPED_CALIBRATION`
+    of its probabilities fitted on leave-one-run-out probabilities and novelty scores of
+    the windows, and the novelty score it takes (:func:`hexfeat.calibrate`,
+    docs/math.md §2); else its own probabilities."""
     est = MODELS[SHIPPED_MODEL](windows.X.shape[1])
     fs = FeatureSet.from_dict(windows.feature_set) if windows.feature_set else None
     meta = {
@@ -307,7 +312,7 @@ def export_shipped_model(windows: BorealWindows, calibrated: bool = True) -> Any
             windows.X,
             windows.y,
             windows.groups,
-            method="temperature",
+            method=SHIPPED_CALIBRATION,
             n_splits=n_runs,
             feature_names=windows.names,
             feature_set=fs,

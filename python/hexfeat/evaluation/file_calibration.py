@@ -102,19 +102,20 @@ def file_calibration_by_run(
 def shipped_calibration_report(ws: Any) -> dict[str, Any] | None:
     """The shipped model's probabilities by nested leave-one-run-out of ``ws``
     (:class:`~hexfeat.evaluation.borealtc.BorealWindows`), raw and with the file's
-    ``"temperature"`` calibration as :func:`~hexfeat.evaluation.borealtc.export_shipped_model`
-    fits it (inner leave-one-run-out over the training runs): ``{"raw": {...},
-    "calibrated": {...}, "temperature": [min, median, max]}``, each with ``ece``,
-    ``log_loss``, ``accuracy``, ``mean_confidence``, ``ece_runs``. None when a terrain
-    has fewer than three runs (an inner fold would miss it)."""
-    from hexfeat.evaluation.borealtc import MODELS, SHIPPED_MODEL
+    calibration (:data:`~hexfeat.evaluation.borealtc.SHIPPED_CALIBRATION`) as
+    :func:`~hexfeat.evaluation.borealtc.export_shipped_model` fits it (inner
+    leave-one-run-out over the training runs): ``{"method": ..., "raw": {...},
+    "calibrated": {...}}``, each with ``ece``, ``log_loss``, ``accuracy``,
+    ``mean_confidence``, ``ece_runs``. None when a terrain has fewer than three runs
+    (an inner fold would miss it)."""
+    from hexfeat.evaluation.borealtc import MODELS, SHIPPED_CALIBRATION, SHIPPED_MODEL
 
     y, g = np.asarray(ws.y), np.asarray(ws.groups)
     if min(len(np.unique(g[y == t])) for t in np.unique(y)) < 3:
         return None
     est = MODELS[SHIPPED_MODEL](ws.X.shape[1])
-    r = file_calibration_by_run(est, ws.X, y, g, method="temperature", n_splits=len(np.unique(g)))
-    ts = [float(m["temperature"]) for m in r.maps.values()]
-    out: dict[str, Any] = {k: vars(v) for k, v in r.rows.items()}
-    out["temperature"] = [min(ts), float(np.median(ts)), max(ts)]
+    n = len(np.unique(g))
+    r = file_calibration_by_run(est, ws.X, y, g, method=SHIPPED_CALIBRATION, n_splits=n)
+    out: dict[str, Any] = {"method": SHIPPED_CALIBRATION}
+    out.update({k: vars(v) for k, v in r.rows.items()})
     return out

@@ -41,9 +41,11 @@ from hexfeat.models.novelty import NoveltyScore, grouped_threshold, novelty_payl
 
 __all__ = [
     "CALIBRATIONS",
+    "GAP_CAP",
     "LOG_FLOOR",
     "calibrate",
     "fit_calibration",
+    "log_odds_gap",
     "model_scores",
     "temperature_of",
     "with_novelty",
@@ -81,11 +83,13 @@ def _names(X: Array) -> list[str]:
 
 
 #: The calibration maps :func:`fit_calibration` fits.
-CALIBRATIONS = ("temperature", "logistic")
+CALIBRATIONS = ("temperature", "logistic", "top_label", "top_label_novelty")
 
 #: The floor of a probability before its logarithm in a ``"temperature"`` calibration
 #: of a model's own probabilities (the Rust core's ``LOG_FLOOR``, the same value).
 LOG_FLOOR = 1e-300
+#: The largest log-odds gap of a ``"top_label"`` calibration (the Rust core's ``GAP_CAP``).
+GAP_CAP = 700.0
 
 
 def _class_sums(n_classes: int, n_scores: int, proba: bool) -> Array:
@@ -138,6 +142,38 @@ def temperature_of(proba: Any, y_idx: Any) -> float:
     return float(np.exp(r.x))
 
 
+def log_odds_gap(proba: Any) -> Array:
+    """``min(log q_(1) - log q_(2), GAP_CAP)`` per row of probabilities ``(n, C)``, the
+    two largest, floored at :data:`LOG_FLOOR`: how far the best class is ahead."""
+    L = np.sort(np.log(np.maximum(as_f64("proba", proba, 2), LOG_FLOOR)), axis=1)
+    return np.asarray(np.minimum(L[:, -1] - L[:, -2], GAP_CAP), dtype=np.float64)
+
+
+def _top_label(S: Array, right: Array, novelty: Array | None, C: float) -> dict[str, Any]:
+    """The ``"top_label"`` object: ``LogisticRegression(C)`` of ``right`` on
+    ``log1p(gap)`` [and ``sign(s) log1p(|s|)`` of the novelty scores]; a constant
+    confidence when every row is right (or wrong)."""
+    from sklearn.linear_model import LogisticRegression
+
+    F = [np.log1p(log_odds_gap(S))]
+    if novelty is not None:
+        F.append(np.sign(novelty) * np.log1p(np.abs(novelty)))
+    feats = np.column_stack(F)
+    if len(np.unique(right)) < 2:
+        share = float(np.clip(right.mean(), 1e-6, 1 - 1e-6))
+        return {
+            "method": "top_label",
+            "coef": [0.0] * feats.shape[1],
+            "intercept": float(np.log(share / (1 - share))),
+        }
+    lr = LogisticRegression(C=C, max_iter=5000).fit(feats, right)
+    return {
+        "method": "top_label",
+        "coef": [float(v) for v in lr.coef_[0]],
+        "intercept": float(lr.intercept_[0]),
+    }
+
+
 def fit_calibration(
     estimator: Any,
     X: Any,
@@ -162,7 +198,15 @@ def fit_calibration(
       class's evidence and keeps the argmax, so it cannot learn that one terrain's runs
       "look like" another's from a handful of runs;
     - ``"logistic"``: a ``LogisticRegression(C=C)`` on the scores (any linear map; for
-      an SVM on BorealTC-dev it overfits the run-level confusions, docs/any-sensor.md).
+      an SVM on BorealTC-dev it overfits the run-level confusions, docs/any-sensor.md);
+    - ``"top_label"`` (models with probabilities of their own): a
+      ``LogisticRegression(C=C)`` of "the argmax is right" on ``log1p`` of the log-odds
+      gap of the two best classes (:func:`log_odds_gap`); the argmax class gets that
+      confidence, the others share the rest equally;
+    - ``"top_label_novelty"``: the same on the gap and ``sign(s) log1p(|s|)`` of the
+      out-of-run ``"loglik"`` novelty scores ``s`` (each fold's
+      :class:`~hexfeat.models.novelty.NoveltyScore` fitted on its training runs); the
+      file's map then takes the file's novelty score (:func:`calibrate` adds it).
 
     The file's objects are those of ``docs/model-format.md``."""
     from sklearn.base import clone
@@ -177,6 +221,7 @@ def fit_calibration(
     if k < 2:
         raise InputError("groups: a grouped calibration needs two or more runs")
     scores: Array | None = None
+    novelty = np.empty(len(Xa)) if method == "top_label_novelty" else None
     for tr, te in GroupKFold(n_splits=k).split(Xa, ya, ga):
         if len(np.unique(ya[tr])) != len(classes):
             raise InputError(
@@ -189,9 +234,19 @@ def fit_calibration(
         if scores is None:
             scores = np.empty((len(Xa), s.shape[1]))
         scores[te] = s
+        if novelty is not None:
+            novelty[te] = NoveltyScore("loglik").fit(Xa[tr], ya[tr]).score(Xa[te])
     assert scores is not None
     if method is None:
         method = "temperature"
+    if method in ("top_label", "top_label_novelty"):
+        if not proba:
+            raise ConfigError(
+                f"method: {method!r} maps a model's own probabilities; an SVM takes "
+                "'temperature' or 'logistic'"
+            )
+        right = (classes[scores.argmax(axis=1)] == ya).astype(np.float64)
+        return _top_label(scores, right, novelty, C)
     if method == "temperature" and proba:  # the evidence is log q, not linear in q
         t = temperature_of(scores, np.searchsorted(classes, ya))
         return {"method": "temperature", "temperature": t}
@@ -229,7 +284,9 @@ def calibrate(
 ) -> AnyExported:
     """``estimator`` (unfitted, cloned) fitted on all of ``X, y`` and exported
     (:func:`~hexfeat.models.exported.export_sklearn`), carrying the calibration map of
-    :func:`fit_calibration`: its ``predict_proba`` is then defined for any model."""
+    :func:`fit_calibration`: its ``predict_proba`` is then defined for any model. With
+    ``method="top_label_novelty"`` it also carries the ``"loglik"`` novelty score (as
+    :func:`with_novelty` with its defaults), which the map takes."""
     from sklearn.base import clone
 
     Xa, ya, ga = _checked(X, y, groups)
@@ -239,6 +296,10 @@ def calibrate(
     model = export_sklearn(
         clone(estimator).fit(Xa, ya), feature_names, feature_set, metadata=metadata
     )
+    if method == "top_label_novelty":  # the map takes the file's novelty score
+        score = NoveltyScore("loglik").fit(Xa, ya)
+        threshold = grouped_threshold(Xa, ya, ga, 0.95, 5, "loglik")  # with_novelty's
+        return model.with_extras(calibration=cal, novelty=novelty_payload(score, threshold))
     return model.with_extras(calibration=cal)
 
 

@@ -1,17 +1,9 @@
 //! What a model file may carry besides its predictor: a **calibration** map of the
-//! model's scores to class probabilities and a **novelty** score with its threshold
-//! ("unknown terrain"), both fitted in Python on training data only
-//! (`hexfeat.evaluation.calibration`, `hexfeat.evaluation.novelty`) and applied here.
+//! model's scores to class probabilities ([`Calibration`], `crate::model::calibration`)
+//! and a **novelty** score with its threshold ("unknown terrain"), both fitted in
+//! Python on training data only (`hexfeat.calibrate`, `hexfeat.evaluation.novelty`)
+//! and applied here.
 //!
-//! - [`Calibration`]: a map of the model's scores onto class probabilities, fitted on
-//!   out-of-run scores by grouped cross-validation, of one of two kinds:
-//!   - `"logistic"`: a logistic regression on the scores (the one-vs-one decisions of
-//!     an SVM, the probabilities of a probabilistic model): `p = softmax(A s + b)`
-//!     (for two classes `p_1 = 1 / (1 + exp(-(a . s + b)))`), as [`LogisticRegression`];
-//!   - `"temperature"`: temperature scaling of a model's own probabilities `q`,
-//!     `p = softmax(log q / T)` (`T > 0`; `q` floored at [`LOG_FLOOR`] before the
-//!     logarithm, so a probability that underflowed to 0 stays finite). It keeps the
-//!     argmax and the order of the classes; `T > 1` softens an over-confident model.
 //! - [`Novelty`]: the `"loglik"` score of `hexfeat.evaluation.novelty.NoveltyScore`:
 //!   the row z-scored with the training mean and standard deviation, a Gaussian naive
 //!   Bayes over the known classes (`var_smoothing=1e-3`), the score `-max_c jll_c(z)`;
@@ -19,35 +11,17 @@
 //!
 //! [`predict_proba`] is the one rule for the probabilities of any model with its
 //! extras: the calibration map when there is one, else the model's own probabilities
-//! where it has them (naive Bayes, logistic regression), else an error naming
+//! where it has them (naive Bayes, logistic regression, boosted trees), else an error naming
 //! `calibration`.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::model::classifier::{Classifier, Label, Scaler};
-use crate::model::logistic::LogisticRegression;
+use crate::model::fields::{joined, split, within, Fields};
 use crate::model::naive_bayes::GaussianNaiveBayes;
 
-/// The floor of a model's probability before its logarithm in a `"temperature"`
-/// calibration (a naive Bayes' probabilities reach 0.0; `ln 1e-300` is about -690.8).
-/// Python's fit uses the same floor (`hexfeat.models.extras.LOG_FLOOR`).
-pub const LOG_FLOOR: f64 = 1e-300;
-
-/// A calibration map of a model's scores (see the module).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Calibration {
-    map: CalibrationMap,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-enum CalibrationMap {
-    Logistic(LogisticRegression),
-    Temperature {
-        classes: Vec<Label>,
-        temperature: f64,
-    },
-}
+pub use crate::model::calibration::{Calibration, CalibrationPayload, GAP_CAP, LOG_FLOOR};
 
 /// The novelty score of a model's rows (see the module).
 #[derive(Debug, Clone, PartialEq)]
@@ -63,24 +37,6 @@ pub struct ModelExtras {
     pub novelty: Option<Novelty>,
 }
 
-/// `calibration` in a model file, by its `method` (read field by field, so that an
-/// error names it).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(
-    try_from = "serde_json::Value",
-    tag = "method",
-    rename_all = "snake_case"
-)]
-pub enum CalibrationPayload {
-    /// `{"method": "logistic", "coef": [[...]], "intercept": [...]}`.
-    Logistic {
-        coef: Vec<Vec<f64>>,
-        intercept: Vec<f64>,
-    },
-    /// `{"method": "temperature", "temperature": T}`.
-    Temperature { temperature: f64 },
-}
-
 /// `novelty` in a model file (read field by field, so that an error names it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "serde_json::Value")]
@@ -92,72 +48,6 @@ pub struct NoveltyPayload {
     pub var: Vec<Vec<f64>>,
     pub class_prior: Vec<f64>,
     pub threshold: f64,
-}
-
-/// The fields of JSON object `v`, the object named `parent` in errors.
-struct Fields {
-    parent: &'static str,
-    map: serde_json::Map<String, serde_json::Value>,
-}
-
-impl Fields {
-    fn of(parent: &'static str, v: serde_json::Value) -> Result<Self> {
-        match v {
-            serde_json::Value::Object(map) => Ok(Fields { parent, map }),
-            other => Err(Error::model(
-                parent,
-                format!("expected a JSON object, got {other}"),
-            )),
-        }
-    }
-
-    /// Field `name`, read as a `T`; an error names `parent.name`.
-    fn take<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T> {
-        let field = format!("{}.{name}", self.parent);
-        let v = self
-            .map
-            .remove(name)
-            .ok_or_else(|| Error::model(&field, "missing"))?;
-        serde_json::from_value(v).map_err(|e| Error::model(&field, e.to_string()))
-    }
-
-    /// No field left unread (an unknown field is an error naming it).
-    fn done(self) -> Result<()> {
-        match self.map.keys().next() {
-            None => Ok(()),
-            Some(k) => Err(Error::model(
-                &format!("{}.{k}", self.parent),
-                "unknown field",
-            )),
-        }
-    }
-}
-
-impl TryFrom<serde_json::Value> for CalibrationPayload {
-    type Error = Error;
-    fn try_from(v: serde_json::Value) -> Result<Self> {
-        let mut f = Fields::of("calibration", v)?;
-        let method: String = f.take("method")?;
-        let p = match method.as_str() {
-            "logistic" => CalibrationPayload::Logistic {
-                coef: f.take("coef")?,
-                intercept: f.take("intercept")?,
-            },
-            "temperature" => CalibrationPayload::Temperature {
-                temperature: f.take("temperature")?,
-            },
-            other => {
-                return Err(Error::model(
-                    "calibration.method",
-                    format!(
-                        "{other:?} is not a calibration this hexfeat knows (\"logistic\", \"temperature\")"
-                    ),
-                ))
-            }
-        };
-        f.done()?;
-        Ok(p)
-    }
 }
 
 impl TryFrom<serde_json::Value> for NoveltyPayload {
@@ -175,189 +65,6 @@ impl TryFrom<serde_json::Value> for NoveltyPayload {
         };
         f.done()?;
         Ok(p)
-    }
-}
-
-/// Prefix `field` onto a model error's field ("calibration.coef: ...").
-fn within(field: &'static str) -> impl Fn(Error) -> Error {
-    move |e| match e {
-        Error::Model { arg, reason } => Error::Model {
-            arg: format!("{field}.{arg}"),
-            reason,
-        },
-        other => other,
-    }
-}
-
-fn joined(field: &str, rows: &[Vec<f64>], width: usize) -> Result<Vec<f64>> {
-    if let Some(i) = rows.iter().position(|r| r.len() != width) {
-        return Err(Error::model(
-            field,
-            format!("row {i} has {} values, expected {width}", rows[i].len()),
-        ));
-    }
-    Ok(rows.concat())
-}
-
-fn split(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
-    flat.chunks_exact(width.max(1))
-        .map(<[f64]>::to_vec)
-        .collect()
-}
-
-impl Calibration {
-    /// A `"logistic"` map of `n_scores` scores onto the probabilities of `classes`:
-    /// `coef` row-major `(R, n_scores)`, `intercept` `(R,)`, `R = 1` for two classes,
-    /// else `C`.
-    pub fn new(
-        classes: Vec<Label>,
-        n_scores: usize,
-        coef: Vec<f64>,
-        intercept: Vec<f64>,
-    ) -> Result<Self> {
-        let map = LogisticRegression::new(classes, n_scores, coef, intercept, None)
-            .map_err(within("calibration"))?;
-        Ok(Calibration {
-            map: CalibrationMap::Logistic(map),
-        })
-    }
-
-    /// A `"temperature"` map of a model's probabilities of `classes`:
-    /// `p = softmax(log max(q, LOG_FLOOR) / temperature)`, `temperature` finite and > 0.
-    pub fn temperature(classes: Vec<Label>, temperature: f64) -> Result<Self> {
-        if !(temperature.is_finite() && temperature > 0.0) {
-            return Err(Error::model(
-                "calibration.temperature",
-                format!("must be a finite number > 0, got {temperature}"),
-            ));
-        }
-        crate::model::validate::check_classes(&classes).map_err(within("calibration"))?;
-        Ok(Calibration {
-            map: CalibrationMap::Temperature {
-                classes,
-                temperature,
-            },
-        })
-    }
-
-    /// Probabilities of one row of `scores` into `p` (one per class); `d` scratch of
-    /// [`Calibration::n_decisions`] values.
-    pub fn proba_row(&self, scores: &[f64], d: &mut [f64], p: &mut [f64]) -> Result<()> {
-        match &self.map {
-            CalibrationMap::Logistic(map) => {
-                let f = map.n_features();
-                for ((dk, w), b) in d
-                    .iter_mut()
-                    .zip(map.coef().chunks_exact(f))
-                    .zip(map.intercept())
-                {
-                    *dk = w.iter().zip(scores).map(|(a, s)| a * s).sum::<f64>() + b;
-                }
-                if let Some(i) = d.iter().position(|v| !v.is_finite()) {
-                    return Err(Error::model(
-                        "X",
-                        format!(
-                            "the calibrated decision {i} is not finite: the scores are too large"
-                        ),
-                    ));
-                }
-                map.proba_of(d, p);
-            }
-            CalibrationMap::Temperature { temperature, .. } => {
-                if let Some(i) = scores.iter().position(|q| !(q.is_finite() && *q >= 0.0)) {
-                    return Err(Error::model(
-                        "X",
-                        format!(
-                            "the model's probability {i} is {}, not a number in [0, 1]",
-                            scores[i]
-                        ),
-                    ));
-                }
-                let inv = 1.0 / temperature;
-                for (pk, q) in p.iter_mut().zip(scores) {
-                    *pk = q.max(LOG_FLOOR).ln() * inv;
-                }
-                // softmax, shifted by the largest so that exp cannot overflow
-                let top = p.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-                let mut sum = 0.0;
-                for pk in p.iter_mut() {
-                    *pk = (*pk - top).exp();
-                    sum += *pk;
-                }
-                for pk in p.iter_mut() {
-                    *pk /= sum;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Probabilities `(n_rows, C)` of row-major `scores` `(n_rows, n_scores)`.
-    pub fn proba(&self, scores: &[f64]) -> Result<Vec<f64>> {
-        let s = self.n_scores();
-        let c = self.classes().len();
-        let mut d = vec![0.0; self.n_decisions()];
-        let mut out = vec![0.0; scores.len() / s * c];
-        for (row, p) in scores.chunks_exact(s).zip(out.chunks_exact_mut(c)) {
-            self.proba_row(row, &mut d, p)?;
-        }
-        Ok(out)
-    }
-
-    /// Decisions per row of the map (scratch size of [`Calibration::proba_row`]).
-    pub fn n_decisions(&self) -> usize {
-        match &self.map {
-            CalibrationMap::Logistic(map) => map.n_decisions(),
-            CalibrationMap::Temperature { .. } => 0,
-        }
-    }
-
-    /// Scores per row the map takes (a temperature: one probability per class).
-    pub fn n_scores(&self) -> usize {
-        match &self.map {
-            CalibrationMap::Logistic(map) => map.n_features(),
-            CalibrationMap::Temperature { classes, .. } => classes.len(),
-        }
-    }
-
-    pub fn classes(&self) -> &[Label] {
-        match &self.map {
-            CalibrationMap::Logistic(map) => map.classes(),
-            CalibrationMap::Temperature { classes, .. } => classes,
-        }
-    }
-
-    /// The file's name of the map's kind: `"logistic"` or `"temperature"`.
-    pub fn method(&self) -> &'static str {
-        match &self.map {
-            CalibrationMap::Logistic(_) => "logistic",
-            CalibrationMap::Temperature { .. } => "temperature",
-        }
-    }
-
-    fn payload(&self) -> CalibrationPayload {
-        match &self.map {
-            CalibrationMap::Logistic(map) => CalibrationPayload::Logistic {
-                coef: split(map.coef(), map.n_features()),
-                intercept: map.intercept().to_vec(),
-            },
-            CalibrationMap::Temperature { temperature, .. } => CalibrationPayload::Temperature {
-                temperature: *temperature,
-            },
-        }
-    }
-
-    fn from_payload(p: CalibrationPayload, model: &dyn Classifier) -> Result<Self> {
-        match p {
-            CalibrationPayload::Logistic { coef, intercept } => {
-                let s = model.n_scores();
-                let coef = joined("calibration.coef", &coef, s)?;
-                Calibration::new(model.classes().to_vec(), s, coef, intercept)
-            }
-            CalibrationPayload::Temperature { temperature } => {
-                Calibration::temperature(model.classes().to_vec(), temperature)
-            }
-        }
     }
 }
 
@@ -503,10 +210,16 @@ impl ModelExtras {
     /// Check that the extras fit `model` (its classes and scores, its width).
     pub fn check(&self, model: &dyn Classifier) -> Result<()> {
         if let Some(c) = &self.calibration {
-            if c.method() == "temperature" && !model.scores_are_proba() {
+            if c.method() != "logistic" && !model.scores_are_proba() {
                 return Err(Error::model(
                     "calibration.method",
-                    "\"temperature\" scales a model's own probabilities; this model's scores are decision values (an SVM): use \"logistic\"",
+                    format!("{:?} maps a model's own probabilities; this model's scores are decision values (an SVM): use \"logistic\"", c.method()),
+                ));
+            }
+            if c.needs_novelty() && self.novelty.is_none() {
+                return Err(Error::model(
+                    "calibration.coef",
+                    "a top-label map with a novelty coefficient needs the file's novelty score (hexfeat.with_novelty)",
                 ));
             }
             if c.n_scores() != model.n_scores() || c.classes() != model.classes() {
@@ -538,19 +251,21 @@ impl ModelExtras {
     }
 }
 
-/// Probabilities `(n_rows, C)` of one row of scores of `model` into `p`; `d` scratch
-/// of [`Calibration::n_decisions`] values.
+/// Probabilities `(n_rows, C)` of one row of scores of `model` into `p`; `novelty` the
+/// row's novelty score (for a calibration that [needs it](Calibration::needs_novelty));
+/// `d` scratch of [`Calibration::n_decisions`] values.
 pub fn proba_from_scores(
     model: &dyn Classifier,
     extras: &ModelExtras,
     scores: &[f64],
+    novelty: Option<f64>,
     d: &mut Vec<f64>,
     p: &mut [f64],
 ) -> Result<()> {
     match &extras.calibration {
         Some(c) => {
             d.resize(c.n_decisions(), 0.0);
-            c.proba_row(scores, d, p)
+            c.proba_row(scores, novelty, d, p)
         }
         None if model.scores_are_proba() => {
             p.copy_from_slice(scores);
@@ -574,7 +289,8 @@ pub fn predict_proba(model: &dyn Classifier, extras: &ModelExtras, x: &[f64]) ->
     }
     let scores = model.scores(x)?;
     match &extras.calibration {
-        Some(c) => c.proba(&scores),
+        Some(c) if c.needs_novelty() => c.proba(&scores, Some(&novelty_score(extras, x)?)),
+        Some(c) => c.proba(&scores, None),
         None => Ok(scores),
     }
 }
@@ -617,91 +333,6 @@ mod tests {
         }
         let e = serde_json::from_str::<Doc>(doc).unwrap_err();
         assert!(e.to_string().contains("calibration.intercept: "), "{e}");
-    }
-
-    fn labels(n: i64) -> Vec<Label> {
-        (0..n).map(Label::Int).collect()
-    }
-
-    #[test]
-    fn temperature_by_hand() {
-        // T = 2: softmax(log q / 2) is sqrt(q) / sum sqrt(q)
-        let c = Calibration::temperature(labels(3), 2.0).unwrap();
-        let q = [0.5, 0.3, 0.2, 1.0, 0.0, 0.0];
-        let p = c.proba(&q).unwrap();
-        let r: [f64; 3] = [0.5f64.sqrt(), 0.3f64.sqrt(), 0.2f64.sqrt()];
-        let s: f64 = r.iter().sum();
-        for (a, b) in p[..3].iter().zip(r) {
-            assert!((a - b / s).abs() < 1e-15, "{p:?}");
-        }
-        // a probability of 0 is floored at 1e-300: (1e-300)^(1/2) = 1e-150 of the top
-        assert!((p[4] / 1e-150 - 1.0).abs() < 1e-12 && p[4] == p[5], "{p:?}");
-        assert_eq!(p[3], 1.0 / (1.0 + 2e-150));
-        assert_eq!(c.n_decisions(), 0);
-        assert_eq!(c.n_scores(), 3);
-        // T = 1 is the identity (up to rounding)
-        let one = Calibration::temperature(labels(3), 1.0).unwrap();
-        let p = one.proba(&q[..3]).unwrap();
-        assert!(
-            p.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-15),
-            "{p:?}"
-        );
-        // a large temperature: towards uniform, argmax kept
-        let hot = Calibration::temperature(labels(3), 1e6).unwrap();
-        let p = hot.proba(&q[..3]).unwrap();
-        assert!(p[0] > p[1] && p[1] > p[2] && (p[0] - 1.0 / 3.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn temperature_errors_name_the_field() {
-        for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let e = Calibration::temperature(labels(2), t).unwrap_err();
-            assert!(
-                e.to_string().starts_with("calibration.temperature: "),
-                "{e}"
-            );
-        }
-        let e = Calibration::temperature(vec![], 1.0).unwrap_err();
-        assert!(e.to_string().starts_with("calibration."), "{e}");
-        let c = Calibration::temperature(labels(2), 2.0).unwrap();
-        for bad in [f64::NAN, -0.5, f64::INFINITY] {
-            let e = c.proba(&[bad, 0.5]).unwrap_err();
-            assert!(e.to_string().starts_with("X: "), "{e}");
-        }
-        let e =
-            CalibrationPayload::try_from(serde_json::json!({"method": "temperature"})).unwrap_err();
-        assert!(
-            e.to_string()
-                .starts_with("calibration.temperature: missing"),
-            "{e}"
-        );
-        let e = CalibrationPayload::try_from(serde_json::json!({
-            "method": "temperature", "temperature": "hot"
-        }))
-        .unwrap_err();
-        assert!(
-            e.to_string().starts_with("calibration.temperature: "),
-            "{e}"
-        );
-        let e = CalibrationPayload::try_from(serde_json::json!({
-            "method": "temperature", "temperature": 2.0, "coef": [[1.0]]
-        }))
-        .unwrap_err();
-        assert!(
-            e.to_string().starts_with("calibration.coef: unknown"),
-            "{e}"
-        );
-        let e =
-            CalibrationPayload::try_from(serde_json::json!({"method": "isotonic"})).unwrap_err();
-        assert!(e.to_string().starts_with("calibration.method: "), "{e}");
-        // the file's text of a temperature
-        let p = Calibration::temperature(labels(2), 2.0).unwrap().payload();
-        assert_eq!(
-            serde_json::to_value(&p).unwrap(),
-            serde_json::json!({"method": "temperature", "temperature": 2.0})
-        );
-        let back = CalibrationPayload::try_from(serde_json::to_value(&p).unwrap()).unwrap();
-        assert_eq!(back, p);
     }
 
     #[test]

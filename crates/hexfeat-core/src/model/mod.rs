@@ -7,6 +7,8 @@
 //! - [`svm`] (linear one-vs-one SVM), [`kernel_svm`] (kernel SVM),
 //!   [`naive_bayes`] (Gaussian naive Bayes), [`logistic`] (logistic regression),
 //!   [`boosting`] (gradient-boosted trees): the predictors;
+//! - `fields`: reading a model file's JSON objects field by field (errors name the field);
+//! - [`calibration`]: the calibration maps of a model's scores a model file may carry;
 //! - [`extras`]: a calibration map and a novelty score a model file may carry;
 //! - [`model_file`]: the linear SVM's file and the shared envelope (`docs/model-format.md`);
 //! - [`per_gait`]: one classifier per gait, rows routed by their gait code;
@@ -15,8 +17,10 @@
 
 pub mod any_model;
 pub mod boosting;
+pub mod calibration;
 pub mod classifier;
 pub mod extras;
+mod fields;
 pub mod kernel_svm;
 pub mod logistic;
 pub mod model_file;

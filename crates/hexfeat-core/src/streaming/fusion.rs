@@ -165,9 +165,17 @@ impl PostStage {
         }))
     }
 
-    /// Whether the engine must keep each window's features for the stage.
+    /// Whether the engine must keep each window's features for the stage (the
+    /// novelty score of the unknown rule or of a calibration that takes it).
     pub fn needs_features(&self) -> bool {
-        self.unknown
+        self.unknown || self.calibration_needs_novelty()
+    }
+
+    fn calibration_needs_novelty(&self) -> bool {
+        self.extras
+            .calibration
+            .as_ref()
+            .is_some_and(|c| c.needs_novelty())
     }
 
     pub fn fuses(&self) -> bool {
@@ -215,13 +223,8 @@ impl PostStage {
 
     fn one(&mut self, model: &dyn Classifier, scores: &[f64], x: Option<&[f64]>) -> Result<Post> {
         let mut proba = vec![0.0; self.n_classes];
-        let has_proba = self.extras.calibration.is_some() || self.scores_are_proba;
-        if has_proba {
-            proba_from_scores(model, &self.extras, scores, &mut self.scratch, &mut proba)?;
-        } else {
-            proba.clear();
-        }
-        let novelty = match (&self.extras.novelty, self.unknown, x) {
+        let wants_novelty = self.unknown || self.calibration_needs_novelty();
+        let novelty = match (&self.extras.novelty, wants_novelty, x) {
             (Some(n), true, Some(x)) => {
                 let s = n.score(x)?[0];
                 if !s.is_finite() {
@@ -231,6 +234,21 @@ impl PostStage {
             }
             _ => None,
         };
+        let has_proba = self.extras.calibration.is_some() || self.scores_are_proba;
+        if has_proba {
+            proba_from_scores(
+                model,
+                &self.extras,
+                scores,
+                novelty,
+                &mut self.scratch,
+                &mut proba,
+            )?;
+        } else {
+            proba.clear();
+        }
+        // the novelty score is reported with the unknown rule only (as before)
+        let novelty = if self.unknown { novelty } else { None };
         let unknown = match (&self.extras.novelty, novelty) {
             (Some(n), Some(s)) => n.is_unknown(s),
             _ => false,

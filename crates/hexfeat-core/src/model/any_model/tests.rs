@@ -218,6 +218,32 @@ fn temperature_calibration_round_trips_and_needs_probabilities() {
 }
 
 #[test]
+fn top_label_calibration_takes_the_files_novelty_score() {
+    let cal = r#"{"method": "top_label", "coef": [1.5, -0.25], "intercept": 0.5}"#;
+    let nov = r#"{"method": "loglik", "mean": [0.0, 0.0], "scale": [1.0, 2.0], "theta": [[0.0, 1.0], [1.0, 0.0]], "var": [[1.0, 2.0], [0.5, 1.0]], "class_prior": [0.4, 0.6], "threshold": 3.25}"#;
+    // without the novelty score the map is refused, naming the field
+    let e = ModelExtras::from_json(Some(cal), None, &bayes().model).unwrap_err();
+    assert!(e.to_string().starts_with("calibration.coef"), "{e}");
+    let e = ModelExtras::from_json(Some(cal), Some(nov), &kernel().model).unwrap_err();
+    assert!(e.to_string().starts_with("calibration.method"), "{e}");
+    let extras = ModelExtras::from_json(Some(cal), Some(nov), &bayes().model).unwrap();
+    let m = bayes().with_extras(extras).unwrap();
+    let back = SavedModel::from_json(&m.to_json().unwrap(), "mem").unwrap();
+    assert_eq!(back, m);
+    let x = [0.0, 0.0, 5.0, 5.0, 1.0, -2.0];
+    let q = bayes().predict_proba(&x).unwrap();
+    let s = back.novelty_score(&x).unwrap();
+    let p = back.predict_proba(&x).unwrap();
+    for ((qr, pr), s) in q.chunks(2).zip(p.chunks(2)).zip(&s) {
+        let top = usize::from(qr[1] > qr[0]);
+        let gap = (qr[top].max(1e-300).ln() - qr[1 - top].max(1e-300).ln()).min(700.0);
+        let z = 1.5 * (1.0 + gap).ln() + 0.5 - 0.25 * s.signum() * (1.0 + s.abs()).ln();
+        let c = (1.0 / (1.0 + (-z).exp())).clamp(0.5 + 1e-9, 1.0);
+        assert!((pr[top] - c).abs() < 1e-14 && (pr[1 - top] - (1.0 - c)).abs() < 1e-14);
+    }
+}
+
+#[test]
 fn any_model_predicts_through_the_trait() {
     let m = bayes().model;
     let x = [0.0, 0.0, 5.0, 5.0];
