@@ -295,6 +295,26 @@ pub fn predict_proba(model: &dyn Classifier, extras: &ModelExtras, x: &[f64]) ->
     }
 }
 
+/// `(predict_proba, novelty_score)` of row-major `x` (the novelty score `None` when the
+/// model carries none), the novelty score computed once when the calibration takes it.
+pub fn proba_and_novelty(
+    model: &dyn Classifier,
+    extras: &ModelExtras,
+    x: &[f64],
+) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+    if extras.calibration.is_none() && !model.scores_are_proba() {
+        return Err(no_calibration());
+    }
+    let scores = model.scores(x)?;
+    let novelty = extras.novelty.as_ref().map(|n| n.score(x)).transpose()?;
+    let p = match &extras.calibration {
+        Some(c) if c.needs_novelty() => c.proba(&scores, novelty.as_deref())?,
+        Some(c) => c.proba(&scores, None)?,
+        None => scores,
+    };
+    Ok((p, novelty))
+}
+
 /// Novelty scores `(n_rows,)` of row-major `x`; an error naming `novelty` without one.
 pub fn novelty_score(extras: &ModelExtras, x: &[f64]) -> Result<Vec<f64>> {
     match &extras.novelty {

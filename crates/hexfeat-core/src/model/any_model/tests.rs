@@ -241,6 +241,9 @@ fn top_label_calibration_takes_the_files_novelty_score() {
         let c = (1.0 / (1.0 + (-z).exp())).clamp(0.5 + 1e-9, 1.0);
         assert!((pr[top] - c).abs() < 1e-14 && (pr[1 - top] - (1.0 - c)).abs() < 1e-14);
     }
+    // the one-call path computes the novelty score once, to the same numbers
+    let (p1, s1) = crate::model::extras::proba_and_novelty(&back.model, &back.extras, &x).unwrap();
+    assert_eq!((p1, s1), (p, Some(s)));
 }
 
 #[test]
