@@ -1,12 +1,9 @@
 //! What a model file may carry besides its predictor: a **calibration** map of the
-//! model's scores to class probabilities and a **novelty** score with its threshold
-//! ("unknown terrain"), both fitted in Python on training data only
-//! (`hexfeat.evaluation.calibration`, `hexfeat.evaluation.novelty`) and applied here.
+//! model's scores to class probabilities ([`Calibration`], `crate::model::calibration`)
+//! and a **novelty** score with its threshold ("unknown terrain"), both fitted in
+//! Python on training data only (`hexfeat.calibrate`, `hexfeat.evaluation.novelty`)
+//! and applied here.
 //!
-//! - [`Calibration`]: a logistic regression on the model's scores (the one-vs-one
-//!   decisions of an SVM, the probabilities of a probabilistic model), fitted on
-//!   out-of-run scores by grouped cross-validation: `p = softmax(A s + b)` (for two
-//!   classes `p_1 = 1 / (1 + exp(-(a . s + b)))`), as [`LogisticRegression`];
 //! - [`Novelty`]: the `"loglik"` score of `hexfeat.evaluation.novelty.NoveltyScore`:
 //!   the row z-scored with the training mean and standard deviation, a Gaussian naive
 //!   Bayes over the known classes (`var_smoothing=1e-3`), the score `-max_c jll_c(z)`;
@@ -14,21 +11,17 @@
 //!
 //! [`predict_proba`] is the one rule for the probabilities of any model with its
 //! extras: the calibration map when there is one, else the model's own probabilities
-//! where it has them (naive Bayes, logistic regression), else an error naming
+//! where it has them (naive Bayes, logistic regression, boosted trees), else an error naming
 //! `calibration`.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::model::classifier::{Classifier, Label, Scaler};
-use crate::model::logistic::LogisticRegression;
+use crate::model::fields::{joined, split, within, Fields};
 use crate::model::naive_bayes::GaussianNaiveBayes;
 
-/// A calibration map of a model's scores (see the module).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Calibration {
-    map: LogisticRegression,
-}
+pub use crate::model::calibration::{Calibration, CalibrationPayload, GAP_CAP, LOG_FLOOR};
 
 /// The novelty score of a model's rows (see the module).
 #[derive(Debug, Clone, PartialEq)]
@@ -44,15 +37,6 @@ pub struct ModelExtras {
     pub novelty: Option<Novelty>,
 }
 
-/// `calibration` in a model file (read field by field, so that an error names it).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "serde_json::Value")]
-pub struct CalibrationPayload {
-    pub method: String,
-    pub coef: Vec<Vec<f64>>,
-    pub intercept: Vec<f64>,
-}
-
 /// `novelty` in a model file (read field by field, so that an error names it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "serde_json::Value")]
@@ -64,59 +48,6 @@ pub struct NoveltyPayload {
     pub var: Vec<Vec<f64>>,
     pub class_prior: Vec<f64>,
     pub threshold: f64,
-}
-
-/// The fields of JSON object `v`, the object named `parent` in errors.
-struct Fields {
-    parent: &'static str,
-    map: serde_json::Map<String, serde_json::Value>,
-}
-
-impl Fields {
-    fn of(parent: &'static str, v: serde_json::Value) -> Result<Self> {
-        match v {
-            serde_json::Value::Object(map) => Ok(Fields { parent, map }),
-            other => Err(Error::model(
-                parent,
-                format!("expected a JSON object, got {other}"),
-            )),
-        }
-    }
-
-    /// Field `name`, read as a `T`; an error names `parent.name`.
-    fn take<T: serde::de::DeserializeOwned>(&mut self, name: &str) -> Result<T> {
-        let field = format!("{}.{name}", self.parent);
-        let v = self
-            .map
-            .remove(name)
-            .ok_or_else(|| Error::model(&field, "missing"))?;
-        serde_json::from_value(v).map_err(|e| Error::model(&field, e.to_string()))
-    }
-
-    /// No field left unread (an unknown field is an error naming it).
-    fn done(self) -> Result<()> {
-        match self.map.keys().next() {
-            None => Ok(()),
-            Some(k) => Err(Error::model(
-                &format!("{}.{k}", self.parent),
-                "unknown field",
-            )),
-        }
-    }
-}
-
-impl TryFrom<serde_json::Value> for CalibrationPayload {
-    type Error = Error;
-    fn try_from(v: serde_json::Value) -> Result<Self> {
-        let mut f = Fields::of("calibration", v)?;
-        let p = CalibrationPayload {
-            method: f.take("method")?,
-            coef: f.take("coef")?,
-            intercept: f.take("intercept")?,
-        };
-        f.done()?;
-        Ok(p)
-    }
 }
 
 impl TryFrom<serde_json::Value> for NoveltyPayload {
@@ -134,113 +65,6 @@ impl TryFrom<serde_json::Value> for NoveltyPayload {
         };
         f.done()?;
         Ok(p)
-    }
-}
-
-/// Prefix `field` onto a model error's field ("calibration.coef: ...").
-fn within(field: &'static str) -> impl Fn(Error) -> Error {
-    move |e| match e {
-        Error::Model { arg, reason } => Error::Model {
-            arg: format!("{field}.{arg}"),
-            reason,
-        },
-        other => other,
-    }
-}
-
-fn joined(field: &str, rows: &[Vec<f64>], width: usize) -> Result<Vec<f64>> {
-    if let Some(i) = rows.iter().position(|r| r.len() != width) {
-        return Err(Error::model(
-            field,
-            format!("row {i} has {} values, expected {width}", rows[i].len()),
-        ));
-    }
-    Ok(rows.concat())
-}
-
-fn split(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
-    flat.chunks_exact(width.max(1))
-        .map(<[f64]>::to_vec)
-        .collect()
-}
-
-impl Calibration {
-    /// A map of `n_scores` scores onto the probabilities of `classes`: `coef` row-major
-    /// `(R, n_scores)`, `intercept` `(R,)`, `R = 1` for two classes, else `C`.
-    pub fn new(
-        classes: Vec<Label>,
-        n_scores: usize,
-        coef: Vec<f64>,
-        intercept: Vec<f64>,
-    ) -> Result<Self> {
-        let map = LogisticRegression::new(classes, n_scores, coef, intercept, None)
-            .map_err(within("calibration"))?;
-        Ok(Calibration { map })
-    }
-
-    /// Probabilities of one row of `scores` into `p` (one per class).
-    pub fn proba_row(&self, scores: &[f64], d: &mut [f64], p: &mut [f64]) -> Result<()> {
-        let coef = self.map.coef();
-        let f = self.map.n_features();
-        for ((dk, w), b) in d
-            .iter_mut()
-            .zip(coef.chunks_exact(f))
-            .zip(self.map.intercept())
-        {
-            *dk = w.iter().zip(scores).map(|(a, s)| a * s).sum::<f64>() + b;
-        }
-        if let Some(i) = d.iter().position(|v| !v.is_finite()) {
-            return Err(Error::model(
-                "X",
-                format!("the calibrated decision {i} is not finite: the scores are too large"),
-            ));
-        }
-        self.map.proba_of(d, p);
-        Ok(())
-    }
-
-    /// Probabilities `(n_rows, C)` of row-major `scores` `(n_rows, n_scores)`.
-    pub fn proba(&self, scores: &[f64]) -> Result<Vec<f64>> {
-        let s = self.map.n_features();
-        let c = self.map.classes().len();
-        let mut d = vec![0.0; self.map.n_decisions()];
-        let mut out = vec![0.0; scores.len() / s * c];
-        for (row, p) in scores.chunks_exact(s).zip(out.chunks_exact_mut(c)) {
-            self.proba_row(row, &mut d, p)?;
-        }
-        Ok(out)
-    }
-
-    /// Decisions per row of the map (scratch size of [`Calibration::proba_row`]).
-    pub fn n_decisions(&self) -> usize {
-        self.map.n_decisions()
-    }
-
-    pub fn n_scores(&self) -> usize {
-        self.map.n_features()
-    }
-
-    fn payload(&self) -> CalibrationPayload {
-        CalibrationPayload {
-            method: "logistic".into(),
-            coef: split(self.map.coef(), self.map.n_features()),
-            intercept: self.map.intercept().to_vec(),
-        }
-    }
-
-    fn from_payload(p: CalibrationPayload, model: &dyn Classifier) -> Result<Self> {
-        if p.method != "logistic" {
-            return Err(Error::model(
-                "calibration.method",
-                format!(
-                    "{:?} is not a calibration this hexfeat knows (\"logistic\")",
-                    p.method
-                ),
-            ));
-        }
-        let s = model.n_scores();
-        let coef = joined("calibration.coef", &p.coef, s)?;
-        Calibration::new(model.classes().to_vec(), s, coef, p.intercept)
     }
 }
 
@@ -386,13 +210,25 @@ impl ModelExtras {
     /// Check that the extras fit `model` (its classes and scores, its width).
     pub fn check(&self, model: &dyn Classifier) -> Result<()> {
         if let Some(c) = &self.calibration {
-            if c.n_scores() != model.n_scores() || c.map.classes() != model.classes() {
+            if c.method() != "logistic" && !model.scores_are_proba() {
+                return Err(Error::model(
+                    "calibration.method",
+                    format!("{:?} maps a model's own probabilities; this model's scores are decision values (an SVM): use \"logistic\"", c.method()),
+                ));
+            }
+            if c.needs_novelty() && self.novelty.is_none() {
+                return Err(Error::model(
+                    "calibration.coef",
+                    "a top-label map with a novelty coefficient needs the file's novelty score (hexfeat.with_novelty)",
+                ));
+            }
+            if c.n_scores() != model.n_scores() || c.classes() != model.classes() {
                 return Err(Error::model(
                     "calibration",
                     format!(
                         "maps {} scores onto {} classes; the model has {} scores and {} classes",
                         c.n_scores(),
-                        c.map.classes().len(),
+                        c.classes().len(),
                         model.n_scores(),
                         model.classes().len()
                     ),
@@ -415,19 +251,21 @@ impl ModelExtras {
     }
 }
 
-/// Probabilities `(n_rows, C)` of one row of scores of `model` into `p`; `d` scratch
-/// of [`Calibration::n_decisions`] values.
+/// Probabilities `(n_rows, C)` of one row of scores of `model` into `p`; `novelty` the
+/// row's novelty score (for a calibration that [needs it](Calibration::needs_novelty));
+/// `d` scratch of [`Calibration::n_decisions`] values.
 pub fn proba_from_scores(
     model: &dyn Classifier,
     extras: &ModelExtras,
     scores: &[f64],
+    novelty: Option<f64>,
     d: &mut Vec<f64>,
     p: &mut [f64],
 ) -> Result<()> {
     match &extras.calibration {
         Some(c) => {
             d.resize(c.n_decisions(), 0.0);
-            c.proba_row(scores, d, p)
+            c.proba_row(scores, novelty, d, p)
         }
         None if model.scores_are_proba() => {
             p.copy_from_slice(scores);
@@ -451,9 +289,30 @@ pub fn predict_proba(model: &dyn Classifier, extras: &ModelExtras, x: &[f64]) ->
     }
     let scores = model.scores(x)?;
     match &extras.calibration {
-        Some(c) => c.proba(&scores),
+        Some(c) if c.needs_novelty() => c.proba(&scores, Some(&novelty_score(extras, x)?)),
+        Some(c) => c.proba(&scores, None),
         None => Ok(scores),
     }
+}
+
+/// `(predict_proba, novelty_score)` of row-major `x` (the novelty score `None` when the
+/// model carries none), the novelty score computed once when the calibration takes it.
+pub fn proba_and_novelty(
+    model: &dyn Classifier,
+    extras: &ModelExtras,
+    x: &[f64],
+) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+    if extras.calibration.is_none() && !model.scores_are_proba() {
+        return Err(no_calibration());
+    }
+    let scores = model.scores(x)?;
+    let novelty = extras.novelty.as_ref().map(|n| n.score(x)).transpose()?;
+    let p = match &extras.calibration {
+        Some(c) if c.needs_novelty() => c.proba(&scores, novelty.as_deref())?,
+        Some(c) => c.proba(&scores, None)?,
+        None => scores,
+    };
+    Ok((p, novelty))
 }
 
 /// Novelty scores `(n_rows,)` of row-major `x`; an error naming `novelty` without one.
