@@ -1,5 +1,5 @@
-"""The core's resampling of several sensors onto one grid and the multi-channel window
-rule, against SciPy's PCHIP and the rule written out in Python."""
+"""The core's resampling of several sensors onto one grid and the window rule, against
+SciPy's PCHIP and the rule written out in Python."""
 
 from __future__ import annotations
 
@@ -13,7 +13,13 @@ from scipy.interpolate import PchipInterpolator
 
 import hexfeat
 from hexfeat import _native
-from hexfeat.features.channels import grid_count, grid_size
+from hexfeat.features.channels import (
+    MultiChannelRecording,
+    Sensor,
+    cut_windows,
+    grid_count,
+    grid_size,
+)
 
 
 def _sensor(rng: np.random.Generator, t0: float, rate: float, n: int, c: int):
@@ -39,35 +45,57 @@ def test_each_channel_equals_scipy_pchip_on_the_common_grid(seed: int, rate: flo
     np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-12)
 
 
-def _offsets_by_hand(n_grid: int, n: int, hop: float, rate: float) -> list[int]:
+def _grid_points_by_hand(window_s: float, rate: float) -> int:
+    """``N = round(W fs)``, halves away from zero (``x - floor(x)`` is exact here)."""
+    x = window_s * rate
+    n = math.floor(x)
+    return n + 1 if x - n >= 0.5 else n
+
+
+def _starts_by_hand(span: float, window_s: float, hop: float) -> list[float]:
     out, m = [], 0
-    while round(m * hop * rate) + n <= n_grid:  # Python's round: ties to even
-        out.append(round(m * hop * rate))
+    while m * hop + window_s <= span:  # window m at t0 + m hop, t0 = 0
+        out.append(m * hop)
         m += 1
     return out
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(
-    n_grid=st.integers(0, 3000),
-    n=st.integers(2, 400),
-    hop=st.floats(0.005, 3.0),
+    span=st.floats(0.5, 30.0),
+    window_s=st.floats(0.02, 3.0),
+    hop=st.floats(0.01, 3.0),
     rate=st.sampled_from([20.0, 50.0, 100.0, 333.0]),
 )
-def test_window_offsets_follow_the_rule(n_grid: int, n: int, hop: float, rate: float) -> None:
-    got = _native.window_offsets(n_grid, n, hop, rate).tolist()
-    assert got == _offsets_by_hand(n_grid, n, hop, rate)
+def test_the_window_rule_by_hand(span: float, window_s: float, hop: float, rate: float) -> None:
+    """The one window rule (``cut_windows``, ``transform_recording`` and the stream):
+    window ``m`` at ``t0 + m hop`` while it ends by ``t1``, ``N = round(W fs)`` samples."""
+    t = np.linspace(0.0, span, int(span * 40) + 2)
+    rec = MultiChannelRecording([Sensor("imu", t, np.sin(t)[:, None], ["x"])])
+    n = _grid_points_by_hand(window_s, rate)
+    assert _native.grid_points(window_s, rate) == n
+    if n < 2:
+        with pytest.raises(hexfeat.ConfigError, match="window_s"):
+            cut_windows(rec, window_s, hop_s=hop, rate_hz=rate)
+        return
+    seg = cut_windows(rec, window_s, hop_s=hop, rate_hz=rate)
+    assert seg.start_times.tolist() == _starts_by_hand(span, window_s, hop)
+    assert seg.lengths.tolist() == [n] * len(seg)
 
 
-def test_ties_go_to_even() -> None:
-    # m * 0.025 s * 100 Hz = 2.5, 5.0, 7.5 -> 2, 5, 8
-    assert _native.window_offsets(20, 2, 0.025, 100.0).tolist()[:4] == [0, 2, 5, 8]
+def test_grid_points_take_halves_away_from_zero() -> None:
+    # 2.25 s at 50 Hz = 112.5 -> 113; 0.025 s at 100 Hz = 2.5 -> 3 (not Python's round)
+    assert _native.grid_points(2.25, 50.0) == 113
+    assert _native.grid_points(0.025, 100.0) == 3
+    assert _native.grid_points(0.015, 100.0) == 2
 
 
 @pytest.mark.parametrize("hop", [1e-300, 0.0, -1.0, float("nan"), float("inf")])
 def test_a_hop_that_cannot_cut_is_refused_at_once(hop: float) -> None:
-    with pytest.raises(hexfeat.ConfigError, match="hop"):
-        _native.window_offsets(1000, 10, hop, 100.0)
+    t = np.linspace(0.0, 10.0, 1001)
+    rec = MultiChannelRecording([Sensor("imu", t, np.ones((t.size, 1)), ["x"])])
+    with pytest.raises(hexfeat.ConfigError, match="hop_s"):
+        cut_windows(rec, 0.1, hop_s=hop, rate_hz=100.0)
 
 
 def test_bad_sensors_are_clear_errors() -> None:

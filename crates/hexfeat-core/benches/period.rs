@@ -1,15 +1,17 @@
 //! Criterion benchmarks of the any-sensor path: Hoffmann's period features (docs/math.md
 //! §3) of one channel-period, of one BorealTC window (10 channels x 170 grid samples),
-//! and a BorealTC-like run end to end in the core (resampling two sensors onto the
-//! 100-Hz grid, cutting 1.7-s windows, the feature set's blocks over every window).
+//! and a BorealTC-like run end to end in the core by the window rule
+//! (`window_rule`: each 1.7-s window's channels interpolated at its own 100-Hz grid, the
+//! feature set's blocks over every window), beside resampling onto one common grid.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hexfeat_core::resample::{resample, window_offsets, SensorSamples};
+use hexfeat_core::resample::{resample, SensorSamples};
+use hexfeat_core::window_rule::{rule_windows, WindowRule};
 use hexfeat_core::{
-    channel_period_features, period_features_batch, Block, FeatureScratch, FeatureSetSpec,
-    PeriodScratch, Segment, N_PERIOD_FEATURES,
+    channel_period_features, feature_set_windows, period_features_batch, Block, FeatureSetSpec,
+    PeriodScratch, PhaseErrors, Segment, N_PERIOD_FEATURES,
 };
 
 /// A xorshift generator in [0, 1).
@@ -90,22 +92,25 @@ fn periods(c: &mut Criterion) {
         })
     });
 
-    let n_grid = grid.t.len();
-    let starts = window_offsets(n_grid, n, 1.7, 100.0).expect("offsets");
-    let segs: Vec<Segment> = starts
-        .iter()
-        .map(|&s| Segment {
-            start: s,
+    // The windows of the rule, stacked: window m is rows m*n .. (m+1)*n.
+    let rule = WindowRule::new(1.7, 1.7, 100.0).expect("a rule");
+    let windows = rule_windows(&sensors, &rule).expect("windows");
+    let segs: Vec<Segment> = (0..windows.starts.len())
+        .map(|m| Segment {
+            start: m * n,
             length: n,
         })
         .collect();
     let mut g = c.benchmark_group("borealtc run (60 s)");
     g.throughput(Throughput::Elements(segs.len() as u64));
-    g.bench_function("period_features_batch of the cut grid", |b| {
-        b.iter(|| black_box(period_features_batch(&grid.x, cols, 100.0, &segs)))
+    g.bench_function("period_features_batch of the cut windows", |b| {
+        b.iter(|| black_box(period_features_batch(&windows.x, cols, 100.0, &segs)))
     });
     g.bench_function("resample two sensors onto the grid", |b| {
         b.iter(|| black_box(resample(black_box(&sensors), 100.0)))
+    });
+    g.bench_function("rule_windows: every window's channels on its grid", |b| {
+        b.iter(|| black_box(rule_windows(black_box(&sensors), &rule)))
     });
     let spec = FeatureSetSpec::new(
         vec![Block::PeriodStats {
@@ -115,19 +120,14 @@ fn periods(c: &mut Criterion) {
         100.0,
     )
     .expect("a spec");
-    let mut fscratch = FeatureScratch::default();
-    let mut row = vec![0.0; spec.n_features()];
     g.bench_function(
-        "resample + cut + FeatureSetSpec::window_into each window",
+        "feature_set_windows: the window rule + the blocks of every window",
         |b| {
             b.iter(|| {
-                let grid = resample(black_box(&sensors), 100.0).expect("a grid");
-                let starts = window_offsets(grid.t.len(), n, 1.7, 100.0).expect("offsets");
-                for &s in &starts {
-                    spec.window_into(&grid.x[s * cols..(s + n) * cols], &mut fscratch, &mut row)
-                        .expect("features");
-                    black_box(&row);
-                }
+                black_box(
+                    feature_set_windows(&spec, black_box(&sensors), 1.7, 1.7, PhaseErrors::Raise)
+                        .expect("features"),
+                )
             })
         },
     );

@@ -119,22 +119,6 @@ pub fn grid_points_py(window_s: f64, rate_hz: f64) -> f64 {
     hexfeat_core::features::config::grid_points(window_s, rate_hz)
 }
 
-/// First grid samples of the windows of `n` samples every `hop_s` seconds on `n_grid`
-/// counted grid samples at `rate_hz` (the multi-channel window rule,
-/// `hexfeat_core::resample::window_offsets`).
-#[pyfunction(name = "window_offsets")]
-pub fn window_offsets_py<'py>(
-    py: Python<'py>,
-    n_grid: usize,
-    n: usize,
-    hop_s: f64,
-    rate_hz: f64,
-) -> BindResult<Bound<'py, PyArray1<i64>>> {
-    let k = hexfeat_core::resample::window_offsets(n_grid, n, hop_s, rate_hz)?;
-    let out: Vec<i64> = k.into_iter().map(|v| v as i64).collect();
-    Ok(out.into_pyarray(py))
-}
-
 /// The feature vectors of the windows `x[starts[i] : starts[i] + lengths[i]]` of a
 /// recording on the grid (`x` `(N, spec.n_channels)`, float64, C order) through the
 /// native blocks of `spec`: `(n_windows, spec.n_features)`, the windows in parallel with

@@ -34,7 +34,7 @@ mod _native {
     #[pymodule_export]
     use super::channel_blocks::{
         feature_set_segments_py, gravity_aligned_py, grid_points_py, phase_bin_block_py,
-        resample_sensors_py, spectrum_block_py, window_offsets_py,
+        resample_sensors_py, spectrum_block_py,
     };
     #[pymodule_export]
     use super::channel_stream::PyFeatureSetSpec;

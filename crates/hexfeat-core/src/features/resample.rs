@@ -1,14 +1,12 @@
-//! Several sensors at their own rates onto one grid, and the window rule of the
-//! multi-channel path (`hexfeat.features.channels` in Python, docs/architecture.md).
+//! Several sensors at their own rates onto one common grid (`_native.resample_sensors`,
+//! `MultiChannelRecording.resample`), and the span every sensor covers, which the
+//! window rule ([`crate::features::window_rule`]) starts from.
 //!
 //! - The **span** every sensor covers is `[t0, t1]`: `t0` the latest first timestamp,
 //!   `t1` the earliest last one. There is no extrapolation.
 //! - The **grid** is `t0 + k / rate` for `k = 0 ..` while `<= t1` ([`grid_size`]).
 //! - Every channel is interpolated onto it by PCHIP ([`crate::features::pchip`]); a sensor's
 //!   timestamps are located on the grid once and shared by its channels.
-//! - **Window** `m` of `n` grid samples starts on grid sample `round(m * hop * rate)`
-//!   (ties to even, as Python's `round`) and exists while it ends inside the grid
-//!   counted by [`grid_count`] ([`window_offsets`]).
 //!
 //! The grid is interpolated on offsets: with `(t_ref, frac)` of
 //! [`crate::features::window::window_origin`] (`t_ref` the whole seconds of `t0`), every sensor's
@@ -23,7 +21,7 @@ use rayon::prelude::*;
 
 use crate::error::{check_finite, Error, Result};
 use crate::features::pchip::{check_increasing, Hermite, Located};
-use crate::features::window::{window_origin, MAX_WINDOWS};
+use crate::features::window::window_origin;
 
 /// Most grid values (samples × channels) one resampling may produce (16 GB of `f64`).
 pub const MAX_GRID_VALUES: usize = 2_000_000_000;
@@ -133,56 +131,6 @@ pub fn grid_size(t0: f64, t1: f64, rate: f64) -> Result<usize> {
         n -= 1;
     }
     Ok(n)
-}
-
-/// Grid sample where window `m` starts: `round(m * hop * rate)`, ties to even.
-#[inline]
-pub fn window_offset(m: usize, hop: f64, rate: f64) -> usize {
-    (m as f64 * hop * rate).round_ties_even() as usize
-}
-
-/// First grid samples of the windows of `n` samples every `hop` seconds on a grid of
-/// `n_grid` counted samples ([`grid_count`]): window `m` while
-/// `window_offset(m) + n <= n_grid`. A hop giving more than [`MAX_WINDOWS`] windows is
-/// refused, as the servo path's.
-pub fn window_offsets(n_grid: usize, n: usize, hop: f64, rate: f64) -> Result<Vec<usize>> {
-    check_rate(rate)?;
-    if !(hop.is_finite() && hop > 0.0) {
-        return Err(Error::config(
-            "hop_s",
-            hop,
-            "must be a positive finite duration in seconds",
-        ));
-    }
-    if n < 2 {
-        return Err(Error::config(
-            "window_s",
-            n,
-            "a window needs at least 2 grid samples",
-        ));
-    }
-    if n > n_grid {
-        return Ok(Vec::new());
-    }
-    let estimate = ((n_grid - n) as f64 / (hop * rate)).floor();
-    if estimate.is_nan() || estimate >= MAX_WINDOWS as f64 {
-        return Err(Error::config(
-            "hop_s",
-            hop,
-            format!("gives more than {MAX_WINDOWS} windows over {n_grid} grid samples"),
-        ));
-    }
-    let mut out = Vec::with_capacity(estimate as usize + 2);
-    let mut m = 0usize;
-    loop {
-        let k = window_offset(m, hop, rate);
-        if k + n > n_grid || out.len() > MAX_WINDOWS {
-            break;
-        }
-        out.push(k);
-        m += 1;
-    }
-    Ok(out)
 }
 
 /// One channel (`column` of a sensor's row-major data, the sensor's times as `times`)
@@ -297,19 +245,6 @@ mod tests {
         assert_eq!(col(0), pchip(&ta, &a0, &g.t).unwrap());
         assert_eq!(col(1), pchip(&ta, &a1, &g.t).unwrap());
         assert_eq!(col(2), pchip(&tb, &db, &g.t).unwrap());
-    }
-
-    #[test]
-    fn the_window_rule_by_hand() {
-        // 10 counted samples, windows of 4 every 0.03 s at 100 Hz: starts 0, 3, 6
-        assert_eq!(window_offsets(10, 4, 0.03, 100.0).unwrap(), vec![0, 3, 6]);
-        // ties to even: m * 0.025 * 100 = 2.5 -> 2, 5.0, 7.5 -> 8
-        assert_eq!(window_offset(1, 0.025, 100.0), 2);
-        assert_eq!(window_offset(3, 0.025, 100.0), 8);
-        assert!(window_offsets(3, 4, 0.03, 100.0).unwrap().is_empty());
-        assert!(window_offsets(10, 4, 1e-300, 100.0).is_err());
-        assert!(window_offsets(10, 4, f64::NAN, 100.0).is_err());
-        assert!(window_offsets(10, 1, 0.03, 100.0).is_err());
     }
 
     #[test]
