@@ -16,7 +16,8 @@ issue 17's target is ``FeatureSet.transform`` within 1.3x of it.
 A second case times a window from the recordings themselves: ``cut_windows`` (its
 default, the window rule: both sensors PCHIP-interpolated at each window's 100-Hz grid,
 the windows stacked, in the core) and the transform, against SciPy's
-``PchipInterpolator`` at the same grid times and ``ref_period``. Target (issue 17):
+``PchipInterpolator`` at the same grid times and ``ref_period`` (``window_baseline.py``:
+the window rule in NumPy). Target (issue 17):
 <= 50 µs a window.
 """
 
@@ -27,12 +28,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from bench_meta import tag
-from scipy.interpolate import PchipInterpolator
 from test_period_features import ref_period
+from window_baseline import window_features_scipy
 
 from hexfeat import _native
 from hexfeat.evaluation.borealtc import RATE_HZ, BorealRun, default_feature_set, read_borealtc
-from hexfeat.features.channels import Segments, cut_windows, grid_origin
+from hexfeat.features.channels import Segments, cut_windows
 
 MINI = Path(__file__).resolve().parent.parent / "tests" / "data" / "borealtc-mini"
 CASE = "feature set: BorealTC 1.7-s window, 10 channels -> 190 period features"
@@ -107,22 +108,9 @@ def test_featureset_borealtc_kernels(benchmark, segments):
 
 
 def _cut_baseline(runs: list[BorealRun]) -> np.ndarray:
-    """SciPy PCHIP of every sensor onto the grid of ``cut_windows``, then ``ref_period``."""
-    rows = []
-    for r in runs:
-        seg = cut_windows(r.recording, 1.7, 1.7, RATE_HZ)  # the grid times and starts only
-        t_ref, _ = grid_origin(float(seg.t[0]))
-        grid = seg.t - t_ref
-        cols = [
-            PchipInterpolator(s.t - t_ref, s.data, axis=0, extrapolate=False)(grid)
-            for s in r.recording.sensors
-        ]
-        x = np.hstack(cols)
-        rows += [
-            ref_period(x[a : a + n], RATE_HZ)
-            for a, n in zip(seg.starts.tolist(), seg.lengths.tolist(), strict=True)
-        ]
-    return np.stack(rows)
+    """SciPy PCHIP of every sensor at each window's grid (the window rule in NumPy), then
+    ``ref_period`` (``window_baseline.py``)."""
+    return window_features_scipy([r.recording for r in runs], 1.7, 1.7, RATE_HZ)
 
 
 @pytest.mark.benchmark(group="featureset borealtc cut", min_rounds=10, warmup=True)
