@@ -229,7 +229,7 @@ def check_per_gait_models(binary: str) -> int:
         export_sklearn(GaussianNB().fit(w.X, w.y), w.names, fs, metadata=meta).save(other)
         cases = [
             ("an unknown gait code", ["--gait", "9", str(path), *sensors], "--gait: 9 is not"),
-            ("no --gait", [str(path), *sensors], "needs --gait CODE"),
+            ("no --gait", [str(path), *sensors], "--gait: a per-gait model needs"),
             ("--gait with another model", ["--gait", "1", str(other), *sensors], "only a per-gait"),
         ]
         for what, args, needle in cases:

@@ -68,7 +68,7 @@ def test_gait_argument_errors(per_gait, tmp_path: Path) -> None:
         hd.windows_frame(logs, model=model, reader=borealtc_reader)
     with pytest.raises(ModelError, match="gait: 7 is not one of the model's gait codes"):
         hd.windows_frame(logs, model=model, reader=borealtc_reader, gait=7)
-    with pytest.raises(ConfigError, match="gait: expected a gait code"):
+    with pytest.raises(ConfigError, match="gait: expected the gait code"):
         hd.windows_frame(logs, model=model, reader=borealtc_reader, gait=float("nan"))
     inner = model.models[0.0]
     with pytest.raises(ConfigError, match="gait: only a per-gait model"):

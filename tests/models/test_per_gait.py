@@ -16,8 +16,9 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 import hexfeat
-from hexfeat.errors import InputError, ModelError, ModelFormatError, NonFiniteError
+from hexfeat.errors import ConfigError, InputError, ModelError, ModelFormatError, NonFiniteError
 from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
+from hexfeat.models.per_gait import check_gait
 
 
 def _data(n: int = 240, seed: int = 0, labels: str = "str"):
@@ -159,3 +160,34 @@ def test_bad_input_is_a_clear_error(tmp_path: Path) -> None:
         hexfeat.load_model(path)
     with pytest.raises(ModelFormatError, match="hexfeat-per-gait"):
         hexfeat.GaussianNaiveBayes.from_json(text)
+
+
+def test_the_gait_rule_is_stated_once() -> None:
+    """``check_gait``, the gait rule of the streams, the fleet and the CLI (the core's
+    ``PerGait::check_gait`` / ``check_no_gait``): each case's error, named ``gait`` or,
+    on the command line, ``--gait`` with the same message."""
+    X, y, gaits = _data()
+    Xg, _ = with_gait(X, gaits)
+    model = GaitConditionedClassifier(GaussianNB()).fit(Xg, y).to_rust()
+    pooled = GaitConditionedClassifier(GaussianNB(), unknown_gait="pooled").fit(Xg, y).to_rust()
+    nb = hexfeat.GaussianNaiveBayes.from_sklearn(GaussianNB().fit(X, y))
+    assert check_gait(model, 1) == 1.0 and isinstance(check_gait(model, np.int64(2)), float)
+    assert check_gait(model._native, 0.0) == 0.0  # the native model as well
+    assert check_gait(pooled, 7.5) == 7.5  # a code no gait has: the pooled model answers
+    assert check_gait(nb, None) is None and check_gait(None, None) is None
+    cases = [
+        (model, None, ConfigError, r"gait: a per-gait model needs .*: pass gait=CODE .*0, 1, 2"),
+        (model, 9, ModelError, r"gait: 9 is not one of the model's gait codes \(0, 1, 2\)"),
+        (model, float("nan"), ConfigError, "gait: expected the gait code .* finite number"),
+        (model, "walk", ConfigError, "gait: expected the gait code .*'walk'"),
+        (model, True, ConfigError, "gait: expected the gait code .*True"),
+        (nb, 1, ConfigError, "gait: only a per-gait model takes a gait code; this model is a "),
+        (None, 1, ConfigError, "gait: only a per-gait model takes a gait code; no model"),
+    ]
+    for m, gait, error, message in cases:
+        with pytest.raises(error, match=f"^{message}") as plain:
+            check_gait(m, gait)
+        with pytest.raises(error) as option:
+            check_gait(m, gait, "--gait")
+        want = "--" + str(plain.value).replace("pass gait=CODE", "pass --gait CODE")
+        assert str(option.value) == want

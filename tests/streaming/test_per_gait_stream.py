@@ -16,10 +16,11 @@ from sklearn.svm import SVC
 
 import hexfeat
 from hexfeat import synthetic
-from hexfeat.errors import ConfigError, ModelError
+from hexfeat.errors import ConfigError, HexfeatError, ModelError
 from hexfeat.evaluation.borealtc import read_borealtc
 from hexfeat.evaluation.study import GaitConditionedClassifier, with_gait
 from hexfeat.features.channels import cut_windows
+from hexfeat.models.per_gait import check_gait
 
 BOREAL = Path(__file__).resolve().parents[1] / "data" / "borealtc-mini"
 
@@ -143,6 +144,13 @@ def test_gait_argument_errors(boreal):
     for bad in ("walk", float("nan"), True):
         with pytest.raises(ConfigError, match="gait: expected the gait code"):
             hexfeat.StreamingClassifier(model, sensors, gait=bad)
+    # the stream's errors are the one gait rule's (hexfeat.models.per_gait.check_gait)
+    for bad in (None, 9, float("nan"), "walk"):
+        with pytest.raises(HexfeatError) as stream_error:
+            hexfeat.StreamingClassifier(model, sensors, gait=bad)
+        with pytest.raises(HexfeatError) as rule_error:
+            check_gait(model, bad)
+        assert str(stream_error.value) == str(rule_error.value)
     inner = model.models[0.0]
     with pytest.raises(ConfigError, match="gait: only a per-gait model takes a gait code"):
         hexfeat.StreamingClassifier(inner, sensors, w.window_s, gait=0)

@@ -208,41 +208,15 @@ pub(crate) fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, Mode
     ))))
 }
 
-/// The classifier a stream runs for `model`: the model itself, or, for a per-gait
-/// model, its model for the one gait `gait` the recording is walked in
-/// ([`hexfeat_core::model::per_gait::PerGait::in_gait`]: the features alone, the gait
-/// code inserted). A per-gait model without `gait`, or `gait` with another model, is a
-/// configuration error naming `gait`.
+/// The classifier a stream runs for `model` in gait `gait`: the core's gait rule
+/// ([`AnyModel::for_gait`]: a per-gait model's model of that one gait, the features
+/// alone; a per-gait model without `gait`, or `gait` with another model, is an error
+/// naming `gait`).
 pub(crate) fn stream_classifier(
     model: AnyModel,
     gait: Option<f64>,
 ) -> BindResult<Box<dyn Classifier>> {
-    match (model, gait) {
-        (AnyModel::PerGait(pg), Some(code)) => Ok(Box::new(pg.in_gait(code)?)),
-        (AnyModel::PerGait(pg), None) => {
-            let codes: Vec<String> = pg
-                .gaits()
-                .map(|(c, _)| hexfeat_core::error::short(c))
-                .collect();
-            Err(BindError::Core(hexfeat_core::Error::Config {
-                field: "gait".into(),
-                value: "None".into(),
-                reason: format!(
-                    "a per-gait model streams the model of the one gait the robot walks: pass gait=CODE (the model's gait codes: {})",
-                    codes.join(", ")
-                ),
-            }))
-        }
-        (other, Some(code)) => Err(BindError::Core(hexfeat_core::Error::Config {
-            field: "gait".into(),
-            value: hexfeat_core::error::short(code),
-            reason: format!(
-                "only a per-gait model takes a gait code; this model's format is {:?}",
-                other.format()
-            ),
-        })),
-        (other, None) => Ok(Box::new(other)),
-    }
+    Ok(model.for_gait(gait)?)
 }
 
 /// A feature set over resolved channel indices (`FeatureSet.native_spec` builds it).

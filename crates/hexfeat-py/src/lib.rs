@@ -54,7 +54,7 @@ mod _native {
     #[pymodule_export]
     use super::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
     #[pymodule_export]
-    use super::per_gait::PyPerGaitModel;
+    use super::per_gait::{check_gait_py, PyPerGaitModel};
     #[pymodule_export]
     use super::period::{
         period_feature_names_py, period_features_batch_py, period_features_fast_py,

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use hexfeat_core::model::per_gait::{PerGait, Route};
+use hexfeat_core::model::per_gait::{check_no_gait, PerGait, Route};
 use hexfeat_core::SavedModel;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -138,4 +138,24 @@ model_pymethods! {
     ) -> BindResult<Option<RouteOut<'py>>> {
         self.pg.pooled().map(|r| route_to_py(py, r)).transpose()
     }
+}
+
+/// `_native.check_gait(model, gait)`: the core's gait rule
+/// (`hexfeat_core::model::per_gait`) for any object as a model — a native
+/// `PerGaitModel` needs the code of the gait a recording is walked in (one of its
+/// codes), anything else (named by its Python type; None: no model) takes none.
+/// Returns the code.
+#[pyfunction(name = "check_gait")]
+#[pyo3(signature = (model, gait))]
+pub fn check_gait_py(model: &Bound<'_, PyAny>, gait: Option<f64>) -> BindResult<Option<f64>> {
+    if let Ok(m) = model.cast::<PyPerGaitModel>() {
+        return Ok(Some(m.get().pg.check_gait(gait)?));
+    }
+    let name = if model.is_none() {
+        None
+    } else {
+        Some(format!("a {}", model.get_type().name()?))
+    };
+    check_no_gait(gait, name.as_deref())?;
+    Ok(None)
 }

@@ -37,7 +37,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
-use hexfeat_core::{AnyModel, Classifier, SavedModel, WindowExtractor};
+use hexfeat_core::{Classifier, SavedModel, WindowExtractor};
 
 const USAGE: &str = "usage: hexfeat-classify-csv [--gait CODE] MODEL.json [RECORDING.csv | - | NAME=SENSOR.csv...]\n  --gait CODE  the gait code the recording was walked in (a per-gait model only)";
 
@@ -227,26 +227,14 @@ fn gait_arg(args: &mut Vec<String>) -> Result<Option<f64>, String> {
 }
 
 /// The classifier of `model`: itself, or, for a per-gait model, its model for the
-/// recording's one gait `gait`.
+/// recording's one gait `gait` (the core's gait rule, `AnyModel::for_gait`; its errors
+/// name `gait`, here the option `--gait`).
 fn classifier(model: &SavedModel, gait: Option<f64>) -> Result<Box<dyn Classifier>, String> {
-    match (&model.model, gait) {
-        (AnyModel::PerGait(pg), Some(code)) => {
-            let one = pg.clone().in_gait(code).map_err(|e| format!("--{e}"))?;
-            Ok(Box::new(one))
-        }
-        (AnyModel::PerGait(pg), None) => {
-            let codes: Vec<String> = pg.gaits().map(|(c, _)| c.to_string()).collect();
-            Err(format!(
-                "a per-gait model needs --gait CODE, the gait the recording was walked in (the model's gait codes: {})",
-                codes.join(", ")
-            ))
-        }
-        (other, Some(_)) => Err(format!(
-            "--gait: only a per-gait model takes a gait code; this model's format is {:?}",
-            other.format()
-        )),
-        (other, None) => Ok(Box::new(other.clone())),
-    }
+    model
+        .model
+        .clone()
+        .for_gait(gait)
+        .map_err(|e| format!("--{e}").replace("pass gait=CODE", "pass --gait CODE"))
 }
 
 fn main() -> ExitCode {

@@ -36,12 +36,12 @@ from typing import Any
 
 import numpy as np
 
-from hexfeat.errors import InputError, ModelError
+from hexfeat.errors import InputError
 from hexfeat.features.channels import Sensor, read_sensor_csv, servo_recording
 from hexfeat.features.featureset import ServoError
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model
-from hexfeat.models.per_gait import PerGaitModel
+from hexfeat.models.per_gait import check_gait
 from hexfeat.streaming.servo import UNKNOWN, StreamResult
 from hexfeat.streaming.stream import MultiChannelStreamingClassifier, StreamingClassifier
 
@@ -296,29 +296,9 @@ def run(args: argparse.Namespace) -> int:
     extra: dict[str, Any] = {"fusion": fuse}
     if getattr(args, "no_unknown", False):
         extra["unknown"] = False
-    extra["gait"] = _gait_of(model, getattr(args, "gait", None))
-    try:
-        return _classify(args, model, logs, smoothing, extra)
-    except ModelError as exc:  # a gait code the model does not have: named as the option
-        if str(exc).startswith("gait: "):
-            raise ModelError(f"--{exc}") from None
-        raise
-
-
-def _gait_of(model: Any, gait: float | None) -> float | None:
-    """``--gait``: required for a per-gait model, refused with any other."""
-    if isinstance(model, PerGaitModel) and gait is None:
-        codes = ", ".join(f"{g:g}" for g in model.gaits)
-        raise InputError(
-            "--gait: a per-gait model classifies a recording walked in one gait; give its "
-            f"code with --gait CODE (the model's gait codes: {codes})"
-        )
-    if gait is not None and not isinstance(model, PerGaitModel):
-        raise InputError(
-            f"--gait: only a per-gait model takes a gait code; this model is a "
-            f"{type(model).__name__}"
-        )
-    return gait
+    # the gait rule (a per-gait model needs --gait, any other refuses it), named --gait
+    extra["gait"] = check_gait(model, getattr(args, "gait", None), "--gait")
+    return _classify(args, model, logs, smoothing, extra)
 
 
 def _classify(

@@ -14,7 +14,6 @@ from hexfeat.errors import ConfigError, HexfeatError, InputError, ModelError
 from hexfeat.features.featureset import FeatureSet, ServoError
 from hexfeat.features.servo import FeatureConfig
 from hexfeat.models.exported import load_model
-from hexfeat.models.per_gait import PerGaitModel
 
 Features = FeatureConfig | FeatureSet
 
@@ -92,30 +91,6 @@ def _model(model: Any) -> Any:
             "cannot make its features"
         )
     return model
-
-
-def _gait(gait: Any, model: Any) -> float | None:
-    """``gait``: required with a per-gait model (one of its codes), refused otherwise."""
-    if not isinstance(model, PerGaitModel):
-        if gait is not None:
-            raise ConfigError(f"gait: only a per-gait model takes a gait code, got {gait!r}")
-        return None
-    if gait is None:
-        codes = ", ".join(f"{g:g}" for g in model.gaits)
-        raise ConfigError(
-            "gait: a per-gait model needs the gait code the logs were walked in: pass "
-            f"gait=CODE (the model's gait codes: {codes})"
-        )
-    if (
-        isinstance(gait, bool)
-        or not isinstance(gait, (int, float, np.number))
-        or not math.isfinite(float(gait))
-    ):
-        raise ConfigError(f"gait: expected a gait code (a finite number), got {gait!r}")
-    if model.pooled is None and float(gait) not in model.gaits:
-        codes = ", ".join(f"{g:g}" for g in model.gaits)
-        raise ModelError(f"gait: {gait!r} is not one of the model's gait codes ({codes})")
-    return float(gait)
 
 
 def _score_kind(model: Any) -> str | None:

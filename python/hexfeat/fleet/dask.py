@@ -117,7 +117,6 @@ from hexfeat.features.servo import FeatureConfig, recording_features
 from hexfeat.fleet._checks import (
     Features,
     _config,
-    _gait,
     _hop,
     _labels_list,
     _log_list,
@@ -131,6 +130,7 @@ from hexfeat.fleet._checks import (
 )
 from hexfeat.io.recording import Recording, read_recording
 from hexfeat.models.exported import load_model as _load_model
+from hexfeat.models.per_gait import check_gait
 
 __all__ = [
     "MODEL_REBUILDS",
@@ -507,7 +507,7 @@ def _plan(logs: Any, config: Any, model: Any, client: Any, options: _Options) ->
     classes: tuple[Any, ...] = ()
     n_dec = 0
     kind = "decision"
-    gait = _gait(o.gait, m)
+    gait = check_gait(m, o.gait)  # the gait rule, stated once (hexfeat.models.per_gait)
     if m is not None:
         classes = tuple(np.asarray(m.classes_).tolist())
         kind = _score_kind(m) or kind

@@ -23,20 +23,21 @@ besides the gait column, the same for every gait's model. The file is the
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from numbers import Real
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from hexfeat import _native
-from hexfeat.errors import InputError, ModelError
+from hexfeat.errors import ConfigError, InputError, ModelError
 from hexfeat.features.channels import Segments
 from hexfeat.features.featureset import FeatureSet
 from hexfeat.features.servo import FeatureConfig
 from hexfeat.models.base import ExportedModel, wrap_native
 from hexfeat.models.exported import export_sklearn
 
-__all__ = ["PerGaitModel"]
+__all__ = ["PerGaitModel", "check_gait", "gait_code"]
 
 Label = int | str
 
@@ -180,3 +181,39 @@ class PerGaitModel(ExportedModel):
         """Labels of ``segments`` walked in gait ``gait``, their features computed with
         the model's own feature set."""
         return self.predict(self.with_gait(self.features(segments), gait))
+
+
+def gait_code(gait: Any, arg: str = "gait") -> float | None:
+    """``gait`` as the gait rule takes it: None, or a real number as a float (not a
+    bool; whether it is finite and one of a model's codes is the core's rule,
+    :func:`check_gait`). Anything else is a :class:`~hexfeat.ConfigError` naming
+    ``arg``."""
+    if gait is None:
+        return None
+    if isinstance(gait, (bool, np.bool_)) or not isinstance(gait, Real):
+        raise ConfigError(
+            f"{arg}: expected the gait code the recording is walked in, a finite number "
+            f"(got {gait!r})"
+        )
+    return float(gait)
+
+
+def check_gait(model: Any, gait: Any, arg: str = "gait") -> float | None:
+    """The gait rule of every front end (the streams' and the fleet's ``gait=``,
+    ``hexfeat classify --gait``, ``examples/classify-csv``), stated once in the core
+    (``hexfeat_core::model::per_gait``): a :class:`PerGaitModel` needs the code of the
+    gait the recording is walked in, finite and one of its :attr:`~PerGaitModel.gaits`
+    (unless it has a pooled model); any other model (or None) takes none. Returns the
+    code as a float, or None. A missing, non-numeric or non-finite code, or a code for
+    another model, is a :class:`~hexfeat.ConfigError`, a code the model does not have a
+    :class:`~hexfeat.ModelError`; both name ``arg`` (``"--gait"`` on the command line,
+    whose messages then say ``pass --gait CODE``)."""
+    code = gait_code(gait, arg)
+    target = model._native if isinstance(model, PerGaitModel) else model
+    try:
+        return _native.check_gait(target, code)
+    except (ConfigError, ModelError) as exc:
+        if arg == "gait":
+            raise
+        text = str(exc).removeprefix("gait")
+        raise type(exc)(arg + text.replace("pass gait=CODE", f"pass {arg} CODE")) from None

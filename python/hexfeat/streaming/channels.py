@@ -72,7 +72,8 @@ from hexfeat.errors import (
 )
 from hexfeat.features.channels import _name
 from hexfeat.features.featureset import FeatureSet
-from hexfeat.streaming.servo import _fusion, _gait, _native_model, _smoothing
+from hexfeat.models.per_gait import gait_code
+from hexfeat.streaming.servo import _fusion, _native_model, _smoothing
 
 __all__ = ["DEFAULT_MAX_ROWS", "SensorForm", "sensor_engine"]
 
@@ -199,6 +200,6 @@ def sensor_engine(
         int(max_rows),
         None if unknown is None else bool(unknown),
         _fusion(fusion, smoothing),
-        _gait(gait),
+        gait_code(gait),  # a number; the gait rule itself is the core's (per_gait.rs)
     )
     return SensorForm(engine, np.asarray(model.classes_), channels_of, channels, rate)

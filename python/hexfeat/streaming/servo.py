@@ -15,9 +15,7 @@ outcomes are in ``docs/streaming.md``)::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -25,6 +23,7 @@ import numpy.typing as npt
 
 from hexfeat import _native
 from hexfeat.errors import ConfigError, ModelError
+from hexfeat.models.per_gait import gait_code
 
 __all__ = ["UNKNOWN", "StreamResult", "servo_engine"]
 
@@ -82,21 +81,6 @@ def _native_model(model: Any) -> Any:
         f"model: expected an exported hexfeat model (hexfeat.LinearOvoSvm, KernelOvoSvm, "
         f"GaussianNaiveBayes or hexfeat.load_model(path)), got {type(model).__name__}"
     )
-
-
-def _gait(gait: Any) -> float | None:
-    """``gait=`` of a stream: ``None`` or a gait code (a finite real number)."""
-    if gait is None:
-        return None
-    if (
-        isinstance(gait, (bool, np.bool_))
-        or not isinstance(gait, Real)
-        or not math.isfinite(float(gait))
-    ):
-        raise ConfigError(
-            f"gait: expected the gait code the robot walks (a finite number), got {gait!r}"
-        )
-    return float(gait)
 
 
 def _smoothing(smoothing: Any) -> tuple[str | None, int | None]:
@@ -208,6 +192,6 @@ def servo_engine(
         max_rows,
         None if unknown is None else bool(unknown),
         _fusion(fusion, smoothing),
-        _gait(gait),
+        gait_code(gait),  # a number; the gait rule itself is the core's (per_gait.rs)
     )
     return engine, np.asarray(native_model.classes)

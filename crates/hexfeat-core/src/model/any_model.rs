@@ -33,7 +33,7 @@ use crate::model::payloads::{
     description, payload, BoostingPayload, Description, GaitPayload, KernelPayload,
     LogisticPayload, NaiveBayesPayload, PerGaitPayload, RoutePayload,
 };
-use crate::model::per_gait::{GaitModel, PerGait, Route};
+use crate::model::per_gait::{check_no_gait, GaitModel, PerGait, Route};
 use crate::model::svm::LinearOvoSvm;
 
 /// One of the exported classifiers.
@@ -58,6 +58,30 @@ impl AnyModel {
             AnyModel::Logistic(_) => LOGISTIC_FORMAT,
             AnyModel::Boosting(_) => BOOSTING_FORMAT,
             AnyModel::PerGait(_) => PER_GAIT_FORMAT,
+        }
+    }
+
+    /// The gait rule of every front end ([`crate::model::per_gait::PerGait::check_gait`],
+    /// [`crate::model::per_gait::check_no_gait`]): a per-gait model needs the code of
+    /// the gait a recording is walked in, any other model takes none. Returns the code.
+    pub fn check_gait(&self, gait: Option<f64>) -> Result<Option<f64>> {
+        match self {
+            AnyModel::PerGait(pg) => pg.check_gait(gait).map(Some),
+            other => {
+                let name = format!("a {:?} model", other.format());
+                check_no_gait(gait, Some(&name)).map(|()| None)
+            }
+        }
+    }
+
+    /// The classifier of a recording walked in gait `gait` (checked by
+    /// [`AnyModel::check_gait`]): the model itself, or a per-gait model's model for that
+    /// one gait (rows of the features alone, the gait code inserted).
+    pub fn for_gait(self, gait: Option<f64>) -> Result<Box<dyn Classifier>> {
+        let code = self.check_gait(gait)?;
+        match (self, code) {
+            (AnyModel::PerGait(pg), Some(code)) => Ok(Box::new(pg.in_gait(code)?)),
+            (other, _) => Ok(Box::new(other)),
         }
     }
 

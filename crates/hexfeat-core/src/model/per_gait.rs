@@ -307,16 +307,50 @@ impl<M: GaitModel> PerGait<M> {
     }
 }
 
+/// The gait rule of every front end — the streams' and the fleet's `gait=`, `hexfeat
+/// classify --gait`, `examples/classify-csv --gait` — for a model that is not per-gait
+/// ([`PerGait::check_gait`] is the per-gait half): it takes no gait code. `model`
+/// names it for the message (`a "hexfeat-gaussian-nb" model`; None: no model given).
+/// A code is a `Config` error naming `gait`; front ends that spell the argument
+/// otherwise (`--gait`) put their spelling before the message.
+pub fn check_no_gait(gait: Option<f64>, model: Option<&str>) -> Result<()> {
+    match gait {
+        None => Ok(()),
+        Some(code) => Err(Error::config(
+            "gait",
+            crate::error::short(code),
+            match model {
+                Some(m) => format!("only a per-gait model takes a gait code; this model is {m}"),
+                None => "only a per-gait model takes a gait code; no model is given".into(),
+            },
+        )),
+    }
+}
+
 impl<M: GaitModel> PerGait<M> {
-    /// The model for rows all walked in gait `code` (a recording of one gait): rows of
-    /// the features alone, the gait column inserted before routing. An error naming
-    /// `gait` unless `code` is one of the gait codes (or the model has a pooled
-    /// route).
-    pub fn in_gait(self, code: f64) -> Result<InGait<M>> {
-        if !code.is_finite() {
-            return Err(Error::model(
+    /// The gait rule of every front end for a per-gait model ([`check_no_gait`] is the
+    /// other half): a recording is walked in one gait, whose code `gait` is needed,
+    /// finite, and one of the model's gait codes unless the model has a pooled route.
+    /// A missing or non-finite code is a `Config` error naming `gait` (the message says
+    /// `pass gait=CODE` and lists the codes), a code the model does not have a `Model`
+    /// error naming `gait`. Returns the code.
+    pub fn check_gait(&self, gait: Option<f64>) -> Result<f64> {
+        let Some(code) = gait else {
+            return Err(Error::config(
                 "gait",
-                format!("expected a finite gait code, got {code}"),
+                "no code",
+                format!(
+                    "a per-gait model needs the code of the gait the recording is walked in: \
+                     pass gait=CODE (the model's gait codes: {})",
+                    codes_text(&self.codes)
+                ),
+            ));
+        };
+        if !code.is_finite() {
+            return Err(Error::config(
+                "gait",
+                code,
+                "expected the gait code the recording is walked in, a finite number",
             ));
         }
         if self.pooled.is_none() && !self.codes.contains(&code) {
@@ -329,6 +363,14 @@ impl<M: GaitModel> PerGait<M> {
                 ),
             ));
         }
+        Ok(code)
+    }
+
+    /// The model for rows all walked in gait `code` (a recording of one gait): rows of
+    /// the features alone, the gait column inserted before routing. The code is checked
+    /// by [`PerGait::check_gait`].
+    pub fn in_gait(self, code: f64) -> Result<InGait<M>> {
+        let code = self.check_gait(Some(code))?;
         Ok(InGait { model: self, code })
     }
 }
@@ -546,6 +588,40 @@ mod tests {
         let e = m.clone().in_gait(7.0).unwrap_err();
         assert!(e.to_string().starts_with("gait: 7 is not one of"), "{e}");
         assert!(m.in_gait(f64::NAN).is_err());
+    }
+
+    #[test]
+    fn the_gait_rule_names_gait() {
+        let m = model();
+        assert_eq!(m.check_gait(Some(1.0)).unwrap(), 1.0);
+        let e = m.check_gait(None).unwrap_err();
+        assert!(matches!(e, Error::Config { .. }), "{e:?}");
+        let text = e.to_string();
+        assert!(text.starts_with("gait: a per-gait model needs"), "{text}");
+        assert!(
+            text.contains("pass gait=CODE (the model's gait codes: 0, 1, 2)"),
+            "{text}"
+        );
+        let e = m.check_gait(Some(f64::INFINITY)).unwrap_err();
+        assert!(matches!(e, Error::Config { .. }), "{e:?}");
+        assert!(
+            e.to_string().starts_with("gait: expected the gait code"),
+            "{e}"
+        );
+        let e = m.check_gait(Some(2.5)).unwrap_err();
+        assert!(matches!(e, Error::Model { .. }), "{e:?}");
+        assert!(e.to_string().starts_with("gait: 2.5 is not one of"), "{e}");
+        check_no_gait(None, Some("a NB")).unwrap();
+        check_no_gait(None, None).unwrap();
+        let e = check_no_gait(Some(1.0), Some("a NB")).unwrap_err();
+        assert!(matches!(e, Error::Config { .. }), "{e:?}");
+        assert!(
+            e.to_string()
+                .starts_with("gait: only a per-gait model takes a gait code; this model is a NB"),
+            "{e}"
+        );
+        let e = check_no_gait(Some(1.0), None).unwrap_err();
+        assert!(e.to_string().contains("no model is given"), "{e}");
     }
 
     #[test]
