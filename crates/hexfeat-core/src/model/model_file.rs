@@ -48,8 +48,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::features::config::FeatureConfig;
 use crate::features::layout::Layout;
-use crate::model::classifier::{Label, Scaler};
-use crate::model::extras::{CalibrationPayload, ModelExtras, NoveltyPayload};
+use crate::model::extras::ModelExtras;
+use crate::model::payloads::predictor_payload;
 use crate::model::svm::LinearOvoSvm;
 
 /// The `format` string of a linear SVM model file.
@@ -83,24 +83,14 @@ const BOM: &[u8] = b"\xEF\xBB\xBF";
 /// Bytes read before the rest, so that a file that is not JSON is refused early.
 const HEAD_BYTES: u64 = 4096;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Payload {
-    classes: Vec<Label>,
-    config: Option<FeatureConfig>,
-    feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    feature_set: Option<serde_json::Value>,
-    scaler: Option<Scaler>,
-    pairs: Vec<[usize; 2]>,
-    coef: Vec<Vec<f64>>,
-    intercept: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    novelty: Option<NoveltyPayload>,
-    metadata: BTreeMap<String, String>,
-}
+predictor_payload!(
+    /// `"hexfeat-linear-ovo-svm"` (the fields every predictor's file holds, and its own).
+    Payload {
+        pairs: Vec<[usize; 2]>,
+        coef: Vec<Vec<f64>>,
+        intercept: Vec<f64>,
+    }
+);
 
 /// The two fields read first, to name a wrong format or version before the rest is
 /// parsed (the other fields are skipped without being stored).
@@ -512,6 +502,7 @@ impl ModelFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::classifier::{Label, Scaler};
 
     fn small() -> ModelFile {
         let svm = LinearOvoSvm::new(

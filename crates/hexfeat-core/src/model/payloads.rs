@@ -1,6 +1,7 @@
 //! The payloads of the model files of one predictor each (the kernel SVM, naive Bayes,
-//! logistic regression, boosted trees; the linear SVM's is in [`crate::model::model_file`]),
-//! and what every payload holds besides its predictor ([`Description`]).
+//! logistic regression, boosted trees; the linear SVM's, of the same macro, is in
+//! [`crate::model::model_file`]), and what every payload holds besides its predictor
+//! ([`Description`]).
 
 use std::collections::BTreeMap;
 
@@ -8,85 +9,76 @@ use serde::{Deserialize, Serialize};
 
 use crate::features::config::FeatureConfig;
 use crate::model::boosting::TreePayload;
-use crate::model::classifier::{Label, Scaler};
+use crate::model::classifier::Label;
 use crate::model::extras::{CalibrationPayload, NoveltyPayload};
 use crate::model::kernel_svm::Kernel;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct KernelPayload {
-    pub(crate) classes: Vec<Label>,
-    pub(crate) config: Option<FeatureConfig>,
-    pub(crate) feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) feature_set: Option<serde_json::Value>,
-    pub(crate) scaler: Option<Scaler>,
-    pub(crate) kernel: Kernel,
-    pub(crate) n_support: Vec<usize>,
-    pub(crate) support_vectors: Vec<Vec<f64>>,
-    pub(crate) dual_coef: Vec<Vec<f64>>,
-    pub(crate) intercept: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) novelty: Option<NoveltyPayload>,
-    pub(crate) metadata: BTreeMap<String, String>,
+/// A predictor's payload struct: the fields every such file holds (`classes`, `config`,
+/// `feature_names`, `feature_set`, `scaler`), the predictor's own, then the extras
+/// (`calibration`, `novelty`) and `metadata` — in this order, the order of the file's
+/// keys. A macro rather than `#[serde(flatten)]` of a common struct: serde does not
+/// support `deny_unknown_fields` with `flatten` (an unknown key would pass, or be named
+/// without the expected ones, serde-rs/serde#1957), and the errors that name a file's
+/// fields come from it.
+macro_rules! predictor_payload {
+    ($(#[$doc:meta])* $name:ident { $($field:ident: $ty:ty),* $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub(crate) struct $name {
+            pub(crate) classes: Vec<$crate::model::classifier::Label>,
+            pub(crate) config: Option<$crate::features::config::FeatureConfig>,
+            pub(crate) feature_names: Vec<String>,
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub(crate) feature_set: Option<::serde_json::Value>,
+            pub(crate) scaler: Option<$crate::model::classifier::Scaler>,
+            $(pub(crate) $field: $ty,)*
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub(crate) calibration: Option<$crate::model::extras::CalibrationPayload>,
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub(crate) novelty: Option<$crate::model::extras::NoveltyPayload>,
+            pub(crate) metadata: ::std::collections::BTreeMap<String, String>,
+        }
+    };
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct NaiveBayesPayload {
-    pub(crate) classes: Vec<Label>,
-    pub(crate) config: Option<FeatureConfig>,
-    pub(crate) feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) feature_set: Option<serde_json::Value>,
-    pub(crate) scaler: Option<Scaler>,
-    pub(crate) theta: Vec<Vec<f64>>,
-    pub(crate) var: Vec<Vec<f64>>,
-    pub(crate) class_prior: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) novelty: Option<NoveltyPayload>,
-    pub(crate) metadata: BTreeMap<String, String>,
-}
+pub(crate) use predictor_payload;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct LogisticPayload {
-    pub(crate) classes: Vec<Label>,
-    pub(crate) config: Option<FeatureConfig>,
-    pub(crate) feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) feature_set: Option<serde_json::Value>,
-    pub(crate) scaler: Option<Scaler>,
-    pub(crate) coef: Vec<Vec<f64>>,
-    pub(crate) intercept: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) novelty: Option<NoveltyPayload>,
-    pub(crate) metadata: BTreeMap<String, String>,
-}
+predictor_payload!(
+    /// `"hexfeat-kernel-ovo-svm"`.
+    KernelPayload {
+        kernel: Kernel,
+        n_support: Vec<usize>,
+        support_vectors: Vec<Vec<f64>>,
+        dual_coef: Vec<Vec<f64>>,
+        intercept: Vec<f64>,
+    }
+);
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct BoostingPayload {
-    pub(crate) classes: Vec<Label>,
-    pub(crate) config: Option<FeatureConfig>,
-    pub(crate) feature_names: Vec<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) feature_set: Option<serde_json::Value>,
-    pub(crate) scaler: Option<Scaler>,
-    pub(crate) baseline: Vec<f64>,
-    pub(crate) trees: Vec<TreePayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) calibration: Option<CalibrationPayload>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub(crate) novelty: Option<NoveltyPayload>,
-    pub(crate) metadata: BTreeMap<String, String>,
-}
+predictor_payload!(
+    /// `"hexfeat-gaussian-nb"`.
+    NaiveBayesPayload {
+        theta: Vec<Vec<f64>>,
+        var: Vec<Vec<f64>>,
+        class_prior: Vec<f64>,
+    }
+);
+
+predictor_payload!(
+    /// `"hexfeat-logistic-regression"`.
+    LogisticPayload {
+        coef: Vec<Vec<f64>>,
+        intercept: Vec<f64>,
+    }
+);
+
+predictor_payload!(
+    /// `"hexfeat-gradient-boosting"`.
+    BoostingPayload {
+        baseline: Vec<f64>,
+        trees: Vec<TreePayload>,
+    }
+);
 
 /// What every format's file holds besides its predictor.
 pub(crate) struct Description {

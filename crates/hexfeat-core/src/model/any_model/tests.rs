@@ -126,6 +126,51 @@ fn every_format_round_trips_exactly() {
 }
 
 #[test]
+fn predictor_payloads_keep_their_key_order_and_name_unknown_fields() {
+    use crate::model::model_file::write_document;
+    let lin = LinearOvoSvm::new(
+        vec![Label::Int(0), Label::Int(1)],
+        1,
+        vec![0.5],
+        vec![0.1],
+        None,
+    )
+    .unwrap();
+    let lin = ModelFile::new(lin, None, vec!["x".into()], BTreeMap::new()).unwrap();
+    let files = [
+        (lin.to_json().unwrap(), FORMAT, "pairs"),
+        (kernel().to_json().unwrap(), KERNEL_FORMAT, "kernel"),
+        (bayes().to_json().unwrap(), NAIVE_BAYES_FORMAT, "theta"),
+        (boosting().to_json().unwrap(), BOOSTING_FORMAT, "baseline"),
+    ];
+    for (text, format, own) in files {
+        // the common fields, the predictor's own, then the extras and metadata
+        let at = |key: &str| text.find(&format!("\"{key}\":")).unwrap_or(usize::MAX);
+        let order = [
+            "classes",
+            "config",
+            "feature_names",
+            "scaler",
+            own,
+            "metadata",
+        ];
+        assert!(
+            order.windows(2).all(|w| at(w[0]) < at(w[1])),
+            "{format}: {text}"
+        );
+        let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        doc["model"]["bogus"] = serde_json::json!(1);
+        let bad = write_document(format, &doc["model"]).unwrap();
+        let e = SavedModel::from_json(&bad, "f").unwrap_err().to_string();
+        assert!(
+            e.contains("unknown field `bogus`, expected one of"),
+            "{format}: {e}"
+        );
+        assert!(e.contains(&format!("`{own}`")), "{format}: {e}");
+    }
+}
+
+#[test]
 fn edited_and_inconsistent_files_are_errors() {
     let text = kernel().to_json().unwrap();
     let e = SavedModel::from_json(&text.replacen("0.3", "0.4", 1), "f").unwrap_err();
