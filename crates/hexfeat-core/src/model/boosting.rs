@@ -366,17 +366,7 @@ impl GradientBoosting {
     }
 
     fn rows(&self, x: &[f64]) -> Result<usize> {
-        if !x.len().is_multiple_of(self.n_features) {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the model expects {} features per row; {} values do not make whole rows",
-                    self.n_features,
-                    x.len()
-                ),
-            ));
-        }
-        Ok(x.len() / self.n_features)
+        crate::model::validate::whole_rows(x, self.n_features)
     }
 
     fn raw_one(&self, x: &[f64], z: &mut [f64], out: &mut [f64]) {

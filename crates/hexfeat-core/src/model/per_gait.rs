@@ -10,7 +10,7 @@
 use crate::error::{Error, Refusal, Result};
 use crate::model::classifier::{Classifier, Label};
 use crate::model::naive_bayes::first_max;
-use crate::model::validate::{check_classes, check_rows};
+use crate::model::validate::{check_classes, check_rows, whole_rows};
 
 /// A gait's model as the router needs it: a classifier that may give class
 /// probabilities (its own or a calibration map's).
@@ -387,17 +387,9 @@ impl<M: GaitModel> InGait<M> {
     /// `x` (rows of the features) with the gait code inserted at the gait column.
     fn with_gait(&self, x: &[f64]) -> Result<Vec<f64>> {
         let f = self.model.n_features;
-        if f == 0 || !x.len().is_multiple_of(f) {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the model expects {f} features per row; {} values do not make whole rows",
-                    x.len()
-                ),
-            ));
-        }
+        let rows = whole_rows(x, f)?;
         let col = self.model.gait_column;
-        let mut out = Vec::with_capacity(x.len() / f * (f + 1));
+        let mut out = Vec::with_capacity(rows * (f + 1));
         for row in x.chunks_exact(f) {
             out.extend_from_slice(&row[..col]);
             out.push(self.code);

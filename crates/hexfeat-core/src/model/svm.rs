@@ -237,21 +237,11 @@ impl LinearOvoSvm {
     }
 
     fn check_rows(&self, x: &[f64]) -> Result<usize> {
-        if !x.len().is_multiple_of(self.n_features) {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the model expects {} features per row; {} values do not make whole rows",
-                    self.n_features,
-                    x.len()
-                ),
-            ));
-        }
         // No pass over `x` for finiteness here: a NaN or infinity in a row makes every
         // decision of that row non-finite (NaN * 0 is NaN), so the check runs only when
         // a decision is not finite (`decision_function`), and batch prediction reads `X`
         // once.
-        Ok(x.len() / self.n_features)
+        crate::model::validate::whole_rows(x, self.n_features)
     }
 
     /// Decisions of one feature vector as scikit-learn computes them, z-scoring first:

@@ -105,9 +105,10 @@ pub(crate) fn check_width(n_features: usize, got: usize) -> Result<()> {
     Ok(())
 }
 
-/// The number of rows of row-major `x` of `n_features` columns, checked finite.
-pub(crate) fn check_rows(x: &[f64], n_features: usize) -> Result<usize> {
-    if !x.len().is_multiple_of(n_features) {
+/// The number of rows of row-major `x` of `n_features` columns: a `Model` error naming
+/// `X` unless its values make whole rows (the one statement of the rule).
+pub(crate) fn whole_rows(x: &[f64], n_features: usize) -> Result<usize> {
+    if n_features == 0 || !x.len().is_multiple_of(n_features) {
         return Err(Error::model(
             "X",
             format!(
@@ -116,6 +117,13 @@ pub(crate) fn check_rows(x: &[f64], n_features: usize) -> Result<usize> {
             ),
         ));
     }
-    check_finite("X", x)?;
     Ok(x.len() / n_features)
+}
+
+/// The number of rows of row-major `x` of `n_features` columns ([`whole_rows`]), checked
+/// finite.
+pub(crate) fn check_rows(x: &[f64], n_features: usize) -> Result<usize> {
+    let rows = whole_rows(x, n_features)?;
+    check_finite("X", x)?;
+    Ok(rows)
 }
