@@ -24,6 +24,7 @@ __all__ = [
     "LogisticRegression",
     "PerGaitModel",
     "__version__",
+    "check_gait",
     "feature_set_segments",
     "feature_set_windows",
     "gait_phase",
@@ -48,7 +49,6 @@ __all__ = [
     "spectrum_block",
     "window_error",
     "window_features",
-    "window_offsets",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -513,7 +513,7 @@ def spectrum_block(x: _F64, fs: float, n_bins: int) -> _F64: ...
 def gravity_aligned(x: _F64, channels: list[int]) -> _F64: ...
 def resample_sensors(times: list[_F64], data: list[_F64], rate_hz: float) -> tuple[_F64, _F64]: ...
 def grid_points(window_s: float, rate_hz: float) -> float: ...
-def window_offsets(n_grid: int, n: int, hop_s: float, rate_hz: float) -> npt.NDArray[np.int64]: ...
+def check_gait(model: object, gait: float | None) -> float | None: ...
 def rule_windows(
     times: list[_F64], data: list[_F64], window_s: float, hop_s: float, rate_hz: float
 ) -> tuple[_F64, _F64, _F64]: ...

@@ -34,7 +34,7 @@ mod _native {
     #[pymodule_export]
     use super::channel_blocks::{
         feature_set_segments_py, gravity_aligned_py, grid_points_py, phase_bin_block_py,
-        resample_sensors_py, spectrum_block_py, window_offsets_py,
+        resample_sensors_py, spectrum_block_py,
     };
     #[pymodule_export]
     use super::channel_stream::PyFeatureSetSpec;
@@ -54,7 +54,7 @@ mod _native {
     #[pymodule_export]
     use super::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
     #[pymodule_export]
-    use super::per_gait::PyPerGaitModel;
+    use super::per_gait::{check_gait_py, PyPerGaitModel};
     #[pymodule_export]
     use super::period::{
         period_feature_names_py, period_features_batch_py, period_features_fast_py,
