@@ -100,10 +100,10 @@ def test_a_calibrated_svm_equals_the_sklearn_pipeline(n_classes, make, tmp_path)
 
 @pytest.mark.parametrize("n_classes", [2, 4])
 def test_the_temperature_map_is_a_log_loss_minimum_of_sklearn_scores(n_classes):
-    """The default map of an SVM: softmax of the per-class sums of the one-vs-one
+    """The decision-sum temperature of an SVM: softmax of the per-class sums of the one-vs-one
     decisions over one temperature, the minimum of the out-of-run log-loss."""
     X, y, groups = data(n_classes, seed=3)
-    m = hexfeat.calibrate(paper_svm(), X, y, groups)
+    m = hexfeat.calibrate(paper_svm(), X, y, groups, method="temperature")
     coef = np.array(json.loads(m.to_json())["model"]["calibration"]["coef"])
     pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
     M = np.zeros((n_classes, len(pairs)))

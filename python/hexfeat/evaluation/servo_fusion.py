@@ -14,9 +14,10 @@ for each held-out location ``L`` (the outer fold),
    folds, no location split) gives out-of-location decisions of every training window;
 3. a temperature map gets the ``T`` minimising the log-loss of those inner decisions:
    ``p = softmax(v / T)``, ``v`` the one-vs-one votes of each class (``evidence="votes"``,
-   the default: its argmax is the SVM's own prediction, ties to the first class as
-   libsvm), or ``p = softmax(M d / T)``, ``M d`` the per-class sums of the decisions
-   (``"sums"``, the map of :func:`hexfeat.calibrate`, docs/math.md §7; its argmax is
+   the default, the file's ``"votes"`` map that :func:`hexfeat.calibrate` fits for an
+   SVM: its argmax is the SVM's own prediction, ties to the first class as libsvm), or
+   ``p = softmax(M d / T)``, ``M d`` the per-class sums of the decisions (``"sums"``,
+   ``hexfeat.calibrate(..., method="temperature")``, docs/math.md §7; its argmax is
    not the vote's, and on the tuning seed 2013 it is right on 72 % of the windows
    where the vote is on 89 %, docs/simulator.md);
 4. the filter's ``(switch_prob, temperature)`` is the candidate of
@@ -47,7 +48,7 @@ from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
 from hexfeat.evaluation.folds import CVPredictions, cross_validate_predictions, cv_splits
 from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.evaluation.grouped import FUSION_GRID
-from hexfeat.models.extras import _class_sums, _temperature
+from hexfeat.models.extras import _class_sums, _temperature, ovo_votes
 
 __all__ = ["EVIDENCE", "FusedLOLO", "choose_fusion", "fused_summary", "nested_fused_lolo"]
 
@@ -58,22 +59,12 @@ EVIDENCE: tuple[str, ...] = ("votes", "sums")
 
 
 def _evidence(d: Array, n_classes: int, kind: str) -> Array:
-    """The per-class evidence ``(n, K)`` of one-vs-one decisions ``d``: the votes (a
-    pair ``(i, j)`` votes ``i`` if its decision is > 0, else ``j``; two classes: the
-    second if > 0) or the sums ``M d``."""
+    """The per-class evidence ``(n, K)`` of one-vs-one decisions ``d``: the votes
+    (:func:`hexfeat.models.extras.ovo_votes`, the file's ``"votes"`` map) or the sums
+    ``M d``."""
     if kind == "sums":
         return np.asarray(d @ _class_sums(n_classes, d.shape[1], False).T, dtype=np.float64)
-    v = np.zeros((d.shape[0], n_classes))
-    if n_classes == 2:
-        v[:, 1] = d[:, 0] > 0
-        v[:, 0] = 1.0 - v[:, 1]
-        return v
-    pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
-    for p, (i, j) in enumerate(pairs):
-        win = d[:, p] > 0
-        v[:, i] += win
-        v[:, j] += ~win
-    return v
+    return ovo_votes(d, n_classes)
 
 
 def _softmax(u: Array) -> Array:

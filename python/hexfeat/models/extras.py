@@ -47,6 +47,7 @@ __all__ = [
     "fit_calibration",
     "log_odds_gap",
     "model_scores",
+    "ovo_votes",
     "temperature_of",
     "with_novelty",
 ]
@@ -83,7 +84,7 @@ def _names(X: Array) -> list[str]:
 
 
 #: The calibration maps :func:`fit_calibration` fits.
-CALIBRATIONS = ("temperature", "logistic", "top_label", "top_label_novelty")
+CALIBRATIONS = ("temperature", "votes", "logistic", "top_label", "top_label_novelty")
 
 #: The floor of a probability before its logarithm in a ``"temperature"`` calibration
 #: of a model's own probabilities (the Rust core's ``LOG_FLOOR``, the same value).
@@ -104,6 +105,28 @@ def _class_sums(n_classes: int, n_scores: int, proba: bool) -> Array:
         M[i, p] += 1.0
         M[j, p] -= 1.0
     return M
+
+
+def ovo_votes(d: Any, n_classes: int) -> Array:
+    """The one-vs-one votes ``(n, C)`` of an SVM's decisions ``d`` ``(n, n_pairs)``
+    (scikit-learn's ``decision_function`` layout, pairs ``(i, j)``, ``i < j``, in
+    lexicographic order): pair ``(i, j)`` votes ``i`` when its decision is ``> 0``, else
+    ``j``; two classes (one decision): class 1 when ``d >= 0`` (LIBSVM's rule, the Rust
+    core's ``ovo_vote``). The first maximum of a row is the SVM's prediction."""
+    D = as_f64("d", d, 2)
+    v = np.zeros((len(D), n_classes))
+    if n_classes == 2:
+        v[:, 1] = D[:, 0] >= 0
+        v[:, 0] = 1.0 - v[:, 1]
+        return v
+    pairs = [(i, j) for i in range(n_classes) for j in range(i + 1, n_classes)]
+    if D.shape[1] != len(pairs):
+        raise ShapeError(f"d: expected {len(pairs)} decisions a row, got {D.shape[1]}")
+    for p, (i, j) in enumerate(pairs):
+        win = D[:, p] > 0
+        v[:, i] += win
+        v[:, j] += ~win
+    return v
 
 
 def _temperature(S: Array, y_idx: npt.NDArray[np.int64], M: Array) -> float:
@@ -189,11 +212,17 @@ def fit_calibration(
     with ``min(n_splits, n_groups)`` folds; every fold's training runs must hold every
     class):
 
-    - ``"temperature"`` (the default): one temperature ``T`` minimising the out-of-run
-      log-loss. For an SVM ``p = softmax(M d / T)``, ``M d`` the per-class sums of the
-      one-vs-one decisions in favour of each class (stored as the logistic map
-      ``A = M / T``); for a model with probabilities ``q`` of its own (naive Bayes,
-      logistic regression, boosted trees) ``p = softmax(log q / T)`` (the file's
+    - ``"votes"`` (the default for an SVM): ``p = softmax(v / T)``, ``v`` the
+      one-vs-one votes of each class (:func:`ovo_votes`), one temperature ``T``
+      minimising the out-of-run log-loss. Its argmax is the SVM's prediction;
+    - ``"temperature"`` (the default for a model with probabilities): one temperature
+      ``T`` minimising the out-of-run log-loss. For an SVM ``p = softmax(M d / T)``,
+      ``M d`` the per-class sums of the one-vs-one decisions in favour of each class
+      (stored as the logistic map ``A = M / T``; its argmax can differ from the SVM's
+      vote: on the simulator's seed 2013, leave-one-location-out, it is right on 72 %
+      of windows against the vote's 89 %, docs/simulator.md); for a model with
+      probabilities ``q`` of its own (naive Bayes, logistic regression, boosted trees)
+      ``p = softmax(log q / T)`` (the file's
       ``"temperature"`` map, ``q`` floored at :data:`LOG_FLOOR`). Monotone in each
       class's evidence and keeps the argmax, so it cannot learn that one terrain's runs
       "look like" another's from a handful of runs;
@@ -238,12 +267,21 @@ def fit_calibration(
             novelty[te] = NoveltyScore("loglik").fit(Xa[tr], ya[tr]).score(Xa[te])
     assert scores is not None
     if method is None:
-        method = "temperature"
+        method = "temperature" if proba else "votes"
+    if method == "votes":
+        if proba:
+            raise ConfigError(
+                "method: 'votes' maps an SVM's one-vs-one decisions; a model with "
+                "probabilities of its own takes 'temperature', 'top_label' or 'logistic'"
+            )
+        V = ovo_votes(scores, len(classes))
+        t = _temperature(V, np.searchsorted(classes, ya), np.eye(len(classes)))
+        return {"method": "votes", "temperature": t}
     if method in ("top_label", "top_label_novelty"):
         if not proba:
             raise ConfigError(
                 f"method: {method!r} maps a model's own probabilities; an SVM takes "
-                "'temperature' or 'logistic'"
+                "'votes', 'temperature' or 'logistic'"
             )
         right = (classes[scores.argmax(axis=1)] == ya).astype(np.float64)
         return _top_label(scores, right, novelty, C)

@@ -16,13 +16,20 @@
 //!   `[1/C + 1e-9, 1]`; the argmax class gets `c`, every other `(1 - c) / (C - 1)`.
 //!   It keeps the argmax (the first maximum of `q`).
 //!
-//! The last two take a model's own probabilities only (naive Bayes, logistic
-//! regression, boosted trees), checked by [`crate::model::extras::ModelExtras::check`].
+//! - `"votes"`: temperature scaling of an SVM's one-vs-one votes, `p = softmax(v / T)`,
+//!   `v_k` the number of pairs that vote for class `k` (pair `(i, j)` votes `i` when
+//!   its decision is `> 0`, else `j`; two classes: class 1 when `d >= 0`, LIBSVM's rule
+//!   of [`crate::model::classifier::ovo_vote`]). Its argmax (the first maximum) is the
+//!   SVM's prediction, which a linear map of the decisions does not keep.
+//!
+//! `"temperature"` and `"top_label"` take a model's own probabilities only (naive Bayes,
+//! logistic regression, boosted trees), `"votes"` an SVM's decisions only, checked by
+//! [`crate::model::extras::ModelExtras::check`].
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::model::classifier::{Classifier, Label};
+use crate::model::classifier::{ovo_pairs, Classifier, Label};
 use crate::model::fields::{joined, split, within, Fields};
 use crate::model::logistic::LogisticRegression;
 use crate::model::naive_bayes::first_max;
@@ -55,6 +62,11 @@ enum CalibrationMap {
         novelty_coef: Option<f64>,
         intercept: f64,
     },
+    Votes {
+        classes: Vec<Label>,
+        pairs: Vec<(usize, usize)>,
+        temperature: f64,
+    },
 }
 
 /// `calibration` in a model file, by its `method` (read field by field, so that an
@@ -75,6 +87,8 @@ pub enum CalibrationPayload {
     Temperature { temperature: f64 },
     /// `{"method": "top_label", "coef": [a_gap] or [a_gap, a_novelty], "intercept": b}`.
     TopLabel { coef: Vec<f64>, intercept: f64 },
+    /// `{"method": "votes", "temperature": T}`.
+    Votes { temperature: f64 },
 }
 
 impl TryFrom<serde_json::Value> for CalibrationPayload {
@@ -94,11 +108,14 @@ impl TryFrom<serde_json::Value> for CalibrationPayload {
                 coef: f.take("coef")?,
                 intercept: f.take("intercept")?,
             },
+            "votes" => CalibrationPayload::Votes {
+                temperature: f.take("temperature")?,
+            },
             other => {
                 return Err(Error::model(
                     "calibration.method",
                     format!(
-                        "{other:?} is not a calibration this hexfeat knows (\"logistic\", \"temperature\", \"top_label\")"
+                        "{other:?} is not a calibration this hexfeat knows (\"logistic\", \"temperature\", \"top_label\", \"votes\")"
                     ),
                 ))
             }
@@ -142,13 +159,7 @@ impl Calibration {
     /// A `"temperature"` map of a model's probabilities of `classes`:
     /// `p = softmax(log max(q, LOG_FLOOR) / temperature)`, `temperature` finite and > 0.
     pub fn temperature(classes: Vec<Label>, temperature: f64) -> Result<Self> {
-        if !(temperature.is_finite() && temperature > 0.0) {
-            return Err(Error::model(
-                "calibration.temperature",
-                format!("must be a finite number > 0, got {temperature}"),
-            ));
-        }
-        crate::model::validate::check_classes(&classes).map_err(within("calibration"))?;
+        check_temperature(&classes, temperature)?;
         Ok(Calibration {
             map: CalibrationMap::Temperature {
                 classes,
@@ -193,6 +204,21 @@ impl Calibration {
                 gap_coef,
                 novelty_coef,
                 intercept,
+            },
+        })
+    }
+
+    /// A `"votes"` map of an SVM's one-vs-one decisions over `classes`:
+    /// `p = softmax(v / temperature)`, `v` the votes (see the module), `temperature`
+    /// finite and > 0.
+    pub fn votes(classes: Vec<Label>, temperature: f64) -> Result<Self> {
+        check_temperature(&classes, temperature)?;
+        let pairs = ovo_pairs(classes.len());
+        Ok(Calibration {
+            map: CalibrationMap::Votes {
+                classes,
+                pairs,
+                temperature,
             },
         })
     }
@@ -242,20 +268,10 @@ impl Calibration {
             }
             CalibrationMap::Temperature { temperature, .. } => {
                 check_proba(scores)?;
-                let inv = 1.0 / temperature;
                 for (pk, q) in p.iter_mut().zip(scores) {
-                    *pk = q.max(LOG_FLOOR).ln() * inv;
+                    *pk = q.max(LOG_FLOOR).ln();
                 }
-                // softmax, shifted by the largest so that exp cannot overflow
-                let top = p.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-                let mut sum = 0.0;
-                for pk in p.iter_mut() {
-                    *pk = (*pk - top).exp();
-                    sum += *pk;
-                }
-                for pk in p.iter_mut() {
-                    *pk /= sum;
-                }
+                softmax_in_place(p, 1.0 / temperature);
             }
             CalibrationMap::TopLabel {
                 gap_coef,
@@ -287,6 +303,23 @@ impl Calibration {
                 p.fill((1.0 - c) / (k - 1.0));
                 p[top] = c;
             }
+            CalibrationMap::Votes {
+                pairs, temperature, ..
+            } => {
+                if let Some(i) = scores.iter().position(|v| v.is_nan()) {
+                    return Err(Error::model("X", format!("the decision {i} is NaN")));
+                }
+                p.fill(0.0);
+                if p.len() == 2 {
+                    p[usize::from(scores[0] >= 0.0)] = 1.0;
+                } else {
+                    for (&(i, j), &d) in pairs.iter().zip(scores) {
+                        p[if d > 0.0 { i } else { j }] += 1.0;
+                    }
+                }
+                let inv = 1.0 / temperature;
+                softmax_in_place(p, inv);
+            }
         }
         Ok(())
     }
@@ -313,14 +346,18 @@ impl Calibration {
     pub fn n_decisions(&self) -> usize {
         match &self.map {
             CalibrationMap::Logistic(map) => map.n_decisions(),
-            CalibrationMap::Temperature { .. } | CalibrationMap::TopLabel { .. } => 0,
+            CalibrationMap::Temperature { .. }
+            | CalibrationMap::TopLabel { .. }
+            | CalibrationMap::Votes { .. } => 0,
         }
     }
 
-    /// Scores per row the map takes (a temperature: one probability per class).
+    /// Scores per row the map takes (a temperature: one probability per class; votes:
+    /// one decision per class pair).
     pub fn n_scores(&self) -> usize {
         match &self.map {
             CalibrationMap::Logistic(map) => map.n_features(),
+            CalibrationMap::Votes { pairs, .. } => pairs.len(),
             CalibrationMap::Temperature { classes, .. }
             | CalibrationMap::TopLabel { classes, .. } => classes.len(),
         }
@@ -330,16 +367,19 @@ impl Calibration {
         match &self.map {
             CalibrationMap::Logistic(map) => map.classes(),
             CalibrationMap::Temperature { classes, .. }
-            | CalibrationMap::TopLabel { classes, .. } => classes,
+            | CalibrationMap::TopLabel { classes, .. }
+            | CalibrationMap::Votes { classes, .. } => classes,
         }
     }
 
-    /// The file's name of the map's kind: `"logistic"`, `"temperature"` or `"top_label"`.
+    /// The file's name of the map's kind: `"logistic"`, `"temperature"`, `"top_label"`
+    /// or `"votes"`.
     pub fn method(&self) -> &'static str {
         match &self.map {
             CalibrationMap::Logistic(_) => "logistic",
             CalibrationMap::Temperature { .. } => "temperature",
             CalibrationMap::TopLabel { .. } => "top_label",
+            CalibrationMap::Votes { .. } => "votes",
         }
     }
 
@@ -361,6 +401,9 @@ impl Calibration {
                 coef: std::iter::once(*gap_coef).chain(*novelty_coef).collect(),
                 intercept: *intercept,
             },
+            CalibrationMap::Votes { temperature, .. } => CalibrationPayload::Votes {
+                temperature: *temperature,
+            },
         }
     }
 
@@ -377,7 +420,39 @@ impl Calibration {
             CalibrationPayload::TopLabel { coef, intercept } => {
                 Calibration::top_label(model.classes().to_vec(), &coef, intercept)
             }
+            CalibrationPayload::Votes { temperature } => {
+                Calibration::votes(model.classes().to_vec(), temperature)
+            }
         }
+    }
+}
+
+/// A temperature finite and > 0 (an error naming `calibration.temperature`) and valid
+/// classes.
+fn check_temperature(classes: &[Label], temperature: f64) -> Result<()> {
+    if !(temperature.is_finite() && temperature > 0.0) {
+        return Err(Error::model(
+            "calibration.temperature",
+            format!("must be a finite number > 0, got {temperature}"),
+        ));
+    }
+    crate::model::validate::check_classes(classes).map_err(within("calibration"))
+}
+
+/// `p <- softmax(p * scale)` in place, shifted by the largest so that `exp` cannot
+/// overflow.
+fn softmax_in_place(p: &mut [f64], scale: f64) {
+    for pk in p.iter_mut() {
+        *pk *= scale;
+    }
+    let top = p.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    let mut sum = 0.0;
+    for pk in p.iter_mut() {
+        *pk = (*pk - top).exp();
+        sum += *pk;
+    }
+    for pk in p.iter_mut() {
+        *pk /= sum;
     }
 }
 
@@ -416,6 +491,56 @@ mod tests {
         let hot = Calibration::temperature(labels(3), 1e6).unwrap();
         let p = hot.proba(&q[..3], None).unwrap();
         assert!(p[0] > p[1] && p[1] > p[2] && (p[0] - 1.0 / 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn votes_by_hand() {
+        // three classes, pairs (0,1), (0,2), (1,2); decisions (+, -, +): 0 beats 1, 2 beats
+        // 0, 1 beats 2 -> votes (1, 1, 1): uniform at any temperature
+        let c = Calibration::votes(labels(3), 0.5).unwrap();
+        let p = c.proba(&[1.0, -2.0, 0.3], None).unwrap();
+        for v in &p {
+            assert!((v - 1.0 / 3.0).abs() < 1e-15, "{p:?}");
+        }
+        // (+, +, -): votes (2, 0, 1); T = 0.5 -> softmax(4, 0, 2)
+        let p = c.proba(&[0.1, 5.0, -0.2], None).unwrap();
+        let z = 4f64.exp() + 1.0 + 2f64.exp();
+        let want = [4f64.exp() / z, 1.0 / z, 2f64.exp() / z];
+        for (a, b) in p.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{p:?}");
+        }
+        // a decision of exactly 0 votes for j
+        let p = c.proba(&[0.0, 0.0, 0.0], None).unwrap();
+        assert!(p[2] > p[1] && p[1] > p[0], "{p:?}");
+        // two classes: class 1 when d >= 0 (LIBSVM's rule), softmax((0, 1) / T)
+        let c2 = Calibration::votes(labels(2), 2.0).unwrap();
+        assert_eq!(c2.n_scores(), 1);
+        let p = c2.proba(&[0.0, -0.1], None).unwrap();
+        let hi = 1.0 / (1.0 + (-0.5f64).exp());
+        for (a, b) in p.iter().zip([1.0 - hi, hi, hi, 1.0 - hi]) {
+            assert!((a - b).abs() < 1e-15, "{p:?}");
+        }
+        // NaN decisions are refused by name; the temperature is checked
+        assert!(c
+            .proba(&[f64::NAN, 0.0, 0.0], None)
+            .unwrap_err()
+            .to_string()
+            .starts_with("X: "));
+        let e = Calibration::votes(labels(3), 0.0).unwrap_err();
+        assert!(
+            e.to_string().starts_with("calibration.temperature: "),
+            "{e}"
+        );
+        // the file's text
+        let p = c.payload();
+        assert_eq!(
+            serde_json::to_value(&p).unwrap(),
+            serde_json::json!({"method": "votes", "temperature": 0.5})
+        );
+        assert_eq!(
+            CalibrationPayload::try_from(serde_json::to_value(&p).unwrap()).unwrap(),
+            p
+        );
     }
 
     #[test]

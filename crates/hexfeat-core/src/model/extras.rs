@@ -210,10 +210,17 @@ impl ModelExtras {
     /// Check that the extras fit `model` (its classes and scores, its width).
     pub fn check(&self, model: &dyn Classifier) -> Result<()> {
         if let Some(c) = &self.calibration {
-            if c.method() != "logistic" && !model.scores_are_proba() {
+            let proba = model.scores_are_proba();
+            if matches!(c.method(), "temperature" | "top_label") && !proba {
                 return Err(Error::model(
                     "calibration.method",
-                    format!("{:?} maps a model's own probabilities; this model's scores are decision values (an SVM): use \"logistic\"", c.method()),
+                    format!("{:?} maps a model's own probabilities; this model's scores are decision values (an SVM): use \"votes\" or \"logistic\"", c.method()),
+                ));
+            }
+            if c.method() == "votes" && proba {
+                return Err(Error::model(
+                    "calibration.method",
+                    "\"votes\" maps an SVM's one-vs-one decisions; this model has probabilities of its own: use \"temperature\", \"top_label\" or \"logistic\"",
                 ));
             }
             if c.needs_novelty() && self.novelty.is_none() {
