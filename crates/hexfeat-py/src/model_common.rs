@@ -77,9 +77,7 @@ macro_rules! model_pymethods {
                 let model = &self.$model$(.$sub)*;
                 let extras = &self.$desc.extras;
                 let (p, s) = $crate::args::release_gil(py, rows.saturating_mul(model.n_features()), || {
-                    let p = ::hexfeat_core::model::extras::predict_proba(model, extras, xs)?;
-                    let s = extras.novelty.as_ref().map(|n| n.score(xs)).transpose()?;
-                    Ok::<_, ::hexfeat_core::Error>((p, s))
+                    ::hexfeat_core::model::extras::proba_and_novelty(model, extras, xs)
                 })?;
                 let p = $crate::model_common::matrix(py, "X", rows, model.classes().len(), p)?;
                 Ok((p, s.map(|s| s.into_pyarray(py))))

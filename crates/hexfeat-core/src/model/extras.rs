@@ -456,6 +456,27 @@ pub fn predict_proba(model: &dyn Classifier, extras: &ModelExtras, x: &[f64]) ->
     }
 }
 
+/// `(predict_proba, novelty_score)` of row-major `x` (the score `None` when the model
+/// carries none): the same numbers and errors as [`predict_proba`] then
+/// [`Novelty::score`]. A naive Bayes without a calibration map computes both in one
+/// pass over the rows ([`GaussianNaiveBayes::proba_and_neg_max_jll`]: its joint log
+/// likelihood and the novelty score's per row, one check of `x`); any other model
+/// takes the two passes.
+pub fn proba_and_novelty<M: Classifier + std::any::Any>(
+    model: &M,
+    extras: &ModelExtras,
+    x: &[f64],
+) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+    let nb = (model as &dyn std::any::Any).downcast_ref::<GaussianNaiveBayes>();
+    if let (Some(nb), None, Some(n)) = (nb, &extras.calibration, &extras.novelty) {
+        let (p, s) = nb.proba_and_neg_max_jll(&n.nb, x)?;
+        return Ok((p, Some(s)));
+    }
+    let p = predict_proba(model, extras, x)?;
+    let s = extras.novelty.as_ref().map(|n| n.score(x)).transpose()?;
+    Ok((p, s))
+}
+
 /// Novelty scores `(n_rows,)` of row-major `x`; an error naming `novelty` without one.
 pub fn novelty_score(extras: &ModelExtras, x: &[f64]) -> Result<Vec<f64>> {
     match &extras.novelty {

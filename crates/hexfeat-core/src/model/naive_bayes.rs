@@ -143,7 +143,14 @@ impl GaussianNaiveBayes {
     }
 
     fn jll_one(&self, x: &[f64], z: &mut [f64], out: &mut [f64]) {
-        z_score(self.scaler.as_ref(), x, z);
+        // without a scaler the row is read in place (the same values as a copy)
+        let z: &[f64] = match &self.scaler {
+            None => x,
+            Some(_) => {
+                z_score(self.scaler.as_ref(), x, z);
+                z
+            }
+        };
         let f = self.n_features;
         for (((o, off), th), va) in out
             .iter_mut()
@@ -192,16 +199,63 @@ impl GaussianNaiveBayes {
                 .zip(x.par_chunks(CHUNK_ROWS * f))
                 .for_each(|(o, xb)| run(o, xb));
         }
-        if let Some(i) = out.iter().position(|v| v.is_nan() || *v == f64::INFINITY) {
-            return Err(Error::model(
-                "X",
-                format!(
-                    "the log likelihood is not finite for row {}: the features are too large for this model",
-                    i / c
-                ),
-            ));
-        }
+        check_jll(&out, c)?;
         Ok(out)
+    }
+
+    /// `(predict_proba(x), -max_k jll_k(x))` of `other`, a model of the same width,
+    /// in one pass over the rows (one read of each row, one check of `x`, one
+    /// parallel pass): what a model and its novelty score
+    /// ([`crate::model::extras::Novelty`]) ask of each row. The same numbers, bit for
+    /// bit, and the same errors as [`GaussianNaiveBayes::predict_proba`] then
+    /// `other`'s [`GaussianNaiveBayes::joint_log_likelihood`] and its row maxima.
+    pub fn proba_and_neg_max_jll(
+        &self,
+        other: &GaussianNaiveBayes,
+        x: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let f = self.n_features;
+        other.check_width(f)?;
+        let rows = check_rows(x, f)?;
+        let c = self.classes.len();
+        let k = other.classes.len();
+        let mut proba = vec![0.0; rows * c];
+        let mut neg_max = vec![0.0; rows];
+        let run = |pb: &mut [f64], sb: &mut [f64], xb: &[f64]| {
+            let mut z = vec![0.0; f];
+            let mut jll = vec![0.0; k];
+            for ((prow, s), xrow) in pb
+                .chunks_exact_mut(c)
+                .zip(sb.iter_mut())
+                .zip(xb.chunks_exact(f))
+            {
+                self.jll_one(xrow, &mut z, prow);
+                to_proba(prow);
+                other.jll_one(xrow, &mut z, &mut jll);
+                // NaN marks a row whose log likelihood is not finite (a maximum never
+                // is NaN otherwise): the check below names it
+                *s = if jll.iter().any(|v| v.is_nan() || *v == f64::INFINITY) {
+                    f64::NAN
+                } else {
+                    -jll.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+                };
+            }
+        };
+        if rows <= CHUNK_ROWS {
+            run(&mut proba, &mut neg_max, x);
+        } else {
+            proba
+                .par_chunks_mut(CHUNK_ROWS * c)
+                .zip(neg_max.par_chunks_mut(CHUNK_ROWS))
+                .zip(x.par_chunks(CHUNK_ROWS * f))
+                .for_each(|((pb, sb), xb)| run(pb, sb, xb));
+        }
+        check_jll(&proba, c)?;
+        // only the NaN marks: a score of +inf is a row of -inf log likelihoods
+        match neg_max.iter().position(|v| v.is_nan()) {
+            None => Ok((proba, neg_max)),
+            Some(i) => Err(not_finite(i)),
+        }
     }
 
     /// Joint log likelihoods, row-major `(n_rows, C)` (`_joint_log_likelihood`).
@@ -216,12 +270,7 @@ impl GaussianNaiveBayes {
 
     /// Probabilities, row-major `(n_rows, C)` (`predict_proba`).
     pub fn predict_proba(&self, x: &[f64]) -> Result<Vec<f64>> {
-        self.map_rows(x, |row| {
-            normalise_log(row);
-            for v in row.iter_mut() {
-                *v = v.exp();
-            }
-        })
+        self.map_rows(x, to_proba)
     }
 
     /// Predicted class indices (into [`GaussianNaiveBayes::classes`]): the first
@@ -237,6 +286,35 @@ impl GaussianNaiveBayes {
     /// Predicted labels of row-major `x`.
     pub fn predict(&self, x: &[f64]) -> Result<Vec<Label>> {
         Ok(labels_at(&self.classes, self.predict_indices(x)?))
+    }
+}
+
+/// Log likelihoods or probabilities (`per_row` values a row) checked: an error naming
+/// `X` and the row of the first NaN or `+inf`.
+fn check_jll(values: &[f64], per_row: usize) -> Result<()> {
+    match values
+        .iter()
+        .position(|v| v.is_nan() || *v == f64::INFINITY)
+    {
+        None => Ok(()),
+        Some(i) => Err(not_finite(i / per_row)),
+    }
+}
+
+fn not_finite(row: usize) -> Error {
+    Error::model(
+        "X",
+        format!(
+            "the log likelihood is not finite for row {row}: the features are too large for this model"
+        ),
+    )
+}
+
+/// A row of joint log likelihoods into its probabilities in place.
+fn to_proba(row: &mut [f64]) {
+    normalise_log(row);
+    for v in row.iter_mut() {
+        *v = v.exp();
     }
 }
 
@@ -310,6 +388,45 @@ mod tests {
         for (r, row) in batch.chunks_exact(2).enumerate() {
             assert_eq!(m.predict_proba(row).unwrap(), b[2 * r..2 * r + 2]);
         }
+    }
+
+    #[test]
+    fn one_pass_is_the_two_passes_bit_for_bit() {
+        let scaled = |mean: f64, scale: f64| {
+            GaussianNaiveBayes::new(
+                vec![Label::Int(0), Label::Int(1), Label::Int(2)],
+                2,
+                vec![0.0, 0.0, 1.0, 2.0, -1.0, 0.5],
+                vec![1.0, 4.0, 0.5, 1.0, 2.0, 0.25],
+                vec![0.2, 0.5, 0.3],
+                Some(Scaler {
+                    mean: vec![mean, -mean],
+                    scale: vec![scale, 2.0 * scale],
+                }),
+            )
+            .unwrap()
+        };
+        // rows across the parallel chunk, a far one (its score +inf) among them
+        let mut x: Vec<f64> = (0..1200).map(|i| (i as f64 * 0.37).sin() * 4.0).collect();
+        x[2 * 300] = 1e300;
+        for (m, other) in [
+            (two(), scaled(1.0, 3.0)),
+            (scaled(0.5, 2.0), scaled(1.0, 3.0)),
+        ] {
+            let (p, s) = m.proba_and_neg_max_jll(&other, &x).unwrap();
+            assert_eq!(p, m.predict_proba(&x).unwrap());
+            let jll = other.joint_log_likelihood(&x).unwrap();
+            let want: Vec<f64> = jll
+                .chunks_exact(3)
+                .map(|r| -r.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)))
+                .collect();
+            assert_eq!(s, want);
+            assert_eq!(s[300], f64::INFINITY);
+        }
+        let e = two()
+            .proba_and_neg_max_jll(&scaled(0.0, 1.0), &x[..3])
+            .unwrap_err();
+        assert!(e.to_string().starts_with("X: "), "{e}");
     }
 
     #[test]
