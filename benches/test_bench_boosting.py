@@ -14,7 +14,8 @@ Cases (the report's ratio is baseline / hexfeat):
    ``predict`` of the same fitted model (the baseline; target: faster, ratio > 1);
 2. ``proba_and_novelty`` (one call into Rust: probabilities and novelty score) against
    the same model's Rust ``predict`` (the baseline here; target ≤ 2x predict, ratio
-   ≥ 0.5), for the trees and naive Bayes, one vector and 10 000; scikit-learn's
+   ≥ 0.5), for the trees and naive Bayes, one vector, 100 and 10 000 (naive Bayes
+   computes both joint log likelihoods in one pass over the rows); scikit-learn's
    ``predict_proba`` alone beside it for context.
 """
 
@@ -31,6 +32,7 @@ from sklearn.naive_bayes import GaussianNB
 import hexfeat
 
 N_FEATURES, N_CLASSES, N_TRAIN, N_BATCH, N_CYCLED = 304, 5, 1_500, 10_000, 32
+N_SMALL = 100  # a small batch: below the parallel pass's chunk of 256 rows
 LABELS = np.asarray(["asphalt", "flooring", "ice", "sandy_loam", "snow"])
 
 
@@ -77,7 +79,7 @@ def _calls(fitted, n: int):
     if n == 1:
         it = itertools.cycle(fitted["one"])
         return lambda f: lambda: f(next(it))
-    X = fitted["X"]
+    X = fitted["X"] if n == N_BATCH else np.ascontiguousarray(fitted["X"][:n])
     return lambda f: lambda: f(X)
 
 
@@ -106,7 +108,7 @@ def test_trees_predict_sklearn(benchmark, fitted, n):
 
 
 @pytest.mark.parametrize("kind", ["trees", "nb"])
-@pytest.mark.parametrize("n", [1, N_BATCH])
+@pytest.mark.parametrize("n", [1, N_SMALL, N_BATCH])
 @pytest.mark.benchmark(group="proba and novelty against predict", min_time=0.0002, warmup=True)
 def test_proba_novelty(benchmark, fitted, kind, n):
     _, model = fitted["models"][kind]
@@ -126,7 +128,7 @@ def test_proba_novelty(benchmark, fitted, kind, n):
 
 
 @pytest.mark.parametrize("kind", ["trees", "nb"])
-@pytest.mark.parametrize("n", [1, N_BATCH])
+@pytest.mark.parametrize("n", [1, N_SMALL, N_BATCH])
 @pytest.mark.benchmark(group="proba and novelty against predict", min_time=0.0002, warmup=True)
 def test_predict_reference(benchmark, fitted, kind, n):
     _, model = fitted["models"][kind]
@@ -138,7 +140,7 @@ def test_predict_reference(benchmark, fitted, kind, n):
 
 
 @pytest.mark.parametrize("kind", ["trees", "nb"])
-@pytest.mark.parametrize("n", [1, N_BATCH])
+@pytest.mark.parametrize("n", [1, N_SMALL, N_BATCH])
 @pytest.mark.benchmark(group="proba and novelty against predict", min_time=0.0002, warmup=True)
 def test_proba_sklearn(benchmark, fitted, kind, n):
     est, _ = fitted["models"][kind]

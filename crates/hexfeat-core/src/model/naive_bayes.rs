@@ -21,6 +21,10 @@ use crate::model::validate::{check_classes, check_rows, check_scaler, check_widt
 /// Rows per parallel task of batch prediction.
 const CHUNK_ROWS: usize = 256;
 
+/// Features between two looks at a class's bound in the novelty score's maximum
+/// (a multiple of the four lanes).
+const PRUNE_BLOCK: usize = 32;
+
 /// A fitted Gaussian naive Bayes model, ready to predict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianNaiveBayes {
@@ -142,42 +146,103 @@ impl GaussianNaiveBayes {
         check_width(self.n_features, got)
     }
 
-    fn jll_one(&self, x: &[f64], z: &mut [f64], out: &mut [f64]) {
-        // without a scaler the row is read in place (the same values as a copy)
-        let z: &[f64] = match &self.scaler {
+    /// The row the model reads: `x` itself without a scaler, else `x` z-scored into `z`.
+    fn scaled<'a>(&self, x: &'a [f64], z: &'a mut [f64]) -> &'a [f64] {
+        match &self.scaler {
             None => x,
             Some(_) => {
                 z_score(self.scaler.as_ref(), x, z);
                 z
             }
-        };
+        }
+    }
+
+    fn jll_one(&self, x: &[f64], z: &mut [f64], out: &mut [f64]) {
+        let z = self.scaled(x, z);
+        self.jll_of_scaled(z, out);
+    }
+
+    /// The joint log likelihoods of a scaled row `z`.
+    fn jll_of_scaled(&self, z: &[f64], out: &mut [f64]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self
+                .class_jll::<false>(z, k, f64::NEG_INFINITY)
+                .unwrap_or(f64::NEG_INFINITY);
+        }
+    }
+
+    /// `jll_k` of a scaled row `z`. With `PRUNE`, `None` as soon as `jll_k` is
+    /// certainly below `bound`: the sum of squares only grows term by term (each term
+    /// is >= 0 and rounding is monotone), so `jll_k <= offset_k - 1/2 partial sum`,
+    /// checked every [`PRUNE_BLOCK`] features. A class that is not dropped is the same
+    /// number, bit for bit, either way (the same four lanes in the same order).
+    #[inline(always)]
+    fn class_jll<const PRUNE: bool>(&self, z: &[f64], k: usize, bound: f64) -> Option<f64> {
         let f = self.n_features;
-        for (((o, off), th), va) in out
-            .iter_mut()
-            .zip(&self.offset)
-            .zip(self.theta.chunks_exact(f))
-            .zip(self.inv_var.chunks_exact(f))
-        {
-            // four partial sums, so that the loop uses SIMD lanes
-            let mut acc = [0.0f64; 4];
-            let n4 = f - f % 4;
-            for ((zc, tc), vc) in z[..n4]
-                .chunks_exact(4)
-                .zip(th[..n4].chunks_exact(4))
-                .zip(va[..n4].chunks_exact(4))
+        let th = &self.theta[k * f..(k + 1) * f];
+        let va = &self.inv_var[k * f..(k + 1) * f];
+        let off = self.offset[k];
+        // four partial sums, so that the loop uses SIMD lanes
+        let mut acc = [0.0f64; 4];
+        let n4 = f - f % 4;
+        let lanes = |acc: &mut [f64; 4], zc: &[f64], tc: &[f64], vc: &[f64]| {
+            for ((zc, tc), vc) in zc
+                .as_chunks::<4>()
+                .0
+                .iter()
+                .zip(tc.as_chunks::<4>().0)
+                .zip(vc.as_chunks::<4>().0)
             {
                 for l in 0..4 {
                     let d = zc[l] - tc[l];
                     acc[l] += d * d * vc[l];
                 }
             }
-            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            for ((zi, t), iv) in z[n4..].iter().zip(&th[n4..]).zip(&va[n4..]) {
-                let d = zi - t;
-                s += d * d * iv;
+        };
+        if PRUNE {
+            let (zb, zr) = z[..n4].as_chunks::<PRUNE_BLOCK>();
+            let (tb, tr) = th[..n4].as_chunks::<PRUNE_BLOCK>();
+            let (vb, vr) = va[..n4].as_chunks::<PRUNE_BLOCK>();
+            for ((zb, tb), vb) in zb.iter().zip(tb).zip(vb) {
+                lanes(&mut acc, zb, tb, vb);
+                if off - 0.5 * ((acc[0] + acc[1]) + (acc[2] + acc[3])) < bound {
+                    return None;
+                }
             }
-            *o = off - 0.5 * s;
+            lanes(&mut acc, zr, tr, vr);
+        } else {
+            lanes(&mut acc, &z[..n4], &th[..n4], &va[..n4]);
         }
+        let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for ((zi, t), iv) in z[n4..].iter().zip(&th[n4..]).zip(&va[n4..]) {
+            let d = zi - t;
+            s += d * d * iv;
+        }
+        Some(off - 0.5 * s)
+    }
+
+    /// `-max_k jll_k` of a scaled row `z` (NaN when a log likelihood is NaN or
+    /// `+inf`), class `first` (the likeliest guess) computed first and every other
+    /// one dropped once it is certainly below the maximum so far: the same maximum,
+    /// bit for bit, as over all the classes.
+    fn neg_max_jll(&self, z: &[f64], first: usize) -> f64 {
+        let first = first.min(self.classes.len() - 1);
+        let bad = |v: f64| v.is_nan() || v == f64::INFINITY;
+        let mut best = self
+            .class_jll::<false>(z, first, f64::NEG_INFINITY)
+            .unwrap_or(f64::NEG_INFINITY);
+        if bad(best) {
+            return f64::NAN;
+        }
+        for k in (0..self.classes.len()).filter(|&k| k != first) {
+            if let Some(v) = self.class_jll::<true>(z, k, best) {
+                if bad(v) {
+                    return f64::NAN;
+                }
+                best = best.max(v);
+            }
+        }
+        -best
     }
 
     fn map_rows(&self, x: &[f64], per_row: impl Fn(&mut [f64]) + Sync) -> Result<Vec<f64>> {
@@ -218,27 +283,36 @@ impl GaussianNaiveBayes {
         other.check_width(f)?;
         let rows = check_rows(x, f)?;
         let c = self.classes.len();
-        let k = other.classes.len();
         let mut proba = vec![0.0; rows * c];
         let mut neg_max = vec![0.0; rows];
+        // the same z-scoring (a pipeline's StandardScaler and the novelty score's, both
+        // of the training rows) is done once
+        let shared = match (&self.scaler, &other.scaler) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a == b,
+            _ => false,
+        };
         let run = |pb: &mut [f64], sb: &mut [f64], xb: &[f64]| {
             let mut z = vec![0.0; f];
-            let mut jll = vec![0.0; k];
+            let mut z2 = vec![0.0; f];
             for ((prow, s), xrow) in pb
                 .chunks_exact_mut(c)
                 .zip(sb.iter_mut())
                 .zip(xb.chunks_exact(f))
             {
-                self.jll_one(xrow, &mut z, prow);
+                let zm = self.scaled(xrow, &mut z);
+                self.jll_of_scaled(zm, prow);
+                // the model's class first: usually the novelty score's likeliest too
+                let first = first_max(prow);
                 to_proba(prow);
-                other.jll_one(xrow, &mut z, &mut jll);
+                let zn = if shared {
+                    zm
+                } else {
+                    other.scaled(xrow, &mut z2)
+                };
                 // NaN marks a row whose log likelihood is not finite (a maximum never
                 // is NaN otherwise): the check below names it
-                *s = if jll.iter().any(|v| v.is_nan() || *v == f64::INFINITY) {
-                    f64::NAN
-                } else {
-                    -jll.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
-                };
+                *s = other.neg_max_jll(zn, first);
             }
         };
         if rows <= CHUNK_ROWS {
@@ -427,6 +501,38 @@ mod tests {
             .proba_and_neg_max_jll(&scaled(0.0, 1.0), &x[..3])
             .unwrap_err();
         assert!(e.to_string().starts_with("X: "), "{e}");
+    }
+
+    #[test]
+    fn the_pruned_maximum_is_the_maximum_bit_for_bit() {
+        // 37 features (blocks of 16 and a tail of 1), 4 classes, well apart
+        let (f, k) = (37, 4);
+        let wave = |n: usize, a: f64| (0..n).map(move |i| (i as f64 * a).sin());
+        let theta: Vec<f64> = wave(k * f, 0.71).map(|v| 3.0 * v).collect();
+        let var: Vec<f64> = wave(k * f, 1.3).map(|v| 0.5 + v * v).collect();
+        let m = GaussianNaiveBayes::new(
+            (0..k as i64).map(Label::Int).collect(),
+            f,
+            theta,
+            var,
+            vec![0.1, 0.2, 0.3, 0.4],
+            None,
+        )
+        .unwrap();
+        let x: Vec<f64> = wave(50 * f, 0.29).map(|v| 3.5 * v).collect();
+        let jll = m.joint_log_likelihood(&x).unwrap();
+        let mut dropped = 0;
+        for (row, j) in x.chunks_exact(f).zip(jll.chunks_exact(k)) {
+            let want = -j.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            for first in 0..k {
+                assert_eq!(m.neg_max_jll(row, first).to_bits(), want.to_bits());
+                let best = -want;
+                dropped += (0..k)
+                    .filter(|&c| m.class_jll::<true>(row, c, best).is_none())
+                    .count();
+            }
+        }
+        assert!(dropped > 0, "the bound never dropped a class");
     }
 
     #[test]
