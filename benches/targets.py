@@ -29,6 +29,14 @@ PROBA_TREES = (
     "boosted trees proba_and_novelty against predict: one vector of 304 features, 5 classes"
 )
 TREES_ONE = "boosted trees predict: one vector of 304 features, 5 classes"
+# benches/test_bench_fused_stream.py: the fused stream (hexfeat) against today's (baseline)
+FUSED_STREAM = (
+    "fused stream (Bayes filter + novelty + unknown) against today's stream: {what}, per window"
+)
+FUSED_WHAT = {
+    "BorealTC-mini": "BorealTC-mini, 10 runs in 0.1-s ticks",
+    "servo walk": "60-s servo walk in 7-sample chunks",
+}
 # benches/test_bench_channel_stream.py: a BorealTC run pushed every tick against offline
 STREAM_TICK = (
     "StreamingClassifier.push_many: BorealTC run, {tick}-s ticks of every sensor, "
@@ -177,6 +185,15 @@ TARGETS = (
             "offline's one batch over both cores",
         )
         for tick in ("0.1", "0.5", "1.7")
+    ),
+    *(
+        Target(
+            f"fused stream (Bayes filter, novelty, unknown) ≤ 1.1× today's stream ({name})",
+            _at_most_times(FUSED_STREAM.format(what=what), "baseline", 1.1),
+            "per window a novelty score (a naive Bayes over the window's features) and a "
+            "filter update over the classes, beside the window's features and prediction",
+        )
+        for name, what in FUSED_WHAT.items()
     ),
     Target(
         "boosted trees `predict` faster than scikit-learn (one vector)",

@@ -14,32 +14,71 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use crate::args::{count_arg, real_arg, release_gil, slice};
+use crate::boosting::PyGradientBoostedTrees;
 use crate::channel_stream::{
     core_model as channel_model, raised, stream_classifier, PyFeatureSetSpec,
 };
 use crate::errors::{nonfinite_at, BindError, BindResult, ModelError};
+use crate::logistic::PyLogisticRegression;
+use crate::models::{PyGaussianNaiveBayes, PyKernelOvoSvm};
+use crate::per_gait::PyPerGaitModel;
+use crate::svm::PyLinearOvoSvm;
 
 /// The core model and its feature config of a native model object.
 ///
-/// Every exported model has a model file (`to_json`), which names its kind; this is
-/// the one place that turns a Python model into a core [`AnyModel`].
+/// A native model object is cloned ([`channel_model`]: no trip through its file, whose
+/// text is written and read again per stream otherwise: ~0.2 MB for a naive Bayes of
+/// Best's 660 features, twice that with a novelty score, milliseconds a stream); any
+/// other object with a model file (`to_json`), which names its kind, is read from it.
 pub fn core_model(model: &Bound<'_, PyAny>) -> BindResult<(AnyModel, FeatureConfig, ModelExtras)> {
-    let text: String = model
-        .call_method0("to_json")
-        .and_then(|t| t.extract())
-        .map_err(|_| {
-            BindError::Py(ModelError::new_err(format!(
-                "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression, GradientBoostedTrees or PerGaitModel), got {}",
-                crate::args::repr(model)
-            )))
-        })?;
-    let file = SavedModel::from_json(&text, "<model>")?;
-    let Some(config) = file.config else {
+    let (core, config, extras) = match native_config(model) {
+        Some(config) => {
+            let (core, extras) = channel_model(model)?;
+            (core, config, extras)
+        }
+        None => {
+            let text: String = model
+                .call_method0("to_json")
+                .and_then(|t| t.extract())
+                .map_err(|_| {
+                    BindError::Py(ModelError::new_err(format!(
+                        "model: expected a native hexfeat model (LinearOvoSvm, KernelOvoSvm, GaussianNaiveBayes, LogisticRegression, GradientBoostedTrees or PerGaitModel), got {}",
+                        crate::args::repr(model)
+                    )))
+                })?;
+            let file = SavedModel::from_json(&text, "<model>")?;
+            (file.model, file.config, file.extras)
+        }
+    };
+    let Some(config) = config else {
         return Err(BindError::Py(ModelError::new_err(
             "model: has no feature config (it was not trained on hexfeat window features), so the stream cannot know its windows",
         )));
     };
-    Ok((file.model, config, file.extras))
+    Ok((core, config, extras))
+}
+
+/// The feature config of a native model object (`None`: not a native model).
+fn native_config(model: &Bound<'_, PyAny>) -> Option<Option<FeatureConfig>> {
+    if let Ok(m) = model.cast::<PyLinearOvoSvm>() {
+        return Some(m.get().model.config.clone());
+    }
+    if let Ok(m) = model.cast::<PyKernelOvoSvm>() {
+        return Some(m.get().saved.config.clone());
+    }
+    if let Ok(m) = model.cast::<PyGaussianNaiveBayes>() {
+        return Some(m.get().saved.config.clone());
+    }
+    if let Ok(m) = model.cast::<PyLogisticRegression>() {
+        return Some(m.get().saved().config.clone());
+    }
+    if let Ok(m) = model.cast::<PyGradientBoostedTrees>() {
+        return Some(m.get().saved().config.clone());
+    }
+    if let Ok(m) = model.cast::<PyPerGaitModel>() {
+        return Some(m.get().saved.config.clone());
+    }
+    None
 }
 
 /// The post-processing stage of a stream over `model` with `extras` (probabilities,

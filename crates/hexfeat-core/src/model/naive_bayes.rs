@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 
-use crate::model::classifier::{labels_at, z_score, Label, Scaler};
+use crate::model::classifier::{labels_at, Label, Scaler};
 use crate::model::validate::{check_classes, check_rows, check_scaler, check_width, finite_field};
 
 /// Rows per parallel task of batch prediction.
@@ -34,6 +34,8 @@ pub struct GaussianNaiveBayes {
     var: Vec<f64>,
     class_prior: Vec<f64>,
     scaler: Option<Scaler>,
+    /// `1 / scale` of the scaler.
+    inv_scale: Option<Vec<f64>>,
     /// `log prior_k - 1/2 sum_f log(2 pi var_kf)` per class.
     offset: Vec<f64>,
     /// `1 / var`, row-major `(C, n_features)`: a product per term instead of a division
@@ -115,6 +117,9 @@ impl GaussianNaiveBayes {
             theta,
             var,
             class_prior,
+            inv_scale: scaler
+                .as_ref()
+                .map(|s| s.scale.iter().map(|v| 1.0 / v).collect()),
             scaler,
             offset,
         })
@@ -147,13 +152,18 @@ impl GaussianNaiveBayes {
     }
 
     /// The row the model reads: `x` itself without a scaler, else `x` z-scored into `z`.
+    ///
+    /// `z = (x - mean) * (1 / scale)`: a product instead of a division (to 1 ulp of
+    /// `StandardScaler`'s quotient).
     fn scaled<'a>(&self, x: &'a [f64], z: &'a mut [f64]) -> &'a [f64] {
-        match &self.scaler {
-            None => x,
-            Some(_) => {
-                z_score(self.scaler.as_ref(), x, z);
+        match (&self.scaler, &self.inv_scale) {
+            (Some(s), Some(inv)) => {
+                for (((o, xi), m), r) in z.iter_mut().zip(x).zip(&s.mean).zip(inv) {
+                    *o = (xi - m) * r;
+                }
                 z
             }
+            _ => x,
         }
     }
 
@@ -384,11 +394,24 @@ fn not_finite(row: usize) -> Error {
     )
 }
 
-/// A row of joint log likelihoods into its probabilities in place.
+/// A row of joint log likelihoods into its probabilities in place:
+/// `exp(jll_k - m) / sum_j exp(jll_j - m)` about the maximum `m` (one `exp` a class;
+/// scikit-learn's `exp(jll_k - logsumexp(jll))` to a few ulp).
 fn to_proba(row: &mut [f64]) {
-    normalise_log(row);
+    let m = row.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    if !m.is_finite() {
+        for v in row.iter_mut() {
+            *v = v.exp();
+        }
+        return;
+    }
+    let mut s = 0.0;
     for v in row.iter_mut() {
-        *v = v.exp();
+        *v = (*v - m).exp();
+        s += *v;
+    }
+    for v in row.iter_mut() {
+        *v /= s;
     }
 }
 
