@@ -59,7 +59,9 @@ def _labels(model, P: np.ndarray, nov: np.ndarray) -> list:
     threshold."""
     fused = bayes_filter(P, np.zeros(len(P)), np.arange(len(P)), SWITCH, 1.0)
     unknown = nov > model.novelty_threshold
-    return np.where(unknown, hexfeat.streaming.servo.UNKNOWN, model.classes_[fused.argmax(1)]).tolist()
+    return np.where(
+        unknown, hexfeat.streaming.servo.UNKNOWN, model.classes_[fused.argmax(1)]
+    ).tolist()
 
 
 @pytest.fixture(scope="module")

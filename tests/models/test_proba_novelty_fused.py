@@ -44,7 +44,9 @@ def reference_novelty(X: np.ndarray, y: np.ndarray, Xt: np.ndarray) -> np.ndarra
 @pytest.fixture(scope="module", params=["plain", "scaled"])
 def fitted(request):
     X, y, groups = data(600, seed=11)
-    est = GaussianNB() if request.param == "plain" else make_pipeline(StandardScaler(), GaussianNB())
+    est = (
+        GaussianNB() if request.param == "plain" else make_pipeline(StandardScaler(), GaussianNB())
+    )
     est.fit(X, y)
     m = hexfeat.with_novelty(export_sklearn(est), X, y, groups)
     assert isinstance(m, hexfeat.GaussianNaiveBayes) and m.novelty_threshold is not None

@@ -294,6 +294,13 @@ impl Novelty {
             .collect())
     }
 
+    /// The score of one row `x` (as [`Novelty::score`], bit for bit), the classes of
+    /// the score's naive Bayes looked at from class `first` (the model's class of the
+    /// row: usually the likeliest, so that most others are dropped early).
+    pub fn score_one(&self, x: &[f64], first: usize) -> Result<f64> {
+        self.nb.neg_max_jll_one(x, first)
+    }
+
     /// Whether a row of score `score` is unknown.
     pub fn is_unknown(&self, score: f64) -> bool {
         score > self.threshold
@@ -535,6 +542,14 @@ mod tests {
         let j1 = 0.5f64.ln() - 0.5 * (pi2 * 0.25).ln();
         let s = n.score(&[x]).unwrap()[0];
         assert!((s + j0.max(j1)).abs() < 1e-14, "{s}");
+        for first in 0..3 {
+            assert_eq!(n.score_one(&[x], first).unwrap().to_bits(), s.to_bits());
+        }
+        assert!(n
+            .score_one(&[x, x], 0)
+            .unwrap_err()
+            .to_string()
+            .starts_with("X: "));
         assert!(!n.is_unknown(s));
         let e = Novelty::new(
             1,

@@ -278,6 +278,21 @@ impl GaussianNaiveBayes {
         Ok(out)
     }
 
+    /// `-max_k jll_k` of one row `x` (a row's [`GaussianNaiveBayes::joint_log_likelihood`]
+    /// and its maximum, bit for bit, and its errors), class `first` (a guess of the
+    /// likeliest: the model's class) computed first and the others dropped once below.
+    pub fn neg_max_jll_one(&self, x: &[f64], first: usize) -> Result<f64> {
+        self.check_width(x.len())?;
+        check_rows(x, self.n_features)?;
+        let mut z = vec![0.0; self.n_features];
+        let zs = self.scaled(x, &mut z);
+        let s = self.neg_max_jll(zs, first);
+        if s.is_nan() {
+            return Err(not_finite(0));
+        }
+        Ok(s)
+    }
+
     /// `(predict_proba(x), -max_k jll_k(x))` of `other`, a model of the same width,
     /// in one pass over the rows (one read of each row, one check of `x`, one
     /// parallel pass): what a model and its novelty score

@@ -193,8 +193,8 @@ impl PostStage {
         let mut out = Vec::with_capacity(results.len());
         for r in results.iter_mut() {
             let post = match &r.outcome {
-                Outcome::Classified { scores, .. } => {
-                    match self.one(model, scores, r.features.as_deref()) {
+                Outcome::Classified { scores, class, .. } => {
+                    match self.one(model, scores, *class, r.features.as_deref()) {
                         Ok(p) => Some(p),
                         Err(e) => {
                             r.outcome = Outcome::Skipped(SkipReason::Overflow(e.to_string()));
@@ -213,7 +213,13 @@ impl PostStage {
         out
     }
 
-    fn one(&mut self, model: &dyn Classifier, scores: &[f64], x: Option<&[f64]>) -> Result<Post> {
+    fn one(
+        &mut self,
+        model: &dyn Classifier,
+        scores: &[f64],
+        class: usize,
+        x: Option<&[f64]>,
+    ) -> Result<Post> {
         let mut proba = vec![0.0; self.n_classes];
         let has_proba = self.extras.calibration.is_some() || self.scores_are_proba;
         if has_proba {
@@ -223,7 +229,7 @@ impl PostStage {
         }
         let novelty = match (&self.extras.novelty, self.unknown, x) {
             (Some(n), true, Some(x)) => {
-                let s = n.score(x)?[0];
+                let s = n.score_one(x, class)?;
                 if !s.is_finite() {
                     return Err(Error::model("X", "the novelty score is not finite"));
                 }
