@@ -521,9 +521,11 @@ mod tests {
         // rows across the parallel chunk, a far one (its score +inf) among them
         let mut x: Vec<f64> = (0..1200).map(|i| (i as f64 * 0.37).sin() * 4.0).collect();
         x[2 * 300] = 1e300;
+        // no scaler and another; two scalers; the same scaler (the z-scoring shared)
         for (m, other) in [
             (two(), scaled(1.0, 3.0)),
             (scaled(0.5, 2.0), scaled(1.0, 3.0)),
+            (scaled(1.0, 3.0), scaled(1.0, 3.0)),
         ] {
             let (p, s) = m.proba_and_neg_max_jll(&other, &x).unwrap();
             assert_eq!(p, m.predict_proba(&x).unwrap());
