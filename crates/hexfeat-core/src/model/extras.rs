@@ -118,6 +118,13 @@ impl Novelty {
             .collect())
     }
 
+    /// The score of one row `x` (as [`Novelty::score`], bit for bit), the classes of
+    /// the score's naive Bayes looked at from class `first` (the model's class of the
+    /// row: usually the likeliest, so that most others are dropped early).
+    pub fn score_one(&self, x: &[f64], first: usize) -> Result<f64> {
+        self.nb.neg_max_jll_one(x, first)
+    }
+
     /// Whether a row of score `score` is unknown.
     pub fn is_unknown(&self, score: f64) -> bool {
         score > self.threshold
@@ -302,13 +309,27 @@ pub fn predict_proba(model: &dyn Classifier, extras: &ModelExtras, x: &[f64]) ->
     }
 }
 
-/// `(predict_proba, novelty_score)` of row-major `x` (the novelty score `None` when the
-/// model carries none), the novelty score computed once when the calibration takes it.
-pub fn proba_and_novelty(
-    model: &dyn Classifier,
+/// `(predict_proba, novelty_score)` of row-major `x` (the score `None` when the model
+/// carries none): the same numbers and errors as [`predict_proba`] then
+/// [`Novelty::score`], the novelty score computed once when the calibration takes it.
+/// A naive Bayes with a novelty score computes its own probabilities and the score in
+/// one pass over the rows ([`GaussianNaiveBayes::proba_and_neg_max_jll`]: its joint log
+/// likelihood and the novelty score's per row, one check of `x`), then its calibration
+/// map if it carries one; any other model takes the two passes.
+pub fn proba_and_novelty<M: Classifier + std::any::Any>(
+    model: &M,
     extras: &ModelExtras,
     x: &[f64],
 ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+    let nb = (model as &dyn std::any::Any).downcast_ref::<GaussianNaiveBayes>();
+    if let (Some(nb), Some(n)) = (nb, &extras.novelty) {
+        let (q, s) = nb.proba_and_neg_max_jll(&n.nb, x)?;
+        let p = match &extras.calibration {
+            Some(c) => c.proba(&q, Some(&s))?,
+            None => q,
+        };
+        return Ok((p, Some(s)));
+    }
     if extras.calibration.is_none() && !model.scores_are_proba() {
         return Err(no_calibration());
     }
@@ -380,6 +401,14 @@ mod tests {
         let j1 = 0.5f64.ln() - 0.5 * (pi2 * 0.25).ln();
         let s = n.score(&[x]).unwrap()[0];
         assert!((s + j0.max(j1)).abs() < 1e-14, "{s}");
+        for first in 0..3 {
+            assert_eq!(n.score_one(&[x], first).unwrap().to_bits(), s.to_bits());
+        }
+        assert!(n
+            .score_one(&[x, x], 0)
+            .unwrap_err()
+            .to_string()
+            .starts_with("X: "));
         assert!(!n.is_unknown(s));
         let e = Novelty::new(
             1,

@@ -201,8 +201,8 @@ impl PostStage {
         let mut out = Vec::with_capacity(results.len());
         for r in results.iter_mut() {
             let post = match &r.outcome {
-                Outcome::Classified { scores, .. } => {
-                    match self.one(model, scores, r.features.as_deref()) {
+                Outcome::Classified { scores, class, .. } => {
+                    match self.one(model, scores, *class, r.features.as_deref()) {
                         Ok(p) => Some(p),
                         Err(e) => {
                             r.outcome = Outcome::Skipped(SkipReason::Overflow(e.to_string()));
@@ -221,12 +221,18 @@ impl PostStage {
         out
     }
 
-    fn one(&mut self, model: &dyn Classifier, scores: &[f64], x: Option<&[f64]>) -> Result<Post> {
+    fn one(
+        &mut self,
+        model: &dyn Classifier,
+        scores: &[f64],
+        class: usize,
+        x: Option<&[f64]>,
+    ) -> Result<Post> {
         let mut proba = vec![0.0; self.n_classes];
         let wants_novelty = self.unknown || self.calibration_needs_novelty();
         let novelty = match (&self.extras.novelty, wants_novelty, x) {
             (Some(n), true, Some(x)) => {
-                let s = n.score(x)?[0];
+                let s = n.score_one(x, class)?;
                 if !s.is_finite() {
                     return Err(Error::model("X", "the novelty score is not finite"));
                 }
