@@ -13,6 +13,8 @@ the fused pass's errors name ``X`` as the two-pass ones do.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from sklearn.naive_bayes import GaussianNB
@@ -83,3 +85,25 @@ def test_fused_errors_name_x(fitted):
     p, s = m.proba_and_novelty(huge)
     assert np.isfinite(p[:290]).all() and s[290] == np.inf
     assert np.array_equal(bad, before, equal_nan=True)  # the input is not modified
+
+
+@pytest.mark.parametrize("method", ["temperature", "top_label_novelty"])
+def test_one_pass_under_a_calibration_map_is_the_map_of_the_two_passes(method):
+    """A naive Bayes carrying a calibration map (the shipped file's kind among them) and
+    a novelty score: the one pass's probabilities go through the map, equal to
+    ``predict_proba`` and ``novelty_score`` called apart, and the temperature map's
+    probabilities to ``softmax(log q / T)`` of scikit-learn's ``predict_proba``."""
+    X, y, groups = data(300, seed=11)
+    m = hexfeat.with_novelty(
+        hexfeat.calibrate(GaussianNB(), X, y, groups, method=method), X, y, groups
+    )
+    p, s = m.proba_and_novelty(X)
+    assert np.array_equal(p, m.predict_proba(X)) and np.array_equal(s, m.novelty_score(X))
+    p1, s1 = m.proba_and_novelty(X[7])  # the one-vector road
+    assert np.array_equal(np.ravel(p1), p[7]) and np.array_equal(np.ravel(s1), s[7:8])
+    np.testing.assert_allclose(s, reference_novelty(X, y, X), rtol=1e-12)
+    if method == "temperature":
+        t = json.loads(m.to_json())["model"]["calibration"]["temperature"]
+        L = np.log(np.maximum(GaussianNB().fit(X, y).predict_proba(X), 1e-300)) / t
+        E = np.exp(L - L.max(axis=1, keepdims=True))
+        np.testing.assert_allclose(p, E / E.sum(axis=1, keepdims=True), rtol=0, atol=1e-12)
