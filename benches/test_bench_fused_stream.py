@@ -5,7 +5,8 @@ The same recording, the same chunking, through two streams of the same naive Bay
 - ``baseline``: today's stream, ``StreamingClassifier(model)`` with the model alone
   (its own probabilities per window, the class of the window);
 - ``hexfeat``: the fused stream, ``StreamingClassifier(model_with_novelty, fusion=0.05,
-  unknown=True)``: the window's probabilities, its novelty score and the unknown rule,
+  unknown=True)`` (BorealTC: the shipped file, with its calibration map and novelty
+  score): the window's probabilities, its novelty score and the unknown rule,
   and the Bayes filter over the terrain (``docs/math.md`` §6), all in the core's
   post-processing stage (``hexfeat_core::streaming::fusion``);
 - ``offline`` (the reference, context): the same windows offline, the model's
@@ -68,8 +69,8 @@ def _labels(model, P: np.ndarray, nov: np.ndarray) -> list:
 def boreal():
     runs = read_borealtc(MINI)
     ws = borealtc_windows(runs)
-    plain = export_shipped_model(ws)
-    fused = hexfeat.with_novelty(plain, ws.X, ws.y, ws.groups)
+    plain = export_shipped_model(ws, calibrated=False)  # the model alone
+    fused = export_shipped_model(ws)  # the shipped file: its calibration and novelty score
     recs = [r.recording for r in runs]
     ticks = [_ticks(rec, TICK_S) for rec in recs]
     sensors = [{s.name: list(s.channels) for s in rec.sensors} for rec in recs]
