@@ -61,7 +61,9 @@ def _case_many(tick_s: float) -> str:
 def setup():
     runs = read_borealtc(MINI)
     ws = borealtc_windows(runs)
-    model = export_shipped_model(ws)
+    # the model's prediction alone, as offline's: the shipped file's calibration and
+    # novelty score are the fused stream's bench (test_bench_fused_stream.py)
+    model = export_shipped_model(ws, calibrated=False)
     est = MODELS[SHIPPED_MODEL](ws.X.shape[1]).fit(ws.X, ws.y)
     rec = next(r for r in runs if r.group == "ASPHALT/06").recording
     msgs = []
