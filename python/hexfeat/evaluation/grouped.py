@@ -173,6 +173,19 @@ def _inner(
     return pred, cv.probabilities() if fam.proba else None
 
 
+def window_labels(
+    n: int, y: Any, groups: Any, order: Any
+) -> tuple[npt.NDArray[np.str_], npt.NDArray[np.str_], Array]:
+    """``(y, groups, order)`` of ``n`` windows as terrain strings, run strings and a
+    float time order, each of shape ``(n,)`` (a ``ShapeError`` naming them else)."""
+    ya = np.asarray(y).astype(np.str_)
+    ga = np.asarray(groups).astype(np.str_)
+    oa = as_f64("order", order, 1)
+    if ya.shape != (n,) or ga.shape != (n,) or oa.shape != (n,):
+        raise ShapeError(f"y, groups, order: expected shape ({n},) (one per window)")
+    return ya, ga, oa
+
+
 def nested_by_run(
     X: Any,
     y: Any,
@@ -202,12 +215,8 @@ def nested_by_run(
     if len(sizes) != 1:
         raise ShapeError(f"X: the candidate feature sets have different row counts {sorted(sizes)}")
     Xa = next(iter(cands.values()))
-    ya = np.asarray(y).astype(np.str_)
-    ga = np.asarray(groups).astype(np.str_)
-    oa = as_f64("order", order, 1)
     n = Xa.shape[0]
-    if ya.shape != (n,) or ga.shape != (n,) or oa.shape != (n,):
-        raise ShapeError(f"y, groups, order: expected shape ({n},) (one per window)")
+    ya, ga, oa = window_labels(n, y, groups, order)
     runs = np.unique(ga)
     if len(runs) < 3:
         raise InputError("groups: nested leave-one-run-out needs three or more runs")

@@ -35,7 +35,7 @@ from hexfeat._arrays import as_f64
 from hexfeat.errors import InputError, ShapeError
 from hexfeat.evaluation.folds import cv_splits
 from hexfeat.evaluation.fusion import bayes_filter
-from hexfeat.evaluation.grouped import FUSION_GRID
+from hexfeat.evaluation.grouped import FUSION_GRID, window_labels
 from hexfeat.models.pooled import PooledNaiveBayes, check_weight
 
 __all__ = [
@@ -152,12 +152,7 @@ def _setup(
     min_runs: int,
 ) -> _Setup:
     Xa = as_f64("X", X, 2)
-    ya = np.asarray(y).astype(np.str_)
-    ga = np.asarray(groups).astype(np.str_)
-    oa = as_f64("order", order, 1)
-    n = Xa.shape[0]
-    if ya.shape != (n,) or ga.shape != (n,) or oa.shape != (n,):
-        raise ShapeError(f"y, groups, order: expected shape ({n},) (one per window)")
+    ya, ga, oa = window_labels(Xa.shape[0], y, groups, order)
     runs = np.unique(ga)
     if runs.size < min_runs:
         what = "nested leave-one-run-out" if min_runs > 2 else "grouped cross-validation"

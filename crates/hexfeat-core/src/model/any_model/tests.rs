@@ -100,12 +100,8 @@ fn boosting_files_carry_infinite_thresholds() {
     assert!(e.to_string().contains("threshold"), "{e}");
 }
 
-#[test]
-fn every_format_round_trips_exactly() {
-    for m in [kernel(), bayes(), boosting()] {
-        let text = m.to_json().unwrap();
-        assert_eq!(SavedModel::from_json(&text, "mem").unwrap(), m);
-    }
+/// A two-class linear SVM over one feature `x`, in a v1 model file.
+fn linear_file() -> ModelFile {
     let lin = LinearOvoSvm::new(
         vec![Label::Int(0), Label::Int(1)],
         1,
@@ -114,8 +110,16 @@ fn every_format_round_trips_exactly() {
         None,
     )
     .unwrap();
-    let mf = ModelFile::new(lin, None, vec!["x".into()], BTreeMap::new()).unwrap();
-    let text = mf.to_json().unwrap();
+    ModelFile::new(lin, None, vec!["x".into()], BTreeMap::new()).unwrap()
+}
+
+#[test]
+fn every_format_round_trips_exactly() {
+    for m in [kernel(), bayes(), boosting()] {
+        let text = m.to_json().unwrap();
+        assert_eq!(SavedModel::from_json(&text, "mem").unwrap(), m);
+    }
+    let text = linear_file().to_json().unwrap();
     assert!(
         !text.contains("feature_set"),
         "v1 files are written as before"
@@ -128,15 +132,7 @@ fn every_format_round_trips_exactly() {
 #[test]
 fn predictor_payloads_keep_their_key_order_and_name_unknown_fields() {
     use crate::model::model_file::write_document;
-    let lin = LinearOvoSvm::new(
-        vec![Label::Int(0), Label::Int(1)],
-        1,
-        vec![0.5],
-        vec![0.1],
-        None,
-    )
-    .unwrap();
-    let lin = ModelFile::new(lin, None, vec!["x".into()], BTreeMap::new()).unwrap();
+    let lin = linear_file();
     let files = [
         (lin.to_json().unwrap(), FORMAT, "pairs"),
         (kernel().to_json().unwrap(), KERNEL_FORMAT, "kernel"),
