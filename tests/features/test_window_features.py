@@ -9,8 +9,24 @@ from helpers import assert_features_close, grid_error_scale, make_cfg
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import make_servo_log, ref_feature_names, ref_n_grid, ref_window_features
+from scipy.interpolate import PchipInterpolator
 
 import hexfeat
+
+
+def window_clock_reference(t, goal, actual, t_start, **full):
+    """The reference on the window's own clock: timestamps ``t - t_start``, start 0.
+
+    The same numbers as the spec's ``t_start + k/fs`` grid in exact arithmetic, and the
+    clock hexfeat computes a single window on (``WindowExtractor::window_into``). The
+    spec's minima rule (features.md §1, rule 1: maximal runs of *equal* grid values, equal
+    ``g`` visited earliest first) is discontinuous at rounding level on a quantized goal
+    whose samples fall on the grid: on absolute times a grid point and a knot differ
+    by one ulp where on the window's clock they coincide, and a plateau's run, or the
+    order of equal minima, flips (``test_rule_is_discontinuous_at_rounding_level``).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    return ref_window_features(t - t_start, goal, actual, 0.0, **full)
 
 
 def compare(t, goal, actual, t_start, **cfg_kw):
@@ -22,7 +38,7 @@ def compare(t, goal, actual, t_start, **cfg_kw):
     for a, c in zip(arrays, copies, strict=True):  # caller arrays are never modified
         np.testing.assert_array_equal(a, c)
         assert a.dtype == c.dtype
-    ref = ref_window_features(*arrays, t_start, **full)
+    ref = window_clock_reference(*arrays, t_start, **full)
     assert isinstance(got, np.ndarray) and got.shape == (cfg.n_features,) == ref.shape
     assert_features_close(got, ref, grid_error_scale(*arrays, t_start, **full))
     return got, ref
@@ -327,3 +343,36 @@ def test_hypothesis_vs_reference(seed, jitter, quantize, per_servo_t, rate, frac
     hi = float(t2[-1].min()) - 2.7
     t_start = lo + frac * (hi - lo)
     compare(t, goal, actual, t_start, n_phase_bins=bins, n_freq_bins=k)
+
+
+# Quantized logs whose window ends on the last sample (hypothesis's ``frac = 1.0``): the
+# window starts on a sample, so every other grid point falls on a knot. Each of these
+# failed against the reference on absolute times (about 8 % of such logs did).
+ON_THE_SAMPLES = [(19, 50.0), (29, 33.0), (46, 20.0), (55, 50.0), (15, 20.0)]
+
+
+@pytest.mark.parametrize(("seed", "rate"), ON_THE_SAMPLES)
+@pytest.mark.parametrize("per_servo_t", [False, True])
+def test_quantized_window_on_the_samples(seed, rate, per_servo_t):
+    t, goal, actual = make_servo_log(
+        6.0, rate_hz=rate, quantize=True, seed=seed, per_servo_t=per_servo_t
+    )
+    t2 = t if t.ndim == 2 else t[:, None]
+    compare(t, goal, actual, float(t2[-1].min()) - 2.7, n_phase_bins=20, n_freq_bins=25)
+
+
+def test_rule_is_discontinuous_at_rounding_level():
+    # The same window on two clocks: the reference goal agrees to rounding, the phase
+    # features do not (features.md §1 rule 1 compares interpolated floats for equality).
+    t, goal, actual = make_servo_log(6.0, rate_hz=50.0, quantize=True, seed=19)
+    ts = float(t[-1]) - 2.7
+    _, full = make_cfg(n_phase_bins=20, n_freq_bins=25)
+    grid = ts + np.arange(270) / 100.0
+    g_abs = PchipInterpolator(t, goal[:, 0])(grid)
+    g_win = PchipInterpolator(t - ts, goal[:, 0])(grid - ts)
+    np.testing.assert_allclose(g_abs, g_win, rtol=1e-12, atol=1e-9)
+    absolute = ref_window_features(t, goal, actual, ts, **full)
+    window = window_clock_reference(t, goal, actual, ts, **full)
+    n_phase = 6 * 5 * 20
+    assert not np.allclose(absolute[:n_phase], window[:n_phase], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(absolute[n_phase:], window[n_phase:], rtol=1e-9, atol=1e-9)
