@@ -15,7 +15,9 @@ evaluation and the Hoffmann et al. 2014 study.
   :mod:`~hexfeat.evaluation.calibration`, :mod:`~hexfeat.evaluation.pooled`,
   :mod:`~hexfeat.evaluation.fusion`: unknown terrain, its score pooled over a run's
   windows, recalibration, the naive Bayes + logistic regression pool, the Bayes filter
-  (docs/math.md §6–9);
+  (docs/math.md §6–9); :mod:`~hexfeat.evaluation.run_nuisance`: how far the runs of a
+  terrain are from each other against the terrains, and whether that carries over to a
+  new run;
 - :mod:`~hexfeat.evaluation.plots`: matplotlib figures (the ``plots`` extra; imported on
   use).
 
