@@ -49,6 +49,7 @@ __all__ = [
     "model_scores",
     "ovo_votes",
     "temperature_of",
+    "vote_features",
     "with_novelty",
 ]
 
@@ -84,7 +85,17 @@ def _names(X: Array) -> list[str]:
 
 
 #: The calibration maps :func:`fit_calibration` fits.
-CALIBRATIONS = ("temperature", "votes", "logistic", "top_label", "top_label_novelty")
+CALIBRATIONS = (
+    "temperature",
+    "votes",
+    "logistic",
+    "top_label",
+    "top_label_novelty",
+    "svm_top_label",
+    "svm_top_label_novelty",
+)
+
+_WITH_NOVELTY = ("top_label_novelty", "svm_top_label_novelty")
 
 #: The floor of a probability before its logarithm in a ``"temperature"`` calibration
 #: of a model's own probabilities (the Rust core's ``LOG_FLOOR``, the same value).
@@ -127,6 +138,61 @@ def ovo_votes(d: Any, n_classes: int) -> Array:
         v[:, i] += win
         v[:, j] += ~win
     return v
+
+
+def vote_features(d: Any, n_classes: int) -> tuple[Array, Array, Array]:
+    """What an SVM's vote shows, per row of decisions ``d`` ``(n, n_pairs)``: the
+    winner ``w`` (the first maximum of :func:`ovo_votes`, the SVM's prediction), the
+    vote margin ``v_w - v_r`` over the runner-up ``r`` (the other class with the most
+    votes, the first of them; two classes: 1) and the duel, the decision of the pair of
+    ``w`` and ``r`` oriented towards ``w`` (``d_p`` when ``w < r``, else ``-d_p``; two
+    classes: ``d`` when ``w = 1``, else ``-d``): ``(winner, margin, duel)``, each
+    ``(n,)``, the features of the ``"svm_top_label"`` map (docs/math.md §2)."""
+    D = as_f64("d", d, 2)
+    V = ovo_votes(D, n_classes)
+    rows = np.arange(len(V))
+    w = V.argmax(axis=1)
+    others = V.copy()
+    others[rows, w] = -np.inf
+    r = others.argmax(axis=1)
+    margin = V[rows, w] - V[rows, r]
+    if n_classes == 2:
+        duel = np.where(w == 1, D[:, 0], -D[:, 0])
+    else:
+        lo, hi = np.minimum(w, r), np.maximum(w, r)
+        at = lo * (2 * n_classes - lo - 1) // 2 + (hi - lo - 1)
+        duel = np.where(w < r, D[rows, at], -D[rows, at])
+    return w.astype(np.float64), margin, np.asarray(duel, dtype=np.float64)
+
+
+def _signed_log1p(x: Array) -> Array:
+    return np.asarray(np.sign(x) * np.log1p(np.abs(x)), dtype=np.float64)
+
+
+def _svm_top_label(
+    D: Array, y_idx: npt.NDArray[np.intp], k: int, novelty: Array | None, C: float
+) -> dict[str, Any]:
+    """The ``"svm_top_label"`` object of out-of-run decisions ``D``: the votes'
+    temperature (as ``"votes"``) for the others' share, and ``LogisticRegression(C)`` of
+    "the vote is right" on the margin, ``sign(duel) log1p(|duel|)`` [and the novelty
+    scores' ``sign(s) log1p(|s|)``]; a constant confidence when every vote is right (or
+    wrong)."""
+    from sklearn.linear_model import LogisticRegression
+
+    t = _temperature(ovo_votes(D, k), y_idx, np.eye(k))
+    w, margin, duel = vote_features(D, k)
+    cols = [margin, _signed_log1p(duel)]
+    if novelty is not None:
+        cols.append(_signed_log1p(novelty))
+    feats = np.column_stack(cols)
+    right = (w == y_idx).astype(np.float64)
+    if len(np.unique(right)) < 2:
+        share = float(np.clip(right.mean(), 1e-6, 1 - 1e-6))
+        coef, b = [0.0] * feats.shape[1], float(np.log(share / (1 - share)))
+    else:
+        lr = LogisticRegression(C=C, max_iter=5000).fit(feats, right)
+        coef, b = [float(v) for v in lr.coef_[0]], float(lr.intercept_[0])
+    return {"method": "svm_top_label", "coef": coef, "intercept": b, "temperature": t}
 
 
 def _temperature(S: Array, y_idx: npt.NDArray[np.int64], M: Array) -> float:
@@ -235,7 +301,13 @@ def fit_calibration(
     - ``"top_label_novelty"``: the same on the gap and ``sign(s) log1p(|s|)`` of the
       out-of-run ``"loglik"`` novelty scores ``s`` (each fold's
       :class:`~hexfeat.models.novelty.NoveltyScore` fitted on its training runs); the
-      file's map then takes the file's novelty score (:func:`calibrate` adds it).
+      file's map then takes the file's novelty score (:func:`calibrate` adds it);
+    - ``"svm_top_label"`` (SVMs): the label stays the vote; a ``LogisticRegression(C=C)``
+      of "the out-of-run vote is right" on the vote margin and ``sign(δ) log1p(|δ|)`` of
+      the winner's decision against the runner-up (:func:`vote_features`) gives its
+      confidence, the other classes share the rest by ``softmax(v / T)`` among them
+      (``T`` the ``"votes"`` temperature), flattened so that none reaches the winner;
+      ``"svm_top_label_novelty"`` adds the novelty score as ``"top_label_novelty"``.
 
     The file's objects are those of ``docs/model-format.md``."""
     from sklearn.base import clone
@@ -250,7 +322,7 @@ def fit_calibration(
     if k < 2:
         raise InputError("groups: a grouped calibration needs two or more runs")
     scores: Array | None = None
-    novelty = np.empty(len(Xa)) if method == "top_label_novelty" else None
+    novelty = np.empty(len(Xa)) if method in _WITH_NOVELTY else None
     for tr, te in GroupKFold(n_splits=k).split(Xa, ya, ga):
         if len(np.unique(ya[tr])) != len(classes):
             raise InputError(
@@ -277,6 +349,13 @@ def fit_calibration(
         V = ovo_votes(scores, len(classes))
         t = _temperature(V, np.searchsorted(classes, ya), np.eye(len(classes)))
         return {"method": "votes", "temperature": t}
+    if method in ("svm_top_label", "svm_top_label_novelty"):
+        if proba:
+            raise ConfigError(
+                f"method: {method!r} maps an SVM's one-vs-one decisions; a model with "
+                "probabilities of its own takes 'temperature', 'top_label' or 'logistic'"
+            )
+        return _svm_top_label(scores, np.searchsorted(classes, ya), len(classes), novelty, C)
     if method in ("top_label", "top_label_novelty"):
         if not proba:
             raise ConfigError(
@@ -323,7 +402,8 @@ def calibrate(
     """``estimator`` (unfitted, cloned) fitted on all of ``X, y`` and exported
     (:func:`~hexfeat.models.exported.export_sklearn`), carrying the calibration map of
     :func:`fit_calibration`: its ``predict_proba`` is then defined for any model. With
-    ``method="top_label_novelty"`` it also carries the ``"loglik"`` novelty score (as
+    ``method="top_label_novelty"`` (or ``"svm_top_label_novelty"``) it also carries the
+    ``"loglik"`` novelty score (as
     :func:`with_novelty` with its defaults), which the map takes."""
     from sklearn.base import clone
 
@@ -334,7 +414,7 @@ def calibrate(
     model = export_sklearn(
         clone(estimator).fit(Xa, ya), feature_names, feature_set, metadata=metadata
     )
-    if method == "top_label_novelty":  # the map takes the file's novelty score
+    if method in _WITH_NOVELTY:  # the map takes the file's novelty score
         score = NoveltyScore("loglik").fit(Xa, ya)
         threshold = grouped_threshold(Xa, ya, ga, 0.95, 5, "loglik")  # with_novelty's
         return model.with_extras(calibration=cal, novelty=novelty_payload(score, threshold))

@@ -22,8 +22,13 @@
 //!   of [`crate::model::classifier::ovo_vote`]). Its argmax (the first maximum) is the
 //!   SVM's prediction, which a linear map of the decisions does not keep.
 //!
+//! - `"svm_top_label"`: the SVM's vote keeps the label, its confidence a logistic
+//!   function of the vote margin, the winner's decision against the runner-up and
+//!   optionally the novelty score; the other classes share the rest by their votes
+//!   ([`crate::model::svm_top_label`]).
+//!
 //! `"temperature"` and `"top_label"` take a model's own probabilities only (naive Bayes,
-//! logistic regression, boosted trees), `"votes"` an SVM's decisions only, checked by
+//! logistic regression, boosted trees), `"votes"` and `"svm_top_label"` an SVM's decisions only, checked by
 //! [`crate::model::extras::ModelExtras::check`].
 
 use serde::{Deserialize, Serialize};
@@ -33,6 +38,7 @@ use crate::model::classifier::{ovo_pairs, Classifier, Label};
 use crate::model::fields::{joined, split, within, Fields};
 use crate::model::logistic::LogisticRegression;
 use crate::model::naive_bayes::first_max;
+use crate::model::svm_top_label::{signed_log1p, SvmTopLabel};
 
 /// The floor of a model's probability before its logarithm in a `"temperature"`
 /// calibration (a naive Bayes' probabilities reach 0.0; `ln 1e-300` is about -690.8).
@@ -67,6 +73,7 @@ enum CalibrationMap {
         pairs: Vec<(usize, usize)>,
         temperature: f64,
     },
+    SvmTopLabel(SvmTopLabel),
 }
 
 /// `calibration` in a model file, by its `method` (read field by field, so that an
@@ -89,6 +96,13 @@ pub enum CalibrationPayload {
     TopLabel { coef: Vec<f64>, intercept: f64 },
     /// `{"method": "votes", "temperature": T}`.
     Votes { temperature: f64 },
+    /// `{"method": "svm_top_label", "coef": [a_margin, a_duel] or [a_margin, a_duel,
+    /// a_novelty], "intercept": b, "temperature": T}`.
+    SvmTopLabel {
+        coef: Vec<f64>,
+        intercept: f64,
+        temperature: f64,
+    },
 }
 
 impl TryFrom<serde_json::Value> for CalibrationPayload {
@@ -111,11 +125,16 @@ impl TryFrom<serde_json::Value> for CalibrationPayload {
             "votes" => CalibrationPayload::Votes {
                 temperature: f.take("temperature")?,
             },
+            "svm_top_label" => CalibrationPayload::SvmTopLabel {
+                coef: f.take("coef")?,
+                intercept: f.take("intercept")?,
+                temperature: f.take("temperature")?,
+            },
             other => {
                 return Err(Error::model(
                     "calibration.method",
                     format!(
-                        "{other:?} is not a calibration this hexfeat knows (\"logistic\", \"temperature\", \"top_label\", \"votes\")"
+                        "{other:?} is not a calibration this hexfeat knows (\"logistic\", \"temperature\", \"top_label\", \"votes\", \"svm_top_label\")"
                     ),
                 ))
             }
@@ -223,16 +242,35 @@ impl Calibration {
         })
     }
 
-    /// Whether the map takes the row's novelty score (a `"top_label"` map with a
-    /// novelty coefficient): the file must carry a novelty score.
+    /// An `"svm_top_label"` map of an SVM's one-vs-one decisions over `classes`
+    /// ([`crate::model::svm_top_label`]): `coef` `[a_margin, a_duel]` or `[a_margin,
+    /// a_duel, a_novelty]` (the third uses the file's novelty score), `intercept` `b`,
+    /// all finite, `temperature` of the others' share finite and > 0.
+    pub fn svm_top_label(
+        classes: Vec<Label>,
+        coef: &[f64],
+        intercept: f64,
+        temperature: f64,
+    ) -> Result<Self> {
+        Ok(Calibration {
+            map: CalibrationMap::SvmTopLabel(SvmTopLabel::new(
+                classes,
+                coef,
+                intercept,
+                temperature,
+            )?),
+        })
+    }
+
+    /// Whether the map takes the row's novelty score (a `"top_label"` or
+    /// `"svm_top_label"` map with a novelty coefficient): the file must carry a
+    /// novelty score.
     pub fn needs_novelty(&self) -> bool {
-        matches!(
-            self.map,
-            CalibrationMap::TopLabel {
-                novelty_coef: Some(_),
-                ..
-            }
-        )
+        match &self.map {
+            CalibrationMap::TopLabel { novelty_coef, .. } => novelty_coef.is_some(),
+            CalibrationMap::SvmTopLabel(m) => m.novelty_coef.is_some(),
+            _ => false,
+        }
     }
 
     /// Probabilities of one row of `scores` into `p` (one per class); `d` scratch of
@@ -296,7 +334,7 @@ impl Calibration {
                     if !s.is_finite() {
                         return Err(Error::model("X", "the novelty score is not finite"));
                     }
-                    z += a * s.signum() * s.abs().ln_1p();
+                    z += a * signed_log1p(s);
                 }
                 let k = p.len() as f64;
                 let c = (1.0 / (1.0 + (-z).exp())).clamp(1.0 / k + 1e-9, 1.0);
@@ -320,6 +358,7 @@ impl Calibration {
                 let inv = 1.0 / temperature;
                 softmax_in_place(p, inv);
             }
+            CalibrationMap::SvmTopLabel(m) => m.proba_row(scores, novelty, p)?,
         }
         Ok(())
     }
@@ -348,7 +387,8 @@ impl Calibration {
             CalibrationMap::Logistic(map) => map.n_decisions(),
             CalibrationMap::Temperature { .. }
             | CalibrationMap::TopLabel { .. }
-            | CalibrationMap::Votes { .. } => 0,
+            | CalibrationMap::Votes { .. }
+            | CalibrationMap::SvmTopLabel(_) => 0,
         }
     }
 
@@ -358,6 +398,7 @@ impl Calibration {
         match &self.map {
             CalibrationMap::Logistic(map) => map.n_features(),
             CalibrationMap::Votes { pairs, .. } => pairs.len(),
+            CalibrationMap::SvmTopLabel(m) => m.n_scores(),
             CalibrationMap::Temperature { classes, .. }
             | CalibrationMap::TopLabel { classes, .. } => classes.len(),
         }
@@ -369,17 +410,19 @@ impl Calibration {
             CalibrationMap::Temperature { classes, .. }
             | CalibrationMap::TopLabel { classes, .. }
             | CalibrationMap::Votes { classes, .. } => classes,
+            CalibrationMap::SvmTopLabel(m) => &m.classes,
         }
     }
 
-    /// The file's name of the map's kind: `"logistic"`, `"temperature"`, `"top_label"`
-    /// or `"votes"`.
+    /// The file's name of the map's kind: `"logistic"`, `"temperature"`, `"top_label"`,
+    /// `"votes"` or `"svm_top_label"`.
     pub fn method(&self) -> &'static str {
         match &self.map {
             CalibrationMap::Logistic(_) => "logistic",
             CalibrationMap::Temperature { .. } => "temperature",
             CalibrationMap::TopLabel { .. } => "top_label",
             CalibrationMap::Votes { .. } => "votes",
+            CalibrationMap::SvmTopLabel(_) => "svm_top_label",
         }
     }
 
@@ -404,6 +447,11 @@ impl Calibration {
             CalibrationMap::Votes { temperature, .. } => CalibrationPayload::Votes {
                 temperature: *temperature,
             },
+            CalibrationMap::SvmTopLabel(m) => CalibrationPayload::SvmTopLabel {
+                coef: m.coef(),
+                intercept: m.intercept,
+                temperature: m.temperature,
+            },
         }
     }
 
@@ -422,6 +470,13 @@ impl Calibration {
             }
             CalibrationPayload::Votes { temperature } => {
                 Calibration::votes(model.classes().to_vec(), temperature)
+            }
+            CalibrationPayload::SvmTopLabel {
+                coef,
+                intercept,
+                temperature,
+            } => {
+                Calibration::svm_top_label(model.classes().to_vec(), &coef, intercept, temperature)
             }
         }
     }

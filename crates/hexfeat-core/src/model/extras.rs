@@ -221,19 +221,19 @@ impl ModelExtras {
             if matches!(c.method(), "temperature" | "top_label") && !proba {
                 return Err(Error::model(
                     "calibration.method",
-                    format!("{:?} maps a model's own probabilities; this model's scores are decision values (an SVM): use \"votes\" or \"logistic\"", c.method()),
+                    format!("{:?} maps a model's own probabilities; this model's scores are decision values (an SVM): use \"votes\", \"svm_top_label\" or \"logistic\"", c.method()),
                 ));
             }
-            if c.method() == "votes" && proba {
+            if matches!(c.method(), "votes" | "svm_top_label") && proba {
                 return Err(Error::model(
                     "calibration.method",
-                    "\"votes\" maps an SVM's one-vs-one decisions; this model has probabilities of its own: use \"temperature\", \"top_label\" or \"logistic\"",
+                    format!("{:?} maps an SVM's one-vs-one decisions; this model has probabilities of its own: use \"temperature\", \"top_label\" or \"logistic\"", c.method()),
                 ));
             }
             if c.needs_novelty() && self.novelty.is_none() {
                 return Err(Error::model(
                     "calibration.coef",
-                    "a top-label map with a novelty coefficient needs the file's novelty score (hexfeat.with_novelty)",
+                    format!("a {:?} map with a novelty coefficient needs the file's novelty score (hexfeat.with_novelty)", c.method()),
                 ));
             }
             if c.n_scores() != model.n_scores() || c.classes() != model.classes() {

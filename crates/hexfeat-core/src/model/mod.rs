@@ -8,6 +8,7 @@
 //!   [`naive_bayes`] (Gaussian naive Bayes), [`logistic`] (logistic regression),
 //!   [`boosting`] (gradient-boosted trees): the predictors;
 //! - `fields`: reading a model file's JSON objects field by field (errors name the field);
+//! - `svm_top_label`: the top-label calibration map of an SVM's vote;
 //! - [`calibration`]: the calibration maps of a model's scores a model file may carry;
 //! - [`extras`]: a calibration map and a novelty score a model file may carry;
 //! - [`model_file`]: the linear SVM's file and the shared envelope (`docs/model-format.md`);
@@ -28,4 +29,5 @@ pub mod naive_bayes;
 pub(crate) mod payloads;
 pub mod per_gait;
 pub mod svm;
+mod svm_top_label;
 mod validate;
