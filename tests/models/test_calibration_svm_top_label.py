@@ -24,7 +24,7 @@ from sklearn.naive_bayes import GaussianNB
 import hexfeat
 from hexfeat.errors import ConfigError, ModelError
 from hexfeat.models.exported import export_sklearn, paper_svm
-from hexfeat.models.extras import fit_calibration
+from hexfeat.models.extras import fit_calibration, svm_top_label_proba
 from tests.models.test_calibration_top_label import novelty
 from tests.models.test_calibration_votes import SVMS, softmax_t, votes
 from tests.models.test_proba_novelty import data
@@ -88,7 +88,7 @@ def test_svm_top_label_equals_the_sklearn_reference(svm, n_classes, with_novelty
     X, y, groups = noisy(n_classes, seed=11)
     make = SVMS[svm]
     method = "svm_top_label_novelty" if with_novelty else "svm_top_label"
-    m = hexfeat.calibrate(make(), X, y, groups, method=method)
+    m = hexfeat.calibrate(make(), X, y, groups, method=None if not with_novelty else method)
     cal = json.loads(m.to_json())["model"]["calibration"]
     assert cal["method"] == "svm_top_label" and len(cal["coef"]) == 2 + with_novelty
     classes, k = np.unique(y), n_classes
@@ -143,6 +143,7 @@ def test_any_coefficients_keep_the_vote_and_match_numpy(n_classes):
         cal = {"method": "svm_top_label", "coef": coef.tolist(), "intercept": b, "temperature": t}
         p = svm.with_extras(calibration=cal).predict_proba(X)
         np.testing.assert_allclose(p, reference_proba(D, n_classes, coef, b, t), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(svm_top_label_proba(D, n_classes, cal), p, rtol=0, atol=1e-12)
         assert (np.unique(y)[p.argmax(axis=1)] == full.predict(X)).all()
 
 

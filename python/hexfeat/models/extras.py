@@ -48,6 +48,7 @@ __all__ = [
     "log_odds_gap",
     "model_scores",
     "ovo_votes",
+    "svm_top_label_proba",
     "temperature_of",
     "vote_features",
     "with_novelty",
@@ -169,6 +170,34 @@ def _signed_log1p(x: Array) -> Array:
     return np.asarray(np.sign(x) * np.log1p(np.abs(x)), dtype=np.float64)
 
 
+def svm_top_label_proba(d: Any, n_classes: int, calibration: Mapping[str, Any]) -> Array:
+    """The probabilities ``(n, C)`` of an ``"svm_top_label"`` map ``calibration`` (the
+    file's object, no novelty coefficient) of decisions ``d`` ``(n, n_pairs)``, in NumPy,
+    as the Rust core computes them (docs/math.md §2): for evaluations that hold
+    scikit-learn decisions rather than a model file (``servo_fusion``)."""
+    coef = [float(v) for v in calibration["coef"]]
+    if len(coef) != 2:
+        raise ConfigError("calibration: expected 2 coefficients (margin, duel), no novelty")
+    D = as_f64("d", d, 2)
+    k = n_classes
+    V = ovo_votes(D, k)
+    w, margin, duel = vote_features(D, k)
+    rows, wi = np.arange(len(D)), w.astype(np.intp)
+    z = coef[0] * margin + coef[1] * _signed_log1p(duel) + float(calibration["intercept"])
+    c = np.clip(1.0 / (1.0 + np.exp(-z)), 1.0 / k + 1e-9, 1.0)
+    others = V.copy()
+    others[rows, wi] = -np.inf
+    e = np.exp((others - others.max(axis=1, keepdims=True)) / float(calibration["temperature"]))
+    omega = e / e.sum(axis=1, keepdims=True)
+    u, rest = 1.0 / (k - 1), 1.0 - c
+    top, c_hat = omega.max(axis=1), 0.5 * (c + rest * u)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(rest * top <= c_hat, 1.0, (c_hat - rest * u) / (rest * (top - u)))
+    P = rest[:, None] * (lam[:, None] * omega + (1.0 - lam[:, None]) * u)
+    P[rows, wi] = c
+    return np.asarray(P, dtype=np.float64)
+
+
 def _svm_top_label(
     D: Array, y_idx: npt.NDArray[np.intp], k: int, novelty: Array | None, C: float
 ) -> dict[str, Any]:
@@ -278,9 +307,11 @@ def fit_calibration(
     with ``min(n_splits, n_groups)`` folds; every fold's training runs must hold every
     class):
 
-    - ``"votes"`` (the default for an SVM): ``p = softmax(v / T)``, ``v`` the
-      one-vs-one votes of each class (:func:`ovo_votes`), one temperature ``T``
-      minimising the out-of-run log-loss. Its argmax is the SVM's prediction;
+    - ``"svm_top_label"`` (the default for an SVM; below);
+    - ``"votes"``: ``p = softmax(v / T)``, ``v`` the one-vs-one votes of each class
+      (:func:`ovo_votes`), one temperature ``T`` minimising the out-of-run log-loss.
+      Its argmax is the SVM's prediction, but tied votes share their probability, so
+      it is under-confident with five classes (docs/any-sensor.md);
     - ``"temperature"`` (the default for a model with probabilities): one temperature
       ``T`` minimising the out-of-run log-loss. For an SVM ``p = softmax(M d / T)``,
       ``M d`` the per-class sums of the one-vs-one decisions in favour of each class
@@ -302,12 +333,15 @@ def fit_calibration(
       out-of-run ``"loglik"`` novelty scores ``s`` (each fold's
       :class:`~hexfeat.models.novelty.NoveltyScore` fitted on its training runs); the
       file's map then takes the file's novelty score (:func:`calibrate` adds it);
-    - ``"svm_top_label"`` (SVMs): the label stays the vote; a ``LogisticRegression(C=C)``
-      of "the out-of-run vote is right" on the vote margin and ``sign(δ) log1p(|δ|)`` of
-      the winner's decision against the runner-up (:func:`vote_features`) gives its
-      confidence, the other classes share the rest by ``softmax(v / T)`` among them
-      (``T`` the ``"votes"`` temperature), flattened so that none reaches the winner;
+    - ``"svm_top_label"`` (SVMs; the default): the label stays the vote; a
+      ``LogisticRegression(C=C)`` of "the out-of-run vote is right" on the vote margin
+      and ``sign(δ) log1p(|δ|)`` of the winner's decision against the runner-up
+      (:func:`vote_features`) gives its confidence, the other classes share the rest
+      by ``softmax(v / T)`` among them (``T`` the ``"votes"`` temperature), flattened
+      so that none reaches the winner;
       ``"svm_top_label_novelty"`` adds the novelty score as ``"top_label_novelty"``.
+      Its argmax is the SVM's prediction; by nested leave-one-run-out on borealtc-dev
+      its ECE is 0.03-0.10 below the ``"votes"`` map's (docs/any-sensor.md).
 
     The file's objects are those of ``docs/model-format.md``."""
     from sklearn.base import clone
@@ -339,7 +373,7 @@ def fit_calibration(
             novelty[te] = NoveltyScore("loglik").fit(Xa[tr], ya[tr]).score(Xa[te])
     assert scores is not None
     if method is None:
-        method = "temperature" if proba else "votes"
+        method = "temperature" if proba else "svm_top_label"
     if method == "votes":
         if proba:
             raise ConfigError(
@@ -360,7 +394,7 @@ def fit_calibration(
         if not proba:
             raise ConfigError(
                 f"method: {method!r} maps a model's own probabilities; an SVM takes "
-                "'votes', 'temperature' or 'logistic'"
+                "'svm_top_label', 'votes', 'temperature' or 'logistic'"
             )
         right = (classes[scores.argmax(axis=1)] == ya).astype(np.float64)
         return _top_label(scores, right, novelty, C)
