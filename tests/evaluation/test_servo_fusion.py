@@ -266,3 +266,42 @@ def test_cli_fusion_against_the_reference(capsys, tmp_path):
     # --fusion belongs to leave-one-location-out of one folder
     assert cli.main(["evaluate", "--train", str(ds), "--test", str(ds), "--fusion"]) == 2
     assert "--fusion" in capsys.readouterr().err
+
+
+def test_the_svm_top_label_evidence_keeps_the_vote_and_fits_as_sklearn():
+    """``evidence="svm_top_label"``: per held-out location the map's coefficients are
+    scikit-learn's ``LogisticRegression`` of "the inner vote is right" on the margin and
+    ``sign(duel) log1p(|duel|)`` of the inner decisions, the probabilities the NumPy
+    formula of tests/models/test_calibration_svm_top_label.py, the argmax the SVM's."""
+    from sklearn.linear_model import LogisticRegression
+
+    from tests.models.test_calibration_svm_top_label import reference_proba, tl, vote_rows
+
+    X, y, g, rec, order = _features(seed=2)
+    got = nested_fused_lolo(_svm(), X, y, g, rec, order, evidence="svm_top_label")
+    classes = np.unique(y)
+    yi, k = np.searchsorted(classes, y), len(classes)
+    for tr, te in LeaveOneGroupOut().split(X, y, g):
+        d_in = np.zeros((tr.size, k * (k - 1) // 2))
+        n = min(5, len(np.unique(g[tr])))
+        for a, b in GroupKFold(n_splits=n).split(X[tr], y[tr], g[tr]):
+            d_in[b] = _svm().fit(X[tr][a], y[tr][a]).decision_function(X[tr][b])
+        _, F = vote_rows(d_in, k)
+        lr = LogisticRegression(max_iter=5000).fit(
+            np.column_stack([F[:, 2], tl(F[:, 3])]), (F[:, 0] == yi[tr]).astype(float)
+        )
+        c = got.chosen[str(g[te][0])]
+        np.testing.assert_allclose(
+            [c["margin_coef"], c["duel_coef"], c["intercept"]],
+            [*lr.coef_[0], lr.intercept_[0]],
+            rtol=1e-6,
+            atol=1e-8,
+        )
+        m = _svm().fit(X[tr], y[tr])
+        want = reference_proba(
+            m.decision_function(X[te]), k, lr.coef_[0], lr.intercept_[0], c["temperature"]
+        )
+        np.testing.assert_allclose(got.proba[te], want, rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(classes[got.proba[te].argmax(axis=1)], m.predict(X[te]))
+        post = _filter(got.proba[te], rec[te], order[te], c["switch_prob"], c["fusion_temperature"])
+        np.testing.assert_allclose(got.fused[te], post, rtol=1e-9, atol=1e-12)

@@ -14,12 +14,15 @@ for each held-out location ``L`` (the outer fold),
    folds, no location split) gives out-of-location decisions of every training window;
 3. a temperature map gets the ``T`` minimising the log-loss of those inner decisions:
    ``p = softmax(v / T)``, ``v`` the one-vs-one votes of each class (``evidence="votes"``,
-   the default, the file's ``"votes"`` map that :func:`hexfeat.calibrate` fits for an
-   SVM: its argmax is the SVM's own prediction, ties to the first class as libsvm), or
+   the default, the file's ``"votes"`` map: its argmax is the SVM's own prediction,
+   ties to the first class as libsvm), or
    ``p = softmax(M d / T)``, ``M d`` the per-class sums of the decisions (``"sums"``,
    ``hexfeat.calibrate(..., method="temperature")``, docs/math.md §7; its argmax is
    not the vote's, and on the tuning seed 2013 it is right on 72 % of the windows
-   where the vote is on 89 %, docs/simulator.md);
+   where the vote is on 89 %, docs/simulator.md), or the ``"svm_top_label"`` map
+   (``evidence="svm_top_label"``, the file's default for an SVM: the vote's label, a
+   logistic confidence of its margin and duel, the rest by the votes; its
+   coefficients, fitted on the same inner decisions, are kept in ``chosen``);
 4. the filter's ``(switch_prob, temperature)`` is the candidate of
    :data:`hexfeat.evaluation.grouped.FUSION_GRID` (fixed beforehand, the BorealTC
    nested evaluation's grid) with the highest inner fused accuracy, each training
@@ -48,14 +51,20 @@ from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
 from hexfeat.evaluation.folds import CVPredictions, cross_validate_predictions, cv_splits
 from hexfeat.evaluation.fusion import bayes_filter
 from hexfeat.evaluation.grouped import FUSION_GRID
-from hexfeat.models.extras import _class_sums, _temperature, ovo_votes
+from hexfeat.models.extras import (
+    _class_sums,
+    _svm_top_label,
+    _temperature,
+    ovo_votes,
+    svm_top_label_proba,
+)
 
 __all__ = ["EVIDENCE", "FusedLOLO", "choose_fusion", "fused_summary", "nested_fused_lolo"]
 
 Array = npt.NDArray[np.float64]
 
 #: The per-class evidence of the calibration map (module docstring, step 3).
-EVIDENCE: tuple[str, ...] = ("votes", "sums")
+EVIDENCE: tuple[str, ...] = ("votes", "sums", "svm_top_label")
 
 
 def _evidence(d: Array, n_classes: int, kind: str) -> Array:
@@ -65,6 +74,19 @@ def _evidence(d: Array, n_classes: int, kind: str) -> Array:
     if kind == "sums":
         return np.asarray(d @ _class_sums(n_classes, d.shape[1], False).T, dtype=np.float64)
     return ovo_votes(d, n_classes)
+
+
+def _outer_proba(d: Array, n_classes: int, evidence: str, ch: dict[str, float]) -> Array:
+    """The held-out windows' probabilities of decisions ``d`` by the map chosen inside."""
+    if evidence == "svm_top_label":
+        cal = {
+            "method": "svm_top_label",
+            "coef": [ch["margin_coef"], ch["duel_coef"]],
+            "intercept": ch["intercept"],
+            "temperature": ch["temperature"],
+        }
+        return svm_top_label_proba(d, n_classes, cal)
+    return _softmax(_evidence(d, n_classes, evidence) / ch["temperature"])
 
 
 def _softmax(u: Array) -> Array:
@@ -130,10 +152,18 @@ def choose_fusion(
             "groups: an inner fold's training locations miss a terrain, so its decisions "
             "cannot be calibrated with the others'; give every terrain three or more locations"
         )
-    u = _evidence(cv.decisions(), c, evidence)
     yi = np.searchsorted(classes, y)
-    t = _temperature(u, yi, np.eye(c))
-    p = _softmax(u / t)
+    extra: dict[str, float] = {}
+    if evidence == "svm_top_label":
+        cal = _svm_top_label(cv.decisions(), yi, c, None, 1.0)
+        t = float(cal["temperature"])
+        extra = {"margin_coef": cal["coef"][0], "duel_coef": cal["coef"][1]}
+        extra["intercept"] = float(cal["intercept"])
+        p = svm_top_label_proba(cv.decisions(), c, cal)
+    else:
+        u = _evidence(cv.decisions(), c, evidence)
+        t = _temperature(u, yi, np.eye(c))
+        p = _softmax(u / t)
     acc = {
         (s, tf): float(np.mean(bayes_filter(p, recording, order, s, tf).argmax(axis=1) == yi))
         for s, tf in grid
@@ -145,6 +175,7 @@ def choose_fusion(
         "fusion_temperature": tf_best,
         "inner_accuracy": float(np.mean(p.argmax(axis=1) == yi)),
         "inner_fused_accuracy": acc[(s_best, tf_best)],
+        **extra,
     }
 
 
@@ -228,7 +259,7 @@ def nested_fused_lolo(
         ch = choose_fusion(
             estimator, Xa[tr], ya[tr], ga[tr], ra[tr], oa[tr], classes, inner_splits, grid, evidence
         )
-        p = _softmax(_evidence(d_te, c, evidence) / ch["temperature"])
+        p = _outer_proba(d_te, c, evidence, ch)
         post = bayes_filter(p, ra[te], oa[te], ch["switch_prob"], ch["fusion_temperature"])
         res.proba[te] = p
         res.fused[te] = post
