@@ -4,8 +4,10 @@
 scores (the one-vs-one decisions of an SVM, the probabilities of a probabilistic
 model), fitted on *out-of-run* scores, each window scored by a model fitted without its
 run (``GroupKFold``), so that the map learns how confident the model is on a run it has
-not seen: one temperature over the per-class sums of an SVM's decisions or over a
-probabilistic model's log-probabilities, or a multinomial logistic regression of the
+not seen: for an SVM by default a top-label map of its vote (the vote's label, a
+logistic confidence of its vote margin and duel), else a temperature over its votes or
+its per-class decision sums; for a probabilistic model a temperature over its
+log-probabilities or a top-label map; or a multinomial logistic regression of the
 scores (:func:`fit_calibration`).
 :func:`with_novelty` adds the ``"loglik"`` novelty score
 (:class:`~hexfeat.models.novelty.NoveltyScore`) and its grouped threshold. Both travel
