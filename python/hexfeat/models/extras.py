@@ -4,8 +4,10 @@
 scores (the one-vs-one decisions of an SVM, the probabilities of a probabilistic
 model), fitted on *out-of-run* scores, each window scored by a model fitted without its
 run (``GroupKFold``), so that the map learns how confident the model is on a run it has
-not seen: one temperature over the per-class sums of an SVM's decisions or over a
-probabilistic model's log-probabilities, or a multinomial logistic regression of the
+not seen: for an SVM by default a top-label map of its vote (the vote's label, a
+logistic confidence of its vote margin and duel), else a temperature over its votes or
+its per-class decision sums; for a probabilistic model a temperature over its
+log-probabilities or a top-label map; or a multinomial logistic regression of the
 scores (:func:`fit_calibration`).
 :func:`with_novelty` adds the ``"loglik"`` novelty score
 (:class:`~hexfeat.models.novelty.NoveltyScore`) and its grouped threshold. Both travel
@@ -48,7 +50,9 @@ __all__ = [
     "log_odds_gap",
     "model_scores",
     "ovo_votes",
+    "svm_top_label_proba",
     "temperature_of",
+    "vote_features",
     "with_novelty",
 ]
 
@@ -84,7 +88,17 @@ def _names(X: Array) -> list[str]:
 
 
 #: The calibration maps :func:`fit_calibration` fits.
-CALIBRATIONS = ("temperature", "votes", "logistic", "top_label", "top_label_novelty")
+CALIBRATIONS = (
+    "temperature",
+    "votes",
+    "logistic",
+    "top_label",
+    "top_label_novelty",
+    "svm_top_label",
+    "svm_top_label_novelty",
+)
+
+_WITH_NOVELTY = ("top_label_novelty", "svm_top_label_novelty")
 
 #: The floor of a probability before its logarithm in a ``"temperature"`` calibration
 #: of a model's own probabilities (the Rust core's ``LOG_FLOOR``, the same value).
@@ -127,6 +141,89 @@ def ovo_votes(d: Any, n_classes: int) -> Array:
         v[:, i] += win
         v[:, j] += ~win
     return v
+
+
+def vote_features(d: Any, n_classes: int) -> tuple[Array, Array, Array]:
+    """What an SVM's vote shows, per row of decisions ``d`` ``(n, n_pairs)``: the
+    winner ``w`` (the first maximum of :func:`ovo_votes`, the SVM's prediction), the
+    vote margin ``v_w - v_r`` over the runner-up ``r`` (the other class with the most
+    votes, the first of them; two classes: 1) and the duel, the decision of the pair of
+    ``w`` and ``r`` oriented towards ``w`` (``d_p`` when ``w < r``, else ``-d_p``; two
+    classes: ``d`` when ``w = 1``, else ``-d``): ``(winner, margin, duel)``, each
+    ``(n,)``, the features of the ``"svm_top_label"`` map (docs/math.md §2)."""
+    D = as_f64("d", d, 2)
+    V = ovo_votes(D, n_classes)
+    rows = np.arange(len(V))
+    w = V.argmax(axis=1)
+    others = V.copy()
+    others[rows, w] = -np.inf
+    r = others.argmax(axis=1)
+    margin = V[rows, w] - V[rows, r]
+    if n_classes == 2:
+        duel = np.where(w == 1, D[:, 0], -D[:, 0])
+    else:
+        lo, hi = np.minimum(w, r), np.maximum(w, r)
+        at = lo * (2 * n_classes - lo - 1) // 2 + (hi - lo - 1)
+        duel = np.where(w < r, D[rows, at], -D[rows, at])
+    return w.astype(np.float64), margin, np.asarray(duel, dtype=np.float64)
+
+
+def _signed_log1p(x: Array) -> Array:
+    return np.asarray(np.sign(x) * np.log1p(np.abs(x)), dtype=np.float64)
+
+
+def svm_top_label_proba(d: Any, n_classes: int, calibration: Mapping[str, Any]) -> Array:
+    """The probabilities ``(n, C)`` of an ``"svm_top_label"`` map ``calibration`` (the
+    file's object, no novelty coefficient) of decisions ``d`` ``(n, n_pairs)``, in NumPy,
+    as the Rust core computes them (docs/math.md §2): for evaluations that hold
+    scikit-learn decisions rather than a model file (``servo_fusion``)."""
+    coef = [float(v) for v in calibration["coef"]]
+    if len(coef) != 2:
+        raise ConfigError("calibration: expected 2 coefficients (margin, duel), no novelty")
+    D = as_f64("d", d, 2)
+    k = n_classes
+    V = ovo_votes(D, k)
+    w, margin, duel = vote_features(D, k)
+    rows, wi = np.arange(len(D)), w.astype(np.intp)
+    z = coef[0] * margin + coef[1] * _signed_log1p(duel) + float(calibration["intercept"])
+    c = np.clip(1.0 / (1.0 + np.exp(-z)), 1.0 / k + 1e-9, 1.0)
+    others = V.copy()
+    others[rows, wi] = -np.inf
+    e = np.exp((others - others.max(axis=1, keepdims=True)) / float(calibration["temperature"]))
+    omega = e / e.sum(axis=1, keepdims=True)
+    u, rest = 1.0 / (k - 1), 1.0 - c
+    top, c_hat = omega.max(axis=1), 0.5 * (c + rest * u)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(rest * top <= c_hat, 1.0, (c_hat - rest * u) / (rest * (top - u)))
+    P = rest[:, None] * (lam[:, None] * omega + (1.0 - lam[:, None]) * u)
+    P[rows, wi] = c
+    return np.asarray(P, dtype=np.float64)
+
+
+def _svm_top_label(
+    D: Array, y_idx: npt.NDArray[np.intp], k: int, novelty: Array | None, C: float
+) -> dict[str, Any]:
+    """The ``"svm_top_label"`` object of out-of-run decisions ``D``: the votes'
+    temperature (as ``"votes"``) for the others' share, and ``LogisticRegression(C)`` of
+    "the vote is right" on the margin, ``sign(duel) log1p(|duel|)`` [and the novelty
+    scores' ``sign(s) log1p(|s|)``]; a constant confidence when every vote is right (or
+    wrong)."""
+    from sklearn.linear_model import LogisticRegression
+
+    t = _temperature(ovo_votes(D, k), y_idx, np.eye(k))
+    w, margin, duel = vote_features(D, k)
+    cols = [margin, _signed_log1p(duel)]
+    if novelty is not None:
+        cols.append(_signed_log1p(novelty))
+    feats = np.column_stack(cols)
+    right = (w == y_idx).astype(np.float64)
+    if len(np.unique(right)) < 2:
+        share = float(np.clip(right.mean(), 1e-6, 1 - 1e-6))
+        coef, b = [0.0] * feats.shape[1], float(np.log(share / (1 - share)))
+    else:
+        lr = LogisticRegression(C=C, max_iter=5000).fit(feats, right)
+        coef, b = [float(v) for v in lr.coef_[0]], float(lr.intercept_[0])
+    return {"method": "svm_top_label", "coef": coef, "intercept": b, "temperature": t}
 
 
 def _temperature(S: Array, y_idx: npt.NDArray[np.int64], M: Array) -> float:
@@ -212,9 +309,11 @@ def fit_calibration(
     with ``min(n_splits, n_groups)`` folds; every fold's training runs must hold every
     class):
 
-    - ``"votes"`` (the default for an SVM): ``p = softmax(v / T)``, ``v`` the
-      one-vs-one votes of each class (:func:`ovo_votes`), one temperature ``T``
-      minimising the out-of-run log-loss. Its argmax is the SVM's prediction;
+    - ``"svm_top_label"`` (the default for an SVM; below);
+    - ``"votes"``: ``p = softmax(v / T)``, ``v`` the one-vs-one votes of each class
+      (:func:`ovo_votes`), one temperature ``T`` minimising the out-of-run log-loss.
+      Its argmax is the SVM's prediction, but tied votes share their probability, so
+      it is under-confident with five classes (docs/any-sensor.md);
     - ``"temperature"`` (the default for a model with probabilities): one temperature
       ``T`` minimising the out-of-run log-loss. For an SVM ``p = softmax(M d / T)``,
       ``M d`` the per-class sums of the one-vs-one decisions in favour of each class
@@ -235,7 +334,16 @@ def fit_calibration(
     - ``"top_label_novelty"``: the same on the gap and ``sign(s) log1p(|s|)`` of the
       out-of-run ``"loglik"`` novelty scores ``s`` (each fold's
       :class:`~hexfeat.models.novelty.NoveltyScore` fitted on its training runs); the
-      file's map then takes the file's novelty score (:func:`calibrate` adds it).
+      file's map then takes the file's novelty score (:func:`calibrate` adds it);
+    - ``"svm_top_label"`` (SVMs; the default): the label stays the vote; a
+      ``LogisticRegression(C=C)`` of "the out-of-run vote is right" on the vote margin
+      and ``sign(δ) log1p(|δ|)`` of the winner's decision against the runner-up
+      (:func:`vote_features`) gives its confidence, the other classes share the rest
+      by ``softmax(v / T)`` among them (``T`` the ``"votes"`` temperature), flattened
+      so that none reaches the winner;
+      ``"svm_top_label_novelty"`` adds the novelty score as ``"top_label_novelty"``.
+      Its argmax is the SVM's prediction; by nested leave-one-run-out on borealtc-dev
+      its ECE is 0.03-0.10 below the ``"votes"`` map's (docs/any-sensor.md).
 
     The file's objects are those of ``docs/model-format.md``."""
     from sklearn.base import clone
@@ -250,7 +358,7 @@ def fit_calibration(
     if k < 2:
         raise InputError("groups: a grouped calibration needs two or more runs")
     scores: Array | None = None
-    novelty = np.empty(len(Xa)) if method == "top_label_novelty" else None
+    novelty = np.empty(len(Xa)) if method in _WITH_NOVELTY else None
     for tr, te in GroupKFold(n_splits=k).split(Xa, ya, ga):
         if len(np.unique(ya[tr])) != len(classes):
             raise InputError(
@@ -267,7 +375,7 @@ def fit_calibration(
             novelty[te] = NoveltyScore("loglik").fit(Xa[tr], ya[tr]).score(Xa[te])
     assert scores is not None
     if method is None:
-        method = "temperature" if proba else "votes"
+        method = "temperature" if proba else "svm_top_label"
     if method == "votes":
         if proba:
             raise ConfigError(
@@ -277,11 +385,18 @@ def fit_calibration(
         V = ovo_votes(scores, len(classes))
         t = _temperature(V, np.searchsorted(classes, ya), np.eye(len(classes)))
         return {"method": "votes", "temperature": t}
+    if method in ("svm_top_label", "svm_top_label_novelty"):
+        if proba:
+            raise ConfigError(
+                f"method: {method!r} maps an SVM's one-vs-one decisions; a model with "
+                "probabilities of its own takes 'temperature', 'top_label' or 'logistic'"
+            )
+        return _svm_top_label(scores, np.searchsorted(classes, ya), len(classes), novelty, C)
     if method in ("top_label", "top_label_novelty"):
         if not proba:
             raise ConfigError(
                 f"method: {method!r} maps a model's own probabilities; an SVM takes "
-                "'votes', 'temperature' or 'logistic'"
+                "'svm_top_label', 'votes', 'temperature' or 'logistic'"
             )
         right = (classes[scores.argmax(axis=1)] == ya).astype(np.float64)
         return _top_label(scores, right, novelty, C)
@@ -323,7 +438,8 @@ def calibrate(
     """``estimator`` (unfitted, cloned) fitted on all of ``X, y`` and exported
     (:func:`~hexfeat.models.exported.export_sklearn`), carrying the calibration map of
     :func:`fit_calibration`: its ``predict_proba`` is then defined for any model. With
-    ``method="top_label_novelty"`` it also carries the ``"loglik"`` novelty score (as
+    ``method="top_label_novelty"`` (or ``"svm_top_label_novelty"``) it also carries the
+    ``"loglik"`` novelty score (as
     :func:`with_novelty` with its defaults), which the map takes."""
     from sklearn.base import clone
 
@@ -334,7 +450,7 @@ def calibrate(
     model = export_sklearn(
         clone(estimator).fit(Xa, ya), feature_names, feature_set, metadata=metadata
     )
-    if method == "top_label_novelty":  # the map takes the file's novelty score
+    if method in _WITH_NOVELTY:  # the map takes the file's novelty score
         score = NoveltyScore("loglik").fit(Xa, ya)
         threshold = grouped_threshold(Xa, ya, ga, 0.95, 5, "loglik")  # with_novelty's
         return model.with_extras(calibration=cal, novelty=novelty_payload(score, threshold))
