@@ -88,7 +88,7 @@ def test_svm_top_label_equals_the_sklearn_reference(svm, n_classes, with_novelty
     X, y, groups = noisy(n_classes, seed=11)
     make = SVMS[svm]
     method = "svm_top_label_novelty" if with_novelty else "svm_top_label"
-    m = hexfeat.calibrate(make(), X, y, groups, method=None if not with_novelty else method)
+    m = hexfeat.calibrate(make(), X, y, groups, method=method)
     cal = json.loads(m.to_json())["model"]["calibration"]
     assert cal["method"] == "svm_top_label" and len(cal["coef"]) == 2 + with_novelty
     classes, k = np.unique(y), n_classes

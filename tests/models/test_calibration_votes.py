@@ -53,13 +53,14 @@ def softmax_t(V, t):
     return E / E.sum(axis=1, keepdims=True)
 
 
+@pytest.mark.parametrize("method", [None, "votes"])  # an SVM's default is "votes"
 @pytest.mark.parametrize("svm", list(SVMS))
 @pytest.mark.parametrize("n_classes", [2, 4])
-def test_votes_keeps_the_svms_prediction(svm, n_classes, tmp_path):
+def test_votes_keeps_the_svms_prediction(svm, n_classes, method, tmp_path):
     X, y, groups = data(n_classes, seed=4)
     X = X + np.random.default_rng(9).normal(scale=1.5, size=X.shape) * X.std(axis=0)
     make = SVMS[svm]
-    m = hexfeat.calibrate(make(), X, y, groups, method="votes")
+    m = hexfeat.calibrate(make(), X, y, groups, method=method)
     cal = json.loads(m.to_json())["model"]["calibration"]
     assert set(cal) == {"method", "temperature"}
     assert cal["method"] == "votes"

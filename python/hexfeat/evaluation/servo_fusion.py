@@ -20,8 +20,8 @@ for each held-out location ``L`` (the outer fold),
    ``hexfeat.calibrate(..., method="temperature")``, docs/math.md §7; its argmax is
    not the vote's, and on the tuning seed 2013 it is right on 72 % of the windows
    where the vote is on 89 %, docs/simulator.md), or the ``"svm_top_label"`` map
-   (``evidence="svm_top_label"``, the file's default for an SVM: the vote's label, a
-   logistic confidence of its margin and duel, the rest by the votes; its
+   (``evidence="svm_top_label"``, ``hexfeat.calibrate(..., method="svm_top_label")``:
+   the vote's label, a logistic confidence of its margin and duel, the rest by the votes; its
    coefficients, fitted on the same inner decisions, are kept in ``chosen``);
 4. the filter's ``(switch_prob, temperature)`` is the candidate of
    :data:`hexfeat.evaluation.grouped.FUSION_GRID` (fixed beforehand, the BorealTC

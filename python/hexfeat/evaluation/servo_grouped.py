@@ -5,7 +5,7 @@ one folder trained against another.
 The servo classifier (a linear one-vs-one SVM) has no probabilities of its own; its
 probabilities here are the decision-sum temperature map of :func:`hexfeat.calibrate`
 (``method="temperature"``: ``softmax(M d / T)``, ``M d`` the per-class sums of the
-one-vs-one decisions, docs/math.md §2 and §7; an SVM's default map is now ``"svm_top_label"``),
+one-vs-one decisions, docs/math.md §2 and §7; an SVM's default map is ``"votes"``),
 **cross-fitted by location**: the temperature applied to a held-out location's
 windows is the one minimising the log-loss of the *other* locations' out-of-location
 decisions, so no held-out label enters its own calibration.

@@ -309,11 +309,11 @@ def fit_calibration(
     with ``min(n_splits, n_groups)`` folds; every fold's training runs must hold every
     class):
 
-    - ``"svm_top_label"`` (the default for an SVM; below);
-    - ``"votes"``: ``p = softmax(v / T)``, ``v`` the one-vs-one votes of each class
-      (:func:`ovo_votes`), one temperature ``T`` minimising the out-of-run log-loss.
-      Its argmax is the SVM's prediction, but tied votes share their probability, so
-      it is under-confident with five classes (docs/any-sensor.md);
+    - ``"votes"`` (the default for an SVM): ``p = softmax(v / T)``, ``v`` the
+      one-vs-one votes of each class (:func:`ovo_votes`), one temperature ``T``
+      minimising the out-of-run log-loss. Its argmax is the SVM's prediction, but tied
+      votes share their probability, so it is under-confident with five classes
+      (docs/any-sensor.md);
     - ``"temperature"`` (the default for a model with probabilities): one temperature
       ``T`` minimising the out-of-run log-loss. For an SVM ``p = softmax(M d / T)``,
       ``M d`` the per-class sums of the one-vs-one decisions in favour of each class
@@ -335,7 +335,7 @@ def fit_calibration(
       out-of-run ``"loglik"`` novelty scores ``s`` (each fold's
       :class:`~hexfeat.models.novelty.NoveltyScore` fitted on its training runs); the
       file's map then takes the file's novelty score (:func:`calibrate` adds it);
-    - ``"svm_top_label"`` (SVMs; the default): the label stays the vote; a
+    - ``"svm_top_label"`` (SVMs): the label stays the vote; a
       ``LogisticRegression(C=C)`` of "the out-of-run vote is right" on the vote margin
       and ``sign(δ) log1p(|δ|)`` of the winner's decision against the runner-up
       (:func:`vote_features`) gives its confidence, the other classes share the rest
@@ -343,7 +343,9 @@ def fit_calibration(
       so that none reaches the winner;
       ``"svm_top_label_novelty"`` adds the novelty score as ``"top_label_novelty"``.
       Its argmax is the SVM's prediction; by nested leave-one-run-out on borealtc-dev
-      its ECE is 0.03-0.10 below the ``"votes"`` map's (docs/any-sensor.md).
+      its ECE is 0.03-0.10 below the ``"votes"`` map's at 5 inner folds, but not for
+      the RBF SVM with inner leave-one-run-out, nor on the simulator (per window 0.071
+      against 0.027), so it is not the default (docs/any-sensor.md).
 
     The file's objects are those of ``docs/model-format.md``."""
     from sklearn.base import clone
@@ -375,7 +377,7 @@ def fit_calibration(
             novelty[te] = NoveltyScore("loglik").fit(Xa[tr], ya[tr]).score(Xa[te])
     assert scores is not None
     if method is None:
-        method = "temperature" if proba else "svm_top_label"
+        method = "temperature" if proba else "votes"
     if method == "votes":
         if proba:
             raise ConfigError(
