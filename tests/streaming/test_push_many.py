@@ -182,3 +182,29 @@ def test_other_array_forms_are_converted_as_push_converts_them(boreal):
     assert [(r.index, r.t_start, r.label) for r in ra] == [
         (r.index, r.t_start, r.label) for r in rb
     ]
+
+
+def test_large_chunks_give_the_results_of_small_ones(boreal):
+    """A chunk above the binding's copy limit (4096 values: read in place, not copied)
+    gives the results of small chunks (copied): a whole run in one call, and sensor by
+    sensor, against 0.05-s ticks and the offline path's features and labels."""
+    runs, model = boreal
+    rec = runs[0].recording
+    assert rec.sensors[0].data.size > 4096
+    whole = hexfeat.StreamingClassifier(model, _sensors(rec), keep_features=True)
+    by_whole = whole.push_many({s.name: (s.t, s.data) for s in rec.sensors}) + whole.finish()
+    one = hexfeat.StreamingClassifier(model, _sensors(rec), keep_features=True)
+    by_sensor = [r for s in rec.sensors for r in one.push(s.name, s.t, s.data)] + one.finish()
+    small = hexfeat.StreamingClassifier(model, _sensors(rec), keep_features=True)
+    by_tick = []
+    for chunks in _ticks(rec, np.random.default_rng(3), 0.05):
+        by_tick += small.push_many(chunks)
+    by_tick += small.finish()
+    X = model.features(cut_windows(rec, 1.7, 1.7, 100.0))
+    for res in (by_whole, by_sensor, by_tick):
+        assert [r.index for r in res] == list(range(len(X)))
+        np.testing.assert_array_equal(np.array([r.features for r in res]), X)
+        assert [r.window_label for r in res] == list(model.predict(X))
+        np.testing.assert_array_equal(
+            np.array([r.decision for r in res]), np.array([r.decision for r in by_tick])
+        )

@@ -2,7 +2,9 @@
 //! and heavy work run without the GIL.
 
 use numpy::ndarray::Dimension;
-use numpy::{Element, PyReadonlyArray, PyUntypedArrayMethods};
+use numpy::{
+    Element, PyArrayDyn, PyArrayMethods, PyReadonlyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyOverflowError;
 use pyo3::marker::Ungil;
 use pyo3::prelude::*;
@@ -41,6 +43,45 @@ pub fn slice<'a, T: Element, D: Dimension>(
     }
     a.as_slice()
         .map_err(|_| shape_error(arg, "must be a C-contiguous array"))
+}
+
+/// Arrays of at most this many values are copied by [`Values::of`], larger ones
+/// borrowed: 32 KB, a few microseconds to copy at most.
+pub const COPY_MAX: usize = 1 << 12;
+
+/// The values of a float64 array argument: a copy when small, made under the GIL, so
+/// that a stream's chunk of a few rows skips NumPy's borrow bookkeeping (registering
+/// and releasing a shared borrow in its global table took about a quarter of the
+/// binding's cost of a 0.1-s tick, docs/performance.md); a read-only borrow otherwise.
+/// The same values either way.
+pub enum Values<'py> {
+    Copied(Vec<f64>),
+    Borrowed(PyReadonlyArrayDyn<'py, f64>),
+}
+
+impl<'py> Values<'py> {
+    /// The values of `a`; `None` unless it is C-contiguous and aligned (`as_slice`
+    /// also takes a Fortran-ordered array, whose values it would read in the wrong
+    /// order), or when Rust code holds it mutably borrowed.
+    pub fn of(a: &Bound<'py, PyArrayDyn<f64>>) -> Option<Self> {
+        if !a.is_c_contiguous() {
+            return None;
+        }
+        if a.len() <= COPY_MAX {
+            return a.to_vec().ok().map(Values::Copied);
+        }
+        let r = a.try_readonly().ok()?;
+        r.as_slice().ok()?;
+        Some(Values::Borrowed(r))
+    }
+
+    pub fn as_slice(&self) -> &[f64] {
+        match self {
+            Values::Copied(v) => v,
+            // aligned and contiguous: checked by `of`
+            Values::Borrowed(r) => r.as_slice().unwrap_or_default(),
+        }
+    }
 }
 
 /// A Python bool or a NumPy boolean (scalar or 0-d array), which would otherwise

@@ -8,12 +8,12 @@ use hexfeat_core::streaming::channels::{
 use hexfeat_core::streaming::fusion::{Post, PostStage};
 use hexfeat_core::streaming::{Outcome, StreamOptions, StreamingClassifier, WindowResult};
 use hexfeat_core::{AnyModel, Classifier, FeatureConfig, SavedModel, Smoothing, WindowExtractor};
-use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
-use crate::args::{count_arg, real_arg, release_gil, slice};
+use crate::args::{count_arg, real_arg, release_gil, slice, Values};
 use crate::boosting::PyGradientBoostedTrees;
 use crate::channel_stream::{
     core_model as channel_model, raised, stream_classifier, PyFeatureSetSpec,
@@ -320,8 +320,8 @@ impl PyChannelStream {
         &mut self,
         py: Python<'py>,
         sensor: &str,
-        t: PyReadonlyArrayDyn<'py, f64>,
-        data: PyReadonlyArrayDyn<'py, f64>,
+        t: &Bound<'py, PyArrayDyn<f64>>,
+        data: &Bound<'py, PyArrayDyn<f64>>,
     ) -> BindResult<Bound<'py, PyList>> {
         let Engine::Sensors(inner) = &mut self.inner else {
             return Err(crate::errors::shape_error(
@@ -336,7 +336,11 @@ impl PyChannelStream {
                 format!("expected a 1-D array, got {} dimensions", t.ndim()),
             ));
         }
-        let (ts, ds) = (slice("t", &t)?, slice("data", &data)?);
+        let contiguous =
+            |arg: &str| crate::errors::shape_error(arg, "must be a C-contiguous array");
+        let tv = Values::of(t).ok_or_else(|| contiguous("t"))?;
+        let dv = Values::of(data).ok_or_else(|| contiguous("data"))?;
+        let (ts, ds) = (tv.as_slice(), dv.as_slice());
         let shape = data.shape();
         // Always without the GIL: a push that completes a window costs tens of
         // microseconds, the release well under one, and other Python threads run.
@@ -381,10 +385,14 @@ impl PyChannelStream {
                 .ok()
                 .filter(|p| p.len() == 2)
                 .ok_or_else(convert)?;
-            let t: PyReadonlyArrayDyn<'py, f64> =
-                pair.get_item(0)?.extract().map_err(|_| convert())?;
-            let d: PyReadonlyArrayDyn<'py, f64> =
-                pair.get_item(1)?.extract().map_err(|_| convert())?;
+            let t = pair
+                .get_item(0)?
+                .cast_into::<PyArrayDyn<f64>>()
+                .map_err(|_| convert())?;
+            let d = pair
+                .get_item(1)?
+                .cast_into::<PyArrayDyn<f64>>()
+                .map_err(|_| convert())?;
             if t.ndim() != 1 {
                 return Err(crate::errors::shape_error(
                     &format!("chunks['{name}'].t"),
@@ -393,20 +401,21 @@ impl PyChannelStream {
             }
             held.push((sensor, t, d));
         }
-        let mut parts = Vec::with_capacity(held.len());
-        for (sensor, t, d) in &held {
-            // C order only: `as_slice` also takes a Fortran-ordered array, whose values
-            // would be read row-major in the wrong order
-            if !t.is_c_contiguous() || !d.is_c_contiguous() {
-                return Err(convert());
-            }
-            parts.push(SensorChunk {
+        // C order only (`Values::of`); a small chunk copied, not borrowed
+        let values = held
+            .iter()
+            .map(|(_, t, d)| Values::of(t).zip(Values::of(d)).ok_or_else(convert))
+            .collect::<BindResult<Vec<_>>>()?;
+        let parts: Vec<SensorChunk<'_>> = held
+            .iter()
+            .zip(&values)
+            .map(|((sensor, _, d), (t, x))| SensorChunk {
                 sensor: *sensor,
-                t: t.as_slice().map_err(|_| convert())?,
-                data: d.as_slice().map_err(|_| convert())?,
+                t: t.as_slice(),
+                data: x.as_slice(),
                 shape: d.shape(),
-            });
-        }
+            })
+            .collect();
         let out = release_gil(py, usize::MAX, || inner.push_many(&parts)).map_err(raised)?;
         Ok(staged(py, inner.model(), self.stage.as_mut(), out)?)
     }

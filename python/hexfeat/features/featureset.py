@@ -44,6 +44,7 @@ import fnmatch
 import json
 import math
 from collections.abc import Callable, Sequence
+from itertools import repeat
 from typing import Any, ClassVar
 
 import numpy as np
@@ -513,7 +514,7 @@ class FeatureSet:
         hit = self._layouts.get(key)
         if hit is None:
             chans = list(channels)
-            hit = (self.feature_names(chans), [resolve(e.channels, chans) for e in self.extractors])
+            hit = (self._names(chans), [resolve(e.channels, chans) for e in self.extractors])
             self._layouts[key] = hit
         return hit
 
@@ -580,8 +581,13 @@ class FeatureSet:
 
     def feature_names(self, channels: Sequence[str]) -> list[str]:
         """The names the set gives for a recording with ``channels``."""
-        chans = list(channels)
+        return list(self._layout(channels)[0])
+
+    def _names(self, chans: list[str]) -> list[str]:
+        """:meth:`feature_names`, computed (``_layout`` keeps them per layout)."""
         names = [n for e in self.extractors for n in e.names(resolve(e.channels, chans))]
+        if len(set(names)) == len(names):  # no name twice: the set is built in C
+            return names
         seen: set[str] = set()
         for n in names:
             if n in seen:
@@ -590,7 +596,7 @@ class FeatureSet:
                     "kind over one channel?)"
                 )
             seen.add(n)
-        return names
+        raise AssertionError("unreachable: a name is twice")  # pragma: no cover
 
     def transform(self, segments: Segments | Sequence[Segments]) -> tuple[Array, list[str]]:
         """``(X, names)``: ``X`` ``(n_segments, n_features)``, segments of several
@@ -747,7 +753,7 @@ class FeatureSet:
                 raise ModelFormatError(f"feature set: extractors[{i}]: {exc}") from None
         names = d.get("names")
         if names is not None and not (
-            isinstance(names, list) and all(isinstance(n, str) for n in names)
+            isinstance(names, list) and all(map(isinstance, names, repeat(str)))
         ):
             raise ModelFormatError("feature set: 'names' must be a list of str or null")
         try:

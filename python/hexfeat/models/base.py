@@ -280,6 +280,8 @@ class ExportedModel:
         difference between ``names`` and the model's feature names."""
         own = self.feature_names
         got = [str(n) for n in names]
+        if got == own:  # equal lists compare in C; the loop names the difference
+            return
         for i, (a, b) in enumerate(zip(own, got, strict=False)):
             if a != b:
                 raise FeatureMismatchError(

@@ -33,6 +33,16 @@ fn py_shape(shape: &[usize]) -> String {
     }
 }
 
+/// The index of the first value of `v` that is not finite: one pass that vectorises
+/// (an OR of flags), the position only on failure.
+fn first_non_finite(v: &[f64]) -> Option<usize> {
+    if v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
+        v.iter().position(|x| !x.is_finite())
+    } else {
+        None
+    }
+}
+
 /// One sensor's chunk of a [`ChannelStream::push_many`]: the sensor's index
 /// ([`ChannelStream::sensor_index`]), times `t` `(n,)` and row-major `data` of shape
 /// `shape` (`(n, C)`, or `(n,)` for a one-channel sensor, one row when `C > 1`).
@@ -160,10 +170,13 @@ impl ChannelStream {
                 format!("no sensor {sensor} (the stream has {})", self.sensors.len()),
             ));
         };
-        let prefix = if named {
-            format!("chunks['{}'].", spec.name)
-        } else {
-            String::new()
+        // the arguments' prefix, written only for an error
+        let prefix = || {
+            if named {
+                format!("chunks['{}'].", spec.name)
+            } else {
+                String::new()
+            }
         };
         let c = spec.channels.len();
         let n = t.len();
@@ -176,7 +189,7 @@ impl ChannelStream {
         if rows != Some(n) || data.len() != n * c {
             return Err(Error::refused(
                 Refusal::Shape,
-                format!("{prefix}data"),
+                format!("{}data", prefix()),
                 format!(
                     "expected shape ({n}, {c}) for sensor '{}' ({n} times, {c} channels), got {}",
                     spec.name,
@@ -184,18 +197,18 @@ impl ChannelStream {
                 ),
             ));
         }
-        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+        if let Some(i) = first_non_finite(t) {
             return Err(Error::refused(
                 Refusal::NonFinite,
-                format!("{prefix}t[{i}]"),
+                format!("{}t[{i}]", prefix()),
                 format!("timestamp is {}", py_float(t[i])),
             ));
         }
-        if let Some(p) = data.iter().position(|v| !v.is_finite()) {
+        if let Some(p) = first_non_finite(data) {
             let (r, j) = (p / c, p % c);
             return Err(Error::refused(
                 Refusal::NonFinite,
-                format!("{prefix}data[{r}, {j}]"),
+                format!("{}data[{r}, {j}]", prefix()),
                 format!(
                     "{}.{} is {}",
                     spec.name,
@@ -303,7 +316,7 @@ impl ChannelStream {
         sensor: usize,
         t: &[f64],
         data: &[f64],
-        prefix: &str,
+        prefix: &dyn Fn() -> String,
     ) -> Result<Option<Vec<bool>>> {
         let buf = &self.buffers[sensor];
         let c = buf.c;
@@ -331,7 +344,7 @@ impl ChannelStream {
             }
             return Err(Error::refused(
                 Refusal::Timestamp,
-                format!("{prefix}t[{i}]"),
+                format!("{}t[{i}]", prefix()),
                 format!(
                     "samples of sensor '{}' must come in time order, got {} after {}; nothing of this chunk was kept",
                     self.sensors[sensor].name,
