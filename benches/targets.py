@@ -181,8 +181,8 @@ TARGETS = (
         Target(
             f"a BorealTC run streamed in {tick}-s ticks (`push_many`) ≤ 1.2× offline",
             _at_most_times(STREAM_TICK.format(tick=tick), "baseline", 1.2),
-            "one Python call per tick (about 1.4 µs each, 17 a window at 0.1 s) beside "
-            "offline's one batch over both cores",
+            "one Python call per tick (about 1.2 µs each, 17 a window at 0.1 s) and the "
+            "stream's construction (about 0.2 ms) beside offline's one batch over both cores",
         )
         for tick in ("0.1", "0.5", "1.7")
     ),
