@@ -44,7 +44,7 @@ from hexfeat.features.featureset import (
     ServoError,
     Spectrum,
 )
-from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised
+from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised, VibrationPerSpeed
 from hexfeat.features.period import (
     PERIOD_FEATURES,
     period_feature_names,
@@ -129,6 +129,7 @@ __all__ = [
     "StreamingClassifier",
     "TerrainClassifier",
     "TimestampError",
+    "VibrationPerSpeed",
     "WindowError",
     "__version__",
     "calibrate",

@@ -263,7 +263,9 @@ _StreamResult = tuple[
 
 # ("PeriodStats", channels) | ("PhaseBins", channels, reference, n_bins, gait_period_s)
 # | ("Spectrum", channels, n_bins) | ("GravityAligned", channels) | ("Demeaned", channels)
-# | ("SpeedNormalised", channels, speed, floor_mps) | ("ServoError", goal, actual, config)
+# | ("SpeedNormalised", channels, speed, floor_mps)
+# | ("VibrationPerSpeed", channels, speed, floor_mps)
+# | ("ServoError", goal, actual, config)
 # | ("External", f, width)
 _Block = tuple[Any, ...]
 

@@ -98,13 +98,13 @@ impl ExternalBlock for PyBlock {
 /// One block from its tuple: `("PeriodStats", channels)`, `("PhaseBins", channels,
 /// reference, n_bins, gait_period_s)`, `("Spectrum", channels, n_bins)`,
 /// `("GravityAligned", channels)`, `("Demeaned", channels)`, `("SpeedNormalised",
-/// channels, speed, floor_mps)` or `("ServoError", goal, actual, config)`.
+/// channels, speed, floor_mps)`, `("VibrationPerSpeed", channels, speed, floor_mps)` or `("ServoError", goal, actual, config)`.
 fn core_block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
     let bad = || {
         BindError::Core(hexfeat_core::Error::Config {
             field: format!("blocks[{i}]"),
             value: crate::args::repr(b),
-            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s), ('Spectrum', channels, n_bins), ('GravityAligned', channels), ('Demeaned', channels), ('SpeedNormalised', channels, speed, floor_mps) or ('ServoError', goal, actual, config)".into(),
+            reason: "expected ('PeriodStats', channels), ('PhaseBins', channels, reference, n_bins, gait_period_s), ('Spectrum', channels, n_bins), ('GravityAligned', channels), ('Demeaned', channels), ('SpeedNormalised', channels, speed, floor_mps), ('VibrationPerSpeed', channels, speed, floor_mps) or ('ServoError', goal, actual, config)".into(),
         })
     };
     let kind: String = b.get_item(0).and_then(|k| k.extract()).map_err(|_| bad())?;
@@ -113,6 +113,15 @@ fn core_block(i: usize, b: &Bound<'_, PyTuple>) -> BindResult<Block> {
         ("PeriodStats", 2) => Block::PeriodStats { channels },
         ("GravityAligned", 2) => Block::GravityAligned { channels },
         ("Demeaned", 2) => Block::Demeaned { channels },
+        ("VibrationPerSpeed", 4) => {
+            let speed: Vec<usize> = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
+            let floor_mps: f64 = b.get_item(3).and_then(|v| v.extract()).map_err(|_| bad())?;
+            Block::VibrationPerSpeed {
+                channels,
+                speed,
+                floor_mps,
+            }
+        }
         ("SpeedNormalised", 4) => {
             let speed: Vec<usize> = b.get_item(2).and_then(|v| v.extract()).map_err(|_| bad())?;
             let floor_mps: f64 = b.get_item(3).and_then(|v| v.extract()).map_err(|_| bad())?;

@@ -218,9 +218,10 @@ def _add_evaluate_borealtc(sub: Any) -> None:
     b.add_argument(
         "--features",
         default="transfer",
-        choices=["period", "transfer"],
+        choices=["period", "transfer", "transfer_vibration"],
         help="period: the 19 period features of every channel; transfer (default, the "
-        "shipped model's): those and the gravity-aligned IMU block",
+        "shipped model's): those and the gravity-aligned IMU block; transfer_vibration: "
+        "those and the IMU vibration per unit of wheel speed",
     )
     b.add_argument(
         "--nested",

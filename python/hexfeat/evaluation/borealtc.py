@@ -48,7 +48,7 @@ from hexfeat.evaluation.confusion import ConfusionTable, confusion_table
 from hexfeat.evaluation.folds import cross_validate_predictions
 from hexfeat.features.channels import MultiChannelRecording, Segments, cut_windows, read_sensor_csv
 from hexfeat.features.featureset import FeatureSet, PeriodStats
-from hexfeat.features.invariant import GravityAligned
+from hexfeat.features.invariant import GravityAligned, VibrationPerSpeed
 from hexfeat.models.exported import AnyExported, linear_svm, paper_naive_bayes, paper_svm
 from hexfeat.models.exported import export_sklearn as _export_sklearn
 from hexfeat.models.extras import calibrate
@@ -73,6 +73,7 @@ __all__ = [
     "predict_us_per_window",
     "read_borealtc",
     "transfer_feature_set",
+    "transfer_vibration_feature_set",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -180,10 +181,26 @@ def transfer_feature_set() -> FeatureSet:
     )
 
 
+def transfer_vibration_feature_set() -> FeatureSet:
+    """:func:`transfer_feature_set` and the vibration of the gravity-aligned IMU
+    channels per unit of wheel speed
+    (:class:`~hexfeat.features.invariant.VibrationPerSpeed`, 33 features; speed the
+    mean ``|velL|``, ``|velR|``)."""
+    return FeatureSet(
+        [
+            PeriodStats(channels=["imu.*", "pro.*"]),
+            GravityAligned(IMU_CHANNELS),
+            VibrationPerSpeed(IMU_CHANNELS),
+        ],
+        rate_hz=RATE_HZ,
+    )
+
+
 #: The feature sets of ``hexfeat evaluate-borealtc --features``, by name.
 FEATURE_SETS: dict[str, Callable[[], FeatureSet]] = {
     "period": default_feature_set,
     "transfer": transfer_feature_set,
+    "transfer_vibration": transfer_vibration_feature_set,
 }
 
 

@@ -9,7 +9,8 @@ recordings and the one window rule, and composable feature sets.
 - :mod:`~hexfeat.features.featureset`: ``FeatureSet`` of ``PeriodStats``,
   ``PhaseBins``, ``Spectrum`` blocks;
 - :mod:`~hexfeat.features.invariant`: blocks meant to transfer between runs
-  (``GravityAligned``, ``Demeaned``, ``SpeedNormalised``, docs/math.md §5);
+  (``GravityAligned``, ``Demeaned``, ``SpeedNormalised``, ``VibrationPerSpeed``,
+  docs/math.md §5);
 - :mod:`~hexfeat.features.windows`: servo recordings to window rows ``(X, y, groups)``.
 """
 
@@ -30,7 +31,13 @@ from hexfeat.features.featureset import (
     ServoError,
     Spectrum,
 )
-from hexfeat.features.invariant import Demeaned, GravityAligned, SpeedNormalised, gravity_aligned
+from hexfeat.features.invariant import (
+    Demeaned,
+    GravityAligned,
+    SpeedNormalised,
+    VibrationPerSpeed,
+    gravity_aligned,
+)
 from hexfeat.features.period import period_feature_names, period_features, period_features_batch
 from hexfeat.features.servo import (
     FeatureConfig,
@@ -55,6 +62,7 @@ __all__ = [
     "ServoError",
     "Spectrum",
     "SpeedNormalised",
+    "VibrationPerSpeed",
     "WindowSet",
     "cut_gait_cycles",
     "cut_periods",

@@ -4,7 +4,8 @@ de-meaned signals, vibration per unit of speed (docs/math.md §5).
 Every block here is computed from the samples of one window only (no statistic of the
 whole run), so a model carrying them streams with the same features as offline
 (:class:`hexfeat.StreamingClassifier` with ``sensors=``). The blocks are computed by the
-core (``hexfeat_core::Block::GravityAligned``, ``Demeaned``, ``SpeedNormalised``); the
+core (``hexfeat_core::Block::GravityAligned``, ``Demeaned``, ``SpeedNormalised``,
+``VibrationPerSpeed``); the
 classes here describe them (their parameters, checks and names) and hand them to the
 core, so Python, a Rust program reading the model file and the stream compute the same
 features.
@@ -20,6 +21,10 @@ features.
 - :class:`SpeedNormalised`: the scale features of the period features (``std``,
   differences, spectral-peak amplitudes) divided by ``v̄ + floor_mps``, ``v̄`` the mean
   absolute speed of the window over the speed channels (e.g. the wheel velocities).
+- :class:`VibrationPerSpeed`: the vibration of the gravity-aligned ``a·ĝ``,
+  ``|a − (a·ĝ)ĝ|`` and ``|ω − (ω·ĝ)ĝ|`` per unit of speed, in logs: standard
+  deviation, mean absolute difference, spectral centroid and four band energies each
+  minus ``ln(v̄ + floor_mps)``, and the bands' shares of the power.
 """
 
 from __future__ import annotations
@@ -42,9 +47,13 @@ __all__ = [
     "DEMEANED_FEATURES",
     "GRAVITY_CHANNELS",
     "SPEED_SCALED_FEATURES",
+    "VIBRATION_BANDS_HZ",
+    "VIBRATION_CHANNELS",
+    "VIBRATION_FEATURES",
     "Demeaned",
     "GravityAligned",
     "SpeedNormalised",
+    "VibrationPerSpeed",
     "gravity_aligned",
 ]
 
@@ -66,6 +75,23 @@ SPEED_SCALED_FEATURES: tuple[str, ...] = (
     "peak1_amp",
     "peak2_amp",
     "peak3_amp",
+)
+
+#: The gravity-aligned channels :class:`VibrationPerSpeed` describes.
+VIBRATION_CHANNELS: tuple[str, ...] = ("a_vert", "a_horiz", "w_horiz")
+#: Its frequency bands ``[lo, hi)`` in Hz.
+VIBRATION_BANDS_HZ: tuple[tuple[float, float], ...] = (
+    (1.0, 5.0),
+    (5.0, 15.0),
+    (15.0, 30.0),
+    (30.0, 50.0),
+)
+#: Its features per channel, in order.
+VIBRATION_FEATURES: tuple[str, ...] = (
+    "log_std",
+    "log_diff1_mean",
+    "log_centroid",
+    *(f"log_{kind}_{lo:g}_{hi:g}hz" for lo, hi in VIBRATION_BANDS_HZ for kind in ("band", "share")),
 )
 
 
@@ -96,6 +122,17 @@ def gravity_aligned(accel: Any, gyro: Any = None) -> Array:
     return out
 
 
+def _one_each(patterns: Sequence[str], chans: list[str]) -> list[str]:
+    """``chans``, when each pattern matches exactly one channel of its own, in order."""
+    hits = [[c for c in chans if fnmatch.fnmatchcase(c, p)] for p in patterns]
+    if len(chans) != len(patterns) or any(h != [c] for h, c in zip(hits, chans, strict=False)):
+        raise InputError(
+            f"channels: each of the patterns {list(patterns)} must match one "
+            f"channel of its own, they match {chans}"
+        )
+    return chans
+
+
 class GravityAligned(Extractor):
     """The six gravity-aligned IMU channels of :func:`gravity_aligned` per window, each
     described by the 19 period features, computed by the core. ``channels``: the
@@ -114,15 +151,7 @@ class GravityAligned(Extractor):
             )
 
     def _check(self, chans: list[str]) -> list[str]:
-        hits = [[c for c in chans if fnmatch.fnmatchcase(c, p)] for p in self.channels]
-        if len(chans) != len(self.channels) or any(
-            h != [c] for h, c in zip(hits, chans, strict=False)
-        ):
-            raise InputError(
-                f"channels: each of the patterns {list(self.channels)} must match one "
-                f"channel of its own, they match {chans}"
-            )
-        return chans
+        return _one_each(self.channels, chans)
 
     def names(self, chans: list[str]) -> list[str]:
         sensor = self._check(chans)[0].split(".", 1)[0]
@@ -196,5 +225,48 @@ class SpeedNormalised(Extractor):
         return ("SpeedNormalised", idx, sp, self.floor_mps)
 
 
-for _kind in (GravityAligned, Demeaned, SpeedNormalised):
+class VibrationPerSpeed(SpeedNormalised):
+    """The vibration of the gravity-aligned channels :data:`VIBRATION_CHANNELS` per
+    unit of speed (docs/math.md §5), computed by the core: for each, with ``d`` the
+    channel minus its window mean and ``ℓ = ln(v̄ + floor_mps)`` (``v̄`` as
+    :class:`SpeedNormalised`'s), ``ln(std d + 1e-6) − ℓ``, ``ln(mean |Δd| + 1e-6) −
+    ℓ``, ``ln(f_c + 1e-3) − ℓ`` (``f_c`` the centroid of the Hann-windowed power
+    spectrum) and, for each band of :data:`VIBRATION_BANDS_HZ`, ``ln(e + 1e-8) − ℓ``
+    and ``ln((e + 1e-8) / (E + 1e-8))`` (``e`` its power, ``E`` all but the DC bin's).
+    ``channels``: the accelerometer's three then the gyroscope's three, each pattern
+    naming exactly one channel. Names ``SENSOR.a_vert.vibration.log_std`` ...
+    (:data:`VIBRATION_FEATURES`), ``SENSOR`` the first channel's sensor; 33 in all."""
+
+    kind = "VibrationPerSpeed"
+
+    def __init__(
+        self,
+        channels: Sequence[str],
+        speed: Sequence[str] = ("pro.velL", "pro.velR"),
+        floor_mps: float = 0.05,
+    ) -> None:
+        super().__init__(channels, speed=speed, floor_mps=floor_mps)
+        if len(self.channels) != 6:
+            raise ShapeError(
+                "channels: expected the accelerometer's 3 channels then the gyroscope's 3, "
+                f"got {len(self.channels)}"
+            )
+
+    def names(self, chans: list[str]) -> list[str]:
+        sensor = _one_each(self.channels, chans)[0].split(".", 1)[0]
+        return [
+            f"{sensor}.{c}.vibration.{f}" for c in VIBRATION_CHANNELS for f in VIBRATION_FEATURES
+        ]
+
+    def transform(self, seg: Segments, chans: list[str]) -> Array:
+        _one_each(self.channels, chans)
+        return self.core_transform(seg, chans)
+
+    def native_block(self, idx: list[int], channels: Sequence[str]) -> tuple[Any, ...]:
+        _one_each(self.channels, [list(channels)[i] for i in idx])
+        block = super().native_block(idx, channels)
+        return ("VibrationPerSpeed", *block[1:])
+
+
+for _kind in (GravityAligned, Demeaned, SpeedNormalised, VibrationPerSpeed):
     register_core_extractor(_kind)

@@ -29,6 +29,9 @@
 //! - [`Block::SpeedNormalised`]: the scale features of each channel's period features
 //!   over `v̄ + floor_mps`, `v̄` the window's mean absolute speed over the `speed`
 //!   channels ([`crate::features::invariant`], 8 per channel);
+//! - [`Block::VibrationPerSpeed`]: the vibration of the gravity-aligned `a_vert`,
+//!   `a_horiz`, `w_horiz` per unit of speed, in logs ([`crate::features::vibration`],
+//!   11 per derived channel, 33 in all);
 //! - [`Block::External`]: a block computed outside the core ([`ExternalBlock`]: the
 //!   bindings call a Python extractor the core does not have), given the whole window.
 
@@ -42,6 +45,9 @@ use crate::features::period::{PeriodScratch, MIN_PERIOD_SAMPLES, N_PERIOD_FEATUR
 use crate::features::phase::{gait_phase_into, PhaseScratch};
 use crate::features::phase_stats::N_PHASE_STATS;
 use crate::features::spectrum::N_SHAPE_STATS;
+use crate::features::vibration::{
+    vibration_per_speed_into, VIBRATION_CHANNELS, VIBRATION_FEATURES,
+};
 use crate::features::window::{WindowExtractor, WindowScratch};
 use std::sync::Arc;
 
@@ -99,6 +105,14 @@ pub enum Block {
         speed: Vec<usize>,
         floor_mps: f64,
     },
+    /// The vibration of the gravity-aligned channels per unit of speed: `channels` the
+    /// accelerometer's three then the gyroscope's three, `speed` and `floor_mps` as
+    /// `SpeedNormalised`'s; `3 × 11` features.
+    VibrationPerSpeed {
+        channels: Vec<usize>,
+        speed: Vec<usize>,
+        floor_mps: f64,
+    },
     External {
         width: usize,
         block: std::sync::Arc<dyn ExternalBlock>,
@@ -112,6 +126,7 @@ impl Block {
             | Block::GravityAligned { channels }
             | Block::Demeaned { channels }
             | Block::SpeedNormalised { channels, .. }
+            | Block::VibrationPerSpeed { channels, .. }
             | Block::PhaseBins { channels, .. }
             | Block::Spectrum { channels, .. } => channels,
             Block::ServoError { goal, .. } => goal,
@@ -126,6 +141,7 @@ impl Block {
             Block::PeriodStats { .. } | Block::GravityAligned { .. } => c * N_PERIOD_FEATURES,
             Block::Demeaned { .. } => c * DEMEANED_FEATURES.len(),
             Block::SpeedNormalised { .. } => c * SPEED_SCALED_FEATURES.len(),
+            Block::VibrationPerSpeed { .. } => VIBRATION_CHANNELS.len() * VIBRATION_FEATURES.len(),
             Block::PhaseBins { n_bins, .. } => c * n_bins * N_PHASE_STATS,
             Block::Spectrum { n_bins, .. } => c * (n_bins + N_SHAPE_STATS + 1),
             Block::ServoError { extractor, .. } => extractor.n_features(),
@@ -204,6 +220,21 @@ impl FeatureSetSpec {
                     speed, floor_mps, ..
                 } => check_speed(i, speed, *floor_mps, n_channels)?,
                 Block::GravityAligned { channels } => check_channels(&arg, channels, n_channels)?,
+                Block::VibrationPerSpeed {
+                    channels,
+                    speed,
+                    floor_mps,
+                } => {
+                    if channels.len() != 6 {
+                        return Err(Error::shape(
+                            &arg,
+                            "the accelerometer's 3 channels then the gyroscope's 3",
+                            format!("{} channels", channels.len()),
+                        ));
+                    }
+                    check_channels(&arg, channels, n_channels)?;
+                    check_speed(i, speed, *floor_mps, n_channels)?;
+                }
                 Block::ServoError {
                     goal,
                     actual,
@@ -269,6 +300,7 @@ impl FeatureSetSpec {
                 | Block::GravityAligned { .. }
                 | Block::Demeaned { .. }
                 | Block::SpeedNormalised { .. }
+                | Block::VibrationPerSpeed { .. }
                     if n < MIN_PERIOD_SAMPLES =>
                 {
                     return Err(Error::config(
@@ -372,6 +404,20 @@ impl FeatureSetSpec {
                 period.period(&scratch.aligned, channels.len(), fs, dst)?;
                 continue;
             }
+            if let Block::VibrationPerSpeed {
+                channels,
+                speed,
+                floor_mps,
+            } = b
+            {
+                if n < MIN_PERIOD_SAMPLES {
+                    self.check_window(n)?;
+                }
+                let v = mean_abs_speed(x, c, speed)?;
+                gravity_aligned_into(x, c, channels, &mut scratch.aligned)?;
+                vibration_per_speed_into(&scratch.aligned, fs, (v + floor_mps).ln(), dst)?;
+                continue;
+            }
             pick(x, c, b.channels(), &mut scratch.picked);
             let k = b.channels().len();
             match b {
@@ -424,7 +470,8 @@ impl FeatureSetSpec {
                 }
                 Block::External { .. }
                 | Block::ServoError { .. }
-                | Block::GravityAligned { .. } => {}
+                | Block::GravityAligned { .. }
+                | Block::VibrationPerSpeed { .. } => {}
                 Block::Spectrum { n_bins, .. } => {
                     if *n_bins > n / 2 + 1 {
                         self.check_window(n)?;

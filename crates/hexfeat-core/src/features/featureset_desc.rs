@@ -12,7 +12,9 @@
 //! The kinds of the core ([`ExtractorDesc`]): `PeriodStats`, `PhaseBins`, `Spectrum`,
 //! `ServoError`, and `GravityAligned` (each of its 3 or 6 patterns must match one
 //! channel of its own), `Demeaned` and `SpeedNormalised` (`speed` defaults to
-//! `["pro.velL", "pro.velR"]`, `floor_mps` to 0.05) of `hexfeat.features.invariant`,
+//! `["pro.velL", "pro.velR"]`, `floor_mps` to 0.05) and `VibrationPerSpeed` (six
+//! patterns, one channel each, with `SpeedNormalised`'s `speed` and `floor_mps`) of
+//! `hexfeat.features.invariant`,
 //! with the parameters and defaults of their Python classes. Any other kind (an
 //! extractor a user registered in Python) is read, and [`FeatureSetDesc::spec`] and
 //! [`FeatureSetDesc::feature_names`] refuse it with an error naming it. Channels are
@@ -32,6 +34,7 @@ use crate::features::invariant::{feature_name, DEMEANED_FEATURES, SPEED_SCALED_F
 use crate::features::layout::Layout;
 use crate::features::period::PERIOD_FEATURE_NAMES;
 use crate::features::phase_stats::PHASE_STAT_NAMES;
+use crate::features::vibration::{VIBRATION_CHANNELS, VIBRATION_FEATURES};
 use crate::features::window::WindowExtractor;
 
 /// The `format` of `FeatureSet.to_dict()`.
@@ -83,6 +86,13 @@ pub enum ExtractorDesc {
     /// `SpeedNormalised` (of `hexfeat.features.invariant`): the scaled channels, the
     /// speed channels' patterns and the floor in m/s.
     SpeedNormalised {
+        channels: Vec<String>,
+        speed: Vec<String>,
+        floor_mps: f64,
+    },
+    /// `VibrationPerSpeed` (of `hexfeat.features.invariant`): the accelerometer's 3 then
+    /// the gyroscope's 3 channel patterns, the speed channels' patterns, the floor (m/s).
+    VibrationPerSpeed {
         channels: Vec<String>,
         speed: Vec<String>,
         floor_mps: f64,
@@ -276,6 +286,26 @@ impl ExtractorDesc {
                     floor_mps: a.floor_mps,
                 }
             }
+            "VibrationPerSpeed" => {
+                let a: SpeedNormalisedArgs = parse(&at, kind, args)?;
+                if a.channels.len() != 6 {
+                    return Err(bad(
+                        &format!("{at}.channels"),
+                        format!(
+                            "expected the accelerometer's 3 patterns then the gyroscope's 3, got {}",
+                            a.channels.len()
+                        ),
+                    ));
+                }
+                patterns(&format!("{at}.channels"), &a.channels)?;
+                patterns(&format!("{at}.speed"), &a.speed)?;
+                positive(&format!("{at}.floor_mps"), a.floor_mps)?;
+                ExtractorDesc::VibrationPerSpeed {
+                    channels: a.channels,
+                    speed: a.speed,
+                    floor_mps: a.floor_mps,
+                }
+            }
             "PhaseBins" => {
                 let a: PhaseBinsArgs = parse(&at, kind, args)?;
                 patterns(&format!("{at}.channels"), &a.channels)?;
@@ -336,6 +366,7 @@ impl ExtractorDesc {
             ExtractorDesc::GravityAligned { .. } => "GravityAligned",
             ExtractorDesc::Demeaned { .. } => "Demeaned",
             ExtractorDesc::SpeedNormalised { .. } => "SpeedNormalised",
+            ExtractorDesc::VibrationPerSpeed { .. } => "VibrationPerSpeed",
             ExtractorDesc::Other { kind, .. } => kind,
         }
     }
@@ -435,7 +466,7 @@ impl FeatureSetDesc {
             return Err(bad(
                 &format!(".extractors[{i}]"),
                 format!(
-                    "unknown kind {:?} (an extractor registered in Python, not one of hexfeat's); the core computes PeriodStats, PhaseBins, Spectrum, ServoError, GravityAligned, Demeaned and SpeedNormalised",
+                    "unknown kind {:?} (an extractor registered in Python, not one of hexfeat's); the core computes PeriodStats, PhaseBins, Spectrum, ServoError, GravityAligned, Demeaned, SpeedNormalised and VibrationPerSpeed",
                     e.kind()
                 ),
             ));
@@ -473,6 +504,12 @@ impl FeatureSetDesc {
                     ExtractorDesc::GravityAligned { channels: p } => Resolved {
                         channels: one_each(&at("channels"), p, channels, map("channels", p)?)?,
                         actual: Vec::new(),
+                    },
+                    ExtractorDesc::VibrationPerSpeed {
+                        channels: p, speed, ..
+                    } => Resolved {
+                        channels: one_each(&at("channels"), p, channels, map("channels", p)?)?,
+                        actual: map("speed", speed)?,
                     },
                     ExtractorDesc::ServoError { goal, actual, .. } => {
                         let g = map("goal", goal)?;
@@ -576,6 +613,17 @@ impl FeatureSetDesc {
                         );
                     }
                 }
+                ExtractorDesc::VibrationPerSpeed { .. } => {
+                    let first = name(r.channels[0]);
+                    let sensor = first.split_once('.').map_or(first, |(s, _)| s);
+                    for (_, g) in VIBRATION_CHANNELS {
+                        out.extend(
+                            VIBRATION_FEATURES
+                                .iter()
+                                .map(|f| format!("{sensor}.{g}.vibration.{f}")),
+                        );
+                    }
+                }
                 ExtractorDesc::GravityAligned { .. } => {
                     let first = name(r.channels[0]);
                     let sensor = first.split_once('.').map_or(first, |(s, _)| s);
@@ -661,6 +709,11 @@ impl FeatureSetDesc {
                     channels: r.channels,
                 },
                 ExtractorDesc::SpeedNormalised { floor_mps, .. } => Block::SpeedNormalised {
+                    channels: r.channels,
+                    speed: r.actual,
+                    floor_mps: *floor_mps,
+                },
+                ExtractorDesc::VibrationPerSpeed { floor_mps, .. } => Block::VibrationPerSpeed {
                     channels: r.channels,
                     speed: r.actual,
                     floor_mps: *floor_mps,

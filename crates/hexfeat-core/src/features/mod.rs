@@ -21,5 +21,6 @@ pub mod recording;
 pub mod resample;
 pub mod servo_log;
 pub mod spectrum;
+pub mod vibration;
 pub mod window;
 pub mod window_rule;

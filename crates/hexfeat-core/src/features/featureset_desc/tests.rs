@@ -262,3 +262,48 @@ fn demeaned_and_speed_normalised_are_pythons() {
     .unwrap();
     assert_eq!(d.feature_names(&ch).unwrap().len(), 17);
 }
+
+#[test]
+fn vibration_per_speed_names_and_spec_are_pythons() {
+    let ch: Vec<String> = [
+        "imu.wx", "imu.wy", "imu.wz", "imu.ax", "imu.ay", "imu.az", "pro.velL", "pro.velR",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let imu = ["imu.ax", "imu.ay", "imu.az", "imu.wx", "imu.wy", "imu.wz"];
+    let v = json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 100.0, "extractors": [
+        {"kind": "VibrationPerSpeed", "channels": imu, "speed": ["pro.velR"], "floor_mps": 0.1}
+    ]});
+    let d = FeatureSetDesc::from_value(&v).unwrap();
+    let names = d.feature_names(&ch).unwrap();
+    assert_eq!(names.len(), 33);
+    assert_eq!(names[0], "imu.a_vert.vibration.log_std");
+    assert_eq!(names[10], "imu.a_vert.vibration.log_share_30_50hz");
+    assert_eq!(names[11], "imu.a_horiz.vibration.log_std");
+    assert_eq!(names[32], "imu.w_horiz.vibration.log_share_30_50hz");
+    let spec = d.spec(&ch).unwrap();
+    assert_eq!(spec.n_features(), 33);
+    match &spec.blocks()[0] {
+        Block::VibrationPerSpeed {
+            channels,
+            speed,
+            floor_mps,
+        } => {
+            assert_eq!((channels, speed), (&vec![3, 4, 5, 0, 1, 2], &vec![7]));
+            assert_eq!(*floor_mps, 0.1);
+        }
+        other => panic!("{other:?}"),
+    }
+    // the gyroscope is required; a bad floor names its field
+    let three = json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 100.0, "extractors": [
+        {"kind": "VibrationPerSpeed", "channels": ["imu.ax", "imu.ay", "imu.az"]}
+    ]});
+    let e = FeatureSetDesc::from_value(&three).unwrap_err().to_string();
+    assert!(e.contains("extractors[0].channels"), "{e}");
+    let floor = json!({"format": FEATURE_SET_FORMAT, "version": 1, "rate_hz": 100.0, "extractors": [
+        {"kind": "VibrationPerSpeed", "channels": imu, "floor_mps": 0.0}
+    ]});
+    let e = FeatureSetDesc::from_value(&floor).unwrap_err().to_string();
+    assert!(e.contains("extractors[0].floor_mps"), "{e}");
+}
