@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import hexfeat
@@ -40,7 +40,9 @@ def ref_vibration(a: np.ndarray, w: np.ndarray, v: np.ndarray, fs: float, floor:
     }
     ell = np.log(np.mean(np.abs(v)) + floor)
     n = a.shape[0]
-    freqs = np.fft.rfftfreq(n, 1.0 / fs)
+    # f_j = j fs / N as the formula writes it (rfftfreq's 1/(N/fs) can land a bin on
+    # the other side of a band edge, e.g. 50 Hz at N = 34)
+    freqs = np.arange(n // 2 + 1) * fs / n
     out = []
     for name in VIBRATION_CHANNELS:
         d = chans[name] - chans[name].mean()
@@ -107,6 +109,7 @@ def test_on_borealtc_mini_is_numpys(boreal_segments) -> None:
     floor=st.floats(0.01, 1.0),
     speed_scale=st.floats(0.0, 2.0),
 )
+@example(seed=0, n=34, rate=100.0, floor=1.0, speed_scale=0.0)  # a bin on the 50-Hz edge
 def test_random_windows_match_numpy_and_rotation_leaves_them(
     seed, n, rate, floor, speed_scale
 ) -> None:
