@@ -36,6 +36,11 @@ pub const VIBRATION_FEATURES: [&str; 11] = [
     "log_share_30_50hz",
 ];
 
+thread_local! {
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
+        std::cell::RefCell::new(RealFftPlanner::new());
+}
+
 const EPS_AMP: f64 = 1e-6;
 const EPS_FREQ: f64 = 1e-3;
 const EPS_POWER: f64 = 1e-8;
@@ -58,8 +63,8 @@ pub fn vibration_per_speed_into(
         ));
     }
     let n = aligned.len() / 6;
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(n);
+    // The planner keeps its plans: a window of a length seen before is not planned again.
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n));
     let mut buf = fft.make_input_vec();
     let mut spec: Vec<Complex<f64>> = fft.make_output_vec();
     let hann: Vec<f64> = (0..n)

@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::model::classifier::{ovo_pairs, Classifier, Label};
-use crate::model::fields::{joined, split, within, Fields};
+use crate::model::fields::{check_finite_map, check_temperature, joined, split, within, Fields};
 use crate::model::logistic::LogisticRegression;
 use crate::model::naive_bayes::first_max;
 use crate::model::svm_top_label::{signed_log1p, SvmTopLabel};
@@ -204,18 +204,7 @@ impl Calibration {
                 ))
             }
         };
-        if let Some(i) = coef.iter().position(|v| !v.is_finite()) {
-            return Err(Error::model(
-                "calibration.coef",
-                format!("value {i} is not finite: {}", coef[i]),
-            ));
-        }
-        if !intercept.is_finite() {
-            return Err(Error::model(
-                "calibration.intercept",
-                format!("must be a finite number, got {intercept}"),
-            ));
-        }
+        check_finite_map(coef, intercept)?;
         crate::model::validate::check_classes(&classes).map_err(within("calibration"))?;
         Ok(Calibration {
             map: CalibrationMap::TopLabel {
@@ -480,18 +469,6 @@ impl Calibration {
             }
         }
     }
-}
-
-/// A temperature finite and > 0 (an error naming `calibration.temperature`) and valid
-/// classes.
-fn check_temperature(classes: &[Label], temperature: f64) -> Result<()> {
-    if !(temperature.is_finite() && temperature > 0.0) {
-        return Err(Error::model(
-            "calibration.temperature",
-            format!("must be a finite number > 0, got {temperature}"),
-        ));
-    }
-    crate::model::validate::check_classes(classes).map_err(within("calibration"))
 }
 
 /// `p <- softmax(p * scale)` in place, shifted by the largest so that `exp` cannot

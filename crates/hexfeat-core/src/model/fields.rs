@@ -3,6 +3,7 @@
 //! conversions of their matrices.
 
 use crate::error::{Error, Result};
+use crate::model::classifier::Label;
 
 /// The fields of JSON object `v`, the object named `parent` in errors.
 pub(crate) struct Fields {
@@ -68,4 +69,34 @@ pub(crate) fn split(flat: &[f64], width: usize) -> Vec<Vec<f64>> {
     flat.chunks_exact(width.max(1))
         .map(<[f64]>::to_vec)
         .collect()
+}
+
+/// A top-label map's `coef` and `intercept` all finite (errors naming
+/// `calibration.coef` / `calibration.intercept`).
+pub(crate) fn check_finite_map(coef: &[f64], intercept: f64) -> Result<()> {
+    if let Some(i) = coef.iter().position(|v| !v.is_finite()) {
+        return Err(Error::model(
+            "calibration.coef",
+            format!("value {i} is not finite: {}", coef[i]),
+        ));
+    }
+    if !intercept.is_finite() {
+        return Err(Error::model(
+            "calibration.intercept",
+            format!("must be a finite number, got {intercept}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A temperature finite and > 0 (an error naming `calibration.temperature`) and valid
+/// classes.
+pub(crate) fn check_temperature(classes: &[Label], temperature: f64) -> Result<()> {
+    if !(temperature.is_finite() && temperature > 0.0) {
+        return Err(Error::model(
+            "calibration.temperature",
+            format!("must be a finite number > 0, got {temperature}"),
+        ));
+    }
+    crate::model::validate::check_classes(classes).map_err(within("calibration"))
 }

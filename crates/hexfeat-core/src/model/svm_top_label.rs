@@ -21,7 +21,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::classifier::{ovo_pairs, Label};
-use crate::model::fields::within;
+use crate::model::fields::{check_finite_map, check_temperature};
 
 /// The `"svm_top_label"` map (see the module).
 #[derive(Debug, Clone, PartialEq)]
@@ -63,25 +63,8 @@ impl SvmTopLabel {
                 ))
             }
         };
-        if let Some(i) = coef.iter().position(|v| !v.is_finite()) {
-            return Err(Error::model(
-                "calibration.coef",
-                format!("value {i} is not finite: {}", coef[i]),
-            ));
-        }
-        if !intercept.is_finite() {
-            return Err(Error::model(
-                "calibration.intercept",
-                format!("must be a finite number, got {intercept}"),
-            ));
-        }
-        if !(temperature.is_finite() && temperature > 0.0) {
-            return Err(Error::model(
-                "calibration.temperature",
-                format!("must be a finite number > 0, got {temperature}"),
-            ));
-        }
-        crate::model::validate::check_classes(&classes).map_err(within("calibration"))?;
+        check_finite_map(coef, intercept)?;
+        check_temperature(&classes, temperature)?;
         let pairs = ovo_pairs(classes.len());
         Ok(SvmTopLabel {
             classes,
