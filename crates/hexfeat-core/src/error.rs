@@ -198,9 +198,19 @@ impl Error {
     }
 }
 
+/// The index of the first value of `v` that is not finite: one pass that vectorises
+/// (an OR of flags), the position only on failure.
+pub(crate) fn first_non_finite(v: &[f64]) -> Option<usize> {
+    if v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
+        v.iter().position(|x| !x.is_finite())
+    } else {
+        None
+    }
+}
+
 /// Check that every value of `values` is finite.
 pub fn check_finite(arg: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
+    match first_non_finite(values) {
         None => Ok(()),
         Some(index) => Err(Error::NonFinite {
             arg: arg.to_owned(),

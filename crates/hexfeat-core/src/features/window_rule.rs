@@ -19,7 +19,7 @@
 
 use rayon::prelude::*;
 
-use crate::error::{short, try_zeroed, Error, Result};
+use crate::error::{first_non_finite, short, try_zeroed, Error, Result};
 use crate::features::config::grid_points;
 use crate::features::featureset::{Block, FeatureSetSpec};
 use crate::features::featureset_batch::with_feature_scratch;
@@ -203,9 +203,7 @@ impl<'a> PreparedSensors<'a> {
                 self.pieces[j].eval_strided_into(&self.columns[j], at, &mut out[j..], c);
             }
         }
-        // One pass that vectorises (an OR of flags), the position only on failure.
-        if out.iter().fold(false, |bad, v| bad | !v.is_finite()) {
-            let p = out.iter().position(|v| !v.is_finite()).unwrap_or_default();
+        if let Some(p) = first_non_finite(out) {
             let (k, j) = (p / c, p % c);
             return Err(Error::NonFiniteOutput {
                 arg: "sensors".into(),

@@ -4,7 +4,7 @@
 //! ([`ChannelStream::commit`], also the servo face's way in).
 
 use super::{grid_origin, Buffer, ChannelStream, Saved};
-use crate::error::{Error, Refusal, Result};
+use crate::error::{first_non_finite, Error, Refusal, Result};
 use crate::streaming::{Smoother, WindowResult};
 
 /// A Python float as `repr` shows it (`nan`, `inf`, `1.0`).
@@ -30,16 +30,6 @@ fn py_shape(shape: &[usize]) -> String {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-    }
-}
-
-/// The index of the first value of `v` that is not finite: one pass that vectorises
-/// (an OR of flags), the position only on failure.
-fn first_non_finite(v: &[f64]) -> Option<usize> {
-    if v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
-        v.iter().position(|x| !x.is_finite())
-    } else {
-        None
     }
 }
 
