@@ -4,11 +4,11 @@
 scores (the one-vs-one decisions of an SVM, the probabilities of a probabilistic
 model), fitted on *out-of-run* scores, each window scored by a model fitted without its
 run (``GroupKFold``), so that the map learns how confident the model is on a run it has
-not seen: for an SVM by default a top-label map of its vote (the vote's label, a
-logistic confidence of its vote margin and duel), else a temperature over its votes or
-its per-class decision sums; for a probabilistic model a temperature over its
-log-probabilities or a top-label map; or a multinomial logistic regression of the
-scores (:func:`fit_calibration`).
+not seen: for an SVM by default a temperature over its one-vs-one votes, else a
+top-label map of its vote (the vote's label, a logistic confidence of its vote margin
+and duel) or a temperature over its per-class decision sums; for a probabilistic
+model a temperature over its log-probabilities or a top-label map; or a multinomial
+logistic regression of the scores (:func:`fit_calibration`).
 :func:`with_novelty` adds the ``"loglik"`` novelty score
 (:class:`~hexfeat.models.novelty.NoveltyScore`) and its grouped threshold. Both travel
 in the model file (``docs/model-format.md``) and run in Rust: ``model.predict_proba``,
@@ -208,22 +208,27 @@ def _svm_top_label(
     "the vote is right" on the margin, ``sign(duel) log1p(|duel|)`` [and the novelty
     scores' ``sign(s) log1p(|s|)``]; a constant confidence when every vote is right (or
     wrong)."""
-    from sklearn.linear_model import LogisticRegression
 
     t = _temperature(ovo_votes(D, k), y_idx, np.eye(k))
     w, margin, duel = vote_features(D, k)
     cols = [margin, _signed_log1p(duel)]
     if novelty is not None:
         cols.append(_signed_log1p(novelty))
-    feats = np.column_stack(cols)
-    right = (w == y_idx).astype(np.float64)
+    coef, b = _right_logistic(np.column_stack(cols), (w == y_idx).astype(np.float64), C)
+    return {"method": "svm_top_label", "coef": coef, "intercept": b, "temperature": t}
+
+
+def _right_logistic(feats: Array, right: Array, C: float) -> tuple[list[float], float]:
+    """``(coef, intercept)`` of ``LogisticRegression(C)`` of ``right`` (0/1) on
+    ``feats``; zero coefficients and the log-odds of the (clipped) share right when
+    every row is right, or every row wrong."""
+    from sklearn.linear_model import LogisticRegression
+
     if len(np.unique(right)) < 2:
         share = float(np.clip(right.mean(), 1e-6, 1 - 1e-6))
-        coef, b = [0.0] * feats.shape[1], float(np.log(share / (1 - share)))
-    else:
-        lr = LogisticRegression(C=C, max_iter=5000).fit(feats, right)
-        coef, b = [float(v) for v in lr.coef_[0]], float(lr.intercept_[0])
-    return {"method": "svm_top_label", "coef": coef, "intercept": b, "temperature": t}
+        return [0.0] * feats.shape[1], float(np.log(share / (1 - share)))
+    lr = LogisticRegression(C=C, max_iter=5000).fit(feats, right)
+    return [float(v) for v in lr.coef_[0]], float(lr.intercept_[0])
 
 
 def _temperature(S: Array, y_idx: npt.NDArray[np.int64], M: Array) -> float:
@@ -273,25 +278,13 @@ def _top_label(S: Array, right: Array, novelty: Array | None, C: float) -> dict[
     """The ``"top_label"`` object: ``LogisticRegression(C)`` of ``right`` on
     ``log1p(gap)`` [and ``sign(s) log1p(|s|)`` of the novelty scores]; a constant
     confidence when every row is right (or wrong)."""
-    from sklearn.linear_model import LogisticRegression
 
     F = [np.log1p(log_odds_gap(S))]
     if novelty is not None:
-        F.append(np.sign(novelty) * np.log1p(np.abs(novelty)))
+        F.append(_signed_log1p(novelty))
     feats = np.column_stack(F)
-    if len(np.unique(right)) < 2:
-        share = float(np.clip(right.mean(), 1e-6, 1 - 1e-6))
-        return {
-            "method": "top_label",
-            "coef": [0.0] * feats.shape[1],
-            "intercept": float(np.log(share / (1 - share))),
-        }
-    lr = LogisticRegression(C=C, max_iter=5000).fit(feats, right)
-    return {
-        "method": "top_label",
-        "coef": [float(v) for v in lr.coef_[0]],
-        "intercept": float(lr.intercept_[0]),
-    }
+    coef, b = _right_logistic(feats, right, C)
+    return {"method": "top_label", "coef": coef, "intercept": b}
 
 
 def fit_calibration(
